@@ -32,6 +32,7 @@ def test_mobius_scan_matches_kalman_covariance_loop(rng):
     n, q = 5000, 1e-4
     info = rng.uniform(0, 50, n)
     info[1000:3000] = 0.0  # a long phase without information: the variance grows linearly
+    info[4000:4300] = 1e9  # very sure windows: the products must neither overflow nor underflow
     m = (np.ones(n), q * np.ones(n), info, 1 + info * q)
     got = _scan.mobius_scan(*m, 10.0)
     ref = _mobius_loop(m, 10.0)

@@ -33,6 +33,21 @@ def test_heading_measurement_gives_delta_and_residuals_vanish(rng, axes):
     assert np.mean(beta_off**2 + gamma_off**2) > 1e-3  # the cost (eq. 3) sees a wrong δ
 
 
+@pytest.mark.parametrize(
+    "axis", [(1, 0, 0), (0, 0, 1), (0, 0, -1), (0.3, -0.5, 0.8), (1e-12, 0, -1)]
+)
+def test_heading_measurement_from_quaternions_equals_rotated_axes(rng, axis):
+    j1, j2 = constraint.unit_axis(axis), constraint.unit_axis([-0.7, 0.1, 0.4])
+    n = 5000  # more than one block
+    q1 = quat.normalize(rng.normal(size=(n, 4)))
+    q2 = quat.normalize(rng.normal(size=(n, 4)))
+    frames = constraint.HingeFrames.from_axes(j1, j2)
+    expected = constraint.heading_measurement(
+        constraint.axis_in_reference(q1, j1), constraint.axis_in_reference(q2, j2)
+    )
+    assert np.allclose(constraint.heading_measurement_q(q1, q2, frames), expected, atol=1e-12)
+
+
 def test_residual_derivatives_match_finite_differences(rng):
     j = constraint.unit_axis([0.2, 0.9, -0.3])
     q1, q2, _, _ = perfect_hinge(rng, 100, j, j, 0.4)

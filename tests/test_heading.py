@@ -109,4 +109,10 @@ def test_causal_push_in_pieces_equals_whole(rng):
     assert np.allclose(np.concatenate([v for _, v in pieces]), whole[1], rtol=1e-12)
     # before the first window ends: no estimate (NaN), prior variance
     assert np.isnan(whole[0][0]) and whole[1][0] == heading.INITIAL_VARIANCE
+    assert np.isnan(whole[0][: p.block - 1]).all()  # the first window ends at sample block - 1
     assert np.isfinite(whole[0][p.block - 1 :]).all()
+    # the steps behind push: values held for counts that add up to the chunk
+    steps = heading.CausalHeading(p, j, j)
+    x, P, counts = steps.push_steps(q1, q2)
+    assert counts.sum() == len(q1) and len(x) == len(P) == len(counts)
+    assert np.allclose(np.repeat(x, counts), whole[0], atol=1e-12, equal_nan=True)

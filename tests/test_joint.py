@@ -26,3 +26,21 @@ def test_residual_is_the_angle_between_the_mapped_axes(rng):
     assert np.allclose(joint.residual(q, j1, j2), np.arccos(np.clip(m @ j1, -1, 1)), atol=1e-7)
     exact = quat.shortest_arc(j2, j1)
     assert np.isclose(joint.residual(exact[None], j1, j2)[0], 0.0, atol=1e-12)
+
+
+def test_hinge_outputs_equal_eq1_angle_and_residual(rng):
+    # the batch path's eq. (1) in axis frames against the plain one, over several blocks
+    n = 9000
+    q1 = quat.normalize(rng.normal(size=(n, 4)))
+    q2 = quat.normalize(rng.normal(size=(n, 4)))
+    j1, j2 = constraint.unit_axis([0.3, -0.5, 0.8]), constraint.unit_axis([-0.7, 0.1, 0.4])
+    delta = rng.uniform(-4.0, 4.0, n)
+    frames = constraint.HingeFrames.from_axes(j1, j2)
+    F1, F2 = frames.pair_matrices
+    C1, C2 = constraint.axis_pairs(q1, F1), constraint.axis_pairs(q2, F2)
+    q_rel, alpha, res = joint.hinge_outputs(C1, C2, np.exp(0.5j * delta), joint.pair_map(frames))
+    expected = joint.relative_orientation(q1, q2, delta)
+    alpha_ref, res_ref = joint.angle_and_residual(expected, j1, j2)
+    assert np.allclose(q_rel, expected, atol=1e-12)
+    assert np.allclose(np.angle(np.exp(1j * (alpha - alpha_ref))), 0.0, atol=1e-9)
+    assert np.allclose(res, res_ref, atol=1e-9)

@@ -82,8 +82,12 @@ def test_shortest_arc_including_antiparallel(rng):
     b = rng.normal(size=(30, 3))
     b /= np.linalg.norm(b, axis=1, keepdims=True)
     b[0] = -a[0]
+    b[1] = -a[1] + [0.0, 1e-6, 0.0]  # nearly antiparallel
+    b[1] /= np.linalg.norm(b[1])
     q = quat.shortest_arc(a, b)
     assert np.allclose(quat.rotate(q, a), b, atol=1e-9)
+    nearly = quat.shortest_arc([0.0, 0.0, 1.0], [0.0, 1e-6, -1.0])
+    assert np.allclose(quat.rotate(nearly, [0.0, 0.0, 1.0]), [0.0, 1e-6, -1.0], atol=1e-12)
 
 
 def test_make_continuous_and_slerp(rng):
@@ -110,10 +114,8 @@ def test_resample_interpolates_and_marks_gaps():
     assert np.isnan(out[5]).all()  # outside the source
 
 
-def test_rotate_fixed_and_product_matrices(rng):
+def test_product_matrices(rng):
     q = random_quats(rng, 40)
-    v = rng.normal(size=3)
-    assert np.allclose(quat.rotate_fixed(q, v), quat.rotate(q, v))
     p, s = random_quats(rng, 2)
     assert np.allclose(q @ quat.left_matrix(p).T, quat.multiply(p, q))
     assert np.allclose(q @ quat.right_matrix(s).T, quat.multiply(q, s))

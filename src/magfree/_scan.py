@@ -72,32 +72,34 @@ def mobius_scan(
 ) -> FloatArray:
     """Solve ``p[k] = (m11[k]·p[k-1] + m12[k]) / (m21[k]·p[k-1] + m22[k])`` with ``p[-1] = p0``.
 
-    The 2×2 matrices are multiplied as prefix products, rescaled at each pass so that long
-    sequences neither overflow nor underflow.
+    The 2×2 matrices ``[[m11, m12], [m21, m22]]`` are multiplied as prefix products. The
+    coefficients must be ≥ 0 with ``m22 > 0``, as in a Kalman covariance recursion: every
+    product then has a lower-right entry ≥ 1 after the previous normalisation, and dividing by
+    it at each pass keeps long sequences from overflowing or underflowing.
     """
     n = len(m11)
     if n == 0:
         return np.empty(0)
     size = _block_size(n)
-    M = [_blocks(m, fill, size) for m, fill in ((m11, 1.0), (m12, 0.0), (m21, 0.0), (m22, 1.0))]
+    d = np.asarray(m22, dtype=np.float64)
+    # matrices with lower-right entry 1: [[a, b], [c, 1]]
+    M = [_blocks(m / d, fill, size) for m, fill in ((m11, 1.0), (m12, 0.0), (m21, 0.0))]
     shift = 1
     while shift < size:
-        a11, a12, a21, a22 = (m[:, shift:] for m in M)
-        b11, b12, b21, b22 = (m[:, :-shift] for m in M)
-        c11 = a11 * b11 + a12 * b21
-        c12 = a11 * b12 + a12 * b22
-        c21 = a21 * b11 + a22 * b21
-        c22 = a21 * b12 + a22 * b22
-        scale = np.maximum(
-            np.maximum(np.abs(c11), np.abs(c12)), np.maximum(np.abs(c21), np.abs(c22))
-        )
-        for m, c in zip(M, (c11, c12, c21, c22), strict=True):
-            m[:, shift:] = c / scale
+        a1, b1, c1 = (m[:, shift:] for m in M)
+        a2, b2, c2 = (m[:, :-shift] for m in M)
+        # [[a1, b1], [c1, 1]] @ [[a2, b2], [c2, 1]], divided by its lower-right entry
+        inv = 1.0 / (c1 * b2 + 1.0)
+        a = (a1 * a2 + b1 * c2) * inv
+        b = (a1 * b2 + b1) * inv
+        c = (c1 * a2 + c2) * inv
+        M[0][:, shift:], M[1][:, shift:], M[2][:, shift:] = a, b, c
         shift *= 2
-    start = np.empty(len(M[0]))
+    A, B, C = M
+    start = np.empty(len(A))
     p = p0
     for i in range(len(start)):  # one step per block
         start[i] = p
-        p = (M[0][i, -1] * p + M[1][i, -1]) / (M[2][i, -1] * p + M[3][i, -1])
+        p = (A[i, -1] * p + B[i, -1]) / (C[i, -1] * p + 1.0)
     s = start[:, None]
-    return ((M[0] * s + M[1]) / (M[2] * s + M[3])).reshape(-1)[:n]
+    return ((A * s + B) / (C * s + 1.0)).reshape(-1)[:n]

@@ -24,11 +24,12 @@ form by ``δ = arg Σ z`` — the global minimum that starts the Gauss-Newton re
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import quat
+from . import _blocks, quat
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -77,6 +78,47 @@ class HingeFrames:
         """Hinge frames by the smallest rotation of e_x onto each axis."""
         return cls(quat.shortest_arc(_EX, axis1), quat.shortest_arc(_EX, axis2))
 
+    @cached_property
+    def pair_matrices(self) -> tuple[FloatArray, FloatArray]:
+        """:func:`pair_matrix` of the axis frames ``q_S1_M1``, ``q_S2_M2``.
+
+        An axis frame M is the hinge frame H with its axes relabelled so that z is the joint
+        axis: ``q_S_M = q_S_H ⊗ p`` with ``p`` the rotation by 120° about (1, 1, 1), which
+        takes e_z to e_x (and e_x to e_y, e_y to e_z). So ``q_H1_H2 = p ⊗ q_M1_M2 ⊗ p*``: the
+        hinge quaternion ``(w, x, y, z)`` is ``(w, z', x', y')`` of ``q_M1_M2``.
+        """
+        return pair_matrix(quat.multiply(self.q_S1_H1, AXIS_RELABEL)), pair_matrix(
+            quat.multiply(self.q_S2_H2, AXIS_RELABEL)
+        )
+
+
+AXIS_RELABEL = np.array([0.5, 0.5, 0.5, 0.5])  # 120° about (1, 1, 1): e_x → e_y → e_z → e_x
+
+
+def pair_matrix(q_S_M: FloatArray) -> FloatArray:
+    """``(4, 4)`` matrix F with ``q @ F.T = (w', z', x', y')`` of ``q' = q ⊗ q_S_M``.
+
+    Read as two complex numbers per row, ``A = w' + i z'`` and ``B = x' + i y'``: the
+    Cayley–Dickson form ``q' = A + B i`` over the complex numbers spanned by 1 and k, in which
+    rotations about z are complex scalars (:func:`axis_pairs`).
+    """
+    return quat.right_matrix(q_S_M)[[0, 3, 1, 2]]
+
+
+def axis_pairs(q_E_S: FloatArray, F: FloatArray) -> ComplexArray:
+    """``(A, B)`` of ``q_E_S ⊗ q_S_M`` as rows ``(2, N)`` complex (:func:`pair_matrix` ``F``).
+
+    Rows, not columns, so that the complex arithmetic after runs on contiguous arrays.
+    """
+    n = len(q_E_S)
+    out = np.empty((2, n), dtype=np.complex128)
+    FA, FB = F[:2].T.copy(), F[2:].T.copy()
+    for sl in _blocks.slices(n):
+        q = q_E_S[sl]
+        np.matmul(q, FA, out=out[0, sl].view(np.float64).reshape(-1, 2))
+        np.matmul(q, FB, out=out[1, sl].view(np.float64).reshape(-1, 2))
+    return out
+
 
 def axis_in_reference(q_E_S: FloatArray, axis_S: FloatArray) -> FloatArray:
     """The joint axis ``(N, 3)`` in the sensor's 6D reference frame E.
@@ -97,27 +139,33 @@ def heading_measurement(a_E1: FloatArray, b_E2: FloatArray) -> ComplexArray:
     return a_h * b_h
 
 
-def horizontal_form(axis_S: FloatArray) -> FloatArray:
-    """``(2, 10)``: the x and y rows of :func:`quat.rotation_coefficients` of ``axis_S``."""
-    return quat.rotation_coefficients(axis_S)[:2]
+def heading_measurement_pairs(C1: ComplexArray, C2: ComplexArray) -> ComplexArray:
+    """:func:`heading_measurement` from the :func:`axis_pairs` of the two sensors ``(N,)``.
+
+    For a unit quaternion ``A + B i`` (``A = w + i z``, ``B = x + i y``) the horizontal part of
+    ``q ⊗ e_z ⊗ q*``, as ``x + i y``, is ``-2i A B``. In the axis frames the joint axis is e_z,
+    so ``a_h = -2i A1 B1``, ``b_h = -2i A2 B2`` and ``z = a_h conj(b_h) = 4 (A1 B1) conj(A2 B2)``.
+    """
+    n = C1.shape[1]
+    z = np.empty(n, dtype=np.complex128)
+    for sl in _blocks.slices(n):
+        h2 = C2[0, sl] * C2[1, sl]
+        np.multiply(C1[0, sl], C1[1, sl], out=z[sl])
+        z[sl] *= np.conj(h2, out=h2)
+    z *= 4.0
+    return z
 
 
 def heading_measurement_q(
-    q_E1_S1: FloatArray, q_E2_S2: FloatArray, form1: FloatArray, form2: FloatArray
+    q_E1_S1: FloatArray, q_E2_S2: FloatArray, frames: HingeFrames
 ) -> ComplexArray:
     """:func:`heading_measurement` straight from the orientations ``(N, 4)``.
 
-    ``form1``, ``form2`` are :func:`horizontal_form` of ``axis1`` and ``axis2``: only the
-    horizontal components of the rotated axes are computed, as linear combinations of the
-    quaternions' quadratic terms.
+    Two small matrix products and three complex ones per sample
+    (:func:`heading_measurement_pairs`).
     """
-    ax, ay = form1 @ quat.products(q_E1_S1)
-    bx, by = form2 @ quat.products(q_E2_S2)
-    z = np.empty(len(ax), dtype=np.complex128)
-    zf = z.view(np.float64).reshape(-1, 2)
-    zf[:, 0] = ax * bx + ay * by
-    zf[:, 1] = ay * bx - ax * by
-    return z
+    F1, F2 = frames.pair_matrices
+    return heading_measurement_pairs(axis_pairs(q_E1_S1, F1), axis_pairs(q_E2_S2, F2))
 
 
 def hinge_quat_parts(

@@ -148,12 +148,12 @@ class CausalGaps:
     ) -> tuple[FloatArray, FloatArray, BoolArray, BoolArray]:
         """One chunk ``(n, 3)``: filled signals, rows to skip, rows before which to reset."""
         n = len(gyr)
-        idx = np.arange(n)
-        missing = ~np.isfinite(finite_rows_sum(gyr) + finite_rows_sum(acc))
-        if not missing.any() and self.gap == 0:
+        if self.gap == 0 and np.isfinite(gyr.sum() + acc.sum()):  # no dropout: one sum each
             self.last = (gyr[-1], acc[-1]) if n else self.last
             self.n += n
-            return gyr, acc, missing, missing.copy()
+            return gyr, acc, np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        idx = np.arange(n)
+        missing = ~np.isfinite(finite_rows_sum(gyr) + finite_rows_sum(acc))
         last_idx = np.maximum.accumulate(np.where(missing, -1, idx))
         pos = np.where(last_idx >= 0, idx - last_idx, idx + 1 + self.gap)  # place in the gap
         pos[~missing] = 0

@@ -35,6 +35,7 @@ from . import _scan, constraint
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.intp]
 ComplexArray = NDArray[np.complex128]
 
 INITIAL_VARIANCE = 10.0  # rad², prior variance of δ before any information: "unknown"
@@ -106,15 +107,20 @@ class HeadingEstimate:
 
 
 def sample_measurements(
-    q_E1_S1: FloatArray, q_E2_S2: FloatArray, form1: FloatArray, form2: FloatArray
+    q_E1_S1: FloatArray, q_E2_S2: FloatArray, frames: constraint.HingeFrames
 ) -> ComplexArray:
     """Per-sample heading measurements ``z`` ``(N,)`` (``constraint.heading_measurement_q``).
 
-    ``form1``, ``form2``: :func:`constraint.horizontal_form` of the two axes. Samples whose
-    orientation is not finite measure nothing (``z = 0``).
+    Samples whose orientation is not finite measure nothing (``z = 0``).
     """
-    z = constraint.heading_measurement_q(q_E1_S1, q_E2_S2, form1, form2)
-    return np.where(np.isfinite(z), z, 0.0)
+    return measured(constraint.heading_measurement_q(q_E1_S1, q_E2_S2, frames))
+
+
+def measured(z: ComplexArray) -> ComplexArray:
+    """``z`` with the samples that are not finite (no orientation) set to 0, in place."""
+    if not np.isfinite(z.sum()):  # one sum, finite exactly when every z is
+        z[~np.isfinite(z)] = 0.0
+    return z
 
 
 def window_sums(
@@ -130,7 +136,8 @@ def window_sums(
     m = len(z) // B
     mag = np.abs(z[: m * B])
     w = _weights(mag, params, None if rest is None else rest[: m * B])
-    return (w * z[: m * B]).reshape(m, B).sum(axis=1), (w * mag).reshape(m, B).sum(axis=1)
+    ones = np.ones(B)  # a matrix-vector product sums short rows faster than sum(axis=1)
+    return (w * z[: m * B]).reshape(m, B) @ ones, (w * mag).reshape(m, B) @ ones
 
 
 def _weights(mag: FloatArray, params: HeadingParams, rest: BoolArray | None) -> FloatArray:
@@ -258,8 +265,6 @@ class CausalHeading:
         self.axis1 = np.asarray(axis1, dtype=np.float64)
         self.axis2 = np.asarray(axis2, dtype=np.float64)
         self._frames = constraint.HingeFrames.from_axes(self.axis1, self.axis2)
-        self._form1 = constraint.horizontal_form(self.axis1)
-        self._form2 = constraint.horizontal_form(self.axis2)
         self.S = 0j  # forgetting complex sum behind the unwrapping reference
         self.ref: float | None = None  # unwrapped reference of the last window, rad
         self.x = 0.0  # δ after the last window, rad (unwrapped)
@@ -278,8 +283,6 @@ class CausalHeading:
         self.axis1 = np.asarray(axis1, dtype=np.float64)
         self.axis2 = np.asarray(axis2, dtype=np.float64)
         self._frames = constraint.HingeFrames.from_axes(self.axis1, self.axis2)
-        self._form1 = constraint.horizontal_form(self.axis1)
-        self._form2 = constraint.horizontal_form(self.axis2)
 
     def reset(self) -> None:
         """Forget δ (after a long dropout the sensors' headings start anew).
@@ -303,13 +306,33 @@ class CausalHeading:
         ``rest`` ``(n,)``: both sensors rest at the sample (its information is scaled by
         ``rest_information``).
         """
+        x, P, counts = self.push_steps(q_E1_S1, q_E2_S2, rest)
+        return np.repeat(x, counts), np.repeat(P, counts)
+
+    def push_steps(
+        self,
+        q_E1_S1: FloatArray,
+        q_E2_S2: FloatArray,
+        rest: BoolArray | None = None,
+        z: ComplexArray | None = None,
+    ) -> tuple[FloatArray, FloatArray, IntArray]:
+        """:meth:`push` as steps: δ and variance ``(s,)``, each held for ``counts[i]`` samples.
+
+        The output is constant between window ends, so callers can compute what depends on δ
+        once per step and spread it with ``np.repeat(values, counts)``; the counts sum to n.
+        ``z`` ``(n,)``: the samples' heading measurements when the caller has them already
+        (:func:`constraint.heading_measurement_pairs`); they are zeroed where not finite.
+        """
         n = len(q_E1_S1)
         p = self.params
         B = p.block
         if n == 0:
             self.last_observability = np.empty(0)
-            return np.empty(0), np.empty(0)
-        z = sample_measurements(q_E1_S1, q_E2_S2, self._form1, self._form2)
+            return np.empty(0), np.empty(0), np.empty(0, dtype=np.intp)
+        if z is None:
+            z = sample_measurements(q_E1_S1, q_E2_S2, self._frames)
+        else:
+            z = measured(z)
         head = min(n, B - self._count)  # samples that complete the partial window
         mag = np.abs(z)
         self.last_observability = mag
@@ -323,7 +346,7 @@ class CausalHeading:
         before = self.x if self.ref is not None else np.nan  # no estimate before a window
         if self._count + head < B:  # no window ends in this chunk
             self._Z, self._W, self._count = Zh, Wh, self._count + head
-            return np.full(n, before), np.full(n, self.P)
+            return np.array([before]), np.array([self.P]), np.array([n])
         Zf, Wf = window_sums(z[head:], p, None if rest is None else rest[head:])
         Z = np.concatenate(([Zh], Zf))
         W = np.concatenate(([Wh], Wf))
@@ -341,13 +364,16 @@ class CausalHeading:
         y, info = solve_windows(Z, W, ref, A, B_, p)
         x0 = float(ref[0]) if first else self.x
         x, P = kalman_filter(y, info, p, x0, self.P)
-        # each sample takes the state after the last window ended at or before it
-        # window i ends at chunk sample head - 1 + i·B; idx: the last window ended by sample k
-        idx = np.minimum((np.arange(n) - (head - 1)) // B, m - 1)
-        xe = np.concatenate(([before], x))[idx + 1]
-        Pe = np.concatenate(([self.P], P))[idx + 1]
+        # each sample takes the state after the last window ended at or before it: window i
+        # ends at chunk sample head - 1 + i·B, so the state before the chunk holds for head - 1
+        # samples, each window's for B, the last one's to the end of the chunk
+        rest = n - head - (m - 1) * B  # samples of the new partial window
+        counts = np.full(m + 1, B)
+        counts[0] = head - 1
+        counts[-1] = rest + 1
+        xs = np.concatenate(([before], x))
+        Ps = np.concatenate(([self.P], P))
         # carry the state and the new partial window
-        rest = n - head - (m - 1) * B
         self._Z = (w[n - rest :] * z[n - rest :]).sum() if rest else 0j
         self._W = float((w[n - rest :] * mag[n - rest :]).sum()) if rest else 0.0
         self._count = rest
@@ -356,7 +382,7 @@ class CausalHeading:
             self._buf2 = list(q_E2_S2[n - rest :])
         self.S, self.ref = complex(S[-1]), float(ref[-1])
         self.x, self.P = float(x[-1]), float(P[-1])
-        return xe, Pe
+        return xs, Ps, counts
 
     # --- per sample -------------------------------------------------------------------------
 
@@ -459,8 +485,7 @@ def estimate_heading(
     HeadingEstimate
     """
     n = len(q_E1_S1)
-    forms = constraint.horizontal_form(axis1), constraint.horizontal_form(axis2)
-    z = sample_measurements(q_E1_S1, q_E2_S2, *forms)
+    z = sample_measurements(q_E1_S1, q_E2_S2, constraint.HingeFrames.from_axes(axis1, axis2))
     Z, W = window_sums(z, params, rest)
     m = len(Z)
     if m == 0:

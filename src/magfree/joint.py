@@ -7,9 +7,10 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from . import constraint, quat
+from . import _blocks, constraint, quat
 
 FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
 
 
 def relative_orientation(q_E1_S1: FloatArray, q_E2_S2: FloatArray, delta: FloatArray) -> FloatArray:
@@ -22,18 +23,95 @@ def relative_orientation(q_E1_S1: FloatArray, q_E2_S2: FloatArray, delta: FloatA
     delta : (N,) array
         Heading offset, rad.
     """
-    # in the complex form of quat.multiply (q = a + b j): R_z(δ) = c + (i s) j with
-    # c, s = cos, sin(δ/2); R_z(δ) ⊗ q2 = (c a2 − i s conj(b2)) + (c b2 + i s conj(a2)) j, and
-    # inverse(q1) = conj(a1) − b1 j
-    q1 = np.ascontiguousarray(q_E1_S1, dtype=np.float64).view(np.complex128)
-    q2 = np.ascontiguousarray(q_E2_S2, dtype=np.float64).view(np.complex128)
-    a1, b1, a2, b2 = q1[:, 0], q1[:, 1], q2[:, 0], q2[:, 1]
     half = 0.5 * np.asarray(delta, dtype=np.float64)
-    c, s = np.cos(half), 1j * np.sin(half)
-    A = c * a2 - s * np.conj(b2)
-    B = c * b2 + s * np.conj(a2)
+    n = len(q_E1_S1)
+    out = np.empty((n, 4))
+    for sl in _blocks.slices(n):
+        out[sl] = _eq1(q_E1_S1[sl], q_E2_S2[sl], np.cos(half[sl]), np.sin(half[sl]))
+    return out
+
+
+def pair_map(frames: constraint.HingeFrames) -> FloatArray:
+    """``(4, 4)`` matrix K with ``q_S1_S2 = K (w, z, x, y)`` of ``q_M1_M2`` (axis frames).
+
+    ``q_S1_S2 = q_S1_M1 ⊗ q_M1_M2 ⊗ inverse(q_S2_M2)`` (:meth:`HingeFrames.pair_matrices`).
+    """
+    p = constraint.AXIS_RELABEL
+    q_S1_M1 = quat.multiply(frames.q_S1_H1, p)
+    q_S2_M2 = quat.multiply(frames.q_S2_H2, p)
+    to_wxyz = np.eye(4)[[0, 2, 3, 1]]
+    return quat.left_matrix(q_S1_M1) @ quat.right_matrix(quat.conj(q_S2_M2)) @ to_wxyz
+
+
+def hinge_outputs(
+    C1: ComplexArray, C2: ComplexArray, e: ComplexArray, K: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Eq. (1), the joint angle and the residual, from the sensors' :func:`~constraint.axis_pairs`.
+
+    In the axis frames (z = joint axis) ``R_z(δ)`` is the complex scalar ``e = exp(i δ/2)``
+    and, with ``q' = A + B i``, eq. (1) reads ``q_M1_M2 = conj(q1') ⊗ e ⊗ q2' = P + Q i`` with
+    ``P = e conj(A1) A2 + conj(e) B1 conj(B2)`` and ``Q = e conj(A1) B2 − conj(e) B1 conj(A2)``.
+    As ``q_H1_H2 = (w, z, x, y)`` of ``q_M1_M2``, the first angle of
+    ``q_H1_H2 = R_x(α) ⊗ R_y(β) ⊗ R_z(γ)`` is ``α = arg(P² − Q²)`` and the residual (angle
+    between the two axes) is ``2 asin |Q|``.
+
+    Parameters
+    ----------
+    C1, C2 : (2, N) complex arrays
+        :func:`constraint.axis_pairs` of ``q_E1_S1`` and ``q_E2_S2``.
+    e : (N,) complex array
+        ``exp(i δ/2)`` of the heading offset (callers whose δ is constant over stretches of
+        samples compute it once per stretch).
+    K : (4, 4) array
+        :func:`pair_map` of the hinge frames.
+
+    Returns
+    -------
+    q_S1_S2 : (N, 4) array
+    joint_angle, residual : (N,) arrays
+        rad, as :func:`angle_and_residual` (no reference pose).
+    """
+    n = len(e)
+    q_rel = np.empty((n, 4))
+    alpha = np.empty(n)
+    res = np.empty(n)
+    KP, KQ = K[:, :2].T.copy(), K[:, 2:].T.copy()
+    for sl in _blocks.slices(n):
+        A1, B1, A2, B2, es = C1[0, sl], C1[1, sl], C2[0, sl], C2[1, sl], e[sl]
+        ca1 = np.conj(A1)
+        b1e = np.conj(es)
+        b1e *= B1
+        P = ca1 * A2
+        P *= es
+        P += b1e * np.conj(B2)
+        Q = ca1 * B2
+        Q *= es
+        Q -= b1e * np.conj(A2)
+        d = P * P
+        d -= Q * Q
+        np.arctan2(d.imag, d.real, out=alpha[sl])
+        r = np.abs(Q)
+        np.arcsin(np.minimum(r, 1.0, out=r), out=res[sl])
+        out = q_rel[sl]
+        np.matmul(P.view(np.float64).reshape(-1, 2), KP, out=out)
+        out += Q.view(np.float64).reshape(-1, 2) @ KQ
+    res *= 2.0
+    return q_rel, alpha, res
+
+
+def _eq1(q1: FloatArray, q2: FloatArray, c: FloatArray, s: FloatArray) -> FloatArray:
+    """Eq. (1) for one block: ``(k, 4)`` orientations, ``(k,)`` cos and sin of δ/2."""
+    # in the complex form of quat.multiply (q = a + b j): R_z(δ) = c + (i s) j, so
+    # R_z(δ) ⊗ q2 = (c a2 − i s conj(b2)) + (c b2 + i s conj(a2)) j, and
+    # inverse(q1) = conj(a1) − b1 j
+    q1c = np.ascontiguousarray(q1, dtype=np.float64).view(np.complex128)
+    q2c = np.ascontiguousarray(q2, dtype=np.float64).view(np.complex128)
+    a1, b1, a2, b2 = q1c[:, 0], q1c[:, 1], q2c[:, 0], q2c[:, 1]
+    si = 1j * s
+    A = c * a2 - si * np.conj(b2)
+    B = c * b2 + si * np.conj(a2)
     ca1 = np.conj(a1)
-    out = np.empty((len(q1), 2), dtype=np.complex128)
+    out = np.empty((len(q1c), 2), dtype=np.complex128)
     out[:, 0] = ca1 * A + b1 * np.conj(B)
     out[:, 1] = ca1 * B - b1 * np.conj(A)
     return out.view(np.float64)
@@ -76,25 +154,27 @@ def angle_and_residual(
     ``hinge``: :func:`hinge_map` of the axes, when the caller keeps it.
     """
     M = hinge_map(axis1, axis2) if hinge is None else hinge
-    q_H1_H2 = q_S1_S2 @ M.T
-    alpha = _first_angle(q_H1_H2)
+    n = len(q_S1_S2)
+    alpha = np.empty(n)
+    res = np.empty(n)
+    for sl in _blocks.slices(n):
+        _angle_and_residual_into(M @ q_S1_S2[sl].T, alpha[sl], res[sl])
     if reference_quat_rel is not None:
         alpha_ref = joint_angle(np.asarray(reference_quat_rel)[None, :], axis1, axis2)[0]
         alpha = np.angle(np.exp(1j * (alpha - alpha_ref)))
-    return alpha, _residual_of(q_H1_H2)
+    return alpha, res
 
 
-def _first_angle(q_H1_H2: FloatArray) -> FloatArray:
-    w, x, y, z = (q_H1_H2[:, k] for k in range(4))
+def _angle_and_residual_into(q_H1_H2: FloatArray, alpha: FloatArray, res: FloatArray) -> None:
+    """Joint angle and residual (rad) of hinge-frame orientations given as rows ``(4, k)``."""
+    w, x, y, z = q_H1_H2
     # first angle of R_x(α) ⊗ R_y(β) ⊗ R_z(γ) (constraint.euler_xyz)
-    return np.arctan2(2.0 * (w * x - y * z), 1.0 - 2.0 * (x * x + y * y))
-
-
-def _residual_of(q_H1_H2: FloatArray) -> FloatArray:
-    w, x, y, z = (q_H1_H2[:, k] for k in range(4))
-    # q e_x q* − e_x = (−2(y² + z²), 2(xy + wz), 2(xz − wy))
-    chord = 2.0 * np.sqrt((y * y + z * z) ** 2 + (x * y + w * z) ** 2 + (x * z - w * y) ** 2)
-    return 2.0 * np.arcsin(np.clip(0.5 * chord, 0.0, 1.0))
+    np.arctan2(2.0 * (w * x - y * z), 1.0 - 2.0 * (x * x + y * y), out=alpha)
+    # residual: angle between q e_x q* and e_x; |q e_x q* − e_x| = 2 sqrt(y² + z²) for unit q,
+    # so the angle is 2 asin(sqrt(y² + z²)), accurate also for tiny residuals
+    r = np.sqrt(y * y + z * z)
+    np.arcsin(np.minimum(r, 1.0, out=r), out=res)
+    res *= 2.0
 
 
 def residual(q_S1_S2: FloatArray, axis1: FloatArray, axis2: FloatArray) -> FloatArray:
@@ -103,7 +183,7 @@ def residual(q_S1_S2: FloatArray, axis1: FloatArray, axis2: FloatArray) -> Float
     In hinge frames this is the angle between ``q_H1_H2 · e_x`` and ``e_x``, computed as
     ``2·asin(|q_H1_H2 · e_x − e_x| / 2)``, accurate also for tiny residuals.
     """
-    return _residual_of(q_S1_S2 @ hinge_map(axis1, axis2).T)
+    return angle_and_residual(q_S1_S2, axis1, axis2)[1]
 
 
 # --- per-sample twin for the streaming tracker (plain floats; tested against the above) --------
@@ -119,6 +199,4 @@ def angle_and_residual_1(
     qw, qx, qy, qz = q_rel
     w, x, y, z = (r[0] * qw + r[1] * qx + r[2] * qy + r[3] * qz for r in M)
     alpha = math.atan2(2.0 * (w * x - y * z), 1.0 - 2.0 * (x * x + y * y))
-    a, b, c = y * y + z * z, x * y + w * z, x * z - w * y
-    chord = 2.0 * math.sqrt(a * a + b * b + c * c)
-    return alpha, 2.0 * math.asin(min(1.0, 0.5 * chord))
+    return alpha, 2.0 * math.asin(min(1.0, math.sqrt(y * y + z * z)))

@@ -88,45 +88,6 @@ def rotate(q: ArrayLike, v: ArrayLike) -> FloatArray:
     return v + w * t + _cross(u, t)
 
 
-def products(q: FloatArray) -> FloatArray:
-    """The ten quadratic terms of quaternions ``(N, 4)`` as rows ``(10, N)``.
-
-    Order: ``w², x², y², z², wx, wy, wz, xy, xz, yz``. Every entry of the rotation matrix is a
-    linear combination of them, so rotating one fixed vector by N quaternions is one small
-    matrix product with :func:`rotation_coefficients`, faster than :func:`rotate`.
-    """
-    qT = np.ascontiguousarray(np.asarray(q, dtype=np.float64).T)
-    w, x, y, z = qT
-    P = np.empty((10, qT.shape[1]))
-    for row, (a, b) in enumerate(
-        ((w, w), (x, x), (y, y), (z, z), (w, x), (w, y), (w, z), (x, y), (x, z), (y, z))
-    ):
-        np.multiply(a, b, out=P[row])
-    return P
-
-
-def rotation_coefficients(v: ArrayLike) -> FloatArray:
-    """``(3, 10)`` matrix C with ``q ⊗ v ⊗ q* = C @ products(q)`` for unit q (one column per q).
-
-    From the rotation matrix ``R(q)``: e.g. its first row is
-    ``(w² + x² − y² − z², 2(xy − wz), 2(xz + wy))``.
-    """
-    vx, vy, vz = np.asarray(v, dtype=np.float64)
-    #        w²   x²   y²   z²    wx       wy       wz       xy       xz       yz
-    return np.array(
-        [
-            [vx, vx, -vx, -vx, 0.0, 2 * vz, -2 * vy, 2 * vy, 2 * vz, 0.0],
-            [vy, -vy, vy, -vy, -2 * vz, 0.0, 2 * vx, 2 * vx, 0.0, 2 * vz],
-            [vz, -vz, -vz, vz, 2 * vy, -2 * vx, 0.0, 0.0, 2 * vx, 2 * vy],
-        ]
-    )
-
-
-def rotate_fixed(q: FloatArray, v: ArrayLike) -> FloatArray:
-    """``q ⊗ v ⊗ q*`` ``(N, 3)`` of one vector ``v`` by N unit quaternions ``(N, 4)``."""
-    return (rotation_coefficients(v) @ products(q)).T
-
-
 def left_matrix(p: ArrayLike) -> FloatArray:
     """``(4, 4)`` matrix L with ``p ⊗ q = L q`` for one quaternion p."""
     w, x, y, z = as_quat(p)
@@ -212,14 +173,18 @@ def make_continuous(q: ArrayLike, anchor: ArrayLike | None = None) -> FloatArray
     """Flip signs along axis 0 so consecutive quaternions of ``(N, 4)`` lie in one hemisphere.
 
     With ``anchor`` ``(4,)``, the first quaternion is also brought into the anchor's hemisphere
-    (continuing a series that ended with it).
+    (continuing a series that ended with it). When no sign has to change, ``q`` itself is
+    returned (no copy).
     """
     q = as_quat(q)
     if len(q) == 0:
         return q.copy()
-    dots = np.einsum("ij,ij->i", q[1:], q[:-1])
+    dots = (q[1:] * q[:-1]) @ np.ones(4)
     first = float(np.dot(q[0], anchor)) < 0 if anchor is not None else False
-    flips = np.concatenate(([first], dots < 0))
+    flips = dots < 0
+    if not first and not flips.any():  # the usual case
+        return q
+    flips = np.concatenate(([first], flips))
     odd = (np.cumsum(flips) & 1).astype(bool)
     return np.where(odd[:, None], -q, q)
 
@@ -228,11 +193,14 @@ def shortest_arc(v_from: ArrayLike, v_to: ArrayLike) -> FloatArray:
     """Quaternion(s) of the smallest rotation taking unit vector ``v_from`` onto ``v_to``."""
     a = np.asarray(v_from, dtype=np.float64)
     b = np.asarray(v_to, dtype=np.float64)
-    w = 1.0 + np.sum(a * b, axis=-1, keepdims=True)
+    dot = np.sum(a * b, axis=-1, keepdims=True)
     xyz = np.cross(a, b)
+    s2 = np.sum(xyz * xyz, axis=-1, keepdims=True)
+    # w = 1 + cos θ; for θ > 90° as sin²θ / (1 − cos θ), free of the cancellation of 1 + a·b
+    w = np.where(dot >= 0, 1.0 + dot, s2 / np.where(dot >= 0, 1.0, 1.0 - dot))
     q = np.concatenate((w, xyz), axis=-1)
-    # antiparallel: rotate by π about any axis orthogonal to a
-    anti = w[..., 0] < 1e-9
+    # antiparallel (to rounding): rotate by π about any axis orthogonal to a
+    anti = (dot[..., 0] < 0) & (s2[..., 0] < 1e-30)
     if np.any(anti):
         a_anti = np.broadcast_to(a, q.shape[:-1] + (3,))[anti]
         helper = np.where(np.abs(a_anti[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])

@@ -161,6 +161,9 @@ class HingeTracker:
             j1, j2 = -j1, -j2  # the same hinge: keep the direction already in use
         self.axis1, self.axis2 = j1, j2
         self._hinge = joint.hinge_map(j1, j2)
+        frames = constraint.HingeFrames.from_axes(j1, j2)
+        self._pairs = frames.pair_matrices  # eq. (1) and z in the axis frames, for batches
+        self._pair_map = joint.pair_map(frames)
         self._hinge_map = tuple(tuple(r) for r in self._hinge.tolist())
         self._j1 = tuple(j1.tolist())
         self._j2 = tuple(j2.tolist())
@@ -365,9 +368,9 @@ class HingeTracker:
                 quat1=np.where(bad[:, None], np.nan, q1),
                 quat2=np.where(bad[:, None], np.nan, q2),
             )
-        nan = np.full(n, np.nan)
         h = self._heading
         if h is None:  # axes not known yet: no output
+            nan = np.full(n, np.nan)
             return StreamChunk(
                 np.full((n, 4), np.nan),
                 nan,
@@ -382,30 +385,36 @@ class HingeTracker:
             )
         # the heading estimate starts anew where either sensor's filter did
         cuts = [0, *np.flatnonzero(reset1 | reset2).tolist(), n]
-        xs, Ps, obs = [], [], []
+        C1 = constraint.axis_pairs(q1, self._pairs[0])
+        C2 = constraint.axis_pairs(q2, self._pairs[1])
+        z = constraint.heading_measurement_pairs(C1, C2)
+        xs, Ps, counts, obs = [], [], [], []
         for a, b in itertools.pairwise(cuts):  # one step per reset: usually one
             if b == a:
                 continue
             if a > 0 or reset1[0] or reset2[0]:
                 h.reset()
-            x_part, P_part = h.push(q1[a:b], q2[a:b], rest[a:b])
+            x_part, P_part, c_part = h.push_steps(q1[a:b], q2[a:b], rest[a:b], z[a:b])
             xs.append(x_part)
             Ps.append(P_part)
+            counts.append(c_part)
             obs.append(h.last_observability)
-        x, P = np.concatenate(xs), np.concatenate(Ps)
-        delta = np.arctan2(np.sin(x), np.cos(x))
-        q_rel = joint.relative_orientation(q1, q2, delta)
-        q_rel = self._continuous(q_rel, finite & np.isfinite(delta))
-        alpha, res = joint.angle_and_residual(
-            q_rel, self.axis1, self.axis2, self.reference_quat_rel, self._hinge
+        # δ is constant between window ends: what depends on it is computed once per step
+        x, P, k = np.concatenate(xs), np.concatenate(Ps), np.concatenate(counts)
+        half = 0.5 * x  # from the unwrapped δ: R_z(δ) keeps its sign where δ wraps
+        q_rel, alpha, res = joint.hinge_outputs(
+            C1, C2, np.repeat(np.exp(1j * half), k), self._pair_map
         )
+        if self._alpha_ref:
+            alpha = np.arctan2(np.sin(alpha - self._alpha_ref), np.cos(alpha - self._alpha_ref))
+        q_rel = self._continuous(q_rel)
         return StreamChunk(
             quat_rel=q_rel,
             joint_angle=alpha,
-            heading_offset=delta,
-            rating=rating_from_variance(P, self._heading_params),
+            heading_offset=np.repeat(np.arctan2(np.sin(x), np.cos(x)), k),
+            rating=np.repeat(rating_from_variance(P, self._heading_params), k),
             residual=res,
-            heading_variance=P,
+            heading_variance=np.repeat(P, k),
             quat1=q1,
             quat2=q2,
             observability=np.concatenate(obs),
@@ -416,21 +425,26 @@ class HingeTracker:
         """What was done with dropouts so far, one sentence per sensor that had any."""
         return [self._gaps1.describe("sensor 1"), self._gaps2.describe("sensor 2")]
 
-    def _continuous(self, q_rel: FloatArray, finite: FloatArray) -> FloatArray:
-        """Signs that continue the last output (the first output with w ≥ 0)."""
-        if not finite.any():
-            return q_rel
-        all_finite = finite.all()
-        good = q_rel if all_finite else q_rel[finite]
-        anchor = np.array(self._last) if self._started else quat.positive_w(good[0])
-        good = quat.make_continuous(good, anchor)
-        if all_finite:
-            q_rel = good
+    def _continuous(self, q_rel: FloatArray) -> FloatArray:
+        """Signs that continue the last output (the first output with w ≥ 0), in place.
+
+        Rows that are not finite (dropouts, no estimate yet) are passed over: each run of
+        finite rows continues the run before it.
+        """
+        finite = np.isfinite(q_rel[:, 0])
+        if finite.all():
+            runs: list[tuple[int, int]] = [(0, len(q_rel))]
         else:
-            q_rel = q_rel.copy()
-            q_rel[finite] = good
-        self._started = True
-        self._last = tuple(good[-1].tolist())
+            starts, stops = dropouts.runs(finite)
+            runs = list(zip(starts.tolist(), stops.tolist(), strict=True))
+        for a, b in runs:  # one step per run of finite rows: usually one
+            part = q_rel[a:b]
+            anchor = np.array(self._last) if self._started else quat.positive_w(part[0])
+            fixed = quat.make_continuous(part, anchor)
+            if fixed is not part:
+                q_rel[a:b] = fixed
+            self._started = True
+            self._last = tuple(q_rel[b - 1].tolist())
         return q_rel
 
 

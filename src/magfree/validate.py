@@ -37,7 +37,7 @@ def vectors(
         raise ValueError(f"{name}: must have shape (N, 3){_unit(unit)}, got {arr.shape}")
     if arr.shape[0] == 0:
         raise ValueError(f"{name}: has no samples")
-    if np.isfinite(finite_rows_sum(arr)).all():  # the usual case, checked cheaply
+    if np.isfinite(arr.sum()):  # the usual case, checked by one sum (NaN and ±inf propagate)
         return np.ascontiguousarray(arr)
     inf = np.isinf(arr).any(axis=1)
     if inf.any():
