@@ -5,7 +5,10 @@ Usage: ``python benchmarks/accuracy.py [--shared PATH] [--qmt]``
 Prints, per DIODEM group (rigid / nonrigid IMUs) and hinge pair, mean / max error (deg) after
 the first 5 s (``shared/data/README.md``), the heading-oracle floor and KC's excess over it.
 With ``--qmt`` (``pip install '.[bench]'``) the reference implementation's
-``headingCorrection`` (1d_corr) runs on the same offline VQF orientations.
+``headingCorrection`` (1d_corr) runs on the same offline VQF orientations (``qmt``) and on the
+online ones the causal tracker uses (``qmt_online``, the like-for-like causal comparison).
+The causal excess is over the floor of the online orientations; the summary also gives it over
+the README's floor (offline VQF), which includes the online filter's own inclination errors.
 """
 
 from __future__ import annotations
@@ -95,6 +98,9 @@ def run_group(root: Path, kind: str, use_qmt: bool) -> list[dict]:
         if use_qmt:
             q_qmt = qmt_1d_corr(g1, g2, kc.quat1, kc.quat2, imu.rate, axis)
             row["qmt"] = score(q_qmt) if q_qmt is not None else None
+            # the same on the online (causal) orientations: the like-for-like causal comparison
+            q_qmt = qmt_1d_corr(g1, g2, kcc.quat1, kcc.quat2, imu.rate, axis)
+            row["qmt_online"] = score(q_qmt) if q_qmt is not None else None
         rows.append(row)
     return rows
 
@@ -115,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     for kind in ("rigid", "nonrigid"):
         rows = run_group(root, kind, args.qmt)
         cols = ["floor", "kc", "kc_causal", "floor_causal", "6d", "9d"] + (
-            ["qmt"] if args.qmt else []
+            ["qmt", "qmt_online"] if args.qmt else []
         )
         print(f"## {kind}")
         print(
@@ -130,12 +136,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{row['pair']:<10}{cells}{ref:>12.2f}{ex:>8.2f}{exc:>9.2f}")
         ex = np.mean([r["kc"].mean - r["floor"].mean for r in rows])
         exc = np.mean([r["kc_causal"].mean - r["floor_causal"].mean for r in rows])
+        exc_off = np.mean([r["kc_causal"].mean - r["floor"].mean for r in rows])
         beats = all(r["kc"].mean < ref for r, ref in zip(rows, QMT_1D_CORR[kind], strict=True))
         beats_c = all(
             r["kc_causal"].mean < ref for r, ref in zip(rows, QMT_1D_CORR[kind], strict=True)
         )
         print(
-            f"average excess over the floor: offline {ex:.2f}°, causal {exc:.2f}°; "
+            f"average excess over the floor: offline {ex:.2f}°, causal {exc:.2f}° "
+            f"({exc_off:.2f}° over the offline floor); "
             f"below qmt on every pair: offline {beats}, causal {beats_c}\n"
         )
     return 0

@@ -28,19 +28,26 @@ from magfree.simulate import simulate_hinge
 HERE = Path(__file__).resolve().parent
 
 
-def per_sample_speed(rec, n: int, repeats: int = 3) -> tuple[float, float, float]:
-    """µs per ``update()``: amortised (best of ``repeats`` loops), 99.9th percentile, worst."""
+def per_sample_speed(
+    rec, n: int, repeats: int = 3, online_axes: bool = False
+) -> tuple[float, float, float]:
+    """µs per ``update()``: amortised (best of ``repeats`` loops), 99.9th percentile, worst.
+
+    ``online_axes``: the tracker estimates the axes (an estimate every 5 s, spread over the
+    samples after it).
+    """
     g1, a1, g2, a2 = (list(x[:n]) for x in (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2))
+    axes = () if online_axes else (rec.axis1, rec.axis2)
     best = np.inf
     times = np.empty(n)
     for _ in range(repeats):
-        tr = magfree.HingeTracker(rec.rate, rec.axis1, rec.axis2)
+        tr = magfree.HingeTracker(rec.rate, *axes)
         up = tr.update
         t_all = time.perf_counter()
         for k in range(n):
             up(g1[k], a1[k], g2[k], a2[k])
         best = min(best, (time.perf_counter() - t_all) / n * 1e6)
-    tr = magfree.HingeTracker(rec.rate, rec.axis1, rec.axis2)
+    tr = magfree.HingeTracker(rec.rate, *axes)
     up = tr.update
     clock = time.perf_counter_ns
     for k in range(n):  # one more pass, timing each call
@@ -156,6 +163,11 @@ def main(argv: list[str] | None = None) -> int:
     print("## HingeTracker.update() in a Python loop (100 Hz data)")
     amort, p999, worst = per_sample_speed(rec, 60_000)
     print(f"amortised {amort:.1f} µs/sample, 99.9th percentile {p999:.1f} µs, worst {worst:.1f} µs")
+    amort, p999, worst = per_sample_speed(rec, 60_000, repeats=1, online_axes=True)
+    print(
+        f"axes estimated online: amortised {amort:.1f} µs/sample, 99.9th percentile "
+        f"{p999:.1f} µs, worst {worst / 1e3:.2f} ms (one step of an axis estimate)"
+    )
 
     print("\n## HingeTracker.update_batch() throughput, 10 min at 100 Hz")
     for chunk in (100, 1_000, 10_000, 60_000):

@@ -155,3 +155,32 @@ def test_bad_input(call, message):
         call(magfree.HingeTracker(100.0))
     with pytest.raises(ValueError, match="rate: must be positive"):
         magfree.HingeTracker(-1.0)
+
+
+def test_online_axis_estimate_is_spread_over_samples():
+    sim = simulate_hinge(duration=40.0, rate=50.0, seed=11)
+    samples = [tuple(x[k] for x in (sim.gyr1, sim.acc1, sim.gyr2, sim.acc2)) for k in range(1400)]
+    tr = magfree.HingeTracker(sim.rate)
+    refresh = round(tr.settings.axis_refresh * sim.rate)
+    out, axes_after = [], []
+    for s in samples:
+        out.append(tr.update(*s))
+        axes_after.append(tr.axes)
+    out = np.array(out)
+    changes = [k + 1 for k in range(1, len(axes_after)) if axes_after[k] is not axes_after[k - 1]]
+    # each new estimate is taken over some samples after the refresh instant that started it,
+    # not at it: its passes over the data ran one per sample in between
+    assert len(changes) >= 3
+    assert all(0 < c % refresh < refresh // 2 for c in changes)
+    # output from the first heading window after the converged estimate is taken over
+    start = int(np.argmax(np.isfinite(out[:, 0])))
+    take = max(c for c in changes if c <= start)
+    assert start - take < 5
+    # a batch that begins while that estimate is in progress takes it over at the same sample
+    mixed = magfree.HingeTracker(sim.rate)
+    for s in samples[: take - 3]:
+        mixed.update(*s)
+    got = mixed.update_batch(*(np.array(x) for x in zip(*samples[take - 3 :], strict=True)))
+    expected = out[take - 3 :]
+    assert np.array_equal(np.isnan(got), np.isnan(expected))
+    assert _same_up_to_sign(got, expected) <= 1e-9

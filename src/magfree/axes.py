@@ -82,6 +82,7 @@ import vqf
 from numpy.typing import ArrayLike, NDArray
 
 from . import fusion, quat, validate
+from ._steps import Steps, drain
 from .fusion import FusionSettings
 
 FloatArray = NDArray[np.float64]
@@ -434,20 +435,32 @@ class HingeAxisEstimator:
             No warning is issued here; :func:`estimate_hinge_axes` warns.
         """
         if self._cached is None:
-            chunks = sorted(self._store, key=lambda c: c.seq)
-            tail = self._tail_chunk()
-            if tail is not None:
-                chunks.append(tail)
-            self._cached = _solve(chunks, self._rate_d, self._block, self.settings)
+            self._cached = drain(self.estimate_steps())[0]
         return self._cached
+
+    def estimate_steps(self) -> Steps[HingeAxes]:
+        """:meth:`estimate` from the samples so far, as a generator of bounded steps.
+
+        It works on a copy of the chunks taken now, so samples fed while it is advanced do not
+        change its result; each ``next`` does one pass over the chunks' samples (a few ms for
+        a full store), the last one returns the estimate (``StopIteration.value``).
+        """
+        chunks = sorted(self._store, key=lambda c: c.seq)
+        tail = self._tail_chunk()
+        if tail is not None:
+            chunks.append(tail)
+        return _solve_steps(chunks, self._rate_d, self._block, self.settings)
+
+    def is_converged(self, est: HingeAxes) -> bool:
+        """Whether ``est`` is identifiable with ``axis_std_deg`` ≤ the settings'."""
+        return bool(
+            est.identifiable and np.max(est.axis_std_deg) <= self.settings.converged_std_deg
+        )
 
     @property
     def converged(self) -> bool:
         """Whether the current estimate is identifiable with ``axis_std_deg`` ≤ the settings'."""
-        est = self.estimate()
-        return bool(
-            est.identifiable and np.max(est.axis_std_deg) <= self.settings.converged_std_deg
-        )
+        return self.is_converged(self.estimate())
 
     @property
     def chunks_seen(self) -> int:
@@ -853,11 +866,15 @@ class _Problem:
 
     def refine(
         self, j1: FloatArray, j2: FloatArray, iterations: int
-    ) -> tuple[FloatArray, FloatArray, float]:
-        """Levenberg-Marquardt on (A1) from ``(j1, j2)``; returns the axes and their cost."""
+    ) -> Steps[tuple[FloatArray, FloatArray, float]]:
+        """Levenberg-Marquardt on (A1) from ``(j1, j2)``; returns the axes and their cost.
+
+        A generator (:data:`Steps`): it yields after each pass over the samples.
+        """
         j1 = j1 / np.linalg.norm(j1)
         j2 = j2 / np.linalg.norm(j2)
         lin = self.linearize(j1, j2)
+        yield
         f = float(lin.costs.sum())
         mu = 1e-4
         for _ in range(iterations):
@@ -869,12 +886,14 @@ class _Problem:
             n1 = _unit(j1 + lin.B1 @ u[:2])
             n2 = _unit(j2 + lin.B2 @ u[2:])
             f_new = self.cost(n1, n2)
+            yield
             if f_new <= f:
                 small = f - f_new <= 1e-10 * max(f, 1e-12) or float(np.abs(u).max()) < 1e-9
                 j1, j2, f = n1, n2, f_new
                 if small:
                     break
                 lin = self.linearize(j1, j2)
+                yield
                 mu = max(0.1 * mu, 1e-10)
             else:
                 mu *= 10.0
@@ -960,16 +979,28 @@ class _Linearization:
 
 def _solve(chunks: list[_Chunk], rate_d: float, block: int, s: AxisSettings) -> HingeAxes:
     """Estimate the axes from the chunks (the shared core of the batch and online forms)."""
+    return drain(_solve_steps(chunks, rate_d, block, s))[0]
+
+
+def _solve_steps(
+    chunks: list[_Chunk], rate_d: float, block: int, s: AxisSettings
+) -> Steps[HingeAxes]:
+    """:func:`_solve` as :data:`Steps`: it yields after each pass over the samples."""
     if not chunks:
         return _no_data("no usable samples yet (not even half a chunk)")
     prob = _Problem(chunks, rate_d)
+    yield
     samples = prob.m * block
     # starting points: lifted gyroscope constraint and inclination null vectors, both pairings
-    starts = _starting_points(prob)
-    scored = sorted(
-        ((prob.cost(j1, sg * j2), j1, sg * j2) for j1, j2 in starts for sg in (1.0, -1.0)),
-        key=lambda t: t[0],
-    )
+    lifted = _lifted_gyro(prob.gyr1, prob.gyr2)
+    yield
+    starts = yield from _starting_points(prob, lifted)
+    costs = []
+    for j1, j2 in starts:
+        for sg in (1.0, -1.0):
+            costs.append((prob.cost(j1, sg * j2), j1, sg * j2))
+            yield
+    scored = sorted(costs, key=lambda t: t[0])
     best: tuple[FloatArray, FloatArray, float] | None = None
     refined: list[tuple[FloatArray, FloatArray]] = []
     for _, j1, j2 in scored:
@@ -979,23 +1010,26 @@ def _solve(chunks: list[_Chunk], rate_d: float, block: int, s: AxisSettings) -> 
         if any(_same_lines((j1, j2), r, 3.0) for r in refined):
             continue
         refined.append((j1, j2))
-        cand = prob.refine(j1, j2, s.max_iterations)
+        cand = yield from prob.refine(j1, j2, s.max_iterations)
         if best is None or cand[2] < best[2]:
             best = cand
     assert best is not None
     j1, j2, _ = best
     lin = prob.linearize(j1, j2)
+    yield
     # --- sign pairing ---------------------------------------------------------------------------
-    sign_source, margin, (j1, j2), flip_angle = _decide_sign(prob, lin, s)
+    sign_source, margin, (j1, j2), flip_angle = yield from _decide_sign(prob, lin, s)
     if sign_source == "acceleration" and not np.allclose((j1, j2), best[:2]):
         lin = prob.linearize(j1, j2)
+        yield
     # --- uncertainty --------------------------------------------------------------------------
     std, excitation = _axis_std(lin, prob, s)
     a, b = lin.a, lin.b
     h_obs = float(np.mean(np.hypot(a[:, 0], a[:, 1]) * np.hypot(b[:, 0], b[:, 1])))
     resid = math.degrees(math.sqrt(max(float(lin.costs.sum()), 0.0) / prob.m))
     motion = prob.joint_motion_deg(lin)
-    gyro = _gyro_agreement(prob, j1, j2)
+    yield
+    gyro = yield from _gyro_agreement(prob, lifted, j1, j2)
     # --- verdict ------------------------------------------------------------------------------
     reasons = []
     rate_rms = math.sqrt(float(np.mean(np.sum(prob.gyr1**2 + prob.gyr2**2, axis=1))))
@@ -1076,10 +1110,12 @@ def _no_data(why: str) -> HingeAxes:
     )
 
 
-def _starting_points(prob: _Problem) -> list[tuple[FloatArray, FloatArray]]:
-    """Closed-form starting axes: the lifted gyroscope constraint and inclination null vectors."""
+def _starting_points(
+    prob: _Problem, lifted: tuple[FloatArray, FloatArray] | None
+) -> Steps[list[tuple[FloatArray, FloatArray]]]:
+    """Closed-form starting axes: the lifted gyroscope constraint (``lifted``, from
+    :func:`_lifted_gyro`) and inclination null vectors. :data:`Steps`."""
     out = []
-    lifted = _lifted_gyro(prob.gyr1, prob.gyr2)
     if lifted is not None:
         out.append(lifted)
     g1 = prob.R1[:, 2, :]  # vertical in S1
@@ -1088,9 +1124,11 @@ def _starting_points(prob: _Problem) -> list[tuple[FloatArray, FloatArray]]:
     v = np.linalg.svd(np.concatenate((g1, -g2), axis=1), full_matrices=False)[2][-1]
     if min(np.linalg.norm(v[:3]), np.linalg.norm(v[3:])) > 0.1:
         out.append((_unit(v[:3]), _unit(v[3:])))
+    yield
     # axis horizontal throughout: the normals of the planes the verticals move in
     n1 = np.linalg.svd(g1, full_matrices=False)[2][-1]
     n2 = np.linalg.svd(g2, full_matrices=False)[2][-1]
+    yield
     out.append((n1, n2))
     return out
 
@@ -1132,8 +1170,11 @@ def _quad_features(w: FloatArray) -> FloatArray:
 
 def _seel_refine(
     gyr1: FloatArray, gyr2: FloatArray, j1: FloatArray, j2: FloatArray, iterations: int = 20
-) -> tuple[FloatArray, FloatArray] | None:
-    """Gauss-Newton on the residual ``|ω1 × j1| − |ω2 × j2|`` (Seel et al. 2012, 2014)."""
+) -> Steps[tuple[FloatArray, FloatArray]]:
+    """Gauss-Newton on the residual ``|ω1 × j1| − |ω2 × j2|`` (Seel et al. 2012, 2014).
+
+    :data:`Steps`: it yields after each iteration.
+    """
 
     def residual(k1: FloatArray, k2: FloatArray):
         c1, c2 = np.cross(gyr1, k1), np.cross(gyr2, k2)
@@ -1155,6 +1196,7 @@ def _seel_refine(
         k1, k2 = _unit(j1 + B1 @ u[:2]), _unit(j2 + B2 @ u[2:])
         e_new, c1n, c2n, m1n, m2n = residual(k1, k2)
         f_new = float(e_new @ e_new)
+        yield
         if f_new <= f:
             done = f - f_new <= 1e-10 * max(f, 1e-12)
             j1, j2, e, c1, c2, m1, m2, f = k1, k2, e_new, c1n, c2n, m1n, m2n, f_new
@@ -1168,21 +1210,21 @@ def _seel_refine(
     return j1, j2
 
 
-def _gyro_agreement(prob: _Problem, j1: FloatArray, j2: FloatArray) -> float:
-    """Largest angle (deg, signs ignored) between these axes and the gyroscope-only fit."""
-    lifted = _lifted_gyro(prob.gyr1, prob.gyr2)
+def _gyro_agreement(
+    prob: _Problem, lifted: tuple[FloatArray, FloatArray] | None, j1: FloatArray, j2: FloatArray
+) -> Steps[float]:
+    """Largest angle (deg, signs ignored) between these axes and the gyroscope-only fit
+    started from ``lifted`` (:func:`_lifted_gyro`). :data:`Steps`."""
     if lifted is None:
         return float("nan")
-    fit = _seel_refine(prob.gyr1, prob.gyr2, *lifted)
-    if fit is None:
-        return float("nan")
+    fit = yield from _seel_refine(prob.gyr1, prob.gyr2, *lifted)
     return max(_angle_deg(j1, fit[0], signed=False), _angle_deg(j2, fit[1], signed=False))
 
 
 def _decide_sign(
     prob: _Problem, lin: _Linearization, s: AxisSettings
-) -> tuple[str, float, tuple[FloatArray, FloatArray], float]:
-    """The sign pairing: ``(source, t-statistic, axes, flip_axis_angle_deg)``.
+) -> Steps[tuple[str, float, tuple[FloatArray, FloatArray], float]]:
+    """The sign pairing: ``(source, t-statistic, axes, flip_axis_angle_deg)``. :data:`Steps`.
 
     ``lin`` is at the best solution ``(j1, j2)`` found. Flipping ``j2`` adds ``4 Σ a_z b_z`` to
     each chunk's cost (A1), so at a minimum ``Σ a_z b_z ≥ 0``; the vertical components decide
@@ -1200,14 +1242,16 @@ def _decide_sign(
     t_inc = _t_statistic(d)
     if inclination >= needed and _consistent(d, t_inc, s):
         return "inclination", t_inc, (j1, j2), float("nan")
-    k1, k2, _ = prob.refine(j1, -j2, s.max_iterations)
+    k1, k2, _ = yield from prob.refine(j1, -j2, s.max_iterations)
     if k1 @ j1 > 0.0 > k2 @ j2 or k1 @ j1 < 0.0 < k2 @ j2:
         flip_angle = max(_angle_deg(j1, k1, signed=False), _angle_deg(j2, k2, signed=False))
     else:
         k1, k2, flip_angle = j1, -j2, float("nan")
     lengths = np.diff(np.append(prob.starts, prob.m))
     e_best = prob.joint_centre_residuals(j1, j2)
+    yield
     e_flip = prob.joint_centre_residuals(k1, k2)
+    yield
     d_acc = e_flip - e_best
     total = max(float(e_best.sum()), float(e_flip.sum()), 1e-12)
     reduction = abs(float(d_acc.sum())) / total

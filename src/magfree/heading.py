@@ -38,6 +38,7 @@ BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.intp]
 ComplexArray = NDArray[np.complex128]
 
+_LOOP_WINDOWS = 64  # up to this many windows in a chunk, push_steps loops over them in Python
 INITIAL_VARIANCE = 10.0  # rad², prior variance of δ before any information: "unknown"
 
 
@@ -344,15 +345,52 @@ class CausalHeading:
             self._buf1.extend(q_E1_S1[:head])
             self._buf2.extend(q_E2_S2[:head])
         before = self.x if self.ref is not None else np.nan  # no estimate before a window
+        P_before = self.P
         if self._count + head < B:  # no window ends in this chunk
             self._Z, self._W, self._count = Zh, Wh, self._count + head
-            return np.array([before]), np.array([self.P]), np.array([n])
+            return np.array([before]), np.array([P_before]), np.array([n])
         Zf, Wf = window_sums(z[head:], p, None if rest is None else rest[head:])
         Z = np.concatenate(([Zh], Zf))
         W = np.concatenate(([Wh], Wf))
         m = len(Z)
-        A = B_ = None
+        if gn or m > _LOOP_WINDOWS:
+            x, P = self._windows_vectorised(Z, W, q_E1_S1, q_E2_S2, head)
+        else:  # a few windows: a plain loop costs less than the scans' set-up
+            x, P = np.empty(m), np.empty(m)
+            for i, (Zi, Wi) in enumerate(zip(Z.tolist(), W.tolist(), strict=True)):
+                self._end_window(Zi, Wi)
+                x[i], P[i] = self.x, self.P
+        # each sample takes the state after the last window ended at or before it: window i
+        # ends at chunk sample head - 1 + i·B, so the state before the chunk holds for head - 1
+        # samples, each window's for B, the last one's to the end of the chunk
+        rest = n - head - (m - 1) * B  # samples of the new partial window
+        counts = np.full(m + 1, B)
+        counts[0] = head - 1
+        counts[-1] = rest + 1
+        xs = np.concatenate(([before], x))
+        Ps = np.concatenate(([P_before], P))
+        # carry the state and the new partial window
+        self._Z = (w[n - rest :] * z[n - rest :]).sum() if rest else 0j
+        self._W = float((w[n - rest :] * mag[n - rest :]).sum()) if rest else 0.0
+        self._count = rest
         if gn:
+            self._buf1 = list(q_E1_S1[n - rest :])
+            self._buf2 = list(q_E2_S2[n - rest :])
+        return xs, Ps, counts
+
+    def _windows_vectorised(
+        self, Z: ComplexArray, W: FloatArray, q_E1_S1: FloatArray, q_E2_S2: FloatArray, head: int
+    ) -> tuple[FloatArray, FloatArray]:
+        """δ and variance after each of the ``m`` windows ending in a chunk, vectorised.
+
+        ``Z``, ``W``: the windows' sums; the orientations and ``head`` (samples of the first
+        window in the chunk) are needed only for the Gauss-Newton steps.
+        """
+        p = self.params
+        B = p.block
+        m = len(Z)
+        A = B_ = None
+        if p.gauss_newton_steps > 0:
             q1w = np.concatenate((_stack(self._buf1), q_E1_S1[head : head + (m - 1) * B]))
             q2w = np.concatenate((_stack(self._buf2), q_E2_S2[head : head + (m - 1) * B]))
             A, B_ = constraint.hinge_quat_parts(q1w, q2w, self._frames)
@@ -364,25 +402,9 @@ class CausalHeading:
         y, info = solve_windows(Z, W, ref, A, B_, p)
         x0 = float(ref[0]) if first else self.x
         x, P = kalman_filter(y, info, p, x0, self.P)
-        # each sample takes the state after the last window ended at or before it: window i
-        # ends at chunk sample head - 1 + i·B, so the state before the chunk holds for head - 1
-        # samples, each window's for B, the last one's to the end of the chunk
-        rest = n - head - (m - 1) * B  # samples of the new partial window
-        counts = np.full(m + 1, B)
-        counts[0] = head - 1
-        counts[-1] = rest + 1
-        xs = np.concatenate(([before], x))
-        Ps = np.concatenate(([self.P], P))
-        # carry the state and the new partial window
-        self._Z = (w[n - rest :] * z[n - rest :]).sum() if rest else 0j
-        self._W = float((w[n - rest :] * mag[n - rest :]).sum()) if rest else 0.0
-        self._count = rest
-        if gn:
-            self._buf1 = list(q_E1_S1[n - rest :])
-            self._buf2 = list(q_E2_S2[n - rest :])
         self.S, self.ref = complex(S[-1]), float(ref[-1])
         self.x, self.P = float(x[-1]), float(P[-1])
-        return xs, Ps, counts
+        return x, P
 
     # --- per sample -------------------------------------------------------------------------
 
@@ -409,7 +431,25 @@ class CausalHeading:
             self._buf2.append(q2)
         if self._count < p.block:
             return
-        Z, W = self._Z, self._W
+        parts = None
+        if p.gauss_newton_steps > 0:
+            parts = constraint.hinge_quat_parts(
+                _stack(self._buf1), _stack(self._buf2), self._frames
+            )
+            self._buf1, self._buf2 = [], []
+        self._end_window(self._Z, self._W, parts)
+        self._Z, self._W, self._count = 0j, 0.0, 0
+
+    def _end_window(
+        self, Z: complex, W: float, parts: tuple[FloatArray, FloatArray] | None = None
+    ) -> None:
+        """Close one window of sums ``Z``, ``W`` in plain Python: reference, eq. (3), one
+        Kalman step; the twin of one step of :meth:`push_steps`' vectorised flow.
+
+        ``parts``: :func:`constraint.hinge_quat_parts` of the window's samples, for the
+        Gauss-Newton steps (None: the closed form only).
+        """
+        p = self.params
         self.S = Z + p.ref_lambda * self.S
         ang = math.atan2(self.S.imag, self.S.real)
         if self.ref is None:
@@ -418,17 +458,12 @@ class CausalHeading:
         else:
             ref = self.ref + _wrap(ang - self.ref)
         self.ref = ref
-        A = B_ = None
-        if p.gauss_newton_steps > 0:
-            A, B_ = constraint.hinge_quat_parts(
-                _stack(self._buf1), _stack(self._buf2), self._frames
-            )
-            self._buf1, self._buf2 = [], []
-        if A is None:
-            # solve_windows' closed form for one window, in plain Python
+        if parts is None:
+            # solve_windows' closed form for one window
             rot = Z * complex(math.cos(ref), -math.sin(ref))
             y, g = ref + math.atan2(rot.imag, rot.real), W * p.info_scale
         else:
+            A, B_ = parts
             ys, infos = solve_windows(np.array([Z]), np.array([W]), np.array([ref]), A, B_, p)
             y, g = float(ys[0]), float(infos[0])
         # one Kalman step (see kalman_filter)
@@ -436,7 +471,6 @@ class CausalHeading:
         self.P = Pp / (g * Pp + 1.0)
         K = self.P * g
         self.x = (1.0 - K) * self.x + K * y
-        self._Z, self._W, self._count = 0j, 0.0, 0
 
 
 _NAN4 = np.full(4, np.nan)

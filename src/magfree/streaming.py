@@ -22,6 +22,7 @@ import vqf
 from numpy.typing import ArrayLike, NDArray
 
 from . import constraint, dropouts, joint, quat, validate
+from ._steps import Steps, drain
 from .axes import HingeAxes, HingeAxisEstimator
 from .heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
 from .settings import Settings
@@ -132,6 +133,8 @@ class HingeTracker:
         self.n = 0
         self.axes: HingeAxes | None = None
         self._estimator: HingeAxisEstimator | None = None
+        self._pending: Steps[HingeAxes] | None = None  # axis estimate in progress (update)
+        self._due: tuple[HingeAxes, int] | None = None  # its result and takeover sample (batch)
         self.axis1 = self.axis2 = np.full(3, np.nan)
         if axis1 is None:
             self._estimator = HingeAxisEstimator(self.rate, fusion_settings=self.settings.fusion)
@@ -177,15 +180,75 @@ class HingeTracker:
         else:
             self._heading.set_axes(j1, j2)
 
-    def _refresh_axes(self) -> None:
-        """At a refresh instant: re-estimate the axes if the estimator has new chunks."""
+    # --- online axes: an estimate every axis_refresh seconds, spread over the samples after ---
+    #
+    # At a refresh instant (every ``_refresh`` samples, when the estimator has new chunks) an
+    # estimate starts on the data so far. update() advances it one step per sample (a pass over
+    # the stored chunks, a few ms at most), so no call stalls for the whole estimate; when it
+    # ends, its axes are taken over from the next sample. update_batch() runs it at once and
+    # schedules the takeover at the sample where the steps would have ended, so both paths
+    # switch axes at the same sample. An estimate still running at the next refresh instant is
+    # finished and taken over there.
+
+    def _axes_after_sample(self, stepwise: bool) -> None:
+        """After sample ``self.n``: advance or take over the estimate in progress; start one."""
+        if self._pending is not None:
+            self._step_pending()
+        elif self._due is not None and self._due[1] == self.n:
+            self._take_axes(self._due[0])
+            self._due = None
+        if self.n % self._refresh == 0:
+            self._start_estimate(stepwise)
+
+    def _start_estimate(self, stepwise: bool) -> None:
         est = self._estimator
         if est is None or est.chunks_seen == self._chunks_seen:
             return
         self._chunks_seen = est.chunks_seen
-        self.axes = est.estimate()
-        if est.converged:
-            self._use_axes(self.axes.axis1, self.axes.axis2)
+        self._finish_estimate()
+        steps = est.estimate_steps()
+        if stepwise:
+            self._pending = steps
+            self._step_pending()  # its first step at the sample that started it
+            return
+        result, calls = drain(steps)
+        if calls == 1:
+            self._take_axes(result)
+        else:  # stepwise, its last step would come calls - 1 samples later
+            self._due = (result, self.n + calls - 1)
+
+    def _step_pending(self) -> None:
+        """One step of the estimate in progress; taken over when it ends."""
+        assert self._pending is not None
+        try:
+            next(self._pending)
+        except StopIteration as stop:
+            self._pending = None
+            self._take_axes(stop.value)
+
+    def _finish_estimate(self) -> None:
+        """Take over an estimate in progress now (finishing its steps at once)."""
+        if self._pending is not None:
+            result = drain(self._pending)[0]
+            self._pending = None
+            self._take_axes(result)
+        elif self._due is not None:
+            self._take_axes(self._due[0])
+            self._due = None
+
+    def _schedule_pending(self) -> None:
+        """Before a batch: run the estimate in progress to the end, due where update() would
+        have taken it over (one step per sample from the next one)."""
+        if self._pending is not None:
+            result, calls = drain(self._pending)
+            self._pending = None
+            self._due = (result, self.n + calls)
+
+    def _take_axes(self, result: HingeAxes) -> None:
+        assert self._estimator is not None
+        self.axes = result
+        if self._estimator.is_converged(result):
+            self._use_axes(result.axis1, result.axis2)
 
     # --- one sample ---------------------------------------------------------------------------
 
@@ -208,8 +271,8 @@ class HingeTracker:
             _refuse_shapes(g1, a1, g2, a2)
         self.n += 1
         q = self._update_one(g1, a1, g2, a2)
-        if self._estimator is not None and self.n % self._refresh == 0:
-            self._refresh_axes()
+        if self._estimator is not None:
+            self._axes_after_sample(stepwise=True)
         return q
 
     def _update_one(
@@ -318,18 +381,22 @@ class HingeTracker:
         }
         n = validate.same_length(arrays)
         g1, a1, g2, a2 = arrays.values()
-        if self._estimator is None:
-            cuts = [0, n]
-        else:  # pieces that end where the axes are refreshed, as update() does
-            first = self._refresh - self.n % self._refresh
-            cuts = [0, *range(first, n, self._refresh), n]
-            cuts = sorted(set(cuts))
         pieces = []
-        for a, b in itertools.pairwise(cuts):  # one step per axis refresh
-            pieces.append(self._process(g1[a:b], a1[a:b], g2[a:b], a2[a:b]))
-            self.n += b - a
-            if self._estimator is not None and self.n % self._refresh == 0:
-                self._refresh_axes()
+        if self._estimator is None:
+            pieces.append(self._process(g1, a1, g2, a2))
+            self.n += n
+        else:  # pieces that end where update() would start or take over an axis estimate
+            self._schedule_pending()
+            a = 0
+            while a < n:
+                b = a + self._refresh - self.n % self._refresh
+                if self._due is not None:
+                    b = min(b, a + self._due[1] - self.n)
+                b = min(b, n)
+                pieces.append(self._process(g1[a:b], a1[a:b], g2[a:b], a2[a:b]))
+                self.n += b - a
+                a = b
+                self._axes_after_sample(stepwise=False)
         if len(pieces) == 1:
             chunk = pieces[0]
         else:
