@@ -318,16 +318,6 @@ def test_to_matrix_matches_rotate(rng):
     np.testing.assert_allclose(quat.to_matrix(-q), quat.to_matrix(q), atol=1e-15)
 
 
-def test_chordal_mean_is_the_one_block_mean_blocks(rng):
-    q = quat.multiply(random_quats(rng, 1)[0], quat.from_rotvec(0.01 * rng.normal(size=(5, 3))))
-    q[[1, 3]] *= -1.0
-    # bit for bit: the online (per-sample) and batch paths must decimate identically
-    np.testing.assert_array_equal(quat.chordal_mean(q), quat.mean_blocks(q, 5)[0])
-    q[2, 1] = np.nan
-    assert np.isnan(quat.chordal_mean(q)).all()
-    assert np.isnan(quat.mean_blocks(q, 5)).all()
-
-
 def test_mean_blocks_of_nearby_quaternions(rng):
     base = random_quats(rng, 1)[0]
     small = quat.from_rotvec(1e-3 * rng.normal(size=(12, 3)))

@@ -320,6 +320,9 @@ class HingeAxisEstimator:
         # raw samples of the incomplete decimation block: columns q1(4) q2(4) g1 a1 g2 a2 (3 each)
         self._pending = np.empty((self._block, _NCOL))
         self._n_pending = 0
+        # rows given one at a time by update(), passed on together
+        self._raw = np.empty((max(1, _RAW_BUFFER // self._block) * self._block, _NCOL))
+        self._n_raw = 0
         # decimated samples of the chunk being filled, and their decimated-sample indices
         self._chunk = np.empty((self._chunk_len, _NCOL))
         self._chunk_index = np.empty(self._chunk_len, dtype=np.int64)
@@ -370,6 +373,7 @@ class HingeAxisEstimator:
         rows = np.concatenate((q1, q2, g1, a1, g2, a2), axis=1)
         self.n += n
         self._cached = None
+        self._flush()
         self._push_raw(rows)
 
     def update(
@@ -381,17 +385,20 @@ class HingeAxisEstimator:
         quat1: ArrayLike | None = None,
         quat2: ArrayLike | None = None,
     ) -> None:
-        """Add one sample: the fast path for live sensors (about 10-20 µs with orientations).
+        """Add one sample: the fast path for live sensors (a few µs with orientations).
 
         The same as :meth:`update_batch` with one row, with lighter checks: each argument is
         three (``quat*``: four) numbers; a sample with a NaN or infinite value is a dropout.
+        Rows are buffered and passed on in groups of about 64 samples, exactly as one
+        :meth:`update_batch` call with them would (the estimate and the counts see them all).
         """
         if self._with_quats(quat1, quat2):
             q1 = quat1
             q2 = quat2
         else:
             q1, q2 = self._fuse_one(gyr1, acc1, gyr2, acc2)
-        row = self._pending[self._n_pending]
+        # rows wait in a small buffer and go on together, as one update_batch would take them
+        row = self._raw[self._n_raw]
         row[_Q1] = q1
         row[_Q2] = q2
         row[_G1] = gyr1
@@ -400,19 +407,16 @@ class HingeAxisEstimator:
         row[_A2] = acc2
         self.n += 1
         self._cached = None
-        self._n_pending += 1
-        if self._n_pending == self._block:
-            self._n_pending = 0
-            dec = _decimate_block(self._pending)
-            if (
-                self._gap_run == 0
-                and self._n_decimated >= self._skip_until
-                and np.isfinite(dec).all()
-            ):  # the common case, without the bookkeeping of gaps
-                self._n_decimated += 1
-                self._append(dec, np.array([self._n_decimated - 1]))
-            else:
-                self._push_decimated(np.where(np.isinf(dec), np.nan, dec))
+        self._n_raw += 1
+        if self._n_raw == len(self._raw):
+            self._flush()
+
+    def _flush(self) -> None:
+        """Pass the rows buffered by :meth:`update` on (before anything reads the store)."""
+        if self._n_raw:
+            rows = self._raw[: self._n_raw]
+            self._n_raw = 0
+            self._push_raw(np.where(np.isinf(rows), np.nan, rows))
 
     def _with_quats(self, quat1: ArrayLike | None, quat2: ArrayLike | None) -> bool:
         """Whether orientations are given; the same in every call, and both or neither."""
@@ -445,6 +449,7 @@ class HingeAxisEstimator:
         change its result; each ``next`` does one pass over the chunks' samples (a few ms for
         a full store), the last one returns the estimate (``StopIteration.value``).
         """
+        self._flush()
         chunks = sorted(self._store, key=lambda c: c.seq)
         tail = self._tail_chunk()
         if tail is not None:
@@ -465,11 +470,13 @@ class HingeAxisEstimator:
     @property
     def chunks_seen(self) -> int:
         """Chunks completed so far (kept or not): the estimate can change when this grows."""
+        self._flush()
         return self._chunk_seq
 
     @property
     def memory_samples(self) -> int:
         """Decimated samples held (stored chunks plus the chunk being filled)."""
+        self._flush()
         return sum(len(c.data) for c in self._store) + self._n_chunk
 
     # -- internals -----------------------------------------------------------------------------
@@ -669,6 +676,7 @@ def estimate_hinge_axes(
 
 _MIN_RATE_RMS = 0.1  # rad/s: below it (both gyroscopes together) the sensors are taken as still
 _NCOL = 20  # q1(4) q2(4) gyr1 acc1 gyr2 acc2 (3 each)
+_RAW_BUFFER = 64  # raw samples update() buffers before passing them on (rounded to blocks)
 _NAN4 = np.full(4, np.nan)
 _Q1, _Q2 = slice(0, 4), slice(4, 8)
 _G1, _A1, _G2, _A2 = slice(8, 11), slice(11, 14), slice(14, 17), slice(17, 20)
@@ -703,15 +711,6 @@ def _decimate(rows: FloatArray, d: int) -> FloatArray:
     for sl in (_Q1, _Q2):
         out[:, sl] = quat.mean_blocks(rows[: m * d, sl], d)
     return out
-
-
-def _decimate_block(block: FloatArray) -> FloatArray:
-    """:func:`_decimate` of one block ``(d, 20)``, as ``(1, 20)``, with less overhead."""
-    out = block.mean(axis=0)
-    if len(block) > 1:
-        out[_Q1] = quat.chordal_mean(block[:, _Q1])
-        out[_Q2] = quat.chordal_mean(block[:, _Q2])
-    return out[None, :]
 
 
 def _offline_6d(gyr: FloatArray, acc: FloatArray, rate: float, fs: FusionSettings) -> FloatArray:

@@ -317,14 +317,3 @@ def mean_blocks(q: ArrayLike, size: int) -> FloatArray:
     flip = (blocks * blocks[:, :1]).sum(axis=-1) < 0.0
     s = np.where(flip[..., None], -blocks, blocks).sum(axis=1)
     return s / np.sqrt((s * s).sum(axis=-1, keepdims=True))
-
-
-def chordal_mean(q: ArrayLike) -> FloatArray:
-    """Chordal mean ``(4,)`` of a few nearby quaternions ``(d, 4)``: the single-block twin of
-    :func:`mean_blocks` (the same arithmetic, so the same bits), with less overhead for the
-    per-sample streaming path. A NaN in ``q`` gives NaN.
-    """
-    q = as_quat(q)
-    flip = (q * q[:1]).sum(axis=-1) < 0.0
-    s = np.where(flip[:, None], -q, q).sum(axis=0)
-    return s / np.sqrt((s * s).sum())
