@@ -6,7 +6,9 @@ Prints, per DIODEM group (rigid / nonrigid IMUs) and hinge pair, mean / max erro
 the first 5 s (``shared/data/README.md``), the heading-oracle floor and KC's excess over it.
 With ``--qmt`` (``pip install '.[bench]'``) the reference implementation's
 ``headingCorrection`` (1d_corr) runs on the same offline VQF orientations (``qmt``) and on the
-online ones the causal tracker uses (``qmt_online``, the like-for-like causal comparison).
+online ones the causal tracker uses (``qmt_online``); qmt interpolates between its estimates
+(up to 1 s ahead), so ``qmt_causal`` holds each estimate instead: the like-for-like causal
+comparison.
 The causal excess is over the floor of the online orientations; the summary also gives it over
 the README's floor (offline VQF), which includes the online filter's own inclination errors.
 """
@@ -22,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 import magfree
-from magfree import evaluate, quat
+from magfree import evaluate, joint, quat
 from magfree.io.diodem import read_diodem
 from magfree.quality import MagfreeWarning
 
@@ -46,17 +48,31 @@ def truth_on_imu_timebase(omc, a: str, b: str, rate: float, n: int) -> np.ndarra
     return quat.multiply(quat.conj(qa), qb)
 
 
-def qmt_1d_corr(gyr1, gyr2, q1, q2, rate, axis) -> np.ndarray | None:
-    """qmt's headingCorrection (1d_corr) on the given orientations, or None without qmt."""
+def qmt_1d_corr(gyr1, gyr2, q1, q2, rate, axis, hold: bool = False) -> np.ndarray | None:
+    """qmt's headingCorrection (1d_corr) on the given orientations, or None without qmt.
+
+    qmt estimates δ once per second on a backward window and interpolates linearly between the
+    estimates, so each sample also uses the next estimate (up to 1 s ahead). ``hold``: instead
+    hold each estimate until the next one (strictly causal).
+    """
     try:
         import qmt
     except ImportError:
         return None
     t = np.arange(len(q1)) / rate
-    out = qmt.headingCorrection(
-        gyr1, gyr2, q1, q2, t, np.asarray(axis, float), None, estSettings={"constraint": "1d_corr"}
-    )
-    return quat.multiply(quat.conj(q1), out[0])
+    settings = {"constraint": "1d_corr"}
+    axis = np.asarray(axis, float)
+    if not hold:
+        out = qmt.headingCorrection(gyr1, gyr2, q1, q2, t, axis, None, estSettings=settings)
+        return quat.multiply(quat.conj(q1), out[0])
+    debug = qmt.headingCorrection(
+        gyr1, gyr2, q1, q2, t, axis, None, estSettings=settings, debug=True
+    )[-1]
+    starts = np.asarray(debug["starts"])
+    delta_est = np.asarray(debug["uninterpolated"]["deltaFilt"]).ravel()
+    k = np.clip(np.searchsorted(starts, np.arange(len(q1)), side="right") - 1, 0, None)
+    delta = delta_est[k]
+    return joint.relative_orientation(q1, q2, delta)
 
 
 def run_group(root: Path, kind: str, use_qmt: bool) -> list[dict]:
@@ -101,6 +117,9 @@ def run_group(root: Path, kind: str, use_qmt: bool) -> list[dict]:
             # the same on the online (causal) orientations: the like-for-like causal comparison
             q_qmt = qmt_1d_corr(g1, g2, kcc.quat1, kcc.quat2, imu.rate, axis)
             row["qmt_online"] = score(q_qmt) if q_qmt is not None else None
+            # ... and with each estimate held until the next one (no look-ahead): causal
+            q_qmt = qmt_1d_corr(g1, g2, kcc.quat1, kcc.quat2, imu.rate, axis, hold=True)
+            row["qmt_causal"] = score(q_qmt) if q_qmt is not None else None
         rows.append(row)
     return rows
 
@@ -121,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
     for kind in ("rigid", "nonrigid"):
         rows = run_group(root, kind, args.qmt)
         cols = ["floor", "kc", "kc_causal", "floor_causal", "6d", "9d"] + (
-            ["qmt", "qmt_online"] if args.qmt else []
+            ["qmt", "qmt_online", "qmt_causal"] if args.qmt else []
         )
         print(f"## {kind}")
         print(

@@ -71,6 +71,25 @@ def batch_throughput(rec, chunk: int, repeats: int = 3) -> float:
     return best
 
 
+def vqf_throughput(rec, chunk: int, repeats: int = 3) -> float:
+    """Samples per second of the two online VQF filters alone, in the same chunks: the floor
+    under ``update_batch`` (the tracker runs them and then its own stages)."""
+    import vqf
+
+    n = len(rec.t)
+    params = magfree.Settings().fusion.vqf_params()
+    best = 0.0
+    for _ in range(repeats):
+        f1, f2 = vqf.VQF(1.0 / rec.rate, **params), vqf.VQF(1.0 / rec.rate, **params)
+        t0 = time.perf_counter()
+        for a in range(0, n, chunk):
+            b = min(n, a + chunk)
+            f1.updateBatch(rec.gyr1[a:b], rec.acc1[a:b])
+            f2.updateBatch(rec.gyr2[a:b], rec.acc2[a:b])
+        best = max(best, n / (time.perf_counter() - t0))
+    return best
+
+
 def memory_over_stream(minutes: float) -> list[tuple[float, float]]:
     """Traced memory (KiB) of the tracker after each 10 % of a long 100 Hz stream."""
     rec = simulate_hinge(duration=60.0, rate=100.0, seed=1)  # one minute, replayed
@@ -171,7 +190,13 @@ def main(argv: list[str] | None = None) -> int:
 
     print("\n## HingeTracker.update_batch() throughput, 10 min at 100 Hz")
     for chunk in (100, 1_000, 10_000, 60_000):
-        print(f"chunks of {chunk:>6} samples: {batch_throughput(rec, chunk) / 1e6:.2f} M samples/s")
+        tracker = batch_throughput(rec, chunk)
+        filters = vqf_throughput(rec, chunk)
+        print(
+            f"chunks of {chunk:>6} samples: {tracker / 1e6:.2f} M samples/s "
+            f"(the two VQF filters alone: {filters / 1e6:.2f} M/s; tracker's own stages "
+            f"{(1 / tracker - 1 / filters) * 1e9:.0f} ns/sample)"
+        )
 
     print(f"\n## traced memory while streaming {args.minutes:g} min at 100 Hz (chunks of 1 s)")
     marks = memory_over_stream(args.minutes)
