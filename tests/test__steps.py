@@ -1,0 +1,17 @@
+from magfree._steps import drain
+
+
+def _three_steps():
+    yield
+    yield
+    return "done"
+
+
+def _no_yield():
+    return 7
+    yield  # a generator that ends at once
+
+
+def test_drain_returns_the_result_and_the_calls_it_took():
+    assert drain(_three_steps()) == ("done", 3)
+    assert drain(_no_yield()) == (7, 1)
