@@ -184,3 +184,23 @@ def test_online_axis_estimate_is_spread_over_samples():
     expected = out[take - 3 :]
     assert np.array_equal(np.isnan(got), np.isnan(expected))
     assert _same_up_to_sign(got, expected) <= 1e-9
+
+
+def test_refreshes_of_converged_axes_back_off_to_the_longest_interval():
+    sim = simulate_hinge(duration=80.0, rate=50.0, seed=11)
+    settings = magfree.Settings(axis_refresh=2.0, axis_refresh_max=8.0)
+    tr = magfree.HingeTracker(sim.rate, settings=settings)
+    takeovers, last = [], None
+    for k in range(len(sim.t)):
+        tr.update(*(x[k] for x in (sim.gyr1, sim.acc1, sim.gyr2, sim.acc2)))
+        if tr.axes is not last:
+            takeovers.append(k + 1)
+            last = tr.axes
+    # s between takeovers: the refresh intervals (an instant without a new chunk of motion
+    # starts no estimate; each takeover comes a few steps after its instant)
+    gaps = np.diff(takeovers) / sim.rate
+    assert tr.axes_converged
+    assert gaps[0] < 6.0
+    assert np.all(np.abs(gaps[-3:] - 8.0) < 1.0)
+    with pytest.raises(ValueError, match="axis_refresh_max: must be at least axis_refresh"):
+        magfree.Settings(axis_refresh=5.0, axis_refresh_max=2.0)

@@ -8,7 +8,8 @@ counts its steps, so that both paths take the result over at the same sample.
 
 from __future__ import annotations
 
-from collections.abc import Generator
+from collections.abc import Callable, Generator
+from contextlib import AbstractContextManager
 from typing import TypeVar
 
 T = TypeVar("T")
@@ -25,3 +26,14 @@ def drain(steps: Steps[T]) -> tuple[T, int]:
             next(steps)
         except StopIteration as stop:
             return stop.value, calls
+
+
+def each_within(steps: Steps[T], context: Callable[[], AbstractContextManager[object]]) -> Steps[T]:
+    """``steps`` with each step run inside a fresh ``context()`` (left between steps)."""
+    while True:
+        with context():
+            try:
+                next(steps)
+            except StopIteration as stop:
+                return stop.value
+        yield

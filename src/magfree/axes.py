@@ -82,7 +82,8 @@ import vqf
 from numpy.typing import ArrayLike, NDArray
 
 from . import fusion, quat, validate
-from ._steps import Steps, drain
+from ._steps import Steps, drain, each_within
+from ._threads import one_blas_thread
 from .fusion import FusionSettings
 
 FloatArray = NDArray[np.float64]
@@ -454,7 +455,8 @@ class HingeAxisEstimator:
         tail = self._tail_chunk()
         if tail is not None:
             chunks.append(tail)
-        return _solve_steps(chunks, self._rate_d, self._block, self.settings)
+        steps = _solve_steps(chunks, self._rate_d, self._block, self.settings)
+        return each_within(steps, one_blas_thread)
 
     def is_converged(self, est: HingeAxes) -> bool:
         """Whether ``est`` is identifiable with ``axis_std_deg`` ≤ the settings'."""
@@ -978,7 +980,7 @@ class _Linearization:
 
 def _solve(chunks: list[_Chunk], rate_d: float, block: int, s: AxisSettings) -> HingeAxes:
     """Estimate the axes from the chunks (the shared core of the batch and online forms)."""
-    return drain(_solve_steps(chunks, rate_d, block, s))[0]
+    return drain(each_within(_solve_steps(chunks, rate_d, block, s), one_blas_thread))[0]
 
 
 def _solve_steps(

@@ -137,8 +137,16 @@ def window_sums(
     m = len(z) // B
     mag = np.abs(z[: m * B])
     w = _weights(mag, params, None if rest is None else rest[: m * B])
-    ones = np.ones(B)  # a matrix-vector product sums short rows faster than sum(axis=1)
-    return (w * z[: m * B]).reshape(m, B) @ ones, (w * mag).reshape(m, B) @ ones
+    return _row_sums((w * z[: m * B]).reshape(m, B)), _row_sums((w * mag).reshape(m, B))
+
+
+def _row_sums(x: NDArray) -> NDArray:
+    """Sums of the short rows of ``x`` ``(m, B)``: B strided additions, faster than
+    ``sum(axis=1)`` and, unlike a matrix-vector product, free of BLAS threads."""
+    out = x[:, 0].copy()
+    for j in range(1, x.shape[1]):
+        out += x[:, j]
+    return out
 
 
 def _weights(mag: FloatArray, params: HeadingParams, rest: BoolArray | None) -> FloatArray:

@@ -179,7 +179,8 @@ def make_continuous(q: ArrayLike, anchor: ArrayLike | None = None) -> FloatArray
     q = as_quat(q)
     if len(q) == 0:
         return q.copy()
-    dots = (q[1:] * q[:-1]) @ np.ones(4)
+    p = q[1:] * q[:-1]
+    dots = p[:, 0] + p[:, 1] + p[:, 2] + p[:, 3]
     first = float(np.dot(q[0], anchor)) < 0 if anchor is not None else False
     flips = dots < 0
     if not first and not flips.any():  # the usual case

@@ -49,6 +49,11 @@ class Settings:
     axis_refresh : float
         When the axes are estimated while tracking causally: every this many seconds the
         online estimate is refreshed (default 5 s); tracking starts once it has converged.
+    axis_refresh_max : float
+        Once an online estimate has converged, the interval between refreshes doubles after
+        each converged estimate, up to this many seconds (default 60 s): the stored motion
+        changes little by then, and each estimate costs tens of ms. Set it to
+        ``axis_refresh`` to refresh at a fixed interval.
     reference_tau : float
         Time constant of the causal reference used to unwrap δ across ±π, s (default 2).
     rating_sigma : float
@@ -65,6 +70,7 @@ class Settings:
     rest_information: float = 0.02
     max_bridge_gap: float = 0.1
     axis_refresh: float = 5.0
+    axis_refresh_max: float = 60.0
     reference_tau: float = 2.0
     rating_sigma: float = math.radians(2.0)
     fusion: FusionSettings = field(default_factory=FusionSettings)
@@ -77,6 +83,7 @@ class Settings:
             "reference_tau",
             "rating_sigma",
             "axis_refresh",
+            "axis_refresh_max",
         )
         for name in positive:
             value = getattr(self, name)
@@ -86,6 +93,11 @@ class Settings:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"Settings.{name}: must be a number ≥ 0, got {value!r}")
+        if self.axis_refresh_max < self.axis_refresh:
+            raise ValueError(
+                f"Settings.axis_refresh_max: must be at least axis_refresh "
+                f"({self.axis_refresh!r} s), got {self.axis_refresh_max!r}"
+            )
         if self.rest_information > 1:
             raise ValueError(
                 f"Settings.rest_information: must be in [0, 1], got {self.rest_information!r}"

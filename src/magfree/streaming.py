@@ -75,7 +75,8 @@ class HingeTracker:
     axis1, axis2 : (3,) array-like or None
         Hinge axis in S1 and in S2 (normalised here; signs must agree). Both None: the axes
         are estimated online from the motion (:class:`magfree.axes.HingeAxisEstimator`),
-        re-estimated every ``Settings.axis_refresh`` seconds; outputs are NaN until the
+        re-estimated every ``Settings.axis_refresh`` seconds (less often once converged, see
+        ``Settings.axis_refresh_max``); outputs are NaN until the
         estimate has converged (:attr:`axes_converged`).
     settings : Settings, optional
         Estimator parameters; defaults when omitted.
@@ -139,6 +140,11 @@ class HingeTracker:
         if axis1 is None:
             self._estimator = HingeAxisEstimator(self.rate, fusion_settings=self.settings.fusion)
             self._refresh = max(1, round(self.settings.axis_refresh * self.rate))
+            self._refresh_max = max(
+                self._refresh, round(self.settings.axis_refresh_max * self.rate)
+            )
+            self._interval = self._refresh  # samples between refresh instants
+            self._next_refresh = self._refresh  # sample count of the next refresh instant
             self._chunks_seen = 0
         else:
             self._use_axes(
@@ -180,9 +186,11 @@ class HingeTracker:
         else:
             self._heading.set_axes(j1, j2)
 
-    # --- online axes: an estimate every axis_refresh seconds, spread over the samples after ---
+    # --- online axes: an estimate at refresh instants, spread over the samples after ---------
     #
-    # At a refresh instant (every ``_refresh`` samples, when the estimator has new chunks) an
+    # Refresh instants come every axis_refresh seconds; after each converged estimate the
+    # interval doubles, up to axis_refresh_max. At a refresh instant (when the estimator has new
+    # chunks) an
     # estimate starts on the data so far. update() advances it one step per sample (a pass over
     # the stored chunks, a few ms at most), so no call stalls for the whole estimate; when it
     # ends, its axes are taken over from the next sample. update_batch() runs it at once and
@@ -197,7 +205,8 @@ class HingeTracker:
         elif self._due is not None and self._due[1] == self.n:
             self._take_axes(self._due[0])
             self._due = None
-        if self.n % self._refresh == 0:
+        if self.n == self._next_refresh:
+            self._next_refresh += self._interval
             self._start_estimate(stepwise)
 
     def _start_estimate(self, stepwise: bool) -> None:
@@ -249,6 +258,7 @@ class HingeTracker:
         self.axes = result
         if self._estimator.is_converged(result):
             self._use_axes(result.axis1, result.axis2)
+            self._interval = min(2 * self._interval, self._refresh_max)
 
     # --- one sample ---------------------------------------------------------------------------
 
@@ -389,7 +399,7 @@ class HingeTracker:
             self._schedule_pending()
             a = 0
             while a < n:
-                b = a + self._refresh - self.n % self._refresh
+                b = a + self._next_refresh - self.n
                 if self._due is not None:
                     b = min(b, a + self._due[1] - self.n)
                 b = min(b, n)
