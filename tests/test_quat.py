@@ -88,6 +88,22 @@ def test_shortest_arc_including_antiparallel(rng):
     assert np.allclose(quat.rotate(q, a), b, atol=1e-9)
     nearly = quat.shortest_arc([0.0, 0.0, 1.0], [0.0, 1e-6, -1.0])
     assert np.allclose(quat.rotate(nearly, [0.0, 0.0, 1.0]), [0.0, 1e-6, -1.0], atol=1e-12)
+    # general directions within 1e-14 to 1e-3 rad of antiparallel: exact to rounding
+    for eps in (1e-3, 1e-6, 1e-9, 1e-12, 1e-14):
+        u = a[2:12]
+        perp = np.cross(u, rng.normal(size=(10, 3)))
+        perp /= np.linalg.norm(perp, axis=1, keepdims=True)
+        v = -np.cos(eps) * u + np.sin(eps) * perp
+        got = quat.rotate(quat.shortest_arc(u, v), u)
+        assert np.max(np.linalg.norm(got - v, axis=1)) < 1e-14
+
+
+def test_make_continuous_returns_a_new_array(rng):
+    q = random_quats(rng, 5)
+    q = quat.make_continuous(q)  # now continuous: nothing flips
+    out = quat.make_continuous(q)
+    assert out is not q and np.array_equal(out, q)
+    assert quat.sign_flips(q) is None
 
 
 def test_make_continuous_and_slerp(rng):

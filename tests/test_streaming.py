@@ -204,3 +204,33 @@ def test_refreshes_of_converged_axes_back_off_to_the_longest_interval():
     assert np.all(np.abs(gaps[-3:] - 8.0) < 1.0)
     with pytest.raises(ValueError, match="axis_refresh_max: must be at least axis_refresh"):
         magfree.Settings(axis_refresh=5.0, axis_refresh_max=2.0)
+
+
+def test_a_failing_axis_estimate_is_dropped_and_the_next_refresh_starts_another():
+    sim = simulate_hinge(duration=30.0, rate=50.0, seed=11)
+    samples = [tuple(x[k] for x in (sim.gyr1, sim.acc1, sim.gyr2, sim.acc2)) for k in range(750)]
+    tr = magfree.HingeTracker(sim.rate)
+    est = tr._estimator
+    real = est.estimate_steps
+    calls = []
+
+    def failing_once():
+        calls.append(tr.n)
+        if len(calls) > 1:
+            return real()
+
+        def steps():
+            yield
+            raise RuntimeError("step failed")
+
+        return steps()
+
+    est.estimate_steps = failing_once
+    failed = 0
+    for s in samples:
+        try:
+            tr.update(*s)
+        except RuntimeError:
+            failed += 1
+    assert failed == 1  # the update that ran the failing step, and no other
+    assert len(calls) >= 2 and tr.axes is not None  # a later refresh estimated the axes

@@ -4,7 +4,9 @@ OpenBLAS splits matrix products of a few thousand rows over all cores and its th
 for a while; for the axis estimate's products (a few ms each) that doubles the CPU time on a
 2-core machine without shortening the wall time (measured: 5 min of causal tracking with online
 axes, 3.2 s wall either way, 6.2 s CPU with two threads, 3.2 s with one). threadpoolctl sets the
-thread count of the BLAS libraries numpy loaded, for the duration of a ``with`` block only.
+thread count of the BLAS libraries numpy loaded, for the duration of a ``with`` block only;
+the limit holds for the whole process meanwhile, so numpy work in other threads runs on one
+BLAS thread during those few milliseconds too.
 """
 
 from __future__ import annotations

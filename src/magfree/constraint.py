@@ -79,17 +79,24 @@ class HingeFrames:
         return cls(quat.shortest_arc(_EX, axis1), quat.shortest_arc(_EX, axis2))
 
     @cached_property
-    def pair_matrices(self) -> tuple[FloatArray, FloatArray]:
-        """:func:`pair_matrix` of the axis frames ``q_S1_M1``, ``q_S2_M2``.
+    def axis_frames(self) -> tuple[FloatArray, FloatArray]:
+        """``q_S1_M1``, ``q_S2_M2``: frames whose z axis is the joint axis.
 
         An axis frame M is the hinge frame H with its axes relabelled so that z is the joint
         axis: ``q_S_M = q_S_H ⊗ p`` with ``p`` the rotation by 120° about (1, 1, 1), which
         takes e_z to e_x (and e_x to e_y, e_y to e_z). So ``q_H1_H2 = p ⊗ q_M1_M2 ⊗ p*``: the
         hinge quaternion ``(w, x, y, z)`` is ``(w, z', x', y')`` of ``q_M1_M2``.
         """
-        return pair_matrix(quat.multiply(self.q_S1_H1, AXIS_RELABEL)), pair_matrix(
-            quat.multiply(self.q_S2_H2, AXIS_RELABEL)
+        return (
+            quat.multiply(self.q_S1_H1, AXIS_RELABEL),
+            quat.multiply(self.q_S2_H2, AXIS_RELABEL),
         )
+
+    @cached_property
+    def pair_matrices(self) -> tuple[FloatArray, FloatArray]:
+        """:func:`pair_matrix` of the :attr:`axis_frames`."""
+        q_S1_M1, q_S2_M2 = self.axis_frames
+        return pair_matrix(q_S1_M1), pair_matrix(q_S2_M2)
 
 
 AXIS_RELABEL = np.array([0.5, 0.5, 0.5, 0.5])  # 120° about (1, 1, 1): e_x → e_y → e_z → e_x

@@ -118,10 +118,13 @@ def sample_measurements(
 
 
 def measured(z: ComplexArray) -> ComplexArray:
-    """``z`` with the samples that are not finite (no orientation) set to 0, in place."""
-    if not np.isfinite(z.sum()):  # one sum, finite exactly when every z is
-        z[~np.isfinite(z)] = 0.0
-    return z
+    """``z`` with the samples that are not finite (no orientation) set to 0.
+
+    ``z`` itself when all are finite (checked by one sum), else a new array.
+    """
+    if np.isfinite(z.sum()):
+        return z
+    return np.where(np.isfinite(z), z, 0.0)
 
 
 def window_sums(
@@ -330,7 +333,7 @@ class CausalHeading:
         The output is constant between window ends, so callers can compute what depends on δ
         once per step and spread it with ``np.repeat(values, counts)``; the counts sum to n.
         ``z`` ``(n,)``: the samples' heading measurements when the caller has them already
-        (:func:`constraint.heading_measurement_pairs`); they are zeroed where not finite.
+        (:func:`constraint.heading_measurement_pairs`); not finite ones count as 0.
         """
         n = len(q_E1_S1)
         p = self.params
@@ -371,19 +374,19 @@ class CausalHeading:
         # each sample takes the state after the last window ended at or before it: window i
         # ends at chunk sample head - 1 + i·B, so the state before the chunk holds for head - 1
         # samples, each window's for B, the last one's to the end of the chunk
-        rest = n - head - (m - 1) * B  # samples of the new partial window
+        tail = n - head - (m - 1) * B  # samples of the new partial window
         counts = np.full(m + 1, B)
         counts[0] = head - 1
-        counts[-1] = rest + 1
+        counts[-1] = tail + 1
         xs = np.concatenate(([before], x))
         Ps = np.concatenate(([P_before], P))
         # carry the state and the new partial window
-        self._Z = (w[n - rest :] * z[n - rest :]).sum() if rest else 0j
-        self._W = float((w[n - rest :] * mag[n - rest :]).sum()) if rest else 0.0
-        self._count = rest
+        self._Z = (w[n - tail :] * z[n - tail :]).sum() if tail else 0j
+        self._W = float((w[n - tail :] * mag[n - tail :]).sum()) if tail else 0.0
+        self._count = tail
         if gn:
-            self._buf1 = list(q_E1_S1[n - rest :])
-            self._buf2 = list(q_E2_S2[n - rest :])
+            self._buf1 = list(q_E1_S1[n - tail :])
+            self._buf2 = list(q_E2_S2[n - tail :])
         return xs, Ps, counts
 
     def _windows_vectorised(

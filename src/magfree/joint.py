@@ -34,11 +34,9 @@ def relative_orientation(q_E1_S1: FloatArray, q_E2_S2: FloatArray, delta: FloatA
 def pair_map(frames: constraint.HingeFrames) -> FloatArray:
     """``(4, 4)`` matrix K with ``q_S1_S2 = K (w, z, x, y)`` of ``q_M1_M2`` (axis frames).
 
-    ``q_S1_S2 = q_S1_M1 ⊗ q_M1_M2 ⊗ inverse(q_S2_M2)`` (:meth:`HingeFrames.pair_matrices`).
+    ``q_S1_S2 = q_S1_M1 ⊗ q_M1_M2 ⊗ inverse(q_S2_M2)`` (:attr:`HingeFrames.axis_frames`).
     """
-    p = constraint.AXIS_RELABEL
-    q_S1_M1 = quat.multiply(frames.q_S1_H1, p)
-    q_S2_M2 = quat.multiply(frames.q_S2_H2, p)
+    q_S1_M1, q_S2_M2 = frames.axis_frames
     to_wxyz = np.eye(4)[[0, 2, 3, 1]]
     return quat.left_matrix(q_S1_M1) @ quat.right_matrix(quat.conj(q_S2_M2)) @ to_wxyz
 

@@ -173,21 +173,27 @@ def make_continuous(q: ArrayLike, anchor: ArrayLike | None = None) -> FloatArray
     """Flip signs along axis 0 so consecutive quaternions of ``(N, 4)`` lie in one hemisphere.
 
     With ``anchor`` ``(4,)``, the first quaternion is also brought into the anchor's hemisphere
-    (continuing a series that ended with it). When no sign has to change, ``q`` itself is
-    returned (no copy).
+    (continuing a series that ended with it). Returns a new array.
     """
     q = as_quat(q)
+    flip = sign_flips(q, anchor)
+    return q.copy() if flip is None else np.where(flip[:, None], -q, q)
+
+
+def sign_flips(q: ArrayLike, anchor: ArrayLike | None = None) -> NDArray[np.bool_] | None:
+    """Rows ``(N,)`` of ``q`` ``(N, 4)`` whose sign :func:`make_continuous` flips, or None
+    when it flips none (the usual case for the output of a continuous filter)."""
+    q = as_quat(q)
     if len(q) == 0:
-        return q.copy()
+        return None
     p = q[1:] * q[:-1]
     dots = p[:, 0] + p[:, 1] + p[:, 2] + p[:, 3]
     first = float(np.dot(q[0], anchor)) < 0 if anchor is not None else False
     flips = dots < 0
-    if not first and not flips.any():  # the usual case
-        return q
+    if not first and not flips.any():
+        return None
     flips = np.concatenate(([first], flips))
-    odd = (np.cumsum(flips) & 1).astype(bool)
-    return np.where(odd[:, None], -q, q)
+    return (np.cumsum(flips) & 1).astype(bool)
 
 
 def shortest_arc(v_from: ArrayLike, v_to: ArrayLike) -> FloatArray:
@@ -195,7 +201,8 @@ def shortest_arc(v_from: ArrayLike, v_to: ArrayLike) -> FloatArray:
     a = np.asarray(v_from, dtype=np.float64)
     b = np.asarray(v_to, dtype=np.float64)
     dot = np.sum(a * b, axis=-1, keepdims=True)
-    xyz = np.cross(a, b)
+    # a × b = a × (a + b); past 90° a + b is exact where b ≈ −a, a × b loses its digits there
+    xyz = np.where(dot >= 0, np.cross(a, b), np.cross(a, a + b))
     s2 = np.sum(xyz * xyz, axis=-1, keepdims=True)
     # w = 1 + cos θ; for θ > 90° as sin²θ / (1 − cos θ), free of the cancellation of 1 + a·b
     w = np.where(dot >= 0, 1.0 + dot, s2 / np.where(dot >= 0, 1.0, 1.0 - dot))

@@ -169,11 +169,11 @@ class HingeTracker:
         if self._heading is not None and float(j1 @ self.axis1) < 0:
             j1, j2 = -j1, -j2  # the same hinge: keep the direction already in use
         self.axis1, self.axis2 = j1, j2
-        self._hinge = joint.hinge_map(j1, j2)
+        hinge = joint.hinge_map(j1, j2)
         frames = constraint.HingeFrames.from_axes(j1, j2)
         self._pairs = frames.pair_matrices  # eq. (1) and z in the axis frames, for batches
         self._pair_map = joint.pair_map(frames)
-        self._hinge_map = tuple(tuple(r) for r in self._hinge.tolist())
+        self._hinge_map = tuple(tuple(r) for r in hinge.tolist())
         self._j1 = tuple(j1.tolist())
         self._j2 = tuple(j2.tolist())
         self._alpha_ref = (
@@ -190,13 +190,14 @@ class HingeTracker:
     #
     # Refresh instants come every axis_refresh seconds; after each converged estimate the
     # interval doubles, up to axis_refresh_max. At a refresh instant (when the estimator has new
-    # chunks) an
-    # estimate starts on the data so far. update() advances it one step per sample (a pass over
-    # the stored chunks, a few ms at most), so no call stalls for the whole estimate; when it
-    # ends, its axes are taken over from the next sample. update_batch() runs it at once and
-    # schedules the takeover at the sample where the steps would have ended, so both paths
-    # switch axes at the same sample. An estimate still running at the next refresh instant is
-    # finished and taken over there.
+    # chunks) an estimate starts on the data so far. update() advances it one step per sample
+    # (a pass over the stored chunks, a few ms at most), so no call stalls for the whole
+    # estimate; when it ends, its axes are taken over from the next sample, about 30 samples
+    # after the instant (as many as it has steps). update_batch() runs it at once and schedules
+    # the takeover at the sample where the steps would have ended, so both paths switch axes at
+    # the same sample. An estimate still running at the next refresh instant is finished and
+    # taken over there. An estimate that fails (an exception, Ctrl-C) is dropped; the next
+    # refresh instant starts another.
 
     def _axes_after_sample(self, stepwise: bool) -> None:
         """After sample ``self.n``: advance or take over the estimate in progress; start one."""
@@ -234,13 +235,15 @@ class HingeTracker:
         except StopIteration as stop:
             self._pending = None
             self._take_axes(stop.value)
+        except BaseException:
+            self._pending = None  # dropped: the next refresh instant starts another
+            raise
 
     def _finish_estimate(self) -> None:
         """Take over an estimate in progress now (finishing its steps at once)."""
         if self._pending is not None:
-            result = drain(self._pending)[0]
-            self._pending = None
-            self._take_axes(result)
+            pending, self._pending = self._pending, None
+            self._take_axes(drain(pending)[0])
         elif self._due is not None:
             self._take_axes(self._due[0])
             self._due = None
@@ -249,8 +252,8 @@ class HingeTracker:
         """Before a batch: run the estimate in progress to the end, due where update() would
         have taken it over (one step per sample from the next one)."""
         if self._pending is not None:
-            result, calls = drain(self._pending)
-            self._pending = None
+            pending, self._pending = self._pending, None
+            result, calls = drain(pending)
             self._due = (result, self.n + calls)
 
     def _take_axes(self, result: HingeAxes) -> None:
@@ -517,9 +520,9 @@ class HingeTracker:
         for a, b in runs:  # one step per run of finite rows: usually one
             part = q_rel[a:b]
             anchor = np.array(self._last) if self._started else quat.positive_w(part[0])
-            fixed = quat.make_continuous(part, anchor)
-            if fixed is not part:
-                q_rel[a:b] = fixed
+            flip = quat.sign_flips(part, anchor)
+            if flip is not None:
+                part[flip] = -part[flip]  # q_rel is this call's own array
             self._started = True
             self._last = tuple(q_rel[b - 1].tolist())
         return q_rel
