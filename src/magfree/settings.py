@@ -52,7 +52,8 @@ class Settings:
     axis_refresh_max : float
         Once an online estimate has converged, the interval between refreshes doubles after
         each converged estimate, up to this many seconds (default 60 s): the stored motion
-        changes little by then, and each estimate costs tens of ms. Set it to
+        changes little by then, and each estimate costs tens of ms. An estimate that has not
+        converged sets the interval back to ``axis_refresh``. Set it to
         ``axis_refresh`` to refresh at a fixed interval.
     reference_tau : float
         Time constant of the causal reference used to unwrap δ across ±π, s (default 2).

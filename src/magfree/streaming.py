@@ -189,7 +189,8 @@ class HingeTracker:
     # --- online axes: an estimate at refresh instants, spread over the samples after ---------
     #
     # Refresh instants come every axis_refresh seconds; after each converged estimate the
-    # interval doubles, up to axis_refresh_max. At a refresh instant (when the estimator has new
+    # interval doubles, up to axis_refresh_max, and an estimate that has not converged sets it
+    # back to axis_refresh. At a refresh instant (when the estimator has new
     # chunks) an estimate starts on the data so far. update() advances it one step per sample
     # (a pass over the stored chunks, a few ms at most), so no call stalls for the whole
     # estimate; when it ends, its axes are taken over from the next sample, about 30 samples
@@ -262,6 +263,8 @@ class HingeTracker:
         if self._estimator.is_converged(result):
             self._use_axes(result.axis1, result.axis2)
             self._interval = min(2 * self._interval, self._refresh_max)
+        else:  # not (or no longer) converged: refresh at the base interval again
+            self._interval = self._refresh
 
     # --- one sample ---------------------------------------------------------------------------
 
