@@ -234,3 +234,40 @@ def test_a_failing_axis_estimate_is_dropped_and_the_next_refresh_starts_another(
             failed += 1
     assert failed == 1  # the update that ran the failing step, and no other
     assert len(calls) >= 2 and tr.axes is not None  # a later refresh estimated the axes
+
+
+@pytest.mark.parametrize("given_axes", [True, False])
+def test_small_chunks_give_every_output_of_one_large_chunk(given_axes):
+    # update_batch loops over update() below a few samples: every field must still agree
+    sim = simulate_hinge(duration=60.0, rate=50.0, seed=11)
+    g1, g2 = sim.gyr1.copy(), sim.gyr2.copy()
+    g1[300:303] = np.nan  # bridged, sensor 1 only
+    g2[2000:2060] = np.nan  # too long to bridge, sensor 2 only
+    axes = (sim.axis1, sim.axis2) if given_axes else ()
+    whole = magfree.HingeTracker(sim.rate, *axes)
+    whole.update_batch(g1, sim.acc1, g2, sim.acc2)
+    ref = whole.last_chunk
+    small = magfree.HingeTracker(sim.rate, *axes)
+    chunks, a = [], 0
+    rng = np.random.default_rng(3)
+    while a < len(sim.t):
+        b = min(len(sim.t), a + int(rng.integers(1, 16)))
+        small.update_batch(g1[a:b], sim.acc1[a:b], g2[a:b], sim.acc2[a:b])
+        chunks.append(small.last_chunk)
+        a = b
+    for name in ("joint_angle", "residual", "heading_variance", "rating", "observability"):
+        got = np.concatenate([getattr(c, name) for c in chunks])
+        want = getattr(ref, name)
+        assert np.array_equal(np.isnan(got), np.isnan(want)), name
+        ok = np.isfinite(want)
+        assert ok.any() and np.max(np.abs(got[ok] - want[ok])) <= 1e-9, name
+    delta = np.concatenate([c.heading_offset for c in chunks])
+    assert np.array_equal(np.isnan(delta), np.isnan(ref.heading_offset))
+    assert np.nanmax(np.abs(np.angle(np.exp(1j * (delta - ref.heading_offset))))) <= 1e-9
+    assert np.array_equal(np.concatenate([c.rest for c in chunks]), ref.rest)
+    for name in ("quat_rel", "quat1", "quat2"):
+        got = np.concatenate([getattr(c, name) for c in chunks])
+        want = getattr(ref, name)
+        assert np.array_equal(np.isnan(got), np.isnan(want)), name
+        assert _same_up_to_sign(got, want) <= 1e-9, name
+    assert np.isfinite(ref.quat_rel[-1]).all()  # online axes: converged within the recording

@@ -31,6 +31,7 @@ FloatArray = NDArray[np.float64]
 
 _NAN4 = np.full(4, np.nan)
 _NAN3 = np.full(3, np.nan)
+_FEW_SAMPLES = 16  # below this many samples update_batch loops over update (measured faster)
 
 
 @dataclass(frozen=True)
@@ -89,6 +90,13 @@ class HingeTracker:
         ``q_S1_S2`` of the latest sample.
     joint_angle, heading_offset, rating, residual : float
         Of the latest sample: rad, rad (δ), 0..1, rad.
+    heading_variance, observability : float
+        Of the latest sample: variance of δ (rad²), and the product of the horizontal
+        projections of the two joint axes (0..1; NaN while the axes are unknown).
+    quat1, quat2 : (4,) arrays
+        Online 6D orientations ``q_E1_S1``, ``q_E2_S2`` of the latest sample.
+    rest : bool
+        Both sensors at rest at the latest sample.
     axis1, axis2 : (3,) arrays
         The axes in use (NaN while they are being estimated and have not converged).
     axes : HingeAxes or None
@@ -158,6 +166,8 @@ class HingeTracker:
         self.heading_variance = INITIAL_VARIANCE
         self.rating = 0.0 if self._heading else math.nan
         self.residual = math.nan
+        self.observability = math.nan
+        self.rest = False
 
     @property
     def axes_converged(self) -> bool:
@@ -310,16 +320,22 @@ class HingeTracker:
             if h is not None:
                 h.reset()
         if skip1 or skip2:
+            self.quat1 = self.quat2 = _NAN4
             if not skip1:
                 self._vqf1.update(g1, a1)
+                self.quat1 = self._vqf1.getQuat6D()
             if not skip2:
                 self._vqf2.update(g2, a2)
+                self.quat2 = self._vqf2.getQuat6D()
             if self._estimator is not None:
                 self._estimator.update(_NAN3, _NAN3, _NAN3, _NAN3, _NAN4, _NAN4)
+            self.rest = False
+            self.observability = math.nan
             if h is not None:
                 h.push_one(0.0, 0.0, _NAN4, _NAN4)
                 self._set_heading(h.x if h.ref is not None else math.nan, h.P)
-            self.quat_rel = self.quat1 = self.quat2 = _NAN4
+                self.observability = 0.0
+            self.quat_rel = _NAN4
             self.joint_angle = self.residual = math.nan
             return self.quat_rel
         self._vqf1.update(g1, a1)
@@ -329,18 +345,21 @@ class HingeTracker:
         self.quat1, self.quat2 = q1, q2
         if self._estimator is not None:
             self._estimator.update(g1, a1, g2, a2, q1, q2)
+        rest = self._vqf1.getRestDetected() and self._vqf2.getRestDetected()
+        self.rest = rest
         if h is None:  # axes not known yet
             self.quat_rel = _NAN4
-            self.joint_angle = self.residual = math.nan
+            self.joint_angle = self.residual = self.observability = math.nan
             self.heading_offset = self.rating = math.nan
             return self.quat_rel
-        rest = self._vqf1.getRestDetected() and self._vqf2.getRestDetected()
         w1, x1, y1, z1 = q1.tolist()
         w2, x2, y2, z2 = q2.tolist()
         # the per-sample heading measurement z = a_h · conj(b_h) (constraint.heading_measurement)
         ax, ay, _ = quat.rotate_1(w1, x1, y1, z1, *self._j1)
         bx, by, _ = quat.rotate_1(w2, x2, y2, z2, *self._j2)
-        h.push_one(ax * bx + ay * by, ay * bx - ax * by, q1, q2, rest)
+        zr, zi = ax * bx + ay * by, ay * bx - ax * by
+        self.observability = math.hypot(zr, zi)
+        h.push_one(zr, zi, q1, q2, rest)
         delta = self._set_heading(h.x, h.P)
         if h.ref is None:  # no heading window has ended yet: no estimate
             self.heading_offset = math.nan
@@ -397,6 +416,8 @@ class HingeTracker:
         }
         n = validate.same_length(arrays)
         g1, a1, g2, a2 = arrays.values()
+        if n < _FEW_SAMPLES:  # the vectorised flow's set-up costs more than a loop of updates
+            return self._batch_by_samples(g1, a1, g2, a2)
         pieces = []
         if self._estimator is None:
             pieces.append(self._process(g1, a1, g2, a2))
@@ -431,6 +452,23 @@ class HingeTracker:
             self.heading_offset = float(chunk.heading_offset[-1])
             self.heading_variance = float(chunk.heading_variance[-1])
             self.rating = float(chunk.rating[-1])
+        return chunk.quat_rel
+
+    def _batch_by_samples(
+        self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
+    ) -> FloatArray:
+        """:meth:`update_batch` for a few samples, as that many :meth:`update` calls."""
+        names = [f.name for f in fields(StreamChunk)]
+        rows = []
+        for k in range(len(g1)):
+            self.n += 1
+            self._update_one(g1[k], a1[k], g2[k], a2[k])
+            if self._estimator is not None:
+                self._axes_after_sample(stepwise=True)
+            rows.append([getattr(self, name) for name in names])
+        columns = zip(*rows, strict=True)
+        chunk = StreamChunk(**{k: np.array(c) for k, c in zip(names, columns, strict=True)})
+        self.last_chunk = chunk
         return chunk.quat_rel
 
     def _process(
