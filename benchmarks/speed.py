@@ -229,8 +229,11 @@ def main(argv: list[str] | None = None) -> int:
         f"worst {worst:.0f} µs"
     )
     for chunk in (1_000, 60_000):
-        rate = streaming.batch_throughput(rec, chunk)
-        print(f"update_batch() in chunks of {chunk}: {rate / 1e6:.2f} M samples/s")
+        rate, filters = streaming.batch_throughput(rec, chunk)
+        print(
+            f"update_batch() in chunks of {chunk}: {rate / 1e6:.2f} M samples/s "
+            f"(the two VQF filters alone: {filters / 1e6:.2f} M/s)"
+        )
     return 0
 
 

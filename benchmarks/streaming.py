@@ -57,37 +57,33 @@ def per_sample_speed(
     return best, float(np.percentile(times, 99.9)) / 1e3, float(times.max()) / 1e3
 
 
-def batch_throughput(rec, chunk: int, repeats: int = 3) -> float:
-    """Samples per second through ``update_batch()`` in chunks (best of ``repeats``)."""
+def batch_throughput(rec, chunk: int, repeats: int = 5) -> tuple[float, float]:
+    """Samples per second through ``update_batch()`` in chunks, and of the two online VQF
+    filters alone in the same chunks (the floor under it), best of ``repeats`` each.
+
+    The two are timed in turns, so that a slow spell of the machine does not fall on one of
+    them only.
+    """
+    import vqf
+
     n = len(rec.t)
-    best = 0.0
+    params = magfree.Settings().fusion.vqf_params()
+    best_tracker = best_filters = 0.0
     for _ in range(repeats):
         tr = magfree.HingeTracker(rec.rate, rec.axis1, rec.axis2)
         t0 = time.perf_counter()
         for a in range(0, n, chunk):
             b = min(n, a + chunk)
             tr.update_batch(rec.gyr1[a:b], rec.acc1[a:b], rec.gyr2[a:b], rec.acc2[a:b])
-        best = max(best, n / (time.perf_counter() - t0))
-    return best
-
-
-def vqf_throughput(rec, chunk: int, repeats: int = 3) -> float:
-    """Samples per second of the two online VQF filters alone, in the same chunks: the floor
-    under ``update_batch`` (the tracker runs them and then its own stages)."""
-    import vqf
-
-    n = len(rec.t)
-    params = magfree.Settings().fusion.vqf_params()
-    best = 0.0
-    for _ in range(repeats):
+        best_tracker = max(best_tracker, n / (time.perf_counter() - t0))
         f1, f2 = vqf.VQF(1.0 / rec.rate, **params), vqf.VQF(1.0 / rec.rate, **params)
         t0 = time.perf_counter()
         for a in range(0, n, chunk):
             b = min(n, a + chunk)
             f1.updateBatch(rec.gyr1[a:b], rec.acc1[a:b])
             f2.updateBatch(rec.gyr2[a:b], rec.acc2[a:b])
-        best = max(best, n / (time.perf_counter() - t0))
-    return best
+        best_filters = max(best_filters, n / (time.perf_counter() - t0))
+    return best_tracker, best_filters
 
 
 def memory_over_stream(minutes: float) -> list[tuple[float, float]]:
@@ -190,8 +186,7 @@ def main(argv: list[str] | None = None) -> int:
 
     print("\n## HingeTracker.update_batch() throughput, 10 min at 100 Hz")
     for chunk in (100, 1_000, 10_000, 60_000):
-        tracker = batch_throughput(rec, chunk)
-        filters = vqf_throughput(rec, chunk)
+        tracker, filters = batch_throughput(rec, chunk)
         print(
             f"chunks of {chunk:>6} samples: {tracker / 1e6:.2f} M samples/s "
             f"(the two VQF filters alone: {filters / 1e6:.2f} M/s; tracker's own stages "
