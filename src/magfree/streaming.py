@@ -1,7 +1,7 @@
 """``HingeTracker``: the causal flow sample by sample, for live sensors.
 
 One state machine serves both entry points: :meth:`HingeTracker.update` runs it for one sample
-in plain Python (a few µs), :meth:`HingeTracker.update_batch` runs it for a chunk with the loop
+in plain Python (10–20 µs), :meth:`HingeTracker.update_batch` runs it for a chunk with the loop
 vectorised, and :func:`magfree.track` with ``causal=True`` is ``update_batch`` on the whole
 recording. The output at sample k depends only on samples up to k; memory is bounded by one
 heading window, whatever the length of the stream.
