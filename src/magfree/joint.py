@@ -16,6 +16,9 @@ ComplexArray = NDArray[np.complex128]
 def relative_orientation(q_E1_S1: FloatArray, q_E2_S2: FloatArray, delta: FloatArray) -> FloatArray:
     """Eq. (1): ``q_S1_S2 = inverse(q_E1_S1) ⊗ R_z(δ) ⊗ q_E2_S2``, shape ``(N, 4)``.
 
+    Computed as :func:`hinge_outputs` does, with the sensor frames themselves as axis frames
+    (no joint angle or residual).
+
     Parameters
     ----------
     q_E1_S1, q_E2_S2 : (N, 4) arrays
@@ -23,12 +26,19 @@ def relative_orientation(q_E1_S1: FloatArray, q_E2_S2: FloatArray, delta: FloatA
     delta : (N,) array
         Heading offset, rad.
     """
+    q1 = np.asarray(q_E1_S1, dtype=np.float64)
+    q2 = np.asarray(q_E2_S2, dtype=np.float64)
     half = 0.5 * np.asarray(delta, dtype=np.float64)
-    n = len(q_E1_S1)
-    out = np.empty((n, 4))
-    for sl in _blocks.slices(n):
-        out[sl] = _eq1(q_E1_S1[sl], q_E2_S2[sl], np.cos(half[sl]), np.sin(half[sl]))
-    return out
+    n = len(q1)
+    q_rel = np.empty((n, 4))
+    KP, KQ = _split(_TO_WXYZ)
+    for sl in _blocks.slices(n):  # everything per block: no chunk-sized temporaries
+        C1 = constraint.axis_pairs(q1[sl], _PAIRS_OF_S)
+        C2 = constraint.axis_pairs(q2[sl], _PAIRS_OF_S)
+        e = np.cos(half[sl]) + 1j * np.sin(half[sl])  # faster than np.exp(1j * half)
+        P, Q = _eq1_pairs(C1[0], C1[1], C2[0], C2[1], e)
+        _to_quat(P, Q, KP, KQ, q_rel[sl])
+    return q_rel
 
 
 def pair_map(frames: constraint.HingeFrames) -> FloatArray:
@@ -37,8 +47,7 @@ def pair_map(frames: constraint.HingeFrames) -> FloatArray:
     ``q_S1_S2 = q_S1_M1 ⊗ q_M1_M2 ⊗ inverse(q_S2_M2)`` (:attr:`HingeFrames.axis_frames`).
     """
     q_S1_M1, q_S2_M2 = frames.axis_frames
-    to_wxyz = np.eye(4)[[0, 2, 3, 1]]
-    return quat.left_matrix(q_S1_M1) @ quat.right_matrix(quat.conj(q_S2_M2)) @ to_wxyz
+    return quat.left_matrix(q_S1_M1) @ quat.right_matrix(quat.conj(q_S2_M2)) @ _TO_WXYZ
 
 
 def hinge_outputs(
@@ -73,46 +82,50 @@ def hinge_outputs(
     q_rel = np.empty((n, 4))
     alpha = np.empty(n)
     res = np.empty(n)
-    KP, KQ = K[:, :2].T.copy(), K[:, 2:].T.copy()
+    KP, KQ = _split(K)
     for sl in _blocks.slices(n):
-        A1, B1, A2, B2, es = C1[0, sl], C1[1, sl], C2[0, sl], C2[1, sl], e[sl]
-        ca1 = np.conj(A1)
-        b1e = np.conj(es)
-        b1e *= B1
-        P = ca1 * A2
-        P *= es
-        P += b1e * np.conj(B2)
-        Q = ca1 * B2
-        Q *= es
-        Q -= b1e * np.conj(A2)
+        P, Q = _eq1_pairs(C1[0, sl], C1[1, sl], C2[0, sl], C2[1, sl], e[sl])
         d = P * P
         d -= Q * Q
         np.arctan2(d.imag, d.real, out=alpha[sl])
         r = np.abs(Q)
         np.arcsin(np.minimum(r, 1.0, out=r), out=res[sl])
-        out = q_rel[sl]
-        np.matmul(P.view(np.float64).reshape(-1, 2), KP, out=out)
-        out += Q.view(np.float64).reshape(-1, 2) @ KQ
+        _to_quat(P, Q, KP, KQ, q_rel[sl])
     res *= 2.0
     return q_rel, alpha, res
 
 
-def _eq1(q1: FloatArray, q2: FloatArray, c: FloatArray, s: FloatArray) -> FloatArray:
-    """Eq. (1) for one block: ``(k, 4)`` orientations, ``(k,)`` cos and sin of δ/2."""
-    # in the complex form of quat.multiply (q = a + b j): R_z(δ) = c + (i s) j, so
-    # R_z(δ) ⊗ q2 = (c a2 − i s conj(b2)) + (c b2 + i s conj(a2)) j, and
-    # inverse(q1) = conj(a1) − b1 j
-    q1c = np.ascontiguousarray(q1, dtype=np.float64).view(np.complex128)
-    q2c = np.ascontiguousarray(q2, dtype=np.float64).view(np.complex128)
-    a1, b1, a2, b2 = q1c[:, 0], q1c[:, 1], q2c[:, 0], q2c[:, 1]
-    si = 1j * s
-    A = c * a2 - si * np.conj(b2)
-    B = c * b2 + si * np.conj(a2)
-    ca1 = np.conj(a1)
-    out = np.empty((len(q1c), 2), dtype=np.complex128)
-    out[:, 0] = ca1 * A + b1 * np.conj(B)
-    out[:, 1] = ca1 * B - b1 * np.conj(A)
-    return out.view(np.float64)
+_TO_WXYZ = np.eye(4)[[0, 2, 3, 1]]  # (w, x, y, z) from (w, z, x, y)
+_PAIRS_OF_S = constraint.pair_matrix(np.array([1.0, 0.0, 0.0, 0.0]))  # the sensor frame itself
+
+
+def _eq1_pairs(
+    A1: ComplexArray, B1: ComplexArray, A2: ComplexArray, B2: ComplexArray, e: ComplexArray
+) -> tuple[ComplexArray, ComplexArray]:
+    """Eq. (1) for one block in Cayley–Dickson pairs: ``P + Q i = conj(q1') ⊗ e ⊗ q2'``."""
+    ca1 = np.conj(A1)
+    b1e = np.conj(e)
+    b1e *= B1
+    P = ca1 * A2
+    P *= e
+    P += b1e * np.conj(B2)
+    Q = ca1 * B2
+    Q *= e
+    Q -= b1e * np.conj(A2)
+    return P, Q
+
+
+def _split(K: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The columns of K acting on P and on Q, transposed for a right product."""
+    return K[:, :2].T.copy(), K[:, 2:].T.copy()
+
+
+def _to_quat(
+    P: ComplexArray, Q: ComplexArray, KP: FloatArray, KQ: FloatArray, out: FloatArray
+) -> None:
+    """``out = K (P, Q)``: the pairs as a quaternion ``(k, 4)`` in the frames of K."""
+    np.matmul(P.view(np.float64).reshape(-1, 2), KP, out=out)
+    out += Q.view(np.float64).reshape(-1, 2) @ KQ
 
 
 def hinge_map(axis1: FloatArray, axis2: FloatArray) -> FloatArray:

@@ -295,6 +295,10 @@ class HingeTracker:
         a2 = np.asarray(acc2, f64)
         if not (g1.shape == a1.shape == g2.shape == a2.shape == (3,)):
             _refuse_shapes(g1, a1, g2, a2)
+        return self._step(g1, a1, g2, a2)
+
+    def _step(self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray) -> FloatArray:
+        """One sample of checked ``(3,)`` float arrays: the flow, then the axis estimate."""
         self.n += 1
         q = self._update_one(g1, a1, g2, a2)
         if self._estimator is not None:
@@ -461,10 +465,7 @@ class HingeTracker:
         names = [f.name for f in fields(StreamChunk)]
         rows = []
         for k in range(len(g1)):
-            self.n += 1
-            self._update_one(g1[k], a1[k], g2[k], a2[k])
-            if self._estimator is not None:
-                self._axes_after_sample(stepwise=True)
+            self._step(g1[k], a1[k], g2[k], a2[k])
             rows.append([getattr(self, name) for name in names])
         columns = zip(*rows, strict=True)
         chunk = StreamChunk(**{k: np.array(c) for k, c in zip(names, columns, strict=True)})
