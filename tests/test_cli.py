@@ -360,3 +360,52 @@ def test_track_without_axes_estimates_them(pair, tmp_path, capsys):
     assert "hinge axes estimated from the motion: axis1" in stdout
     code, _, err = run_cli(["track", a, b, "--axis1", "1,0,0", "-o", out], capsys)
     assert_one_line_error(code, err, "give both --axis1 and --axis2, or neither")
+
+
+def test_evaluate_sync_and_json(pair, tmp_path, capsys):
+    import json
+
+    a, b, truth = pair
+    js = tmp_path / "t.json"
+    code, out, err = run_cli(
+        ["evaluate", a, b, *axis_args(), "--truth", truth, "--json", js], capsys
+    )
+    assert code == 0, err
+    assert "truth time offset: +" in out and "(estimated" in out
+    doc = json.loads(js.read_text())
+    rec = recording()
+    # the simulator's truth is one sample late in the estimator's convention (tests/test_sync.py)
+    assert abs(doc["truth_offset_s"] - 1 / rec.rate) < 1e-3 and doc["sync"] == "auto"
+    assert {r["method"] for r in doc["rows"]} >= {"floor", "KC", "KC causal", "9D"}
+    kc = next(r for r in doc["rows"] if r["method"] == "KC")
+    assert kc["excess_deg"] == pytest.approx(
+        kc["mean_deg"] - next(r for r in doc["rows"] if r["method"] == "floor")["mean_deg"]
+    )
+    code, out, err = run_cli(
+        ["evaluate", a, b, *axis_args(), "--truth", truth, "--sync", "-5", "--json", js], capsys
+    )
+    assert code == 0, err
+    assert "truth time offset: -5.0 ms (given)" in out
+    assert json.loads(js.read_text())["truth_offset_s"] == pytest.approx(-0.005)
+    code, out, err = run_cli(
+        ["evaluate", a, b, *axis_args(), "--truth", truth, "--sync", "off"], capsys
+    )
+    assert code == 0 and "truth time offset: none" in out
+    code, _, err = run_cli(
+        ["evaluate", a, b, *axis_args(), "--truth", truth, "--sync", "800"], capsys
+    )
+    assert code == 2 and "implausibly large" in err
+    code, _, err = run_cli(
+        ["evaluate", a, b, *axis_args(), "--truth", truth, "--sync", "x"], capsys
+    )
+    assert code == 2 and "auto, off" in err
+
+
+def test_track_report_states_the_truth_offset(pair, tmp_path, capsys):
+    a, b, truth = pair
+    code, out, err = run_cli(
+        ["track", a, b, *axis_args(), "--truth", truth, "--report", tmp_path / "r.png"], capsys
+    )
+    assert code == 0, err
+    offset = float(out.split("truth time offset ")[1].split(" ms")[0])
+    assert abs(offset - 1e3 / recording().rate) < 1.0  # one sample at 50 Hz (see above)

@@ -186,6 +186,34 @@ def _spec(args: argparse.Namespace, inputs: list[Path] | None = None):
     )
 
 
+def _sync(text: str) -> str | float:
+    """``--sync``: ``auto``, ``off`` or an offset in ms → ``"auto"``, ``"off"`` or s."""
+    from .sync import MAX_PLAUSIBLE_S
+
+    if text in ("auto", "off"):
+        return text
+    try:
+        ms = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: give auto, off or the truth's time offset in ms (e.g. 28.6)"
+        ) from None
+    if not math.isfinite(ms) or abs(ms) > 1e3 * MAX_PLAUSIBLE_S:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: implausibly large time offset (more than {1e3 * MAX_PLAUSIBLE_S:g} ms)"
+        )
+    return ms / 1e3
+
+
+SYNC_HELP = (
+    "time offset of the truth against the IMUs: auto (default) estimates it from the "
+    "gyroscopes and the truth's rotation (refusing when the motion does not identify it or it "
+    "exceeds 500 ms), off uses none, a number is the offset in ms (the truth for IMU time t is "
+    "read at t + offset; > 0: the truth runs late); applied before the truth is slerped onto "
+    "the IMU time base"
+)
+
+
 def _check_inputs(inputs: list[Path]) -> None:
     if len(inputs) > 2:
         raise UsageError(
@@ -215,6 +243,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
         output=output,
         report=args.report,
         truth=args.truth,
+        sync=args.sync,
     )
     if args.report is not None and args.report.suffix.lower() not in (".png", ".pdf", ".svg"):
         raise UsageError(f"--report: {args.report} must end in .png, .pdf or .svg")
@@ -235,7 +264,8 @@ def _cmd_track(args: argparse.Namespace) -> int:
             f"axis2 {_vec(out.result.axis2)} (S2), certainty {ax.certainty:.2f}",
             file=info,
         )
-    for line in report.figures(out.result, out.aligned.t, out.truth).lines():
+    offset = out.synced.offset_s if out.synced is not None else None
+    for line in report.figures(out.result, out.aligned.t, out.truth, offset).lines():
         print(line, file=info)
     for path in (output, args.report):
         if path is not None:
@@ -289,20 +319,24 @@ def _cmd_stream(args: argparse.Namespace) -> int:
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from .evaluate import format_table
-    from .io.recording import load, load_truth
-    from .runner import compare, excess_lines, rows_csv
+    from .io.recording import load, load_synced_truth
+    from .runner import compare, excess_lines, rows_csv, rows_json, sync_line
 
     _check_axes(args)
     _check_inputs(args.inputs)
     spec = _spec(args)
     aligned = load(spec)
-    truth = load_truth(args.truth, spec, aligned)
-    rows = compare(aligned, truth, args.axis1, args.axis2, args.name or spec.name)
+    synced = load_synced_truth(args.truth, spec, aligned, args.sync)
+    rows = compare(aligned, synced.quat_rel, args.axis1, args.axis2, args.name or spec.name)
     print(format_table(rows))
     print()
     print("mean / max error of q_S1_S2 (deg) after the first 5 s; floor: δ from the truth")
+    print(sync_line(synced))
     for line in excess_lines(rows):
         print(line)
+    if args.json is not None:
+        _write_text(args.json, rows_json(rows, synced))
+        print(f"wrote {args.json}")
     if args.csv is not None:
         _write_text(args.csv, rows_csv(rows))
         print(f"wrote {args.csv}")
@@ -394,6 +428,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="ground truth for the report: CSV with q_w,q_x,q_y,q_z (q_S1_S2, optional time "
         "column t in s, else one row per row of sensor 1), or a DIODEM omc.csv with --segments",
     )
+    track.add_argument("--sync", type=_sync, default="auto", metavar="auto|off|MS", help=SYNC_HELP)
     track.set_defaults(func=_cmd_track)
 
     ev = sub.add_parser(
@@ -415,6 +450,14 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--name", help="name of the recording in the table (default: the file's)")
     ev.add_argument("--csv", type=Path, metavar="FILE", help="also write the table as CSV")
     ev.add_argument("--markdown", type=Path, metavar="FILE", help="also write it as Markdown")
+    ev.add_argument("--sync", type=_sync, default="auto", metavar="auto|off|MS", help=SYNC_HELP)
+    ev.add_argument(
+        "--json",
+        type=Path,
+        metavar="FILE",
+        help="also write every figure of the table and the truth's time offset "
+        "(truth_offset_s, s) as JSON",
+    )
     ev.set_defaults(func=_cmd_evaluate)
 
     batch = sub.add_parser(

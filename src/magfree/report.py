@@ -154,6 +154,8 @@ class Figures:
         Error against the truth after the first 5 s (None without truth).
     floor : evaluate.ErrorSummary or None
         The heading-oracle floor's error.
+    truth_offset_s : float or None
+        Time offset applied to the truth, s (read at IMU time + offset); None without truth.
     """
 
     samples: int
@@ -166,6 +168,7 @@ class Figures:
     residual_median_deg: float
     error: evaluate.ErrorSummary | None = None
     floor: evaluate.ErrorSummary | None = None
+    truth_offset_s: float | None = None
 
     @property
     def excess_deg(self) -> float:
@@ -192,6 +195,11 @@ class Figures:
             out.append(
                 f"error vs truth after 5 s: mean {self.error.mean:.2f}°, max {self.error.max:.1f}°"
                 f" (heading-oracle floor {self.floor.mean:.2f}°, excess {self.excess_deg:.2f}°)"
+                + (
+                    f"; truth time offset {1e3 * self.truth_offset_s:+.1f} ms"
+                    if self.truth_offset_s is not None
+                    else ""
+                )
             )
         return out
 
@@ -202,9 +210,14 @@ def _nanrange(x: FloatArray) -> tuple[float, float]:
 
 
 def figures(
-    result: TrackResult, t: FloatArray | None = None, truth_quat_rel: FloatArray | None = None
+    result: TrackResult,
+    t: FloatArray | None = None,
+    truth_quat_rel: FloatArray | None = None,
+    truth_offset_s: float | None = None,
 ) -> Figures:
-    """The summary figures of ``result`` (and its error against ``truth_quat_rel`` ``(N, 4)``)."""
+    """The summary figures of ``result`` (and its error against ``truth_quat_rel`` ``(N, 4)``,
+    whose time offset ``truth_offset_s``, s, was applied).
+    """
     t = result.t if t is None else np.asarray(t, dtype=np.float64)
     angle = np.degrees(result.joint_angle)
     lo, hi = _nanrange(angle)
@@ -233,6 +246,7 @@ def figures(
         residual_median_deg=float(np.median(res)) if res.size else float("nan"),
         error=err,
         floor=floor,
+        truth_offset_s=truth_offset_s if truth_quat_rel is not None else None,
     )
 
 
@@ -257,6 +271,7 @@ def plot_report(
     t: FloatArray | None = None,
     truth_quat_rel: FloatArray | None = None,
     title: str = "",
+    truth_offset_s: float | None = None,
 ) -> Figure:
     """The figure of ``magfree track --report``: read at a glance.
 
@@ -276,6 +291,8 @@ def plot_report(
         True ``q_S1_S2``.
     title : str
         First line of the title (e.g. the input files).
+    truth_offset_s : float, optional
+        Time offset applied to the truth, s, shown with the error figures.
 
     Returns
     -------
@@ -293,7 +310,7 @@ def plot_report(
         gridspec_kw={"height_ratios": heights},
         layout="constrained",
     )
-    summary = figures(result, t, truth_quat_rel)
+    summary = figures(result, t, truth_quat_rel, truth_offset_s)
     head = title or "magfree"
     mode = "causal" if result.causal else "offline"
     fig.suptitle(

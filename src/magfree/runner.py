@@ -12,9 +12,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import evaluate
-from .io.recording import RecordingSpec, load, load_truth
+from .io.recording import RecordingSpec, load, load_synced_truth
 from .io.results import write_result
 from .io.timebase import Aligned
+from .sync import SyncedTruth
 from .tracker import TrackResult, track
 
 FloatArray = NDArray[np.float64]
@@ -38,6 +39,8 @@ class Job:
         Report figure (.png or .pdf).
     truth : Path, optional
         Truth file (CSV of q_w..q_z, or a DIODEM OMC file with ``spec.segments``).
+    sync : "auto", "off" or float
+        The truth's time offset: estimated, none, or this one (s); see :mod:`magfree.sync`.
     """
 
     spec: RecordingSpec
@@ -47,15 +50,17 @@ class Job:
     output: Path | None = None
     report: Path | None = None
     truth: Path | None = None
+    sync: str | float = "off"
 
 
 @dataclass(frozen=True)
 class Outcome:
-    """What :func:`run` produced."""
+    """What :func:`run` produced (``synced``: the truth with its time offset, if any)."""
 
     aligned: Aligned
     result: TrackResult
     truth: FloatArray | None
+    synced: SyncedTruth | None = None
 
 
 def _track(aligned: Aligned, axis1, axis2, **kwargs) -> TrackResult:
@@ -90,16 +95,25 @@ def run(job: Job) -> Outcome:
         For any problem with the inputs, one line naming the file, column or option.
     """
     aligned = load(job.spec)
-    truth = load_truth(job.truth, job.spec, aligned) if job.truth is not None else None
+    synced = (
+        load_synced_truth(job.truth, job.spec, aligned, job.sync) if job.truth is not None else None
+    )
+    truth = synced.quat_rel if synced is not None else None
     result = _track(aligned, job.axis1, job.axis2, causal=job.causal)
     if job.output is not None:
         write_result(job.output, aligned.t, result)
     if job.report is not None:
         from . import report
 
-        fig = report.plot_report(result, aligned.t, truth, title=title_of(job.spec))
+        fig = report.plot_report(
+            result,
+            aligned.t,
+            truth,
+            title=title_of(job.spec),
+            truth_offset_s=synced.offset_s if synced is not None else None,
+        )
         report.save(fig, job.report)
-    return Outcome(aligned=aligned, result=result, truth=truth)
+    return Outcome(aligned=aligned, result=result, truth=truth, synced=synced)
 
 
 METHODS = ("floor", "KC", "KC causal", "floor causal", "6D + initial pose", "9D")
@@ -160,18 +174,78 @@ def excess_lines(rows: list[evaluate.Row]) -> list[str]:
     return out
 
 
-def rows_csv(rows: list[evaluate.Row]) -> str:
-    """Rows as CSV text: ``recording,method,mean_deg,max_deg,samples,excess_deg``."""
+def _excess(rows: list[evaluate.Row]) -> list[float]:
+    """Each row's mean minus its floor's mean (KC causal: the causal floor); NaN for floors."""
     by = {(r.recording, r.method): r.summary.mean for r in rows}
-    lines = ["recording,method,mean_deg,max_deg,samples,excess_deg"]
+    out = []
     for r in rows:
         floor = "floor causal" if r.method == "KC causal" else "floor"
-        excess = (
+        out.append(
             np.nan if r.method.startswith("floor") else r.summary.mean - by[(r.recording, floor)]
         )
+    return out
+
+
+def rows_csv(rows: list[evaluate.Row]) -> str:
+    """Rows as CSV text: ``recording,method,mean_deg,max_deg,samples,excess_deg``."""
+    lines = ["recording,method,mean_deg,max_deg,samples,excess_deg"]
+    for r, excess in zip(rows, _excess(rows), strict=True):
         name = '"' + r.recording.replace('"', "'") + '"' if "," in r.recording else r.recording
         lines.append(
             f"{name},{r.method},{r.summary.mean:.4f},{r.summary.max:.4f},{r.summary.samples},"
             f"{excess:.4f}"
         )
     return "\n".join(lines) + "\n"
+
+
+def rows_json(rows: list[evaluate.Row], synced: SyncedTruth) -> str:
+    """Every figure of the table and the truth's time offset as JSON text (NaN → null).
+
+    Keys: ``truth_offset_s`` (applied), ``sync`` (``auto``/``given``/``off``), ``sync_estimate``
+    (with ``auto``: ``offset_s``, ``per_segment_s``, ``halves_s``, ``correlation``,
+    ``motion_rad_s``, ``samples``), ``rows`` (``recording``, ``method``, ``mean_deg``,
+    ``max_deg``, ``samples``, ``excess_deg``), degrees after the first 5 s.
+    """
+    import json
+
+    def num(x: float) -> float | None:
+        return float(x) if np.isfinite(x) else None
+
+    est = synced.estimate
+    doc = {
+        "truth_offset_s": num(synced.offset_s),
+        "sync": synced.mode,
+        "sync_estimate": None
+        if est is None
+        else {
+            "offset_s": num(est.offset_s),
+            "per_segment_s": [num(x) for x in est.per_segment_s],
+            "halves_s": [num(x) for x in est.halves_s],
+            "correlation": num(est.correlation),
+            "motion_rad_s": num(est.motion),
+            "samples": est.samples,
+        },
+        "skip_s": evaluate.SKIP_SECONDS,
+        "rows": [
+            {
+                "recording": r.recording,
+                "method": r.method,
+                "mean_deg": num(r.summary.mean),
+                "max_deg": num(r.summary.max),
+                "samples": r.summary.samples,
+                "excess_deg": num(excess),
+            }
+            for r, excess in zip(rows, _excess(rows), strict=True)
+        ],
+    }
+    return json.dumps(doc, indent=2) + "\n"
+
+
+def sync_line(synced: SyncedTruth) -> str:
+    """One line saying which time offset the truth was read with, and how it was found."""
+    ms = 1e3 * synced.offset_s
+    if synced.mode == "off":
+        return "truth time offset: none (--sync off)"
+    if synced.mode == "given":
+        return f"truth time offset: {ms:+.1f} ms (given)"
+    return f"truth time offset: {synced.estimate} (estimated; truth read at IMU time + offset)"

@@ -19,12 +19,13 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from ..sync import SyncedTruth
 from . import checks
 from .diodem import read_diodem
 from .imu import ImuData, Units, has_sensor_prefixes, imu_from_table, read_imu_csv
 from .table import read_table
 from .timebase import Aligned, align
-from .truth import read_truth_csv, read_truth_diodem
+from .truth import TruthFile, read_truth_csv_file, read_truth_diodem_file
 
 FloatArray = NDArray[np.float64]
 
@@ -178,12 +179,30 @@ def load(spec: RecordingSpec) -> Aligned:
     return align(imu1, imu2, spec.rate, spec.use_time)
 
 
-def load_truth(path: str | Path, spec: RecordingSpec, aligned: Aligned) -> FloatArray:
-    """True ``q_S1_S2`` ``(N, 4)`` on ``aligned.t``: a CSV of ``q_w..q_z`` or a DIODEM OMC file."""
+def read_truth(path: str | Path, spec: RecordingSpec, aligned: Aligned) -> TruthFile:
+    """The truth file of a recording, on its own samples: a CSV of ``q_w..q_z`` or DIODEM OMC."""
     path = Path(path)
     if spec.segments is not None and is_diodem_omc(path):
-        return read_truth_diodem(path, spec.segments, aligned)
-    return read_truth_csv(path, aligned)
+        return read_truth_diodem_file(path, spec.segments)
+    return read_truth_csv_file(path, aligned)
+
+
+def load_synced_truth(
+    path: str | Path, spec: RecordingSpec, aligned: Aligned, sync: str | float = "auto"
+) -> SyncedTruth:
+    """True ``q_S1_S2`` on ``aligned.t`` after the truth's time offset (``"auto"``, ``"off"``, s).
+
+    Raises
+    ------
+    ValueError
+        For a bad file, or an offset that ``"auto"`` cannot identify or that exceeds 0.5 s.
+    """
+    return read_truth(path, spec, aligned).synced(aligned, sync)
+
+
+def load_truth(path: str | Path, spec: RecordingSpec, aligned: Aligned) -> FloatArray:
+    """True ``q_S1_S2`` ``(N, 4)`` on ``aligned.t``, as given (no time offset)."""
+    return load_synced_truth(path, spec, aligned, "off").quat_rel
 
 
 def is_diodem_omc(path: Path) -> bool:

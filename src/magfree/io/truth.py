@@ -8,17 +8,20 @@ Two sources:
   orientations, slerped from the OMC rate onto the IMU samples (sample 0 is the same instant).
 
 Quaternions are interpolated by slerp; samples without truth (occlusions, outside the truth's time
-span) are NaN.
+span) are NaN. The truth's clock may be offset against the IMUs' (optical motion capture): the
+offset is estimated, given or left off (:mod:`magfree.sync`) and applied to the times at which the
+truth is read, before the slerp.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import quat
+from ..sync import SyncedTruth, sync_truth
 from . import columns
 from .checks import warn
 from .diodem import read_diodem
@@ -43,8 +46,59 @@ def _unit_rows(q: FloatArray, path: Path, where) -> FloatArray:
     return q / np.where(finite, norms, 1.0)[:, None]
 
 
+@dataclass(frozen=True)
+class TruthFile:
+    """A truth as read, on its own samples: times on the IMU clock (before any offset).
+
+    Attributes
+    ----------
+    path : Path
+    t : (M,) array
+        Times of the truth samples, s, on the IMU time base before the time offset.
+    quat_rel : (M, 4) array or None
+        True ``q_S1_S2`` (a CSV truth).
+    segments : tuple of 2 (M, 4) arrays or None
+        True segment orientations ``q_R_S1``, ``q_R_S2`` (a DIODEM OMC file).
+    """
+
+    path: Path
+    t: FloatArray
+    quat_rel: FloatArray | None = None
+    segments: tuple[FloatArray, FloatArray] | None = None
+
+    def synced(self, aligned: Aligned, sync: str | float = "auto") -> SyncedTruth:
+        """The truth on ``aligned.t`` after its time offset (``"auto"``, ``"off"`` or s).
+
+        Raises
+        ------
+        ValueError
+            When ``"auto"`` cannot identify the offset, or it is implausibly large (> 0.5 s).
+        """
+        try:
+            return sync_truth(
+                aligned.t,
+                aligned.rate,
+                aligned.gyr1,
+                aligned.gyr2,
+                self.t,
+                quat_rel=self.quat_rel,
+                segments=self.segments,
+                sync=sync,
+            )
+        except ValueError as exc:
+            raise ValueError(f"{self.path}: {exc}") from None
+
+
 def read_truth_csv(path: str | Path, aligned: Aligned) -> FloatArray:
     """True ``q_S1_S2`` ``(N, 4)`` from a CSV file, on ``aligned.t``; NaN without truth.
+
+    No time offset (see :func:`read_truth_csv_file` and :meth:`TruthFile.synced`).
+    """
+    return read_truth_csv_file(path, aligned).synced(aligned, "off").quat_rel
+
+
+def read_truth_csv_file(path: str | Path, aligned: Aligned) -> TruthFile:
+    """The truth of a CSV file on its own samples (rows matched to sensor 1's without ``t``).
 
     Raises
     ------
@@ -90,20 +144,25 @@ def read_truth_csv(path: str | Path, aligned: Aligned) -> FloatArray:
         q, t_truth = q[:n], aligned.times1[:n]
     if len(q) < 2:
         raise ValueError(f"{table.path}: needs at least 2 truth rows")
-    return quat.resample(t_truth, q, aligned.t)
+    return TruthFile(path=table.path, t=np.asarray(t_truth, dtype=np.float64), quat_rel=q)
 
 
 def read_truth_diodem(path: str | Path, segments: tuple[str, str], aligned: Aligned) -> FloatArray:
     """True ``q_S1_S2 = inverse(q_a) ⊗ q_b`` ``(N, 4)`` from a DIODEM OMC file, on ``aligned.t``.
 
     ``aligned.t`` must count from the IMU file's sample 0 (DIODEM files have no time column).
+    No time offset (see :func:`read_truth_diodem_file` and :meth:`TruthFile.synced`).
     """
+    return read_truth_diodem_file(path, segments).synced(aligned, "off").quat_rel
+
+
+def read_truth_diodem_file(path: str | Path, segments: tuple[str, str]) -> TruthFile:
+    """The segment orientations of a DIODEM OMC file, at its rate from the IMU's sample 0."""
     omc = read_diodem(path)
     a, b = segments
     for s in (a, b):
         if not omc.has(s, "quat"):
             raise ValueError(f"{path}: no {s}_quat_w..z columns (segments: {omc.segments()})")
-    t_omc = np.arange(omc.n) / omc.rate
-    qa = quat.resample(t_omc, omc.quat(a), aligned.t)
-    qb = quat.resample(t_omc, omc.quat(b), aligned.t)
-    return quat.multiply(quat.conj(qa), qb)
+    return TruthFile(
+        path=Path(path), t=np.arange(omc.n) / omc.rate, segments=(omc.quat(a), omc.quat(b))
+    )
