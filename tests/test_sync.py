@@ -89,7 +89,7 @@ def test_too_little_motion_is_not_identifiable():
     _, q2 = _late_truth(rec, rec.quat2, 0.02, 30.0)
     est = sync.estimate_truth_offset([rec.gyr1, rec.gyr2], [q1, q2], RATE, t_truth=tau)
     assert not est.ok and "too little motion" in est.reason
-    with pytest.raises(ValueError, match="too little motion.*--sync off"):
+    with pytest.raises(ValueError, match=r"too little motion.*--sync off"):
         sync.sync_truth(rec.t, RATE, rec.gyr1, rec.gyr2, tau, segments=(q1, q2))
 
 
