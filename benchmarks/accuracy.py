@@ -3,7 +3,11 @@
 Usage: ``python benchmarks/accuracy.py [--shared PATH] [--qmt]``
 
 Prints, per DIODEM group (rigid / nonrigid IMUs) and hinge pair, mean / max error (deg) after
-the first 5 s (``shared/data/README.md``), the heading-oracle floor and KC's excess over it.
+the first 5 s (``shared/data/README.md``), the heading-oracle floor and KC's excess over it,
+against the time-aligned truth: the optical truth's time offset is estimated from the rigid
+IMUs' gyroscopes and the OMC segment orientations (:mod:`magfree.sync`, all five segments) and
+applied to both groups (the soft-tissue sensors share the rigid sensors' clock; estimated from
+them directly the foam's own delay biases it, so that figure is printed only for comparison).
 With ``--qmt`` (``pip install '.[bench]'``) the reference implementation's
 ``headingCorrection`` (1d_corr) runs on the same offline VQF orientations (``qmt``) and on the
 online ones the causal tracker uses (``qmt_online``); qmt interpolates between its estimates
@@ -24,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 import magfree
-from magfree import evaluate, joint, quat
+from magfree import evaluate, joint, quat, sync
 from magfree.io.diodem import read_diodem
 from magfree.quality import MagfreeWarning
 
@@ -33,15 +37,25 @@ PAIRS = (
     ("seg3", "seg4", (0.0, 1.0, 0.0)),
     ("seg4", "seg5", (0.0, 0.0, 1.0)),
 )
-QMT_1D_CORR = {  # issue 2: qmt headingCorrection 1d_corr, mean error (deg)
-    "rigid": (3.70, 2.40, 7.07),
-    "nonrigid": (6.07, 5.84, 10.06),
-}
+SEGMENTS = tuple(f"seg{k}" for k in range(1, 6))
 
 
-def truth_on_imu_timebase(omc, a: str, b: str, rate: float, n: int) -> np.ndarray:
-    """``q_truth = inverse(q_a) ⊗ q_b`` slerped from the OMC rate onto the IMU samples."""
-    t_imu = np.arange(n) / rate
+def truth_offset(imu, omc) -> sync.TruthOffset:
+    """The OMC truth's time offset against ``imu`` from all five segments."""
+    return sync.estimate_truth_offset(
+        [imu.vector(s, "gyr") for s in SEGMENTS],
+        [omc.quat(s) for s in SEGMENTS],
+        imu.rate,
+        t_truth=np.arange(omc.n) / omc.rate,
+    )
+
+
+def truth_on_imu_timebase(
+    omc, a: str, b: str, rate: float, n: int, offset_s: float = 0.0
+) -> np.ndarray:
+    """``q_truth = inverse(q_a) ⊗ q_b`` slerped from the OMC rate onto the IMU samples, the
+    truth for IMU time ``t`` read at ``t + offset_s``."""
+    t_imu = np.arange(n) / rate + offset_s
     t_omc = np.arange(omc.n) / omc.rate
     qa = quat.resample(t_omc, omc.quat(a), t_imu)
     qb = quat.resample(t_omc, omc.quat(b), t_imu)
@@ -75,14 +89,24 @@ def qmt_1d_corr(gyr1, gyr2, q1, q2, rate, axis, hold: bool = False) -> np.ndarra
     return joint.relative_orientation(q1, q2, delta)
 
 
-def run_group(root: Path, kind: str, use_qmt: bool) -> list[dict]:
+def aligned_offset(root: Path) -> float:
+    """The truth's time offset of the recording in ``root`` (from the rigid IMUs), s."""
+    return truth_offset(
+        read_diodem(root / "imu_rigid.csv"), read_diodem(root / "omc.csv")
+    ).checked()
+
+
+def run_group(root: Path, kind: str, use_qmt: bool, offset_s: float | None = None) -> list[dict]:
+    """Rows per hinge pair; ``offset_s``: the truth's time offset (default: estimated)."""
     imu = read_diodem(root / f"imu_{kind}.csv")
     omc = read_diodem(root / "omc.csv")
+    if offset_s is None:
+        offset_s = aligned_offset(root)
     rows = []
     for a, b, axis in PAIRS:
         g1, a1, m1 = (imu.vector(a, k) for k in ("gyr", "acc", "mag"))
         g2, a2, m2 = (imu.vector(b, k) for k in ("gyr", "acc", "mag"))
-        qt = truth_on_imu_timebase(omc, a, b, imu.rate, imu.n)
+        qt = truth_on_imu_timebase(omc, a, b, imu.rate, imu.n, offset_s)
         row = {"pair": f"{a}-{b}"}
 
         def score(q_rel, qt=qt):
@@ -136,35 +160,43 @@ def main(argv: list[str] | None = None) -> int:
     if not root.is_dir():
         print(f"accuracy: no recordings at {root}; nothing to measure", file=sys.stderr)
         return 0
-    print("DIODEM trial1, known axes; mean / max error in deg after the first 5 s\n")
+    offset = aligned_offset(root)
+    omc = read_diodem(root / "omc.csv")
     for kind in ("rigid", "nonrigid"):
-        rows = run_group(root, kind, args.qmt)
+        est = truth_offset(read_diodem(root / f"imu_{kind}.csv"), omc)
+        print(f"truth time offset from the {kind} IMUs: {est}")
+    print(
+        f"DIODEM trial1, known axes, truth read at IMU time + {1e3 * offset:.1f} ms (from the "
+        "rigid IMUs, both groups); mean / max error in deg after the first 5 s\n"
+    )
+    for kind in ("rigid", "nonrigid"):
+        rows = run_group(root, kind, args.qmt, offset)
         cols = ["floor", "kc", "kc_causal", "floor_causal", "6d", "9d"] + (
             ["qmt", "qmt_online", "qmt_causal"] if args.qmt else []
         )
         print(f"## {kind}")
-        print(
-            f"{'pair':<10}"
-            + "".join(f"{c:>14}" for c in cols)
-            + f"{'qmt(issue)':>12}{'excess':>8}{'excess c':>9}"
-        )
-        for row, ref in zip(rows, QMT_1D_CORR[kind], strict=True):
+        print(f"{'pair':<10}" + "".join(f"{c:>14}" for c in cols) + f"{'excess':>8}{'excess c':>9}")
+        for row in rows:
             cells = "".join(f"{str(row[c]) if row.get(c) else '—':>14}" for c in cols)
             ex = row["kc"].mean - row["floor"].mean
             exc = row["kc_causal"].mean - row["floor_causal"].mean
-            print(f"{row['pair']:<10}{cells}{ref:>12.2f}{ex:>8.2f}{exc:>9.2f}")
+            print(f"{row['pair']:<10}{cells}{ex:>8.2f}{exc:>9.2f}")
         ex = np.mean([r["kc"].mean - r["floor"].mean for r in rows])
         exc = np.mean([r["kc_causal"].mean - r["floor_causal"].mean for r in rows])
         exc_off = np.mean([r["kc_causal"].mean - r["floor"].mean for r in rows])
-        beats = all(r["kc"].mean < ref for r, ref in zip(rows, QMT_1D_CORR[kind], strict=True))
-        beats_c = all(
-            r["kc_causal"].mean < ref for r, ref in zip(rows, QMT_1D_CORR[kind], strict=True)
-        )
-        print(
+        line = (
             f"average excess over the floor: offline {ex:.2f}°, causal {exc:.2f}° "
-            f"({exc_off:.2f}° over the offline floor); "
-            f"below qmt on every pair: offline {beats}, causal {beats_c}\n"
+            f"({exc_off:.2f}° over the offline floor)"
         )
+        if args.qmt and all(r.get("qmt") for r in rows):
+            beats = all(r["kc"].mean < r["qmt"].mean for r in rows)
+            beats_c = all(r["kc_causal"].mean < r["qmt_causal"].mean for r in rows)
+            qx = np.mean([r["qmt"].mean - r["floor"].mean for r in rows])
+            line += (
+                f"; qmt 1d_corr {qx:.2f}° over the floor; below qmt on every pair: offline "
+                f"{beats}, causal (qmt_causal) {beats_c}"
+            )
+        print(line + "\n")
     return 0
 
 
