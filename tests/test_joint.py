@@ -44,3 +44,23 @@ def test_hinge_outputs_equal_eq1_angle_and_residual(rng):
     assert np.allclose(q_rel, expected, atol=1e-12)
     assert np.allclose(np.angle(np.exp(1j * (alpha - alpha_ref))), 0.0, atol=1e-9)
     assert np.allclose(res, res_ref, atol=1e-9)
+
+
+def test_projection_onto_the_hinge(rng):
+    from .hinge_data import perfect_hinge
+
+    j1 = constraint.unit_axis([0.3, -0.2, 0.9])
+    j2 = constraint.unit_axis([0.8, 0.5, -0.1])
+    _, _, q_rel, _ = perfect_hinge(rng, 200, j1, j2, 0.3)
+    # a perfect hinge stays as it is (up to sign)
+    p = joint.project_onto_hinge(q_rel, j1, j2)
+    assert np.allclose(quat.relative_angle(p, q_rel), 0.0, atol=1e-7)
+    # a small swing on top is removed: the result is a hinge again, nearer than the input
+    swing = quat.from_rotvec(rng.normal(scale=0.05, size=(200, 3)))
+    noisy = quat.multiply(q_rel, swing)
+    p = joint.project_onto_hinge(noisy, j1, j2)
+    assert np.allclose(joint.residual(p, j1, j2), 0.0, atol=1e-7)
+    assert np.all(quat.relative_angle(p, noisy) <= quat.relative_angle(q_rel, noisy) + 1e-9)
+    assert np.mean(quat.relative_angle(p, q_rel)) < 0.8 * np.mean(quat.angle(swing))
+    noisy[3] = np.nan
+    assert np.isnan(joint.project_onto_hinge(noisy, j1, j2)[3]).all()

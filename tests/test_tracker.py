@@ -3,7 +3,7 @@ import pytest
 import vqf
 
 import magfree
-from magfree import evaluate, quat
+from magfree import evaluate, joint, quat
 from magfree.simulate import simulate_hinge
 
 
@@ -201,3 +201,16 @@ def test_axes_estimated_when_not_given(causal):
         sign = np.sign(np.sum(q * r.quat_rel, axis=1))[:, None]
         assert np.nanmax(np.abs(q * sign - r.quat_rel)) <= 1e-9
         assert tr.axes_converged
+
+
+def test_hinge_projection_removes_soft_tissue_wobble():
+    rec = simulate_hinge(duration=60.0, rate=100.0, seed=2, wobble_rms=0.04)
+    r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
+
+    def mean(q):
+        return evaluate.summarize(evaluate.orientation_error_deg(rec.quat_rel, q), rec.rate).mean
+
+    floor = mean(evaluate.oracle_quat_rel(r.quat1, r.quat2, rec.quat_rel))
+    # the segments form a perfect hinge, the sensors wobble: below the heading-oracle floor
+    assert mean(r.quat_rel_hinge) < 0.8 * floor < mean(r.quat_rel)
+    assert np.allclose(joint.residual(r.quat_rel_hinge, r.axis1, r.axis2), 0.0, atol=1e-7)

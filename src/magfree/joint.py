@@ -139,6 +139,25 @@ def hinge_map(axis1: FloatArray, axis2: FloatArray) -> FloatArray:
     return quat.left_matrix(quat.conj(frames.q_S1_H1)) @ quat.right_matrix(frames.q_S2_H2)
 
 
+def project_onto_hinge(q_S1_S2: FloatArray, axis1: FloatArray, axis2: FloatArray) -> FloatArray:
+    """The nearest hinge rotation to each ``q_S1_S2`` ``(N, 4)``: its twist about the axes.
+
+    A hinge's relative orientation maps ``axis2`` onto ``axis1`` exactly; in the hinge frames
+    (:func:`hinge_map`) it is a pure rotation about x, ``q_H1_H2 = R_x(θ)``. For a tracked
+    ``q_H1_H2 = (w, x, y, z)`` the nearest such rotation (in rotation angle) is its twist
+    ``(w, x, 0, 0)/|(w, x)|``; mapped back, ``inverse(M)·twist``. This removes the residual
+    non-hinge rotation (what the sensors do beyond the hinge: soft-tissue wobble, but also real
+    play of a joint and the misfit of axes that are off). NaN rows stay NaN.
+    """
+    M = hinge_map(np.asarray(axis1, dtype=np.float64), np.asarray(axis2, dtype=np.float64))
+    q = np.asarray(q_S1_S2, dtype=np.float64)
+    twist = q @ M.T
+    twist[:, 2:] = 0.0
+    norm = np.linalg.norm(twist, axis=1, keepdims=True)
+    twist /= np.where(norm > 1e-12, norm, np.nan)  # a half-turn swing has no nearest twist
+    return twist @ M
+
+
 def joint_angle(
     q_S1_S2: FloatArray,
     axis1: FloatArray,

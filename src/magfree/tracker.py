@@ -89,6 +89,18 @@ class TrackResult:
         """Time of each sample, s, from 0."""
         return np.arange(self.n) / self.rate
 
+    @property
+    def quat_rel_hinge(self) -> FloatArray:
+        """``q_S1_S2`` ``(N, 4)`` projected onto the hinge about ``axis1``/``axis2``.
+
+        :func:`magfree.joint.project_onto_hinge` of ``quat_rel``: the relative orientation a
+        perfect hinge with these axes would have, the sensors' motion beyond the hinge removed.
+        For sensors on soft tissue (whose segments form the hinge) it is the better estimate of
+        the segments' relative orientation; for rigid mounts on a joint with play, or with axes
+        that are off the real hinge, ``quat_rel`` is (README, "Accuracy on real recordings").
+        """
+        return joint.project_onto_hinge(self.quat_rel, self.axis1, self.axis2)
+
 
 def track(
     gyr1: ArrayLike,
