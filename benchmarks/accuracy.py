@@ -119,6 +119,8 @@ def run_group(root: Path, kind: str, use_qmt: bool, offset_s: float | None = Non
         row["floor"] = score(evaluate.oracle_quat_rel(kc.quat1, kc.quat2, qt))
         kcc = magfree.track(g1, a1, g2, a2, imu.rate, axis, axis, causal=True)
         row["kc_causal"] = score(kcc.quat_rel)
+        row["hinge"] = score(kc.quat_rel_hinge)  # projected onto the hinge (soft tissue)
+        row["hinge_causal"] = score(kcc.quat_rel_hinge)
         row["floor_causal"] = score(evaluate.oracle_quat_rel(kcc.quat1, kcc.quat2, qt))
         first = int(np.argmax(np.isfinite(qt).all(axis=1)))
         six = magfree.track(
@@ -171,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     for kind in ("rigid", "nonrigid"):
         rows = run_group(root, kind, args.qmt, offset)
-        cols = ["floor", "kc", "kc_causal", "floor_causal", "6d", "9d"] + (
+        cols = ["floor", "kc", "kc_causal", "floor_causal", "hinge", "hinge_causal", "6d", "9d"] + (
             ["qmt", "qmt_online", "qmt_causal"] if args.qmt else []
         )
         print(f"## {kind}")
@@ -184,9 +186,12 @@ def main(argv: list[str] | None = None) -> int:
         ex = np.mean([r["kc"].mean - r["floor"].mean for r in rows])
         exc = np.mean([r["kc_causal"].mean - r["floor_causal"].mean for r in rows])
         exc_off = np.mean([r["kc_causal"].mean - r["floor"].mean for r in rows])
+        hx = np.mean([r["hinge"].mean - r["floor"].mean for r in rows])
+        hxc = np.mean([r["hinge_causal"].mean - r["floor_causal"].mean for r in rows])
         line = (
             f"average excess over the floor: offline {ex:.2f}°, causal {exc:.2f}° "
-            f"({exc_off:.2f}° over the offline floor)"
+            f"({exc_off:.2f}° over the offline floor); quat_rel_hinge {hx:.2f}° offline, "
+            f"{hxc:.2f}° causal"
         )
         if args.qmt and all(r.get("qmt") for r in rows):
             beats = all(r["kc"].mean < r["qmt"].mean for r in rows)
