@@ -409,3 +409,17 @@ def test_track_report_states_the_truth_offset(pair, tmp_path, capsys):
     assert code == 0, err
     offset = float(out.split("truth time offset ")[1].split(" ms")[0])
     assert abs(offset - 1e3 / recording().rate) < 1.0  # one sample at 50 Hz (see above)
+
+
+def test_evaluate_refuses_an_unidentifiable_offset(tmp_path, capsys):
+    from magfree.simulate import simulate_hinge
+
+    rec = simulate_hinge(
+        duration=20.0, rate=50.0, seed=4, magnetometer=True, phases=(("rest", 20.0),)
+    )
+    a, b, truth = write_pair(tmp_path, rec)
+    args = ["evaluate", a, b, *axis_args(rec), "--truth", truth]
+    code, _, err = run_cli(args, capsys)
+    assert_one_line_error(code, err, "truth.csv", "too little motion", "--sync off")
+    code, out, err = run_cli([*args, "--sync", "off"], capsys)
+    assert code == 0, err
