@@ -49,7 +49,7 @@ def test_segments_find_the_injected_delay(lag, truth_rate):
     assert est.ok, est.reason
     assert abs(est.offset_s - lag) < 1e-3, est
     assert all(abs(s - lag) < 1.5e-3 for s in est.per_segment_s)
-    assert est.correlation > 0.95 and est.samples > 20 * RATE
+    assert est.correlation > 0.95 and est.samples > 20 * min(RATE, truth_rate)
 
 
 def test_truth_on_the_imu_time_base_and_relative_truth():

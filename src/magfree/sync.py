@@ -10,13 +10,21 @@ orientation at ``t[k]``). For a lag ``L`` the truth's rotation over ``(t[k-1] + 
 
     ω_truth[k](L) = 2·log(q(t[k-1] + L)* ⊗ q(t[k] + L)) / (t[k] − t[k-1])     (segment frame),
 
-is compared with ``gyr[k]``. The correlation of the two (means removed per axis, summed over the
-axes) is scanned over ``±SEARCH_S`` on a ``COARSE_STEP`` grid, then on a 1 ms grid around the
-coarse peak, refined by a parabola through the best grid point and its neighbours, averaged over
-the segments. ``L > 0``: the truth runs late; the truth for IMU time ``t`` is read at ``t + L``.
+is compared with ``gyr[k]``. For a truth sparser than the IMU samples (30 Hz optical against
+100 Hz) the same comparison is made on the truth's own intervals instead: its exact rotation
+between two samples against the gyroscope's mean over that interval shifted back by ``L``
+(from the gyroscope's integral, piecewise linear between its samples) — interpolating the denser
+series keeps the correlation smooth in ``L`` (slerping a 30 Hz truth biases the peak by up to
+±1.2 ms). The correlation of the two (means removed per axis, summed over the axes) is scanned
+over ``±SEARCH_S`` on a ``COARSE_STEP_S`` grid, then on a 1 ms grid around the coarse peak,
+refined by a parabola through the best grid point and its neighbours, and averaged over the
+segments. The coarse scan uses an even subsample of at most ``COARSE_SAMPLES`` intervals, the
+fine one at most ``FINE_SAMPLES`` (a 1-hour recording at 100 Hz with a 30 Hz truth takes about 10 s).
+``L > 0``: the truth runs late; the truth for IMU time ``t`` is read at ``t + L``.
 
-The truth may come at another rate (slerped to the instants needed) and with NaN gaps
-(occlusions): only samples whose truth is defined at every lag scanned take part.
+The truth may have NaN gaps (occlusions): only intervals whose data are defined at every lag
+scanned take part. Truth samples between which it turns far faster than the gyroscopes ever do
+(glitches: a marker swap, a jump) count as missing.
 
 For a truth of the relative orientation ``q_S1_S2`` only (no segment orientations), the same
 comparison uses the relative rate in S2, ``gyr2 − R(q_S1_S2)ᵀ·gyr1``, against the rotation of
@@ -27,11 +35,12 @@ The truth's segment frames must be the sensor frames (for ``q_S1_S2`` they are b
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.interpolate import CubicSpline
 
 from . import quat
 
@@ -41,13 +50,16 @@ BoolArray = NDArray[np.bool_]
 SEARCH_S = 1.0  # coarse scan ±1 s: finds offsets beyond the plausible ones in order to flag them
 COARSE_STEP_S = 0.01
 FINE_STEP_S = 0.001
-FINE_HALF_S = 0.02  # the 1 ms grid spans ±20 ms around the coarse peak
+FINE_HALF_S = 0.015  # the 1 ms grid spans ±15 ms around the coarse peak
 MAX_PLAUSIBLE_S = 0.5  # a larger offset is refused: different recordings, not two clocks
 MIN_MOTION = 0.05  # rad/s: RMS of the gyroscopes (means removed) below this is too little motion
 MIN_CORRELATION = 0.5  # a peak below this: the truth does not follow the gyroscopes
 MAX_HALVES_S = 0.005  # the first and second half must agree within this, else the peak is flat
 MIN_SECONDS = 5.0  # at least this much data with truth
-COARSE_SAMPLES = 20000  # the coarse scan uses at most about this many samples (evenly spread)
+COARSE_SAMPLES = 10000  # the coarse scans use at most about this many samples (evenly spread)
+FINE_SAMPLES = 100000  # and the fine scan at most about this many
+RATE_MARGIN = 1.5  # truth rates beyond this × the largest gyroscope rate are glitches
+SPARSER = 1.2  # a truth whose interval is this many IMU intervals or more: compare on its own
 
 
 @dataclass(frozen=True)
@@ -69,7 +81,8 @@ class TruthOffset:
     motion : float
         RMS of the gyroscopes over the samples used (means removed), rad/s.
     samples : int
-        Samples used (with truth at every lag scanned).
+        Intervals compared in the final scan (IMU sample intervals, or the truth's own for a
+        truth sparser than the IMU samples), each with data at every lag scanned.
     reason : str
         Empty when the offset is identified and plausible; else why it cannot be used.
     """
@@ -102,34 +115,146 @@ class TruthOffset:
         )
 
 
-# A segment: given a lag (s), the measured rates (N, 3) and the truth's rates (N, 3) over each
-# sample interval, rad/s, for the samples selected by `idx`.
-_Pair = Callable[[float, NDArray[np.intp]], tuple[FloatArray, FloatArray]]
+class _Comparison:
+    """Gyroscope against truth over one set of intervals, for any lag.
+
+    ``prepare(lag)`` sets a provisional lag (used by the relative comparison for the rotation of
+    sensor 1's gyroscope), ``defined(lo, hi)`` says which intervals take part at every lag in
+    ``[lo, hi]``, ``rates(lag, idx)`` gives the measured and the truth's rates ``(k, 3)`` (rad/s)
+    over the intervals ``idx``.
+    """
+
+    n: int
+
+    def prepare(self, lag: float) -> None:  # pragma: no cover - default: nothing to prepare
+        pass
+
+    def defined(self, lo: float, hi: float) -> BoolArray:
+        raise NotImplementedError
+
+    def rates(self, lag: float, idx: NDArray[np.intp]) -> tuple[FloatArray, FloatArray]:
+        raise NotImplementedError
 
 
 def _interval_times(t: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Start and end of each IMU sample's interval ``(t[k-1], t[k]]`` (the first: one interval)."""
     dt = np.diff(t)
     first = np.median(dt) if dt.size else 1.0
     return np.concatenate(([t[0] - first], t[:-1])), t
 
 
-def _defined(t_src: FloatArray, q_src: FloatArray, lo: FloatArray, hi: FloatArray) -> BoolArray:
-    """Whether the truth is defined (no NaN source sample involved) on all of ``[lo, hi]``."""
-    bad = np.concatenate(([0], np.cumsum(~np.isfinite(q_src).all(axis=1))))
-    i0 = np.searchsorted(t_src, lo, side="right") - 1
-    i1 = np.searchsorted(t_src, hi, side="left")
-    inside = (i0 >= 0) & (i1 <= len(t_src) - 1)
-    i0c = np.clip(i0, 0, len(t_src) - 1)
-    i1c = np.clip(i1, 0, len(t_src) - 1)
-    return inside & (bad[i1c + 1] - bad[i0c] == 0)
+def _covered(
+    knots: FloatArray, bad: BoolArray, lo: FloatArray, hi: FloatArray, ends: bool
+) -> BoolArray:
+    """Whether ``[lo, hi]`` lies within the knots' span and touches no bad item.
+
+    ``ends=True``: the items are the knots themselves (truth samples, slerped between), else the
+    intervals ``(knots[k], knots[k+1]]`` (gyroscope samples).
+    """
+    cum = np.concatenate(([0], np.cumsum(bad)))
+    i0 = np.searchsorted(knots, lo, side="right") - 1
+    i1 = np.searchsorted(knots, hi, side="left")
+    inside = (i0 >= 0) & (i1 <= len(knots) - 1)
+    i0 = np.clip(i0, 0, len(knots) - 1)
+    i1 = np.clip(i1, 0, len(knots) - 1)
+    if ends:
+        return inside & (cum[i1 + 1] - cum[i0] == 0)
+    return inside & (i1 > i0) & (cum[i1] - cum[i0] == 0)
 
 
-def _truth_rate(t_src, q_src, t0, t1, lag) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Truth's rate (segment frame, rad/s) over ``(t0 + lag, t1 + lag]`` and both ends' q."""
-    q0 = quat.resample(t_src, q_src, t0 + lag)
-    q1 = quat.resample(t_src, q_src, t1 + lag)
-    rate = quat.to_rotvec(quat.multiply(quat.conj(q0), q1)) / (t1 - t0)[:, None]
-    return rate, q0, q1
+def _limit(*gyr: FloatArray) -> float:
+    """The fastest plausible truth rate for these gyroscopes, rad/s."""
+    return RATE_MARGIN * sum(float(np.nanmax(np.linalg.norm(g, axis=1))) for g in gyr) + 0.1
+
+
+def _rotation_rate(q0: FloatArray, q1: FloatArray, dt: FloatArray) -> FloatArray:
+    """Mean rate (frame of ``q0``'s body, rad/s) that turns ``q0`` into ``q1`` in ``dt`` s."""
+    return quat.to_rotvec(quat.multiply(quat.conj(q0), q1)) / dt[:, None]
+
+
+class _OnImuIntervals(_Comparison):
+    """The truth slerped to each IMU sample interval shifted by the lag (a truth at least as
+    dense as the IMU samples: interpolating it costs less than interpolating the gyroscope)."""
+
+    def __init__(self, t, t_src, q_src, gyr, gyr_s1=None):
+        self.t0, self.t1 = _interval_times(t)
+        self.n = len(t)
+        self.t_src, self.q_src = t_src, q_src
+        self.gyr, self.gyr_s1 = gyr, gyr_s1
+        ok = np.isfinite(gyr).all(1)
+        if gyr_s1 is not None:
+            ok &= np.isfinite(gyr_s1).all(1)
+        self.gyr_ok = ok
+        self.bad_truth = ~np.isfinite(q_src).all(1)
+
+    def defined(self, lo, hi):
+        return self.gyr_ok & _covered(
+            self.t_src, self.bad_truth, self.t0 + lo, self.t1 + hi, ends=True
+        )
+
+    def rates(self, lag, idx):
+        q0 = quat.resample(self.t_src, self.q_src, self.t0[idx] + lag)
+        q1 = quat.resample(self.t_src, self.q_src, self.t1[idx] + lag)
+        w = _rotation_rate(q0, q1, self.t1[idx] - self.t0[idx])
+        if self.gyr_s1 is None:
+            return self.gyr[idx], w
+        mid = quat.slerp(q0, q1, 0.5)  # q_S1_S2 at the interval's middle
+        return self.gyr[idx] - quat.rotate(quat.conj(mid), self.gyr_s1[idx]), w
+
+
+class _OnTruthIntervals(_Comparison):
+    """The gyroscope averaged over each truth sample interval shifted back by the lag (a truth
+    sparser than the IMU samples, e.g. 30 Hz optical against 100 Hz: the truth's own rotation
+    between its samples is exact, the dense gyroscope is the one interpolated). The average is
+    that of its integral ``G``, piecewise linear between the IMU samples."""
+
+    def __init__(self, t, t_src, q_src, gyr, gyr_s1=None):
+        t0, t1 = _interval_times(t)
+        self.t, self.t0, self.t1 = t, t0, t1
+        self.knots = np.concatenate(([t0[0]], t1))
+        self.a, self.b = t_src[:-1], t_src[1:]
+        self.n = len(t_src) - 1
+        self.t_src, self.q_src = t_src, q_src
+        self.gyr, self.gyr_s1 = gyr, gyr_s1
+        self.truth = _rotation_rate(q_src[:-1], q_src[1:], self.b - self.a)
+        self.truth_ok = np.isfinite(self.truth).all(1)
+        self.prepare(0.0)
+
+    def prepare(self, lag):
+        if self.gyr_s1 is None:
+            m = self.gyr
+        else:  # relative rate in S2 with q_S1_S2 at the provisional lag
+            q = quat.resample(self.t_src, self.q_src, 0.5 * (self.t0 + self.t1) + lag)
+            m = self.gyr - quat.rotate(quat.conj(q), self.gyr_s1)
+        self.bad = ~np.isfinite(m).all(1)
+        step = np.where(self.bad[:, None], 0.0, m) * (self.t1 - self.t0)[:, None]
+        G = np.concatenate((np.zeros((1, 3)), np.cumsum(step, axis=0)))
+        self.G = CubicSpline(self.knots, G, axis=0)
+
+    def defined(self, lo, hi):
+        return self.truth_ok & _covered(self.knots, self.bad, self.a - hi, self.b - lo, ends=False)
+
+    def rates(self, lag, idx):
+        a, b = self.a[idx] - lag, self.b[idx] - lag
+        return (self.G(b) - self.G(a)) / (b - a)[:, None], self.truth[idx]
+
+
+def _comparison(t, t_src, q_src, gyr, gyr_s1=None) -> _Comparison:
+    """The comparison that interpolates the denser of the two series.
+
+    Truth samples between which the truth turns faster than the gyroscopes ever do (a marker
+    swap, a jump) are glitches and count as missing, like an occlusion.
+    """
+    limit = _limit(gyr) if gyr_s1 is None else _limit(gyr, gyr_s1)
+    w = np.linalg.norm(_rotation_rate(q_src[:-1], q_src[1:], np.diff(t_src)), axis=1)
+    glitch = np.flatnonzero(w > limit)
+    if glitch.size:
+        q_src = q_src.copy()
+        q_src[glitch] = np.nan
+        q_src[glitch + 1] = np.nan
+    sparse = np.median(np.diff(t_src)) > SPARSER * np.median(np.diff(t))
+    kind = _OnTruthIntervals if sparse else _OnImuIntervals
+    return kind(t, t_src, q_src, gyr, gyr_s1)
 
 
 def _stats(x: FloatArray, y: FloatArray, parts: Sequence[NDArray[np.intp]]) -> FloatArray:
@@ -173,78 +298,75 @@ def _peak(lags: FloatArray, c: FloatArray) -> float:
 
 
 def _curves(
-    pairs: Sequence[_Pair], lags: FloatArray, idx: NDArray[np.intp]
+    comps: Sequence[_Comparison], lags: FloatArray, idx: NDArray[np.intp]
 ) -> tuple[FloatArray, FloatArray]:
-    """Correlation ``(S, L)`` per segment over ``lags``, and ``(S, 2, L)`` per half."""
+    """Correlation ``(S, L)`` per comparison over ``lags``, and ``(S, 2, L)`` per half."""
     half = len(idx) // 2
     parts = [np.arange(half), np.arange(half, len(idx))]
     n = np.array([half, len(idx) - half], dtype=np.float64)
-    whole = np.empty((len(pairs), len(lags)))
-    halves = np.empty((len(pairs), 2, len(lags)))
-    for i, pair in enumerate(pairs):
+    whole = np.empty((len(comps), len(lags)))
+    halves = np.empty((len(comps), 2, len(lags)))
+    for i, comp in enumerate(comps):
         for j, lag in enumerate(lags):
-            x, y = pair(float(lag), idx)
+            x, y = comp.rates(float(lag), idx)
             st = _stats(x, y, parts)
             whole[i, j] = _corr(st.sum(0), n.sum())
             halves[i, :, j] = [_corr(st[h], n[h]) for h in range(2)]
     return whole, halves
 
 
-def _estimate(
-    pairs: Sequence[_Pair],
-    defined: Callable[[float, float], BoolArray],
-    gyr_used: Callable[[BoolArray], FloatArray],
-    rate: float,
-) -> TruthOffset:
-    nan2 = (float("nan"), float("nan"))
-    n_seg = len(pairs)
+def _motion(gyr: FloatArray) -> float:
+    """RMS of the rates (means removed), rad/s."""
+    g = gyr[np.isfinite(gyr).all(1)]
+    return float(np.sqrt(np.mean(np.sum((g - g.mean(0)) ** 2, axis=1)))) if len(g) else 0.0
 
-    def fail(reason: str, **kw) -> TruthOffset:
-        base = dict(
-            offset_s=float("nan"),
-            per_segment_s=(float("nan"),) * n_seg,
-            halves_s=nan2,
-            correlation=float("nan"),
-            motion=float("nan"),
-            samples=0,
-        )
-        base.update(kw)
-        return TruthOffset(reason=reason, **base)
 
-    margin = 1e-6  # the grid's rounding must not reach a missing truth sample
+def _estimate(comps: Sequence[_Comparison], interval: float, motion: float) -> TruthOffset:
+    """The scans and the checks; ``interval``: the comparisons' interval, s."""
+    n_seg = len(comps)
+    nan = float("nan")
+    margin = 1e-6  # the grid's rounding must not reach a missing sample
+
+    def defined(lo: float, hi: float) -> BoolArray:
+        return np.logical_and.reduce([c.defined(lo - margin, hi + margin) for c in comps])
+
+    def fail(reason: str, samples: int) -> TruthOffset:
+        return TruthOffset(nan, (nan,) * n_seg, (nan, nan), nan, motion, samples, reason)
+
     lags = np.arange(-SEARCH_S, SEARCH_S + COARSE_STEP_S / 2, COARSE_STEP_S)
-    ok = defined(lags[0] - margin, lags[-1] + margin)
-    if ok.sum() < MIN_SECONDS * rate:
+    ok = defined(lags[0], lags[-1])
+    if ok.sum() * interval < MIN_SECONDS:
         return fail(
-            f"too little data with truth to estimate the time offset ({ok.sum() / rate:.1f} s "
-            f"usable; needs {MIN_SECONDS:g} s)",
-            samples=int(ok.sum()),
+            "too little data with truth to estimate the time offset "
+            f"({ok.sum() * interval:.1f} s usable; needs {MIN_SECONDS:g} s)",
+            int(ok.sum()),
         )
-    g = gyr_used(ok)
-    motion = float(np.sqrt(np.mean(np.sum((g - g.mean(0)) ** 2, axis=1))))
     if motion < MIN_MOTION:
         return fail(
             f"too little motion to identify the time offset (gyroscope RMS {motion:.3f} rad/s, "
             f"needs {MIN_MOTION:g})",
-            motion=motion,
-            samples=int(ok.sum()),
+            int(ok.sum()),
         )
-    idx = np.flatnonzero(ok)
-    idx = idx[:: max(1, len(idx) // COARSE_SAMPLES)]
-    coarse, _ = _curves(pairs, lags, idx)
+
+    def scan(lags: FloatArray, at_most: int):
+        idx = np.flatnonzero(defined(lags[0], lags[-1]))
+        idx = idx[:: max(1, len(idx) // at_most)]
+        return *_curves(comps, lags, idx), idx
+
+    coarse, _, _ = scan(lags, COARSE_SAMPLES)
     c0 = float(lags[int(np.nanargmax(np.nanmean(coarse, 0)))])
-    # fine scan around the coarse peak, all samples
+    # a 1 ms grid around the coarse peak
+    for c in comps:
+        c.prepare(c0)
     lags = c0 + np.arange(-FINE_HALF_S, FINE_HALF_S + FINE_STEP_S / 2, FINE_STEP_S)
-    idx = np.flatnonzero(defined(lags[0] - margin, lags[-1] + margin))
-    whole, halves = _curves(pairs, lags, idx)
+    whole, halves, idx = scan(lags, FINE_SAMPLES)
     mean = np.mean(whole, 0)
     offset = _peak(lags, mean)
-    per_seg = tuple(_peak(lags, c) for c in whole)
     hv = (_peak(lags, np.mean(halves[:, 0], 0)), _peak(lags, np.mean(halves[:, 1], 0)))
     corr = float(np.nanmax(mean))
     out = dict(
         offset_s=offset,
-        per_segment_s=per_seg,
+        per_segment_s=tuple(_peak(lags, c) for c in whole),
         halves_s=hv,
         correlation=corr,
         motion=motion,
@@ -282,8 +404,8 @@ def _prepare(t, rate, n, t_truth, q_list):
     if not rate > 0:
         raise ValueError(f"rate must be > 0, got {rate}")
     t = np.arange(n) / rate if t is None else np.asarray(t, dtype=np.float64)
-    if t.shape != (n,):
-        raise ValueError(f"t must have shape ({n},), got {t.shape}")
+    if t.shape != (n,) or n < 2:
+        raise ValueError(f"t must have shape ({n},) with at least 2 samples, got {t.shape}")
     t_src = t if t_truth is None else np.asarray(t_truth, dtype=np.float64)
     for q in q_list:
         if q.shape != (len(t_src), 4):
@@ -291,6 +413,11 @@ def _prepare(t, rate, n, t_truth, q_list):
     if len(t_src) < 2 or not np.all(np.diff(t_src) > 0):
         raise ValueError("the truth's times must be increasing (at least 2 samples)")
     return t, t_src
+
+
+def _lag0_ok(t: FloatArray, t_src: FloatArray, q_list: Sequence[FloatArray]) -> BoolArray:
+    """IMU samples at which every truth series is defined (no offset)."""
+    return np.logical_and.reduce([np.isfinite(quat.resample(t_src, q, t)).all(1) for q in q_list])
 
 
 def estimate_truth_offset(
@@ -332,29 +459,14 @@ def estimate_truth_offset(
     if any(g.shape != (n, 3) for g in g_list):
         raise ValueError(f"gyroscopes must all have shape ({n}, 3)")
     t, t_src = _prepare(t, rate, n, t_truth, q_list)
-    t0, t1 = _interval_times(t)
+    comps = [_comparison(t, t_src, q, g) for g, q in zip(g_list, q_list, strict=True)]
+    ok = _lag0_ok(t, t_src, q_list)
+    motion = _motion(np.concatenate([g[ok] for g in g_list]))
+    return _estimate(comps, _interval(comps[0], t, t_src), motion)
 
-    def pair_of(g: FloatArray, q: FloatArray) -> _Pair:
-        def pair(lag: float, idx):
-            w, _, _ = _truth_rate(t_src, q, t0[idx], t1[idx], lag)
-            return g[idx], w
 
-        return pair
-
-    gyr_ok = np.all([np.isfinite(g).all(1) for g in g_list], axis=0)
-
-    def defined(lo: float, hi: float) -> BoolArray:
-        d = gyr_ok.copy()
-        for q in q_list:
-            d &= _defined(t_src, q, t0 + lo, t1 + hi)
-        return d
-
-    return _estimate(
-        [pair_of(g, q) for g, q in zip(g_list, q_list, strict=True)],
-        defined,
-        lambda ok: np.concatenate([g[ok] for g in g_list]),
-        rate,
-    )
+def _interval(comp: _Comparison, t: FloatArray, t_src: FloatArray) -> float:
+    return float(np.median(np.diff(t_src if isinstance(comp, _OnTruthIntervals) else t)))
 
 
 def estimate_relative_truth_offset(
@@ -368,9 +480,9 @@ def estimate_relative_truth_offset(
     """Time offset of a truth of ``q_S1_S2`` only (no segment orientations) against the IMUs.
 
     Compares the relative rate ``gyr2 − R(q_S1_S2)ᵀ·gyr1`` (in S2, rad/s) with the rotation of
-    the truth ``q_S1_S2`` over each sample interval; otherwise as :func:`estimate_truth_offset`
-    (the same parameters, with ``q_rel`` ``(M, 4)`` the true ``q_S1_S2``). A hinge's relative
-    rate lies along the axis, so this sees less motion than the segments' own rates.
+    the truth ``q_S1_S2`` over each interval; otherwise as :func:`estimate_truth_offset` (the
+    same parameters, with ``q_rel`` ``(M, 4)`` the true ``q_S1_S2``). A hinge's relative rate
+    lies along the axis, so this sees less motion than the segments' own rates.
     """
     g1 = np.asarray(gyr1, dtype=np.float64)
     g2 = np.asarray(gyr2, dtype=np.float64)
@@ -379,22 +491,10 @@ def estimate_relative_truth_offset(
     if g1.shape != (n, 3) or g2.shape != (n, 3):
         raise ValueError(f"gyr1 and gyr2 must both have shape ({n}, 3)")
     t, t_src = _prepare(t, rate, n, t_truth, [q])
-    t0, t1 = _interval_times(t)
-
-    def pair(lag: float, idx):
-        w, q0, q1 = _truth_rate(t_src, q, t0[idx], t1[idx], lag)
-        mid = quat.slerp(q0, q1, 0.5)
-        return g2[idx] - quat.rotate(quat.conj(mid), g1[idx]), w
-
-    gyr_ok = np.isfinite(g1).all(1) & np.isfinite(g2).all(1)
-
-    def defined(lo: float, hi: float) -> BoolArray:
-        return gyr_ok & _defined(t_src, q, t0 + lo, t1 + hi)
-
-    def used(ok: BoolArray) -> FloatArray:
-        return g2[ok] - quat.rotate(quat.conj(quat.resample(t_src, q, t[ok])), g1[ok])
-
-    return _estimate([pair], defined, used, rate)
+    comp = _comparison(t, t_src, q, g2, g1)
+    q_t = quat.resample(t_src, q, t)
+    motion = _motion(g2 - quat.rotate(quat.conj(q_t), g1))
+    return _estimate([comp], _interval(comp, t, t_src), motion)
 
 
 @dataclass(frozen=True)
