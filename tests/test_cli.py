@@ -421,5 +421,5 @@ def test_evaluate_refuses_an_unidentifiable_offset(tmp_path, capsys):
     args = ["evaluate", a, b, *axis_args(rec), "--truth", truth]
     code, _, err = run_cli(args, capsys)
     assert_one_line_error(code, err, "truth.csv", "too little motion", "--sync off")
-    code, out, err = run_cli([*args, "--sync", "off"], capsys)
+    code, _, err = run_cli([*args, "--sync", "off"], capsys)
     assert code == 0, err

@@ -19,7 +19,7 @@ series keeps the correlation smooth in ``L`` (slerping a 30 Hz truth biases the 
 over ``±SEARCH_S`` on a ``COARSE_STEP_S`` grid, then on a 1 ms grid around the coarse peak,
 refined by a parabola through the best grid point and its neighbours, and averaged over the
 segments. The coarse scan uses an even subsample of at most ``COARSE_SAMPLES`` intervals, the
-fine one at most ``FINE_SAMPLES`` (a 1-hour recording at 100 Hz with a 30 Hz truth takes about 10 s).
+fine one at most ``FINE_SAMPLES`` (1 hour at 100 Hz with a 30 Hz truth: about 10 s).
 ``L > 0``: the truth runs late; the truth for IMU time ``t`` is read at ``t + L``.
 
 The truth may have NaN gaps (occlusions): only intervals whose data are defined at every lag
