@@ -9,12 +9,13 @@ heading offset between the two sensors' 6D reference frames.
 >>> r.quat_rel, r.joint_angle, r.heading_offset, r.rating  # doctest: +SKIP
 """
 
-from . import evaluate, joint, quat
+from . import evaluate, joint, quat, sync
 from .axes import HingeAxes, estimate_hinge_axes
 from .fusion import FusionSettings
 from .quality import MagfreeWarning
 from .settings import Settings
 from .streaming import HingeTracker, StreamChunk
+from .sync import TruthOffset, estimate_truth_offset
 from .tracker import TrackResult, track
 
 __version__ = "0.1.0"
@@ -27,10 +28,13 @@ __all__ = [
     "Settings",
     "StreamChunk",
     "TrackResult",
+    "TruthOffset",
     "__version__",
     "estimate_hinge_axes",
+    "estimate_truth_offset",
     "evaluate",
     "joint",
     "quat",
+    "sync",
     "track",
 ]

@@ -5,7 +5,10 @@ Conventions (``../shared/CONVENTIONS.md``, ``../shared/data/README.md``):
 - error of a relative orientation = angle of ``inverse(q_truth) ⊗ q_est``, degrees;
 - mean and max over the recording after the first 5 s, ignoring samples without truth;
 - the heading-oracle floor: the same 6D orientations with δ taken sample by sample from the truth,
-  ``δ = 2·atan2(z, w)`` of ``q1 ⊗ q_truth ⊗ inverse(q2)``; "excess" = mean error − floor's mean.
+  ``δ = 2·atan2(z, w)`` of ``q1 ⊗ q_truth ⊗ inverse(q2)``; "excess" = mean error − floor's mean;
+- against the time-aligned truth: a truth from another clock (optical motion capture) is placed
+  on the IMU time base after its time offset, estimated from the data by :mod:`magfree.sync`
+  (:func:`magfree.sync.sync_truth`; ``magfree evaluate --sync``).
 """
 
 from __future__ import annotations
