@@ -74,8 +74,10 @@ def test_track_to_stdout_and_nothing_to_write(pair, capsys):
     a, b, _ = pair
     code, stdout, err = run_cli(["track", a, b, *axis_args(), "-o", "-"], capsys)
     assert code == 0
-    assert stdout.splitlines()[0] == ",".join(COLUMNS)
-    assert len(stdout.splitlines()) == 1 + len(recording().t)
+    lines = [line for line in stdout.splitlines() if not line.startswith("# ")]
+    assert stdout.startswith("# magfree ") and "# axes_source: given" in stdout
+    assert lines[0] == ",".join(COLUMNS)
+    assert len(lines) == 1 + len(recording().t)
     assert "samples at 50 Hz" in err
     code, _, err = run_cli(["track", a, b, *axis_args()], capsys)
     assert_one_line_error(code, err, "nothing to write")

@@ -1088,6 +1088,33 @@ def _solve_steps(
     )
 
 
+def given_axes(axis1: FloatArray, axis2: FloatArray) -> HingeAxes:
+    """The :class:`HingeAxes` record of axes the user gave (unit vectors, not estimated).
+
+    ``method="given"``, certainty 1, identifiable; the estimation figures are NaN (nothing was
+    estimated).
+    """
+    nan = float("nan")
+    return HingeAxes(
+        axis1=np.array(axis1, dtype=np.float64),
+        axis2=np.array(axis2, dtype=np.float64),
+        certainty=1.0,
+        identifiable=True,
+        method="given",
+        samples_used=0,
+        chunks_used=0,
+        axis_std_deg=np.zeros(2),
+        excitation=nan,
+        heading_observability=nan,
+        joint_motion_deg=nan,
+        residual_rms_deg=nan,
+        sign_source="given",
+        sign_margin=nan,
+        flip_axis_angle_deg=nan,
+        gyro_agreement_deg=nan,
+    )
+
+
 def _no_data(why: str) -> HingeAxes:
     nan3 = np.full(3, np.nan)
     return HingeAxes(

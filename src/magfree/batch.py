@@ -6,12 +6,18 @@ Recordings are found from folders, files and glob patterns:
   truth), named after the folder;
 - any other ``.csv`` file is a one-file recording (``imu1_``/``imu2_`` columns, or DIODEM with
   ``--segments``), named after the file; ``<stem>_truth.csv`` beside it is its truth;
-- other folders are searched one level deep; ``truth.csv``, ``*_truth.csv`` and ``summary.csv``
-  files are never recordings.
+- a DIODEM folder (IMU files beside an ``omc.csv``): each IMU file is a recording and
+  ``omc.csv``, the optical truth, is the truth of all of them;
+- other folders are searched one level deep; ``truth.csv``, ``*_truth.csv``, ``summary.csv``
+  and DIODEM OMC files are never recordings.
 
 Each recording gets ``OUT_DIR/<name>.csv`` (and ``<name>.png`` with ``--report``) and
-``<name>.json`` with its summary figures. A recording is skipped when its output is newer than its
-inputs and was made with the same axes and mode, unless ``force``.
+``<name>.json`` with its summary figures and the output's metadata (the axes used — given, or
+estimated with their certainty —, the zero, the options). With ``--segments`` the name carries
+the pair (``imu_rigid_seg3-seg4``), so runs of several pairs into one folder keep apart. A
+recording is skipped when its output is newer than its inputs and was made with the same axes,
+mode, segments and zero, unless ``force``. The output folder is created only once recordings
+were found.
 """
 
 from __future__ import annotations
@@ -27,8 +33,8 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from .io.recording import RecordingSpec
-from .runner import Job, run
+from .io.recording import RecordingSpec, is_diodem_omc
+from .runner import Job, run, title_of
 
 SUMMARY_COLUMNS = (
     "recording",
@@ -64,6 +70,10 @@ class BatchOptions:
         Causal (online) tracking.
     progress : bool
         Show a progress bar on standard error.
+    zero_at : float, optional
+        Count each joint angle from the pose at this time, s (``--zero-at``).
+    zero_quat : (4,) tuple of float, optional
+        Count each joint angle from this pose ``q_S1_S2`` (``--zero-quat``).
     """
 
     out_dir: Path = Path("magfree_out")
@@ -72,6 +82,8 @@ class BatchOptions:
     jobs: int = os.cpu_count() or 1
     causal: bool = False
     progress: bool = True
+    zero_at: float | None = None
+    zero_quat: tuple[float, float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -89,6 +101,7 @@ def _is_candidate(path: Path) -> bool:
         path.suffix.lower() == ".csv"
         and name not in _NOT_RECORDINGS
         and not name.endswith("_truth.csv")
+        and not is_diodem_omc(path)
     )
 
 
@@ -102,7 +115,11 @@ def _pair_folder(folder: Path) -> Found | None:
 
 def _single(path: Path) -> Found:
     truth = path.with_name(f"{path.stem}_truth.csv")
-    return Found(path.stem, (path,), truth if truth.is_file() else None)
+    if not truth.is_file():  # a DIODEM folder: the optical truth of every IMU file beside it
+        truth = path.with_name("omc.csv")
+        if not (truth.is_file() and is_diodem_omc(truth)):
+            truth = None
+    return Found(path.stem, (path,), truth)
 
 
 def _from_path(path: Path, exclude: Path | None) -> list[Found]:
@@ -183,6 +200,8 @@ def _settings_key(job: Job) -> dict:
         "axis2": None if job.axis2 is None else list(job.axis2),
         "causal": job.causal,
         "segments": list(job.spec.segments) if job.spec.segments else None,
+        "zero_at": job.zero_at,
+        "zero_quat": None if job.zero_quat is None else list(job.zero_quat),
     }
 
 
@@ -226,18 +245,27 @@ def work(name: str, job: Job, summary_file: Path) -> tuple[dict, list[str]]:
     from . import report
 
     caught: list[str] = []
+    metadata = None
     with warnings.catch_warnings(record=True) as record:
         warnings.simplefilter("ignore")
         warnings.simplefilter("always", UserWarning)
         try:
             out = run(job)
+            metadata = out.metadata
             row = _row(name, "ok", report.figures(out.result, out.aligned.t, out.truth))
         except (ValueError, OSError) as exc:
             row = _row(name, "error: " + " ".join(str(exc).split()))
         except Exception as exc:  # a bug: report it in the table, keep the batch going
             row = _row(name, f"internal error: {type(exc).__name__}: {exc}")
         caught = [" ".join(str(w.message).split()) for w in record]
-    saved = {"settings": _settings_key(job), "status": row["status"], "row": row}
+    saved = {
+        "settings": _settings_key(job),
+        "status": row["status"],
+        "row": row,
+        "inputs": [str(p) for p in job.spec.inputs],
+        "truth": None if job.truth is None else str(job.truth),
+        "metadata": metadata,
+    }
     try:
         summary_file.write_text(json.dumps(saved, indent=1), encoding="utf-8")
     except OSError:
@@ -322,22 +350,34 @@ def run_batch(
     if options.jobs < 1:
         raise ValueError(f"--jobs: must be at least 1, got {options.jobs}")
     out_dir = options.out_dir
+    found = find_recordings(patterns, exclude=out_dir)  # before the folder: a typo makes none
+    specs = [make_spec(list(rec.inputs)) for rec in found]
+    found = _unique_names(
+        [
+            replace(rec, name=f"{rec.name}_{spec.segments[0]}-{spec.segments[1]}")
+            if spec.segments
+            else rec
+            for rec, spec in zip(found, specs, strict=True)
+        ]
+    )
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ValueError(f"{out_dir}: cannot create the output folder ({exc.strerror})") from None
-    found = find_recordings(patterns, exclude=out_dir)
     todo: list[tuple[str, Job, Path]] = []
     rows: dict[str, dict] = {}
-    for rec in found:
+    for rec, spec in zip(found, specs, strict=True):
         job = Job(
-            spec=make_spec(list(rec.inputs)),
+            spec=spec,
             axis1=axis1,
             axis2=axis2,
             causal=options.causal,
             output=out_dir / f"{rec.name}.csv",
             report=out_dir / f"{rec.name}.png" if options.report else None,
             truth=rec.truth,
+            zero_at=options.zero_at,
+            zero_quat=options.zero_quat,
+            title=f"{rec.name}: {title_of(spec)}",
         )
         summary_file = out_dir / f"{rec.name}.json"
         if not options.force and _is_done(job, summary_file):

@@ -128,6 +128,47 @@ def _add_input_options(p: argparse.ArgumentParser, with_files: bool = True) -> N
     )
 
 
+def _parse_quat(text: str) -> tuple[float, float, float, float]:
+    parts = [p for p in text.replace(";", ",").replace(" ", ",").split(",") if p]
+    try:
+        q = tuple(float(p) for p in parts)
+    except ValueError:
+        q = ()
+    if len(q) != 4 or not all(math.isfinite(c) for c in q) or math.hypot(*q) < 1e-9:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a quaternion: give four finite numbers w,x,y,z, not all zero"
+        )
+    return q  # type: ignore[return-value]
+
+
+def _seconds(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a time in s") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r}: the time must be finite")
+    return v
+
+
+def _add_zero_options(p: argparse.ArgumentParser) -> None:
+    zero = p.add_mutually_exclusive_group()
+    zero.add_argument(
+        "--zero-at",
+        type=_seconds,
+        metavar="SECONDS",
+        help="count the joint angle from the pose at this time (s, on the output's t axis; "
+        "the mean estimated pose over ±0.1 s), e.g. a moment the joint was straight",
+    )
+    zero.add_argument(
+        "--zero-quat",
+        type=_parse_quat,
+        metavar="W,X,Y,Z",
+        help="count the joint angle from this pose q_S1_S2 (scalar first; normalised). "
+        "Default zero (neither option): where the hinge frames coincide, see docs/conventions.md",
+    )
+
+
 def _add_unit_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--gyr-unit",
@@ -215,26 +256,31 @@ def _cmd_track(args: argparse.Namespace) -> int:
         output=output,
         report=args.report,
         truth=args.truth,
+        zero_at=args.zero_at,
+        zero_quat=args.zero_quat,
     )
     if args.report is not None and args.report.suffix.lower() not in (".png", ".pdf", ".svg"):
         raise UsageError(f"--report: {args.report} must end in .png, .pdf or .svg")
     out = run(job)
     if to_stdout:
         from .io.csvformat import format_rows
-        from .io.results import COLUMNS, DECIMALS, result_table
+        from .io.results import COLUMNS, DECIMALS, metadata_lines, result_table
 
+        sys.stdout.write("".join(f"# {line}\n" for line in metadata_lines(out.metadata or {})))
         sys.stdout.write(",".join(COLUMNS) + "\n")
         sys.stdout.flush()
         sys.stdout.buffer.write(format_rows(result_table(out.aligned.t, out.result), DECIMALS))
         sys.stdout.flush()
     info = sys.stderr if to_stdout else sys.stdout
-    if out.result.axes is not None:
+    if out.result.axes is not None and out.result.axes.method != "given":
         ax = out.result.axes
         print(
             f"hinge axes estimated from the motion: axis1 {_vec(out.result.axis1)} (S1), "
             f"axis2 {_vec(out.result.axis2)} (S2), certainty {ax.certainty:.2f}",
             file=info,
         )
+    if args.zero_at is not None or args.zero_quat is not None:
+        print(f"joint angle zero: {out.zero}", file=info)
     for line in report.figures(out.result, out.aligned.t, out.truth).lines():
         print(line, file=info)
     for path in (output, args.report):
@@ -330,6 +376,8 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         jobs=args.jobs,
         causal=args.causal,
         progress=not args.no_progress,
+        zero_at=args.zero_at,
+        zero_quat=args.zero_quat,
     )
     return run_batch(args.inputs, lambda files: _spec(args, files), args.axis1, args.axis2, options)
 
@@ -378,7 +426,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--output",
         type=Path,
         metavar="OUT",
-        help="output file: .csv, or .parquet (needs the optional pyarrow); - for standard output",
+        help="output file: .csv (with '# key: value' metadata lines before the header: axes, "
+        "zero, options, units, version), or .parquet (metadata in the schema); - for standard "
+        "output",
     )
     track.add_argument(
         "--report",
@@ -394,6 +444,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="ground truth for the report: CSV with q_w,q_x,q_y,q_z (q_S1_S2, optional time "
         "column t in s, else one row per row of sensor 1), or a DIODEM omc.csv with --segments",
     )
+    _add_zero_options(track)
     track.set_defaults(func=_cmd_track)
 
     ev = sub.add_parser(
@@ -450,6 +501,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"worker processes (default: the number of cores, {os.cpu_count() or 1})",
     )
     batch.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_zero_options(batch)
     batch.set_defaults(func=_cmd_batch)
 
     stream = sub.add_parser(
@@ -504,7 +556,7 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(f"magfree: warning: {text}", file=sys.stderr)
 
 
-_VECTOR_OPTIONS = ("--axis1", "--axis2")
+_VECTOR_OPTIONS = ("--axis1", "--axis2", "--zero-quat", "--zero-at")
 
 
 def _join_vector_values(argv: list[str]) -> list[str]:

@@ -9,7 +9,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from . import evaluate, report
+from . import evaluate, joint, report
 from .simulate import Recording, simulate_hinge
 from .tracker import track
 
@@ -94,6 +94,9 @@ def export_demo(folder: Path) -> str:
     Per recording ``folder/<name>/``: ``imu1.csv`` and ``imu2.csv`` (``t`` in s, ``gyr_*`` in rad/s,
     ``acc_*`` in m/s², ``mag_*`` in a.u.) and ``truth.csv`` (``t``, ``q_w..q_z`` = true
     ``q_S1_S2``, ``joint_angle_deg``); ``folder/README.txt`` repeats the commands returned.
+    The truth's ``joint_angle_deg`` is the true ``q_S1_S2``'s angle with magfree's default zero
+    (:func:`magfree.joint.joint_angle` with the axes :data:`EXPORT_AXES`), the zero that
+    ``magfree track`` writes with those axes, so the two files agree up to the tracking error.
 
     Raises
     ------
@@ -118,7 +121,10 @@ def export_demo(folder: Path) -> str:
         ):
             data = np.column_stack((rec.t, gyr, acc, mag))
             write_table(sub / f"imu{i}.csv", imu_names, data, imu_decimals)
-        truth = np.column_stack((rec.t, rec.quat_rel, np.degrees(rec.joint_angle)))
+        # the joint angle by magfree's own convention (docs/conventions.md) with the axes the
+        # commands below give, so that `magfree track` output and this file share their zero
+        angle = joint.joint_angle(rec.quat_rel, rec.axis1, rec.axis2)
+        truth = np.column_stack((rec.t, rec.quat_rel, np.degrees(angle)))
         write_table(
             sub / "truth.csv",
             ["t", "q_w", "q_x", "q_y", "q_z", "joint_angle_deg"],

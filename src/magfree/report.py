@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+import textwrap
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,6 +19,7 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from . import evaluate, joint
+from .settings import Settings
 from .tracker import TrackResult
 
 FloatArray = NDArray[np.float64]
@@ -236,20 +240,83 @@ def figures(
     )
 
 
-def _shade(ax, t: FloatArray, mask: NDArray[np.bool_], color: str, label: str | None) -> None:
-    """Shade the spans of ``t`` where ``mask`` holds."""
+def best_rating(rate: float, causal: bool, settings: Settings | None = None) -> float:
+    """The rating of a fully observed hinge (axis horizontal, no rest), in steady state.
+
+    The rating is ``1 / (1 + var(δ) / rating_sigma²)`` of the heading filter's own variance,
+    and that variance never reaches 0: δ is modelled as drifting (``Settings.heading_drift``)
+    between windows whose information is finite (``Settings.constraint_noise``). So even a
+    perfect hinge levels off below 1 — about 0.70 offline and 0.56 causal with the defaults,
+    at any rate. This is the scalar Kalman filter's steady state (causal) and that of its
+    Rauch–Tung–Striebel smoother (offline) for one window of full information each step.
+    """
+    p = (settings or Settings()).heading_params(rate)
+    r = 1.0 / (p.info_scale * p.block)  # measurement variance of one fully observed window
+    post = math.sqrt(p.q * r)
+    for _ in range(200):  # the Riccati recurrence converges in a few steps
+        post = 1.0 / (1.0 / (post + p.q) + 1.0 / r)
+    var = post
+    if not causal:
+        prior = post + p.q
+        gain = post / prior
+        var = (post - gain**2 * prior) / (1.0 - gain**2)
+    return 1.0 / (1.0 + var / p.rating_var)
+
+
+def _shade(ax, t: FloatArray, mask: NDArray[np.bool_], style: dict, label: str | None) -> None:
+    """Shade the spans of ``t`` where ``mask`` holds (one legend entry, ``label``)."""
     m = np.concatenate(([False], mask, [False]))
     edges = np.flatnonzero(m[1:] != m[:-1]).reshape(-1, 2)
     half = 0.5 * (t[1] - t[0]) if len(t) > 1 else 0.0
     for k, (a, b) in enumerate(edges):
         ax.axvspan(
-            t[a] - half,
-            t[b - 1] + half,
-            color=color,
-            alpha=0.18,
-            lw=0,
-            label=label if k == 0 else None,
+            t[a] - half, t[b - 1] + half, lw=0, label=label if k == 0 else None, **style
         )
+
+
+_UNCERTAIN_STYLE = {"facecolor": "#ff7f0e", "alpha": 0.22, "zorder": 0}
+_MISSING_STYLE = {"facecolor": "none", "edgecolor": "#555555", "hatch": "///", "zorder": 0}
+
+MAX_POINTS = 2000
+"""Above this many samples a panel draws each pixel column's range (min–max band) and mean."""
+
+ZOOM_SECONDS = 20.0
+"""Length of the zoom panel of the joint angle for recordings longer than 3 × this."""
+
+
+def _binned(t: FloatArray, y: FloatArray, bins: int):
+    """Bin centres, min, max and mean of ``y`` over ``bins`` runs of samples (NaN-aware); every
+    sample is in a bin."""
+    size = -(-len(y) // bins)  # samples per bin; the last bin padded with NaN
+    pad = size * bins - len(y)
+    tb = np.concatenate((t, np.full(pad, np.nan))).reshape(bins, size)
+    yb = np.concatenate((y, np.full(pad, np.nan))).reshape(bins, size)
+    with warnings.catch_warnings():  # all-NaN bins stay NaN, silently
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanmean(tb, 1), np.nanmin(yb, 1), np.nanmax(yb, 1), np.nanmean(yb, 1)
+
+
+def _trace(ax, t: FloatArray, y: FloatArray, color: str, lw: float, label=None, **kw) -> None:
+    """``y`` over ``t``: plain when short; a min–max band and the mean line when long."""
+    if len(y) <= MAX_POINTS:
+        ax.plot(t, y, color=color, lw=lw, label=label, **kw)
+        return
+    tc, lo, hi, mean = _binned(t, y, MAX_POINTS // 2)
+    ax.fill_between(tc, lo, hi, color=color, alpha=0.25, lw=0)
+    ax.plot(tc, mean, color=color, lw=lw, label=label, **kw)
+
+
+def _axes_line(result: TrackResult) -> str:
+    a1 = ", ".join(f"{c:.3f}" for c in result.axis1)
+    a2 = ", ".join(f"{c:.3f}" for c in result.axis2)
+    ax = result.axes
+    if ax is None or ax.method == "given":
+        how = "given"
+    else:
+        how = f"estimated from the motion, certainty {ax.certainty:.2f}" + (
+            "" if ax.identifiable else " (NOT identifiable)"
+        )
+    return f"axes: axis1 ({a1}) in S1, axis2 ({a2}) in S2 — {how}"
 
 
 def plot_report(
@@ -257,15 +324,24 @@ def plot_report(
     t: FloatArray | None = None,
     truth_quat_rel: FloatArray | None = None,
     title: str = "",
+    zero: str = "",
 ) -> Figure:
     """The figure of ``magfree track --report``: read at a glance.
 
-    Panels, sharing the time axis: joint angle (with the truth's, if given); heading offset δ
-    with its rating; the constraint residual; with truth, the orientation error of ``q_S1_S2``
-    over the heading-oracle floor's (grey area: what no heading correction can remove). Spans
-    where δ is uncertain (rating below :data:`UNCERTAIN_RATING`) are shaded orange in every
-    panel, spans without an estimate grey.
-    The summary figures (:func:`figures`) are written under the title.
+    Panels, sharing the time axis: joint angle (with the truth's, if given); for recordings
+    longer than ``3 × ZOOM_SECONDS`` a zoom on ``ZOOM_SECONDS`` of it from the middle (marked
+    in the overview); heading offset δ with its rating; the constraint residual; with truth,
+    the orientation error of ``q_S1_S2`` and, drawn over it, the heading-oracle floor's (grey
+    band and line: what no heading correction can remove), each mean as a dashed line.
+    Spans where δ is uncertain (rating below :data:`UNCERTAIN_RATING`) are shaded orange,
+    spans without an estimate hatched grey; the two never overlap. Panels with more than
+    :data:`MAX_POINTS` samples show each pixel column's range and mean rather than a solid
+    block. The title holds the inputs, the axes used (given or estimated, with certainty),
+    the joint angle's zero and the summary figures (:func:`figures`).
+
+    The rating is 0..1, ``1 / (1 + (σ_δ / 2°)²)``; a fully observed hinge reaches
+    :func:`best_rating` (0.70 offline, 0.56 causal with the default settings), never 1, and
+    below 0.3 δ counts as uncertain.
 
     Parameters
     ----------
@@ -276,6 +352,8 @@ def plot_report(
         True ``q_S1_S2``.
     title : str
         First line of the title (e.g. the input files).
+    zero : str
+        The joint angle's zero in words (default: from ``result.reference_quat_rel``).
 
     Returns
     -------
@@ -283,94 +361,148 @@ def plot_report(
     """
     t = result.t if t is None else np.asarray(t, dtype=np.float64)
     has_truth = truth_quat_rel is not None
-    n_panels = 4 if has_truth else 3
-    heights = [3, 2, 1.4] + ([2] if has_truth else [])
-    fig, axes = plt.subplots(
-        n_panels,
-        1,
-        figsize=(11, 2.1 * n_panels + 1.4),
-        sharex=True,
-        gridspec_kw={"height_ratios": heights},
-        layout="constrained",
-    )
+    duration = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+    zoom = duration > 3 * ZOOM_SECONDS
+    names = ["angle"] + (["zoom"] if zoom else []) + ["delta", "residual"]
+    names += ["error"] if has_truth else []
+    heights = {"angle": 3, "zoom": 2.4, "delta": 2, "residual": 1.4, "error": 2.2}
+    fig = plt.figure(figsize=(11, 2.0 * len(names) + 2.2), layout="constrained")
+    grid = fig.add_gridspec(len(names), 1, height_ratios=[heights[n] for n in names])
+    axes: dict[str, plt.Axes] = {}
+    for k, name in enumerate(names):
+        share = None if name == "zoom" or not axes else axes["angle"]
+        axes[name] = fig.add_subplot(grid[k], sharex=share)
     summary = figures(result, t, truth_quat_rel)
-    head = title or "magfree"
     mode = "causal" if result.causal else "offline"
+    best = best_rating(result.rate, result.causal)
+    if not zero:
+        zero = (
+            "default (hinge frames coincide)"
+            if result.reference_quat_rel is None
+            else "pose q_S1_S2 = " + ", ".join(f"{c:.3f}" for c in result.reference_quat_rel)
+        )
+    head = [
+        f"{title or 'magfree'}  ·  {result.method.upper()} {mode}",
+        _axes_line(result),
+        f"joint angle zero: {zero}",
+        *summary.lines(),
+    ]
     fig.suptitle(
-        f"{head}  ·  {result.method.upper()} {mode}\n" + "\n".join(summary.lines()),
-        fontsize=10,
+        "\n".join(textwrap.fill(line, 150, subsequent_indent="    ") for line in head),
+        fontsize=9,
         x=0.01,
         ha="left",
     )
-    uncertain = np.isfinite(result.rating) & (result.rating < UNCERTAIN_RATING)
     missing = ~np.isfinite(result.quat_rel).all(axis=1)
-    for k, ax in enumerate(axes):
+    uncertain = np.isfinite(result.rating) & (result.rating < UNCERTAIN_RATING) & ~missing
+    for name, ax in axes.items():
+        first = name == "angle"
         _shade(
             ax,
             t,
             uncertain,
-            "#ff7f0e",
-            f"δ uncertain (rating < {UNCERTAIN_RATING:g})" if k == 0 else None,
+            _UNCERTAIN_STYLE,
+            f"δ uncertain (rating < {UNCERTAIN_RATING:g})" if first else None,
         )
-        _shade(ax, t, missing, "#7f7f7f", "no estimate" if k == 0 else None)
+        _shade(ax, t, missing, _MISSING_STYLE, "no estimate" if first else None)
         ax.grid(alpha=0.3)
 
-    ax = axes[0]
+    angle = np.degrees(result.joint_angle)
+    true_angle = None
     if has_truth:
-        true_angle = joint.joint_angle(truth_quat_rel, result.axis1, result.axis2)
-        ax.plot(
-            t, np.degrees(true_angle), color=_COLORS["truth"], lw=2.4, alpha=0.35, label="truth"
+        true_angle = np.degrees(
+            joint.joint_angle(truth_quat_rel, result.axis1, result.axis2, result.reference_quat_rel)
         )
-    ax.plot(t, np.degrees(result.joint_angle), color=_COLORS["kc"], lw=1.0, label="joint angle")
+    ax = axes["angle"]
+    if true_angle is not None:
+        _trace(ax, t, true_angle, _COLORS["truth"], 2.0, "truth", alpha=0.45)
+    _trace(ax, t, angle, _COLORS["kc"], 1.0, "joint angle")
     ax.set_ylabel("joint angle (deg)")
-    ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=8, ncol=4, frameon=False)
+    if zoom:
+        a = t[0] + 0.5 * (duration - ZOOM_SECONDS)
+        b = a + ZOOM_SECONDS
+        ax.axvspan(a, b, facecolor="none", edgecolor="#2ca02c", lw=1.2, label="zoom below")
+        z = axes["zoom"]
+        part = (t >= a) & (t <= b)
+        if true_angle is not None:
+            z.plot(t[part], true_angle[part], color=_COLORS["truth"], lw=2.0, alpha=0.45)
+        z.plot(t[part], angle[part], color=_COLORS["kc"], lw=1.0)
+        z.set_xlim(a, b)
+        z.set_ylabel(f"joint angle (deg)\nzoom: {ZOOM_SECONDS:g} s")
+        z.set_xlabel("time (s)", fontsize=8)
+        for side in z.spines.values():
+            side.set_edgecolor("#2ca02c")
+    ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=8, ncol=5, frameon=False)
 
-    ax = axes[1]
-    ax.plot(t, _unwrapped_deg(result.heading_offset), color=_COLORS["kc"], lw=1.2)
+    ax = axes["delta"]
+    _trace(ax, t, _unwrapped_deg(result.heading_offset), _COLORS["kc"], 1.2)
     ax.set_ylabel("heading offset\nδ (deg)")
     ax_r = ax.twinx()
-    ax_r.plot(t, result.rating, color="#d62728", lw=0.8, alpha=0.8)
+    _trace(ax_r, t, result.rating, "#d62728", 0.8, alpha=0.8)
+    ax_r.axhline(best, color="#d62728", lw=0.7, ls="--")
+    ax_r.axhline(UNCERTAIN_RATING, color="#d62728", lw=0.7, ls=":")
+    ax_r.annotate(
+        f"best possible {best:.2f} (fully observed hinge); < {UNCERTAIN_RATING:g}: uncertain",
+        (0.995, best),
+        xycoords=("axes fraction", "data"),
+        ha="right",
+        va="bottom",
+        fontsize=7,
+        color="#d62728",
+    )
     ax_r.set_ylim(-0.02, 1.05)
     ax_r.set_ylabel("rating (0..1)", color="#d62728")
     ax_r.tick_params(axis="y", colors="#d62728")
 
-    ax = axes[2]
-    ax.plot(t, np.degrees(result.residual), color="#9467bd", lw=0.7)
+    ax = axes["residual"]
+    _trace(ax, t, np.degrees(result.residual), "#9467bd", 0.7)
     ax.set_ylabel("constraint\nresidual (deg)")
     ax.set_ylim(bottom=0)
 
     if has_truth:
-        ax = axes[3]
-        err = evaluate.orientation_error_deg(truth_quat_rel, result.quat_rel)
-        q_floor = evaluate.oracle_quat_rel(result.quat1, result.quat2, truth_quat_rel)
-        fe = evaluate.orientation_error_deg(truth_quat_rel, q_floor)
-        ax.fill_between(
-            t,
-            0.0,
-            fe,
-            color=_COLORS["floor"],
-            alpha=0.45,
-            lw=0,
-            label=f"heading-oracle floor: mean {summary.floor.mean:.2f}°",
-        )
-        ax.plot(
-            t, err, color=_COLORS["kc"], lw=0.8, label=f"magfree: mean {summary.error.mean:.2f}°"
-        )
-        ax.axvline(t[0] + evaluate.SKIP_SECONDS, color="#444444", lw=0.6, ls="--")
-        ax.annotate(
-            " summary from here",
-            (t[0] + evaluate.SKIP_SECONDS, 1.0),
-            xycoords=("data", "axes fraction"),
-            va="top",
-            fontsize=7,
-            color="#444444",
-        )
-        ax.set_ylabel("orientation\nerror (deg)")
-        ax.set_ylim(bottom=0)
-        ax.legend(loc="upper right", fontsize=8, ncol=2, framealpha=0.9)
-    axes[-1].set_xlabel("time (s)")
-    axes[-1].set_xlim(t[0], t[-1])
+        _error_panel(axes["error"], result, t, truth_quat_rel, summary)
+    last = axes[names[-1]]
+    last.set_xlabel("time (s)")
+    for name, ax in axes.items():
+        if name != "zoom" and ax is not last:
+            ax.tick_params(labelbottom=False)
+    axes["angle"].set_xlim(t[0], t[-1])
     return fig
+
+
+def _error_panel(ax, result: TrackResult, t, truth_quat_rel, summary: Figures) -> None:
+    """Orientation error of the estimate, and the heading-oracle floor drawn over it."""
+    err = evaluate.orientation_error_deg(truth_quat_rel, result.quat_rel)
+    q_floor = evaluate.oracle_quat_rel(result.quat1, result.quat2, truth_quat_rel)
+    fe = evaluate.orientation_error_deg(truth_quat_rel, q_floor)
+    _trace(ax, t, err, _COLORS["kc"], 0.8, f"magfree: mean {summary.error.mean:.2f}°")
+    # the floor on top, opaque enough to be seen where the estimate's error is larger
+    ax.fill_between(t, 0.0, fe, color=_COLORS["floor"], alpha=0.55, lw=0, zorder=3)
+    _trace(
+        ax,
+        t,
+        fe,
+        "#444444",
+        0.8,
+        f"heading-oracle floor: mean {summary.floor.mean:.2f}°",
+        zorder=4,
+    )
+    ax.axhline(summary.error.mean, color=_COLORS["kc"], lw=1.0, ls="--", zorder=5)
+    ax.axhline(summary.floor.mean, color="#444444", lw=1.0, ls="--", zorder=5)
+    ax.axvline(t[0] + evaluate.SKIP_SECONDS, color="#444444", lw=0.6, ls="--")
+    ax.annotate(
+        " summary from here",
+        (t[0] + evaluate.SKIP_SECONDS, 1.0),
+        xycoords=("data", "axes fraction"),
+        va="top",
+        fontsize=7,
+        color="#444444",
+    )
+    ax.set_ylabel("orientation\nerror (deg)")
+    finite = np.concatenate((err[np.isfinite(err)], fe[np.isfinite(fe)]))
+    top = float(np.percentile(finite, 99.5)) * 1.15 if finite.size else 1.0
+    ax.set_ylim(0, max(top, 2.5 * summary.error.mean, 1e-3))
+    ax.legend(loc="upper right", fontsize=8, ncol=2, framealpha=0.9)
 
 
 def save(fig: Figure, path: str | Path) -> Path:

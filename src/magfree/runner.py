@@ -5,15 +5,15 @@ Shared by ``magfree track``, ``magfree evaluate`` and ``magfree batch``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-from . import evaluate
+from . import evaluate, joint
 from .io.recording import RecordingSpec, load, load_truth
-from .io.results import write_result
+from .io.results import output_metadata, write_result
 from .io.timebase import Aligned
 from .tracker import TrackResult, track
 
@@ -38,6 +38,13 @@ class Job:
         Report figure (.png or .pdf).
     truth : Path, optional
         Truth file (CSV of q_w..q_z, or a DIODEM OMC file with ``spec.segments``).
+    zero_at : float, optional
+        Count the joint angle from the estimated pose at this time, s on the output's time
+        axis (the mean pose over ±:data:`ZERO_WINDOW` s).
+    zero_quat : (4,) tuple of float, optional
+        Count the joint angle from this pose ``q_S1_S2`` (w, x, y, z).
+    title : str, optional
+        First line of the report's title (default: the input files, :func:`title_of`).
     """
 
     spec: RecordingSpec
@@ -47,15 +54,87 @@ class Job:
     output: Path | None = None
     report: Path | None = None
     truth: Path | None = None
+    zero_at: float | None = None
+    zero_quat: tuple[float, float, float, float] | None = None
+    title: str | None = None
 
 
 @dataclass(frozen=True)
 class Outcome:
-    """What :func:`run` produced."""
+    """What :func:`run` produced.
+
+    Attributes
+    ----------
+    aligned : Aligned
+        The recording on one time base.
+    result : TrackResult
+        The tracking result (joint angle counted from the zero asked for).
+    truth : (N, 4) array or None
+        True ``q_S1_S2`` on ``aligned.t``.
+    zero : str
+        The joint angle's zero in words (for metadata and messages).
+    metadata : dict
+        What the output files record (:func:`magfree.io.results.output_metadata`).
+    """
 
     aligned: Aligned
     result: TrackResult
     truth: FloatArray | None
+    zero: str = ""
+    metadata: dict | None = None
+
+
+ZERO_WINDOW = 0.1
+"""Half width of the window (s) over which ``--zero-at`` averages the estimated pose."""
+
+DEFAULT_ZERO = (
+    "default: 0 where the hinge frames coincide (each sensor frame turned by the smallest "
+    "rotation taking its x axis onto its hinge axis); with axis1 == axis2, where q_S1_S2 = 1"
+)
+
+
+def pose_at(t: FloatArray, quat_rel: FloatArray, time: float) -> FloatArray:
+    """The mean pose ``q_S1_S2`` ``(4,)`` over ``|t - time| <= ZERO_WINDOW`` (finite samples).
+
+    Raises
+    ------
+    ValueError
+        When ``time`` is outside the recording or there is no estimate near it.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    if not (t[0] - ZERO_WINDOW <= time <= t[-1] + ZERO_WINDOW):
+        raise ValueError(
+            f"--zero-at {time:g}: outside the recording ({t[0]:.3f} … {t[-1]:.3f} s)"
+        )
+    near = np.abs(t - time) <= ZERO_WINDOW
+    if not near.any():
+        near[int(np.argmin(np.abs(t - time)))] = True
+    q = quat_rel[near]
+    q = q[np.isfinite(q).all(axis=1)]
+    if not len(q):
+        raise ValueError(
+            f"--zero-at {time:g}: no estimate within {ZERO_WINDOW:g} s of that time (dropout "
+            "or axes not converged): choose another time"
+        )
+    q = q * np.sign(q @ q[0])[:, None]  # one hemisphere, then the normalised mean
+    m = q.mean(axis=0)
+    return m / np.linalg.norm(m)
+
+
+def _apply_zero(job: Job, aligned: Aligned, result: TrackResult) -> tuple[TrackResult, str]:
+    """The result with its joint angle counted from the zero ``job`` asks for, and its words."""
+    if job.zero_at is not None:
+        ref = pose_at(aligned.t, result.quat_rel, job.zero_at)
+        angle = joint.joint_angle(result.quat_rel, result.axis1, result.axis2, ref)
+        words = (
+            f"pose at t = {job.zero_at:g} s (mean over ±{ZERO_WINDOW:g} s): q_S1_S2 = "
+            + ",".join(f"{c:.6f}" for c in ref)
+        )
+        return replace(result, joint_angle=angle, reference_quat_rel=ref), words
+    if job.zero_quat is not None:
+        ref = result.reference_quat_rel
+        return result, "given pose q_S1_S2 = " + ",".join(f"{c:.6f}" for c in ref)
+    return result, DEFAULT_ZERO
 
 
 def _track(aligned: Aligned, axis1, axis2, **kwargs) -> TrackResult:
@@ -75,10 +154,12 @@ def _track(aligned: Aligned, axis1, axis2, **kwargs) -> TrackResult:
 
 
 def title_of(spec: RecordingSpec) -> str:
-    """The inputs as one short line for titles."""
-    names = [p.name for p in spec.inputs]
+    """The inputs as one short line for titles: the files with their folder."""
+    paths = spec.inputs
     seg = f" [{spec.segments[0]}, {spec.segments[1]}]" if spec.segments else ""
-    return " + ".join(names) + seg
+    if len(paths) == 2 and paths[0].parent == paths[1].parent and paths[0].parent.name:
+        return f"{paths[0].parent.name}/{paths[0].name} + {paths[1].name}" + seg
+    return " + ".join(f"{p.parent.name}/{p.name}" if p.parent.name else p.name for p in paths) + seg
 
 
 def run(job: Job) -> Outcome:
@@ -91,15 +172,58 @@ def run(job: Job) -> Outcome:
     """
     aligned = load(job.spec)
     truth = load_truth(job.truth, job.spec, aligned) if job.truth is not None else None
-    result = _track(aligned, job.axis1, job.axis2, causal=job.causal)
+    result = _track(
+        aligned, job.axis1, job.axis2, causal=job.causal, reference_quat_rel=job.zero_quat
+    )
+    result, zero = _apply_zero(job, aligned, result)
+    metadata = output_metadata(
+        result,
+        inputs=[str(p) for p in job.spec.inputs],
+        zero=zero,
+        options=job_options(job),
+        truth=None if job.truth is None else str(job.truth),
+        truth_time_offset=getattr(truth, "time_offset", None),
+    )
     if job.output is not None:
-        write_result(job.output, aligned.t, result)
+        write_result(job.output, aligned.t, result, metadata)
     if job.report is not None:
         from . import report
 
-        fig = report.plot_report(result, aligned.t, truth, title=title_of(job.spec))
+        fig = report.plot_report(
+            result, aligned.t, truth, title=job.title or title_of(job.spec), zero=zero
+        )
         report.save(fig, job.report)
-    return Outcome(aligned=aligned, result=result, truth=truth)
+    return Outcome(aligned=aligned, result=result, truth=truth, zero=zero, metadata=metadata)
+
+
+def job_options(job: Job) -> dict[str, object]:
+    """The options of ``job`` that differ from the defaults, by their command-line names."""
+    spec = job.spec
+    out: dict[str, object] = {}
+    if job.causal:
+        out["causal"] = True
+    if spec.format != "auto":
+        out["format"] = spec.format
+    if spec.segments:
+        out["segments"] = ",".join(spec.segments)
+    if spec.rate is not None:
+        out["rate_hz"] = spec.rate
+    if not spec.use_time:
+        out["no_time"] = True
+    for key, value in (
+        ("gyr_unit", spec.units.gyr),
+        ("acc_unit", spec.units.acc),
+        ("time_unit", spec.units.time),
+    ):
+        if value is not None:
+            out[key] = value
+    if not spec.units.check:
+        out["no_unit_check"] = True
+    if job.zero_at is not None:
+        out["zero_at_s"] = job.zero_at
+    if job.zero_quat is not None:
+        out["zero_quat"] = list(job.zero_quat)
+    return out
 
 
 METHODS = ("floor", "KC", "KC causal", "floor causal", "6D + initial pose", "9D")

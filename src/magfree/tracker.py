@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import constraint, dropouts, fusion, heading, joint, quality, quat, validate
-from .axes import HingeAxes, estimate_hinge_axes
+from .axes import HingeAxes, estimate_hinge_axes, given_axes
 from .heading import estimate_heading
 from .settings import Settings
 from .streaming import HingeTracker
@@ -32,8 +32,9 @@ class TrackResult:
     quat_rel : (N, 4) array
         ``q_S1_S2``: orientation of segment 2 relative to segment 1 (eq. 1).
     joint_angle : (N,) array
-        Rotation about the hinge axis, rad: the first angle of the decomposition used by the
-        constraint, relative to ``reference_quat_rel`` when one was given.
+        Rotation of segment 2 relative to segment 1 about the hinge axis, rad in (-π, π],
+        positive counter-clockwise about ``axis1`` (right-hand rule). Its zero: see
+        ``reference_quat_rel`` and :func:`track` ("The joint angle's zero").
     heading_offset : (N,) array
         δ(t), rad in (-π, π]: ``q_E1_E2 = R_z(δ)``.
     rating : (N,) array
@@ -54,9 +55,12 @@ class TrackResult:
     causal : bool
         Whether only past samples were used at each sample.
     axes : HingeAxes or None
-        The estimated hinge axes with their certainty, when ``track`` was called without axes
-        (``axis1``/``axis2`` above are then ``axes.axis1``/``axes.axis2``; causally, the last
-        online estimate).
+        The hinge axes used and how far to trust them. Estimated (``track`` called without
+        axes): the estimate with its certainty (``axis1``/``axis2`` above are then
+        ``axes.axis1``/``axes.axis2``; causally, the last online estimate). Given: an echo of
+        them, ``axes.method == "given"``, certainty 1.
+    reference_quat_rel : (4,) array or None
+        The pose ``q_S1_S2`` at which the joint angle is 0, when one was given.
     warnings : tuple of str
         What the tracker found and did that the user should know (dropouts bridged or not,
         saturation, phases where δ was not observable); each was also issued as a
@@ -78,6 +82,7 @@ class TrackResult:
     causal: bool
     warnings: tuple[str, ...] = ()
     axes: HingeAxes | None = None
+    reference_quat_rel: FloatArray | None = None
 
     @property
     def n(self) -> int:
@@ -136,7 +141,8 @@ def track(
     mag1, mag2 : (N, 3) arrays, optional
         Magnetometers (any unit), for ``method="9d"``.
     reference_quat_rel : (4,) array-like, optional
-        A relative orientation ``q_S1_S2`` that defines joint angle 0.
+        A relative orientation ``q_S1_S2`` (w, x, y, z) that defines joint angle 0, e.g. the
+        estimate at an instant when the joint was straight (``r.quat_rel[k]``).
 
     Returns
     -------
@@ -146,6 +152,50 @@ def track(
     ------
     ValueError
         For input that cannot be tracked; the message names the argument and the problem.
+
+    Warns
+    -----
+    MagfreeWarning
+        For what the user should know while tracking went on: dropouts bridged or not,
+        saturated sensors, phases where δ was not observable, axes that the motion did not
+        identify. Each message is also in ``TrackResult.warnings``. To silence them:
+        ``warnings.simplefilter("ignore", magfree.MagfreeWarning)``; to make them errors:
+        ``"error"``.
+
+    Notes
+    -----
+    The joint angle's zero. The angle is the first angle α of ``q_H1_H2 = R_x(α) ⊗ R_y(β) ⊗
+    R_z(γ)``, where the hinge frames H1, H2 are S1 and S2 each turned by the smallest rotation
+    that takes its x axis onto ``axis1`` (resp. ``axis2``). Without ``reference_quat_rel``,
+    α = 0 in the pose where these two hinge frames coincide; when ``axis1 == axis2`` that is
+    the pose in which the two sensor frames are parallel (``q_S1_S2`` = identity). This zero
+    depends on how the sensors sit on the segments, so it is rarely "joint straight": to count
+    the angle from a pose of your choice, pass that pose as ``reference_quat_rel`` (the angle
+    is then ``α − α_ref``, wrapped to (-π, π]). The CLI does this with ``--zero-at SECONDS``
+    (the estimated pose at that time) or ``--zero-quat w,x,y,z``. Conventions in
+    ``docs/conventions.md``.
+
+    Examples
+    --------
+    >>> import magfree
+    >>> from magfree.simulate import simulate_hinge
+    >>> rec = simulate_hinge(duration=20.0, seed=1)
+    >>> r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate,
+    ...                   axis1=rec.axis1, axis2=rec.axis2)
+    >>> r.quat_rel.shape, r.joint_angle.shape
+    ((2000, 4), (2000,))
+    >>> r.axes.method  # given axes are echoed
+    'given'
+
+    Axes estimated from the motion, and the angle counted from the pose at 5 s:
+
+    >>> r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate)  # doctest: +SKIP
+    >>> r.axes.axis1, r.axes.certainty  # doctest: +SKIP
+    >>> k = int(5.0 * rec.rate)
+    >>> r0 = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1,
+    ...                    rec.axis2, reference_quat_rel=r.quat_rel[k])
+    >>> abs(float(r0.joint_angle[k])) < 1e-9
+    True
     """
     settings = settings or Settings()
     if method not in ("kc", "6d", "9d"):
@@ -197,10 +247,11 @@ def track(
         for i in (1, 2)
     }
     (q1, rest1), (q2, rest2) = fused[1], fused[2]
-    axes = None
     if j1 is None:
         axes = _estimate_axes(arrays, q1, q2, rate, settings, notes)
         j1, j2 = axes.axis1, axes.axis2
+    else:
+        axes = given_axes(j1, j2)
     rest = rest1 & rest2
     delta = np.full(n, np.nan)
     var = np.full(n, np.nan)
@@ -312,6 +363,7 @@ def _result(
         causal=bool(causal),
         warnings=messages,
         axes=axes,
+        reference_quat_rel=ref,
     )
 
 
@@ -398,5 +450,6 @@ def _track_causal(
         method="kc",
         causal=True,
         warnings=messages,
-        axes=tracker.axes,
+        axes=tracker.axes if j1 is None else given_axes(j1, j2),
+        reference_quat_rel=ref,
     )

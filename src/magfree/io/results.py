@@ -2,12 +2,21 @@
 
 Columns: ``t`` (s), ``joint_angle_deg``, ``heading_offset_deg`` (δ), ``rating`` (0..1, certainty of
 δ; NaN for the baselines), ``q_w, q_x, q_y, q_z`` (``q_S1_S2``: segment 2 relative to segment 1,
-scalar first). CSV by default; Parquet when the file name ends in ``.parquet`` and the optional
-``pyarrow`` package is installed.
+scalar first). CSV by default; Parquet (with pyarrow, a dependency) when the file name ends in
+``.parquet``.
+
+Every file says how it was made (:func:`output_metadata`): in CSV as ``# key: value`` comment lines
+before the header — magfree's readers skip them, and so does ``pandas.read_csv(path,
+comment="#")`` — and in Parquet as the schema metadata key ``magfree`` (JSON). Recorded: the magfree
+version, the inputs, the hinge axes used (given, or estimated with their certainty), the joint
+angle's zero, the options that differ from the defaults, the units of the columns and, when a
+truth was used, its file and time offset.
 """
 
 from __future__ import annotations
 
+import json
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +29,121 @@ FloatArray = NDArray[np.float64]
 
 COLUMNS = ("t", "joint_angle_deg", "heading_offset_deg", "rating", "q_w", "q_x", "q_y", "q_z")
 DECIMALS = (6, 6, 6, 4, 9, 9, 9, 9)
+UNITS = {
+    "t": "s",
+    "joint_angle_deg": "deg",
+    "heading_offset_deg": "deg",
+    "rating": "1 (0..1)",
+    "q_w..q_z": "1 (unit quaternion q_S1_S2, scalar first)",
+}
+METADATA_KEY = "magfree"
+
+
+def _vector(v) -> list[float]:
+    return [round(float(c), 6) for c in np.asarray(v, dtype=np.float64)]
+
+
+def axes_metadata(result: TrackResult) -> dict[str, object]:
+    """The hinge axes used by ``result``: values, where they came from, how certain."""
+    ax = result.axes
+    out: dict[str, object] = {"axis1_S1": _vector(result.axis1), "axis2_S2": _vector(result.axis2)}
+    if ax is None or ax.method == "given":
+        out["axes_source"] = "given"
+        return out
+    out["axes_source"] = "estimated from the motion" + (" (online)" if result.causal else "")
+    out["axes_certainty"] = round(float(ax.certainty), 3)
+    out["axes_identifiable"] = bool(ax.identifiable)
+    out["axes_std_deg"] = [round(float(x), 3) for x in ax.axis_std_deg]
+    if ax.message:
+        out["axes_note"] = ax.message
+    return out
+
+
+def output_metadata(
+    result: TrackResult,
+    *,
+    inputs: Sequence[str] = (),
+    zero: str = "",
+    options: Mapping[str, object] | None = None,
+    truth: str | None = None,
+    truth_time_offset: float | None = None,
+) -> dict[str, object]:
+    """What an output file records about how it was made (JSON-able, insertion-ordered).
+
+    Parameters
+    ----------
+    result : TrackResult
+    inputs : sequence of str
+        The input files.
+    zero : str
+        The joint angle's zero in words (default: the hinge frames' zero).
+    options : mapping, optional
+        Options that differ from the defaults (command-line names).
+    truth : str, optional
+        The truth file, when one was used.
+    truth_time_offset : float, optional
+        Time offset applied to the truth, s (``truth_t + offset`` = recording time).
+    """
+    from .. import __version__
+
+    meta: dict[str, object] = {
+        "magfree_version": __version__,
+        "inputs": list(inputs),
+        "method": result.method,
+        "mode": "causal" if result.causal else "offline",
+        "rate_hz": result.rate,
+        "samples": result.n,
+    }
+    meta.update(axes_metadata(result))
+    if result.reference_quat_rel is not None and not zero:
+        zero = "given pose q_S1_S2 = " + ",".join(f"{c:.6f}" for c in result.reference_quat_rel)
+    meta["joint_angle_zero"] = zero or (
+        "default: 0 where the hinge frames coincide (docs/conventions.md)"
+    )
+    meta["options"] = dict(options or {}) or "defaults"
+    meta["settings"] = "magfree.Settings defaults"
+    meta["units"] = dict(UNITS)
+    meta["quaternion"] = "q_S1_S2: segment 2 relative to segment 1, w x y z (docs/conventions.md)"
+    if truth is not None:
+        meta["truth"] = truth
+        meta["truth_time_offset_s"] = (
+            0.0 if truth_time_offset is None else round(float(truth_time_offset), 6)
+        )
+    return meta
+
+
+def metadata_lines(meta: Mapping[str, object]) -> list[str]:
+    """``key: value`` lines (values as compact JSON unless plain text) for a CSV header."""
+    lines = [f"magfree {meta.get('magfree_version', '')} output"]
+    for key, value in meta.items():
+        if key == "magfree_version":
+            continue
+        text = value if isinstance(value, str) else json.dumps(value, ensure_ascii=False)
+        lines.append(f"{key}: {' '.join(str(text).split())}")
+    return lines
+
+
+def read_metadata(path: str | Path) -> dict[str, object]:
+    """The metadata of an output file of ``magfree track`` (CSV comments or Parquet schema)."""
+    path = Path(path)
+    if path.suffix.lower() == ".parquet":
+        import pyarrow.parquet as pq
+
+        raw = (pq.read_schema(path).metadata or {}).get(METADATA_KEY.encode())
+        return json.loads(raw) if raw else {}
+    meta: dict[str, object] = {}
+    with path.open("r", encoding="utf-8") as fh:
+        for line in fh:
+            if not line.startswith("#"):
+                break
+            key, sep, text = line[1:].strip().partition(": ")
+            if not sep:
+                continue
+            try:
+                meta[key] = json.loads(text)
+            except ValueError:
+                meta[key] = text
+    return meta
 
 
 def result_table(t: FloatArray, result: TrackResult) -> FloatArray:
@@ -38,35 +162,50 @@ def result_table(t: FloatArray, result: TrackResult) -> FloatArray:
     )
 
 
-def write_result(path: str | Path, t: FloatArray, result: TrackResult) -> Path:
-    """Write ``result`` at times ``t`` to ``path`` (``.csv``, or ``.parquet`` with pyarrow).
+def write_result(
+    path: str | Path,
+    t: FloatArray,
+    result: TrackResult,
+    metadata: Mapping[str, object] | None = None,
+) -> Path:
+    """Write ``result`` at times ``t`` to ``path`` (``.csv``, or ``.parquet``).
+
+    ``metadata`` (default :func:`output_metadata` of ``result``) goes into the CSV's comment
+    lines or the Parquet schema.
 
     Raises
     ------
     ValueError
         When the folder does not exist, the file cannot be written, or Parquet is asked for
-        without pyarrow.
+        when pyarrow is missing.
     """
     path = Path(path)
     if not path.parent.exists():
         raise ValueError(f"{path}: folder {path.parent} does not exist")
     data = result_table(t, result)
+    meta = dict(metadata) if metadata is not None else output_metadata(result)
     if path.suffix.lower() == ".parquet":
-        return write_parquet(path, COLUMNS, data)
-    return write_table(path, COLUMNS, data, DECIMALS)
+        return write_parquet(path, COLUMNS, data, meta)
+    return write_table(path, COLUMNS, data, DECIMALS, comments=metadata_lines(meta))
 
 
-def write_parquet(path: Path, names, data: FloatArray) -> Path:
-    """Write float columns to a Parquet file with pyarrow (an optional dependency)."""
+def write_parquet(
+    path: Path, names, data: FloatArray, metadata: Mapping[str, object] | None = None
+) -> Path:
+    """Write float columns to a Parquet file with pyarrow, ``metadata`` as JSON in the schema."""
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError:
         raise ValueError(
-            f"{path}: writing Parquet needs the optional package pyarrow (pip install pyarrow); "
-            "or write .csv"
+            f"{path}: writing Parquet needs pyarrow, a dependency of magfree (pip install "
+            "pyarrow); or write .csv"
         ) from None
     table = pa.table({n: data[:, j] for j, n in enumerate(names)})
+    if metadata is not None:
+        table = table.replace_schema_metadata(
+            {METADATA_KEY: json.dumps(dict(metadata), ensure_ascii=False)}
+        )
     try:
         pq.write_table(table, path)
     except OSError as exc:
