@@ -116,7 +116,7 @@ def _bad_files(tmp_path):
     axes = axis_args()
     return {
         "binary garbage": (["track", garbage, good2, *axes, "-o", out], "not a text CSV file"),
-        "text garbage": (["track", text_garbage, good2, *axes, "-o", out], "line 2 has 6 values"),
+        "text garbage": (["track", text_garbage, good2, *axes, "-o", out], "no data rows"),
         "empty": (["track", empty, good2, *axes, "-o", out], "empty"),
         "missing columns": (
             ["track", missing_cols, good2, *axes, "-o", out],

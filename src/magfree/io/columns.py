@@ -161,3 +161,58 @@ def strip_sensor_prefix(key: str) -> tuple[int | None, str]:
             if key.startswith(prefix + "_"):
                 return sensor, key[len(prefix) + 1 :]
     return None, key
+
+
+_WHAT = {"gyr": "gyroscope", "acc": "accelerometer", "mag": "magnetometer"}
+
+
+def inventory(names: list[str], sensor: int | None = None) -> dict[str, list[str]]:
+    """The header names that were recognised, by quantity (``gyr``, ``acc``, ``mag``,
+    ``quat``, ``t``), for one sensor (``imu{sensor}_`` prefix) or unprefixed names."""
+    found: dict[str, list[str]] = {"gyr": [], "acc": [], "mag": [], "quat": [], "t": []}
+    for name in names:
+        prefix, key = strip_sensor_prefix(parse_name(name).key)
+        if prefix is not None and prefix != sensor:
+            continue
+        comp = vector_component(key)
+        if comp is not None and (sensor is None or prefix == sensor):
+            found[comp[0]].append(name)
+        elif quat_component(key) is not None:
+            found["quat"].append(name)
+        elif time_column(key) is not None:
+            found["t"].append(name)
+    return found
+
+
+def missing_message(
+    path: object, names: list[str], sensor: int | None, quantity: str, axis: int, fmt: str = ""
+) -> str:
+    """One line for a file that lacks a column: what was looked for, what was found, what is
+    missing, and the header (its first names)."""
+    prefix = f"imu{sensor}_" if sensor else ""
+    letter = "xyz"[axis]
+    spellings = [f"{prefix}{quantity}_{letter}"]
+    if not sensor:
+        spellings += [f"{p.capitalize()}_{letter.upper()}" for p in VECTOR_PREFIXES[quantity][1:3]]
+    found = inventory(names, sensor)
+    have = [
+        f"{_WHAT.get(q, 'time' if q == 't' else 'quaternion')} {', '.join(v)}"
+        for q, v in found.items()
+        if v
+    ]
+    axes_found = {
+        q: {vector_component(strip_sensor_prefix(parse_name(n).key)[1])[1] for n in found[q]}
+        for q in ("gyr", "acc")
+    }
+    missing = [
+        f"{_WHAT[q]} {c}"
+        for q in ("gyr", "acc")
+        for i, c in enumerate("xyz")
+        if i not in axes_found[q]
+    ]
+    header = ", ".join(names[:10]) + (", ..." if len(names) > 10 else "")
+    return (
+        f"{path}: no {_WHAT[quantity]} column for {letter} (looked for {' / '.join(spellings)}, "
+        f"any case){f' in this {fmt}' if fmt else ''}; found: {'; '.join(have) or 'nothing usable'}"
+        f"; missing: {', '.join(missing)}; the header has: {header}"
+    )

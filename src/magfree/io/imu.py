@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from . import checks, columns
+from . import checks, columns, exports
 from .table import Table, read_table
 
 FloatArray = NDArray[np.float64]
@@ -156,16 +156,9 @@ def _find_columns(table: Table, sensor: int | None) -> _Found:
 
 
 def _missing_message(table: Table, sensor: int | None, quantity: str, axis: int) -> str:
-    prefix = f"imu{sensor}_" if sensor else ""
-    spellings = [f"{prefix}{quantity}_{'xyz'[axis]}"]
-    if not sensor:
-        spellings += [
-            f"{p.capitalize()}_{'XYZ'[axis]}" for p in columns.VECTOR_PREFIXES[quantity][1:3]
-        ]
-    header = ", ".join(table.names[:10]) + (", ..." if len(table.names) > 10 else "")
-    return (
-        f"{table.path}: no {_WHAT[quantity]} column for {'xyz'[axis]} (looked for "
-        f"{' / '.join(spellings)}, any case); the header has: {header}"
+    fmt = getattr(table, "format", None)
+    return columns.missing_message(
+        table.path, table.names, sensor, quantity, axis, exports.NAMES.get(fmt, "") if fmt else ""
     )
 
 

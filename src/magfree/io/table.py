@@ -1,7 +1,11 @@
 """Numeric CSV tables with a header row: reading (fast, NaN-preserving) and writing.
 
-Reading: leading comment lines (``#``) and blank lines are skipped, the first other line is the
-header, the delimiter is the one of ``,``, ``;``, tab found in the header (whitespace otherwise).
+Reading: a preamble before the header — comment lines (``#``, ``//``, ``%``), ``key: value``
+lines, a ``sep=`` line, an OpenSim header up to ``endheader`` — and blank lines are skipped and
+reported (:mod:`magfree.io.exports`, which also knows the Xsens MT Manager, Movella DOT and
+OpenSim ``.sto`` layouts); an unnamed first column (a pandas index) is dropped and reported. The
+first other line is the header, the delimiter is the one of ``,``, ``;``, tab found in the header
+(whitespace otherwise).
 Data are parsed by numpy's C reader, or by pyarrow's when the optional ``pyarrow`` is installed
 (several times faster; same values). Missing values — empty fields, ``nan``, ``NA``, ``N/A``,
 ``null``, ``none``, ``-`` — are read as NaN, never dropped, so that every row of the file stays a
@@ -25,6 +29,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from ..quality import MagfreeWarning
+from . import exports
 from .csvformat import format_rows
 
 FloatArray = NDArray[np.float64]
@@ -52,9 +58,15 @@ class Table:
     first_line : int
         Line number (1-based) of data row 0 in the file.
     comments : list of str
-        The comment lines before the header.
+        The ``#`` comment lines before the header.
     body_offset : int
         Byte offset of the first data line in the file.
+    rate : float or None
+        A rate stated in the preamble (``// Update Rate: 100Hz``, ``DataRate=100``), Hz.
+    format : str or None
+        The vendor layout recognised (:mod:`magfree.io.exports`), None for a plain table.
+    notes : list of str
+        What was skipped or converted while reading (also issued as a warning).
     """
 
     path: Path
@@ -63,6 +75,9 @@ class Table:
     first_line: int
     comments: list[str] = field(default_factory=list, repr=False)
     body_offset: int = 0
+    rate: float | None = None
+    format: str | None = None
+    notes: list[str] = field(default_factory=list, repr=False)
 
     @cached_property
     def lines_exact(self) -> bool:
@@ -84,7 +99,10 @@ class Table:
         return self.data[:, self.names.index(name)]
 
     def rate_comment(self) -> float | None:
-        """The rate of a ``# sampling frequency: <Hz>`` (or ``# rate = <Hz>``) comment, if any."""
+        """The rate of a ``# sampling frequency: <Hz>`` (or ``# rate = <Hz>``) comment, or of a
+        vendor's preamble (``// Update Rate: 100.0Hz``, ``DataRate=100``), if any."""
+        if self.rate is not None:
+            return self.rate
         for c in self.comments:
             m = _RATE_COMMENT.match(c.strip())
             if m:
@@ -283,29 +301,19 @@ def read_table(path: str | Path) -> Table:
             raw = _read_bytes(path)
     else:
         size = len(raw)
-    comments: list[str] = []
-    header = None
-    line_no = 0
-    pos = 0
-    while pos < len(raw):  # the lines before the data: a few
-        end = raw.find(b"\n", pos)
-        end = len(raw) if end < 0 else end
-        line_no += 1
-        s = _decode(raw[pos:end]).strip()
-        pos = end + 1
-        if not s:
-            continue
-        if s.startswith("#"):
-            comments.append(s)
-            continue
-        header = s
-        break
-    if header is None:
-        if comments:
-            raise ValueError(f"{path}: no header row (only comments or blank lines)")
+    head_lines = raw.split(b"\n", _PREAMBLE_LINES)[:_PREAMBLE_LINES]
+    decoded = [_decode(b).strip() for b in head_lines]
+    index, pre = exports.find_header(decoded, path.suffix.lower() == ".sto")
+    comments = pre.comments
+    if index >= len(decoded):
+        if pre.skipped:
+            raise ValueError(f"{path}: no header row (only comments, preamble or blank lines)")
         raise ValueError(f"{path}: the file is empty")
+    header = decoded[index]
+    line_no = index + 1
+    pos = sum(len(b) + 1 for b in head_lines[: index + 1])
     body_start = min(pos, len(raw))
-    delimiter = _delimiter_of(header)
+    delimiter = pre.delimiter or _delimiter_of(header)
     names = _split(header, delimiter)
     if len(names) > 1 and names[-1] == "":
         names = names[:-1]  # a trailing delimiter after the last name
@@ -314,12 +322,26 @@ def read_table(path: str | Path) -> Table:
             f"{path}: line {line_no} holds numbers, not column names: the file needs a header "
             "row (e.g. t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z)"
         )
-    if any(n == "" for n in names):
-        raise ValueError(f"{path}: line {line_no}: the header has an empty column name")
+    index_column = len(names) > 1 and _is_index_name(names[0])
+    if any(n == "" for n in names[index_column:]):
+        k = names.index("", int(index_column)) + 1
+        raise ValueError(
+            f"{path}: line {line_no}: the header has an empty column name (column {k}; header: "
+            f"{', '.join(repr(n) for n in names[:8])}{', ...' if len(names) > 8 else ''})"
+        )
     if size == len(raw) and _count_lines(raw, body_start) == 0:
         raise ValueError(f"{path}: no data rows after the header (line {line_no})")
+    notes = []
+    if pre.vendor is not None or (pre.skipped and not _own_comments(pre)):
+        notes.append(exports.describe_skipped(pre))
+    if index_column:
+        notes.append(f"skipped the first column {names[0]!r} (an unnamed index, e.g. pandas')")
+    data = None
+    if pre.vendor == "opensim-sto" and delimiter == "\t":
+        data, names = _read_sto(path, raw, size, body_start, names, notes)
     usecols = range(len(names))
-    data = _read_with_pyarrow(path, len(names), delimiter, line_no)
+    if data is None:
+        data = _read_with_pyarrow(path, len(names), delimiter, line_no)
     try:
         data = (
             data
@@ -362,6 +384,16 @@ def read_table(path: str | Path) -> Table:
             raise ValueError(_diagnose(path, body.splitlines(), line_no + 1, names, delimiter))
     if data.shape[0] == 0:
         raise ValueError(f"{path}: no data rows after the header (line {line_no})")
+    if index_column:
+        names, data = names[1:], data[:, 1:]
+    vendor = exports.recognise(pre, names, delimiter)
+    if vendor in ("xsens-mt", "movella-dot"):
+        names, data, done = exports.convert(vendor, names, data)
+        notes += done
+    notes = [n for n in notes if n]
+    if notes:
+        what = f"read as {exports.NAMES[vendor]}: " if vendor else ""
+        warnings.warn(f"{path}: {what}{'; '.join(notes)}", MagfreeWarning, stacklevel=2)
     return Table(
         path=path,
         names=names,
@@ -369,7 +401,45 @@ def read_table(path: str | Path) -> Table:
         first_line=line_no + 1,
         comments=comments,
         body_offset=body_start,
+        rate=pre.rate,
+        format=vendor,
+        notes=notes,
     )
+
+
+_PREAMBLE_LINES = 400  # the header is looked for in the first lines
+
+
+def _is_index_name(name: str) -> bool:
+    """An unnamed first column: empty, or pandas' ``Unnamed: 0``."""
+    return name == "" or re.fullmatch(r"unnamed:\s*0", name.strip().lower()) is not None
+
+
+def _own_comments(pre: exports.Preamble) -> bool:
+    """Whether the preamble is only ``#`` comment lines: the plain CSV convention (magfree's own
+    metadata, a rate comment), read silently; other preambles are reported."""
+    return len(pre.comments) == len(pre.skipped)
+
+
+def _read_sto(path, raw, size, body_start, names, notes):
+    """An OpenSim table with vector cells (``x,y,z``): expanded names and the data, or None."""
+    if len(raw) < size:
+        raw = _read_bytes(path)
+    body = _decode(raw[body_start:])
+    first_row = next((line.strip() for line in body.splitlines() if line.strip()), "")
+    expanded = exports.sto_names(names, first_row)
+    if expanded is None:
+        return None, names
+    notes.append(f"vector cells split into columns {', '.join(expanded[:7])}, ...")
+    try:
+        data = _loadtxt(
+            io.StringIO(body.replace("\t", ",")), delimiter=",", ndmin=2, dtype=np.float64
+        )
+    except ValueError:
+        raise ValueError(
+            f"{path}: the rows do not all have the layout of the first ({len(expanded)} values)"
+        ) from None
+    return data, expanded
 
 
 def write_table(
