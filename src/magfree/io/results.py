@@ -116,8 +116,6 @@ def metadata_lines(meta: Mapping[str, object]) -> list[str]:
     """``key: value`` lines (values as compact JSON unless plain text) for a CSV header."""
     lines = [f"magfree {meta.get('magfree_version', '')} output"]
     for key, value in meta.items():
-        if key == "magfree_version":
-            continue
         text = value if isinstance(value, str) else json.dumps(value, ensure_ascii=False)
         lines.append(f"{key}: {' '.join(str(text).split())}")
     return lines

@@ -1,0 +1,159 @@
+"""Vendor exports (magfree.io.exports via read_table): files written here after each vendor's
+documented layout, small, from a simulated hinge."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from magfree.io.imu import Units, read_imu_csv
+from magfree.io.table import read_table
+from magfree.quality import MagfreeWarning
+
+from .files import recording
+
+N = 300
+
+
+def _rows(columns: list[np.ndarray], sep: str, fmt: str = "{:.6f}") -> str:
+    rows = zip(*columns, strict=True)
+    return "".join(sep.join(fmt.format(v) for v in row) + "\n" for row in rows)
+
+
+def _read(path, **kw):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MagfreeWarning)
+        imu = read_imu_csv(path, Units(**kw))
+    return imu, [str(w.message) for w in caught if issubclass(w.category, MagfreeWarning)]
+
+
+def test_xsens_mt_manager_text_export(tmp_path):
+    rec = recording()
+    # MT Manager: '//' preamble, tab-separated, PacketCounter, SampleTimeFine (10 kHz ticks,
+    # here wrapping past 2^32), Acc in m/s², Gyr in rad/s
+    ticks = (2**32 - 1500 + np.arange(N) * 200) % 2**32  # 50 Hz = 200 ticks of 100 µs
+    pre = (
+        "// General information:\n//  MT Manager version: 2022.2.0\n"
+        "// Device information:\n//  DeviceId: 00B42D4F\n// Update Rate: 50.0Hz\n"
+        "// Filter Profile: human (46.1)\n// Coordinate system: ENU\n"
+    )
+    head = "PacketCounter\tSampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\n"
+    cols = [np.arange(N), ticks, *rec.acc1[:N].T, *rec.gyr1[:N].T]
+    p = tmp_path / "MT_012005D6_009-001_00B421E6.txt"
+    p.write_text(pre + head + _rows(cols, "\t"))
+    imu, notes = _read(p)
+    np.testing.assert_allclose(imu.gyr, rec.gyr1[:N], atol=1e-6)
+    np.testing.assert_allclose(imu.acc, rec.acc1[:N], atol=1e-6)
+    np.testing.assert_allclose(np.diff(imu.t), 0.02, atol=1e-9)  # unwrapped, in s
+    assert imu.rate == 50.0
+    (note,) = notes
+    assert "Xsens MT Manager" in note and "skipped 7 preamble line(s)" in note
+    assert "SampleTimeFine (100 µs ticks)" in note and "1 counter wrap" in note
+
+
+def test_xsens_mt_manager_export_with_empty_sample_time(tmp_path):
+    rec = recording()
+    pre = "// Start Time: Unknown\n// Update Rate: 50.0Hz\n"
+    head = "PacketCounter\tSampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\n"
+    body = "".join(
+        f"{k:05d}\t\t" + "\t".join(f"{v:.6f}" for v in (*rec.acc1[k], *rec.gyr1[k])) + "\n"
+        for k in range(N)
+    )
+    p = tmp_path / "mt.txt"
+    p.write_text(pre + head + body)
+    imu, notes = _read(p)
+    assert imu.t is None and imu.rate == 50.0  # the rate from '// Update Rate'
+    assert "SampleTimeFine is empty" in notes[0]
+
+
+def test_movella_dot_csv_export(tmp_path):
+    rec = recording()
+    # DOT: 'sep=,' and key lines, a copyright line and a blank line; SampleTimeFine in µs;
+    # Gyr in deg/s, Acc in m/s²
+    us = 2974023062 + np.arange(N) * 20000
+    pre = (
+        "sep=,\nDeviceTag:,knee\nFirmwareVersion:,2.0.0\nAppVersion:,2023.0\n"
+        "StartTime: ,2023-08-30_17:05:05_000 GMT+2\n© Movella 2005-2023\n\n"
+    )
+    head = (
+        "PacketCounter,SampleTimeFine,Euler_X,Euler_Y,Euler_Z,Acc_X,Acc_Y,Acc_Z,Gyr_X,Gyr_Y,Gyr_Z\n"
+    )
+    euler = np.zeros((3, N))
+    cols = [np.arange(N), us, *euler, *rec.acc2[:N].T, *np.degrees(rec.gyr2[:N]).T]
+    p = tmp_path / "knee_D4CA6EF17860_20230830_170505.csv"
+    p.write_text(pre + head + _rows(cols, ","))
+    imu, notes = _read(p)
+    np.testing.assert_allclose(imu.gyr, rec.gyr2[:N], atol=1e-7)  # deg/s read as such
+    np.testing.assert_allclose(np.diff(imu.t), 0.02, atol=1e-9)
+    (note,) = notes
+    assert "Movella DOT" in note and "deg/s" in note and "skipped 6 preamble line(s)" in note
+
+
+def test_opensim_sto_with_vector_cells(tmp_path):
+    rec = recording()
+    # OpenSim storage: metadata up to 'endheader', tab-separated, Vec3 cells 'x,y,z'
+    head = "DataRate=50.000000\nDataType=Vec3\nversion=3\nOpenSimVersion=4.4\nendheader\n"
+    names = "time\tgyr\tacc\n"
+    body = "".join(
+        f"{rec.t[k]:.4f}\t"
+        + ",".join(f"{v:.6f}" for v in rec.gyr1[k])
+        + "\t"
+        + ",".join(f"{v:.6f}" for v in rec.acc1[k])
+        + "\n"
+        for k in range(N)
+    )
+    p = tmp_path / "femur_imu.sto"
+    p.write_text(head + names + body)
+    imu, notes = _read(p)
+    np.testing.assert_allclose(imu.gyr, rec.gyr1[:N], atol=1e-6)
+    np.testing.assert_allclose(imu.t, rec.t[:N], atol=1e-4)
+    assert imu.rate == 50.0 and "OpenSim storage" in notes[0] and "gyr_x" in notes[0]
+
+
+def test_opensense_table_of_one_quantity_is_refused_with_what_it_lacks(tmp_path):
+    # an OpenSense acceleration table: one Vec3 column per IMU, no gyroscope
+    head = "DataRate=50\nDataType=Vec3\nendheader\ntime\tfemur_imu\ttibia_imu\n"
+    body = "".join(f"{k / 50:.2f}\t0,0,9.81\t0,0,9.81\n" for k in range(20))
+    p = tmp_path / "walk_accelerations.sto"
+    p.write_text(head + body)
+    with pytest.raises(ValueError) as info:
+        _read(p)
+    msg = str(info.value)
+    assert "\n" not in msg and "OpenSim storage" in msg and "no gyroscope column for x" in msg
+    assert "found: time time" in msg and "missing: gyroscope x, gyroscope y" in msg
+    assert "femur_imu_x" in msg
+
+
+def test_pandas_index_column_and_comment_preamble(tmp_path):
+    rec = recording()
+    cols = [np.arange(N), rec.t[:N], *rec.gyr1[:N].T, *rec.acc1[:N].T]
+    for first in ("", "Unnamed: 0"):
+        p = tmp_path / "pandas.csv"
+        head = f"{first},t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n"
+        p.write_text("// exported by my logger\n// subject 7\n" + head + _rows(cols, ","))
+        imu, notes = _read(p)
+        np.testing.assert_allclose(imu.gyr, rec.gyr1[:N], atol=1e-6)
+        assert "unnamed index" in notes[0] and "skipped 2 preamble line(s)" in notes[0]
+        with pytest.warns(MagfreeWarning, match="unnamed index"):
+            assert read_table(p).names[0] == "t"
+
+
+def test_plain_hash_comments_stay_silent(tmp_path):
+    p = tmp_path / "c.csv"
+    p.write_text("# sampling frequency: 50\n# made here\nt,a\n0,1\n0.02,2\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        table = read_table(p)
+    assert table.rate_comment() == 50.0 and table.n == 2
+
+
+def test_missing_columns_say_what_was_found(tmp_path):
+    p = tmp_path / "m.csv"
+    p.write_text("t,acc_x,acc_y,acc_z,gyr_x\n0,0,0,9.8,0\n0.02,0,0,9.8,0\n")
+    with pytest.raises(ValueError) as info:
+        _read(p)
+    msg = str(info.value)
+    assert "found: gyroscope gyr_x; accelerometer acc_x, acc_y, acc_z; time t" in msg
+    assert "missing: gyroscope y, gyroscope z" in msg

@@ -1,0 +1,200 @@
+"""What the outputs say: the joint angle's zero, metadata, batch on DIODEM folders, reports."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import magfree
+from magfree import report
+from magfree.demo import EXPORT_AXES, export_demo
+from magfree.io.results import read_metadata, read_result
+from magfree.io.table import read_table
+from magfree.simulate import simulate_hinge
+
+from .io.files import axis_args, recording, write_pair
+from .test_cli import run_cli
+
+
+@pytest.fixture(scope="module")
+def pair(tmp_path_factory):
+    return write_pair(tmp_path_factory.mktemp("pair"))
+
+
+def test_demo_truth_and_track_output_share_the_zero(tmp_path, capsys):
+    export_demo(tmp_path / "d")
+    folder = tmp_path / "d" / "mechanical"
+    a1, a2 = EXPORT_AXES
+    out = tmp_path / "k.csv"
+    args = ["track", folder / "imu1.csv", folder / "imu2.csv", "--axis1", a1, "--axis2", a2]
+    code, _, err = run_cli([*args, "-o", out], capsys)
+    assert code == 0, err
+    got = read_result(out)["joint_angle_deg"]
+    truth = read_table(folder / "truth.csv").column("joint_angle_deg")
+    diff = got - truth
+    assert abs(np.mean(diff)) < 0.2 and np.mean(np.abs(diff)) < 1.5  # no constant offset
+    # --zero-at: 0 at that time in the output
+    code, _, err = run_cli([*args, "-o", out, "--zero-at", "12.5"], capsys)
+    assert code == 0, err
+    r = read_result(out)
+    k = int(np.argmin(np.abs(r["t"] - 12.5)))
+    assert abs(r["joint_angle_deg"][k]) < 0.5
+    assert "pose at t = 12.5 s" in read_metadata(out)["joint_angle_zero"]
+
+
+def test_zero_quat_counts_from_the_given_pose(pair, tmp_path, capsys):
+    a, b, _ = pair
+    rec = recording()
+    q0 = rec.quat_rel[100]
+    out = tmp_path / "z.csv"
+    code, _, err = run_cli(
+        ["track", a, b, *axis_args(), "-o", out, "--zero-quat", ",".join(f"{c:.9f}" for c in q0)],
+        capsys,
+    )
+    assert code == 0, err
+    expected = np.degrees(magfree.joint.joint_angle(rec.quat_rel, rec.axis1, rec.axis2, q0))
+    assert np.median(np.abs(read_result(out)["joint_angle_deg"] - expected)) < 2.0
+    code, _, err = run_cli(["track", a, b, *axis_args(), "-o", out, "--zero-at", "999"], capsys)
+    assert code == 1 and "outside the recording" in err
+    code, _, err = run_cli(
+        ["track", a, b, *axis_args(), "-o", out, "--zero-quat", "0,0,0,0"], capsys
+    )
+    assert code == 2 and "not a quaternion" in err
+
+
+def test_library_echoes_given_axes_and_reference():
+    rec = recording()
+    args = (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
+    for causal in (False, True):
+        r = magfree.track(*args, causal=causal, reference_quat_rel=rec.quat_rel[0])
+        assert r.axes.method == "given" and r.axes.certainty == 1.0
+        np.testing.assert_allclose(r.axes.axis1, r.axis1)
+        np.testing.assert_allclose(r.reference_quat_rel, rec.quat_rel[0] / 1.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_outputs_record_axes_zero_options_units_version(pair, tmp_path, capsys, suffix):
+    a, b, truth = pair
+    out = tmp_path / f"o{suffix}"
+    code, _, err = run_cli(
+        ["track", a, b, "-o", out, "--truth", truth, "--no-unit-check", "--zero-at", "3"], capsys
+    )
+    assert code == 0, err
+    meta = read_metadata(out)
+    assert meta["magfree_version"] == magfree.__version__
+    assert meta["axes_source"].startswith("estimated") and 0 <= meta["axes_certainty"] <= 1
+    assert len(meta["axis1_S1"]) == 3 and meta["mode"] == "offline"
+    assert meta["options"] == {"no_unit_check": True, "zero_at_s": 3.0}
+    assert meta["units"]["joint_angle_deg"] == "deg" and meta["truth"] == str(truth)
+    assert "truth_time_offset_s" in meta and "pose at t = 3 s" in meta["joint_angle_zero"]
+    assert len(read_result(out)["t"]) == len(recording().t)  # magfree still reads it
+    if suffix == ".csv":
+        pd = pytest.importorskip("pandas")
+        frame = pd.read_csv(out, comment="#")
+        assert list(frame.columns)[:2] == ["t", "joint_angle_deg"] and len(frame) == len(
+            recording().t
+        )
+
+
+def _write_diodem(folder, rec, segments=3):
+    """A DIODEM-layout trial folder: imu_rigid.csv (segments seg1..) and omc.csv (quaternions)."""
+    folder.mkdir(parents=True)
+    n = len(rec.t)
+    names, cols = [], []
+    for k in range(1, segments + 1):
+        gyr, acc = (rec.gyr1, rec.acc1) if k % 2 else (rec.gyr2, rec.acc2)
+        for q, x in (("acc", acc), ("gyr", gyr)):
+            names += [f"seg{k}_{q}_{c}" for c in "xyz"]
+            cols.append(x)
+    data = np.column_stack(cols)
+    head = f"# sampling frequency: {rec.rate:g}\n# units are seconds/meters/radians/a.u.\n"
+    body = "\n".join(",".join(f"{v:.9f}" for v in row) for row in data)
+    (folder / "imu_rigid.csv").write_text(head + ",".join(names) + "\n" + body + "\n")
+    quats = [np.tile([1.0, 0, 0, 0], (n, 1)) if k % 2 else rec.quat_rel for k in (1, 2, 3)]
+    names = [f"seg{k}_quat_{c}" for k in (1, 2, 3) for c in "wxyz"]
+    body = "\n".join(",".join(f"{v:.9f}" for v in row) for row in np.column_stack(quats))
+    (folder / "omc.csv").write_text(head + ",".join(names) + "\n" + body + "\n")
+
+
+def test_batch_on_a_diodem_folder(tmp_path, capsys, monkeypatch):
+    rec = recording()
+    _write_diodem(tmp_path / "trial1", rec)
+    out = tmp_path / "res"
+    for seg in ("seg1,seg2", "seg2,seg3"):
+        code, stdout, err = run_cli(
+            [
+                "batch",
+                tmp_path / "trial1",
+                "--segments",
+                seg,
+                "--out-dir",
+                out,
+                "--jobs",
+                "1",
+                "--no-progress",
+                "--report",
+            ],
+            capsys,
+        )
+        assert code == 0, err
+        assert "omc" not in stdout.split("recording", 1)[1].split("wrote")[0]  # not tracked
+    names = sorted(p.name for p in out.iterdir())
+    assert "imu_rigid_seg1-seg2.csv" in names and "imu_rigid_seg2-seg3.csv" in names
+    saved = json.loads((out / "imu_rigid_seg1-seg2.json").read_text())
+    assert saved["truth"].endswith("omc.csv") and saved["row"]["error_mean_deg"] != ""
+    assert saved["metadata"]["axes_source"].startswith("estimated")
+    assert len(saved["metadata"]["axis1_S1"]) == 3
+    # a failing glob makes no output folder (here, nor in the working folder)
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run_cli(["batch", tmp_path / "nothing*"], capsys)
+    assert code == 1 and not (tmp_path / "magfree_out").exists()
+
+
+def test_report_draws_what_it_says(tmp_path):
+    rec = simulate_hinge(duration=90.0, rate=100.0, seed=2)
+    r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
+    q = r.quat_rel.copy()
+    q[1000:1200] = np.nan
+    rating = r.rating.copy()
+    rating[3000:3500] = 0.1
+    rating[1000:1200] = 0.1  # uncertain and missing at once: shaded only as missing
+    fig = report.plot_report(replace(r, quat_rel=q, rating=rating), rec.t, rec.quat_rel, "x")
+    ax0 = fig.axes[0]
+    labels = [h.get_label() for h in ax0.get_legend().legend_handles]
+    assert {"truth", "joint angle", "zoom below", "no estimate"} <= set(labels)
+    assert "δ uncertain (rating < 0.3)" in labels
+    spans = [p for p in ax0.patches if p.get_label() == "δ uncertain (rating < 0.3)"]
+    assert len(spans) == 1  # one span: 3000–3500 only (the missing span is not also orange)
+    title = fig._suptitle.get_text()
+    assert "axes: axis1" in title and "given" in title and "joint angle zero" in title
+    zoom = fig.axes[1]
+    assert zoom.get_xlim()[1] - zoom.get_xlim()[0] == pytest.approx(report.ZOOM_SECONDS)
+    err_ax = next(ax for ax in fig.axes if ax.get_ylabel().startswith("orientation"))
+    err_labels = [t.get_text() for t in err_ax.get_legend().get_texts()]
+    assert any(s.startswith("heading-oracle floor: mean") for s in err_labels)
+    floor_line = next(ln for ln in err_ax.lines if ln.get_label().startswith("heading-oracle"))
+    kc_line = next(ln for ln in err_ax.lines if ln.get_label().startswith("magfree"))
+    assert floor_line.get_zorder() > kc_line.get_zorder()  # the floor is drawn over the error
+    assert len(kc_line.get_xdata()) <= report.MAX_POINTS  # long traces are binned
+    report.save(fig, tmp_path / "r.png")
+
+
+@pytest.mark.parametrize("causal", [False, True])
+def test_rating_on_a_perfect_hinge_reaches_its_stated_best(causal):
+    rec = simulate_hinge(
+        duration=60.0,
+        seed=3,
+        gyr_noise_density=0.0,
+        gyr_bias_std=0.0,
+        gyr_bias_walk=0.0,
+        acc_noise_density=0.0,
+    )
+    r = magfree.track(
+        rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, causal=causal
+    )
+    best = report.best_rating(rec.rate, causal)
+    assert 0.5 < best < 0.75  # documented: 0.70 offline, 0.56 causal
+    assert np.nanmax(r.rating) == pytest.approx(best, abs=0.03)
