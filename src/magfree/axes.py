@@ -1,6 +1,6 @@
 """Hinge-axis estimation: the joint axis in both sensor frames, from the motion.
 
-The tracker needs the hinge axis ``j1`` in S1 and ``j2`` in S2 (``CONVENTIONS.md``). Here they
+The tracker needs the hinge axis ``j1`` in S1 and ``j2`` in S2 (``docs/conventions.md``). Here they
 are estimated from the recording itself, with the same 6D orientations the tracker uses.
 
 Method

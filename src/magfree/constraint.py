@@ -1,6 +1,6 @@
 """The hinge constraint as a function of the heading offset δ.
 
-Notation (``../shared/CONVENTIONS.md``): ``q1 = q_E1_S1`` and ``q2 = q_E2_S2`` are the 6D
+Notation (``docs/conventions.md``): ``q1 = q_E1_S1`` and ``q2 = q_E2_S2`` are the 6D
 orientations, ``j1`` (in S1) and ``j2`` (in S2) the hinge axis, ``q_E1_E2 = R_z(δ)``.
 
 Eq. (1): ``q_S1_S2(δ) = inverse(q1) ⊗ R_z(δ) ⊗ q2``.

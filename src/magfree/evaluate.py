@@ -1,6 +1,6 @@
 """Metrics against ground truth, the heading-oracle floor and a Table-1-style summary.
 
-Conventions (``../shared/CONVENTIONS.md``, ``../shared/data/README.md``):
+Conventions (``docs/conventions.md``):
 
 - error of a relative orientation = angle of ``inverse(q_truth) ⊗ q_est``, degrees;
 - mean and max over the recording after the first 5 s, ignoring samples without truth;

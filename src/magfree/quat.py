@@ -2,7 +2,7 @@
 
 This module is the only place in magfree where quaternion algebra lives.
 
-Conventions (``../shared/CONVENTIONS.md``):
+Conventions (``docs/conventions.md``):
 
 - a quaternion is an array ``(..., 4)`` ordered ``w, x, y, z`` (scalar first), unit norm;
 - ``q_A_B`` rotates coordinates of frame B into frame A: ``v_A = q_A_B ⊗ v_B ⊗ q_A_B*``;

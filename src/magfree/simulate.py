@@ -3,10 +3,10 @@
 Model
 -----
 Two rigid segments are connected by a hinge (a one-dimensional joint). Each carries one IMU; the
-segment frames are the IMU frames S1, S2 (CONVENTIONS.md), the IMUs being mounted with arbitrary
-orientations, so the hinge is the fixed axis ``axis1`` in S1 and ``axis2`` in S2. The lab frame E
-has z up; its x axis points to magnetic north. Every motion is a smooth function of time built from
-sums of sinusoids with random frequencies (in a band), phases and weights:
+segment frames are the IMU frames S1, S2 (docs/conventions.md), the IMUs being mounted with
+arbitrary orientations, so the hinge is the fixed axis ``axis1`` in S1 and ``axis2`` in S2. The lab
+frame E has z up; its x axis points to magnetic north. Every motion is a smooth function of time
+built from sums of sinusoids with random frequencies (in a band), phases and weights:
 
 - **segment 1** (whole-body motion)::
 

@@ -82,7 +82,9 @@ class HingeTracker:
     settings : Settings, optional
         Estimator parameters; defaults when omitted.
     reference_quat_rel : (4,) array-like, optional
-        ``q_S1_S2`` that defines joint angle 0.
+        ``q_S1_S2`` that defines joint angle 0. Without it, 0 is where the hinge frames
+        coincide (with ``axis1 == axis2``: where ``q_S1_S2`` is the identity); see
+        :func:`magfree.track` and ``docs/conventions.md``.
 
     Attributes
     ----------
@@ -101,6 +103,9 @@ class HingeTracker:
         The axes in use (NaN while they are being estimated and have not converged).
     axes : HingeAxes or None
         The latest online axis estimate (None with given axes).
+    last_chunk : StreamChunk
+        Every per-sample output (joint angle, δ, rating, ...) of the latest
+        :meth:`update_batch` call.
     n : int
         Samples processed so far.
 
@@ -405,7 +410,16 @@ class HingeTracker:
         """Process ``n`` samples of each sensor; return ``q_S1_S2`` ``(n, 4)``.
 
         The same numbers as ``n`` calls of :meth:`update` (up to rounding and quaternion
-        sign). All outputs of the chunk are in :attr:`last_chunk`.
+        sign). Only the quaternions are returned; **every per-sample output of the chunk** —
+        joint angle, heading offset, rating, residual, δ variance, the 6D orientations — is
+        in :attr:`last_chunk` (a :class:`StreamChunk` of ``(n,)`` / ``(n, 4)`` arrays), read
+        it right after the call (the next call replaces it)::
+
+            q = tracker.update_batch(g1, a1, g2, a2)
+            angles = tracker.last_chunk.joint_angle  # (n,) rad, one per sample of the chunk
+            rating = tracker.last_chunk.rating       # (n,) 0..1
+
+        The scalar attributes (``joint_angle``, ``rating``, ...) hold the chunk's last sample.
 
         Parameters
         ----------

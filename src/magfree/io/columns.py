@@ -8,7 +8,7 @@ slashes turned into ``_``. The quantities and their accepted spellings are:
 quantity   accepted names (then ``_x``/``_y``/``_z``, or ``x``/``y``/``z`` glued on)
 =========  ==========================================================================
 ``gyr``    gyr, gyro, gyroscope, angular_velocity, angvel, omega, g (``gx``)
-``acc``    acc, accel, accelerometer, acceleration, a (``ax``)
+``acc``    acc, accel, accelerometer, (linear_)acceleration, a (``ax``)
 ``mag``    mag, magn, magnetometer, magnetic_field, m (``mx``)
 ``quat``   q, quat, quaternion, orientation, then ``_w``.. ``_z`` or ``_0``.. ``_3`` (w first)
 ``t``      t, time, timestamp, times, seconds, sec, time_s, t_s, timestamp_s, elapsed_time
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 VECTOR_PREFIXES: dict[str, tuple[str, ...]] = {
     "gyr": ("gyr", "gyro", "gyros", "gyroscope", "angular_velocity", "angvel", "omega", "g"),
-    "acc": ("acc", "accel", "accelerometer", "acceleration", "a"),
+    "acc": ("acc", "accel", "accelerometer", "acceleration", "linear_acceleration", "a"),
     "mag": ("mag", "magn", "magnetometer", "magnetic_field", "m"),
 }
 QUAT_PREFIXES = ("q", "quat", "quaternion", "orientation")
