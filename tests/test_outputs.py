@@ -196,5 +196,5 @@ def test_rating_on_a_perfect_hinge_reaches_its_stated_best(causal):
         rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, causal=causal
     )
     best = report.best_rating(rec.rate, causal)
-    assert 0.5 < best < 0.75  # documented: 0.70 offline, 0.56 causal
+    assert 0.5 < best < 0.75  # documented: 0.71 offline, 0.57 causal
     assert np.nanmax(r.rating) == pytest.approx(best, abs=0.03)

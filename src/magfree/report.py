@@ -246,7 +246,7 @@ def best_rating(rate: float, causal: bool, settings: Settings | None = None) -> 
     The rating is ``1 / (1 + var(δ) / rating_sigma²)`` of the heading filter's own variance,
     and that variance never reaches 0: δ is modelled as drifting (``Settings.heading_drift``)
     between windows whose information is finite (``Settings.constraint_noise``). So even a
-    perfect hinge levels off below 1 — about 0.70 offline and 0.56 causal with the defaults,
+    perfect hinge levels off below 1 — about 0.71 offline and 0.57 causal with the defaults,
     at any rate. This is the scalar Kalman filter's steady state (causal) and that of its
     Rauch–Tung–Striebel smoother (offline) for one window of full information each step.
     """
@@ -340,7 +340,7 @@ def plot_report(
     the joint angle's zero and the summary figures (:func:`figures`).
 
     The rating is 0..1, ``1 / (1 + (σ_δ / 2°)²)``; a fully observed hinge reaches
-    :func:`best_rating` (0.70 offline, 0.56 causal with the default settings), never 1, and
+    :func:`best_rating` (0.71 offline, 0.57 causal with the default settings), never 1, and
     below 0.3 δ counts as uncertain.
 
     Parameters
