@@ -112,7 +112,8 @@ def _add_input_options(p: argparse.ArgumentParser, with_files: bool = True) -> N
     p.add_argument(
         "--segments",
         metavar="A,B",
-        help="DIODEM only: the segments of sensor 1 and sensor 2, e.g. seg3,seg4",
+        help="DIODEM: the segments of sensor 1 and sensor 2, e.g. seg3,seg4; OpenSense .sto "
+        "pair: the IMU columns of sensor 1 and 2, e.g. femur_imu,tibia_imu",
     )
     _add_unit_options(p)
     p.add_argument(

@@ -157,3 +157,42 @@ def test_missing_columns_say_what_was_found(tmp_path):
     msg = str(info.value)
     assert "found: gyroscope gyr_x; accelerometer acc_x, acc_y, acc_z; time t" in msg
     assert "missing: gyroscope y, gyroscope z" in msg
+
+
+def _sto_table(path, t, columns: dict[str, np.ndarray]) -> None:
+    """An OpenSim Vec3 table as STOFileAdapter lays it out: metadata, endheader, tab/comma."""
+    head = "DataRate=50.000000\nDataType=Vec3\nversion=3\nOpenSimVersion=4.4\nendheader\n"
+    names = "time\t" + "\t".join(columns) + "\n"
+    body = "".join(
+        f"{t[k]:.4f}\t"
+        + "\t".join(",".join(f"{v:.7f}" for v in x[k]) for x in columns.values())
+        + "\n"
+        for k in range(len(t))
+    )
+    path.write_text(head + names + body)
+
+
+def test_opensense_pair_of_tables(tmp_path):
+    from magfree.io.recording import RecordingSpec, load
+
+    rec = recording()
+    g = tmp_path / "walk_angular_velocity.sto"
+    a = tmp_path / "walk_linear_accelerations.sto"
+    still = np.zeros_like(rec.gyr1)
+    _sto_table(g, rec.t, {"pelvis_imu": still, "femur_imu": rec.gyr1, "tibia_imu": rec.gyr2})
+    _sto_table(
+        a, rec.t, {"pelvis_imu": still + [0, 0, 9.81], "femur_imu": rec.acc1, "tibia_imu": rec.acc2}
+    )
+    with pytest.raises(ValueError, match="--segments A,B"):  # three IMUs: which two?
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", MagfreeWarning)
+            load(RecordingSpec((g, a)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MagfreeWarning)
+        aligned = load(RecordingSpec((a, g), segments=("femur_imu", "tibia_imu")))
+    np.testing.assert_allclose(aligned.gyr1, rec.gyr1, atol=1e-6)
+    np.testing.assert_allclose(aligned.acc2, rec.acc2, atol=1e-6)
+    with pytest.raises(ValueError, match="no IMU column 'knee_imu'"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", MagfreeWarning)
+            load(RecordingSpec((g, a), segments=("femur_imu", "knee_imu")))

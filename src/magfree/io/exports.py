@@ -49,6 +49,19 @@ NAMES = {
 }
 
 
+_HINTS = {
+    "opensim-sto": " (an OpenSense table of one quantity? give its angular-velocity and "
+    "linear-acceleration files, named so, and --segments IMU1,IMU2)",
+}
+
+
+def describe_format(vendor: str | None) -> str:
+    """The layout's name for messages, with a hint where a refusal has a usual cause."""
+    if vendor is None:
+        return ""
+    return NAMES.get(vendor, vendor) + _HINTS.get(vendor, "")
+
+
 @dataclass
 class Preamble:
     """What came before the header row.

@@ -156,10 +156,8 @@ def _find_columns(table: Table, sensor: int | None) -> _Found:
 
 
 def _missing_message(table: Table, sensor: int | None, quantity: str, axis: int) -> str:
-    fmt = getattr(table, "format", None)
-    return columns.missing_message(
-        table.path, table.names, sensor, quantity, axis, exports.NAMES.get(fmt, "") if fmt else ""
-    )
+    fmt = exports.describe_format(getattr(table, "format", None))
+    return columns.missing_message(table.path, table.names, sensor, quantity, axis, fmt)
 
 
 def _unit_of(table: Table, quantity: str, header_units: list[str | None], given: str | None) -> str:

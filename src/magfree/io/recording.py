@@ -4,7 +4,9 @@ Formats:
 
 - ``csv`` with two files: one generic CSV per sensor (:mod:`magfree.io.imu`);
 - ``csv`` with one file: both sensors in one file, columns prefixed ``imu1_`` / ``imu2_``;
-- ``diodem``: a DIODEM IMU file and two of its segments (``segments=("seg3", "seg4")``).
+- ``diodem``: a DIODEM IMU file and two of its segments (``segments=("seg3", "seg4")``);
+- two OpenSim ``.sto`` files: an OpenSense pair of tables, angular velocities and linear
+  accelerations, one column per IMU (:mod:`magfree.io.opensense`; ``segments`` names the IMUs).
 
 ``auto`` takes ``diodem`` for a file whose first line is ``# sampling frequency: ...`` and whose
 header has ``seg<k>_`` columns, ``csv`` otherwise.
@@ -19,7 +21,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from . import checks
+from . import checks, opensense
 from .diodem import read_diodem
 from .imu import ImuData, Units, has_sensor_prefixes, imu_from_table, read_imu_csv
 from .table import read_table
@@ -144,8 +146,10 @@ def read_imus(spec: RecordingSpec) -> tuple[ImuData, ImuData]:
     fmt = _format_of(spec)
     if fmt == "diodem":
         return _diodem_imus(spec)
+    if opensense.is_pair(spec.inputs):
+        return opensense.read_pair(spec.inputs, spec.segments, spec.units)
     if spec.segments is not None:
-        raise ValueError("--segments is for --format diodem files")
+        raise ValueError("--segments is for DIODEM files and OpenSense .sto pairs")
     if len(spec.inputs) == 2:
         a, b = spec.inputs
         return read_imu_csv(a, spec.units), read_imu_csv(b, spec.units)
