@@ -147,6 +147,9 @@ def test_batch_on_a_diodem_folder(tmp_path, capsys, monkeypatch):
     assert saved["truth"].endswith("omc.csv") and saved["row"]["error_mean_deg"] != ""
     assert saved["metadata"]["axes_source"].startswith("estimated")
     assert len(saved["metadata"]["axis1_S1"]) == 3
+    summary = (out / "summary.csv").read_text().splitlines()
+    assert summary[0].startswith("# magfree ") and "estimated per recording" in summary[1]
+    assert summary[5].startswith("recording,status")
     # a failing glob makes no output folder (here, nor in the working folder)
     monkeypatch.chdir(tmp_path)
     code, _, err = run_cli(["batch", tmp_path / "nothing*"], capsys)
@@ -198,3 +201,15 @@ def test_rating_on_a_perfect_hinge_reaches_its_stated_best(causal):
     best = report.best_rating(rec.rate, causal)
     assert 0.5 < best < 0.75  # documented: 0.71 offline, 0.57 causal
     assert np.nanmax(r.rating) == pytest.approx(best, abs=0.03)
+
+
+def test_metadata_lists_settings_that_differ_from_the_defaults():
+    from magfree.io.results import output_metadata
+
+    rec = recording()
+    settings = magfree.Settings(heading_drift=0.1)
+    r = magfree.track(
+        rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, settings=settings
+    )
+    assert output_metadata(r, settings=settings)["settings"] == {"heading_drift": 0.1}
+    assert output_metadata(r)["settings"] == "magfree.Settings defaults"

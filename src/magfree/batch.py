@@ -321,9 +321,9 @@ def format_summary(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def summary_csv(rows: list[dict]) -> str:
-    """The summary rows as CSV text (status quoted)."""
-    lines = [",".join(SUMMARY_COLUMNS)]
+def summary_csv(rows: list[dict], comments: list[str] | None = None) -> str:
+    """The summary rows as CSV text (status quoted), after ``# `` comment lines."""
+    lines = [f"# {c}" for c in comments or []] + [",".join(SUMMARY_COLUMNS)]
     for r in rows:
         cells = []
         for c in SUMMARY_COLUMNS:
@@ -331,6 +331,29 @@ def summary_csv(rows: list[dict]) -> str:
             cells.append('"' + v.replace('"', "'") + '"' if ("," in v or '"' in v) else v)
         lines.append(",".join(cells))
     return "\n".join(lines) + "\n"
+
+
+def _summary_comments(axis1, axis2, options: BatchOptions) -> list[str]:
+    """What ``summary.csv`` says about how it was made (the version, axes, mode, zero, units)."""
+    from . import __version__
+
+    if axis1 is None:
+        axes = "estimated per recording from the motion (values and certainty in <name>.json)"
+    else:
+        axes = f"given: axis1 {list(axis1)} (S1), axis2 {list(axis2)} (S2)"
+    zero = "default (hinge frames coincide; docs/conventions.md)"
+    if options.zero_at is not None:
+        zero = f"pose at t = {options.zero_at:g} s of each recording"
+    elif options.zero_quat is not None:
+        zero = f"given pose q_S1_S2 = {list(options.zero_quat)}"
+    return [
+        f"magfree {__version__} batch summary",
+        f"axes: {axes}",
+        f"mode: {'causal' if options.causal else 'offline'}",
+        f"joint_angle_zero: {zero}",
+        "units: duration s; angles, residual and errors deg; certain_pct % of samples with "
+        "rating >= 0.3; errors after the first 5 s",
+    ]
 
 
 def run_batch(
@@ -410,7 +433,9 @@ def run_batch(
     print(format_summary(ordered))
     summary_path = out_dir / "summary.csv"
     try:
-        summary_path.write_text(summary_csv(ordered), encoding="utf-8")
+        summary_path.write_text(
+            summary_csv(ordered, _summary_comments(axis1, axis2, options)), encoding="utf-8"
+        )
     except OSError as exc:
         raise ValueError(f"{summary_path}: cannot write ({exc.strerror})") from None
     print(f"wrote {summary_path}")

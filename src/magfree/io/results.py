@@ -17,11 +17,13 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping, Sequence
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ..settings import Settings
 from ..tracker import TrackResult
 from .table import read_table, write_table
 
@@ -67,6 +69,7 @@ def output_metadata(
     options: Mapping[str, object] | None = None,
     truth: str | None = None,
     truth_time_offset: float | None = None,
+    settings: Settings | None = None,
 ) -> dict[str, object]:
     """What an output file records about how it was made (JSON-able, insertion-ordered).
 
@@ -83,6 +86,8 @@ def output_metadata(
         The truth file, when one was used.
     truth_time_offset : float, optional
         Time offset applied to the truth, s (``truth_t + offset`` = recording time).
+    settings : Settings, optional
+        The estimator settings used; the fields that differ from the defaults are recorded.
     """
     from .. import __version__
 
@@ -101,7 +106,7 @@ def output_metadata(
         "default: 0 where the hinge frames coincide (docs/conventions.md)"
     )
     meta["options"] = dict(options or {}) or "defaults"
-    meta["settings"] = "magfree.Settings defaults"
+    meta["settings"] = _settings_changed(settings) or "magfree.Settings defaults"
     meta["units"] = dict(UNITS)
     meta["quaternion"] = "q_S1_S2: segment 2 relative to segment 1, w x y z (docs/conventions.md)"
     if truth is not None:
@@ -110,6 +115,22 @@ def output_metadata(
             0.0 if truth_time_offset is None else round(float(truth_time_offset), 6)
         )
     return meta
+
+
+def _settings_changed(settings: Settings | None) -> dict[str, object]:
+    """The fields of ``settings`` (nested: ``fusion.<field>``) that differ from the defaults."""
+    if settings is None:
+        return {}
+    out: dict[str, object] = {}
+    for obj, default, prefix in (
+        (settings, Settings(), ""),
+        (settings.fusion, Settings().fusion, "fusion."),
+    ):
+        for f in fields(obj):
+            value = getattr(obj, f.name)
+            if f.name != "fusion" and value != getattr(default, f.name):
+                out[prefix + f.name] = value
+    return out
 
 
 def metadata_lines(meta: Mapping[str, object]) -> list[str]:
