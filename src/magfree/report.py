@@ -329,10 +329,11 @@ def plot_report(
     """The figure of ``magfree track --report``: read at a glance.
 
     Panels, sharing the time axis: joint angle (with the truth's, if given); for recordings
-    longer than ``3 × ZOOM_SECONDS`` a zoom on ``ZOOM_SECONDS`` of it from the middle (marked
-    in the overview); heading offset δ with its rating; the constraint residual; with truth,
-    the orientation error of ``q_S1_S2`` and, drawn over it, the heading-oracle floor's (grey
-    band and line: what no heading correction can remove), each mean as a dashed line.
+    longer than ``3 × ZOOM_SECONDS`` a zoom on ``ZOOM_SECONDS`` of it from the middle of the
+    estimated samples (marked in the overview); heading offset δ with its rating; the
+    constraint residual; with truth, the orientation error of ``q_S1_S2`` and, drawn over it,
+    the heading-oracle floor's (grey band and line: what no heading correction can remove),
+    each mean as a dashed line.
     Spans where δ is uncertain (rating below :data:`UNCERTAIN_RATING`) are shaded orange,
     spans without an estimate hatched grey; the two never overlap. Panels with more than
     :data:`MAX_POINTS` samples show each pixel column's range and mean rather than a solid
@@ -419,7 +420,9 @@ def plot_report(
     _trace(ax, t, angle, _COLORS["kc"], 1.0, "joint angle")
     ax.set_ylabel("joint angle (deg)")
     if zoom:
-        a = t[0] + 0.5 * (duration - ZOOM_SECONDS)
+        est = t[np.isfinite(angle)]  # the middle of what was estimated
+        mid = float(est[len(est) // 2]) if est.size else t[0] + 0.5 * duration
+        a = min(max(mid - 0.5 * ZOOM_SECONDS, t[0]), t[-1] - ZOOM_SECONDS)
         b = a + ZOOM_SECONDS
         ax.axvspan(a, b, facecolor="none", edgecolor="#2ca02c", lw=1.2, label="zoom below")
         z = axes["zoom"]

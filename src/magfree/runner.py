@@ -112,9 +112,13 @@ def pose_at(t: FloatArray, quat_rel: FloatArray, time: float) -> FloatArray:
     q = quat_rel[near]
     q = q[np.isfinite(q).all(axis=1)]
     if not len(q):
+        ok = np.flatnonzero(np.isfinite(quat_rel).all(axis=1))
+        when = (
+            f"estimates from {t[ok[0]]:.2f} s to {t[ok[-1]]:.2f} s" if ok.size else "no estimate"
+        )
         raise ValueError(
-            f"--zero-at {time:g}: no estimate within {ZERO_WINDOW:g} s of that time (dropout "
-            "or axes not converged): choose another time"
+            f"--zero-at {time:g}: no estimate within {ZERO_WINDOW:g} s of that time (a dropout, "
+            f"or the axes not yet converged; {when}): choose another time"
         )
     q = q * np.sign(q @ q[0])[:, None]  # one hemisphere, then the normalised mean
     m = q.mean(axis=0)

@@ -91,8 +91,8 @@ class Preamble:
 
 
 def _is_key_line(s: str) -> bool:
-    first = re.split(r"[,;\t]", s, maxsplit=1)[0].strip()
-    return first.endswith(":") or (":" in s and not any(d in s for d in _FIELD_SEPARATORS))
+    """``DeviceTag:,knee`` / ``StartTime: ,2023-...``: a key ending in ``:`` as first field."""
+    return re.split(r"[,;\t]", s, maxsplit=1)[0].strip().endswith(":")
 
 
 def find_header(lines: list[str], sto: bool) -> tuple[int, Preamble]:
@@ -126,7 +126,7 @@ def find_header(lines: list[str], sto: bool) -> tuple[int, Preamble]:
             _note(pre, i, s)
             continue
         later_separated = any(separated[i + 1 : i + 50])
-        if _is_key_line(s) or (not separated[i] and later_separated):
+        if (_is_key_line(s) and separated[i]) or (not separated[i] and later_separated):
             _note(pre, i, s)
             continue
         return i, pre
