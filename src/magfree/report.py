@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import textwrap
-import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +18,7 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from . import evaluate, joint
+from ._plotting import MISSING_STYLE, UNCERTAIN_STYLE, ZOOM_SECONDS, shade, trace
 from .settings import Settings
 from .tracker import TrackResult
 
@@ -263,49 +263,6 @@ def best_rating(rate: float, causal: bool, settings: Settings | None = None) -> 
     return 1.0 / (1.0 + var / p.rating_var)
 
 
-def _shade(ax, t: FloatArray, mask: NDArray[np.bool_], style: dict, label: str | None) -> None:
-    """Shade the spans of ``t`` where ``mask`` holds (one legend entry, ``label``)."""
-    m = np.concatenate(([False], mask, [False]))
-    edges = np.flatnonzero(m[1:] != m[:-1]).reshape(-1, 2)
-    half = 0.5 * (t[1] - t[0]) if len(t) > 1 else 0.0
-    for k, (a, b) in enumerate(edges):
-        ax.axvspan(
-            t[a] - half, t[b - 1] + half, lw=0, label=label if k == 0 else None, **style
-        )
-
-
-_UNCERTAIN_STYLE = {"facecolor": "#ff7f0e", "alpha": 0.22, "zorder": 0}
-_MISSING_STYLE = {"facecolor": "none", "edgecolor": "#555555", "hatch": "///", "zorder": 0}
-
-MAX_POINTS = 2000
-"""Above this many samples a panel draws each pixel column's range (min–max band) and mean."""
-
-ZOOM_SECONDS = 20.0
-"""Length of the zoom panel of the joint angle for recordings longer than 3 × this."""
-
-
-def _binned(t: FloatArray, y: FloatArray, bins: int):
-    """Bin centres, min, max and mean of ``y`` over ``bins`` runs of samples (NaN-aware); every
-    sample is in a bin."""
-    size = -(-len(y) // bins)  # samples per bin; the last bin padded with NaN
-    pad = size * bins - len(y)
-    tb = np.concatenate((t, np.full(pad, np.nan))).reshape(bins, size)
-    yb = np.concatenate((y, np.full(pad, np.nan))).reshape(bins, size)
-    with warnings.catch_warnings():  # all-NaN bins stay NaN, silently
-        warnings.simplefilter("ignore", RuntimeWarning)
-        return np.nanmean(tb, 1), np.nanmin(yb, 1), np.nanmax(yb, 1), np.nanmean(yb, 1)
-
-
-def _trace(ax, t: FloatArray, y: FloatArray, color: str, lw: float, label=None, **kw) -> None:
-    """``y`` over ``t``: plain when short; a min–max band and the mean line when long."""
-    if len(y) <= MAX_POINTS:
-        ax.plot(t, y, color=color, lw=lw, label=label, **kw)
-        return
-    tc, lo, hi, mean = _binned(t, y, MAX_POINTS // 2)
-    ax.fill_between(tc, lo, hi, color=color, alpha=0.25, lw=0)
-    ax.plot(tc, mean, color=color, lw=lw, label=label, **kw)
-
-
 def _axes_line(result: TrackResult) -> str:
     a1 = ", ".join(f"{c:.3f}" for c in result.axis1)
     a2 = ", ".join(f"{c:.3f}" for c in result.axis2)
@@ -398,14 +355,14 @@ def plot_report(
     uncertain = np.isfinite(result.rating) & (result.rating < UNCERTAIN_RATING) & ~missing
     for name, ax in axes.items():
         first = name == "angle"
-        _shade(
+        shade(
             ax,
             t,
             uncertain,
-            _UNCERTAIN_STYLE,
+            UNCERTAIN_STYLE,
             f"δ uncertain (rating < {UNCERTAIN_RATING:g})" if first else None,
         )
-        _shade(ax, t, missing, _MISSING_STYLE, "no estimate" if first else None)
+        shade(ax, t, missing, MISSING_STYLE, "no estimate" if first else None)
         ax.grid(alpha=0.3)
 
     angle = np.degrees(result.joint_angle)
@@ -416,8 +373,8 @@ def plot_report(
         )
     ax = axes["angle"]
     if true_angle is not None:
-        _trace(ax, t, true_angle, _COLORS["truth"], 2.0, "truth", alpha=0.45)
-    _trace(ax, t, angle, _COLORS["kc"], 1.0, "joint angle")
+        trace(ax, t, true_angle, _COLORS["truth"], 2.0, "truth", alpha=0.45)
+    trace(ax, t, angle, _COLORS["kc"], 1.0, "joint angle")
     ax.set_ylabel("joint angle (deg)")
     if zoom:
         est = t[np.isfinite(angle)]  # the middle of what was estimated
@@ -438,10 +395,10 @@ def plot_report(
     ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=8, ncol=5, frameon=False)
 
     ax = axes["delta"]
-    _trace(ax, t, _unwrapped_deg(result.heading_offset), _COLORS["kc"], 1.2)
+    trace(ax, t, _unwrapped_deg(result.heading_offset), _COLORS["kc"], 1.2)
     ax.set_ylabel("heading offset\nδ (deg)")
     ax_r = ax.twinx()
-    _trace(ax_r, t, result.rating, "#d62728", 0.8, alpha=0.8)
+    trace(ax_r, t, result.rating, "#d62728", 0.8, alpha=0.8)
     ax_r.axhline(best, color="#d62728", lw=0.7, ls="--")
     ax_r.axhline(UNCERTAIN_RATING, color="#d62728", lw=0.7, ls=":")
     ax_r.annotate(
@@ -458,7 +415,7 @@ def plot_report(
     ax_r.tick_params(axis="y", colors="#d62728")
 
     ax = axes["residual"]
-    _trace(ax, t, np.degrees(result.residual), "#9467bd", 0.7)
+    trace(ax, t, np.degrees(result.residual), "#9467bd", 0.7)
     ax.set_ylabel("constraint\nresidual (deg)")
     ax.set_ylim(bottom=0)
 
@@ -478,10 +435,10 @@ def _error_panel(ax, result: TrackResult, t, truth_quat_rel, summary: Figures) -
     err = evaluate.orientation_error_deg(truth_quat_rel, result.quat_rel)
     q_floor = evaluate.oracle_quat_rel(result.quat1, result.quat2, truth_quat_rel)
     fe = evaluate.orientation_error_deg(truth_quat_rel, q_floor)
-    _trace(ax, t, err, _COLORS["kc"], 0.8, f"magfree: mean {summary.error.mean:.2f}°")
+    trace(ax, t, err, _COLORS["kc"], 0.8, f"magfree: mean {summary.error.mean:.2f}°")
     # the floor on top, opaque enough to be seen where the estimate's error is larger
     ax.fill_between(t, 0.0, fe, color=_COLORS["floor"], alpha=0.55, lw=0, zorder=3)
-    _trace(
+    trace(
         ax,
         t,
         fe,
