@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from . import evaluate, joint
+from ._plotting import MAX_POINTS as MAX_POINTS  # re-exported: the report's limits
 from ._plotting import MISSING_STYLE, UNCERTAIN_STYLE, ZOOM_SECONDS, shade, trace
 from .settings import Settings
 from .tracker import TrackResult
