@@ -261,7 +261,8 @@ def test_evaluate_prints_and_writes_the_table(pair, tmp_path, capsys):
     assert float(kc[2]) < 3.0  # a simulated rigid hinge: a few degrees at most
 
 
-def test_batch_runs_skips_and_forces(tmp_path, capsys):
+def test_batch_runs_skips_and_forces(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the failing glob below must leave no magfree_out anywhere
     rec = recording(duration=10.0, rate=50.0, seed=9)
     data = tmp_path / "data"
     write_pair(data / "one", rec)
@@ -272,7 +273,9 @@ def test_batch_runs_skips_and_forces(tmp_path, capsys):
     code, stdout, err = run_cli(args, capsys)
     assert code == 0, err
     assert (out / "one.csv").is_file() and (out / "two.csv").is_file()
-    summary = (out / "summary.csv").read_text().splitlines()
+    text = (out / "summary.csv").read_text()
+    summary = [line for line in text.splitlines() if not line.startswith("# ")]
+    assert text.startswith("# magfree ") and "# axes: given" in text
     assert summary[0].startswith("recording,status,samples") and len(summary) == 3
     assert ",ok," in summary[1] and "[2/2]" in err
     code, stdout, err = run_cli(args, capsys)
@@ -281,6 +284,7 @@ def test_batch_runs_skips_and_forces(tmp_path, capsys):
     assert code == 0 and "skipped" not in stdout
     code, _, err = run_cli(["batch", tmp_path / "nothing*", *axis_args(rec)], capsys)
     assert_one_line_error(code, err, "no such file or folder")
+    assert not (tmp_path / "magfree_out").exists()
 
 
 def test_batch_reports_failed_recordings_and_goes_on(tmp_path, capsys):
