@@ -74,8 +74,10 @@ def test_track_to_stdout_and_nothing_to_write(pair, capsys):
     a, b, _ = pair
     code, stdout, err = run_cli(["track", a, b, *axis_args(), "-o", "-"], capsys)
     assert code == 0
-    assert stdout.splitlines()[0] == ",".join(COLUMNS)
-    assert len(stdout.splitlines()) == 1 + len(recording().t)
+    lines = [line for line in stdout.splitlines() if not line.startswith("# ")]
+    assert stdout.startswith("# magfree ") and "# axes_source: given" in stdout
+    assert lines[0] == ",".join(COLUMNS)
+    assert len(lines) == 1 + len(recording().t)
     assert "samples at 50 Hz" in err
     code, _, err = run_cli(["track", a, b, *axis_args()], capsys)
     assert_one_line_error(code, err, "nothing to write")
@@ -114,7 +116,7 @@ def _bad_files(tmp_path):
     axes = axis_args()
     return {
         "binary garbage": (["track", garbage, good2, *axes, "-o", out], "not a text CSV file"),
-        "text garbage": (["track", text_garbage, good2, *axes, "-o", out], "line 2 has 6 values"),
+        "text garbage": (["track", text_garbage, good2, *axes, "-o", out], "no data rows"),
         "empty": (["track", empty, good2, *axes, "-o", out], "empty"),
         "missing columns": (
             ["track", missing_cols, good2, *axes, "-o", out],
@@ -259,7 +261,8 @@ def test_evaluate_prints_and_writes_the_table(pair, tmp_path, capsys):
     assert float(kc[2]) < 3.0  # a simulated rigid hinge: a few degrees at most
 
 
-def test_batch_runs_skips_and_forces(tmp_path, capsys):
+def test_batch_runs_skips_and_forces(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the failing glob below must leave no magfree_out anywhere
     rec = recording(duration=10.0, rate=50.0, seed=9)
     data = tmp_path / "data"
     write_pair(data / "one", rec)
@@ -270,7 +273,9 @@ def test_batch_runs_skips_and_forces(tmp_path, capsys):
     code, stdout, err = run_cli(args, capsys)
     assert code == 0, err
     assert (out / "one.csv").is_file() and (out / "two.csv").is_file()
-    summary = (out / "summary.csv").read_text().splitlines()
+    text = (out / "summary.csv").read_text()
+    summary = [line for line in text.splitlines() if not line.startswith("# ")]
+    assert text.startswith("# magfree ") and "# axes: given" in text
     assert summary[0].startswith("recording,status,samples") and len(summary) == 3
     assert ",ok," in summary[1] and "[2/2]" in err
     code, stdout, err = run_cli(args, capsys)
@@ -279,6 +284,7 @@ def test_batch_runs_skips_and_forces(tmp_path, capsys):
     assert code == 0 and "skipped" not in stdout
     code, _, err = run_cli(["batch", tmp_path / "nothing*", *axis_args(rec)], capsys)
     assert_one_line_error(code, err, "no such file or folder")
+    assert not (tmp_path / "magfree_out").exists()
 
 
 def test_batch_reports_failed_recordings_and_goes_on(tmp_path, capsys):
