@@ -40,9 +40,26 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import CubicSpline
 
 from . import quat
+from ._sync_compare import (  # noqa: F401  (RATE_MARGIN, SPARSER: documented here)
+    RATE_MARGIN,
+    SPARSER,
+    Comparison,
+    OnTruthIntervals,
+    curves,
+    make_comparison,
+    peak,
+)
+
+__all__ = [
+    "SyncedTruth",
+    "TruthOffset",
+    "estimate_relative_truth_offset",
+    "estimate_truth_offset",
+    "sync_mode",
+    "sync_truth",
+]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -58,8 +75,6 @@ MAX_HALVES_S = 0.005  # the first and second half must agree within this, else t
 MIN_SECONDS = 5.0  # at least this much data with truth
 COARSE_SAMPLES = 10000  # the coarse scans use at most about this many samples (evenly spread)
 FINE_SAMPLES = 100000  # and the fine scan at most about this many
-RATE_MARGIN = 1.5  # truth rates beyond this × the largest gyroscope rate are glitches
-SPARSER = 1.2  # a truth whose interval is this many IMU intervals or more: compare on its own
 
 
 @dataclass(frozen=True)
@@ -115,213 +130,13 @@ class TruthOffset:
         )
 
 
-class _Comparison:
-    """Gyroscope against truth over one set of intervals, for any lag.
-
-    ``prepare(lag)`` sets a provisional lag (used by the relative comparison for the rotation of
-    sensor 1's gyroscope), ``defined(lo, hi)`` says which intervals take part at every lag in
-    ``[lo, hi]``, ``rates(lag, idx)`` gives the measured and the truth's rates ``(k, 3)`` (rad/s)
-    over the intervals ``idx``.
-    """
-
-    n: int
-
-    def prepare(self, lag: float) -> None:  # pragma: no cover - default: nothing to prepare
-        pass
-
-    def defined(self, lo: float, hi: float) -> BoolArray:
-        raise NotImplementedError
-
-    def rates(self, lag: float, idx: NDArray[np.intp]) -> tuple[FloatArray, FloatArray]:
-        raise NotImplementedError
-
-
-def _interval_times(t: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Start and end of each IMU sample's interval ``(t[k-1], t[k]]`` (the first: one interval)."""
-    dt = np.diff(t)
-    first = np.median(dt) if dt.size else 1.0
-    return np.concatenate(([t[0] - first], t[:-1])), t
-
-
-def _covered(
-    knots: FloatArray, bad: BoolArray, lo: FloatArray, hi: FloatArray, ends: bool
-) -> BoolArray:
-    """Whether ``[lo, hi]`` lies within the knots' span and touches no bad item.
-
-    ``ends=True``: the items are the knots themselves (truth samples, slerped between), else the
-    intervals ``(knots[k], knots[k+1]]`` (gyroscope samples).
-    """
-    cum = np.concatenate(([0], np.cumsum(bad)))
-    i0 = np.searchsorted(knots, lo, side="right") - 1
-    i1 = np.searchsorted(knots, hi, side="left")
-    inside = (i0 >= 0) & (i1 <= len(knots) - 1)
-    i0 = np.clip(i0, 0, len(knots) - 1)
-    i1 = np.clip(i1, 0, len(knots) - 1)
-    if ends:
-        return inside & (cum[i1 + 1] - cum[i0] == 0)
-    return inside & (i1 > i0) & (cum[i1] - cum[i0] == 0)
-
-
-def _limit(*gyr: FloatArray) -> float:
-    """The fastest plausible truth rate for these gyroscopes, rad/s."""
-    return RATE_MARGIN * sum(float(np.nanmax(np.linalg.norm(g, axis=1))) for g in gyr) + 0.1
-
-
-def _rotation_rate(q0: FloatArray, q1: FloatArray, dt: FloatArray) -> FloatArray:
-    """Mean rate (frame of ``q0``'s body, rad/s) that turns ``q0`` into ``q1`` in ``dt`` s."""
-    return quat.to_rotvec(quat.multiply(quat.conj(q0), q1)) / dt[:, None]
-
-
-class _OnImuIntervals(_Comparison):
-    """The truth slerped to each IMU sample interval shifted by the lag (a truth at least as
-    dense as the IMU samples: interpolating it costs less than interpolating the gyroscope)."""
-
-    def __init__(self, t, t_src, q_src, gyr, gyr_s1=None):
-        self.t0, self.t1 = _interval_times(t)
-        self.n = len(t)
-        self.t_src, self.q_src = t_src, q_src
-        self.gyr, self.gyr_s1 = gyr, gyr_s1
-        ok = np.isfinite(gyr).all(1)
-        if gyr_s1 is not None:
-            ok &= np.isfinite(gyr_s1).all(1)
-        self.gyr_ok = ok
-        self.bad_truth = ~np.isfinite(q_src).all(1)
-
-    def defined(self, lo, hi):
-        return self.gyr_ok & _covered(
-            self.t_src, self.bad_truth, self.t0 + lo, self.t1 + hi, ends=True
-        )
-
-    def rates(self, lag, idx):
-        q0 = quat.resample(self.t_src, self.q_src, self.t0[idx] + lag)
-        q1 = quat.resample(self.t_src, self.q_src, self.t1[idx] + lag)
-        w = _rotation_rate(q0, q1, self.t1[idx] - self.t0[idx])
-        if self.gyr_s1 is None:
-            return self.gyr[idx], w
-        mid = quat.slerp(q0, q1, 0.5)  # q_S1_S2 at the interval's middle
-        return self.gyr[idx] - quat.rotate(quat.conj(mid), self.gyr_s1[idx]), w
-
-
-class _OnTruthIntervals(_Comparison):
-    """The gyroscope averaged over each truth sample interval shifted back by the lag (a truth
-    sparser than the IMU samples, e.g. 30 Hz optical against 100 Hz: the truth's own rotation
-    between its samples is exact, the dense gyroscope is the one interpolated). The average is
-    that of its integral ``G``, piecewise linear between the IMU samples."""
-
-    def __init__(self, t, t_src, q_src, gyr, gyr_s1=None):
-        t0, t1 = _interval_times(t)
-        self.t, self.t0, self.t1 = t, t0, t1
-        self.knots = np.concatenate(([t0[0]], t1))
-        self.a, self.b = t_src[:-1], t_src[1:]
-        self.n = len(t_src) - 1
-        self.t_src, self.q_src = t_src, q_src
-        self.gyr, self.gyr_s1 = gyr, gyr_s1
-        self.truth = _rotation_rate(q_src[:-1], q_src[1:], self.b - self.a)
-        self.truth_ok = np.isfinite(self.truth).all(1)
-        self.prepare(0.0)
-
-    def prepare(self, lag):
-        if self.gyr_s1 is None:
-            m = self.gyr
-        else:  # relative rate in S2 with q_S1_S2 at the provisional lag
-            q = quat.resample(self.t_src, self.q_src, 0.5 * (self.t0 + self.t1) + lag)
-            m = self.gyr - quat.rotate(quat.conj(q), self.gyr_s1)
-        self.bad = ~np.isfinite(m).all(1)
-        step = np.where(self.bad[:, None], 0.0, m) * (self.t1 - self.t0)[:, None]
-        G = np.concatenate((np.zeros((1, 3)), np.cumsum(step, axis=0)))
-        self.G = CubicSpline(self.knots, G, axis=0)
-
-    def defined(self, lo, hi):
-        return self.truth_ok & _covered(self.knots, self.bad, self.a - hi, self.b - lo, ends=False)
-
-    def rates(self, lag, idx):
-        a, b = self.a[idx] - lag, self.b[idx] - lag
-        return (self.G(b) - self.G(a)) / (b - a)[:, None], self.truth[idx]
-
-
-def _comparison(t, t_src, q_src, gyr, gyr_s1=None) -> _Comparison:
-    """The comparison that interpolates the denser of the two series.
-
-    Truth samples between which the truth turns faster than the gyroscopes ever do (a marker
-    swap, a jump) are glitches and count as missing, like an occlusion.
-    """
-    limit = _limit(gyr) if gyr_s1 is None else _limit(gyr, gyr_s1)
-    w = np.linalg.norm(_rotation_rate(q_src[:-1], q_src[1:], np.diff(t_src)), axis=1)
-    glitch = np.flatnonzero(w > limit)
-    if glitch.size:
-        q_src = q_src.copy()
-        q_src[glitch] = np.nan
-        q_src[glitch + 1] = np.nan
-    sparse = np.median(np.diff(t_src)) > SPARSER * np.median(np.diff(t))
-    kind = _OnTruthIntervals if sparse else _OnImuIntervals
-    return kind(t, t_src, q_src, gyr, gyr_s1)
-
-
-def _stats(x: FloatArray, y: FloatArray, parts: Sequence[NDArray[np.intp]]) -> FloatArray:
-    """Sufficient statistics ``(P, 5, 3)`` (Σx, Σy, Σxy, Σx², Σy² per axis) per part."""
-    return np.stack(
-        [
-            np.stack(
-                (
-                    x[p].sum(0),
-                    y[p].sum(0),
-                    (x[p] * y[p]).sum(0),
-                    (x[p] ** 2).sum(0),
-                    (y[p] ** 2).sum(0),
-                )
-            )
-            for p in parts
-        ]
-    )
-
-
-def _corr(s: FloatArray, n: float) -> float:
-    """Correlation summed over the axes from statistics ``(5, 3)`` of ``n`` samples."""
-    sx, sy, sxy, sxx, syy = s
-    cov = np.sum(sxy - sx * sy / n)
-    vx = np.sum(sxx - sx**2 / n)
-    vy = np.sum(syy - sy**2 / n)
-    return float(cov / np.sqrt(vx * vy)) if vx > 0 and vy > 0 else float("nan")
-
-
-def _peak(lags: FloatArray, c: FloatArray) -> float:
-    """Lag of the maximum of ``c``, refined by a parabola through it and its neighbours."""
-    if not np.isfinite(c).any():
-        return float("nan")
-    j = int(np.nanargmax(c))
-    if j == 0 or j == len(c) - 1:
-        return float(lags[j])
-    a, b, d = c[j - 1], c[j], c[j + 1]
-    den = a - 2 * b + d
-    shift = 0.5 * (a - d) / den if den < 0 else 0.0
-    return float(lags[j] + shift * (lags[1] - lags[0]))
-
-
-def _curves(
-    comps: Sequence[_Comparison], lags: FloatArray, idx: NDArray[np.intp]
-) -> tuple[FloatArray, FloatArray]:
-    """Correlation ``(S, L)`` per comparison over ``lags``, and ``(S, 2, L)`` per half."""
-    half = len(idx) // 2
-    parts = [np.arange(half), np.arange(half, len(idx))]
-    n = np.array([half, len(idx) - half], dtype=np.float64)
-    whole = np.empty((len(comps), len(lags)))
-    halves = np.empty((len(comps), 2, len(lags)))
-    for i, comp in enumerate(comps):
-        for j, lag in enumerate(lags):
-            x, y = comp.rates(float(lag), idx)
-            st = _stats(x, y, parts)
-            whole[i, j] = _corr(st.sum(0), n.sum())
-            halves[i, :, j] = [_corr(st[h], n[h]) for h in range(2)]
-    return whole, halves
-
-
 def _motion(gyr: FloatArray) -> float:
     """RMS of the rates (means removed), rad/s."""
     g = gyr[np.isfinite(gyr).all(1)]
     return float(np.sqrt(np.mean(np.sum((g - g.mean(0)) ** 2, axis=1)))) if len(g) else 0.0
 
 
-def _estimate(comps: Sequence[_Comparison], interval: float, motion: float) -> TruthOffset:
+def _estimate(comps: Sequence[Comparison], interval: float, motion: float) -> TruthOffset:
     """The scans and the checks; ``interval``: the comparisons' interval, s."""
     n_seg = len(comps)
     nan = float("nan")
@@ -351,7 +166,7 @@ def _estimate(comps: Sequence[_Comparison], interval: float, motion: float) -> T
     def scan(lags: FloatArray, at_most: int):
         idx = np.flatnonzero(defined(lags[0], lags[-1]))
         idx = idx[:: max(1, len(idx) // at_most)]
-        return *_curves(comps, lags, idx), idx
+        return *curves(comps, lags, idx), idx
 
     coarse, _, _ = scan(lags, COARSE_SAMPLES)
     c0 = float(lags[int(np.nanargmax(np.nanmean(coarse, 0)))])
@@ -361,12 +176,12 @@ def _estimate(comps: Sequence[_Comparison], interval: float, motion: float) -> T
     lags = c0 + np.arange(-FINE_HALF_S, FINE_HALF_S + FINE_STEP_S / 2, FINE_STEP_S)
     whole, halves, idx = scan(lags, FINE_SAMPLES)
     mean = np.mean(whole, 0)
-    offset = _peak(lags, mean)
-    hv = (_peak(lags, np.mean(halves[:, 0], 0)), _peak(lags, np.mean(halves[:, 1], 0)))
+    offset = peak(lags, mean)
+    hv = (peak(lags, np.mean(halves[:, 0], 0)), peak(lags, np.mean(halves[:, 1], 0)))
     corr = float(np.nanmax(mean))
     out = dict(
         offset_s=offset,
-        per_segment_s=tuple(_peak(lags, c) for c in whole),
+        per_segment_s=tuple(peak(lags, c) for c in whole),
         halves_s=hv,
         correlation=corr,
         motion=motion,
@@ -459,14 +274,14 @@ def estimate_truth_offset(
     if any(g.shape != (n, 3) for g in g_list):
         raise ValueError(f"gyroscopes must all have shape ({n}, 3)")
     t, t_src = _prepare(t, rate, n, t_truth, q_list)
-    comps = [_comparison(t, t_src, q, g) for g, q in zip(g_list, q_list, strict=True)]
+    comps = [make_comparison(t, t_src, q, g) for g, q in zip(g_list, q_list, strict=True)]
     ok = _lag0_ok(t, t_src, q_list)
     motion = _motion(np.concatenate([g[ok] for g in g_list]))
     return _estimate(comps, _interval(comps[0], t, t_src), motion)
 
 
-def _interval(comp: _Comparison, t: FloatArray, t_src: FloatArray) -> float:
-    return float(np.median(np.diff(t_src if isinstance(comp, _OnTruthIntervals) else t)))
+def _interval(comp: Comparison, t: FloatArray, t_src: FloatArray) -> float:
+    return float(np.median(np.diff(t_src if isinstance(comp, OnTruthIntervals) else t)))
 
 
 def estimate_relative_truth_offset(
@@ -491,7 +306,7 @@ def estimate_relative_truth_offset(
     if g1.shape != (n, 3) or g2.shape != (n, 3):
         raise ValueError(f"gyr1 and gyr2 must both have shape ({n}, 3)")
     t, t_src = _prepare(t, rate, n, t_truth, [q])
-    comp = _comparison(t, t_src, q, g2, g1)
+    comp = make_comparison(t, t_src, q, g2, g1)
     q_t = quat.resample(t_src, q, t)
     motion = _motion(g2 - quat.rotate(quat.conj(q_t), g1))
     return _estimate([comp], _interval(comp, t, t_src), motion)
