@@ -159,6 +159,8 @@ class Figures:
         Error against the truth after the first 5 s (None without truth).
     floor : evaluate.ErrorSummary or None
         The heading-oracle floor's error.
+    truth_offset_s : float or None
+        Time offset applied to the truth, s (read at IMU time + offset); None without truth.
     """
 
     samples: int
@@ -171,6 +173,7 @@ class Figures:
     residual_median_deg: float
     error: evaluate.ErrorSummary | None = None
     floor: evaluate.ErrorSummary | None = None
+    truth_offset_s: float | None = None
 
     @property
     def excess_deg(self) -> float:
@@ -197,6 +200,11 @@ class Figures:
             out.append(
                 f"error vs truth after 5 s: mean {self.error.mean:.2f}°, max {self.error.max:.1f}°"
                 f" (heading-oracle floor {self.floor.mean:.2f}°, excess {self.excess_deg:.2f}°)"
+                + (
+                    f"; truth time offset {1e3 * self.truth_offset_s:+.1f} ms"
+                    if self.truth_offset_s is not None
+                    else ""
+                )
             )
         return out
 
@@ -207,9 +215,14 @@ def _nanrange(x: FloatArray) -> tuple[float, float]:
 
 
 def figures(
-    result: TrackResult, t: FloatArray | None = None, truth_quat_rel: FloatArray | None = None
+    result: TrackResult,
+    t: FloatArray | None = None,
+    truth_quat_rel: FloatArray | None = None,
+    truth_offset_s: float | None = None,
 ) -> Figures:
-    """The summary figures of ``result`` (and its error against ``truth_quat_rel`` ``(N, 4)``)."""
+    """The summary figures of ``result`` (and its error against ``truth_quat_rel`` ``(N, 4)``,
+    whose time offset ``truth_offset_s``, s, was applied).
+    """
     t = result.t if t is None else np.asarray(t, dtype=np.float64)
     angle = np.degrees(result.joint_angle)
     lo, hi = _nanrange(angle)
@@ -238,6 +251,7 @@ def figures(
         residual_median_deg=float(np.median(res)) if res.size else float("nan"),
         error=err,
         floor=floor,
+        truth_offset_s=truth_offset_s if truth_quat_rel is not None else None,
     )
 
 
@@ -283,6 +297,7 @@ def plot_report(
     truth_quat_rel: FloatArray | None = None,
     title: str = "",
     zero: str = "",
+    truth_offset_s: float | None = None,
 ) -> Figure:
     """The figure of ``magfree track --report``: read at a glance.
 
@@ -313,6 +328,8 @@ def plot_report(
         First line of the title (e.g. the input files).
     zero : str
         The joint angle's zero in words (default: from ``result.reference_quat_rel``).
+    truth_offset_s : float, optional
+        Time offset applied to the truth, s, shown with the error figures.
 
     Returns
     -------
@@ -331,7 +348,7 @@ def plot_report(
     for k, name in enumerate(names):
         share = None if name == "zoom" or not axes else axes["angle"]
         axes[name] = fig.add_subplot(grid[k], sharex=share)
-    summary = figures(result, t, truth_quat_rel)
+    summary = figures(result, t, truth_quat_rel, truth_offset_s)
     mode = "causal" if result.causal else "offline"
     best = best_rating(result.rate, result.causal)
     if not zero:

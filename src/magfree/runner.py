@@ -12,9 +12,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import evaluate, joint
-from .io.recording import RecordingSpec, load, load_truth
+from .io.recording import RecordingSpec, load, load_synced_truth
 from .io.results import output_metadata, write_result
 from .io.timebase import Aligned
+from .sync import SyncedTruth
 from .tracker import TrackResult, track
 
 FloatArray = NDArray[np.float64]
@@ -45,6 +46,8 @@ class Job:
         Count the joint angle from this pose ``q_S1_S2`` (w, x, y, z).
     title : str, optional
         First line of the report's title (default: the input files, :func:`title_of`).
+    sync : "auto", "off" or float
+        The truth's time offset: estimated, none, or this one (s); see :mod:`magfree.sync`.
     """
 
     spec: RecordingSpec
@@ -57,6 +60,7 @@ class Job:
     zero_at: float | None = None
     zero_quat: tuple[float, float, float, float] | None = None
     title: str | None = None
+    sync: str | float = "off"
 
 
 @dataclass(frozen=True)
@@ -75,6 +79,8 @@ class Outcome:
         The joint angle's zero in words (for metadata and messages).
     metadata : dict
         What the output files record (:func:`magfree.io.results.output_metadata`).
+    synced : SyncedTruth or None
+        The truth with its time offset (:mod:`magfree.sync`), when a truth was given.
     """
 
     aligned: Aligned
@@ -82,6 +88,7 @@ class Outcome:
     truth: FloatArray | None
     zero: str = ""
     metadata: dict | None = None
+    synced: SyncedTruth | None = None
 
 
 ZERO_WINDOW = 0.1
@@ -175,7 +182,10 @@ def run(job: Job) -> Outcome:
         For any problem with the inputs, one line naming the file, column or option.
     """
     aligned = load(job.spec)
-    truth = load_truth(job.truth, job.spec, aligned) if job.truth is not None else None
+    synced = (
+        load_synced_truth(job.truth, job.spec, aligned, job.sync) if job.truth is not None else None
+    )
+    truth = synced.quat_rel if synced is not None else None
     result = _track(
         aligned, job.axis1, job.axis2, causal=job.causal, reference_quat_rel=job.zero_quat
     )
@@ -186,7 +196,7 @@ def run(job: Job) -> Outcome:
         zero=zero,
         options=job_options(job),
         truth=None if job.truth is None else str(job.truth),
-        truth_time_offset=getattr(truth, "time_offset", None),
+        truth_time_offset=synced.offset_s if synced is not None else None,
     )
     if job.output is not None:
         write_result(job.output, aligned.t, result, metadata)
@@ -194,10 +204,17 @@ def run(job: Job) -> Outcome:
         from . import report
 
         fig = report.plot_report(
-            result, aligned.t, truth, title=job.title or title_of(job.spec), zero=zero
+            result,
+            aligned.t,
+            truth,
+            title=job.title or title_of(job.spec),
+            zero=zero,
+            truth_offset_s=synced.offset_s if synced is not None else None,
         )
         report.save(fig, job.report)
-    return Outcome(aligned=aligned, result=result, truth=truth, zero=zero, metadata=metadata)
+    return Outcome(
+        aligned=aligned, result=result, truth=truth, zero=zero, metadata=metadata, synced=synced
+    )
 
 
 def job_options(job: Job) -> dict[str, object]:
@@ -288,18 +305,78 @@ def excess_lines(rows: list[evaluate.Row]) -> list[str]:
     return out
 
 
-def rows_csv(rows: list[evaluate.Row]) -> str:
-    """Rows as CSV text: ``recording,method,mean_deg,max_deg,samples,excess_deg``."""
+def _excess(rows: list[evaluate.Row]) -> list[float]:
+    """Each row's mean minus its floor's mean (KC causal: the causal floor); NaN for floors."""
     by = {(r.recording, r.method): r.summary.mean for r in rows}
-    lines = ["recording,method,mean_deg,max_deg,samples,excess_deg"]
+    out = []
     for r in rows:
         floor = "floor causal" if r.method == "KC causal" else "floor"
-        excess = (
+        out.append(
             np.nan if r.method.startswith("floor") else r.summary.mean - by[(r.recording, floor)]
         )
+    return out
+
+
+def rows_csv(rows: list[evaluate.Row]) -> str:
+    """Rows as CSV text: ``recording,method,mean_deg,max_deg,samples,excess_deg``."""
+    lines = ["recording,method,mean_deg,max_deg,samples,excess_deg"]
+    for r, excess in zip(rows, _excess(rows), strict=True):
         name = '"' + r.recording.replace('"', "'") + '"' if "," in r.recording else r.recording
         lines.append(
             f"{name},{r.method},{r.summary.mean:.4f},{r.summary.max:.4f},{r.summary.samples},"
             f"{excess:.4f}"
         )
     return "\n".join(lines) + "\n"
+
+
+def rows_json(rows: list[evaluate.Row], synced: SyncedTruth) -> str:
+    """Every figure of the table and the truth's time offset as JSON text (NaN → null).
+
+    Keys: ``truth_offset_s`` (applied), ``sync`` (``auto``/``given``/``off``), ``sync_estimate``
+    (with ``auto``: ``offset_s``, ``per_segment_s``, ``halves_s``, ``correlation``,
+    ``motion_rad_s``, ``samples``), ``rows`` (``recording``, ``method``, ``mean_deg``,
+    ``max_deg``, ``samples``, ``excess_deg``), degrees after the first 5 s.
+    """
+    import json
+
+    def num(x: float) -> float | None:
+        return float(x) if np.isfinite(x) else None
+
+    est = synced.estimate
+    doc = {
+        "truth_offset_s": num(synced.offset_s),
+        "sync": synced.mode,
+        "sync_estimate": None
+        if est is None
+        else {
+            "offset_s": num(est.offset_s),
+            "per_segment_s": [num(x) for x in est.per_segment_s],
+            "halves_s": [num(x) for x in est.halves_s],
+            "correlation": num(est.correlation),
+            "motion_rad_s": num(est.motion),
+            "samples": est.samples,
+        },
+        "skip_s": evaluate.SKIP_SECONDS,
+        "rows": [
+            {
+                "recording": r.recording,
+                "method": r.method,
+                "mean_deg": num(r.summary.mean),
+                "max_deg": num(r.summary.max),
+                "samples": r.summary.samples,
+                "excess_deg": num(excess),
+            }
+            for r, excess in zip(rows, _excess(rows), strict=True)
+        ],
+    }
+    return json.dumps(doc, indent=2) + "\n"
+
+
+def sync_line(synced: SyncedTruth) -> str:
+    """One line saying which time offset the truth was read with, and how it was found."""
+    ms = 1e3 * synced.offset_s
+    if synced.mode == "off":
+        return "truth time offset: none (--sync off)"
+    if synced.mode == "given":
+        return f"truth time offset: {ms:+.1f} ms (given)"
+    return f"truth time offset: {synced.estimate} (estimated; truth read at IMU time + offset)"
