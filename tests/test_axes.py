@@ -79,7 +79,8 @@ def test_sign_by_accelerometers_when_inclination_may_not_decide():
     # forbid the inclination test: the joint-centre acceleration (A2) must find the pairing
     rec = simulate_hinge(duration=60.0, rate=100.0, seed=1)
     ax = estimate(rec, settings=AxisSettings(sign_inclination_deg=90.0))
-    assert ax.sign_source == "acceleration"
+    assert "acceleration" in ax.sign_source.split("+")
+    assert ax.sign_evidence["acceleration"] > 0
     assert sign_check(rec, ax) > 0.99
     assert ax.identifiable
 

@@ -84,6 +84,8 @@ from numpy.typing import ArrayLike, NDArray
 from . import fusion, quat, validate
 from ._steps import Steps, drain, each_within
 from ._threads import one_blas_thread
+from .axes_sign import angle_deg as _angle_deg
+from .axes_sign import decide_sign
 from .fusion import FusionSettings
 
 FloatArray = NDArray[np.float64]
@@ -153,9 +155,19 @@ class AxisSettings:
     sign_min_reduction : float
         Least relative reduction of the joint-centre residual (A2) for the accelerometers to
         decide the sign pairing. Default 0.2.
+    max_hinge_residual_deg : float
+        Largest RMS constraint residual ``residual_rms_deg`` for a hinge, deg; above it (with a
+        moving joint) the result says "not a hinge pair". Default 8 (measured: rigid and
+        foam-mounted hinges 0.3–3.7°; 2-DoF joints, joints turning freely, out-of-sync files
+        13–26°).
+    sign_conflict_t : float
+        A source of sign evidence (inclination, gyroscopes, accelerometers; ``axes_sign.py``)
+        whose t-statistic points against the pairing by at least this much makes it undecided.
+        Default 2.
     converged_std_deg : float
         :attr:`HingeAxisEstimator.converged` once identifiable with an axis standard deviation
-        at most this, deg. Default 1.
+        at most this, deg. Default 2.5 (``max_std_deg``): the online tracker starts with the
+        first identifiable estimate and refines it at each refresh.
     max_iterations : int
         Gauss-Newton iterations per start. Default 50.
     """
@@ -175,7 +187,9 @@ class AxisSettings:
     sign_inclination_deg: float = 1.0
     sign_min_t: float = 3.0
     sign_min_reduction: float = 0.2
-    converged_std_deg: float = 1.0
+    sign_conflict_t: float = 2.0
+    max_hinge_residual_deg: float = 8.0
+    converged_std_deg: float = 2.5
     max_iterations: int = 50
 
     def __post_init__(self) -> None:
@@ -234,7 +248,8 @@ class HingeAxes:
     residual_rms_deg : float
         RMS of ``|a − R_z(δ_c) b|`` at the solution, deg: how well the data fit a hinge.
     sign_source : str
-        ``"inclination"``, ``"acceleration"`` or ``"undecided"``.
+        The evidence that decided the sign pairing: ``"inclination"``, ``"gyroscope"``,
+        ``"acceleration"`` or several joined by ``+`` (``axes_sign.py``), or ``"undecided"``.
     sign_margin : float
         Evidence for the chosen pairing over the flipped one: the t-statistic over chunks of the
         deciding test (0 when undecided).
@@ -250,6 +265,15 @@ class HingeAxes:
         degrees at 0.03 rad of wobble in the simulator), so a large value alone is no alarm.
     message : str
         Empty when identifiable, else why not.
+    sign_evidence : dict of str to float
+        t-statistic of each source of sign evidence for the pairing given (positive: for it;
+        NaN where a source could not be evaluated).
+    hinge_fit : float
+        How well the gyroscopes fit a hinge about these axes, 0..1: the share of the relative
+        angular velocity (ω2 in S1 minus ω1, mean-square) that lies along ``axis1``: near 1 for
+        a rigid hinge, lower with soft mountings (0.65–0.8 at 0.05 rad of wobble) and when the
+        sensors do not move like the two sides of one hinge. A diagnostic (the verdict uses
+        ``residual_rms_deg``). NaN without motion.
     """
 
     axis1: FloatArray
@@ -269,6 +293,8 @@ class HingeAxes:
     flip_axis_angle_deg: float
     gyro_agreement_deg: float
     message: str = field(default="")
+    sign_evidence: dict[str, float] = field(default_factory=dict)
+    hinge_fit: float = float("nan")
 
 
 # --- the estimator ------------------------------------------------------------------------------
@@ -329,6 +355,7 @@ class HingeAxisEstimator:
         self._chunk_index = np.empty(self._chunk_len, dtype=np.int64)
         self._n_chunk = 0
         self._n_decimated = 0  # decimated samples seen (valid or not)
+        self._n_used = 0  # decimated samples appended to chunks
         self._chunk_seq = 0
         self._store: list[_Chunk] = []
         self._cached: HingeAxes | None = None
@@ -470,6 +497,18 @@ class HingeAxisEstimator:
         return self.is_converged(self.estimate())
 
     @property
+    def min_new_samples(self) -> int:
+        """Decimated samples in half a chunk: the least new data worth a new estimate."""
+        return max(1, self._chunk_len // 2)
+
+    @property
+    def samples_used(self) -> int:
+        """Decimated samples that went into chunks so far (kept or not): the estimate can
+        change when this grows."""
+        self._flush()
+        return self._n_used
+
+    @property
     def chunks_seen(self) -> int:
         """Chunks completed so far (kept or not): the estimate can change when this grows."""
         self._flush()
@@ -565,6 +604,7 @@ class HingeAxisEstimator:
 
     def _append(self, dec: FloatArray, index: IntArray) -> None:
         """Append valid decimated samples to the chunk being filled; store full chunks."""
+        self._n_used += len(dec)
         while len(dec):
             take = min(self._chunk_len - self._n_chunk, len(dec))
             self._chunk[self._n_chunk : self._n_chunk + take] = dec[:take]
@@ -918,8 +958,25 @@ class _Problem:
         r = float(np.hypot(np.mean(np.cos(theta)), np.mean(np.sin(theta))))
         return math.degrees(math.sqrt(-2.0 * math.log(min(max(r, 1e-300), 1.0))))
 
+    def hinge_fit(self, lin: _Linearization) -> float:
+        """Share of the relative angular velocity along the axis, 0..1 (NaN without motion).
+
+        ``ω_rel = R_z(δ_c) R_E2_S2 ω2 − R_E1_S1 ω1`` (in E1) lies along ``a = R_E1_S1 j1`` for a
+        hinge; the result is ``Σ (ω_rel · a)² / Σ |ω_rel|²``.
+        """
+        cd = np.cos(lin.delta)[self.chunk]
+        sd = np.sin(lin.delta)[self.chunk]
+        w1 = np.einsum("mij,mj->mi", self.R1, self.gyr1)
+        w2 = _rot_z_rows(np.einsum("mij,mj->mi", self.R2, self.gyr2), cd, sd)
+        rel = w2 - w1
+        total = float(np.sum(rel * rel))
+        if not total > (_MIN_RATE_RMS**2) * self.m * 1e-2:
+            return float("nan")
+        along = np.einsum("mi,mi->m", rel, lin.a)
+        return float(np.sum(along * along) / total)
+
     def joint_centre_residuals(self, j1: FloatArray, j2: FloatArray) -> FloatArray:
-        """Per-chunk residual energy of the least-squares fit of (A2) for this pairing ``(W,)``.
+        """Residual energy per sample ``(M,)`` of the least-squares fit of (A2) for this pairing.
 
         Unknowns: the lever arms ``r1`` (S1), ``r2`` (S2), m; ``δ_c`` from (A1). The gravity in
         both accelerometers cancels (same vertical). ``ω̇`` by central differences within runs of
@@ -940,7 +997,7 @@ class _Problem:
         A = np.concatenate((A1, -A2r), axis=2).reshape(-1, 6)
         lever, *_ = np.linalg.lstsq(A, y.reshape(-1), rcond=None)
         e = (y.reshape(-1) - A @ lever).reshape(-1, 3)
-        return self.chunk_sum(np.einsum("mi,mi->m", e, e))
+        return np.einsum("mi,mi->m", e, e)
 
     def _angular_acceleration(self) -> tuple[FloatArray, FloatArray]:
         idx, ch = self.index, self.chunk
@@ -1018,9 +1075,15 @@ def _solve_steps(
     j1, j2, _ = best
     lin = prob.linearize(j1, j2)
     yield
-    # --- sign pairing ---------------------------------------------------------------------------
-    sign_source, margin, (j1, j2), flip_angle = yield from _decide_sign(prob, lin, s)
-    if sign_source == "acceleration" and not np.allclose((j1, j2), best[:2]):
+    # --- sign pairing (axes_sign.py) ------------------------------------------------------------
+    sign = yield from decide_sign(prob, lin, s)
+    sign_source, margin, (j1, j2), flip_angle = (
+        sign.source,
+        sign.margin,
+        sign.axes,
+        sign.flip_axis_angle_deg,
+    )
+    if not np.allclose((j1, j2), best[:2]):
         lin = prob.linearize(j1, j2)
         yield
     # --- uncertainty --------------------------------------------------------------------------
@@ -1039,7 +1102,7 @@ def _solve_steps(
     elif motion < s.min_joint_motion_deg:
         reasons.append(
             f"the joint barely moved (joint angle spread {motion:.1f}° < "
-            f"{s.min_joint_motion_deg:g}°)"
+            f"{s.min_joint_motion_deg:g}°: a frozen joint, or both sensors on one segment)"
         )
     worst = float(np.max(std))
     if not worst <= s.max_std_deg:
@@ -1054,17 +1117,25 @@ def _solve_steps(
             f"{s.min_heading_observability:g}): a vertical axis meets the hinge constraint "
             "whatever the joint does, and the heading offset is then unobservable"
         )
+    fit = prob.hinge_fit(lin)
+    not_hinge = motion >= s.min_joint_motion_deg and resid > s.max_hinge_residual_deg
     if sign_source == "undecided":
-        reasons.append(
-            "the relative sign of the axes is undecided (the axis stays horizontal and the "
-            "accelerometers do not tell the mirrored solution apart)"
-        )
+        reasons.append(sign.why)
+    if not_hinge:
+        reasons = [
+            "not a hinge pair: the two sensors do not move like the two sides of one hinge "
+            f"(constraint residual {resid:.1f}°, limit {s.max_hinge_residual_deg:g}°; "
+            f"{100 * fit:.0f}% of their relative angular velocity along the best axis): a joint "
+            "with more freedom, sensors not on the two segments, or files not recorded together"
+        ]
     motion_factor = min(1.0, motion / s.min_joint_motion_deg) if s.min_joint_motion_deg > 0 else 1.0
     precision = math.exp(-0.5 * (worst / s.certainty_std_deg) ** 2) if np.isfinite(worst) else 0.0
     observ = (
         min(1.0, h_obs / s.min_heading_observability) if s.min_heading_observability > 0 else 1.0
     )
     certainty = precision * observ * motion_factor * (0.5 if sign_source == "undecided" else 1.0)
+    if not_hinge:
+        certainty = 0.0
     if j1[int(np.argmax(np.abs(j1)))] < 0:
         j1, j2 = -j1, -j2
     return HingeAxes(
@@ -1085,6 +1156,8 @@ def _solve_steps(
         flip_axis_angle_deg=float(flip_angle),
         gyro_agreement_deg=gyro,
         message="; ".join(reasons),
+        sign_evidence=sign.evidence,
+        hinge_fit=fit,
     )
 
 
@@ -1222,69 +1295,6 @@ def _gyro_agreement(
     return max(_angle_deg(j1, fit[0], signed=False), _angle_deg(j2, fit[1], signed=False))
 
 
-def _decide_sign(
-    prob: _Problem, lin: _Linearization, s: AxisSettings
-) -> Steps[tuple[str, float, tuple[FloatArray, FloatArray], float]]:
-    """The sign pairing: ``(source, t-statistic, axes, flip_axis_angle_deg)``. :data:`Steps`.
-
-    ``lin`` is at the best solution ``(j1, j2)`` found. Flipping ``j2`` adds ``4 Σ a_z b_z`` to
-    each chunk's cost (A1), so at a minimum ``Σ a_z b_z ≥ 0``; the vertical components decide
-    when that corresponds to an RMS axis inclination of at least ``sign_inclination_deg`` and
-    twice the slow residual (the inclination error of the orientations), consistently over the
-    chunks (t-statistic at least ``sign_min_t``, or under 5 % of the evidence against).
-    Otherwise the flipped pair is refined: it either finds the mirrored solution (the axis stays
-    horizontal) or runs back to this hinge; the joint-centre residual (A2) of the two pairings
-    then decides when one is clearly smaller, consistently over the chunks.
-    """
-    a, b, j1, j2 = lin.a, lin.b, lin.j1, lin.j2
-    d = 4.0 * prob.chunk_sum(a[:, 2] * b[:, 2])
-    inclination = math.degrees(math.asin(min(1.0, math.sqrt(max(d.sum(), 0.0) / (4.0 * prob.m)))))
-    needed = max(s.sign_inclination_deg, 2.0 * math.degrees(lin.slow_residual))
-    t_inc = _t_statistic(d)
-    if inclination >= needed and _consistent(d, t_inc, s):
-        return "inclination", t_inc, (j1, j2), float("nan")
-    k1, k2, _ = yield from prob.refine(j1, -j2, s.max_iterations)
-    if k1 @ j1 > 0.0 > k2 @ j2 or k1 @ j1 < 0.0 < k2 @ j2:
-        flip_angle = max(_angle_deg(j1, k1, signed=False), _angle_deg(j2, k2, signed=False))
-    else:
-        k1, k2, flip_angle = j1, -j2, float("nan")
-    lengths = np.diff(np.append(prob.starts, prob.m))
-    e_best = prob.joint_centre_residuals(j1, j2)
-    yield
-    e_flip = prob.joint_centre_residuals(k1, k2)
-    yield
-    d_acc = e_flip - e_best
-    total = max(float(e_best.sum()), float(e_flip.sum()), 1e-12)
-    reduction = abs(float(d_acc.sum())) / total
-    t_acc = _t_statistic(d_acc / lengths)
-    if reduction >= s.sign_min_reduction and _consistent(
-        np.sign(d_acc.sum()) * d_acc, abs(t_acc), s
-    ):
-        axes = (j1, j2) if d_acc.sum() > 0 else (k1, k2)
-        return "acceleration", abs(t_acc), axes, flip_angle
-    return "undecided", 0.0, (j1, j2), flip_angle
-
-
-def _consistent(d: FloatArray, t: float, s: AxisSettings) -> bool:
-    """Whether per-chunk evidence ``d`` (positive: for) agrees over the chunks.
-
-    Either its t-statistic ``t`` reaches ``sign_min_t``, or the chunks against carry at most 5 %
-    of the evidence (the t-statistic alone fails when a few chunks of strong motion dominate).
-    """
-    return t >= s.sign_min_t or float(np.sum(-d[d < 0])) <= 0.05 * float(np.sum(np.abs(d)))
-
-
-def _t_statistic(d: FloatArray) -> float:
-    """``mean / (std / √W)`` of per-chunk differences; ±inf for one chunk or zero spread."""
-    if len(d) < 2:
-        return math.copysign(math.inf, float(d.sum())) if d.sum() != 0 else 0.0
-    sd = float(np.std(d, ddof=1))
-    mean = float(np.mean(d))
-    if sd == 0.0:
-        return math.copysign(math.inf, mean) if mean != 0 else 0.0
-    return mean / (sd / math.sqrt(len(d)))
-
-
 def _axis_std(lin: _Linearization, prob: _Problem, s: AxisSettings) -> tuple[FloatArray, float]:
     """Standard deviation (deg) of each axis direction and the per-sample excitation.
 
@@ -1351,9 +1361,3 @@ def _same_lines(
 ) -> bool:
     """Whether both axes of ``p`` lie within ``tol_deg`` of the lines of those of ``q``."""
     return max(_angle_deg(p[0], q[0], False), _angle_deg(p[1], q[1], False)) <= tol_deg
-
-
-def _angle_deg(u: FloatArray, v: FloatArray, signed: bool = True) -> float:
-    """Angle between unit vectors, deg; with ``signed=False`` the angle between the lines."""
-    c = float(np.clip(u @ v, -1.0, 1.0))
-    return math.degrees(math.acos(c if signed else abs(c)))

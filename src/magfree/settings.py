@@ -48,7 +48,8 @@ class Settings:
         no output and tracking starts anew after them (``magfree.dropouts``).
     axis_refresh : float
         When the axes are estimated while tracking causally: every this many seconds the
-        online estimate is refreshed (default 5 s); tracking starts once it has converged.
+        online estimate is refreshed (default 2 s) while it has not converged; tracking starts
+        once it has.
     axis_refresh_max : float
         Once an online estimate has converged, the interval between refreshes doubles after
         each converged estimate, up to this many seconds (default 60 s): the stored motion
@@ -70,7 +71,7 @@ class Settings:
     gauss_newton_steps: int = 0
     rest_information: float = 0.02
     max_bridge_gap: float = 0.1
-    axis_refresh: float = 5.0
+    axis_refresh: float = 2.0
     axis_refresh_max: float = 60.0
     reference_tau: float = 2.0
     rating_sigma: float = math.radians(2.0)

@@ -96,6 +96,23 @@ _STREAMS = (
 
 _JOINT_CENTRE_MEAN = np.array([0.0, 0.0, 1.0])
 
+ROBOT_MOTION: dict[str, object] = {
+    "tilt_amplitude": 0.8,
+    "axis_tilt_amplitude": 0.03,
+    "tilt_band": (0.02, 0.1),
+    "heading_amplitude": 1.5,
+    "heading_band": (0.02, 0.08),
+    "joint_amplitude": 0.7,
+    "joint_band": (0.03, 0.12),
+    "translation_amplitude": 0.1,
+    "translation_band": (0.03, 0.1),
+}
+"""Overrides of :class:`SimConfig` for slow, robot-like motion (e.g. with ``rate=125`` and
+``duration=37``): segment 1 tilts a lot about the hinge axis, but the axis stays within 2° of
+horizontal (``axis_tilt_amplitude``), the base turns slowly and the joint centre barely
+accelerates, so little excites other directions. There the hinge constraint alone cannot tell
+the sign pairing of the axes (``magfree.axes_sign``)."""
+
 
 @dataclass(frozen=True)
 class SimConfig:
@@ -139,6 +156,12 @@ class SimConfig:
         direction. Default 0.5 (29°).
     tilt_band : tuple of 2 float
         Frequency band of the tilts, Hz. Default ``(0.05, 0.5)``.
+    axis_tilt_amplitude : float or None
+        Peak of the pitch alone (the tilt about the horizontal axis perpendicular to the hinge
+        axis, which inclines the hinge axis), rad, in place of ``tilt_amplitude/√2``; the roll
+        (about the hinge axis, which leaves it horizontal) keeps ``tilt_amplitude/√2``. Default
+        None. A small value with a large ``tilt_amplitude`` gives robot-like motion: segment 1
+        tilts a lot, but the hinge axis stays within a few degrees of horizontal.
     axis_elevation : float
         Mean elevation of the hinge axis above the horizontal in E outside "vertical" phases, rad.
         Default 0.0: a limb moving in space (knee, elbow) whose hinge axis is horizontal on average.
@@ -212,6 +235,7 @@ class SimConfig:
     heading_band: tuple[float, float] = (0.01, 0.1)
     tilt_amplitude: float = 0.5
     tilt_band: tuple[float, float] = (0.05, 0.5)
+    axis_tilt_amplitude: float | None = None
     axis_elevation: float = 0.0
     translation_amplitude: float = 0.2
     translation_band: tuple[float, float] = (0.1, 0.8)
@@ -253,6 +277,8 @@ class SimConfig:
             lo, hi = getattr(self, name)
             if not 0.0 < lo <= hi:
                 raise ValueError(f"{name} must satisfy 0 < low <= high, got {(lo, hi)}")
+        if self.axis_tilt_amplitude is not None and not self.axis_tilt_amplitude >= 0:
+            raise ValueError(f"axis_tilt_amplitude must be >= 0, got {self.axis_tilt_amplitude!r}")
         lo, hi = self.mag_dipole_distance
         if not 0.0 < lo <= hi:
             raise ValueError(f"mag_dipole_distance must satisfy 0 < low <= high, got {(lo, hi)}")
@@ -467,11 +493,16 @@ def simulate_hinge(
     g, g_d, g_dd = tilt_sig.warped(body_clock)
     # tilt amplitude A(t) goes from tilt_amplitude to vertical_tilt as the axis turns vertical
     s_v, s_v_d, s_v_dd = vertical
-    a_span = cfg.vertical_tilt - cfg.tilt_amplitude
-    amp, amp_d, amp_dd = cfg.tilt_amplitude + a_span * s_v, a_span * s_v_d, a_span * s_v_dd
-    tilt = amp[:, None] * g
-    tilt_d = amp_d[:, None] * g + amp[:, None] * g_d
-    tilt_dd = amp_dd[:, None] * g + 2.0 * amp_d[:, None] * g_d + amp[:, None] * g_dd
+    # (roll about the hinge axis, pitch); the pitch may have its own peak (axis_tilt_amplitude)
+    peaks = np.full(2, cfg.tilt_amplitude)
+    if cfg.axis_tilt_amplitude is not None:
+        peaks[1] = math.sqrt(2.0) * cfg.axis_tilt_amplitude
+    a_span = cfg.vertical_tilt - peaks
+    amp = peaks + a_span * s_v[:, None]
+    amp_d, amp_dd = a_span * s_v_d[:, None], a_span * s_v_dd[:, None]
+    tilt = amp * g
+    tilt_d = amp_d * g + amp * g_d
+    tilt_dd = amp_dd * g + 2.0 * amp_d * g_d + amp * g_dd
     beta = 0.5 * math.pi - cfg.axis_elevation
     ex, ey, ez = np.eye(3)
     chain1 = [

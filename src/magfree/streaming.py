@@ -153,7 +153,7 @@ class HingeTracker:
             )
             self._interval = self._refresh  # samples between refresh instants
             self._next_refresh = self._refresh  # sample count of the next refresh instant
-            self._chunks_seen = 0
+            self._samples_seen = 0  # estimator samples behind the last estimate started
         else:
             self._use_axes(
                 constraint.unit_axis(axis1, "axis1"), constraint.unit_axis(axis2, "axis2")
@@ -173,6 +173,26 @@ class HingeTracker:
     def axes_converged(self) -> bool:
         """Whether axes are in use: given, or estimated and converged."""
         return self._heading is not None
+
+    def axes_status(self) -> str:
+        """One line: where the online axis estimate stands (why it has not converged)."""
+        if self._estimator is None:
+            return "axes given"
+        if self.axes_converged:
+            return f"converged ({self.axes.method})" if self.axes is not None else "converged"
+        secs = self.n / self.rate
+        if self.axes is None:
+            return (
+                f"no estimate after {secs:.1f} s of input (the first needs "
+                f"{self._estimator.settings.chunk_duration / 2:g} s of valid samples)"
+            )
+        if not self.axes.identifiable:
+            return f"after {secs:.1f} s: {self.axes.message}"
+        std = float(np.max(self.axes.axis_std_deg))
+        return (
+            f"after {secs:.1f} s: axis std {std:.1f}° > "
+            f"{self._estimator.settings.converged_std_deg:g}° needed to converge"
+        )
 
     def _use_axes(self, j1: FloatArray, j2: FloatArray) -> None:
         """Track with the hinge axes ``j1`` (S1), ``j2`` (S2) from now on."""
@@ -223,9 +243,10 @@ class HingeTracker:
 
     def _start_estimate(self, stepwise: bool) -> None:
         est = self._estimator
-        if est is None or est.chunks_seen == self._chunks_seen:
+        # a new estimate once there is at least half a chunk of new data
+        if est is None or est.samples_used - self._samples_seen < est.min_new_samples:
             return
-        self._chunks_seen = est.chunks_seen
+        self._samples_seen = est.samples_used
         self._finish_estimate()
         steps = est.estimate_steps()
         if stepwise:

@@ -343,13 +343,11 @@ def _estimate_axes(
         fusion_settings=settings.fusion,
         warn=False,
     )
-    if not (np.isfinite(axes.axis1).all() and np.isfinite(axes.axis2).all()):
-        raise ValueError(f"axis1/axis2: cannot be estimated from this recording: {axes.message}")
-    if not axes.identifiable:
-        notes.append(
-            f"hinge axes not identifiable from the motion ({axes.message}); the estimate used "
-            f"(axis1 {np.round(axes.axis1, 3).tolist()}, axis2 {np.round(axes.axis2, 3).tolist()},"
-            f" certainty {axes.certainty:.2f}) is unreliable: give the axes if you know them"
+    if not (axes.identifiable and np.isfinite(axes.axis1).all() and np.isfinite(axes.axis2).all()):
+        # an estimate the motion does not support would give a joint angle nobody can trust
+        raise ValueError(
+            f"axis1/axis2: hinge axes not identifiable from the motion ({axes.message}): no "
+            "joint angle; give the axes if you know them"
         )
     return axes
 
@@ -369,13 +367,15 @@ def _track_causal(
     notes += tracker.dropout_notes()
     if j1 is None:
         if not tracker.axes_converged:
-            why = tracker.axes.message if tracker.axes is not None else "too short"
-            notes.append(f"hinge axes did not converge while tracking causally ({why}): no output")
+            raise ValueError(
+                f"axis1/axis2: hinge axes not identifiable from the motion (online: "
+                f"{tracker.axes_status()}): no joint angle; give the axes if you know them"
+            )
         else:
             first = int(np.argmax(np.isfinite(c.quat_rel[:, 0])))
             notes.append(
                 f"hinge axes estimated online; output from {first / rate:.1f} s, when they "
-                "had converged"
+                f"had converged ({tracker.axes.method}); NaN before"
             )
     notes.append(
         quality.describe_phases(

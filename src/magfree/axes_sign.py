@@ -1,0 +1,235 @@
+"""The sign pairing of estimated hinge axes: which of ``(j1, j2)`` and ``(j1, −j2)`` is the hinge.
+
+The cost (A1) of ``axes.py`` is invariant to flipping both axes (the same hinge). Flipping one
+of them is a different hinge; while the axis leaves the horizontal, (A1) tells them apart by the
+vertical components. When the axis stays (near) horizontal — robots, a limb swinging in a plane —
+the flipped pair with ``δ + π`` fits the orientations as well as the truth (the mirrored pose,
+segment 2 turned by π about the vertical), and so does any other quantity computed from the 6D
+orientations alone. Three pieces of evidence are weighed here, each per chunk or per second:
+
+- **inclination**: flipping ``j2`` adds ``4 Σ a_z b_z`` to the cost (A1); valid where the axis
+  is inclined by clearly more than the orientations' inclination error;
+- **gyroscopes**: for a hinge, ``ω2 − ω1`` (in E1) lies along the axis ``a``, so its component
+  along any direction ``c × a`` vanishes, with ``c`` a direction both reference frames share:
+  the vertical. In the sensor frames, with ``v_k`` the vertical in S_k and ``n_k = v_k × j_k``,
+
+      ω1 · n1 = ω2 · n2                                                          (S1)
+
+  for the pairing that ``q_S1_S2`` maps onto each other; the flipped pairing gives
+  ``ω1·n1 = −ω2·n2``. Both sides are the rate at which the axis leaves the horizontal. (S1) needs
+  no heading and no axis inclination, only that the axis *moves* out of the horizontal plane; a
+  common tilt error of the two filters cancels. Constant gyroscope biases are removed by taking
+  ``ω·n`` relative to its chunk mean;
+- **accelerometers**: the joint-centre constraint (A2) of ``axes.py`` (Seel et al. 2012): the
+  pairing whose least-squares fit leaves the clearly smaller residual.
+
+A source is *decisive* when its evidence is consistent over the chunks (t-statistic at least
+``sign_min_t``, at least three units). The pairing is decided only when some source is decisive
+and no source points the other way with a t-statistic beyond ``sign_conflict_t``; a decision by
+the accelerometers alone, which slow motion and inclination errors can fool, also needs the
+gyroscopes not to lean the other way. Anything else is ``"undecided"``, and the axes are then not
+identifiable: never a confident wrong pairing.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Generator
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from .axes import AxisSettings, _Linearization, _Problem
+
+FloatArray = NDArray[np.float64]
+Steps = Generator[None, None, Any]
+
+_MIN_UNITS = 3  # least chunks (or seconds) behind a t-statistic that decides
+
+
+@dataclass(frozen=True)
+class SignDecision:
+    """Outcome of :func:`decide_sign`.
+
+    Attributes
+    ----------
+    source : str
+        ``"inclination"``, ``"gyroscope"``, ``"acceleration"`` (the deciding evidence, several
+        joined by ``+`` when they agree) or ``"undecided"``.
+    margin : float
+        t-statistic of the deciding evidence (0 when undecided).
+    axes : tuple of two (3,) arrays
+        The pairing chosen (``(j1, j2)`` given, or the flipped solution).
+    flip_axis_angle_deg : float
+        Angle between the lines of the flipped solution and those of ``(j1, j2)``, deg; NaN when
+        it was not computed or ran back to this hinge.
+    evidence : dict of str to float
+        t-statistic of each source for the pairing chosen (positive: for it), NaN when a
+        source could not be evaluated.
+    why : str
+        Why the pairing is undecided (empty when decided).
+    """
+
+    source: str
+    margin: float
+    axes: tuple[FloatArray, FloatArray]
+    flip_axis_angle_deg: float
+    evidence: dict[str, float] = field(default_factory=dict)
+    why: str = ""
+
+
+def decide_sign(prob: _Problem, lin: _Linearization, s: AxisSettings) -> Steps:
+    """The sign pairing at the best solution ``lin`` of (A1). :data:`Steps` → :class:`SignDecision`.
+
+    ``lin.j1``, ``lin.j2`` is the pairing with the least cost (A1) (so its inclination evidence
+    is never negative); the flipped solution is refined from ``(j1, −j2)`` when the inclination
+    does not decide on its own, and the accelerometers compare the two.
+    """
+    j1, j2 = lin.j1, lin.j2
+    # --- inclination: the cost (A1) of the flipped pairing ------------------------------------
+    units = _unit_starts(prob)
+    d_inc = 4.0 * np.add.reduceat(lin.a[:, 2] * lin.b[:, 2], units)
+    inclination = math.degrees(
+        math.asin(min(1.0, math.sqrt(max(d_inc.sum(), 0.0) / (4.0 * prob.m))))
+    )
+    needed = max(s.sign_inclination_deg, 2.0 * math.degrees(lin.slow_residual))
+    t_inc = t_statistic(d_inc)
+    inc_ok = inclination >= needed and decisive(d_inc, t_inc, s)
+    # --- gyroscopes: (S1) ---------------------------------------------------------------------
+    d_gyr = gyro_evidence(prob, j1, j2)
+    t_gyr = t_statistic(d_gyr) if len(d_gyr) else math.nan
+    yield
+    evidence = {"inclination": t_inc if inclination >= needed else 0.0, "gyroscope": t_gyr}
+    if inc_ok and not _against(t_gyr, s):
+        src = "inclination+gyroscope" if _for(d_gyr, t_gyr, s) else "inclination"
+        return SignDecision(src, t_inc, (j1, j2), math.nan, evidence)
+    # --- the flipped solution and the accelerometers: (A2) ------------------------------------
+    k1, k2, _ = yield from prob.refine(j1, -j2, s.max_iterations)
+    if k1 @ j1 > 0.0 > k2 @ j2 or k1 @ j1 < 0.0 < k2 @ j2:
+        flip_angle = max(angle_deg(j1, k1, signed=False), angle_deg(j2, k2, signed=False))
+    else:
+        k1, k2, flip_angle = j1, -j2, math.nan
+    lengths = np.diff(np.append(units, prob.m))
+    e_best = np.add.reduceat(prob.joint_centre_residuals(j1, j2), units)
+    yield
+    e_flip = np.add.reduceat(prob.joint_centre_residuals(k1, k2), units)
+    yield
+    d_acc = (e_flip - e_best) / lengths  # positive: for (j1, j2)
+    total = max(float(e_best.sum()), float(e_flip.sum()), 1e-12)
+    reduction = abs(float((e_flip - e_best).sum())) / total
+    t_acc = t_statistic(d_acc)
+    evidence["acceleration"] = t_acc
+    acc_side = 1.0 if d_acc.sum() > 0 else -1.0
+    acc_ok = reduction >= s.sign_min_reduction and decisive(acc_side * d_acc, abs(t_acc), s)
+    gyr_side = 0.0 if not math.isfinite(t_gyr) else math.copysign(1.0, t_gyr)
+    gyr_ok = _for(gyr_side * d_gyr, abs(t_gyr), s)
+    votes = []  # (side, t, name) of the decisive sources: +1 for (j1, j2), −1 for the flip
+    if inc_ok:
+        votes.append((1.0, t_inc, "inclination"))
+    if gyr_ok:
+        votes.append((gyr_side, abs(t_gyr), "gyroscope"))
+    if acc_ok:
+        votes.append((acc_side, abs(t_acc), "acceleration"))
+    sides = {v[0] for v in votes}
+    against = [  # sources leaning clearly against a side, decisive or not
+        name
+        for name, t in (("gyroscope", t_gyr), ("acceleration", t_acc), ("inclination", t_inc))
+        if math.isfinite(t) and abs(t) >= s.sign_conflict_t
+    ]
+    why = ""
+    if not votes:
+        why = (
+            "the relative sign of the axes is undecided: the axis stays (near) horizontal and "
+            f"neither the gyroscopes (t {_fmt(t_gyr)}) nor the accelerometers (t {_fmt(t_acc)}) "
+            "tell the mirrored solution apart"
+        )
+    elif len(sides) > 1:
+        why = "the relative sign of the axes is undecided: " + ", ".join(
+            f"the {n} say {'kept' if sd > 0 else 'flipped'} (t {t:.1f})" for sd, t, n in votes
+        )
+    else:
+        side = votes[0][0]
+        contra = [n for n in against if evidence[n] * side < 0]
+        # the accelerometers alone: the gyroscopes must not lean the other way
+        if [v[2] for v in votes] == ["acceleration"] and math.isfinite(t_gyr) and t_gyr * side < 0:
+            contra.append("gyroscope")
+        if contra:
+            why = (
+                f"the relative sign of the axes is undecided: the {votes[0][2]} decide (t "
+                f"{votes[0][1]:.1f}) but the {' and the '.join(sorted(set(contra)))} disagree"
+            )
+    if why:
+        return SignDecision("undecided", 0.0, (j1, j2), flip_angle, evidence, why)
+    side = votes[0][0]
+    axes = (j1, j2) if side > 0 else (k1, k2)
+    chosen = {n: (e if side > 0 else -e) for n, e in evidence.items()}
+    src = "+".join(v[2] for v in votes)
+    return SignDecision(src, max(v[1] for v in votes), axes, flip_angle, chosen)
+
+
+def gyro_evidence(prob: _Problem, j1: FloatArray, j2: FloatArray) -> FloatArray:
+    """Evidence of (S1) for the pairing ``(j1, j2)`` per second of data: ``Σ p1 p2`` (rad²/s²).
+
+    ``p_k = ω_k · (v_k × j_k)`` less its chunk mean (a constant gyroscope bias drops out),
+    summed over sub-blocks of about 1 s within the chunks. Positive for the pairing that
+    ``q_S1_S2`` maps onto each other, negative for the flipped one.
+    """
+    v1, v2 = prob.R1[:, 2, :], prob.R2[:, 2, :]
+    p1 = np.einsum("mi,mi->m", prob.gyr1, np.cross(v1, j1))
+    p2 = np.einsum("mi,mi->m", prob.gyr2, np.cross(v2, j2))
+    lengths = np.diff(np.append(prob.starts, prob.m))
+    p1 = p1 - np.repeat(prob.chunk_sum(p1) / lengths, lengths)
+    p2 = p2 - np.repeat(prob.chunk_sum(p2) / lengths, lengths)
+    return np.add.reduceat(p1 * p2, prob.sub_starts)
+
+
+def _unit_starts(prob: _Problem) -> np.ndarray:
+    """First sample of each unit of evidence: the chunks, or ~1 s sub-blocks while fewer than
+    three chunks exist (a young online estimate)."""
+    return prob.starts if prob.w >= _MIN_UNITS else prob.sub_starts
+
+
+def _for(d: FloatArray, t: float, s: AxisSettings) -> bool:
+    """Whether the gyroscope evidence ``d`` (signed towards a side) decides for that side."""
+    return bool(len(d) >= _MIN_UNITS and math.isfinite(t) and t >= s.sign_min_t)
+
+
+def _against(t: float, s: AxisSettings) -> bool:
+    """Whether a t-statistic leans clearly against the pairing (beyond ``sign_conflict_t``)."""
+    return math.isfinite(t) and t <= -s.sign_conflict_t
+
+
+def decisive(d: FloatArray, t: float, s: AxisSettings) -> bool:
+    """Whether per-chunk evidence ``d`` (positive: for) decides, consistently over the chunks.
+
+    At least three chunks, and either the t-statistic ``t`` reaches ``sign_min_t`` or the chunks
+    against carry at most 5 % of the evidence (the t-statistic alone fails when a few chunks of
+    strong motion dominate).
+    """
+    if len(d) < _MIN_UNITS or not float(np.sum(d)) > 0:
+        return False
+    return t >= s.sign_min_t or float(np.sum(-d[d < 0])) <= 0.05 * float(np.sum(np.abs(d)))
+
+
+def t_statistic(d: FloatArray) -> float:
+    """``mean / (std / √W)`` of per-unit differences; ±inf for one unit or zero spread."""
+    if len(d) < 2:
+        return math.copysign(math.inf, float(d.sum())) if d.sum() != 0 else 0.0
+    sd = float(np.std(d, ddof=1))
+    mean = float(np.mean(d))
+    if sd == 0.0:
+        return math.copysign(math.inf, mean) if mean != 0 else 0.0
+    return mean / (sd / math.sqrt(len(d)))
+
+
+def angle_deg(u: FloatArray, v: FloatArray, signed: bool = True) -> float:
+    """Angle between unit vectors, deg; with ``signed=False`` the angle between the lines."""
+    c = float(np.clip(u @ v, -1.0, 1.0))
+    return math.degrees(math.acos(c if signed else abs(c)))
+
+
+def _fmt(t: float) -> str:
+    return f"{t:.1f}" if math.isfinite(t) else "n/a"
