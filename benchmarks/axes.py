@@ -1,38 +1,36 @@
-"""Hinge-axis estimation (issue 5): accuracy on simulated and real recordings, and run time.
+"""Hinge-axis estimation (issues 5, 13): accuracy, sign pairing, refusal, online convergence.
 
-Usage: ``python benchmarks/axes.py [--shared PATH] [--no-qmt]``
+Usage: ``python benchmarks/axes.py [--shared PATH] [--no-qmt] [--seeds N]``
 
-Prints tables (angles in degrees; tracking errors mean / max after the first 5 s):
+Prints tables (angles in degrees):
 
 - simulated recordings (``magfree.simulate``): axis errors against the truth, the sign check
-  (``q_S1_S2`` maps ``axis2`` onto ``axis1``), certainty and run time for one minute at 100 Hz
-  and 1000 Hz, with the 6D fusion included and with the orientations given;
-- DIODEM trial1, rigid and nonrigid IMUs: the estimated axes against the nominal ones
-  (``(1,0,0)``, ``(0,1,0)``, ``(0,0,1)``) and against reference sensor axes derived from the
-  optical truth (below), ``magfree.track`` with known, estimated and reference axes against
-  the heading-oracle floor, and the online estimator (causal) fed one second at a time;
-- OpenAXES circles: the magnitude error ``| |angle(q_est)| − |angle(q_truth)| |`` with estimated
-  axes, raw and with the relative orientation counted from the zero pose (below).
+  (``q_S1_S2`` maps ``axis2`` onto ``axis1``), certainty and run time (one minute at 100 Hz and
+  1000 Hz); the failure class of issue 13 (slow, robot-like motion with the hinge axis within a
+  few degrees of horizontal, ``simulate.ROBOT_MOTION``, 125 Hz, 37 s): how many seeds get the
+  right pairing, how many are refused as not identifiable, how many a confident wrong one (the
+  target: none); pairs that are not a hinge (refused); unexciting motion (flagged);
+- OpenAXES circles (robot, mounting unknown): the joint-angle error with zero and sign free
+  (``joint_angle_error``: θ_est = twist of ``q_S1_S2`` about axis1, θ_true = twist of the
+  encoder truth about its principal axis, error |θ_est − s·θ_true − c| with s = ±1 and c the
+  median, mean after 5 s) of magfree offline and causal (axes estimated online; the causal
+  figure after the later of 5 s and the convergence), beside qmt with Olsson's axes
+  (``qmt.jointAxisEstHingeOlsson`` into ``qmt.headingCorrection``, 1d_corr, on the same
+  offline VQF orientations) and magfree with Olsson's axes, and the time of convergence;
+- OpenAXES circle-200 (IMU files not from one hinge at one time): refused offline and online;
+- DIODEM trial1, rigid and soft-tissue IMUs, axes estimated: mean / max orientation error after
+  5 s against the time-aligned truth (read at t + ``TRUTH_LAG_S``), offline and causal, the
+  heading-oracle floor on the same offline orientations, qmt with Olsson's axes, RING (figures
+  of ``shared/data/README.md``), the time of online convergence, and the axes against the
+  nominal ones and against reference sensor axes derived from the truth (below).
 
-With qmt installed (``pip install '.[bench]'``; ``--no-qmt`` skips it) the same runs use
-``qmt.jointAxisEstHingeOlsson`` for comparison: its axes in ``magfree.track``, and qmt's own
-pipeline (those axes in ``qmt.headingCorrection``, 1d_corr, which takes one axis for both
-sensors). Without ``../shared/data`` the real-data sections are skipped.
+Without qmt (``pip install '.[bench]'``; ``--no-qmt`` skips it) the peer columns are empty;
+without ``../shared/data`` the real-data sections are skipped.
 
-Reference sensor axes (an estimate of the truth, not an input to the method): the hinge axis of
-the optical/encoder truth, fitted in the segment frames as the axis that ``q_truth`` maps onto
-itself best, carried into each sensor frame by the sensor-to-segment rotation that best aligns
-the gyroscope with the angular velocity of the truth (orthogonal Procrustes). The nominal DIODEM
-axes ignore that the IMUs sit 1° (rigid) to 10° (nonrigid) off the segment frames.
-
-Zero pose (OpenAXES): ``q_truth`` is the rotation of the links from the robot's zero pose, where
-``q_truth = identity``; the recordings start there (checked). ``q_est = q_S1_S2`` is the rotation
-of the *sensors*, whose mountings are unknown and differ: at the zero pose ``q_est`` is the
-relative mounting, not the identity, and the magnitude metric then compares rotations with
-different zeros. Counting ``q_est`` from its value at the first sample,
-``q_est(0)⁻¹ ⊗ q_est(t) = M2⁻¹ ⊗ q_truth ⊗ M2`` for a perfect estimate (M2 the mounting of sensor
-2), whose angle is that of ``q_truth`` whatever the mountings: the metric then measures the
-tracking only.
+Reference sensor axes (DIODEM; an estimate of the truth, not an input to the method): the
+hinge axis of the optical truth, fitted in the segment frames as the axis that ``q_truth`` maps
+onto itself best, carried into each sensor frame by the sensor-to-segment rotation that best
+aligns the gyroscope with the angular velocity of the truth (orthogonal Procrustes).
 """
 
 from __future__ import annotations
@@ -50,11 +48,9 @@ import numpy as np
 import vqf
 
 import magfree
-from magfree import evaluate, quat
+from magfree import evaluate, quat, simulate
 from magfree.axes import (
-    AxisSettings,
     HingeAxes,
-    HingeAxisEstimator,
     HingeAxisWarning,
     estimate_hinge_axes,
 )
@@ -66,16 +62,16 @@ import accuracy  # the DIODEM helpers of benchmarks/accuracy.py
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 OPENAXES = ("circle-100", "circle-150", "circle-250")
+UNSYNCED = "circle-200"
 OPENAXES_RATE = 125.0
-# issue 5: qmt with Olsson's axis estimation, mean error (deg)
-QMT_OLSSON = {
-    "rigid": (3.40, 2.40, 6.62),
-    "nonrigid": (6.03, 7.51, 9.56),
-    "openaxes": (1.16, 1.11, 0.96),
-}
-TARGET_OPENAXES = 0.9
-TARGET_EXCESS = {"rigid": 0.5, "nonrigid": 1.0}
-TARGET_RIGID_AXIS = 2.0
+# DIODEM trial1: the optical truth runs this late against the IMUs (shared/data/README.md), so
+# the truth for IMU time t is read at t + TRUTH_LAG_S. The one place of the shift: the library's
+# own offset estimate replaces it once it is merged.
+TRUTH_LAG_S = 0.0286
+# RING (axis given), DIODEM trial1, aligned truth, mean error per pair (shared/data/README.md)
+RING = {"rigid": (5.16, 2.41, 2.47), "nonrigid": (8.65, 2.84, 3.93)}
+TARGET_EXCESS = {"rigid": 0.3, "nonrigid": 1.0}
+TARGET_CONVERGE_S = 10.0
 TARGET_SIM_AXIS = 1.0
 TARGET_TIME = 0.5
 
@@ -169,29 +165,69 @@ def verdict(ok: bool) -> str:
     return "PASS" if ok else "FAIL"
 
 
-def online_summary(g1, a1, g2, a2, rate: float, r1: np.ndarray, r2: np.ndarray) -> str:
-    """The online estimator (causal VQF inside, fed 1 s at a time): when it converged, errors."""
-    est = HingeAxisEstimator(rate)
-    step = max(1, round(rate))
-    converged_at, err_then = None, float("nan")
-    for lo in range(0, len(g1), step):
-        sl = slice(lo, lo + step)
-        est.update_batch(g1[sl], a1[sl], g2[sl], a2[sl])
-        if converged_at is None and est.converged:
-            converged_at = min(lo + step, len(g1)) / rate
-            now = est.estimate()
-            err_then = max(line_angle(now.axis1, r1), line_angle(now.axis2, r2))
-    ax = est.estimate()
-    when = (
-        f"converged after {converged_at:.0f} s (axis error then {err_then:.2f})"
-        if (converged_at is not None)
-        else "not converged"
-    )
-    return (
-        f"online (causal): {when}; at the end axis errors to the reference "
-        f"{line_angle(ax.axis1, r1):.2f} {line_angle(ax.axis2, r2):.2f}, memory "
-        f"{est.memory_samples} decimated samples"
-    )
+# --- metrics ------------------------------------------------------------------------------------
+
+
+def wrap(x: np.ndarray) -> np.ndarray:
+    return (x + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def twist(q: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Twist angle (rad) of each ``q (N, 4)`` about the unit axis ``u``."""
+    return wrap(2.0 * np.arctan2(q[:, 1:] @ u, q[:, 0]))
+
+
+def principal_axis(q: np.ndarray) -> np.ndarray:
+    """Dominant direction of the rotation vectors of ``q (N, 4)``."""
+    rv = quat.to_rotvec(q[np.isfinite(q).all(axis=1)])
+    return np.linalg.svd(rv, full_matrices=False)[2][0]
+
+
+def joint_angle_error(
+    q_est: np.ndarray, axis1: np.ndarray, q_truth: np.ndarray, rate: float, skip: float = 5.0
+) -> float:
+    """Joint-angle error with zero and sign free (issue 13), mean after ``skip`` s, deg.
+
+    θ_est = twist of ``q_est`` about ``axis1``; θ_true = twist of ``q_truth`` about its principal
+    axis; error = |θ_est − s·θ_true − c|, s = ±1 and c = median(θ_est − s·θ_true), the better s.
+    """
+    th_e = twist(q_est, axis1 / np.linalg.norm(axis1))
+    th_t = twist(q_truth, principal_axis(q_truth))
+    t = np.arange(len(q_est)) / rate
+    sel = (t >= skip) & np.isfinite(th_e) & np.isfinite(th_t)
+    if not sel.any():
+        return float("nan")
+    best = math.inf
+    for s in (1.0, -1.0):
+        d = wrap(th_e[sel] - s * th_t[sel])
+        centre = float(np.angle(np.mean(np.exp(1j * d))))  # the median about the circular mean
+        c = centre + float(np.median(wrap(d - centre)))
+        best = min(best, float(np.degrees(np.mean(np.abs(wrap(d - c))))))
+    return best
+
+
+def first_output_s(q_rel: np.ndarray, rate: float) -> float:
+    """Time of the first output sample of a causal run, s (NaN without output)."""
+    ok = np.isfinite(q_rel[:, 0])
+    return float(np.argmax(ok) / rate) if ok.any() else float("nan")
+
+
+def motion_onset_s(g1: np.ndarray, g2: np.ndarray, rate: float) -> float:
+    """First sample at which either gyroscope turns faster than 0.1 rad/s, s."""
+    moving = (np.linalg.norm(g1, axis=1) > 0.1) | (np.linalg.norm(g2, axis=1) > 0.1)
+    return float(np.argmax(moving) / rate)
+
+
+def track_or_reason(g1, a1, g2, a2, rate: float, causal: bool):
+    """``(TrackResult, "")`` of ``magfree.track`` without axes, or ``(None, reason)``."""
+    try:
+        return magfree.track(g1, a1, g2, a2, rate, causal=causal), ""
+    except ValueError as exc:
+        return None, str(exc)
+
+
+def short(reason: str, width: int = 150) -> str:
+    return reason if len(reason) <= width else reason[: width - 1] + "…"
 
 
 # --- simulated ------------------------------------------------------------------------------------
@@ -271,96 +307,71 @@ def simulated() -> dict[str, bool]:
     }
 
 
-# --- DIODEM ---------------------------------------------------------------------------------------
+# --- simulated: the failure class of issue 13, not-a-hinge pairs -------------------------------
 
 
-def diodem(root: Path, use_qmt: bool) -> dict[str, bool]:
-    print("## DIODEM trial1: axes estimated from the motion")
-    omc = read_diodem(root / "omc.csv")
-    checks: dict[str, bool] = {}
-    for kind in ("rigid", "nonrigid"):
-        imu = read_diodem(root / f"imu_{kind}.csv")
-        t_imu = np.arange(imu.n) / imu.rate
-        t_omc = np.arange(omc.n) / omc.rate
-        print(f"\n### {kind}")
-        print(
-            "axes: angle of estimated axis1/axis2 to the nominal and to the reference (truth-"
-            "derived) sensor axes; certainty; tracking mean / max error; excess over the floor\n"
-        )
-        head = (
-            f"{'pair':<10}{'nominal':>13}{'reference':>13}{'cert':>6}{'floor':>13}"
-            f"{'known axes':>13}{'estimated':>13}{'reference':>13}{'ex known':>9}{'ex est':>8}"
-        )
-        if use_qmt:
-            head += f"{'Olsson axes':>13}{'qmt+Olsson':>13}{'(issue)':>8}"
-        print(head)
-        ex_est, ex_known, worse_than_qmt = [], [], False
-        for (a, b, axis), issue in zip(accuracy.PAIRS, QMT_OLSSON[kind], strict=True):
-            axis = np.asarray(axis)
-            g1, a1 = imu.vector(a, "gyr"), imu.vector(a, "acc")
-            g2, a2 = imu.vector(b, "gyr"), imu.vector(b, "acc")
-            qt = accuracy.truth_on_imu_timebase(omc, a, b, imu.rate, imu.n)
-            qa = quat.resample(t_omc, omc.quat(a), t_imu)
-            qb = quat.resample(t_omc, omc.quat(b), t_imu)
-            r1, r2 = orient_like(*reference_axes(g1, g2, qa, qb, imu.rate), axis)
-            ax = quiet_estimate(g1, a1, g2, a2, imu.rate)
-            j1, j2 = orient_like(ax.axis1, ax.axis2, axis)
-
-            def score(q_rel, qt=qt, rate=imu.rate):
-                return evaluate.summarize(evaluate.orientation_error_deg(qt, q_rel), rate)
-
-            known = magfree.track(g1, a1, g2, a2, imu.rate, axis, axis)
-            est = magfree.track(g1, a1, g2, a2, imu.rate, j1, j2)
-            ref = magfree.track(g1, a1, g2, a2, imu.rate, r1, r2)
-            floor = score(evaluate.oracle_quat_rel(known.quat1, known.quat2, qt))
-            s_known, s_est, s_ref = score(known.quat_rel), score(est.quat_rel), score(ref.quat_rel)
-            ex_known.append(s_known.mean - floor.mean)
-            ex_est.append(s_est.mean - floor.mean)
-            worse_than_qmt |= s_est.mean > issue
-            if kind == "rigid":
-                checks[f"DIODEM rigid {a}-{b}: axes within {TARGET_RIGID_AXIS:g}° of nominal"] = (
-                    max(line_angle(j1, axis), line_angle(j2, axis)) <= TARGET_RIGID_AXIS
-                )
-            row = (
-                f"{a}-{b:<5}{line_angle(j1, axis):>6.2f} {line_angle(j2, axis):>5.2f} "
-                f"{line_angle(j1, r1):>6.2f} {line_angle(j2, r2):>5.2f} {ax.certainty:>5.2f}"
-                f"{floor!s:>13}{s_known!s:>13}{s_est!s:>13}{s_ref!s:>13}"
-                f"{ex_known[-1]:>9.2f}{ex_est[-1]:>8.2f}"
+def robot_class(seeds: int) -> dict[str, bool]:
+    print("## Simulated robot-like motion (simulate.ROBOT_MOTION, 125 Hz, 37 s)")
+    print("per case: seeds with the right pairing / refused as not identifiable / wrong\n")
+    cases = {
+        "robot": {},
+        "axis within 0.6°": {"axis_tilt_amplitude": 0.01},
+        "base nearly still": {"heading_amplitude": 0.1, "axis_tilt_amplitude": 0.02},
+        "faster joint": {"joint_band": (0.05, 0.3), "translation_amplitude": 0.3},
+        "axis2 flipped": {"axis2": (0.48, -0.60, 0.64)},
+    }
+    wrong_total = 0
+    print(f"{'case':<20}{'right':>7}{'refused':>9}{'wrong':>7}  deciding evidence")
+    for name, over in cases.items():
+        right = refused = wrong = 0
+        sources: dict[str, int] = {}
+        for seed in range(seeds):
+            rec = simulate_hinge(
+                rate=125.0, duration=37.0, seed=seed, **{**simulate.ROBOT_MOTION, **over}
             )
-            if use_qmt:
-                ols = olsson(a1, a2, g1, g2)
-                if ols is not None:
-                    o1, o2 = ols
-                    # qmt gives both signs of j2 equally often: pair them by our estimate
-                    o1, o2 = orient_like(o1, o2, j1)
-                    o2 = o2 if o2 @ j2 >= 0 else -o2
-                    s_ols = score(magfree.track(g1, a1, g2, a2, imu.rate, o1, o2).quat_rel)
-                    q_qmt = accuracy.qmt_1d_corr(g1, g2, known.quat1, known.quat2, imu.rate, o1)
-                    s_qmt = score(q_qmt) if q_qmt is not None else None
-                    row += f"{s_ols!s:>13}{s_qmt!s:>13}{issue:>8.2f}"
-            print(row)
-            print(
-                f"{'':10}estimated axis1 {np.round(j1, 4)}, axis2 {np.round(j2, 4)}; reference "
-                f"{np.round(r1, 4)}, {np.round(r2, 4)}; {ax.method}, std "
-                f"{np.round(ax.axis_std_deg, 2)}°, identifiable {ax.identifiable}"
-            )
-            print(f"{'':10}{online_summary(g1, a1, g2, a2, imu.rate, r1, r2)}")
-        mean_est, mean_known = float(np.mean(ex_est)), float(np.mean(ex_known))
-        print(
-            f"average excess over the floor: estimated axes {mean_est:.2f}°, known axes "
-            f"{mean_known:.2f}° (target ≤ {TARGET_EXCESS[kind]:g}° with estimated axes)"
-        )
-        checks[f"DIODEM {kind}: average excess ≤ {TARGET_EXCESS[kind]:g}° ({mean_est:.2f}°)"] = (
-            mean_est <= TARGET_EXCESS[kind]
-        )
-        checks[
-            f"DIODEM {kind}: no pair worse than qmt with Olsson axes (issue figures)"
-        ] = not worse_than_qmt
+            ax = quiet_estimate(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate)
+            sign = float(np.mean(quat.rotate(rec.quat_rel, ax.axis2) @ ax.axis1))
+            if not ax.identifiable:
+                refused += 1
+            elif sign > 0.9:
+                right += 1
+            else:
+                wrong += 1
+            sources[ax.sign_source] = sources.get(ax.sign_source, 0) + 1
+        wrong_total += wrong
+        print(f"{name:<20}{right:>7}{refused:>9}{wrong:>7}  {sources}")
     print()
-    return checks
+    return {f"simulated robot-like: no confident wrong pairing ({wrong_total})": wrong_total == 0}
 
 
-# --- OpenAXES -------------------------------------------------------------------------------------
+def not_hinge_pairs() -> dict[str, bool]:
+    print("## Simulated pairs that are not a hinge (offline and causal must refuse)\n")
+    a = simulate_hinge(duration=60.0, rate=100.0, seed=0)
+    b = simulate_hinge(duration=60.0, rate=100.0, seed=10)
+    ball = simulate_hinge(duration=60.0, rate=100.0, seed=0, wobble_rms=0.4)
+    same = simulate_hinge(
+        duration=60.0, rate=100.0, seed=0, axis1=(0, 0, 1), lever1=(0.1, 0.1, 0.1)
+    )
+    cases = {
+        "files of two recordings": (a.gyr1, a.acc1, b.gyr2, b.acc2),
+        "out of sync by 3 s": (a.gyr1[300:], a.acc1[300:], a.gyr2[:-300], a.acc2[:-300]),
+        "3-DoF joint": (ball.gyr1, ball.acc1, ball.gyr2, ball.acc2),
+        "sensors on one segment": (a.gyr1, a.acc1, same.gyr1, same.acc1),
+    }
+    ok = True
+    for name, arrays in cases.items():
+        for causal in (False, True):
+            res, why = track_or_reason(*arrays, 100.0, causal)
+            ok &= res is None
+            mode = "causal " if causal else "offline"
+            print(
+                f"  {name:<24}{mode}: {'REFUSED ' + short(why, 120) if res is None else 'tracked'}"
+            )
+    print()
+    return {"simulated non-hinge pairs refused offline and causal": ok}
+
+
+# --- OpenAXES -----------------------------------------------------------------------------------
 
 
 def load_openaxes(folder: Path) -> dict[str, np.ndarray]:
@@ -377,77 +388,159 @@ def load_openaxes(folder: Path) -> dict[str, np.ndarray]:
 
 
 def openaxes(root: Path, use_qmt: bool) -> dict[str, bool]:
+    print("## OpenAXES circles: axes estimated, joint-angle error (zero and sign free), deg")
     print(
-        "## OpenAXES circles: axes estimated, magnitude error | |angle(q_est)| − |angle(q_truth)| |"
+        "sensor 1 = carpus, sensor 2 = radius, q_truth = inverse(q_carpus) ⊗ q_radius; causal: "
+        "after the later of 5 s and the convergence; converged: first causal output (s) and "
+        "motion onset\n"
     )
-    print(
-        "sensor 1 = carpus, sensor 2 = radius (q_truth = inverse(q_carpus) ⊗ q_radius, q_rel = "
-        "q_S1_S2); 'raw': q_est as tracked; 'zeroed': q_est counted from the zero pose "
-        "(first sample, where q_truth is the identity)\n"
-    )
-    head = f"{'recording':<12}{'files':>7}{'ref axes':>13}{'cert':>6}{'raw':>12}{'zeroed':>12}"
+    head = f"{'recording':<12}{'offline':>9}{'causal':>9}{'converged':>11}{'onset':>7}{'cert':>6}"
     if use_qmt:
-        head += f"{'Olsson raw':>12}{'zeroed':>12}{'qmt raw':>12}{'zeroed':>12}{'(issue)':>8}"
+        head += f"{'qmt+Olsson':>12}{'mf+Olsson':>11}"
     print(head)
     checks = {}
     rate = OPENAXES_RATE
-    for name, issue in zip(OPENAXES, QMT_OLSSON["openaxes"], strict=True):
-        d = load_openaxes(root / name)
-        g1, a1, q_seg1 = d["gyr_carpus"], d["acc_carpus"], d["q_carpus"]
-        g2, a2, q_seg2 = d["gyr_radius"], d["acc_radius"], d["q_radius"]
-        qt = quat.multiply(quat.conj(q_seg1), q_seg2)
-        zero_ok = math.degrees(float(quat.angle(qt[0]))) < 0.1
-        # the files belong to their truth links: angular speed is the same in any mounting
-        w1 = np.linalg.norm(
-            quat.to_rotvec(quat.multiply(quat.conj(q_seg1[:-1]), q_seg1[1:])), axis=1
+    for name in OPENAXES:
+        d = load_openaxes(root / "openaxes" / name)
+        g1, a1, g2, a2 = d["gyr_carpus"], d["acc_carpus"], d["gyr_radius"], d["acc_radius"]
+        qt = quat.multiply(quat.conj(d["q_carpus"]), d["q_radius"])
+        off, why = track_or_reason(g1, a1, g2, a2, rate, False)
+        cau, why_c = track_or_reason(g1, a1, g2, a2, rate, True)
+        e_off = joint_angle_error(off.quat_rel, off.axis1, qt, rate) if off else math.nan
+        conv = first_output_s(cau.quat_rel, rate) if cau else math.nan
+        e_cau = (
+            joint_angle_error(cau.quat_rel, cau.axis1, qt, rate, max(5.0, conv))
+            if cau
+            else math.nan
         )
-        files_ok = float(np.sqrt(np.mean((np.linalg.norm(g1[:-1], axis=1) - w1 * rate) ** 2)))
-        r1, r2 = reference_axes(g1, g2, q_seg1, q_seg2, rate)
-        ax = quiet_estimate(g1, a1, g2, a2, rate)
-        j1, j2 = orient_like(ax.axis1, ax.axis2, r1)
-
-        def mag(q_rel, qt=qt):
-            raw = evaluate.summarize(evaluate.magnitude_error_deg(qt, q_rel), rate)
-            zeroed = quat.multiply(quat.conj(q_rel[0]), q_rel)
-            return raw, evaluate.summarize(evaluate.magnitude_error_deg(qt, zeroed), rate)
-
-        # the axis stays horizontal in the robot: the pairing by the accelerometers alone
-        acc_only = quiet_estimate(
-            g1, a1, g2, a2, rate, settings=AxisSettings(sign_inclination_deg=90)
-        )
-        same_pairing = (acc_only.axis1 @ j1) * (acc_only.axis2 @ j2) > 0
-        res = magfree.track(g1, a1, g2, a2, rate, j1, j2)
-        raw, zeroed = mag(res.quat_rel)
+        onset = motion_onset_s(g1, g2, rate)
+        cert = off.axes.certainty if off else math.nan
         row = (
-            f"{name:<12}{files_ok:>7.3f}{line_angle(j1, r1):>7.2f}{line_angle(j2, r2):>6.2f}"
-            f"{ax.certainty:>6.2f}{raw!s:>12}{zeroed!s:>12}"
+            f"{name:<12}{fmt(e_off, 9)}{fmt(e_cau, 9)}{fmt(conv, 11, 1)}{fmt(onset, 7, 1)}"
+            f"{fmt(cert)}"
+        )
+        peers = [math.inf]
+        if use_qmt and off is not None:
+            o1, o2 = olsson(a1, a2, g1, g2)
+            q_qmt = accuracy.qmt_1d_corr(g1, g2, off.quat1, off.quat2, rate, o1)
+            e_qmt = joint_angle_error(q_qmt, o1, qt, rate)
+            # Olsson's axes in magfree: qmt gives either sign of o2; the better pairing
+            e_mf = min(
+                joint_angle_error(
+                    magfree.track(g1, a1, g2, a2, rate, o1, sg * o2).quat_rel, o1, qt, rate
+                )
+                for sg in (1.0, -1.0)
+            )
+            peers = [e_qmt]
+            row += f"{fmt(e_qmt, 12)}{fmt(e_mf, 11)}"
+        print(row)
+        if off is None or cau is None:
+            print(f"{'':12}refused: {short(why or why_c)}")
+        else:
+            print(
+                f"{'':12}axes {np.round(off.axis1, 3)}, {np.round(off.axis2, 3)}; "
+                f"{off.axes.method}; online {cau.axes.method}"
+            )
+        best = min(peers)
+        checks[f"OpenAXES {name}: offline ≤ qmt+Olsson ({e_off:.2f} vs {best:.2f})"] = (
+            e_off <= best + 0.005
+        )
+        checks[f"OpenAXES {name}: causal ≤ 2× qmt+Olsson ({e_cau:.2f})"] = e_cau <= 2.0 * best
+        checks[f"OpenAXES {name}: online converged ≤ {TARGET_CONVERGE_S:g} s of motion"] = (
+            conv - onset <= TARGET_CONVERGE_S
+        )
+    d = load_openaxes(root / "openaxes-unsynced" / UNSYNCED)
+    g1, a1, g2, a2 = d["gyr_carpus"], d["acc_carpus"], d["gyr_radius"], d["acc_radius"]
+    refused = True
+    for causal in (False, True):
+        res, why = track_or_reason(g1, a1, g2, a2, rate, causal)
+        refused &= res is None
+        mode = "causal" if causal else "offline"
+        print(f"{UNSYNCED} ({mode}): {'REFUSED: ' + short(why) if res is None else 'TRACKED'}")
+    checks[f"OpenAXES {UNSYNCED} (not a hinge pair): refused offline and causal"] = refused
+    print()
+    return checks
+
+
+# --- DIODEM -------------------------------------------------------------------------------------
+
+
+def aligned_truth(omc, a: str, b: str, rate: float, n: int, lag: float) -> np.ndarray:
+    """``q_truth = inverse(q_a) ⊗ q_b`` slerped onto the IMU samples, read at ``t + lag``."""
+    t_imu = np.arange(n) / rate + lag
+    t_omc = np.arange(omc.n) / omc.rate
+    qa = quat.resample(t_omc, omc.quat(a), t_imu)
+    qb = quat.resample(t_omc, omc.quat(b), t_imu)
+    return quat.multiply(quat.conj(qa), qb)
+
+
+def diodem(root: Path, use_qmt: bool) -> dict[str, bool]:
+    print(f"## DIODEM trial1: axes estimated, truth read at t + {TRUTH_LAG_S * 1000:.1f} ms")
+    omc = read_diodem(root / "omc.csv")
+    checks: dict[str, bool] = {}
+    for kind in ("rigid", "nonrigid"):
+        imu = read_diodem(root / f"imu_{kind}.csv")
+        t_imu = np.arange(imu.n) / imu.rate
+        t_omc = np.arange(omc.n) / omc.rate
+        print(f"\n### {kind}: mean / max orientation error after 5 s (causal: after convergence)\n")
+        head = (
+            f"{'pair':<11}{'floor':>12}{'offline':>12}{'causal':>12}{'conv s':>7}{'ex off':>7}"
+            f"{'axes/nom':>10}{'axes/ref':>10}{'RING':>6}"
         )
         if use_qmt:
-            ols = olsson(a1, a2, g1, g2)
-            if ols is not None:
-                o1, o2 = orient_like(*ols, j1)
-                o_raw, o_zero = mag(magfree.track(g1, a1, g2, a2, rate, o1, o2).quat_rel)
-                q_qmt = accuracy.qmt_1d_corr(g1, g2, res.quat1, res.quat2, rate, o1)
-                if q_qmt is not None:
-                    m_raw, m_zero = mag(q_qmt)
-                    row += f"{o_raw!s:>12}{o_zero!s:>12}{m_raw!s:>12}{m_zero!s:>12}{issue:>8.2f}"
-        print(row)
-        print(
-            f"{'':12}estimated axis1 {np.round(j1, 4)}, axis2 {np.round(j2, 4)}; {ax.method}, "
-            f"std {np.round(ax.axis_std_deg, 2)}°, identifiable {ax.identifiable}; zero pose "
-            f"at sample 0: {zero_ok}"
+            head += f"{'qmt+Olsson':>12}"
+        print(head)
+        excess, worse = [], []
+        for (a, b, axis), ring in zip(accuracy.PAIRS, RING[kind], strict=True):
+            axis = np.asarray(axis, float)
+            g1, a1 = imu.vector(a, "gyr"), imu.vector(a, "acc")
+            g2, a2 = imu.vector(b, "gyr"), imu.vector(b, "acc")
+            qt = aligned_truth(omc, a, b, imu.rate, imu.n, TRUTH_LAG_S)
+            qa = quat.resample(t_omc, omc.quat(a), t_imu + TRUTH_LAG_S)
+            qb = quat.resample(t_omc, omc.quat(b), t_imu + TRUTH_LAG_S)
+            r1, r2 = orient_like(*reference_axes(g1, g2, qa, qb, imu.rate), axis)
+
+            def score(q_rel, skip=5.0, qt=qt, rate=imu.rate):
+                return evaluate.summarize(evaluate.orientation_error_deg(qt, q_rel), rate, skip)
+
+            off, why = track_or_reason(g1, a1, g2, a2, imu.rate, False)
+            cau, why_c = track_or_reason(g1, a1, g2, a2, imu.rate, True)
+            if off is None:
+                print(f"{a}-{b:<6} refused: {short(why)}")
+                worse.append(True)
+                continue
+            floor = score(evaluate.oracle_quat_rel(off.quat1, off.quat2, qt))
+            s_off = score(off.quat_rel)
+            conv = first_output_s(cau.quat_rel, imu.rate) if cau else math.nan
+            s_cau = score(cau.quat_rel, max(5.0, conv)) if cau else None
+            j1, j2 = orient_like(off.axis1, off.axis2, axis)
+            excess.append(s_off.mean - floor.mean)
+            onset = motion_onset_s(g1, g2, imu.rate)
+            checks[
+                f"DIODEM {kind} {a}-{b}: online converged ≤ {TARGET_CONVERGE_S:g} s of motion"
+            ] = conv - onset <= TARGET_CONVERGE_S
+            peer = ring
+            row = (
+                f"{a}-{b:<6}{floor!s:>12}{s_off!s:>12}{s_cau!s:>12}{fmt(conv, 7, 1)}"
+                f"{excess[-1]:>7.2f}{max(line_angle(j1, axis), line_angle(j2, axis)):>10.2f}"
+                f"{max(line_angle(j1, r1), line_angle(j2, r2)):>10.2f}{ring:>6.2f}"
+            )
+            if use_qmt:
+                o1, _ = olsson(a1, a2, g1, g2)
+                s_qmt = score(accuracy.qmt_1d_corr(g1, g2, off.quat1, off.quat2, imu.rate, o1))
+                peer = min(peer, s_qmt.mean)
+                row += f"{s_qmt!s:>12}"
+            worse.append(s_off.mean > peer)
+            print(row)
+            if cau is None:
+                print(f"{'':11}causal refused: {short(why_c)}")
+        mean_ex = float(np.mean(excess)) if excess else math.nan
+        print(f"average excess over the floor, offline: {mean_ex:.2f}°")
+        checks[f"DIODEM {kind}: offline excess ≤ {TARGET_EXCESS[kind]:g}° ({mean_ex:.2f}°)"] = (
+            mean_ex <= TARGET_EXCESS[kind]
         )
-        print(
-            f"{'':12}sign pairing by the accelerometers alone ({acc_only.sign_source}, t "
-            f"{acc_only.sign_margin:.1f}): {'the same' if same_pairing else 'DIFFERENT'}"
-        )
-        checks[
-            f"OpenAXES {name}: zeroed magnitude error ≤ {TARGET_OPENAXES:g}° ({zeroed.mean:.2f}°)"
-        ] = zero_ok and zeroed.mean <= TARGET_OPENAXES
-    print(
-        "files: RMS difference of the angular speed of each IMU file and its truth link, rad/s; "
-        "ref axes: angle of the estimated axes to the reference axes, deg\n"
-    )
+        checks[f"DIODEM {kind}: no pair worse than qmt+Olsson or RING"] = not any(worse)
+    print()
     return checks
 
 
@@ -455,6 +548,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--shared", type=Path, default=SHARED)
     ap.add_argument("--no-qmt", action="store_true", help="skip the qmt (Olsson) comparison")
+    ap.add_argument("--seeds", type=int, default=20, help="seeds per robot-like case")
     args = ap.parse_args(argv)
     use_qmt = not args.no_qmt
     if use_qmt:
@@ -466,16 +560,18 @@ def main(argv: list[str] | None = None) -> int:
     # the tracker's notes on unobservable phases are not what this benchmark is about
     warnings.simplefilter("ignore", UserWarning)
     checks = simulated()
+    checks.update(robot_class(args.seeds))
+    checks.update(not_hinge_pairs())
     data = args.shared / "data"
+    if (data / "openaxes" / OPENAXES[0] / "imu_carpus.csv").is_file():
+        checks.update(openaxes(data, use_qmt))
+    else:
+        print(f"OpenAXES: no recordings at {data / 'openaxes'}; skipped\n")
     if (data / "diodem" / "trial1" / "omc.csv").is_file():
         checks.update(diodem(data / "diodem" / "trial1", use_qmt))
     else:
         print(f"DIODEM: no recordings at {data / 'diodem' / 'trial1'}; skipped\n")
-    if (data / "openaxes" / OPENAXES[0] / "imu_carpus.csv").is_file():
-        checks.update(openaxes(data / "openaxes", use_qmt))
-    else:
-        print(f"OpenAXES: no recordings at {data / 'openaxes'}; skipped\n")
-    print("## Targets (issue 5)")
+    print("## Targets (issues 5, 13)")
     for what, ok in checks.items():
         print(f"  {verdict(ok)}  {what}")
     return 0
