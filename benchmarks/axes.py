@@ -482,10 +482,14 @@ def diodem(root: Path, use_qmt: bool) -> dict[str, bool]:
         imu = read_diodem(root / f"imu_{kind}.csv")
         t_imu = np.arange(imu.n) / imu.rate
         t_omc = np.arange(omc.n) / omc.rate
-        print(f"\n### {kind}: mean / max orientation error after 5 s (causal: after convergence)\n")
+        print(
+            f"\n### {kind}: mean / max orientation error after 5 s (causal: after convergence); "
+            "excess over the floor with the estimated (ex off), reference sensor (ex ref) and "
+            "nominal segment axes (ex nom)\n"
+        )
         head = (
             f"{'pair':<11}{'floor':>12}{'offline':>12}{'causal':>12}{'conv s':>7}{'ex off':>7}"
-            f"{'axes/nom':>10}{'axes/ref':>10}{'RING':>6}"
+            f"{'ex ref':>7}{'ex nom':>7}{'axes/nom':>10}{'axes/ref':>10}{'RING':>6}"
         )
         if use_qmt:
             head += f"{'qmt+Olsson':>12}"
@@ -520,9 +524,15 @@ def diodem(root: Path, use_qmt: bool) -> dict[str, bool]:
                 f"DIODEM {kind} {a}-{b}: online converged ≤ {TARGET_CONVERGE_S:g} s of motion"
             ] = conv - onset <= TARGET_CONVERGE_S
             peer = ring
+            ex_ref, ex_nom = (
+                score(magfree.track(g1, a1, g2, a2, imu.rate, x1, x2).quat_rel).mean - floor.mean
+                for x1, x2 in ((r1, r2), (axis, axis))
+            )
             row = (
                 f"{a}-{b:<6}{floor!s:>12}{s_off!s:>12}{s_cau!s:>12}{fmt(conv, 7, 1)}"
-                f"{excess[-1]:>7.2f}{max(line_angle(j1, axis), line_angle(j2, axis)):>10.2f}"
+                f"{excess[-1]:>7.2f}"
+                f"{ex_ref:>7.2f}{ex_nom:>7.2f}"
+                f"{max(line_angle(j1, axis), line_angle(j2, axis)):>10.2f}"
                 f"{max(line_angle(j1, r1), line_angle(j2, r2)):>10.2f}{ring:>6.2f}"
             )
             if use_qmt:
