@@ -91,6 +91,30 @@ def test_gyroscope_identity_separates_the_pairings():
     assert np.allclose(flipped, -right)
 
 
+def test_accelerometers_silent_in_slow_motion():
+    # robot-like motion: the horizontal accelerations are below g times the inclination error,
+    # where (A2) is as often confidently wrong as right; it must not vote there
+    silent = 0
+    for seed in range(6):
+        rec = robot(seed)
+        ax = estimate(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate)
+        if math.isnan(ax.sign_evidence.get("acceleration", 0.0)):
+            silent += 1
+            assert "acceleration" not in ax.sign_source
+    assert silent >= 4
+    # … while on the default (limb-like) motion it does
+    rec = simulate_hinge(duration=60.0, rate=100.0, seed=1)
+    ax = estimate(
+        rec.gyr1,
+        rec.acc1,
+        rec.gyr2,
+        rec.acc2,
+        100.0,
+        settings=AxisSettings(sign_inclination_deg=90.0),
+    )
+    assert ax.sign_evidence["acceleration"] > 3.0
+
+
 def test_gyroscope_bias_does_not_decide():
     # a large constant bias on both gyroscopes: the chunk means remove it
     rec = robot(5)

@@ -160,6 +160,11 @@ class AxisSettings:
         moving joint) the result says "not a hinge pair". Default 8 (measured: rigid and
         foam-mounted hinges 0.3–3.7°; 2-DoF joints, joints turning freely, out-of-sync files
         13–26°).
+    sign_acc_min_ratio : float
+        The accelerometers take part in the sign decision only where the RMS horizontal
+        specific force is at least this many times ``g`` times the slow residual (the
+        inclination error that fakes it; ``axes_sign.py``). Default 2 (measured: robot-like
+        slow motion 0.1–1.3, DIODEM, OpenAXES and the default simulation 3.9–34).
     sign_conflict_t : float
         A source of sign evidence (inclination, gyroscopes, accelerometers; ``axes_sign.py``)
         whose t-statistic points against the pairing by at least this much makes it undecided.
@@ -188,6 +193,7 @@ class AxisSettings:
     sign_min_t: float = 3.0
     sign_min_reduction: float = 0.2
     sign_conflict_t: float = 2.0
+    sign_acc_min_ratio: float = 2.0
     max_hinge_residual_deg: float = 8.0
     converged_std_deg: float = 2.5
     max_iterations: int = 50
@@ -1134,6 +1140,7 @@ def _solve_steps(
         min(1.0, h_obs / s.min_heading_observability) if s.min_heading_observability > 0 else 1.0
     )
     certainty = precision * observ * motion_factor * (0.5 if sign_source == "undecided" else 1.0)
+    certainty = max(0.0, certainty)  # never −0.0
     if not_hinge:
         certainty = 0.0
     if j1[int(np.argmax(np.abs(j1)))] < 0:

@@ -21,7 +21,12 @@ orientations alone. Three pieces of evidence are weighed here, each per chunk or
   common tilt error of the two filters cancels. Constant gyroscope biases are removed by taking
   ``ω·n`` relative to its chunk mean;
 - **accelerometers**: the joint-centre constraint (A2) of ``axes.py`` (Seel et al. 2012): the
-  pairing whose least-squares fit leaves the clearly smaller residual.
+  pairing whose least-squares fit leaves the clearly smaller residual. Flipping the pairing turns
+  the horizontal specific force of sensor 2 by π, so (A2) sees it only through horizontal
+  accelerations; an inclination error ε of the orientations adds ``g·ε`` to them. In slow motion
+  (robots) that error dominates and (A2) is confidently wrong as often as right, so it counts
+  only where the RMS horizontal specific force is at least ``sign_acc_min_ratio`` times
+  ``g·ε`` (ε: the slow residual of (A1)).
 
 A source is *decisive* when its evidence is consistent over the chunks (t-statistic at least
 ``sign_min_t``, at least three units). The pairing is decided only when some source is decisive
@@ -123,7 +128,18 @@ def decide_sign(prob: _Problem, lin: _Linearization, s: AxisSettings) -> Steps:
     t_acc = t_statistic(d_acc)
     evidence["acceleration"] = t_acc
     acc_side = 1.0 if d_acc.sum() > 0 else -1.0
-    acc_ok = reduction >= s.sign_min_reduction and decisive(acc_side * d_acc, abs(t_acc), s)
+    # the accelerometers see the pairing through horizontal accelerations; the inclination
+    # error of the orientations (the slow residual) times g fakes them
+    horizontal, fake = acceleration_power(prob, lin, s)
+    acc_valid = horizontal >= s.sign_acc_min_ratio * fake
+    if not acc_valid:
+        evidence["acceleration"] = math.nan
+        t_acc = math.nan
+    acc_ok = (
+        acc_valid
+        and reduction >= s.sign_min_reduction
+        and decisive(acc_side * d_acc, abs(t_acc), s)
+    )
     gyr_side = 0.0 if not math.isfinite(t_gyr) else math.copysign(1.0, t_gyr)
     gyr_ok = _for(gyr_side * d_gyr, abs(t_gyr), s)
     votes = []  # (side, t, name) of the decisive sources: +1 for (j1, j2), −1 for the flip
@@ -141,10 +157,16 @@ def decide_sign(prob: _Problem, lin: _Linearization, s: AxisSettings) -> Steps:
     ]
     why = ""
     if not votes:
+        acc_note = (
+            f"t {_fmt(t_acc)}"
+            if acc_valid
+            else f"horizontal acceleration {horizontal:.2f} m/s² against {fake:.2f} m/s² of "
+            "inclination error"
+        )
         why = (
             "the relative sign of the axes is undecided: the axis stays (near) horizontal and "
-            f"neither the gyroscopes (t {_fmt(t_gyr)}) nor the accelerometers (t {_fmt(t_acc)}) "
-            "tell the mirrored solution apart"
+            f"neither the gyroscopes (t {_fmt(t_gyr)}, {s.sign_min_t:g} needed) nor the "
+            f"accelerometers ({acc_note}) tell the mirrored solution apart"
         )
     elif len(sides) > 1:
         why = "the relative sign of the axes is undecided: " + ", ".join(
@@ -168,6 +190,18 @@ def decide_sign(prob: _Problem, lin: _Linearization, s: AxisSettings) -> Steps:
     chosen = {n: (e if side > 0 else -e) for n, e in evidence.items()}
     src = "+".join(v[2] for v in votes)
     return SignDecision(src, max(v[1] for v in votes), axes, flip_angle, chosen)
+
+
+def acceleration_power(prob: _Problem, lin: _Linearization, s: AxisSettings) -> tuple[float, float]:
+    """``(horizontal, fake)``, m/s²: RMS of the horizontal specific force in E (what tells the
+    pairings apart in (A2)) and ``g`` times the orientations' inclination error (the slow
+    residual of (A1), at least ``model_error_deg``), which fakes it."""
+    h1 = np.einsum("mij,mj->mi", prob.R1[:, :2, :], prob.acc1)
+    h2 = np.einsum("mij,mj->mi", prob.R2[:, :2, :], prob.acc2)
+    horizontal = math.sqrt(float(np.mean(np.sum(h1 * h1 + h2 * h2, axis=1))) / 2.0)
+    g = float(np.median(np.linalg.norm(prob.acc1, axis=1)))
+    fake = g * max(lin.slow_residual, math.radians(s.model_error_deg))
+    return horizontal, fake
 
 
 def gyro_evidence(prob: _Problem, j1: FloatArray, j2: FloatArray) -> FloatArray:
