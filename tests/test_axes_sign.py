@@ -11,6 +11,7 @@ import magfree
 from magfree import quat
 from magfree.axes import AxisSettings, HingeAxes, HingeAxisEstimator, _Problem, estimate_hinge_axes
 from magfree.axes_sign import gyro_evidence, t_statistic
+from magfree.quality import MagfreeWarning
 from magfree.simulate import ROBOT_MOTION, simulate_hinge
 
 
@@ -190,6 +191,18 @@ def test_track_refuses_axes_it_cannot_identify(causal):
         magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, 100.0, causal=causal)
     assert "\n" not in str(info.value)
     assert "()" not in str(info.value)  # never an empty reason
+
+
+def test_streaming_tracker_says_once_that_it_is_not_a_hinge_pair():
+    g1, a1, g2, a2 = not_hinge_pairs(0)["files of two recordings"]
+    tr = magfree.HingeTracker(100.0)
+    with pytest.warns(MagfreeWarning, match="not a hinge pair") as record:
+        out = tr.update_batch(g1, a1, g2, a2)
+    assert sum("not a hinge pair" in str(w.message) for w in record) == 1
+    assert np.isnan(out).all()  # no joint angle
+    assert not tr.axes_converged
+    assert tr.axes is not None and not tr.axes.hinge_pair
+    assert "not a hinge pair" in tr.axes_status()
 
 
 def test_streaming_tracker_says_why_it_has_no_axes():

@@ -280,6 +280,10 @@ class HingeAxes:
         a rigid hinge, lower with soft mountings (0.65–0.8 at 0.05 rad of wobble) and when the
         sensors do not move like the two sides of one hinge. A diagnostic (the verdict uses
         ``residual_rms_deg``). NaN without motion.
+    hinge_pair : bool
+        False when the two sensors do not move like the two sides of one hinge (constraint
+        residual above ``max_hinge_residual_deg`` with a moving joint); ``message`` then starts
+        with "not a hinge pair".
     """
 
     axis1: FloatArray
@@ -301,6 +305,7 @@ class HingeAxes:
     message: str = field(default="")
     sign_evidence: dict[str, float] = field(default_factory=dict)
     hinge_fit: float = float("nan")
+    hinge_pair: bool = True
 
 
 # --- the estimator ------------------------------------------------------------------------------
@@ -1165,6 +1170,7 @@ def _solve_steps(
         message="; ".join(reasons),
         sign_evidence=sign.evidence,
         hinge_fit=fit,
+        hinge_pair=not not_hinge,
     )
 
 

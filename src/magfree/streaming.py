@@ -21,7 +21,7 @@ import numpy as np
 import vqf
 from numpy.typing import ArrayLike, NDArray
 
-from . import constraint, dropouts, joint, quat, validate
+from . import constraint, dropouts, joint, quality, quat, validate
 from ._steps import Steps, drain
 from .axes import HingeAxes, HingeAxisEstimator
 from .heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
@@ -154,6 +154,7 @@ class HingeTracker:
             self._interval = self._refresh  # samples between refresh instants
             self._next_refresh = self._refresh  # sample count of the next refresh instant
             self._samples_seen = 0  # estimator samples behind the last estimate started
+            self._said_not_hinge = False
         else:
             self._use_axes(
                 constraint.unit_axis(axis1, "axis1"), constraint.unit_axis(axis2, "axis2")
@@ -296,6 +297,12 @@ class HingeTracker:
             self._interval = min(2 * self._interval, self._refresh_max)
         else:  # not (or no longer) converged: refresh at the base interval again
             self._interval = self._refresh
+            if not result.hinge_pair and not self._said_not_hinge:
+                # a first-class answer: say it once, while the output stays NaN
+                self._said_not_hinge = True
+                quality.warn(
+                    f"hinge axes (online, after {self.n / self.rate:.1f} s): {result.message}"
+                )
 
     # --- one sample ---------------------------------------------------------------------------
 
