@@ -33,8 +33,8 @@ def per_sample_speed(
 ) -> tuple[float, float, float]:
     """µs per ``update()``: amortised (best of ``repeats`` loops), 99.9th percentile, worst.
 
-    ``online_axes``: the tracker estimates the axes (an estimate every 5 s, then every 10, 20,
-    40, 60 s once converged, each spread over the samples after it).
+    ``online_axes``: the tracker estimates the axes (an estimate every 2 s, then every 4, 8, 16,
+    32, 60 s once converged, each spread over the samples after it).
     """
     g1, a1, g2, a2 = (list(x[:n]) for x in (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2))
     axes = () if online_axes else (rec.axis1, rec.axis2)
