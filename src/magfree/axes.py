@@ -86,6 +86,8 @@ from ._steps import Steps, drain, each_within
 from ._threads import one_blas_thread
 from .axes_sign import angle_deg as _angle_deg
 from .axes_sign import decide_sign
+from .axes_verdict import MIN_RATE_RMS as _MIN_RATE_RMS
+from .axes_verdict import verdict
 from .fusion import FusionSettings
 
 FloatArray = NDArray[np.float64]
@@ -727,7 +729,6 @@ def estimate_hinge_axes(
 
 # --- chunks and decimation ----------------------------------------------------------------------
 
-_MIN_RATE_RMS = 0.1  # rad/s: below it (both gyroscopes together) the sensors are taken as still
 _NCOL = 20  # q1(4) q2(4) gyr1 acc1 gyr2 acc2 (3 each)
 _RAW_BUFFER = 64  # raw samples update() buffers before passing them on (rounded to blocks)
 _NAN4 = np.full(4, np.nan)
@@ -1105,56 +1106,26 @@ def _solve_steps(
     motion = prob.joint_motion_deg(lin)
     yield
     gyro = yield from _gyro_agreement(prob, lifted, j1, j2)
-    # --- verdict ------------------------------------------------------------------------------
-    reasons = []
-    rate_rms = math.sqrt(float(np.mean(np.sum(prob.gyr1**2 + prob.gyr2**2, axis=1))))
-    if rate_rms < _MIN_RATE_RMS:
-        reasons.append(f"the sensors barely moved (RMS angular rate {rate_rms:.3f} rad/s)")
-    elif motion < s.min_joint_motion_deg:
-        reasons.append(
-            f"the joint barely moved (joint angle spread {motion:.1f}° < "
-            f"{s.min_joint_motion_deg:g}°: a frozen joint, or both sensors on one segment)"
-        )
-    worst = float(np.max(std))
-    if not worst <= s.max_std_deg:
-        reasons.append(
-            f"the motion does not excite the axes enough (axis std {worst:.1f}° > "
-            f"{s.max_std_deg:g}°: rest, frozen joint, too short, or segment 1 fixed or only "
-            "turning about the vertical)"
-        )
-    if h_obs < s.min_heading_observability:
-        reasons.append(
-            f"the axes found stay (near) vertical (heading observability {h_obs:.2f} < "
-            f"{s.min_heading_observability:g}): a vertical axis meets the hinge constraint "
-            "whatever the joint does, and the heading offset is then unobservable"
-        )
+    # --- verdict (axes_verdict.py) ---------------------------------------------------------------
     fit = prob.hinge_fit(lin)
-    not_hinge = motion >= s.min_joint_motion_deg and resid > s.max_hinge_residual_deg
-    if sign_source == "undecided":
-        reasons.append(sign.why)
-    if not_hinge:
-        reasons = [
-            "not a hinge pair: the two sensors do not move like the two sides of one hinge "
-            f"(constraint residual {resid:.1f}°, limit {s.max_hinge_residual_deg:g}°; "
-            f"{100 * fit:.0f}% of their relative angular velocity along the best axis): a joint "
-            "with more freedom, sensors not on the two segments, or files not recorded together"
-        ]
-    motion_factor = min(1.0, motion / s.min_joint_motion_deg) if s.min_joint_motion_deg > 0 else 1.0
-    precision = math.exp(-0.5 * (worst / s.certainty_std_deg) ** 2) if np.isfinite(worst) else 0.0
-    observ = (
-        min(1.0, h_obs / s.min_heading_observability) if s.min_heading_observability > 0 else 1.0
+    rate_rms = math.sqrt(float(np.mean(np.sum(prob.gyr1**2 + prob.gyr2**2, axis=1))))
+    v = verdict(
+        rate_rms=rate_rms,
+        motion_deg=motion,
+        axis_std_deg=std,
+        heading_observability=h_obs,
+        residual_deg=resid,
+        hinge_fit=fit,
+        sign=sign,
+        s=s,
     )
-    certainty = precision * observ * motion_factor * (0.5 if sign_source == "undecided" else 1.0)
-    certainty = max(0.0, certainty)  # never −0.0
-    if not_hinge:
-        certainty = 0.0
     if j1[int(np.argmax(np.abs(j1)))] < 0:
         j1, j2 = -j1, -j2
     return HingeAxes(
         axis1=j1,
         axis2=j2,
-        certainty=float(certainty),
-        identifiable=not reasons,
+        certainty=v.certainty,
+        identifiable=not v.reasons,
         method=f"6d-chunks, sign by {sign_source}",
         samples_used=int(samples),
         chunks_used=prob.w,
@@ -1167,10 +1138,10 @@ def _solve_steps(
         sign_margin=float(margin),
         flip_axis_angle_deg=float(flip_angle),
         gyro_agreement_deg=gyro,
-        message="; ".join(reasons),
+        message="; ".join(v.reasons),
         sign_evidence=sign.evidence,
         hinge_fit=fit,
-        hinge_pair=not not_hinge,
+        hinge_pair=v.hinge_pair,
     )
 
 
