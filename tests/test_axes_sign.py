@@ -168,6 +168,18 @@ def test_sensors_on_one_segment_are_refused():
     assert "both sensors on one segment" in ax.message
 
 
+def test_heading_std_reports_what_the_axis_uncertainty_does_to_delta():
+    rec = simulate_hinge(duration=60.0, rate=100.0, seed=1)
+    ax = estimate(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, 100.0)
+    assert 0.0 < ax.heading_std_deg < 2.0
+    # segment 1 fixed: the azimuth of axis1 trades against δ, so δ is as uncertain as the axis
+    rec = simulate_hinge(
+        duration=60.0, rate=100.0, seed=0, heading_amplitude=0.0, tilt_amplitude=0.0
+    )
+    ax = estimate(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, 100.0)
+    assert ax.heading_std_deg > 5.0
+
+
 def test_soft_mounting_is_still_a_hinge():
     for seed in (0, 1):
         rec = simulate_hinge(duration=60.0, rate=100.0, seed=seed, wobble_rms=0.05)

@@ -286,6 +286,10 @@ class HingeAxes:
         False when the two sensors do not move like the two sides of one hinge (constraint
         residual above ``max_hinge_residual_deg`` with a moving joint); ``message`` then starts
         with "not a hinge pair".
+    heading_std_deg : float
+        Standard deviation of the heading offset δ caused by the uncertainty of the axes, deg
+        (RMS over the chunks): what the axis uncertainty does to the output, since the relative
+        orientation depends on the axes through δ only (eq. 1). Inf when singular.
     """
 
     axis1: FloatArray
@@ -308,6 +312,7 @@ class HingeAxes:
     sign_evidence: dict[str, float] = field(default_factory=dict)
     hinge_fit: float = float("nan")
     hinge_pair: bool = True
+    heading_std_deg: float = float("inf")
 
 
 # --- the estimator ------------------------------------------------------------------------------
@@ -911,6 +916,7 @@ class _Problem:
             S=0.5 * (S + S.T),
             grad=chunk_grad.sum(axis=0),
             chunk_grad=chunk_grad,
+            delta_sens=-Hud / Hdd[:, None],
             B1=B1,
             B2=B2,
             a=a,
@@ -1031,6 +1037,7 @@ class _Problem:
 class _Linearization:
     """(A1) at the axes ``j1``, ``j2``: the slow residual (rad, RMS of 1-s means), chunk costs,
     ``δ_c``, information ``S`` (4×4, δ eliminated), gradient, per-chunk gradients ``(W, 4)``,
+    the sensitivity ``∂δ_c/∂u`` of each chunk's best heading offset to the axes ``(W, 4)``,
     tangent bases, ``a`` and ``b``."""
 
     j1: FloatArray
@@ -1041,6 +1048,7 @@ class _Linearization:
     S: FloatArray
     grad: FloatArray
     chunk_grad: FloatArray
+    delta_sens: FloatArray
     B1: FloatArray
     B2: FloatArray
     a: FloatArray
@@ -1099,7 +1107,7 @@ def _solve_steps(
         lin = prob.linearize(j1, j2)
         yield
     # --- uncertainty --------------------------------------------------------------------------
-    std, excitation = _axis_std(lin, prob, s)
+    std, excitation, heading_std = _axis_std(lin, prob, s)
     a, b = lin.a, lin.b
     h_obs = float(np.mean(np.hypot(a[:, 0], a[:, 1]) * np.hypot(b[:, 0], b[:, 1])))
     resid = math.degrees(math.sqrt(max(float(lin.costs.sum()), 0.0) / prob.m))
@@ -1142,6 +1150,7 @@ def _solve_steps(
         sign_evidence=sign.evidence,
         hinge_fit=fit,
         hinge_pair=v.hinge_pair,
+        heading_std_deg=heading_std,
     )
 
 
@@ -1279,8 +1288,11 @@ def _gyro_agreement(
     return max(_angle_deg(j1, fit[0], signed=False), _angle_deg(j2, fit[1], signed=False))
 
 
-def _axis_std(lin: _Linearization, prob: _Problem, s: AxisSettings) -> tuple[FloatArray, float]:
-    """Standard deviation (deg) of each axis direction and the per-sample excitation.
+def _axis_std(
+    lin: _Linearization, prob: _Problem, s: AxisSettings
+) -> tuple[FloatArray, float, float]:
+    """Standard deviation (deg) of each axis direction, the per-sample excitation, and the
+    standard deviation (deg) of the heading offset that the axis uncertainty causes.
 
     Covariance of the tangent coordinates: the chunk-clustered sandwich
     ``S⁻¹ (Σ_c g_c g_cᵀ) S⁻¹`` (chunks as independent units; ``g_c`` the chunk's gradient with
@@ -1290,11 +1302,16 @@ def _axis_std(lin: _Linearization, prob: _Problem, s: AxisSettings) -> tuple[Flo
     Chunks are few and their gradients fitted, so the sandwich alone runs low; the floor keeps a
     weakly excited direction from looking certain when errors of the orientations, not the
     motion, excite it.
+
+    The output depends on the axes through the heading offset only (eq. 1): a direction of the
+    axes that the motion does not excite may also leave δ unchanged. The heading standard
+    deviation is ``√(Σ_c L_c h_c C h_cᵀ / Σ_c L_c)`` with ``h_c = ∂δ_c/∂u`` and ``C`` the
+    covariance above.
     """
     ev, V = np.linalg.eigh(lin.S)
     excitation = float(max(ev[0], 0.0) / prob.m)
     if not ev[0] > 1e-12 * max(ev[-1], 1e-300):
-        return np.full(2, np.inf), excitation
+        return np.full(2, np.inf), excitation, math.inf
     S_inv = (V / ev) @ V.T
     eps = max(math.radians(s.model_error_deg), lin.slow_residual)
     mean_len = prob.m / prob.w
@@ -1305,7 +1322,11 @@ def _axis_std(lin: _Linearization, prob: _Problem, s: AxisSettings) -> tuple[Flo
             for k in (0, 2)
         ]
     )
-    return std, excitation
+    lengths = np.diff(np.append(prob.starts, prob.m))
+    h = lin.delta_sens
+    var_delta = np.einsum("ci,ij,cj->c", h, cov, h)
+    heading_std = math.degrees(math.sqrt(max(float(lengths @ var_delta) / prob.m, 0.0)))
+    return std, excitation, heading_std
 
 
 # --- small vector helpers (quaternion algebra lives in quat.py) ---------------------------------
