@@ -245,3 +245,19 @@ def test_online_axes_converge_or_say_why():
         assert math.degrees(math.acos(min(1.0, abs(float(r.axis1 @ rec.axis1))))) < 6.0
         assert pairing(rec, r.axes) > 0.99
     assert converged >= 4
+
+
+def test_cli_stream_fails_with_the_reason_when_the_axes_never_converge(monkeypatch, capsys):
+    import io
+
+    from magfree import cli
+
+    g1, a1, g2, a2 = not_hinge_pairs(0)["files of two recordings"]
+    cols = [f"imu{k}_{s}_{c}" for k in (1, 2) for s in ("gyr", "acc") for c in "xyz"]
+    rows = np.hstack((g1, a1, g2, a2))[:3000]
+    text = ",".join(cols) + "\n" + "\n".join(",".join(f"{v:.6f}" for v in r) for r in rows)
+    monkeypatch.setattr("sys.stdin", io.StringIO(text + "\n"))
+    assert cli.main(["stream", "--rate", "100"]) == 1
+    err = capsys.readouterr().err
+    assert "magfree: error: hinge axes not identifiable" in err
+    assert "not a hinge pair" in err

@@ -284,6 +284,11 @@ def _cmd_stream(args: argparse.Namespace) -> int:
         pass
     if len(bad) > 1:
         print(f"magfree: warning: {len(bad)} malformed line(s) taken as dropouts", file=sys.stderr)
+    if not tracker.axes_converged:  # every output line was NaN: say why, and fail
+        raise ValueError(
+            f"hinge axes not identifiable from the motion ({tracker.axes_status()}): no joint "
+            "angle; give --axis1/--axis2 if you know them"
+        )
     return 0
 
 
