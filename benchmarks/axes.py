@@ -445,7 +445,9 @@ def openaxes(root: Path, use_qmt: bool) -> dict[str, bool]:
         checks[f"OpenAXES {name}: offline ≤ qmt+Olsson ({e_off:.2f} vs {best:.2f})"] = (
             e_off <= best + 0.005
         )
-        checks[f"OpenAXES {name}: causal ≤ 2× qmt+Olsson ({e_cau:.2f})"] = e_cau <= 2.0 * best
+        checks[f"OpenAXES {name}: causal, once converged, ≤ qmt+Olsson ({e_cau:.2f})"] = (
+            e_cau <= best + 0.005
+        )
         checks[f"OpenAXES {name}: online converged ≤ {TARGET_CONVERGE_S:g} s of motion"] = (
             conv - onset <= TARGET_CONVERGE_S
         )

@@ -56,6 +56,11 @@ class Settings:
         changes little by then, and each estimate costs tens of ms. An estimate that has not
         converged sets the interval back to ``axis_refresh``. Set it to
         ``axis_refresh`` to refresh at a fixed interval.
+    axis_settle : float
+        The first this many seconds are left out of the online axis estimate, s (default 1):
+        the online orientation filters have just started, and their inclination is least
+        accurate then (measured: the online axes converge 0–6 s sooner on simulated and DIODEM
+        recordings without them; the offline estimate uses the whole recording).
     reference_tau : float
         Time constant of the causal reference used to unwrap δ across ±π, s (default 2).
     rating_sigma : float
@@ -73,6 +78,7 @@ class Settings:
     max_bridge_gap: float = 0.1
     axis_refresh: float = 2.0
     axis_refresh_max: float = 60.0
+    axis_settle: float = 1.0
     reference_tau: float = 2.0
     rating_sigma: float = math.radians(2.0)
     fusion: FusionSettings = field(default_factory=FusionSettings)
@@ -91,7 +97,7 @@ class Settings:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"Settings.{name}: must be a positive number, got {value!r}")
-        for name in ("rest_information", "max_bridge_gap"):
+        for name in ("rest_information", "max_bridge_gap", "axis_settle"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"Settings.{name}: must be a number ≥ 0, got {value!r}")

@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import constraint, dropouts, joint, quality, quat, validate
 from ._steps import Steps, drain
-from .axes import HingeAxes, HingeAxisEstimator
+from .axes import AxisSettings, HingeAxes, HingeAxisEstimator
 from .heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
 from .settings import Settings
 
@@ -146,7 +146,11 @@ class HingeTracker:
         self._due: tuple[HingeAxes, int] | None = None  # its result and takeover sample (batch)
         self.axis1 = self.axis2 = np.full(3, np.nan)
         if axis1 is None:
-            self._estimator = HingeAxisEstimator(self.rate, fusion_settings=self.settings.fusion)
+            self._estimator = HingeAxisEstimator(
+                self.rate,
+                AxisSettings(settle_time=self.settings.axis_settle),
+                fusion_settings=self.settings.fusion,
+            )
             self._refresh = max(1, round(self.settings.axis_refresh * self.rate))
             self._refresh_max = max(
                 self._refresh, round(self.settings.axis_refresh_max * self.rate)
