@@ -142,6 +142,7 @@ def test_config_object_and_overrides_agree() -> None:
         {"joint_band": (1.0, 0.5)},
         {"axis1": (0.0, 0.0, 0.0)},
         {"wobble_rms": -0.1},
+        {"axis_tilt_amplitude": -0.1},
         {"quat_rel_zero": (1.0, 0.0, 0.0, 0.0)},  # does not map the default axis2 onto axis1
     ],
 )
@@ -487,3 +488,13 @@ def test_ten_minutes_at_100hz_is_fast() -> None:
     start = time.perf_counter()
     simulate_hinge(duration=600.0, rate=100.0)
     assert time.perf_counter() - start < 2.0  # vectorised: about 0.3 s on a laptop core
+
+
+def test_axis_tilt_amplitude_bounds_the_inclination_of_the_hinge_axis() -> None:
+    # the pitch alone inclines the axis; the roll about it (tilt_amplitude/√2) does not
+    rec = simulate_hinge(duration=60.0, seed=3, tilt_amplitude=0.8, axis_tilt_amplitude=0.02)
+    a = quat.rotate(rec.quat1, rec.axis1)
+    assert np.max(np.abs(np.arcsin(a[:, 2]))) <= 0.02 + 1e-9
+    default = simulate_hinge(duration=60.0, seed=3, tilt_amplitude=0.8)
+    a = quat.rotate(default.quat1, default.axis1)
+    assert np.max(np.abs(np.arcsin(a[:, 2]))) > 0.1
