@@ -35,26 +35,30 @@ Sign and identifiability
 (A1) is invariant to flipping both axes (the same hinge); flipping one of them is a different
 hinge, told apart by the vertical components while the axis is inclined. When the axis stays
 horizontal, the flipped pair fits the orientations exactly as well (the mirrored pose, segment 2
-turned by π about the vertical): the data that still separates them is the accelerometer, through
-the joint-centre constraint of Seel et al. (2012): with ``r_k`` the position of sensor k relative
-to the joint centre (in S_k), both sensors must see the same specific force of the joint centre,
+turned by π about the vertical). :mod:`magfree.axes_sign` then weighs what the constraint cannot
+fake: the gyroscopes (for a hinge, ``ω1·(v1 × j1) = ω2·(v2 × j2)`` with ``v_k`` the vertical in
+S_k, heading-free) and the accelerometers, through the joint-centre constraint of Seel et al.
+(2012): with ``r_k`` the position of sensor k relative to the joint centre (in S_k), both sensors
+must see the same specific force of the joint centre,
 
     R_E1_S1 (acc1 − K1 r1) = R_z(δ_c) R_E2_S2 (acc2 − K2 r2),   K r = ω̇ × r + ω × (ω × r),   (A2)
 
-(gravity, vertical, is the same in E1 and E2), linear in ``(r1, r2)``; the pairing whose
-least-squares fit of (A2) leaves the clearly smaller residual wins.
+(gravity, vertical, is the same in E1 and E2), linear in ``(r1, r2)``. When the sources
+disagree, or none decides, the pairing is undecided.
 
-The axes are not identifiable when the motion does not excite them: at rest, with a frozen joint,
-with segment 1 fixed or only turning about the vertical (the azimuth of ``j1`` about the vertical
-trades against δ), or with the hinge axis vertical throughout (the vertical of each sensor then
-satisfies the constraint whatever the joint does, and δ is unobservable anyway). These show as a
-near-singular information matrix, a large standard deviation of the axes, or a small heading
-observability ``mean(|a_h| |b_h|)``; the result then has ``identifiable=False``, a low certainty
-and a message, and :func:`estimate_hinge_axes` warns.
+The axes are not identifiable (:mod:`magfree.axes_verdict`) when the motion does not excite
+them: at rest, with a frozen joint, with segment 1 fixed or only turning about the vertical (the
+azimuth of ``j1`` about the vertical trades against δ), with the hinge axis vertical throughout
+(the vertical of each sensor then satisfies the constraint whatever the joint does, and δ is
+unobservable anyway), or with the sign pairing undecided. These show as a near-singular
+information matrix, a large standard deviation of the axes, or a small heading observability
+``mean(|a_h| |b_h|)``; the result then has ``identifiable=False``, a low certainty and a
+message, and :func:`estimate_hinge_axes` warns. A constraint residual far above that of any
+hinge says the two sensors are not the two sides of one hinge (out-of-sync files, a joint with
+more freedom, sensors not on the two segments): ``hinge_pair=False``, certainty 0.
 
 The chunks assume a heading offset that drifts little within a few seconds (true of 6D filters
-with gyroscope bias estimation), and a hinge: a joint with more freedom, or sensors sliding on
-the segments, show as a large ``residual_rms_deg``.
+with gyroscope bias estimation).
 
 Use with the tracker
 --------------------
@@ -231,10 +235,12 @@ class HingeAxes:
     certainty : float
         0..1: product of a precision factor ``exp(-(std/certainty_std_deg)²/2)``, the heading
         observability and the joint motion (each ramped up to its minimum for
-        ``identifiable``) and 1, or ½ when the sign pairing is undecided. 0 without usable data.
+        ``identifiable``) and 1, or ½ when the sign pairing is undecided. 0 without usable data
+        and for a pair that is not a hinge.
     identifiable : bool
         Whether the motion identified the axes: the joint moved, standard deviation at most
-        ``max_std_deg``, heading observable, sign pairing decided.
+        ``max_std_deg``, heading observable, sign pairing decided, and the two sensors move like
+        the two sides of one hinge (``hinge_pair``).
     method : str
         How the axes were found, e.g. ``"6d-chunks, sign by inclination"``.
     samples_used : int

@@ -121,7 +121,8 @@ def track(
         Hinge axis in S1 and in S2 (normalised here). Their signs must agree: ``q_S1_S2``
         maps ``axis2`` onto ``axis1``. Both None (the default): estimated from the motion
         (:func:`magfree.estimate_hinge_axes`), reported in ``TrackResult.axes``; causally,
-        online, with no output until the estimate has converged.
+        online, with no output until the estimate has converged. When the motion does not
+        identify them (or the two sensors are not a hinge pair) ``ValueError`` says why.
     causal : bool
         Use only past samples at each sample (online VQF, Kalman filter of δ) instead of
         the whole recording (offline VQF, smoothed δ).
@@ -145,7 +146,9 @@ def track(
     Raises
     ------
     ValueError
-        For input that cannot be tracked; the message names the argument and the problem.
+        For input that cannot be tracked; the message names the argument and the problem
+        (``axis1/axis2: hinge axes not identifiable from the motion (...)`` for axes the motion
+        does not show).
     """
     settings = settings or Settings()
     if method not in ("kc", "6d", "9d"):
@@ -199,7 +202,7 @@ def track(
     (q1, rest1), (q2, rest2) = fused[1], fused[2]
     axes = None
     if j1 is None:
-        axes = _estimate_axes(arrays, q1, q2, rate, settings, notes)
+        axes = _estimate_axes(arrays, q1, q2, rate, settings)
         j1, j2 = axes.axis1, axes.axis2
     rest = rest1 & rest2
     delta = np.full(n, np.nan)
@@ -329,9 +332,9 @@ def _estimate_axes(
     q2: FloatArray,
     rate: float,
     settings: Settings,
-    notes: list[str],
 ) -> HingeAxes:
-    """The hinge axes from the recording and its orientations (``axes.py``)."""
+    """The hinge axes from the recording and its orientations (``axes.py``); ValueError with
+    the reason when the motion does not identify them."""
     axes = estimate_hinge_axes(
         arrays["gyr1"],
         arrays["acc1"],
