@@ -53,6 +53,11 @@ FloatArray = NDArray[np.float64]
 Steps = Generator[None, None, Any]
 
 _MIN_UNITS = 3  # least chunks (or seconds) behind a t-statistic that decides
+_SAYS = {
+    "inclination": "axis inclination",
+    "gyroscope": "gyroscopes",
+    "acceleration": "accelerometers",
+}
 
 
 @dataclass(frozen=True)
@@ -170,7 +175,8 @@ def decide_sign(prob: _Problem, lin: _Linearization, s: AxisSettings) -> Steps:
         )
     elif len(sides) > 1:
         why = "the relative sign of the axes is undecided: " + ", ".join(
-            f"the {n} say {'kept' if sd > 0 else 'flipped'} (t {t:.1f})" for sd, t, n in votes
+            f"the {_SAYS[n]} say {'as estimated' if sd > 0 else 'flipped'} (t {t:.1f})"
+            for sd, t, n in votes
         )
     else:
         side = votes[0][0]
@@ -179,9 +185,10 @@ def decide_sign(prob: _Problem, lin: _Linearization, s: AxisSettings) -> Steps:
         if [v[2] for v in votes] == ["acceleration"] and math.isfinite(t_gyr) and t_gyr * side < 0:
             contra.append("gyroscope")
         if contra:
+            others = " and the ".join(_SAYS[n] for n in sorted(set(contra)))
             why = (
-                f"the relative sign of the axes is undecided: the {votes[0][2]} decide (t "
-                f"{votes[0][1]:.1f}) but the {' and the '.join(sorted(set(contra)))} disagree"
+                f"the relative sign of the axes is undecided: the {_SAYS[votes[0][2]]} decide "
+                f"(t {votes[0][1]:.1f}) but the {others} disagree"
             )
     if why:
         return SignDecision("undecided", 0.0, (j1, j2), flip_angle, evidence, why)
