@@ -138,7 +138,8 @@ def track(
         Hinge axis in S1 and in S2 (normalised here). Their signs must agree: ``q_S1_S2``
         maps ``axis2`` onto ``axis1``. Both None (the default): estimated from the motion
         (:func:`magfree.estimate_hinge_axes`), reported in ``TrackResult.axes``; causally,
-        online, with no output until the estimate has converged.
+        online, with no output until the estimate has converged. When the motion does not
+        identify them (or the two sensors are not a hinge pair) ``ValueError`` says why.
     causal : bool
         Use only past samples at each sample (online VQF, Kalman filter of δ) instead of
         the whole recording (offline VQF, smoothed δ).
@@ -163,14 +164,16 @@ def track(
     Raises
     ------
     ValueError
-        For input that cannot be tracked; the message names the argument and the problem.
+        For input that cannot be tracked; the message names the argument and the problem
+        (``axis1/axis2: hinge axes not identifiable from the motion (...)`` for axes the motion
+        does not show, or a pair of sensors that does not move like the two sides of a hinge).
 
     Warns
     -----
     MagfreeWarning
         For what the user should know while tracking went on: dropouts bridged or not,
-        saturated sensors, phases where δ was not observable, axes that the motion did not
-        identify. Each message is also in ``TrackResult.warnings``. To silence them:
+        saturated sensors, phases where δ was not observable. Each message is also in
+        ``TrackResult.warnings``. To silence them:
         ``warnings.simplefilter("ignore", magfree.MagfreeWarning)``; to make them errors:
         ``"error"``.
 
@@ -260,7 +263,7 @@ def track(
     }
     (q1, rest1), (q2, rest2) = fused[1], fused[2]
     if j1 is None:
-        axes = _estimate_axes(arrays, q1, q2, rate, settings, notes)
+        axes = _estimate_axes(arrays, q1, q2, rate, settings)
         j1, j2 = axes.axis1, axes.axis2
     else:
         axes = given_axes(j1, j2)
@@ -393,9 +396,9 @@ def _estimate_axes(
     q2: FloatArray,
     rate: float,
     settings: Settings,
-    notes: list[str],
 ) -> HingeAxes:
-    """The hinge axes from the recording and its orientations (``axes.py``)."""
+    """The hinge axes from the recording and its orientations (``axes.py``); ValueError with
+    the reason when the motion does not identify them."""
     axes = estimate_hinge_axes(
         arrays["gyr1"],
         arrays["acc1"],
@@ -407,13 +410,11 @@ def _estimate_axes(
         fusion_settings=settings.fusion,
         warn=False,
     )
-    if not (np.isfinite(axes.axis1).all() and np.isfinite(axes.axis2).all()):
-        raise ValueError(f"axis1/axis2: cannot be estimated from this recording: {axes.message}")
-    if not axes.identifiable:
-        notes.append(
-            f"hinge axes not identifiable from the motion ({axes.message}); the estimate used "
-            f"(axis1 {np.round(axes.axis1, 3).tolist()}, axis2 {np.round(axes.axis2, 3).tolist()},"
-            f" certainty {axes.certainty:.2f}) is unreliable: give the axes if you know them"
+    if not (axes.identifiable and np.isfinite(axes.axis1).all() and np.isfinite(axes.axis2).all()):
+        # an estimate the motion does not support would give a joint angle nobody can trust
+        raise ValueError(
+            f"axis1/axis2: hinge axes not identifiable from the motion ({axes.message}): no "
+            "joint angle; give the axes if you know them"
         )
     return axes
 
@@ -433,13 +434,15 @@ def _track_causal(
     notes += tracker.dropout_notes()
     if j1 is None:
         if not tracker.axes_converged:
-            why = tracker.axes.message if tracker.axes is not None else "too short"
-            notes.append(f"hinge axes did not converge while tracking causally ({why}): no output")
+            raise ValueError(
+                f"axis1/axis2: hinge axes not identifiable from the motion (online: "
+                f"{tracker.axes_status()}): no joint angle; give the axes if you know them"
+            )
         else:
             first = int(np.argmax(np.isfinite(c.quat_rel[:, 0])))
             notes.append(
                 f"hinge axes estimated online; output from {first / rate:.1f} s, when they "
-                "had converged"
+                f"had converged ({tracker.axes.method}); NaN before"
             )
     notes.append(
         quality.describe_phases(
