@@ -19,10 +19,11 @@ Prints tables (angles in degrees):
   offline VQF orientations) and magfree with Olsson's axes, and the time of convergence;
 - OpenAXES circle-200 (IMU files not from one hinge at one time): refused offline and online;
 - DIODEM trial1, rigid and soft-tissue IMUs, axes estimated: mean / max orientation error after
-  5 s against the time-aligned truth (read at t + ``TRUTH_LAG_S``), offline and causal, the
-  heading-oracle floor on the same offline orientations, qmt with Olsson's axes, RING (figures
-  of ``shared/data/README.md``), the time of online convergence, and the axes against the
-  nominal ones and against reference sensor axes derived from the truth (below).
+  5 s against the time-aligned truth (offset estimated from the rigid IMUs, magfree.sync),
+  offline and causal, the heading-oracle floor on the same offline orientations, qmt with
+  Olsson's axes, RING (figures of ``shared/data/README.md``), the time of online convergence,
+  and the axes against the nominal ones and against reference sensor axes derived from the
+  truth (below).
 
 Without qmt (``pip install '.[bench]'``; ``--no-qmt`` skips it) the peer columns are empty;
 without ``../shared/data`` the real-data sections are skipped.
@@ -64,10 +65,6 @@ SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 OPENAXES = ("circle-100", "circle-150", "circle-250")
 UNSYNCED = "circle-200"
 OPENAXES_RATE = 125.0
-# DIODEM trial1: the optical truth runs this late against the IMUs (shared/data/README.md), so
-# the truth for IMU time t is read at t + TRUTH_LAG_S. The one place of the shift: the library's
-# own offset estimate replaces it once it is merged.
-TRUTH_LAG_S = 0.0286
 # RING (axis given), DIODEM trial1, aligned truth, mean error per pair (shared/data/README.md)
 RING = {"rigid": (5.16, 2.41, 2.47), "nonrigid": (8.65, 2.84, 3.93)}
 TARGET_EXCESS = {"rigid": 0.3, "nonrigid": 1.0}
@@ -467,17 +464,10 @@ def openaxes(root: Path, use_qmt: bool) -> dict[str, bool]:
 # --- DIODEM -------------------------------------------------------------------------------------
 
 
-def aligned_truth(omc, a: str, b: str, rate: float, n: int, lag: float) -> np.ndarray:
-    """``q_truth = inverse(q_a) ⊗ q_b`` slerped onto the IMU samples, read at ``t + lag``."""
-    t_imu = np.arange(n) / rate + lag
-    t_omc = np.arange(omc.n) / omc.rate
-    qa = quat.resample(t_omc, omc.quat(a), t_imu)
-    qb = quat.resample(t_omc, omc.quat(b), t_imu)
-    return quat.multiply(quat.conj(qa), qb)
-
-
 def diodem(root: Path, use_qmt: bool) -> dict[str, bool]:
-    print(f"## DIODEM trial1: axes estimated, truth read at t + {TRUTH_LAG_S * 1000:.1f} ms")
+    # the truth's time offset, estimated from the rigid IMUs (magfree.sync), as in accuracy.py
+    lag = accuracy.aligned_offset(root)
+    print(f"## DIODEM trial1: axes estimated, truth read at t + {lag * 1000:.1f} ms (estimated)")
     omc = read_diodem(root / "omc.csv")
     checks: dict[str, bool] = {}
     for kind in ("rigid", "nonrigid"):
@@ -501,9 +491,9 @@ def diodem(root: Path, use_qmt: bool) -> dict[str, bool]:
             axis = np.asarray(axis, float)
             g1, a1 = imu.vector(a, "gyr"), imu.vector(a, "acc")
             g2, a2 = imu.vector(b, "gyr"), imu.vector(b, "acc")
-            qt = aligned_truth(omc, a, b, imu.rate, imu.n, TRUTH_LAG_S)
-            qa = quat.resample(t_omc, omc.quat(a), t_imu + TRUTH_LAG_S)
-            qb = quat.resample(t_omc, omc.quat(b), t_imu + TRUTH_LAG_S)
+            qt = accuracy.truth_on_imu_timebase(omc, a, b, imu.rate, imu.n, lag)
+            qa = quat.resample(t_omc, omc.quat(a), t_imu + lag)
+            qb = quat.resample(t_omc, omc.quat(b), t_imu + lag)
             r1, r2 = orient_like(*reference_axes(g1, g2, qa, qb, imu.rate), axis)
 
             def score(q_rel, skip=5.0, qt=qt, rate=imu.rate):
