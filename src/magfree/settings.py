@@ -61,6 +61,12 @@ class Settings:
         Standard deviation of δ at which the rating is 0.5, rad (default 2° = 0.0349 rad).
     fusion : FusionSettings
         Parameters of the VQF orientation filter of each sensor.
+    check_units : bool
+        Judge whether the gyroscopes and accelerometers are plausibly rad/s and m/s²
+        (default True; :mod:`magfree.plausibility`): a contradiction is warned about, isolated
+        gyroscope samples beyond 35 rad/s are glitches (dropouts). False leaves this out, e.g.
+        for machines that really turn faster; the full-scale bound and the dead-sensor check
+        always apply.
     """
 
     estimation_rate: float = 20.0
@@ -75,6 +81,7 @@ class Settings:
     reference_tau: float = 2.0
     rating_sigma: float = math.radians(2.0)
     fusion: FusionSettings = field(default_factory=FusionSettings)
+    check_units: bool = True
 
     def __post_init__(self) -> None:
         positive = (

@@ -13,7 +13,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import constraint, dropouts, fusion, heading, joint, quality, quat, validate
+from . import constraint, dropouts, fusion, heading, joint, plausibility, quality, quat, validate
 from .axes import HingeAxes, estimate_hinge_axes
 from .heading import estimate_heading
 from .settings import Settings
@@ -175,16 +175,20 @@ def track(
         if reference_quat_rel is None
         else validate.quaternion(reference_quat_rel, "reference_quat_rel")
     )
-    if method == "kc" and causal:
-        # the causal flow is the streaming tracker run on the whole recording
-        return _track_causal(arrays, rate, j1, j2, settings, ref)
-
-    n = len(arrays["gyr1"])
     q0 = None
     if method == "6d":
         if initial_quat_rel is None:
             raise ValueError("method='6d': needs initial_quat_rel, q_S1_S2 at sample 0")
         q0 = validate.quaternion(initial_quat_rel, "initial_quat_rel")
+    for i in (1, 2):  # units, full scale, dead sensors: the rule of magfree.plausibility
+        arrays[f"gyr{i}"], arrays[f"acc{i}"] = plausibility.screen_sensor(
+            arrays[f"gyr{i}"], arrays[f"acc{i}"], i, rate, settings.check_units
+        )
+    if method == "kc" and causal:
+        # the causal flow is the streaming tracker run on the whole recording
+        return _track_causal(arrays, rate, j1, j2, settings, ref)
+
+    n = len(arrays["gyr1"])
     notes = _input_notes(arrays, rate)
     kinds = ("gyr", "acc", "mag") if method == "9d" else ("gyr", "acc")
     plans = {

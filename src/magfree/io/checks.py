@@ -1,16 +1,11 @@
-"""Plausibility checks of data read from files: units and missing samples.
+"""Checks of data read from files: units, full scale, dead sensors and missing samples.
 
-Unit rule (documented in the CLI's ``--help`` and the README): when the numbers plainly contradict
-the unit they are read in, reading **stops** with a one-line error that names the file, the
-columns, the likely unit and the option to give; nothing is converted silently.
-
-- accelerometer read as m/s²: a median norm between 0.5 and 2 is g (``--acc-unit g``), between 500
-  and 2000 mg (``--acc-unit mg``); read as g: a median norm between 5 and 20 is m/s²;
-- gyroscope read as rad/s: ``max |ω| > 35 rad/s`` (2000 °/s, the range of common MEMS gyroscopes)
-  or a median ``|ω|`` above 10 rad/s is deg/s (``--gyr-unit deg/s``).
-
-Any other accelerometer median norm far from gravity (outside 4..25 m/s²) is warned about. The
-checks can be switched off (``--no-unit-check``) for unusual recordings, e.g. very fast machines.
+The rule on units, full scale and dead sensors is :mod:`magfree.plausibility` (the same for
+the library and every command); read from a file, a unit contradiction **stops** with a
+one-line error that names the file, the columns, the likely unit and the option to give, and
+samples beyond full scale or isolated glitches become NaN rows (dropouts), reported by line.
+Nothing is converted silently. ``--no-unit-check`` leaves out the unit judgement (e.g. for very
+fast machines); the full-scale bound and the dead-sensor check always apply.
 """
 
 from __future__ import annotations
@@ -21,14 +16,15 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import plausibility
+from ..quality import MagfreeWarning
+
 FloatArray = NDArray[np.float64]
 
-GRAVITY = 9.80665  # m/s², the standard g used for --acc-unit g
-GYR_MAX_RAD_S = 35.0  # rad/s: beyond 2000 °/s
-GYR_MEDIAN_MAX_RAD_S = 10.0  # rad/s
+GRAVITY = plausibility.GRAVITY
 
 
-class DataWarning(UserWarning):
+class DataWarning(MagfreeWarning):
     """Something in the data was handled in a way the user should know about."""
 
 
@@ -37,72 +33,55 @@ def warn(message: str) -> None:
     warnings.warn(message, DataWarning, stacklevel=3)
 
 
-def _norms(v: FloatArray) -> FloatArray:
-    n = np.sqrt(np.einsum("ij,ij->i", v, v))
-    return n[np.isfinite(n)]
+def screen_imu(
+    gyr: FloatArray,
+    acc: FloatArray,
+    units: tuple[str, str],
+    source: str,
+    columns: tuple[str, str],
+    check: bool,
+    where: Callable[[NDArray[np.intp]], str],
+) -> NDArray[np.bool_]:
+    """Apply :mod:`magfree.plausibility` to one sensor read from a file.
 
+    Parameters
+    ----------
+    gyr, acc : (N, 3) arrays
+        The values as read, in ``units`` (gyroscope unit, accelerometer unit).
+    source : str
+        The file (for messages); ``columns`` the header names of the two groups (``"gx..gz"``).
+    check : bool
+        Judge the units (False: ``--no-unit-check``).
+    where : callable
+        Sorted row indices → ``"lines 12–40"``.
 
-def check_acc_unit(raw: FloatArray, unit: str, source: str, columns: str) -> None:
-    """Stop when accelerometer values ``raw`` ``(N, 3)`` (in ``unit``) plainly have another unit.
-
-    Raises
-    ------
-    ValueError
-        ``"<source>: columns <columns> ... looks like g: add --acc-unit g"`` and the like.
-    """
-    norms = _norms(raw)
-    if norms.size == 0:
-        return
-    med = float(np.median(norms))
-    likely = None
-    if unit == "m/s^2":
-        if 0.5 <= med <= 2.0:
-            likely = "g"
-        elif 500.0 <= med <= 2000.0:
-            likely = "mg"
-    elif unit == "g" and 5.0 <= med <= 20.0:
-        likely = "m/s^2"
-    elif unit == "mg" and 5.0 <= med <= 20.0:
-        likely = "m/s^2"
-    elif unit == "mg" and 0.5 <= med <= 2.0:
-        likely = "g"
-    if likely:
-        raise ValueError(
-            f"{source}: accelerometer columns {columns} have a median norm of {med:.3g}, which "
-            f"is {likely}, not {unit}: add --acc-unit {likely} (or --no-unit-check)"
-        )
-    factor = {"m/s^2": 1.0, "g": GRAVITY, "mg": GRAVITY / 1000.0}[unit]
-    if not 4.0 <= med * factor <= 25.0:
-        warn(
-            f"{source}: accelerometer columns {columns} have a median norm of "
-            f"{med * factor:.3g} m/s², far from gravity (9.81 m/s²): check --acc-unit"
-        )
-
-
-def check_gyr_unit(raw: FloatArray, unit: str, source: str, columns: str) -> None:
-    """Stop when gyroscope values ``raw`` ``(N, 3)`` read as rad/s are plainly deg/s.
+    Returns
+    -------
+    (N,) bool array
+        Rows not to trust (beyond full scale, glitches): the caller makes them NaN.
 
     Raises
     ------
     ValueError
-        ``"<source>: gyroscope columns <columns> reach ... : add --gyr-unit deg/s"``.
+        For a dead sensor, or values that plainly have another unit (naming the flag to add).
     """
-    if unit != "rad/s":
-        return
-    norms = _norms(raw)
-    if norms.size == 0:
-        return
-    top = float(norms.max())
-    med = float(np.median(norms))
-    if top > GYR_MAX_RAD_S or med > GYR_MEDIAN_MAX_RAD_S:
-        what = (
-            f"reach |ω| = {top:.4g}" if top > GYR_MAX_RAD_S else f"have a median |ω| of {med:.3g}"
+    plausibility.check_alive(gyr, acc, source)
+    bad = np.zeros(len(gyr), dtype=bool)
+    for x, kind, unit, cols in (
+        (gyr, "gyr", units[0], columns[0]),
+        (acc, "acc", units[1], columns[1]),
+    ):
+        bad |= plausibility.check_unit(
+            x,
+            kind,
+            unit,
+            f"{source}: {plausibility.WHAT[kind]} columns {cols}",
+            strict=True,
+            check=check,
+            flags=True,
+            where=where,
         )
-        raise ValueError(
-            f"{source}: gyroscope columns {columns} {what}, beyond any plausible rad/s "
-            f"(max {GYR_MAX_RAD_S:g} rad/s = 2000 °/s): this is deg/s, add --gyr-unit deg/s "
-            "(or --no-unit-check)"
-        )
+    return bad
 
 
 def runs(mask: NDArray[np.bool_]) -> NDArray[np.intp]:

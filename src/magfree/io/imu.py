@@ -6,20 +6,18 @@ checked (:mod:`magfree.io.checks`). Rows with missing values stay, as NaN, and a
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ..plausibility import ACC_UNITS, GYR_UNITS
 from . import checks, columns
 from .table import Table, read_table
 
 FloatArray = NDArray[np.float64]
 
-GYR_UNITS = {"rad/s": 1.0, "deg/s": math.pi / 180.0}
-ACC_UNITS = {"m/s^2": 1.0, "g": checks.GRAVITY, "mg": checks.GRAVITY / 1000.0}
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
 _FACTORS = {"gyr": GYR_UNITS, "acc": ACC_UNITS, "t": TIME_UNITS}
 _DEFAULT_UNIT = {"gyr": "rad/s", "acc": "m/s^2", "t": "s"}
@@ -78,6 +76,11 @@ class ImuData:
         The header names used per quantity (``"gyr"``, ``"acc"``, ``"mag"``, ``"t"``).
     table : Table or None
         The table read, to describe rows in messages.
+    time_unit : str
+        The unit the time column was read in (``"s"``, ``"ms"``, ...), for messages.
+    untrusted : (N,) bool array or None
+        Rows made NaN because their values were no measurement (beyond full scale, glitches);
+        already reported.
     """
 
     source: str
@@ -88,6 +91,8 @@ class ImuData:
     rate: float | None
     names: dict[str, list[str]] = field(default_factory=dict)
     table: Table | None = field(default=None, repr=False)
+    time_unit: str = "s"
+    untrusted: NDArray[np.bool_] | None = field(default=None, repr=False)
 
     @property
     def n(self) -> int:
@@ -261,20 +266,34 @@ def imu_from_table(table: Table, units: Units, sensor: int | None = None) -> Imu
     found = _find_columns(table, sensor)
     source = f"{table.path}" + (f" (imu{sensor}_ columns)" if sensor else "")
     names: dict[str, list[str]] = {}
-    arrays: dict[str, FloatArray] = {}
+    raw: dict[str, FloatArray] = {}
+    unit: dict[str, str] = {}
     for quantity in ("gyr", "acc"):
         idx = found.index[quantity]
         for axis, i in enumerate(idx):
             if i is None:
                 raise ValueError(_missing_message(table, sensor, quantity, axis))
         names[quantity] = [table.names[i] for i in idx]  # type: ignore[index]
-        unit = _unit_of(table, quantity, found.unit[quantity], units.given(quantity))
-        raw = table.data[:, idx]
-        if units.check:
-            check = checks.check_gyr_unit if quantity == "gyr" else checks.check_acc_unit
-            check(raw, unit, source, f"{names[quantity][0]}..{names[quantity][-1]}")
-        factor = _FACTORS[quantity][unit]
-        arrays[quantity] = raw * factor if factor != 1.0 else raw
+        unit[quantity] = _unit_of(table, quantity, found.unit[quantity], units.given(quantity))
+        raw[quantity] = table.data[:, idx]
+    untrusted = checks.screen_imu(
+        raw["gyr"],
+        raw["acc"],
+        (unit["gyr"], unit["acc"]),
+        source,
+        tuple(f"{names[q][0]}..{names[q][-1]}" for q in ("gyr", "acc")),  # type: ignore[arg-type]
+        units.check,
+        table.where,
+    )
+    arrays: dict[str, FloatArray] = {}
+    for quantity in ("gyr", "acc"):
+        factor = _FACTORS[quantity][unit[quantity]]
+        with np.errstate(over="ignore"):  # only untrusted rows can overflow: made NaN below
+            x = raw[quantity] * factor if factor != 1.0 else raw[quantity]
+        if untrusted.any():
+            x = np.array(x, copy=True)
+            x[untrusted] = np.nan
+        arrays[quantity] = x
     mag = None
     idx_mag = found.index["mag"]
     if any(i is not None for i in idx_mag):
@@ -284,15 +303,15 @@ def imu_from_table(table: Table, units: Units, sensor: int | None = None) -> Imu
         names["mag"] = [table.names[i] for i in idx_mag]  # type: ignore[index]
         mag = np.ascontiguousarray(table.data[:, idx_mag])
     t = None
+    t_unit = units.time or found.time_unit or "s"
     if found.time is not None:
         names["t"] = [table.names[found.time]]
-        unit = units.time or found.time_unit or "s"
         if units.time and found.time_unit not in (None, "s", units.time):
             raise ValueError(
                 f"{table.path}: the header says the time is in {found.time_unit} but "
                 f"--time-unit {units.time} was given"
             )
-        t = table.data[:, found.time] * TIME_UNITS[unit]
+        t = table.data[:, found.time] * TIME_UNITS[t_unit]
     rate = table.rate_comment()
     return ImuData(
         source=source,
@@ -303,6 +322,8 @@ def imu_from_table(table: Table, units: Units, sensor: int | None = None) -> Imu
         rate=rate,
         names=names,
         table=table,
+        time_unit=t_unit,
+        untrusted=untrusted if untrusted.any() else None,
     )
 
 

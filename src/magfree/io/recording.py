@@ -116,9 +116,19 @@ def _diodem_imus(spec: RecordingSpec) -> tuple[ImuData, ImuData]:
             raise ValueError(f"{f.path}: no segment {seg!r} (segments: {', '.join(f.segments())})")
         gyr, acc = f.vector(seg, "gyr"), f.vector(seg, "acc")
         source = f"{f.path} ({seg})"
-        if spec.units.check:
-            checks.check_gyr_unit(gyr, "rad/s", source, f"{seg}_gyr_x..z")
-            checks.check_acc_unit(acc, "m/s^2", source, f"{seg}_acc_x..z")
+        bad = checks.screen_imu(
+            gyr,
+            acc,
+            ("rad/s", "m/s^2"),
+            source,
+            (f"{seg}_gyr_x..z", f"{seg}_acc_x..z"),
+            spec.units.check,
+            _data_rows,
+        )
+        if bad.any():
+            gyr, acc = gyr.copy(), acc.copy()
+            gyr[bad] = np.nan
+            acc[bad] = np.nan
         out.append(
             ImuData(
                 source=source,
@@ -132,9 +142,16 @@ def _diodem_imus(spec: RecordingSpec) -> tuple[ImuData, ImuData]:
                     for q in ("gyr", "acc", "mag")
                     if f.has(seg, q)
                 },
+                untrusted=bad if bad.any() else None,
             )
         )
     return out[0], out[1]
+
+
+def _data_rows(rows: NDArray[np.intp]) -> str:
+    """Rows of a DIODEM file's data (1-based) for messages."""
+    first = int(rows[0]) + 1
+    return f"data row {first}" if rows.size == 1 else f"{rows.size} data rows from {first}"
 
 
 def read_imus(spec: RecordingSpec) -> tuple[ImuData, ImuData]:
@@ -159,8 +176,11 @@ def read_imus(spec: RecordingSpec) -> tuple[ImuData, ImuData]:
 
 
 def report_data(imu: ImuData) -> None:
-    """Warn about rows with NaN values of one sensor, naming its lines (before alignment)."""
+    """Warn about rows with NaN values of one sensor, naming its lines (before alignment);
+    rows made NaN as untrusted were reported when read."""
     groups = {imu.columns_of(q): getattr(imu, q) for q in ("gyr", "acc")}
+    if imu.untrusted is not None:
+        groups = {k: np.where(imu.untrusted[:, None], 0.0, v) for k, v in groups.items()}
     checks.report_nan_rows(groups, imu.source, imu.where)
 
 

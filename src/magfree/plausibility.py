@@ -1,0 +1,308 @@
+"""Plausibility of raw sensor signals: units, full scale, dead sensors — one rule for all callers.
+
+The same rule serves :func:`magfree.track`, :class:`magfree.HingeTracker`, the file readers
+behind ``magfree track``/``batch``/``evaluate`` and ``magfree stream``; only the consequence of a
+unit contradiction differs (the CLI stops and names the flag, the library warns).
+
+The rule, for one ``(N, 3)`` signal in its declared unit (judged in SI: rad/s, m/s²):
+
+1. **Beyond full scale** — a sample with a component beyond ``FULL_SCALE`` (1000 rad/s ≈
+   57 000 °/s, 10 000 m/s² ≈ 1000 g: generous bounds above the range of any IMU sold) is no
+   measurement: it is a dropout (NaN), warned with its line or time. Components are compared,
+   not norms, so no value (``1e300`` included) can overflow the check.
+2. **Unit of the gyroscope** (declared rad/s), judged on the bulk: it is deg/s when the median
+   ``|ω|`` exceeds 10 rad/s, or when more than ``max(5, 0.1 %)`` of the samples exceed 35 rad/s
+   (2000 °/s, the range of common MEMS gyroscopes). Fewer samples beyond 35 rad/s are glitches:
+   dropouts, warned.
+3. **Unit of the accelerometer**, judged on the median norm: read as m/s², a median of 0.5..2
+   is g and 500..2000 is mg; read as g or mg, 5..20 is m/s² (and, read as g, 500..2000 is mg).
+   Another median far from gravity (outside 4..25 m/s²) is warned about.
+4. **Dead sensor** — an accelerometer whose median norm is below 0.5 m/s² (no gravity), or a
+   sensor whose gyroscope and accelerometer are both constant in every sample, is refused.
+
+Steps 2–3 are the *unit check* (``check=False`` leaves them out: ``--no-unit-check``); steps 1
+and 4 always apply.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .quality import warn
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+Where = Callable[[NDArray[np.intp]], str]
+
+GRAVITY = 9.80665  # m/s², the standard g used for the unit "g"
+GYR_UNITS = {"rad/s": 1.0, "deg/s": math.pi / 180.0}
+ACC_UNITS = {"m/s^2": 1.0, "g": GRAVITY, "mg": GRAVITY / 1000.0}
+UNITS = {"gyr": GYR_UNITS, "acc": ACC_UNITS}
+SI = {"gyr": "rad/s", "acc": "m/s^2"}
+WHAT = {"gyr": "gyroscope", "acc": "accelerometer"}
+FLAG = {"gyr": "--gyr-unit", "acc": "--acc-unit"}
+
+FULL_SCALE = {"gyr": 1000.0, "acc": 10000.0}  # rad/s, m/s²: beyond any real IMU
+GYR_PLAUSIBLE = 35.0  # rad/s: 2000 °/s
+GYR_MEDIAN_MAX = 10.0  # rad/s
+GLITCH_COUNT = 5  # at most this many samples beyond GYR_PLAUSIBLE ...
+GLITCH_FRACTION = 0.001  # ... or this fraction of them are glitches, more are a unit
+ACC_GRAVITY_RANGE = (4.0, 25.0)  # m/s²: a median norm outside is warned about
+DEAD_ACC = 0.5  # m/s²: a median accelerometer norm below this has no gravity
+
+
+@dataclass(frozen=True)
+class UnitCheck:
+    """What :func:`judge_unit` found in one signal.
+
+    Attributes
+    ----------
+    kind : {"gyr", "acc"}
+    unit : str
+        The declared unit.
+    median : float
+        Median norm of the trusted samples, in SI (rad/s, m/s²); NaN without any.
+    likely : str or None
+        The unit the bulk of the data is in, when it contradicts ``unit`` (else None).
+    evidence : str
+        Why ``likely`` (for messages), e.g. ``"have a median norm of 1"``.
+    beyond_full_scale : (N,) bool array
+        Samples with a component beyond ``FULL_SCALE``.
+    glitches : (N,) bool array
+        Gyroscope samples beyond 35 rad/s in data that is plausibly rad/s.
+    dead : str
+        Why the signal cannot come from a working sensor, or "".
+    """
+
+    kind: str
+    unit: str
+    median: float
+    likely: str | None
+    evidence: str
+    beyond_full_scale: BoolArray
+    glitches: BoolArray
+    dead: str
+
+    @property
+    def untrusted(self) -> BoolArray:
+        """``(N,)`` samples that are no measurement: to be taken as dropouts."""
+        return self.beyond_full_scale | self.glitches
+
+
+def _likely_acc(unit: str, med: float) -> str | None:
+    """The accelerometer unit a median norm ``med`` (in the declared ``unit``) plainly is."""
+    if unit == "m/s^2":
+        if 0.5 <= med <= 2.0:
+            return "g"
+        if 500.0 <= med <= 2000.0:
+            return "mg"
+    elif unit in ("g", "mg") and 5.0 <= med <= 20.0:
+        return "m/s^2"
+    elif unit == "g" and 500.0 <= med <= 2000.0:
+        return "mg"
+    elif unit == "mg" and 0.5 <= med <= 2.0:
+        return "g"
+    return None
+
+
+def judge_unit(x: ArrayLike, kind: str, unit: str, check: bool = True) -> UnitCheck:
+    """Judge one signal ``x`` ``(N, 3)``, in ``unit``, by the module's rule (no side effects).
+
+    Parameters
+    ----------
+    x : (N, 3) array-like
+        Gyroscope (``kind="gyr"``) or accelerometer (``kind="acc"``) samples in ``unit``;
+        NaN marks a missing sample.
+    kind : {"gyr", "acc"}
+    unit : str
+        ``"rad/s"``/``"deg/s"`` or ``"m/s^2"``/``"g"``/``"mg"``.
+    check : bool
+        Judge the unit (steps 2–3); False keeps only the full-scale and dead-sensor steps.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    factor = UNITS[kind][unit]
+    n = len(x)
+    with np.errstate(invalid="ignore"):
+        peak = np.abs(x).max(axis=1) if n else np.zeros(0)  # NaN rows stay NaN
+        beyond = peak > FULL_SCALE[kind] / factor  # NaN compares False: no overflow anywhere
+    ok = np.isfinite(peak) & ~beyond
+    v = x[ok] * factor  # every component ≤ FULL_SCALE: the norms cannot overflow
+    norms = np.sqrt(np.einsum("ij,ij->i", v, v))
+    med = float(np.median(norms)) if norms.size else math.nan
+    likely, evidence = None, ""
+    glitches = np.zeros(n, dtype=bool)
+    if check and norms.size and kind == "acc":
+        likely = _likely_acc(unit, med / factor)
+        evidence = f"have a median norm of {med / factor:.3g}"
+    elif check and norms.size and unit == "rad/s":
+        over = norms > GYR_PLAUSIBLE
+        count = int(over.sum())
+        if med > GYR_MEDIAN_MAX:
+            likely, evidence = "deg/s", f"have a median |ω| of {med:.3g}"
+        elif count > max(GLITCH_COUNT, GLITCH_FRACTION * norms.size):
+            likely = "deg/s"
+            evidence = (
+                f"exceed {GYR_PLAUSIBLE:g} rad/s in {count} of {norms.size} samples (up to "
+                f"|ω| = {float(norms.max()):.4g})"
+            )
+        elif count:
+            glitches[np.flatnonzero(ok)[over]] = True
+    dead = ""
+    if not norms.size and n:
+        dead = f"no sample within the full scale of any real {WHAT[kind]}"
+    elif kind == "acc" and likely is None and med < DEAD_ACC:
+        dead = (
+            f"median norm {med:.3g} m/s², far below gravity (9.81 m/s²): the accelerometer is "
+            "dead or not connected"
+        )
+    return UnitCheck(kind, unit, med, likely, evidence, beyond, glitches, dead)
+
+
+def _rows_text(rows: NDArray[np.intp], rate: float | None) -> str:
+    """``"sample 12 (t = 0.12 s)"``, ``"samples 12–40 (3 in all, first at t = 0.12 s)"``."""
+    lo, hi = int(rows[0]), int(rows[-1])
+    at = f"t = {lo / rate:.3f} s" if rate else ""
+    if lo == hi:
+        return f"sample {lo}" + (f" ({at})" if at else "")
+    first = f", first at {at}" if at else ""
+    return f"samples {lo}–{hi} ({rows.size} in all{first})"
+
+
+def check_unit(
+    x: ArrayLike,
+    kind: str,
+    unit: str,
+    name: str,
+    *,
+    strict: bool = False,
+    check: bool = True,
+    flags: bool = False,
+    where: Where | None = None,
+    rate: float | None = None,
+) -> BoolArray:
+    """Apply the rule to one signal: refuse, warn, and return the samples not to trust.
+
+    Parameters
+    ----------
+    x : (N, 3) array-like
+        Gyroscope or accelerometer samples in ``unit`` (see :func:`judge_unit`).
+    kind : {"gyr", "acc"}
+    unit : str
+        The declared unit.
+    name : str
+        What ``x`` is, for messages: ``"gyr1"``, ``"imu1.csv: gyroscope columns gx..gz"``.
+    strict : bool
+        A unit contradiction raises ``ValueError`` (the CLI) instead of warning (the library).
+    check : bool
+        Judge the unit at all (False: ``--no-unit-check``).
+    flags : bool
+        Name the command-line flag to add in messages (else: the conversion to make).
+    where : callable, optional
+        Sorted sample indices → text (``"lines 12–40"``); default: indices and times.
+    rate : float, optional
+        Hz, for the times in the default ``where``.
+
+    Returns
+    -------
+    (N,) bool array
+        Samples that are no measurement (beyond full scale, glitches): take them as dropouts.
+        Each kind is warned about once (a :class:`~magfree.quality.MagfreeWarning`).
+
+    Raises
+    ------
+    ValueError
+        ``"<name>: ..."`` for a dead sensor, and with ``strict`` for a unit contradiction.
+    """
+    j = judge_unit(x, kind, unit, check)
+    if j.dead:
+        raise ValueError(f"{name}: {j.dead}")
+    describe = where or (lambda rows: _rows_text(rows, rate))
+    if j.likely is not None:
+        if flags:
+            todo = f"add {FLAG[kind]} {j.likely} (or --no-unit-check)"
+        else:
+            f = UNITS[kind][j.likely] / UNITS[kind][unit]
+            todo = f"convert the {WHAT[kind]} to {unit} (multiply by {f:.6g})"
+        message = f"{name}: the values {j.evidence}, which is {j.likely}, not {unit}: {todo}"
+        if strict:
+            raise ValueError(message)
+        warn(message)
+    if j.beyond_full_scale.any():
+        rows = np.flatnonzero(j.beyond_full_scale)
+        peak = float(np.nanmax(np.abs(np.asarray(x, dtype=np.float64)[rows])))
+        warn(
+            f"{name}: {rows.size} sample(s) beyond the full scale of any real {WHAT[kind]} "
+            f"(a value of {peak:.4g} {unit}; the bound is {FULL_SCALE[kind]:g} {SI[kind]}) at "
+            f"{describe(rows)}: not measurements, taken as dropouts (NaN)"
+        )
+    if j.glitches.any():
+        rows = np.flatnonzero(j.glitches)
+        hint = (
+            "if the gyroscope really turns this fast, give --no-unit-check"
+            if flags
+            else "if the gyroscope really turns this fast, set Settings(check_units=False)"
+        )
+        warn(
+            f"{name}: {rows.size} isolated sample(s) beyond {GYR_PLAUSIBLE:g} rad/s (2000 °/s) "
+            f"while the bulk is plausible rad/s (median |ω| {j.median:.3g}) at "
+            f"{describe(rows)}: glitches, taken as dropouts (NaN); {hint}"
+        )
+    far = not ACC_GRAVITY_RANGE[0] <= j.median <= ACC_GRAVITY_RANGE[1]
+    if check and kind == "acc" and j.likely is None and far:
+        warn(
+            f"{name}: median norm {j.median:.3g} m/s², far from gravity (9.81 m/s²): check the "
+            f"accelerometer's unit"
+        )
+    return j.untrusted
+
+
+def check_alive(gyr: ArrayLike, acc: ArrayLike, name: str, min_samples: int = 10) -> None:
+    """Refuse a sensor whose gyroscope and accelerometer ``(N, 3)`` are constant in every
+    (finite) sample: a frozen or disconnected sensor (real sensors always show noise).
+
+    Raises
+    ------
+    ValueError
+        ``"<name>: gyroscope and accelerometer are constant ..."``.
+    """
+    g = np.asarray(gyr, dtype=np.float64)
+    a = np.asarray(acc, dtype=np.float64)
+    ok = np.isfinite(g).all(axis=1) & np.isfinite(a).all(axis=1)
+    if int(ok.sum()) < min_samples:
+        return
+    g, a = g[ok], a[ok]
+    if np.all(g == g[0]) and np.all(a == a[0]):
+        raise ValueError(
+            f"{name}: gyroscope and accelerometer are constant in all {len(g)} samples "
+            f"(gyr {g[0].tolist()}, acc {a[0].tolist()}): a dead or disconnected sensor"
+        )
+
+
+def screen_sensor(
+    gyr: FloatArray, acc: FloatArray, sensor: int, rate: float, check: bool = True
+) -> tuple[FloatArray, FloatArray]:
+    """The library's use of the rule on sensor ``sensor`` (arguments ``gyr<sensor>``,
+    ``acc<sensor>``; SI input: rad/s, m/s²).
+
+    Warns about unit contradictions and untrusted samples and returns ``gyr``, ``acc``
+    ``(N, 3)`` with the untrusted samples NaN (a copy; the input itself when all are trusted).
+
+    Raises
+    ------
+    ValueError
+        For a dead sensor.
+    """
+    check_alive(gyr, acc, f"sensor {sensor} (gyr{sensor}, acc{sensor})")
+    bad_g = check_unit(gyr, "gyr", "rad/s", f"gyr{sensor}", check=check, rate=rate)
+    bad_a = check_unit(acc, "acc", "m/s^2", f"acc{sensor}", check=check, rate=rate)
+    bad = bad_g | bad_a
+    if bad.any():
+        gyr, acc = gyr.copy(), acc.copy()
+        gyr[bad] = np.nan
+        acc[bad] = np.nan
+    return gyr, acc
