@@ -15,7 +15,10 @@ Policy (every step that changes the samples is announced with a :class:`~.checks
     are gaps there, left NaN);
   - sensor 2 is used where it overlaps sensor 1 and, unless its samples are at the same instants,
     linearly interpolated onto sensor 1's time base (its own gaps stay NaN);
-  - a ``rate`` given as well must agree with the time column within 1 %.
+  - a ``rate`` given as well must agree with the time column within 1 %;
+  - the time unit is checked as the gyroscope and accelerometer units are: a median interval
+    that gives a rate outside 1 Hz–20 kHz (no IMU samples so) stops with the ``--time-unit``
+    to add, and so does a ``rate`` that the time column matches only in another unit.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .checks import runs, warn
-from .imu import ImuData
+from .imu import TIME_UNITS, ImuData
 
 FloatArray = NDArray[np.float64]
 
@@ -34,6 +37,7 @@ JITTER = 0.05  # fraction of the sample interval tolerated as "the same instant"
 GAP = 1.5  # an interval of this many sample intervals or more is a gap
 JITTER_GAP = 2.5  # the same for timestamps that jitter
 RATE_TOLERANCE = 0.01
+PLAUSIBLE_RATE = (1.0, 20000.0)  # Hz: the sampling rates of IMUs
 
 
 @dataclass(frozen=True)
@@ -114,6 +118,56 @@ def check_times(imu: ImuData) -> FloatArray:
     return t
 
 
+def _unit_for(imu: ImuData, dt: float, rate: float | None) -> str | None:
+    """The time unit in which the file's median interval ``dt`` (s, as read) gives ``rate``
+    (within 1 %) or, without one, a plausible rate nearest 100 Hz; None if there is none."""
+    raw = dt / TIME_UNITS.get(imu.time_unit, 1.0)  # the interval in the file's own numbers
+    fits = []
+    for unit, factor in TIME_UNITS.items():
+        r = 1.0 / (raw * factor)
+        if rate is not None:
+            if abs(rate / r - 1.0) <= RATE_TOLERANCE:
+                fits.append((0.0, unit))
+        elif PLAUSIBLE_RATE[0] <= r <= PLAUSIBLE_RATE[1]:
+            fits.append((abs(np.log10(r / 100.0)), unit))
+    best = min(fits, default=None)
+    return None if best is None or best[1] == imu.time_unit else best[1]
+
+
+def check_time_unit(imu: ImuData, t: FloatArray, rate: float | None) -> None:
+    """Stop when the time column ``t`` (s) plainly has another unit than it was read in.
+
+    Raises
+    ------
+    ValueError
+        When the median interval gives a rate outside ``PLAUSIBLE_RATE``, or when ``rate`` (Hz)
+        contradicts it but fits another unit; the message names the ``--time-unit`` to add.
+    """
+    dt = float(np.median(np.diff(t)))
+    file_rate = 1.0 / dt
+    name = imu.columns_of("t")
+    read = f"read in {imu.time_unit}"
+    if rate is not None and abs(rate * dt - 1.0) > RATE_TOLERANCE:
+        unit = _unit_for(imu, dt, rate)
+        if unit is not None:
+            raise ValueError(
+                f"{imu.source}: --rate {rate:g} Hz contradicts time column {name} {read} "
+                f"({file_rate:.4g} Hz) but fits it in {unit}: add --time-unit {unit}"
+            )
+    if not PLAUSIBLE_RATE[0] <= file_rate <= PLAUSIBLE_RATE[1]:
+        unit = _unit_for(imu, dt, None)
+        todo = (
+            f"the times look like {unit}: add --time-unit {unit}"
+            if unit is not None
+            else "check the time column, or give --no-time --rate HZ"
+        )
+        raise ValueError(
+            f"{imu.source}: time column {name} {read} has a median interval of {dt:.4g} s "
+            f"({file_rate:.4g} Hz), implausible for an IMU ({PLAUSIBLE_RATE[0]:g} Hz–"
+            f"{PLAUSIBLE_RATE[1] / 1000:g} kHz): {todo}"
+        )
+
+
 def interpolate(
     t_dst: FloatArray, t_src: FloatArray, values: FloatArray, max_interval: float
 ) -> FloatArray:
@@ -184,6 +238,8 @@ def _grid_of_sensor1(imu: ImuData, t1: FloatArray) -> _Grid:
 def _align_by_time(imu1: ImuData, imu2: ImuData, rate: float | None) -> Aligned:
     t1 = check_times(imu1)
     t2 = check_times(imu2)
+    check_time_unit(imu1, t1, rate)
+    check_time_unit(imu2, t2, None)
     g = _grid_of_sensor1(imu1, t1)
     file_rate = float(f"{1.0 / g.dt:.9g}")  # 100 Hz, not 100.00000000000001
     if rate is not None and abs(rate * g.dt - 1.0) > RATE_TOLERANCE:

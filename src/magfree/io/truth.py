@@ -8,7 +8,9 @@ Two sources:
   orientations, slerped from the OMC rate onto the IMU samples (sample 0 is the same instant).
 
 Quaternions are interpolated by slerp; samples without truth (occlusions, outside the truth's time
-span) are NaN.
+span) are NaN. A truth that has no time in common with the recording (e.g. a time column in µs
+read as s) is refused, naming the unit it would fit in; one that covers less than half of the
+recording is warned about.
 """
 
 from __future__ import annotations
@@ -29,6 +31,44 @@ from .timebase import Aligned
 FloatArray = NDArray[np.float64]
 
 NORM_TOLERANCE = 1e-3
+MIN_COVERAGE = 0.5  # fraction of the recording's samples with truth below which a warning says so
+
+
+def _overlap(t_truth: FloatArray, aligned: Aligned) -> bool:
+    return min(t_truth[-1], aligned.t[-1]) >= max(t_truth[0], aligned.t[0])
+
+
+def _check_time_overlap(t_truth: FloatArray, unit: str, name: str, path: Path, aligned) -> None:
+    """Refuse a truth time column (s, read in ``unit``) with no time in common with the
+    recording, naming the unit in which it would overlap."""
+    if _overlap(t_truth, aligned):
+        return
+    raw = t_truth / TIME_UNITS[unit]
+    fits = [u for u, f in TIME_UNITS.items() if u != unit and _overlap(raw * f, aligned)]
+    hint = (
+        f"; the times fit it in {fits[0]}: name the unit in the header (e.g. '{name} [{fits[0]}]')"
+        if fits
+        else ""
+    )
+    raise ValueError(
+        f"{path}: time column {name!r} read in {unit} (t = {t_truth[0]:.6g}–{t_truth[-1]:.6g} s)"
+        f" has no time in common with the recording (t = {aligned.t[0]:.6g}–"
+        f"{aligned.t[-1]:.6g} s){hint}"
+    )
+
+
+def _checked(q: FloatArray, path: Path) -> FloatArray:
+    """The truth on the recording's time base ``(N, 4)``: refused without any sample, warned
+    about when it covers less than ``MIN_COVERAGE`` of the recording."""
+    has = np.isfinite(q).all(axis=1)
+    if not has.any():
+        raise ValueError(f"{path}: the truth has no sample with a value on the recording's times")
+    if has.mean() < MIN_COVERAGE:
+        warn(
+            f"{path}: truth on only {int(has.sum())} of {len(q)} samples "
+            f"({100 * has.mean():.0f} %) of the recording; errors are over those samples only"
+        )
+    return q
 
 
 def _unit_rows(q: FloatArray, path: Path, where) -> FloatArray:
@@ -77,9 +117,12 @@ def read_truth_csv(path: str | Path, aligned: Aligned) -> FloatArray:
         )
     q = _unit_rows(table.data[:, idx], table.path, table.where)
     if t_col is not None:
-        t_truth = table.data[:, t_col] * TIME_UNITS.get(t_unit, 1.0)
-        if not np.all(np.diff(t_truth) > 0):
+        if t_unit not in TIME_UNITS:
+            raise ValueError(f"{table.path}: unit {t_unit!r} is not a time unit")
+        t_truth = table.data[:, t_col] * TIME_UNITS[t_unit]
+        if not np.all(np.diff(t_truth) > 0):  # NaN fails too
             raise ValueError(f"{table.path}: time column {table.names[t_col]!r} is not increasing")
+        _check_time_overlap(t_truth, t_unit, table.names[t_col], table.path, aligned)
     else:
         n = min(len(q), len(aligned.times1))
         if len(q) != len(aligned.times1):
@@ -90,7 +133,7 @@ def read_truth_csv(path: str | Path, aligned: Aligned) -> FloatArray:
         q, t_truth = q[:n], aligned.times1[:n]
     if len(q) < 2:
         raise ValueError(f"{table.path}: needs at least 2 truth rows")
-    return quat.resample(t_truth, q, aligned.t)
+    return _checked(quat.resample(t_truth, q, aligned.t), table.path)
 
 
 def read_truth_diodem(path: str | Path, segments: tuple[str, str], aligned: Aligned) -> FloatArray:
@@ -106,4 +149,4 @@ def read_truth_diodem(path: str | Path, segments: tuple[str, str], aligned: Alig
     t_omc = np.arange(omc.n) / omc.rate
     qa = quat.resample(t_omc, omc.quat(a), aligned.t)
     qb = quat.resample(t_omc, omc.quat(b), aligned.t)
-    return quat.multiply(quat.conj(qa), qb)
+    return _checked(quat.multiply(quat.conj(qa), qb), Path(path))
