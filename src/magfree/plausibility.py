@@ -163,6 +163,16 @@ def judge_unit(x: ArrayLike, kind: str, unit: str, check: bool = True) -> UnitCh
     return UnitCheck(kind, unit, med, likely, evidence, beyond, glitches, dead)
 
 
+def unit_message(j: UnitCheck, name: str, flags: bool) -> str:
+    """The one-line message on the unit contradiction ``j.likely`` of the signal ``name``."""
+    if flags:
+        todo = f"add {FLAG[j.kind]} {j.likely} (or --no-unit-check)"
+    else:
+        f = UNITS[j.kind][str(j.likely)] / UNITS[j.kind][j.unit]
+        todo = f"convert the {WHAT[j.kind]} to {j.unit} (multiply by {f:.6g})"
+    return f"{name}: the values {j.evidence}, which is {j.likely}, not {j.unit}: {todo}"
+
+
 def _rows_text(rows: NDArray[np.intp], rate: float | None) -> str:
     """``"sample 12 (t = 0.12 s)"``, ``"samples 12–40 (3 in all, first at t = 0.12 s)"``."""
     lo, hi = int(rows[0]), int(rows[-1])
@@ -223,12 +233,7 @@ def check_unit(
         raise ValueError(f"{name}: {j.dead}")
     describe = where or (lambda rows: _rows_text(rows, rate))
     if j.likely is not None:
-        if flags:
-            todo = f"add {FLAG[kind]} {j.likely} (or --no-unit-check)"
-        else:
-            f = UNITS[kind][j.likely] / UNITS[kind][unit]
-            todo = f"convert the {WHAT[kind]} to {unit} (multiply by {f:.6g})"
-        message = f"{name}: the values {j.evidence}, which is {j.likely}, not {unit}: {todo}"
+        message = unit_message(j, name, flags)
         if strict:
             raise ValueError(message)
         warn(message)
@@ -306,3 +311,81 @@ def screen_sensor(
         gyr[bad] = np.nan
         acc[bad] = np.nan
     return gyr, acc
+
+
+class StreamWatch:
+    """The rule for a stream of samples (:class:`magfree.HingeTracker`, ``magfree stream``).
+
+    Samples beyond full scale are dropouts at once (:meth:`beyond_full_scale`, per sample or
+    chunk). The units and the dead-sensor check are judged once, on the first ``seconds`` of
+    samples: a contradiction is warned about (or raised, ``strict``), a dead sensor raises.
+    Isolated glitches below full scale are not removed in a stream (the bulk is not yet known
+    when they arrive).
+    """
+
+    def __init__(
+        self,
+        rate: float,
+        seconds: float = 10.0,
+        *,
+        check: bool = True,
+        strict: bool = False,
+        flags: bool = False,
+    ) -> None:
+        self.rate = rate
+        self.need = max(2, round(seconds * rate))
+        self.check = check
+        self.strict = strict
+        self.flags = flags
+        self.done = False
+        self._pieces: list[FloatArray] = []
+        self._have = 0
+        self._warned_beyond = False
+
+    def beyond_full_scale(self, gyr: FloatArray, acc: FloatArray) -> BoolArray:
+        """``(n,)`` rows of one sensor's chunk ``(n, 3)`` beyond full scale; the first one of
+        the stream is warned about."""
+        with np.errstate(invalid="ignore"):
+            bad = (np.abs(gyr).max(axis=1) > FULL_SCALE["gyr"]) | (
+                np.abs(acc).max(axis=1) > FULL_SCALE["acc"]
+            )
+        if bad.any() and not self._warned_beyond:
+            self._warned_beyond = True
+            warn(
+                "a sample beyond the full scale of any real IMU (|ω| > "
+                f"{FULL_SCALE['gyr']:g} rad/s or |a| > {FULL_SCALE['acc']:g} m/s²): not a "
+                "measurement, taken as a dropout (later ones are counted with the dropouts)"
+            )
+        return bad
+
+    def add(self, gyr1: FloatArray, acc1: FloatArray, gyr2: FloatArray, acc2: FloatArray) -> None:
+        """Collect samples ``(n, 3)`` (or ``(3,)``, rad/s and m/s²) until the first ``seconds``
+        are in, then judge them."""
+        if self.done:
+            return
+        piece = np.hstack([np.reshape(x, (-1, 3)) for x in (gyr1, acc1, gyr2, acc2)])
+        self._pieces.append(piece)
+        self._have += len(piece)
+        if self._have >= self.need:
+            self.judge()
+
+    def judge(self) -> None:
+        """Judge the samples collected so far (called by :meth:`add`; call it at the end of a
+        stream shorter than ``seconds``)."""
+        if self.done or not self._pieces:
+            return
+        x = np.vstack(self._pieces)
+        self._pieces = []
+        self.done = True
+        for i, col in ((1, 0), (2, 6)):
+            gyr, acc = x[:, col : col + 3], x[:, col + 3 : col + 6]
+            check_alive(gyr, acc, f"sensor {i} (gyr{i}, acc{i})")
+            for kind, v, unit in (("gyr", gyr, "rad/s"), ("acc", acc, "m/s^2")):
+                j = judge_unit(v, kind, unit, self.check)
+                if j.dead:
+                    raise ValueError(f"{kind}{i}: {j.dead}")
+                if j.likely is not None:
+                    message = unit_message(j, f"{kind}{i}", self.flags)
+                    if self.strict:
+                        raise ValueError(message)
+                    warn(message)

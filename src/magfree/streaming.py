@@ -21,7 +21,7 @@ import numpy as np
 import vqf
 from numpy.typing import ArrayLike, NDArray
 
-from . import constraint, dropouts, joint, quat, validate
+from . import constraint, dropouts, joint, plausibility, quat, validate
 from ._steps import Steps, drain
 from .axes import HingeAxes, HingeAxisEstimator
 from .heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
@@ -31,6 +31,8 @@ FloatArray = NDArray[np.float64]
 
 _NAN4 = np.full(4, np.nan)
 _NAN3 = np.full(3, np.nan)
+_GYR_FULL_SCALE = plausibility.FULL_SCALE["gyr"]
+_ACC_FULL_SCALE = plausibility.FULL_SCALE["acc"]
 _FEW_SAMPLES = 16  # below this many samples update_batch loops over update (measured faster)
 
 
@@ -136,6 +138,8 @@ class HingeTracker:
         self._heading: CausalHeading | None = None
         self._gaps1 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
         self._gaps2 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
+        # units and dead sensors judged on the first 10 s; beyond full scale: a dropout
+        self._screen = plausibility.StreamWatch(self.rate, check=self.settings.check_units)
         self._rating_var = self._heading_params.rating_var
         self._last = (1.0, 0.0, 0.0, 0.0)  # last finite output, for a continuous sign
         self._started = False
@@ -295,6 +299,8 @@ class HingeTracker:
         a2 = np.asarray(acc2, f64)
         if not (g1.shape == a1.shape == g2.shape == a2.shape == (3,)):
             _refuse_shapes(g1, a1, g2, a2)
+        if not self._screen.done:
+            self._screen.add(g1, a1, g2, a2)
         return self._step(g1, a1, g2, a2)
 
     def _step(self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray) -> FloatArray:
@@ -310,10 +316,15 @@ class HingeTracker:
     ) -> FloatArray:
         h = self._heading
         # one sum of a sensor's 6 values is finite only if all are (NaN and ±inf propagate)
-        ok1 = math.isfinite(sum(g1.tolist()) + sum(a1.tolist()))
-        ok2 = math.isfinite(sum(g2.tolist()) + sum(a2.tolist()))
+        l1, m1, l2, m2 = g1.tolist(), a1.tolist(), g2.tolist(), a2.tolist()
+        ok1 = math.isfinite(sum(l1) + sum(m1))
+        ok2 = math.isfinite(sum(l2) + sum(m2))
         if not (ok1 and ok2):
             _refuse_infinite(g1, a1, g2, a2)
+        if ok1 and (max(map(abs, l1)) > _GYR_FULL_SCALE or max(map(abs, m1)) > _ACC_FULL_SCALE):
+            ok1 = not self._screen.beyond_full_scale(g1[None], a1[None])[0]  # a dropout
+        if ok2 and (max(map(abs, l2)) > _GYR_FULL_SCALE or max(map(abs, m2)) > _ACC_FULL_SCALE):
+            ok2 = not self._screen.beyond_full_scale(g2[None], a2[None])[0]
         g1, a1, skip1, reset1 = self._gaps1.process_one(g1, a1, ok1)
         g2, a2, skip2, reset2 = self._gaps2.process_one(g2, a2, ok2)
         if reset1 or reset2:
@@ -420,6 +431,10 @@ class HingeTracker:
         }
         n = validate.same_length(arrays)
         g1, a1, g2, a2 = arrays.values()
+        if not self._screen.done:
+            self._screen.add(g1, a1, g2, a2)
+        g1, a1 = _drop_beyond_full_scale(self._screen, g1, a1)
+        g2, a2 = _drop_beyond_full_scale(self._screen, g2, a2)
         if n < _FEW_SAMPLES:  # the vectorised flow's set-up costs more than a loop of updates
             return self._batch_by_samples(g1, a1, g2, a2)
         pieces = []
@@ -601,6 +616,18 @@ def _restart(filt: vqf.VQF) -> None:
     bias, sigma = filt.getBiasEstimate()
     filt.resetState()
     filt.setBiasEstimate(bias, sigma)
+
+
+def _drop_beyond_full_scale(
+    screen: plausibility.StreamWatch, gyr: FloatArray, acc: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """One sensor's chunk ``(n, 3)`` with the samples beyond full scale NaN (dropouts)."""
+    bad = screen.beyond_full_scale(gyr, acc)
+    if bad.any():
+        gyr, acc = gyr.copy(), acc.copy()
+        gyr[bad] = np.nan
+        acc[bad] = np.nan
+    return gyr, acc
 
 
 def _refuse_infinite(*samples: FloatArray) -> None:
