@@ -4,6 +4,7 @@ import vqf
 
 import magfree
 from magfree import evaluate, quat
+from magfree.quality import MagfreeWarning
 from magfree.simulate import simulate_hinge
 
 
@@ -180,7 +181,11 @@ def test_settings_are_validated():
 @pytest.mark.parametrize("causal", [False, True])
 def test_axes_estimated_when_not_given(causal):
     rec = simulate_hinge(duration=90.0, rate=100.0, seed=11)
-    r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, causal=causal)
+    if causal:  # the output starts late, and a warning says so
+        with pytest.warns(MagfreeWarning, match="hinge axes estimated online; output from"):
+            r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, causal=causal)
+    else:
+        r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, causal=causal)
     assert r.axes is not None and r.axes.identifiable
     sign = np.sign(r.axis1 @ rec.axis1)
     assert np.degrees(np.arccos(min(1.0, sign * (r.axis1 @ rec.axis1)))) < 1.0

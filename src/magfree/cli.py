@@ -28,10 +28,14 @@ _AXIS_NAMES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
 UNIT_RULE = (
     "Units: gyroscopes are read in rad/s and accelerometers in m/s² unless a flag or the header "
-    "(e.g. 'gyr_x [deg/s]') says otherwise. When the numbers plainly contradict the unit — an "
-    "accelerometer whose median norm is near 1 (g), a gyroscope beyond 35 rad/s (2000 °/s) — "
-    "magfree stops and names the flag to give; it never converts silently. --no-unit-check "
-    "turns the check off."
+    "(e.g. 'gyr_x [deg/s]') says otherwise. When the bulk of the numbers plainly contradicts the "
+    "unit — an accelerometer whose median norm is near 1 (g), a gyroscope with a median above "
+    "10 rad/s or many samples beyond 35 rad/s (2000 °/s), time stamps giving a rate outside "
+    "1 Hz–20 kHz (e.g. ms read as s) — magfree stops and names the flag to give; it never "
+    "converts silently. A few isolated gyroscope samples beyond 35 rad/s, and any sample beyond "
+    "the full scale of any real IMU (1000 rad/s, 10000 m/s²), are no measurements: dropouts, "
+    "reported by line. A dead sensor (accelerometer near 0, or gyroscope and accelerometer both "
+    "constant) is refused. --no-unit-check turns the unit judgement off."
 )
 FILES_HELP = (
     "Input: two CSV files, one per sensor, with a header row and columns gyr_x,gyr_y,gyr_z, "
@@ -84,6 +88,16 @@ def _positive_rate(text: str) -> float:
     return r
 
 
+def _jobs(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of worker processes") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: give at least 1 worker process")
+    return n
+
+
 def _add_input_options(p: argparse.ArgumentParser, with_files: bool = True) -> None:
     if with_files:
         p.add_argument(
@@ -118,8 +132,8 @@ def _add_input_options(p: argparse.ArgumentParser, with_files: bool = True) -> N
     p.add_argument(
         "--no-unit-check",
         action="store_true",
-        help="do not stop when the values contradict the units (e.g. a gyroscope really "
-        "beyond 35 rad/s)",
+        help="do not judge the units from the values (e.g. for a gyroscope that really turns "
+        "beyond 35 rad/s); the full-scale bound and the dead-sensor check still apply",
     )
     p.add_argument(
         "--no-time",
@@ -444,7 +458,7 @@ def build_parser() -> argparse.ArgumentParser:
     batch.add_argument("--force", action="store_true", help="redo recordings already done")
     batch.add_argument(
         "--jobs",
-        type=int,
+        type=_jobs,
         default=os.cpu_count() or 1,
         metavar="N",
         help=f"worker processes (default: the number of cores, {os.cpu_count() or 1})",
