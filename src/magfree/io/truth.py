@@ -35,7 +35,10 @@ MIN_COVERAGE = 0.5  # fraction of the recording's samples with truth below which
 
 
 def _overlap(t_truth: FloatArray, aligned: Aligned) -> bool:
-    return min(t_truth[-1], aligned.t[-1]) >= max(t_truth[0], aligned.t[0])
+    """Whether at least two truth samples fall within the recording's time span."""
+    eps = 0.5 / aligned.rate
+    inside = (t_truth >= aligned.t[0] - eps) & (t_truth <= aligned.t[-1] + eps)
+    return int(inside.sum()) >= 2
 
 
 def _check_time_overlap(t_truth: FloatArray, unit: str, name: str, path: Path, aligned) -> None:
@@ -52,7 +55,8 @@ def _check_time_overlap(t_truth: FloatArray, unit: str, name: str, path: Path, a
     )
     raise ValueError(
         f"{path}: time column {name!r} read in {unit} (t = {t_truth[0]:.6g}–{t_truth[-1]:.6g} s)"
-        f" has no time in common with the recording (t = {aligned.t[0]:.6g}–"
+        f" has no time in common with the recording (fewer than 2 samples within its t = "
+        f"{aligned.t[0]:.6g}–"
         f"{aligned.t[-1]:.6g} s){hint}"
     )
 

@@ -1,0 +1,230 @@
+"""A corpus of bad inputs through ``magfree track``: each is refused with one line and its reason,
+or handled with a warning and an output within 0.2° of the clean recording's outside the samples
+it flags. The files are simulated and written with the CSV writer in temporary folders."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from magfree import quat
+from magfree.io.results import read_result
+from magfree.io.table import write_table
+
+from .io.files import IMU_DECIMALS, IMU_NAMES, axis_args, imu_table, recording, write_pair
+from .test_cli import assert_one_line_error, run_cli
+
+GYR, ACC = slice(1, 4), slice(4, 7)  # columns of imu_table
+FIRST_LINE = 2  # the header is line 1
+
+
+@dataclass
+class Case:
+    """One crafted recording: how to spoil it and what ``magfree track`` must say."""
+
+    name: str
+    spoil: object  # (table1, table2) -> None, changes the (N, 10) tables in place
+    fragments: tuple[str, ...] = ()  # in the one error line, or in a warning
+    options: tuple[str, ...] = ()
+    refused: bool = True
+    flagged: tuple[int, ...] = ()  # sample indices that may differ from the clean output
+    truth: object = None  # (t, quat) -> (names, data) of a spoilt truth file
+    extra: dict = field(default_factory=dict)
+
+
+def _set(sensor: int, row: int, cols: slice, value: float):
+    def spoil(t1, t2):
+        (t1 if sensor == 1 else t2)[row, cols.start] = value
+
+    return spoil
+
+
+def _scale(sensor: int, cols: slice, factor: float):
+    def spoil(t1, t2):
+        (t1 if sensor == 1 else t2)[:, cols] *= factor
+
+    return spoil
+
+
+def _both(*spoils):
+    def spoil(t1, t2):
+        for s in spoils:
+            s(t1, t2)
+
+    return spoil
+
+
+def _dead(value_gyr, value_acc):
+    def spoil(t1, t2):
+        t2[:, GYR] = value_gyr
+        t2[:, ACC] = value_acc
+
+    return spoil
+
+
+def _time(factor: float):
+    def spoil(t1, t2):
+        t1[:, 0] *= factor
+        t2[:, 0] *= factor
+
+    return spoil
+
+
+REFUSED = [
+    Case("gyroscope in deg/s", _scale(1, GYR, 180 / np.pi), ("deg/s", "add --gyr-unit deg/s")),
+    Case("accelerometer in g", _scale(2, ACC, 1 / 9.80665), ("is g, not m/s^2", "--acc-unit g")),
+    Case("accelerometer in mg", _scale(1, ACC, 1000 / 9.80665), ("--acc-unit mg",)),
+    Case(
+        "m/s² declared g",
+        lambda t1, t2: None,
+        ("is m/s^2, not g", "--acc-unit m/s^2"),
+        options=("--acc-unit", "g"),
+    ),
+    Case("dead sensor: all zero", _dead(0.0, 0.0), ("imu2.csv", "dead or disconnected sensor")),
+    Case("dead sensor: constant", _dead(0.01, [0.0, 0.0, 9.81]), ("imu2.csv", "constant in all")),
+    Case("accelerometer near 0", _scale(1, ACC, 1e-3), ("imu1.csv", "far below gravity")),
+    Case(
+        "every gyroscope sample 1e200",
+        lambda t1, t2: t1[:, GYR].fill(1e200),
+        ("no sample within the full scale",),
+    ),
+    Case("time in ms, no flag", _time(1000.0), ("0.05 Hz", "add --time-unit ms")),
+    Case("time in ns, no flag", _time(1e9), ("add --time-unit ns",)),
+    Case(
+        "time in ms and --rate",
+        _time(1000.0),
+        ("--rate 50 Hz contradicts", "add --time-unit ms"),
+        options=("--rate", "50"),
+    ),
+    Case(
+        "truth time in µs",
+        lambda t1, t2: None,
+        ("truth.csv", "no time in common", "fit it in us"),
+        truth=lambda t, q: (["t", "q_w", "q_x", "q_y", "q_z"], np.column_stack((t * 1e6, q))),
+    ),
+    Case(
+        "truth from another session",
+        lambda t1, t2: None,
+        ("truth.csv", "no time in common"),
+        truth=lambda t, q: (["t", "q_w", "q_x", "q_y", "q_z"], np.column_stack((t + 500, q))),
+    ),
+]
+
+# (row, value) of single bad samples: a warning naming the line, the output intact elsewhere
+WARNED = [
+    Case(
+        "acc 1e300",
+        _set(1, 300, ACC, 1e300),
+        ("beyond the full scale", "line 302"),
+        refused=False,
+        flagged=(300,),
+    ),
+    Case(
+        "gyr 1e200",
+        _set(2, 450, GYR, 1e200),
+        ("beyond the full scale", "line 452"),
+        refused=False,
+        flagged=(450,),
+    ),
+    Case(
+        "acc 1e20",
+        _set(2, 100, ACC, 1e20),
+        ("beyond the full scale", "line 102"),
+        refused=False,
+        flagged=(100,),
+    ),
+    Case(
+        "gyr -1e308",
+        _set(1, 10, GYR, -1e308),
+        ("beyond the full scale",),
+        refused=False,
+        flagged=(10,),
+    ),
+    Case(
+        "one 100 rad/s glitch",
+        _set(1, 500, GYR, 100.0),
+        ("glitches", "line 502"),
+        refused=False,
+        flagged=(500,),
+    ),
+    Case(
+        "three glitches",
+        _both(_set(2, 200, GYR, 60.0), _set(2, 640, GYR, -90.0), _set(1, 801, GYR, 45.0)),
+        ("isolated sample(s) beyond 35 rad/s",),
+        refused=False,
+        flagged=(200, 640, 801),
+    ),
+]
+
+
+def _write(folder: Path, case: Case) -> list[str]:
+    rec = recording()
+    a, b, truth = write_pair(folder, rec)
+    t1, t2 = imu_table(rec, 1), imu_table(rec, 2)
+    case.spoil(t1, t2)
+    write_table(a, IMU_NAMES, t1, IMU_DECIMALS)
+    write_table(b, IMU_NAMES, t2, IMU_DECIMALS)
+    if case.truth is not None:
+        names, data = case.truth(rec.t, rec.quat_rel)
+        write_table(truth, names, data, [6, 9, 9, 9, 9])
+        return [str(a), str(b), "--truth", str(truth)]
+    return [str(a), str(b)]
+
+
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("clean")
+    a, b, _ = write_pair(folder)
+    out = folder / "out.csv"
+    from magfree.cli import main
+
+    assert main(["track", str(a), str(b), *axis_args(), "-o", str(out)]) == 0
+    return read_result(out)
+
+
+@pytest.mark.parametrize("case", REFUSED, ids=[c.name for c in REFUSED])
+def test_refused_with_one_line(case, tmp_path, capsys):
+    files = _write(tmp_path, case)
+    out = tmp_path / "out.csv"
+    code, _, err = run_cli(["track", *files, *axis_args(), *case.options, "-o", out], capsys)
+    assert code == 1, err
+    assert_one_line_error(code, err, *case.fragments)
+    assert not out.exists()
+
+
+def _q(result):
+    return np.column_stack([result[c] for c in ("q_w", "q_x", "q_y", "q_z")])
+
+
+@pytest.mark.parametrize("case", WARNED, ids=[c.name for c in WARNED])
+def test_warned_and_accurate_elsewhere(case, tmp_path, capsys, clean):
+    files = _write(tmp_path, case)
+    out = tmp_path / "out.csv"
+    code, _, err = run_cli(["track", *files, *axis_args(), "-o", out], capsys)
+    assert code == 0, err
+    assert "Traceback" not in err
+    warning = [line for line in err.splitlines() if line.startswith("magfree: warning:")]
+    assert any(all(f in w for f in case.fragments) for w in warning), err
+    got = read_result(out)
+    keep = np.ones(len(got["t"]), dtype=bool)
+    keep[list(case.flagged)] = False
+    diff = np.degrees(quat.relative_angle(_q(got)[keep], _q(clean)[keep]))
+    assert np.isfinite(diff).all()
+    assert diff.max() < 0.2, diff.max()
+
+
+def test_track_without_output_says_so_before_reading(tmp_path, capsys):
+    missing = tmp_path / "nowhere.csv"
+    code, _, err = run_cli(["track", missing, missing, *axis_args()], capsys)
+    assert code == 2
+    assert_one_line_error(code, err, "nothing to write")
+    assert "no such file" not in err
+
+
+def test_batch_jobs_zero_is_a_usage_error(tmp_path, capsys):
+    code, _, err = run_cli(["batch", str(tmp_path), "--jobs", "0", "--out-dir", tmp_path], capsys)
+    assert code == 2
+    assert_one_line_error(code, err, "--jobs", "at least 1")
