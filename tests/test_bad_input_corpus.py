@@ -106,6 +106,15 @@ REFUSED = [
         truth=lambda t, q: (["t", "q_w", "q_x", "q_y", "q_z"], np.column_stack((t * 1e6, q))),
     ),
     Case(
+        "truth with a value of 1e300",
+        lambda t1, t2: None,
+        ("truth.csv", "not unit quaternions at line 12", "a value 1e+300"),
+        truth=lambda t, q: (
+            ["t", "q_w", "q_x", "q_y", "q_z"],
+            np.column_stack((t, np.where(np.arange(len(t))[:, None] == 10, 1e300, q))),
+        ),
+    ),
+    Case(
         "truth from another session",
         lambda t1, t2: None,
         ("truth.csv", "no time in common"),
@@ -151,9 +160,16 @@ WARNED = [
         flagged=(500,),
     ),
     Case(
+        "acc glitch of 100 g",
+        _set(2, 333, ACC, -980.0),
+        ("isolated sample(s) beyond 160 m/s² (16 g)", "line 335"),
+        refused=False,
+        flagged=(333,),
+    ),
+    Case(
         "three glitches",
         _both(_set(2, 200, GYR, 60.0), _set(2, 640, GYR, -90.0), _set(1, 801, GYR, 45.0)),
-        ("isolated sample(s) beyond 35 rad/s",),
+        ("isolated sample(s) beyond 35 rad/s (2000 °/s)",),
         refused=False,
         flagged=(200, 640, 801),
     ),

@@ -50,6 +50,12 @@ def test_the_unit_is_judged_on_the_bulk(rec):
     j = plausibility.judge_unit(gyr, "gyr", "rad/s")
     assert j.likely is None
     assert np.flatnonzero(j.glitches).tolist() == [1234]
+    acc = rec.acc1.copy()
+    acc[[10, 2000]] = [[0.0, 900.0, 0.0], [-300.0, 0.0, 0.0]]  # two glitches: 92 g, 31 g
+    assert np.flatnonzero(plausibility.judge_unit(acc, "acc", "m/s^2").glitches).tolist() == [
+        10,
+        2000,
+    ]
     deg = np.degrees(rec.gyr1)
     assert plausibility.judge_unit(deg, "gyr", "rad/s").likely == "deg/s"
     assert plausibility.judge_unit(deg, "gyr", "deg/s").likely is None

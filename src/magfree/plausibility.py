@@ -16,7 +16,9 @@ The rule, for one ``(N, 3)`` signal in its declared unit (judged in SI: rad/s, m
    dropouts, warned.
 3. **Unit of the accelerometer**, judged on the median norm: read as m/s², a median of 0.5..2
    is g and 500..2000 is mg; read as g or mg, 5..20 is m/s² (and, read as g, 500..2000 is mg).
-   Another median far from gravity (outside 4..25 m/s²) is warned about.
+   Another median far from gravity (outside 4..25 m/s²) is warned about. Samples beyond
+   160 m/s² (16 g, the range of common IMU accelerometers), when as few as in step 2, are
+   glitches: dropouts, warned; more are kept (a high-g accelerometer).
 4. **Dead sensor** — an accelerometer whose median norm is below 0.5 m/s² (no gravity), or a
    sensor whose gyroscope and accelerometer are both constant in every sample, is refused.
 
@@ -49,6 +51,8 @@ FLAG = {"gyr": "--gyr-unit", "acc": "--acc-unit"}
 
 FULL_SCALE = {"gyr": 1000.0, "acc": 10000.0}  # rad/s, m/s²: beyond any real IMU
 GYR_PLAUSIBLE = 35.0  # rad/s: 2000 °/s
+PLAUSIBLE = {"gyr": GYR_PLAUSIBLE, "acc": 160.0}  # rad/s, m/s²: common full scales (16 g)
+PLAUSIBLE_TEXT = {"gyr": "35 rad/s (2000 °/s)", "acc": "160 m/s² (16 g)"}
 GYR_MEDIAN_MAX = 10.0  # rad/s
 GLITCH_COUNT = 5  # at most this many samples beyond GYR_PLAUSIBLE ...
 GLITCH_FRACTION = 0.001  # ... or this fraction of them are glitches, more are a unit
@@ -74,7 +78,8 @@ class UnitCheck:
     beyond_full_scale : (N,) bool array
         Samples with a component beyond ``FULL_SCALE``.
     glitches : (N,) bool array
-        Gyroscope samples beyond 35 rad/s in data that is plausibly rad/s.
+        A few samples beyond the common full scale (35 rad/s, 160 m/s²) in data whose bulk
+        is plausible.
     dead : str
         Why the signal cannot come from a working sensor, or "".
     """
@@ -136,22 +141,23 @@ def judge_unit(x: ArrayLike, kind: str, unit: str, check: bool = True) -> UnitCh
     med = float(np.median(norms)) if norms.size else math.nan
     likely, evidence = None, ""
     glitches = np.zeros(n, dtype=bool)
+    over = norms > PLAUSIBLE[kind]
+    count = int(over.sum())
+    few = count <= max(GLITCH_COUNT, GLITCH_FRACTION * norms.size)
     if check and norms.size and kind == "acc":
         likely = _likely_acc(unit, med / factor)
         evidence = f"have a median norm of {med / factor:.3g}"
     elif check and norms.size and unit == "rad/s":
-        over = norms > GYR_PLAUSIBLE
-        count = int(over.sum())
         if med > GYR_MEDIAN_MAX:
             likely, evidence = "deg/s", f"have a median |ω| of {med:.3g}"
-        elif count > max(GLITCH_COUNT, GLITCH_FRACTION * norms.size):
+        elif not few:
             likely = "deg/s"
             evidence = (
                 f"exceed {GYR_PLAUSIBLE:g} rad/s in {count} of {norms.size} samples (up to "
                 f"|ω| = {float(norms.max()):.4g})"
             )
-        elif count:
-            glitches[np.flatnonzero(ok)[over]] = True
+    if check and likely is None and count and few:
+        glitches[np.flatnonzero(ok)[over]] = True
     dead = ""
     if not norms.size and n:
         dead = f"no sample within the full scale of any real {WHAT[kind]}"
@@ -247,15 +253,12 @@ def check_unit(
         )
     if j.glitches.any():
         rows = np.flatnonzero(j.glitches)
-        hint = (
-            "if the gyroscope really turns this fast, give --no-unit-check"
-            if flags
-            else "if the gyroscope really turns this fast, set Settings(check_units=False)"
-        )
+        real = "turns this fast" if kind == "gyr" else "measures this much"
+        off = "give --no-unit-check" if flags else "set Settings(check_units=False)"
         warn(
-            f"{name}: {rows.size} isolated sample(s) beyond {GYR_PLAUSIBLE:g} rad/s (2000 °/s) "
-            f"while the bulk is plausible rad/s (median |ω| {j.median:.3g}) at "
-            f"{describe(rows)}: glitches, taken as dropouts (NaN); {hint}"
+            f"{name}: {rows.size} isolated sample(s) beyond {PLAUSIBLE_TEXT[kind]} while the "
+            f"bulk is plausible {SI[kind]} (median norm {j.median:.3g}) at {describe(rows)}: "
+            f"glitches, taken as dropouts (NaN); if the {WHAT[kind]} really {real}, {off}"
         )
     far = not ACC_GRAVITY_RANGE[0] <= j.median <= ACC_GRAVITY_RANGE[1]
     if check and kind == "acc" and j.likely is None and far:

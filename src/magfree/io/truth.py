@@ -76,13 +76,17 @@ def _checked(q: FloatArray, path: Path) -> FloatArray:
 
 
 def _unit_rows(q: FloatArray, path: Path, where) -> FloatArray:
-    norms = np.linalg.norm(q, axis=1)
-    finite = np.isfinite(norms)
+    finite = np.isfinite(q).all(axis=1)
+    small = np.where((np.abs(q) <= 2.0).all(axis=1, keepdims=True), q, 2.0)  # no overflow
+    norms = np.linalg.norm(small, axis=1)
     off = np.flatnonzero(finite & (np.abs(norms - 1.0) > NORM_TOLERANCE))
     if off.size:
+        row = q[off[0]]
+        peak = float(np.abs(row).max())
+        what = f"norm {float(np.linalg.norm(row)):.4g}" if peak <= 2.0 else f"a value {peak:.4g}"
         raise ValueError(
             f"{path}: the quaternion columns are not unit quaternions at {where(off[:1])} "
-            f"(norm {norms[off[0]]:.4g}); {off.size} row(s) in all"
+            f"({what}); {off.size} row(s) in all"
         )
     return q / np.where(finite, norms, 1.0)[:, None]
 
