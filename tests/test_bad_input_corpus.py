@@ -4,7 +4,7 @@ it flags. The files are simulated and written with the CSV writer in temporary f
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,10 +29,8 @@ class Case:
     spoil: object  # (table1, table2) -> None, changes the (N, 10) tables in place
     fragments: tuple[str, ...] = ()  # in the one error line, or in a warning
     options: tuple[str, ...] = ()
-    refused: bool = True
     flagged: tuple[int, ...] = ()  # sample indices that may differ from the clean output
     truth: object = None  # (t, quat) -> (names, data) of a spoilt truth file
-    extra: dict = field(default_factory=dict)
 
 
 def _set(sensor: int, row: int, cols: slice, value: float):
@@ -122,55 +120,23 @@ REFUSED = [
     ),
 ]
 
-# (row, value) of single bad samples: a warning naming the line, the output intact elsewhere
+
+def _one(name: str, sensor: int, row: int, cols: slice, value: float, *fragments: str) -> Case:
+    """One bad sample: a warning naming it, the output intact elsewhere."""
+    return Case(name, _set(sensor, row, cols, value), fragments, flagged=(row,))
+
+
 WARNED = [
-    Case(
-        "acc 1e300",
-        _set(1, 300, ACC, 1e300),
-        ("beyond the full scale", "line 302"),
-        refused=False,
-        flagged=(300,),
-    ),
-    Case(
-        "gyr 1e200",
-        _set(2, 450, GYR, 1e200),
-        ("beyond the full scale", "line 452"),
-        refused=False,
-        flagged=(450,),
-    ),
-    Case(
-        "acc 1e20",
-        _set(2, 100, ACC, 1e20),
-        ("beyond the full scale", "line 102"),
-        refused=False,
-        flagged=(100,),
-    ),
-    Case(
-        "gyr -1e308",
-        _set(1, 10, GYR, -1e308),
-        ("beyond the full scale",),
-        refused=False,
-        flagged=(10,),
-    ),
-    Case(
-        "one 100 rad/s glitch",
-        _set(1, 500, GYR, 100.0),
-        ("glitches", "line 502"),
-        refused=False,
-        flagged=(500,),
-    ),
-    Case(
-        "acc glitch of 100 g",
-        _set(2, 333, ACC, -980.0),
-        ("isolated sample(s) beyond 160 m/s² (16 g)", "line 335"),
-        refused=False,
-        flagged=(333,),
-    ),
+    _one("acc 1e300", 1, 300, ACC, 1e300, "beyond the full scale", "line 302"),
+    _one("gyr 1e200", 2, 450, GYR, 1e200, "beyond the full scale", "line 452"),
+    _one("acc 1e20", 2, 100, ACC, 1e20, "beyond the full scale", "line 102"),
+    _one("gyr -1e308", 1, 10, GYR, -1e308, "beyond the full scale", "line 12"),
+    _one("one 100 rad/s glitch", 1, 500, GYR, 100.0, "glitches", "line 502"),
+    _one("acc glitch of 100 g", 2, 333, ACC, -980.0, "beyond 160 m/s² (16 g)", "line 335"),
     Case(
         "three glitches",
         _both(_set(2, 200, GYR, 60.0), _set(2, 640, GYR, -90.0), _set(1, 801, GYR, 45.0)),
         ("isolated sample(s) beyond 35 rad/s (2000 °/s)",),
-        refused=False,
         flagged=(200, 640, 801),
     ),
 ]

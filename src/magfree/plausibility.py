@@ -308,7 +308,11 @@ def screen_sensor(
     check_alive(gyr, acc, f"sensor {sensor} (gyr{sensor}, acc{sensor})")
     bad_g = check_unit(gyr, "gyr", "rad/s", f"gyr{sensor}", check=check, rate=rate)
     bad_a = check_unit(acc, "acc", "m/s^2", f"acc{sensor}", check=check, rate=rate)
-    bad = bad_g | bad_a
+    return as_dropouts(gyr, acc, bad_g | bad_a)
+
+
+def as_dropouts(gyr: FloatArray, acc: FloatArray, bad: BoolArray) -> tuple[FloatArray, FloatArray]:
+    """``gyr``, ``acc`` ``(N, 3)`` with the rows ``bad`` ``(N,)`` NaN (copies if any is)."""
     if bad.any():
         gyr, acc = gyr.copy(), acc.copy()
         gyr[bad] = np.nan

@@ -622,12 +622,7 @@ def _drop_beyond_full_scale(
     screen: plausibility.StreamWatch, gyr: FloatArray, acc: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
     """One sensor's chunk ``(n, 3)`` with the samples beyond full scale NaN (dropouts)."""
-    bad = screen.beyond_full_scale(gyr, acc)
-    if bad.any():
-        gyr, acc = gyr.copy(), acc.copy()
-        gyr[bad] = np.nan
-        acc[bad] = np.nan
-    return gyr, acc
+    return plausibility.as_dropouts(gyr, acc, screen.beyond_full_scale(gyr, acc))
 
 
 def _refuse_infinite(*samples: FloatArray) -> None:

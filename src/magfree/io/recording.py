@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from ..plausibility import as_dropouts
 from . import checks
 from .diodem import read_diodem
 from .imu import ImuData, Units, has_sensor_prefixes, imu_from_table, read_imu_csv
@@ -125,10 +126,7 @@ def _diodem_imus(spec: RecordingSpec) -> tuple[ImuData, ImuData]:
             spec.units.check,
             _data_rows,
         )
-        if bad.any():
-            gyr, acc = gyr.copy(), acc.copy()
-            gyr[bad] = np.nan
-            acc[bad] = np.nan
+        gyr, acc = as_dropouts(gyr, acc, bad)
         out.append(
             ImuData(
                 source=source,
