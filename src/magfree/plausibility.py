@@ -132,12 +132,13 @@ def judge_unit(x: ArrayLike, kind: str, unit: str, check: bool = True) -> UnitCh
     x = np.asarray(x, dtype=np.float64)
     factor = UNITS[kind][unit]
     n = len(x)
+    peak = _peak(x)  # NaN rows stay NaN
     with np.errstate(invalid="ignore"):
-        peak = np.abs(x).max(axis=1) if n else np.zeros(0)  # NaN rows stay NaN
         beyond = peak > FULL_SCALE[kind] / factor  # NaN compares False: no overflow anywhere
     ok = np.isfinite(peak) & ~beyond
-    v = x[ok] * factor  # every component ≤ FULL_SCALE: the norms cannot overflow
-    norms = np.sqrt(np.einsum("ij,ij->i", v, v))
+    v = x if ok.all() else x[ok]
+    # every component ≤ FULL_SCALE: the norms cannot overflow
+    norms = np.sqrt(v[:, 0] ** 2 + v[:, 1] ** 2 + v[:, 2] ** 2) * factor
     med = float(np.median(norms)) if norms.size else math.nan
     likely, evidence = None, ""
     glitches = np.zeros(n, dtype=bool)
@@ -167,6 +168,13 @@ def judge_unit(x: ArrayLike, kind: str, unit: str, check: bool = True) -> UnitCh
             "dead or not connected"
         )
     return UnitCheck(kind, unit, med, likely, evidence, beyond, glitches, dead)
+
+
+def _peak(x: FloatArray) -> FloatArray:
+    """``(N,)`` largest absolute component of each row of ``x`` ``(N, 3)`` (NaN if any is)."""
+    if not len(x):
+        return np.zeros(0)
+    return np.maximum(np.maximum(np.abs(x[:, 0]), np.abs(x[:, 1])), np.abs(x[:, 2]))
 
 
 def unit_message(j: UnitCheck, name: str, flags: bool) -> str:
@@ -280,7 +288,11 @@ def check_alive(gyr: ArrayLike, acc: ArrayLike, name: str, min_samples: int = 10
     """
     g = np.asarray(gyr, dtype=np.float64)
     a = np.asarray(acc, dtype=np.float64)
-    ok = np.isfinite(g).all(axis=1) & np.isfinite(a).all(axis=1)
+    head = np.hstack((g[:64], a[:64]))
+    head = head[np.isfinite(head).all(axis=1)]
+    if len(head) > 1 and (head != head[0]).any():  # the usual case, decided on the first rows
+        return
+    ok = np.isfinite(_peak(g) + _peak(a))
     if int(ok.sum()) < min_samples:
         return
     g, a = g[ok], a[ok]
