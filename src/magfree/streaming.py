@@ -105,6 +105,11 @@ class HingeTracker:
         The latest online axis estimate (None with given axes).
     n : int
         Samples processed so far.
+    screen : magfree.plausibility.StreamWatch
+        The input rule: samples beyond any real IMU's full scale are dropouts; the units
+        (deg/s, g, mg) are judged once on the first 10 s and a contradiction is warned about
+        (``MagfreeWarning``), a dead sensor raises ``ValueError``. Replace it to judge
+        otherwise (e.g. ``StreamWatch(rate, strict=True, flags=True)`` to stop instead).
 
     Examples
     --------
@@ -139,7 +144,7 @@ class HingeTracker:
         self._gaps1 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
         self._gaps2 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
         # units and dead sensors judged on the first 10 s; beyond full scale: a dropout
-        self._screen = plausibility.StreamWatch(self.rate, check=self.settings.check_units)
+        self.screen = plausibility.StreamWatch(self.rate, check=self.settings.check_units)
         self._rating_var = self._heading_params.rating_var
         self._last = (1.0, 0.0, 0.0, 0.0)  # last finite output, for a continuous sign
         self._started = False
@@ -299,8 +304,8 @@ class HingeTracker:
         a2 = np.asarray(acc2, f64)
         if not (g1.shape == a1.shape == g2.shape == a2.shape == (3,)):
             _refuse_shapes(g1, a1, g2, a2)
-        if not self._screen.done:
-            self._screen.add(g1, a1, g2, a2)
+        if not self.screen.done:
+            self.screen.add(g1, a1, g2, a2)
         return self._step(g1, a1, g2, a2)
 
     def _step(self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray) -> FloatArray:
@@ -322,9 +327,9 @@ class HingeTracker:
         if not (ok1 and ok2):
             _refuse_infinite(g1, a1, g2, a2)
         if ok1 and (max(map(abs, l1)) > _GYR_FULL_SCALE or max(map(abs, m1)) > _ACC_FULL_SCALE):
-            ok1 = not self._screen.beyond_full_scale(g1[None], a1[None])[0]  # a dropout
+            ok1 = not self.screen.beyond_full_scale(g1[None], a1[None])[0]  # a dropout
         if ok2 and (max(map(abs, l2)) > _GYR_FULL_SCALE or max(map(abs, m2)) > _ACC_FULL_SCALE):
-            ok2 = not self._screen.beyond_full_scale(g2[None], a2[None])[0]
+            ok2 = not self.screen.beyond_full_scale(g2[None], a2[None])[0]
         g1, a1, skip1, reset1 = self._gaps1.process_one(g1, a1, ok1)
         g2, a2, skip2, reset2 = self._gaps2.process_one(g2, a2, ok2)
         if reset1 or reset2:
@@ -431,10 +436,10 @@ class HingeTracker:
         }
         n = validate.same_length(arrays)
         g1, a1, g2, a2 = arrays.values()
-        if not self._screen.done:
-            self._screen.add(g1, a1, g2, a2)
-        g1, a1 = _drop_beyond_full_scale(self._screen, g1, a1)
-        g2, a2 = _drop_beyond_full_scale(self._screen, g2, a2)
+        if not self.screen.done:
+            self.screen.add(g1, a1, g2, a2)
+        g1, a1 = _drop_beyond_full_scale(self.screen, g1, a1)
+        g2, a2 = _drop_beyond_full_scale(self.screen, g2, a2)
         if n < _FEW_SAMPLES:  # the vectorised flow's set-up costs more than a loop of updates
             return self._batch_by_samples(g1, a1, g2, a2)
         pieces = []

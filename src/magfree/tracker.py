@@ -367,7 +367,7 @@ def _track_causal(
     ref: FloatArray | None,
 ) -> TrackResult:
     tracker = HingeTracker(rate, j1, j2, settings, reference_quat_rel=ref)
-    tracker._screen.done = True  # track() has applied magfree.plausibility to the whole arrays
+    tracker.screen.done = True  # track() has applied magfree.plausibility to the whole arrays
     tracker.update_batch(arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"])
     c = tracker.last_chunk
     notes = _input_notes(arrays, rate)

@@ -111,3 +111,18 @@ def test_interpolate_leaves_gaps_nan():
     out = interpolate(np.array([0.5, 1.5, 3.0, 5.0, 5.5, 7.0]), t_src, v, max_interval=1.5)
     assert np.allclose(out[[0, 1, 3, 4], 0], [1.0, 3.0, 10.0, 11.0])
     assert np.isnan(out[[2, 5], 0]).all()
+
+
+@pytest.mark.parametrize(
+    ("t", "rate", "message"),
+    [
+        (np.arange(200) * 10.0, None, r"\(0.1 Hz\), implausible .* add --time-unit ms"),
+        (np.arange(200) * 1e7, None, "add --time-unit ns"),
+        (np.arange(200) * 10.0, 100.0, "--rate 100 Hz contradicts .* fits it in ms"),
+        (np.arange(200) / 40000.0, None, r"\(40000 Hz\).*check the time column, or give --no-time"),
+    ],
+)
+def test_an_implausible_time_unit_stops_with_the_flag(t, rate, message):
+    with pytest.raises(ValueError, match=message):
+        align(_imu(t), _imu(t, seed=1), rate=rate)
+    assert align(_imu(t), _imu(t, seed=1), check_units=False).n == 200  # --no-unit-check

@@ -193,7 +193,7 @@ def load(spec: RecordingSpec) -> Aligned:
     imu1, imu2 = read_imus(spec)
     report_data(imu1)
     report_data(imu2)
-    return align(imu1, imu2, spec.rate, spec.use_time)
+    return align(imu1, imu2, spec.rate, spec.use_time, spec.units.check)
 
 
 def load_truth(path: str | Path, spec: RecordingSpec, aligned: Aligned) -> FloatArray:

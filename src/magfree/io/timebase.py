@@ -152,7 +152,7 @@ def check_time_unit(imu: ImuData, t: FloatArray, rate: float | None) -> None:
         if unit is not None:
             raise ValueError(
                 f"{imu.source}: --rate {rate:g} Hz contradicts time column {name} {read} "
-                f"({file_rate:.4g} Hz) but fits it in {unit}: add --time-unit {unit}"
+                f"({file_rate:.6g} Hz) but fits it in {unit}: add --time-unit {unit}"
             )
     if not PLAUSIBLE_RATE[0] <= file_rate <= PLAUSIBLE_RATE[1]:
         unit = _unit_for(imu, dt, None)
@@ -163,7 +163,7 @@ def check_time_unit(imu: ImuData, t: FloatArray, rate: float | None) -> None:
         )
         raise ValueError(
             f"{imu.source}: time column {name} {read} has a median interval of {dt:.4g} s "
-            f"({file_rate:.4g} Hz), implausible for an IMU ({PLAUSIBLE_RATE[0]:g} Hz–"
+            f"({file_rate:.6g} Hz), implausible for an IMU ({PLAUSIBLE_RATE[0]:g} Hz–"
             f"{PLAUSIBLE_RATE[1] / 1000:g} kHz): {todo}"
         )
 
@@ -235,11 +235,12 @@ def _grid_of_sensor1(imu: ImuData, t1: FloatArray) -> _Grid:
     return _Grid(grid, dt0, [interpolate(grid, t1, a, JITTER_GAP * dt0) for a in sig])
 
 
-def _align_by_time(imu1: ImuData, imu2: ImuData, rate: float | None) -> Aligned:
+def _align_by_time(imu1: ImuData, imu2: ImuData, rate: float | None, check_units: bool) -> Aligned:
     t1 = check_times(imu1)
     t2 = check_times(imu2)
-    check_time_unit(imu1, t1, rate)
-    check_time_unit(imu2, t2, None)
+    if check_units:
+        check_time_unit(imu1, t1, rate)
+        check_time_unit(imu2, t2, None)
     g = _grid_of_sensor1(imu1, t1)
     file_rate = float(f"{1.0 / g.dt:.9g}")  # 100 Hz, not 100.00000000000001
     if rate is not None and abs(rate * g.dt - 1.0) > RATE_TOLERANCE:
@@ -326,7 +327,11 @@ def _make(imu1, imu2, t, rate, sig1, sig2, times1) -> Aligned:
 
 
 def align(
-    imu1: ImuData, imu2: ImuData, rate: float | None = None, use_time: bool = True
+    imu1: ImuData,
+    imu2: ImuData,
+    rate: float | None = None,
+    use_time: bool = True,
+    check_units: bool = True,
 ) -> Aligned:
     """Bring two sensors onto one time base (see the module docstring for the policy).
 
@@ -338,6 +343,9 @@ def align(
         Sampling rate, Hz: needed without time columns (unless the files state it).
     use_time : bool
         Use the time columns; False ignores them and relies on ``rate``.
+    check_units : bool
+        Check the time columns' unit (:func:`check_time_unit`; ``--no-unit-check`` turns it
+        off).
 
     Returns
     -------
@@ -352,7 +360,7 @@ def align(
         raise ValueError(f"--rate: must be a positive number of Hz, got {rate!r}")
     has1, has2 = imu1.t is not None, imu2.t is not None
     if use_time and has1 and has2:
-        return _align_by_time(imu1, imu2, rate)
+        return _align_by_time(imu1, imu2, rate, check_units)
     if use_time and has1 != has2:
         with_t, without = (imu1, imu2) if has1 else (imu2, imu1)
         raise ValueError(
