@@ -357,7 +357,8 @@ class StreamWatch:
         self.strict = strict
         self.flags = flags
         self.done = False
-        self._pieces: list[FloatArray] = []
+        self._pieces: list[tuple[FloatArray, ...]] = []
+        self._samples_only = True
         self._have = 0
         self._warned_beyond = False
 
@@ -382,9 +383,10 @@ class StreamWatch:
         are in, then judge them."""
         if self.done:
             return
-        piece = np.hstack([np.reshape(x, (-1, 3)) for x in (gyr1, acc1, gyr2, acc2)])
-        self._pieces.append(piece)
-        self._have += len(piece)
+        self._pieces.append((gyr1, acc1, gyr2, acc2))  # stacked when judged: cheap per sample
+        one = np.ndim(gyr1) == 1
+        self._have += 1 if one else len(gyr1)
+        self._samples_only &= one
         if self._have >= self.need:
             self.judge()
 
@@ -393,11 +395,14 @@ class StreamWatch:
         stream shorter than ``seconds``)."""
         if self.done or not self._pieces:
             return
-        x = np.vstack(self._pieces)
+        if self._samples_only:  # (3,) samples from update(): one array each
+            x = [np.array([p[k] for p in self._pieces], dtype=np.float64) for k in range(4)]
+        else:
+            x = [np.vstack([np.reshape(p[k], (-1, 3)) for p in self._pieces]) for k in range(4)]
         self._pieces = []
         self.done = True
-        for i, col in ((1, 0), (2, 6)):
-            gyr, acc = x[:, col : col + 3], x[:, col + 3 : col + 6]
+        for i in (1, 2):
+            gyr, acc = x[2 * i - 2], x[2 * i - 1]
             check_alive(gyr, acc, f"sensor {i} (gyr{i}, acc{i})")
             for kind, v, unit in (("gyr", gyr, "rad/s"), ("acc", acc, "m/s^2")):
                 j = judge_unit(v, kind, unit, self.check)
