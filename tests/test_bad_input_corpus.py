@@ -100,8 +100,14 @@ REFUSED = [
     Case(
         "truth time in µs",
         lambda t1, t2: None,
-        ("truth.csv", "no time in common", "fit it in us"),
+        ("truth.csv", "implausible for a truth", "look like us", "'t [us]'"),
         truth=lambda t, q: (["t", "q_w", "q_x", "q_y", "q_z"], np.column_stack((t * 1e6, q))),
+    ),
+    Case(
+        "truth time in ms",
+        lambda t1, t2: None,
+        ("truth.csv", "(0.05 Hz), implausible for a truth", "look like ms", "'t [ms]'"),
+        truth=lambda t, q: (["t", "q_w", "q_x", "q_y", "q_z"], np.column_stack((t * 1e3, q))),
     ),
     Case(
         "truth with a value of 1e300",

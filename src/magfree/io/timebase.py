@@ -118,10 +118,11 @@ def check_times(imu: ImuData) -> FloatArray:
     return t
 
 
-def _unit_for(imu: ImuData, dt: float, rate: float | None) -> str | None:
-    """The time unit in which the file's median interval ``dt`` (s, as read) gives ``rate``
-    (within 1 %) or, without one, a plausible rate nearest 100 Hz; None if there is none."""
-    raw = dt / TIME_UNITS.get(imu.time_unit, 1.0)  # the interval in the file's own numbers
+def time_unit_for(dt: float, read_in: str, rate: float | None = None) -> str | None:
+    """The time unit in which a median interval ``dt`` (s, as read in the unit ``read_in``)
+    gives ``rate`` (within 1 %) or, without one, a plausible rate nearest 100 Hz; None if
+    there is none or it is ``read_in``."""
+    raw = dt / TIME_UNITS.get(read_in, 1.0)  # the interval in the file's own numbers
     fits = []
     for unit, factor in TIME_UNITS.items():
         r = 1.0 / (raw * factor)
@@ -131,7 +132,7 @@ def _unit_for(imu: ImuData, dt: float, rate: float | None) -> str | None:
         elif PLAUSIBLE_RATE[0] <= r <= PLAUSIBLE_RATE[1]:
             fits.append((abs(np.log10(r / 100.0)), unit))
     best = min(fits, default=None)
-    return None if best is None or best[1] == imu.time_unit else best[1]
+    return None if best is None or best[1] == read_in else best[1]
 
 
 def check_time_unit(imu: ImuData, t: FloatArray, rate: float | None) -> None:
@@ -148,16 +149,17 @@ def check_time_unit(imu: ImuData, t: FloatArray, rate: float | None) -> None:
     name = imu.columns_of("t")
     read = f"read in {imu.time_unit}"
     if rate is not None and abs(rate * dt - 1.0) > RATE_TOLERANCE:
-        unit = _unit_for(imu, dt, rate)
+        unit = time_unit_for(dt, imu.time_unit, rate)
         if unit is not None:
             raise ValueError(
                 f"{imu.source}: --rate {rate:g} Hz contradicts time column {name} {read} "
                 f"({file_rate:.6g} Hz) but fits it in {unit}: add --time-unit {unit}"
             )
     if not PLAUSIBLE_RATE[0] <= file_rate <= PLAUSIBLE_RATE[1]:
-        unit = _unit_for(imu, dt, None)
+        unit = time_unit_for(dt, imu.time_unit)
         todo = (
-            f"the times look like {unit}: add --time-unit {unit}"
+            f"the times look like {unit}: add --time-unit {unit} (it applies to every input "
+            f"file; or write the unit in this file's header, e.g. 't [{unit}]')"
             if unit is not None
             else "check the time column, or give --no-time --rate HZ"
         )

@@ -8,9 +8,10 @@ Two sources:
   orientations, slerped from the OMC rate onto the IMU samples (sample 0 is the same instant).
 
 Quaternions are interpolated by slerp; samples without truth (occlusions, outside the truth's time
-span) are NaN. A truth that has no time in common with the recording (e.g. a time column in µs
-read as s) is refused, naming the unit it would fit in; one that covers less than half of the
-recording is warned about.
+span) are NaN. A truth time column whose median interval gives less than 5 Hz or more than
+20 kHz (e.g. ms or µs read as s), or that has no time in common with the recording, is refused,
+naming the unit it would fit in; a truth that covers less than half of the recording is warned
+about.
 """
 
 from __future__ import annotations
@@ -26,11 +27,12 @@ from .checks import warn
 from .diodem import read_diodem
 from .imu import TIME_UNITS
 from .table import read_table
-from .timebase import Aligned
+from .timebase import PLAUSIBLE_RATE, Aligned, time_unit_for
 
 FloatArray = NDArray[np.float64]
 
 NORM_TOLERANCE = 1e-3
+TRUTH_MIN_RATE = 5.0  # Hz: a truth sampled more slowly cannot follow a joint (ms read as s)
 MIN_COVERAGE = 0.5  # fraction of the recording's samples with truth below which a warning says so
 
 
@@ -42,8 +44,16 @@ def _overlap(t_truth: FloatArray, aligned: Aligned) -> bool:
 
 
 def _check_time_overlap(t_truth: FloatArray, unit: str, name: str, path: Path, aligned) -> None:
-    """Refuse a truth time column (s, read in ``unit``) with no time in common with the
-    recording, naming the unit in which it would overlap."""
+    """Refuse a truth time column (s, read in ``unit``) whose median interval is implausible
+    or that has no time in common with the recording, naming the unit that would fit."""
+    dt = float(np.median(np.diff(t_truth)))
+    if not TRUTH_MIN_RATE <= 1.0 / dt <= PLAUSIBLE_RATE[1]:
+        fit = time_unit_for(dt, unit)
+        hint = f": the times look like {fit}: write it in the header (e.g. '{name} [{fit}]')"
+        raise ValueError(
+            f"{path}: time column {name!r} read in {unit} has a median interval of {dt:.4g} s "
+            f"({1.0 / dt:.6g} Hz), implausible for a truth{hint if fit else ''}"
+        )
     if _overlap(t_truth, aligned):
         return
     raw = t_truth / TIME_UNITS[unit]
