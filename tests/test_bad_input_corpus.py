@@ -31,6 +31,7 @@ class Case:
     options: tuple[str, ...] = ()
     flagged: tuple[int, ...] = ()  # sample indices that may differ from the clean output
     truth: object = None  # (t, quat) -> (names, data) of a spoilt truth file
+    names: tuple[str, ...] = tuple(IMU_NAMES)  # the IMU files' header
 
 
 def _set(sensor: int, row: int, cols: slice, value: float):
@@ -74,6 +75,12 @@ def _time(factor: float):
 REFUSED = [
     Case("gyroscope in deg/s", _scale(1, GYR, 180 / np.pi), ("deg/s", "add --gyr-unit deg/s")),
     Case("accelerometer in g", _scale(2, ACC, 1 / 9.80665), ("is g, not m/s^2", "--acc-unit g")),
+    Case(
+        "deg/s under a header saying rad/s",
+        _scale(1, GYR, 180 / np.pi),
+        ("is deg/s, not rad/s", "the header says rad/s: correct it"),
+        names=tuple(f"{n} [rad/s]" if n.startswith("gyr") else n for n in IMU_NAMES),
+    ),
     Case("accelerometer in mg", _scale(1, ACC, 1000 / 9.80665), ("--acc-unit mg",)),
     Case(
         "m/s² declared g",
@@ -88,6 +95,16 @@ REFUSED = [
         "every gyroscope sample 1e200",
         lambda t1, t2: t1[:, GYR].fill(1e200),
         ("no sample within the full scale",),
+    ),
+    Case(
+        "gyroscope all NaN",
+        lambda t1, t2: t2[:, GYR].fill(np.nan),
+        ("imu2.csv: gyroscope columns gyr_x..gyr_z: every sample is missing (NaN)",),
+    ),
+    Case(
+        "a time stamp of 1e300",
+        lambda t1, t2: t1.__setitem__((400, 0), 1e300),
+        ("imu1.csv", "goes backwards at line 403"),
     ),
     Case("time in ms, no flag", _time(1000.0), ("0.05 Hz", "add --time-unit ms")),
     Case("time in ns, no flag", _time(1e9), ("add --time-unit ns",)),
@@ -137,6 +154,7 @@ WARNED = [
     _one("gyr 1e200", 2, 450, GYR, 1e200, "beyond the full scale", "line 452"),
     _one("acc 1e20", 2, 100, ACC, 1e20, "beyond the full scale", "line 102"),
     _one("gyr -1e308", 1, 10, GYR, -1e308, "beyond the full scale", "line 12"),
+    _one("gyr inf", 2, 70, GYR, np.inf, "beyond the full scale", "line 72"),
     _one("one 100 rad/s glitch", 1, 500, GYR, 100.0, "glitches", "line 502"),
     _one("acc glitch of 100 g", 2, 333, ACC, -980.0, "beyond 160 m/s² (16 g)", "line 335"),
     Case(
@@ -153,8 +171,8 @@ def _write(folder: Path, case: Case) -> list[str]:
     a, b, truth = write_pair(folder, rec)
     t1, t2 = imu_table(rec, 1), imu_table(rec, 2)
     case.spoil(t1, t2)
-    write_table(a, IMU_NAMES, t1, IMU_DECIMALS)
-    write_table(b, IMU_NAMES, t2, IMU_DECIMALS)
+    write_table(a, case.names, t1, IMU_DECIMALS)
+    write_table(b, case.names, t2, IMU_DECIMALS)
     if case.truth is not None:
         names, data = case.truth(rec.t, rec.quat_rel)
         write_table(truth, names, data, [6, 9, 9, 9, 9])

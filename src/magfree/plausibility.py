@@ -161,7 +161,11 @@ def judge_unit(x: ArrayLike, kind: str, unit: str, check: bool = True) -> UnitCh
         glitches[np.flatnonzero(ok)[over]] = True
     dead = ""
     if not norms.size and n:
-        dead = f"no sample within the full scale of any real {WHAT[kind]}"
+        dead = (
+            f"no sample within the full scale of any real {WHAT[kind]}"
+            if beyond.any()
+            else f"every sample is missing (NaN), {n} samples"
+        )
     elif kind == "acc" and likely is None and med < DEAD_ACC:
         dead = (
             f"median norm {med:.3g} m/s², far below gravity (9.81 m/s²): the accelerometer is "
@@ -177,9 +181,12 @@ def _peak(x: FloatArray) -> FloatArray:
     return np.maximum(np.maximum(np.abs(x[:, 0]), np.abs(x[:, 1])), np.abs(x[:, 2]))
 
 
-def unit_message(j: UnitCheck, name: str, flags: bool) -> str:
-    """The one-line message on the unit contradiction ``j.likely`` of the signal ``name``."""
-    if flags:
+def unit_message(j: UnitCheck, name: str, flags: bool, header: bool = False) -> str:
+    """The one-line message on the unit contradiction ``j.likely`` of the signal ``name``
+    (``header``: the unit was read from a file's header, which is then what to correct)."""
+    if header:
+        todo = f"the header says {j.unit}: correct it (or give --no-unit-check)"
+    elif flags:
         todo = f"add {FLAG[j.kind]} {j.likely} (or --no-unit-check)"
     else:
         f = UNITS[j.kind][str(j.likely)] / UNITS[j.kind][j.unit]
@@ -208,6 +215,7 @@ def check_unit(
     flags: bool = False,
     where: Where | None = None,
     rate: float | None = None,
+    header: bool = False,
 ) -> BoolArray:
     """Apply the rule to one signal: refuse, warn, and return the samples not to trust.
 
@@ -230,6 +238,8 @@ def check_unit(
         Sorted sample indices → text (``"lines 12–40"``); default: indices and times.
     rate : float, optional
         Hz, for the times in the default ``where``.
+    header : bool
+        ``unit`` was read from a file's header (the message then says to correct it).
 
     Returns
     -------
@@ -247,7 +257,7 @@ def check_unit(
         raise ValueError(f"{name}: {j.dead}")
     describe = where or (lambda rows: _rows_text(rows, rate))
     if j.likely is not None:
-        message = unit_message(j, name, flags)
+        message = unit_message(j, name, flags, header)
         if strict:
             raise ValueError(message)
         warn(message)

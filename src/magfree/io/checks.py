@@ -41,6 +41,7 @@ def screen_imu(
     columns: tuple[str, str],
     check: bool,
     where: Callable[[NDArray[np.intp]], str],
+    from_header: tuple[bool, bool] = (False, False),
 ) -> NDArray[np.bool_]:
     """Apply :mod:`magfree.plausibility` to one sensor read from a file.
 
@@ -54,6 +55,8 @@ def screen_imu(
         Judge the units (False: ``--no-unit-check``).
     where : callable
         Sorted row indices → ``"lines 12–40"``.
+    from_header : (bool, bool)
+        Whether the gyroscope's and the accelerometer's unit came from the header.
 
     Returns
     -------
@@ -67,9 +70,9 @@ def screen_imu(
     """
     plausibility.check_alive(gyr, acc, source)
     bad = np.zeros(len(gyr), dtype=bool)
-    for x, kind, unit, cols in (
-        (gyr, "gyr", units[0], columns[0]),
-        (acc, "acc", units[1], columns[1]),
+    for x, kind, unit, cols, header in (
+        (gyr, "gyr", units[0], columns[0], from_header[0]),
+        (acc, "acc", units[1], columns[1], from_header[1]),
     ):
         bad |= plausibility.check_unit(
             x,
@@ -80,6 +83,7 @@ def screen_imu(
             check=check,
             flags=True,
             where=where,
+            header=header,
         )
     return bad
 

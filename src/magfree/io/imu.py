@@ -284,6 +284,10 @@ def imu_from_table(table: Table, units: Units, sensor: int | None = None) -> Imu
         tuple(f"{names[q][0]}..{names[q][-1]}" for q in ("gyr", "acc")),  # type: ignore[arg-type]
         units.check,
         table.where,
+        tuple(  # type: ignore[arg-type]
+            units.given(q) is None and any(u is not None for u in found.unit[q])
+            for q in ("gyr", "acc")
+        ),
     )
     arrays: dict[str, FloatArray] = {}
     for quantity in ("gyr", "acc"):
