@@ -398,19 +398,32 @@ class StreamWatch:
         self._have += 1 if one else len(gyr1)
         self._samples_only &= one
         if self._have >= self.need:
-            self.judge()
+            self.judge(final=False)
 
-    def judge(self) -> None:
+    def judge(self, final: bool = True) -> None:
         """Judge the samples collected so far (called by :meth:`add`; call it at the end of a
-        stream shorter than ``seconds``)."""
+        stream shorter than ``seconds``).
+
+        Rows with a dropout in either sensor do not count: unless ``final``, judging waits
+        until half of ``seconds`` has come without dropouts (keeping only those rows).
+        """
         if self.done or not self._pieces:
             return
         if self._samples_only:  # (3,) samples from update(): one array each
             x = [np.array([p[k] for p in self._pieces], dtype=np.float64) for k in range(4)]
         else:
             x = [np.vstack([np.reshape(p[k], (-1, 3)) for p in self._pieces]) for k in range(4)]
+        ok = np.isfinite(sum(v @ np.ones(3) for v in x))  # no NaN in any of the four
+        if not final and int(ok.sum()) < self.need // 2:
+            self._pieces = [tuple(v[ok] for v in x)]
+            self._have = int(ok.sum())
+            self._samples_only = False
+            return
+        x = [v[ok] for v in x]
         self._pieces = []
         self.done = True
+        if not len(x[0]):
+            return
         for i in (1, 2):
             gyr, acc = x[2 * i - 2], x[2 * i - 1]
             check_alive(gyr, acc, f"sensor {i} (gyr{i}, acc{i})")
