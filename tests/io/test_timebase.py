@@ -126,3 +126,11 @@ def test_an_implausible_time_unit_stops_with_the_flag(t, rate, message):
     with pytest.raises(ValueError, match=message):
         align(_imu(t), _imu(t, seed=1), rate=rate)
     assert align(_imu(t), _imu(t, seed=1), check_units=False).n == 200  # --no-unit-check
+
+
+def test_an_implausible_rate_without_time_columns_stops():
+    with pytest.raises(ValueError, match=r"--rate: 0\.1 Hz is implausible for an IMU"):
+        align(_imu(None, 100), _imu(None, 100), rate=0.1)
+    with pytest.raises(ValueError, match=r"the rate stated in s\.csv: 1e\+06 Hz is implausible"):
+        align(_imu(None, 100, rate=1e6), _imu(None, 100, rate=1e6))
+    assert align(_imu(None, 100), _imu(None, 100), rate=0.1, check_units=False).rate == 0.1

@@ -18,7 +18,8 @@ Policy (every step that changes the samples is announced with a :class:`~.checks
   - a ``rate`` given as well must agree with the time column within 1 %;
   - the time unit is checked as the gyroscope and accelerometer units are: a median interval
     that gives a rate outside 1 Hz–20 kHz (no IMU samples so) stops with the ``--time-unit``
-    to add, and so does a ``rate`` that the time column matches only in another unit.
+    to add, and so does a ``rate`` that the time column matches only in another unit;
+    without time columns, a ``rate`` (given or stated) outside that range stops too.
 """
 
 from __future__ import annotations
@@ -283,8 +284,9 @@ def _align_by_time(imu1: ImuData, imu2: ImuData, rate: float | None, check_units
     return _make(imu1, imu2, t, file_rate, sig1, sig2, t1)
 
 
-def _align_by_rate(imu1: ImuData, imu2: ImuData, rate: float | None) -> Aligned:
+def _align_by_rate(imu1: ImuData, imu2: ImuData, rate: float | None, check_units: bool) -> Aligned:
     stated = {r for r in (imu1.rate, imu2.rate) if r is not None}
+    where = "--rate"
     if rate is None:
         if len(stated) > 1:
             raise ValueError(
@@ -294,6 +296,12 @@ def _align_by_rate(imu1: ImuData, imu2: ImuData, rate: float | None) -> Aligned:
         if not stated:
             raise ValueError(f"{imu1.source} has no time column and no stated rate: give --rate HZ")
         rate = stated.pop()
+        where = f"the rate stated in {imu1.source if imu1.rate is not None else imu2.source}"
+    if check_units and not PLAUSIBLE_RATE[0] <= rate <= PLAUSIBLE_RATE[1]:
+        raise ValueError(
+            f"{where}: {rate:g} Hz is implausible for an IMU ({PLAUSIBLE_RATE[0]:g} Hz–"
+            f"{PLAUSIBLE_RATE[1] / 1000:g} kHz); give the rate in Hz (or --no-unit-check)"
+        )
     n = min(imu1.n, imu2.n)
     if imu1.n != imu2.n:
         longer = imu1 if imu1.n > imu2.n else imu2
@@ -371,4 +379,4 @@ def align(
         )
     if not use_time and (has1 or has2) and rate is None:
         raise ValueError("--no-time needs --rate HZ")
-    return _align_by_rate(imu1, imu2, rate)
+    return _align_by_rate(imu1, imu2, rate, check_units)
