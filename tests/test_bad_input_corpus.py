@@ -76,6 +76,11 @@ REFUSED = [
     Case("gyroscope in deg/s", _scale(1, GYR, 180 / np.pi), ("deg/s", "add --gyr-unit deg/s")),
     Case("accelerometer in g", _scale(2, ACC, 1 / 9.80665), ("is g, not m/s^2", "--acc-unit g")),
     Case(
+        "slow motion in deg/s",  # magnitudes like rad/s: the accelerometer tells
+        _both(_time(10.0), _scale(1, GYR, 0.1 * 180 / np.pi), _scale(2, GYR, 0.1)),
+        ("imu1.csv", "57", "times faster than it turns", "add --gyr-unit deg/s"),
+    ),
+    Case(
         "deg/s under a header saying rad/s",
         _scale(1, GYR, 180 / np.pi),
         ("is deg/s, not rad/s", "the header says rad/s: correct it"),

@@ -175,3 +175,27 @@ def test_stream_watch_waits_through_dropouts(rec):
     with pytest.warns(MagfreeWarning, match="acc2: the values have a median norm"):
         watch.add(rec.gyr1[:250], rec.acc1[:250], rec.gyr2[:250], rec.acc2[:250] / 9.80665)
     assert watch.done
+
+
+def test_the_accelerometer_tells_deg_s_from_rad_s(rec):
+    for gyr, acc in ((rec.gyr1, rec.acc1), (rec.gyr2, rec.acc2)):
+        k, fit = plausibility.gyro_scale(gyr, acc, rec.rate)
+        assert 0.3 < k < 2.0 and fit > 0.05
+        k_deg, fit_deg = plausibility.gyro_scale(np.degrees(gyr), acc, rec.rate)
+        assert k_deg == pytest.approx(k * np.pi / 180) and fit_deg == pytest.approx(fit)
+    # at rest (noise only) the scale means nothing, and nothing is claimed
+    rng = np.random.default_rng(1)
+    still_gyr = rng.normal(0, 0.002, (3000, 3))
+    still_acc = rng.normal(0, 0.02, (3000, 3)) + [0.0, 0.0, 9.81]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MagfreeWarning)
+        plausibility.check_gyro_scale(np.degrees(still_gyr), still_acc, 100.0, "gyr1")
+
+
+def test_track_warns_on_slow_motion_in_deg_s(rec):
+    # the same samples at a tenth of the rate: the motion is 10 times slower, its deg/s
+    # look like rad/s in median and peaks; the accelerometer shows 57 times less rotation
+    slow = np.degrees(rec.gyr1) / 10
+    assert plausibility.judge_unit(slow, "gyr", "rad/s").likely is None
+    with pytest.warns(MagfreeWarning, match="gyr1: the values turn the accelerometer's gravity"):
+        magfree.track(slow, rec.acc1, rec.gyr2 / 10, rec.acc2, rec.rate / 10, rec.axis1, rec.axis2)

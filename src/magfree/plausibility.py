@@ -19,11 +19,17 @@ The rule, for one ``(N, 3)`` signal in its declared unit (judged in SI: rad/s, m
    Another median far from gravity (outside 4..25 m/s²) is warned about. Samples beyond
    160 m/s² (16 g, the range of common IMU accelerometers), when as few as in step 2, are
    glitches: dropouts, warned; more are kept (a high-g accelerometer).
-4. **Dead sensor** — an accelerometer whose median norm is below 0.5 m/s² (no gravity), or a
+4. **Gyroscope against accelerometer** (a sensor, at a known rate): the gravity direction
+   seen by the accelerometer turns as the gyroscope says, ``da/dt ≈ −ω × a``; the least-squares
+   scale ``k`` of that fit is about 1 in rad/s (0.6–4 on the recordings we have) and about
+   1/57 when deg/s are read as rad/s. ``k`` in 0.005..0.1 with a fit that explains at least 2 %
+   of ``da/dt`` is deg/s — this catches slow motion recorded in deg/s, whose magnitudes look
+   like rad/s (:func:`gyro_scale`).
+5. **Dead sensor** — an accelerometer whose median norm is below 0.5 m/s² (no gravity), or a
    sensor whose gyroscope and accelerometer are both constant in every sample, is refused.
 
-Steps 2–3 are the *unit check* (``check=False`` leaves them out: ``--no-unit-check``); steps 1
-and 4 always apply.
+Steps 2–4 are the *unit check* (``check=False`` leaves them out: ``--no-unit-check``); steps 1
+and 5 always apply.
 """
 
 from __future__ import annotations
@@ -216,6 +222,7 @@ def check_unit(
     where: Where | None = None,
     rate: float | None = None,
     header: bool = False,
+    judged: UnitCheck | None = None,
 ) -> BoolArray:
     """Apply the rule to one signal: refuse, warn, and return the samples not to trust.
 
@@ -240,6 +247,8 @@ def check_unit(
         Hz, for the times in the default ``where``.
     header : bool
         ``unit`` was read from a file's header (the message then says to correct it).
+    judged : UnitCheck, optional
+        :func:`judge_unit` of ``x`` if the caller has it already.
 
     Returns
     -------
@@ -252,7 +261,7 @@ def check_unit(
     ValueError
         ``"<name>: ..."`` for a dead sensor, and with ``strict`` for a unit contradiction.
     """
-    j = judge_unit(x, kind, unit, check)
+    j = judged or judge_unit(x, kind, unit, check)
     if j.dead:
         raise ValueError(f"{name}: {j.dead}")
     describe = where or (lambda rows: _rows_text(rows, rate))
@@ -313,6 +322,72 @@ def check_alive(gyr: ArrayLike, acc: ArrayLike, name: str, min_samples: int = 10
         )
 
 
+DEG_AS_RAD_SCALE = (0.005, 0.1)  # k of deg/s read as rad/s (1/57 = 0.0175, with a margin)
+MIN_FIT = 0.02  # fraction of da/dt the fit must explain for k to count
+SMOOTH = 0.1  # s: moving average before the derivative
+
+
+def gyro_scale(gyr: FloatArray, acc: FloatArray, rate: float) -> tuple[float, float]:
+    """Scale ``k`` and fit ``r2`` of ``da/dt ≈ −k·ω × a`` for one sensor's gyroscope (rad/s)
+    and accelerometer (m/s²) ``(N, 3)`` at ``rate`` Hz (0.1 s moving averages first).
+
+    ``k ≈ 1`` when the gyroscope is in rad/s; ``r2`` is the fraction of ``da/dt`` explained
+    (NaN rows are left out; ``(nan, 0)`` without usable samples).
+    """
+    from scipy.ndimage import uniform_filter1d
+
+    w = max(1, round(SMOOTH * rate))
+    g = uniform_filter1d(np.asarray(gyr, dtype=np.float64), w, axis=0)
+    a = uniform_filter1d(np.asarray(acc, dtype=np.float64), w, axis=0)
+    if len(a) < 3:
+        return math.nan, 0.0
+    da = np.gradient(a, 1.0 / rate, axis=0)
+    c = -np.cross(g, a)
+    ok = np.isfinite(da.sum(axis=1) + c.sum(axis=1))
+    if not ok.any():
+        return math.nan, 0.0
+    da, c = da[ok], c[ok]
+    cc = float(np.sum(c * c))
+    dd = float(np.sum(da * da))
+    if cc <= 0.0 or dd <= 0.0:
+        return math.nan, 0.0
+    k = float(np.sum(da * c)) / cc
+    return k, k * k * cc / dd  # explained fraction of the least-squares fit
+
+
+def check_gyro_scale(
+    gyr: FloatArray,
+    acc: FloatArray,
+    rate: float,
+    name: str,
+    *,
+    strict: bool = False,
+    flags: bool = False,
+    header: bool = False,
+) -> None:
+    """Step 4 of the rule: refuse (``strict``) or warn about a gyroscope ``(N, 3)`` read as
+    rad/s that turns ``acc``'s gravity direction some 57 times faster than it turns
+    (``flags``, ``header``: as for :func:`check_unit`)."""
+    k, r2 = gyro_scale(gyr, acc, rate)
+    if not (DEG_AS_RAD_SCALE[0] <= k <= DEG_AS_RAD_SCALE[1] and r2 >= MIN_FIT):
+        return
+    j = UnitCheck(
+        "gyr",
+        "rad/s",
+        math.nan,
+        "deg/s",
+        f"turn the accelerometer's gravity direction {1 / k:.3g} times faster than it turns "
+        f"(1 for rad/s, 57.3 for deg/s)",
+        np.zeros(0, dtype=bool),
+        np.zeros(0, dtype=bool),
+        "",
+    )
+    message = unit_message(j, name, flags, header)
+    if strict:
+        raise ValueError(message)
+    warn(message)
+
+
 def screen_sensor(
     gyr: FloatArray, acc: FloatArray, sensor: int, rate: float, check: bool = True
 ) -> tuple[FloatArray, FloatArray]:
@@ -328,9 +403,13 @@ def screen_sensor(
         For a dead sensor.
     """
     check_alive(gyr, acc, f"sensor {sensor} (gyr{sensor}, acc{sensor})")
-    bad_g = check_unit(gyr, "gyr", "rad/s", f"gyr{sensor}", check=check, rate=rate)
+    judged = judge_unit(gyr, "gyr", "rad/s", check)
+    bad_g = check_unit(gyr, "gyr", "rad/s", f"gyr{sensor}", check=check, rate=rate, judged=judged)
     bad_a = check_unit(acc, "acc", "m/s^2", f"acc{sensor}", check=check, rate=rate)
-    return as_dropouts(gyr, acc, bad_g | bad_a)
+    gyr, acc = as_dropouts(gyr, acc, bad_g | bad_a)
+    if check and judged.likely is None:
+        check_gyro_scale(gyr, acc, rate, f"gyr{sensor}")
+    return gyr, acc
 
 
 def as_dropouts(gyr: FloatArray, acc: FloatArray, bad: BoolArray) -> tuple[FloatArray, FloatArray]:

@@ -78,6 +78,9 @@ class ImuData:
         The table read, to describe rows in messages.
     time_unit : str
         The unit the time column was read in (``"s"``, ``"ms"``, ...), for messages.
+    gyr_unit : str
+        The unit the gyroscope columns were read in; ``gyr_unit_from_header``: the header
+        said so (for messages).
     untrusted : (N,) bool array or None
         Rows made NaN because their values were no measurement (beyond full scale, glitches);
         already reported.
@@ -93,6 +96,8 @@ class ImuData:
     table: Table | None = field(default=None, repr=False)
     time_unit: str = "s"
     untrusted: NDArray[np.bool_] | None = field(default=None, repr=False)
+    gyr_unit: str = "rad/s"
+    gyr_unit_from_header: bool = False
 
     @property
     def n(self) -> int:
@@ -276,6 +281,9 @@ def imu_from_table(table: Table, units: Units, sensor: int | None = None) -> Imu
         names[quantity] = [table.names[i] for i in idx]  # type: ignore[index]
         unit[quantity] = _unit_of(table, quantity, found.unit[quantity], units.given(quantity))
         raw[quantity] = table.data[:, idx]
+    from_header = tuple(
+        units.given(q) is None and any(u is not None for u in found.unit[q]) for q in ("gyr", "acc")
+    )
     untrusted = checks.screen_imu(
         raw["gyr"],
         raw["acc"],
@@ -284,10 +292,7 @@ def imu_from_table(table: Table, units: Units, sensor: int | None = None) -> Imu
         tuple(f"{names[q][0]}..{names[q][-1]}" for q in ("gyr", "acc")),  # type: ignore[arg-type]
         units.check,
         table.where,
-        tuple(  # type: ignore[arg-type]
-            units.given(q) is None and any(u is not None for u in found.unit[q])
-            for q in ("gyr", "acc")
-        ),
+        from_header,  # type: ignore[arg-type]
     )
     arrays: dict[str, FloatArray] = {}
     for quantity in ("gyr", "acc"):
@@ -328,6 +333,8 @@ def imu_from_table(table: Table, units: Units, sensor: int | None = None) -> Imu
         table=table,
         time_unit=t_unit,
         untrusted=untrusted if untrusted.any() else None,
+        gyr_unit=unit["gyr"],
+        gyr_unit_from_header=from_header[0],
     )
 
 

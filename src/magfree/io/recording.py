@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..plausibility import as_dropouts
+from ..plausibility import as_dropouts, check_gyro_scale
 from . import checks
 from .diodem import read_diodem
 from .imu import ImuData, Units, has_sensor_prefixes, imu_from_table, read_imu_csv
@@ -193,7 +193,23 @@ def load(spec: RecordingSpec) -> Aligned:
     imu1, imu2 = read_imus(spec)
     report_data(imu1)
     report_data(imu2)
-    return align(imu1, imu2, spec.rate, spec.use_time, spec.units.check)
+    aligned = align(imu1, imu2, spec.rate, spec.use_time, spec.units.check)
+    if spec.units.check:  # the gyroscope against the accelerometer, now that the rate is known
+        for imu, gyr, acc in (
+            (imu1, aligned.gyr1, aligned.acc1),
+            (imu2, aligned.gyr2, aligned.acc2),
+        ):
+            if imu.gyr_unit == "rad/s":
+                check_gyro_scale(
+                    gyr,
+                    acc,
+                    aligned.rate,
+                    f"{imu.source}: gyroscope columns {imu.columns_of('gyr')}",
+                    strict=True,
+                    flags=True,
+                    header=imu.gyr_unit_from_header,
+                )
+    return aligned
 
 
 def load_truth(path: str | Path, spec: RecordingSpec, aligned: Aligned) -> FloatArray:
