@@ -425,8 +425,9 @@ class StreamWatch:
     """The rule for a stream of samples (:class:`magfree.HingeTracker`, ``magfree stream``).
 
     Samples beyond full scale are dropouts at once (:meth:`beyond_full_scale`, per sample or
-    chunk). The units and the dead-sensor check are judged once, on the first ``seconds`` of
-    samples: a contradiction is warned about (or raised, ``strict``), a dead sensor raises.
+    chunk). The units (steps 2–4) and the dead-sensor check are judged once, on the first
+    ``seconds`` of samples without dropouts: a contradiction is warned about (or raised,
+    ``strict``), a dead sensor raises.
     Isolated glitches below full scale are not removed in a stream (the bulk is not yet known
     when they arrive).
     """
@@ -515,3 +516,7 @@ class StreamWatch:
                     if self.strict:
                         raise ValueError(message)
                     warn(message)
+                elif kind == "gyr" and self.check:
+                    check_gyro_scale(
+                        gyr, acc, self.rate, f"gyr{i}", strict=self.strict, flags=self.flags
+                    )
