@@ -324,34 +324,46 @@ def check_alive(gyr: ArrayLike, acc: ArrayLike, name: str, min_samples: int = 10
 
 DEG_AS_RAD_SCALE = (0.005, 0.1)  # k of deg/s read as rad/s (1/57 = 0.0175, with a margin)
 MIN_FIT = 0.02  # fraction of da/dt the fit must explain for k to count
-SMOOTH = 0.1  # s: moving average before the derivative
+SMOOTH = 0.1  # s: span of the central difference that gives da/dt
 
 
 def gyro_scale(gyr: FloatArray, acc: FloatArray, rate: float) -> tuple[float, float]:
     """Scale ``k`` and fit ``r2`` of ``da/dt ≈ −k·ω × a`` for one sensor's gyroscope (rad/s)
-    and accelerometer (m/s²) ``(N, 3)`` at ``rate`` Hz (0.1 s moving averages first).
+    and accelerometer (m/s²) ``(N, 3)`` at ``rate`` Hz (``da/dt`` by central differences over
+    0.1 s).
 
     ``k ≈ 1`` when the gyroscope is in rad/s; ``r2`` is the fraction of ``da/dt`` explained
     (NaN rows are left out; ``(nan, 0)`` without usable samples).
     """
-    from scipy.ndimage import uniform_filter1d
+    gyr = np.asarray(gyr, dtype=np.float64)
+    acc = np.asarray(acc, dtype=np.float64)
+    h = max(1, round(SMOOTH * rate / 2))  # half the span of the central difference
+    if len(acc) < 2 * h + 1:
+        return math.nan, 0.0
+    # columns as 1-D arrays; a central difference over SMOOTH seconds averages out the
+    # accelerometer's noise (1 h at 100 Hz: a few ms)
+    a = [acc[:, i] for i in range(3)]
+    da = [(x[2 * h :] - x[: -2 * h]) * (0.5 * rate / h) for x in a]  # m/s³
+    a = [x[h:-h] for x in a]
+    g = [gyr[h:-h, i] for i in range(3)]
+    c = [  # −ω × a
+        a[1] * g[2] - a[2] * g[1],
+        a[2] * g[0] - a[0] * g[2],
+        a[0] * g[1] - a[1] * g[0],
+    ]
+    ok = np.isfinite(da[0] + da[1] + da[2] + c[0] + c[1] + c[2])
+    if not ok.all():
+        da = [x[ok] for x in da]
+        c = [x[ok] for x in c]
 
-    w = max(1, round(SMOOTH * rate))
-    g = uniform_filter1d(np.asarray(gyr, dtype=np.float64), w, axis=0)
-    a = uniform_filter1d(np.asarray(acc, dtype=np.float64), w, axis=0)
-    if len(a) < 3:
+    def dot(x: FloatArray, y: FloatArray) -> float:
+        return float(np.einsum("i,i->", x, y))  # not BLAS: its threads only add overhead here
+
+    cc = sum(dot(x, x) for x in c)
+    dd = sum(dot(x, x) for x in da)
+    if not (cc > 0.0 and dd > 0.0):
         return math.nan, 0.0
-    da = np.gradient(a, 1.0 / rate, axis=0)
-    c = -np.cross(g, a)
-    ok = np.isfinite(da.sum(axis=1) + c.sum(axis=1))
-    if not ok.any():
-        return math.nan, 0.0
-    da, c = da[ok], c[ok]
-    cc = float(np.sum(c * c))
-    dd = float(np.sum(da * da))
-    if cc <= 0.0 or dd <= 0.0:
-        return math.nan, 0.0
-    k = float(np.sum(da * c)) / cc
+    k = sum(dot(x, y) for x, y in zip(da, c, strict=True)) / cc
     return k, k * k * cc / dd  # explained fraction of the least-squares fit
 
 
