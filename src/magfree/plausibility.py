@@ -21,7 +21,7 @@ The rule, for one ``(N, 3)`` signal in its declared unit (judged in SI: rad/s, m
    glitches: dropouts, warned; more are kept (a high-g accelerometer).
 4. **Gyroscope against accelerometer** (a sensor, at a known rate): the gravity direction
    seen by the accelerometer turns as the gyroscope says, ``da/dt ≈ −ω × a``; the least-squares
-   scale ``k`` of that fit is about 1 in rad/s (0.6–4 on the recordings we have) and about
+   scale ``k`` of that fit is about 1 in rad/s (0.5–4.2 on the recordings we have) and about
    1/57 when deg/s are read as rad/s. ``k`` in 0.005..0.1 with a fit that explains at least 2 %
    of ``da/dt`` is deg/s — this catches slow motion recorded in deg/s, whose magnitudes look
    like rad/s (:func:`gyro_scale`).
