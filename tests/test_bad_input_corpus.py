@@ -78,7 +78,19 @@ REFUSED = [
     Case(
         "slow motion in deg/s",  # magnitudes like rad/s: the accelerometer tells
         _both(_time(10.0), _scale(1, GYR, 0.1 * 180 / np.pi), _scale(2, GYR, 0.1)),
-        ("imu1.csv", "57", "times faster than it turns", "add --gyr-unit deg/s"),
+        (
+            "imu1.csv",
+            "say the sensor turns 5",
+            "as fast as the accelerometer's gravity",
+            "is deg/s, not rad/s",
+            "add --gyr-unit deg/s",
+        ),
+    ),
+    Case(
+        "rad/s given as deg/s",
+        lambda t1, t2: None,
+        ("imu1.csv", "is rad/s, not deg/s", "add --gyr-unit rad/s"),
+        options=("--gyr-unit", "deg/s"),
     ),
     Case(
         "deg/s under a header saying rad/s",

@@ -197,11 +197,17 @@ def test_track_warns_on_slow_motion_in_deg_s(rec):
     # look like rad/s in median and peaks; the accelerometer shows 57 times less rotation
     slow = np.degrees(rec.gyr1) / 10
     assert plausibility.judge_unit(slow, "gyr", "rad/s").likely is None
-    with pytest.warns(MagfreeWarning, match="gyr1: the values turn the accelerometer's gravity"):
+    with pytest.warns(
+        MagfreeWarning,
+        match="gyr1: the values say the sensor turns 5.* times as fast as the accelerometer's",
+    ):
         magfree.track(slow, rec.acc1, rec.gyr2 / 10, rec.acc2, rec.rate / 10, rec.axis1, rec.axis2)
 
 
 def test_hinge_tracker_tells_slow_deg_s_by_the_accelerometer(rec):
     tr = magfree.HingeTracker(rec.rate / 10, rec.axis1, rec.axis2)
-    with pytest.warns(MagfreeWarning, match="gyr1: the values turn the accelerometer's gravity"):
+    with pytest.warns(
+        MagfreeWarning,
+        match="gyr1: the values say the sensor turns 5.* times as fast as the accelerometer's",
+    ):
         tr.update_batch(np.degrees(rec.gyr1) / 10, rec.acc1, rec.gyr2 / 10, rec.acc2)

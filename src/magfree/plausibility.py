@@ -24,7 +24,7 @@ The rule, for one ``(N, 3)`` signal in its declared unit (judged in SI: rad/s, m
    scale ``k`` of that fit is about 1 in rad/s (0.5–4.2 on the recordings we have) and about
    1/57 when deg/s are read as rad/s. ``k`` in 0.005..0.1 with a fit that explains at least 2 %
    of ``da/dt`` is deg/s — this catches slow motion recorded in deg/s, whose magnitudes look
-   like rad/s (:func:`gyro_scale`).
+   like rad/s (:func:`gyro_scale`); read as deg/s, ``k`` in 15..1000 is rad/s.
 5. **Dead sensor** — an accelerometer whose median norm is below 0.5 m/s² (no gravity), or a
    sensor whose gyroscope and accelerometer are both constant in every sample, is refused.
 
@@ -323,6 +323,7 @@ def check_alive(gyr: ArrayLike, acc: ArrayLike, name: str, min_samples: int = 10
 
 
 DEG_AS_RAD_SCALE = (0.005, 0.1)  # k of deg/s read as rad/s (1/57 = 0.0175, with a margin)
+RAD_AS_DEG_SCALE = (15.0, 1000.0)  # k of rad/s read as deg/s (57)
 MIN_FIT = 0.02  # fraction of da/dt the fit must explain for k to count
 SMOOTH = 0.1  # s: span of the central difference that gives da/dt
 
@@ -373,23 +374,26 @@ def check_gyro_scale(
     rate: float,
     name: str,
     *,
+    unit: str = "rad/s",
     strict: bool = False,
     flags: bool = False,
     header: bool = False,
 ) -> None:
-    """Step 4 of the rule: refuse (``strict``) or warn about a gyroscope ``(N, 3)`` read as
-    rad/s that turns ``acc``'s gravity direction some 57 times faster than it turns
+    """Step 4 of the rule: refuse (``strict``) or warn when a gyroscope ``(N, 3)`` (rad/s,
+    converted from the declared ``unit``) turns 57 times faster or slower than the gravity
+    direction of ``acc`` (m/s²) says: deg/s read as rad/s, or rad/s read as deg/s
     (``flags``, ``header``: as for :func:`check_unit`)."""
     k, r2 = gyro_scale(gyr, acc, rate)
-    if not (DEG_AS_RAD_SCALE[0] <= k <= DEG_AS_RAD_SCALE[1] and r2 >= MIN_FIT):
+    band = DEG_AS_RAD_SCALE if unit == "rad/s" else RAD_AS_DEG_SCALE
+    if not (band[0] <= k <= band[1] and r2 >= MIN_FIT):
         return
     j = UnitCheck(
         "gyr",
-        "rad/s",
+        unit,
         math.nan,
-        "deg/s",
-        f"turn the accelerometer's gravity direction {1 / k:.3g} times faster than it turns "
-        f"(1 for rad/s, 57.3 for deg/s)",
+        "deg/s" if unit == "rad/s" else "rad/s",
+        f"say the sensor turns {1 / k:.3g} times as fast as the accelerometer's gravity "
+        "direction does (1 if the unit is right)",
         np.zeros(0, dtype=bool),
         np.zeros(0, dtype=bool),
         "",

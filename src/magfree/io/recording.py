@@ -199,16 +199,16 @@ def load(spec: RecordingSpec) -> Aligned:
             (imu1, aligned.gyr1, aligned.acc1),
             (imu2, aligned.gyr2, aligned.acc2),
         ):
-            if imu.gyr_unit == "rad/s":
-                check_gyro_scale(
-                    gyr,
-                    acc,
-                    aligned.rate,
-                    f"{imu.source}: gyroscope columns {imu.columns_of('gyr')}",
-                    strict=True,
-                    flags=True,
-                    header=imu.gyr_unit_from_header,
-                )
+            check_gyro_scale(
+                gyr,
+                acc,
+                aligned.rate,
+                f"{imu.source}: gyroscope columns {imu.columns_of('gyr')}",
+                unit=imu.gyr_unit,
+                strict=True,
+                flags=True,
+                header=imu.gyr_unit_from_header,
+            )
     return aligned
 
 
