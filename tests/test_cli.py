@@ -74,8 +74,10 @@ def test_track_to_stdout_and_nothing_to_write(pair, capsys):
     a, b, _ = pair
     code, stdout, err = run_cli(["track", a, b, *axis_args(), "-o", "-"], capsys)
     assert code == 0
-    assert stdout.splitlines()[0] == ",".join(COLUMNS)
-    assert len(stdout.splitlines()) == 1 + len(recording().t)
+    lines = [line for line in stdout.splitlines() if not line.startswith("# ")]
+    assert stdout.startswith("# magfree ") and "# axes_source: given" in stdout
+    assert lines[0] == ",".join(COLUMNS)
+    assert len(lines) == 1 + len(recording().t)
     assert "samples at 50 Hz" in err
     code, _, err = run_cli(["track", a, b, *axis_args()], capsys)
     assert_one_line_error(code, err, "nothing to write")
@@ -114,7 +116,7 @@ def _bad_files(tmp_path):
     axes = axis_args()
     return {
         "binary garbage": (["track", garbage, good2, *axes, "-o", out], "not a text CSV file"),
-        "text garbage": (["track", text_garbage, good2, *axes, "-o", out], "line 2 has 6 values"),
+        "text garbage": (["track", text_garbage, good2, *axes, "-o", out], "no data rows"),
         "empty": (["track", empty, good2, *axes, "-o", out], "empty"),
         "missing columns": (
             ["track", missing_cols, good2, *axes, "-o", out],
@@ -259,7 +261,8 @@ def test_evaluate_prints_and_writes_the_table(pair, tmp_path, capsys):
     assert float(kc[2]) < 3.0  # a simulated rigid hinge: a few degrees at most
 
 
-def test_batch_runs_skips_and_forces(tmp_path, capsys):
+def test_batch_runs_skips_and_forces(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the failing glob below must leave no magfree_out anywhere
     rec = recording(duration=10.0, rate=50.0, seed=9)
     data = tmp_path / "data"
     write_pair(data / "one", rec)
@@ -270,7 +273,9 @@ def test_batch_runs_skips_and_forces(tmp_path, capsys):
     code, stdout, err = run_cli(args, capsys)
     assert code == 0, err
     assert (out / "one.csv").is_file() and (out / "two.csv").is_file()
-    summary = (out / "summary.csv").read_text().splitlines()
+    text = (out / "summary.csv").read_text()
+    summary = [line for line in text.splitlines() if not line.startswith("# ")]
+    assert text.startswith("# magfree ") and "# axes: given" in text
     assert summary[0].startswith("recording,status,samples") and len(summary) == 3
     assert ",ok," in summary[1] and "[2/2]" in err
     code, stdout, err = run_cli(args, capsys)
@@ -279,6 +284,7 @@ def test_batch_runs_skips_and_forces(tmp_path, capsys):
     assert code == 0 and "skipped" not in stdout
     code, _, err = run_cli(["batch", tmp_path / "nothing*", *axis_args(rec)], capsys)
     assert_one_line_error(code, err, "no such file or folder")
+    assert not (tmp_path / "magfree_out").exists()
 
 
 def test_batch_reports_failed_recordings_and_goes_on(tmp_path, capsys):
@@ -360,3 +366,66 @@ def test_track_without_axes_estimates_them(pair, tmp_path, capsys):
     assert "hinge axes estimated from the motion: axis1" in stdout
     code, _, err = run_cli(["track", a, b, "--axis1", "1,0,0", "-o", out], capsys)
     assert_one_line_error(code, err, "give both --axis1 and --axis2, or neither")
+
+
+def test_evaluate_sync_and_json(pair, tmp_path, capsys):
+    import json
+
+    a, b, truth = pair
+    js = tmp_path / "t.json"
+    code, out, err = run_cli(
+        ["evaluate", a, b, *axis_args(), "--truth", truth, "--json", js], capsys
+    )
+    assert code == 0, err
+    assert "truth time offset: +" in out and "(estimated" in out
+    doc = json.loads(js.read_text())
+    rec = recording()
+    # the simulator's truth is one sample late in the estimator's convention (tests/test_sync.py)
+    assert abs(doc["truth_offset_s"] - 1 / rec.rate) < 1e-3 and doc["sync"] == "auto"
+    assert {r["method"] for r in doc["rows"]} >= {"floor", "KC", "KC causal", "9D"}
+    kc = next(r for r in doc["rows"] if r["method"] == "KC")
+    assert kc["excess_deg"] == pytest.approx(
+        kc["mean_deg"] - next(r for r in doc["rows"] if r["method"] == "floor")["mean_deg"]
+    )
+    code, out, err = run_cli(
+        ["evaluate", a, b, *axis_args(), "--truth", truth, "--sync", "-5", "--json", js], capsys
+    )
+    assert code == 0, err
+    assert "truth time offset: -5.0 ms (given)" in out
+    assert json.loads(js.read_text())["truth_offset_s"] == pytest.approx(-0.005)
+    code, out, err = run_cli(
+        ["evaluate", a, b, *axis_args(), "--truth", truth, "--sync", "off"], capsys
+    )
+    assert code == 0 and "truth time offset: none" in out
+    code, _, err = run_cli(
+        ["evaluate", a, b, *axis_args(), "--truth", truth, "--sync", "800"], capsys
+    )
+    assert code == 2 and "implausibly large" in err
+    code, _, err = run_cli(
+        ["evaluate", a, b, *axis_args(), "--truth", truth, "--sync", "x"], capsys
+    )
+    assert code == 2 and "auto, off" in err
+
+
+def test_track_report_states_the_truth_offset(pair, tmp_path, capsys):
+    a, b, truth = pair
+    code, out, err = run_cli(
+        ["track", a, b, *axis_args(), "--truth", truth, "--report", tmp_path / "r.png"], capsys
+    )
+    assert code == 0, err
+    offset = float(out.split("truth time offset ")[1].split(" ms")[0])
+    assert abs(offset - 1e3 / recording().rate) < 1.0  # one sample at 50 Hz (see above)
+
+
+def test_evaluate_refuses_an_unidentifiable_offset(tmp_path, capsys):
+    from magfree.simulate import simulate_hinge
+
+    rec = simulate_hinge(
+        duration=20.0, rate=50.0, seed=4, magnetometer=True, phases=(("rest", 20.0),)
+    )
+    a, b, truth = write_pair(tmp_path, rec)
+    args = ["evaluate", a, b, *axis_args(rec), "--truth", truth]
+    code, _, err = run_cli(args, capsys)
+    assert_one_line_error(code, err, "truth.csv", "too little motion", "--sync off")
+    code, _, err = run_cli([*args, "--sync", "off"], capsys)
+    assert code == 0, err

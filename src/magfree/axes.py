@@ -1,6 +1,6 @@
 """Hinge-axis estimation: the joint axis in both sensor frames, from the motion.
 
-The tracker needs the hinge axis ``j1`` in S1 and ``j2`` in S2 (``CONVENTIONS.md``). Here they
+The tracker needs the hinge axis ``j1`` in S1 and ``j2`` in S2 (``docs/conventions.md``). Here they
 are estimated from the recording itself, with the same 6D orientations the tracker uses.
 
 Method
@@ -1085,6 +1085,33 @@ def _solve_steps(
         flip_axis_angle_deg=float(flip_angle),
         gyro_agreement_deg=gyro,
         message="; ".join(reasons),
+    )
+
+
+def given_axes(axis1: FloatArray, axis2: FloatArray) -> HingeAxes:
+    """The :class:`HingeAxes` record of axes the user gave (unit vectors, not estimated).
+
+    ``method="given"``, certainty 1, identifiable; the estimation figures are NaN (nothing was
+    estimated).
+    """
+    nan = float("nan")
+    return HingeAxes(
+        axis1=np.array(axis1, dtype=np.float64),
+        axis2=np.array(axis2, dtype=np.float64),
+        certainty=1.0,
+        identifiable=True,
+        method="given",
+        samples_used=0,
+        chunks_used=0,
+        axis_std_deg=np.zeros(2),
+        excitation=nan,
+        heading_observability=nan,
+        joint_motion_deg=nan,
+        residual_rms_deg=nan,
+        sign_source="given",
+        sign_margin=nan,
+        flip_axis_angle_deg=nan,
+        gyro_agreement_deg=nan,
     )
 
 

@@ -4,7 +4,9 @@ Formats:
 
 - ``csv`` with two files: one generic CSV per sensor (:mod:`magfree.io.imu`);
 - ``csv`` with one file: both sensors in one file, columns prefixed ``imu1_`` / ``imu2_``;
-- ``diodem``: a DIODEM IMU file and two of its segments (``segments=("seg3", "seg4")``).
+- ``diodem``: a DIODEM IMU file and two of its segments (``segments=("seg3", "seg4")``);
+- two OpenSim ``.sto`` files: an OpenSense pair of tables, angular velocities and linear
+  accelerations, one column per IMU (:mod:`magfree.io.opensense`; ``segments`` names the IMUs).
 
 ``auto`` takes ``diodem`` for a file whose first line is ``# sampling frequency: ...`` and whose
 header has ``seg<k>_`` columns, ``csv`` otherwise.
@@ -20,12 +22,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..plausibility import as_dropouts, check_gyro_scale
-from . import checks
+from ..sync import SyncedTruth
+from . import checks, opensense
 from .diodem import read_diodem
 from .imu import ImuData, Units, has_sensor_prefixes, imu_from_table, read_imu_csv
 from .table import read_table
 from .timebase import Aligned, align
-from .truth import read_truth_csv, read_truth_diodem
+from .truth import TruthFile, read_truth_csv_file, read_truth_diodem_file
 
 FloatArray = NDArray[np.float64]
 
@@ -159,8 +162,10 @@ def read_imus(spec: RecordingSpec) -> tuple[ImuData, ImuData]:
     fmt = _format_of(spec)
     if fmt == "diodem":
         return _diodem_imus(spec)
+    if opensense.is_pair(spec.inputs):
+        return opensense.read_pair(spec.inputs, spec.segments, spec.units)
     if spec.segments is not None:
-        raise ValueError("--segments is for --format diodem files")
+        raise ValueError("--segments is for DIODEM files and OpenSense .sto pairs")
     if len(spec.inputs) == 2:
         a, b = spec.inputs
         return read_imu_csv(a, spec.units), read_imu_csv(b, spec.units)
@@ -212,12 +217,30 @@ def load(spec: RecordingSpec) -> Aligned:
     return aligned
 
 
-def load_truth(path: str | Path, spec: RecordingSpec, aligned: Aligned) -> FloatArray:
-    """True ``q_S1_S2`` ``(N, 4)`` on ``aligned.t``: a CSV of ``q_w..q_z`` or a DIODEM OMC file."""
+def read_truth(path: str | Path, spec: RecordingSpec, aligned: Aligned) -> TruthFile:
+    """The truth file of a recording, on its own samples: a CSV of ``q_w..q_z`` or DIODEM OMC."""
     path = Path(path)
     if spec.segments is not None and is_diodem_omc(path):
-        return read_truth_diodem(path, spec.segments, aligned)
-    return read_truth_csv(path, aligned)
+        return read_truth_diodem_file(path, spec.segments)
+    return read_truth_csv_file(path, aligned)
+
+
+def load_synced_truth(
+    path: str | Path, spec: RecordingSpec, aligned: Aligned, sync: str | float = "auto"
+) -> SyncedTruth:
+    """True ``q_S1_S2`` on ``aligned.t`` after the truth's time offset (``"auto"``, ``"off"``, s).
+
+    Raises
+    ------
+    ValueError
+        For a bad file, or an offset that ``"auto"`` cannot identify or that exceeds 0.5 s.
+    """
+    return read_truth(path, spec, aligned).synced(aligned, sync)
+
+
+def load_truth(path: str | Path, spec: RecordingSpec, aligned: Aligned) -> FloatArray:
+    """True ``q_S1_S2`` ``(N, 4)`` on ``aligned.t``, as given (no time offset)."""
+    return load_synced_truth(path, spec, aligned, "off").quat_rel
 
 
 def is_diodem_omc(path: Path) -> bool:
