@@ -96,6 +96,8 @@ def test_track_takes_glitches_and_huge_values_as_dropouts(rec):
     assert "sample 700 (t = 7.000 s)" in text
     assert "acc1: 1 sample(s) beyond the full scale" in text and "sample 1500" in text
     assert "sensor 1: 2 dropout(s)" in text
+    assert any("isolated sample(s)" in w for w in r.warnings)  # in the result too
+    assert any("beyond the full scale" in w for w in r.warnings)
     assert np.isfinite(r.quat_rel).all()
     assert np.degrees(quat.relative_angle(clean.quat_rel, r.quat_rel)).max() < 0.2
     assert np.all(np.isfinite(gyr[700]))  # the caller's arrays are not changed

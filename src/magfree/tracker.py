@@ -7,6 +7,7 @@ constraint (``heading``) → relative orientation by eq. (1) and joint angle (``
 from __future__ import annotations
 
 import itertools
+import warnings
 from dataclasses import dataclass
 from typing import Literal
 
@@ -163,14 +164,17 @@ def track(
     Raises
     ------
     ValueError
-        For input that cannot be tracked; the message names the argument and the problem.
+        For input that cannot be tracked; the message names the argument and the problem
+        (also a dead sensor: :mod:`magfree.plausibility`).
 
     Warns
     -----
     MagfreeWarning
-        For what the user should know while tracking went on: dropouts bridged or not,
-        saturated sensors, phases where δ was not observable, axes that the motion did not
-        identify. Each message is also in ``TrackResult.warnings``. To silence them:
+        For what the user should know while tracking went on: input that looks like deg/s,
+        g or mg, samples beyond full scale or isolated glitches taken as dropouts
+        (:mod:`magfree.plausibility`), dropouts bridged or not, saturated sensors, phases
+        where δ was not observable, axes that the motion did not identify. Each message is
+        also in ``TrackResult.warnings``. To silence them:
         ``warnings.simplefilter("ignore", magfree.MagfreeWarning)``; to make them errors:
         ``"error"``.
 
@@ -242,16 +246,13 @@ def track(
         if initial_quat_rel is None:
             raise ValueError("method='6d': needs initial_quat_rel, q_S1_S2 at sample 0")
         q0 = validate.quaternion(initial_quat_rel, "initial_quat_rel")
-    for i in (1, 2):  # units, full scale, dead sensors: the rule of magfree.plausibility
-        arrays[f"gyr{i}"], arrays[f"acc{i}"] = plausibility.screen_sensor(
-            arrays[f"gyr{i}"], arrays[f"acc{i}"], i, rate, settings.check_units
-        )
+    screened = _screen(arrays, rate, settings)
     if method == "kc" and causal:
         # the causal flow is the streaming tracker run on the whole recording
-        return _track_causal(arrays, rate, j1, j2, settings, ref)
+        return _track_causal(arrays, rate, j1, j2, settings, ref, screened)
 
     n = len(arrays["gyr1"])
-    notes = _input_notes(arrays, rate)
+    notes = screened + _input_notes(arrays, rate)
     kinds = ("gyr", "acc", "mag") if method == "9d" else ("gyr", "acc")
     plans = {
         i: dropouts.plan_offline([arrays[f"{k}{i}"] for k in kinds], rate, settings.max_bridge_gap)
@@ -298,6 +299,27 @@ def track(
     return _result(
         q_rel, delta, rating, var, q1, q2, j1, j2, rate, method, causal, ref, notes, axes
     )
+
+
+def _screen(arrays: dict[str, FloatArray], rate: float, settings: Settings) -> list[str]:
+    """Apply :mod:`magfree.plausibility` to both sensors (in ``arrays``, in place: untrusted
+    samples become NaN); its warnings, returned as notes for ``TrackResult.warnings``.
+
+    Raises
+    ------
+    ValueError
+        For a dead sensor.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", quality.MagfreeWarning)
+        for i in (1, 2):
+            arrays[f"gyr{i}"], arrays[f"acc{i}"] = plausibility.screen_sensor(
+                arrays[f"gyr{i}"], arrays[f"acc{i}"], i, rate, settings.check_units
+            )
+    for w in caught:  # anything else than the rule's notes goes on as it came
+        if not issubclass(w.category, quality.MagfreeWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return [str(w.message) for w in caught if issubclass(w.category, quality.MagfreeWarning)]
 
 
 def _input_notes(arrays: dict[str, FloatArray], rate: float) -> list[str]:
@@ -429,12 +451,13 @@ def _track_causal(
     j2: FloatArray | None,
     settings: Settings,
     ref: FloatArray | None,
+    screened: list[str],
 ) -> TrackResult:
     tracker = HingeTracker(rate, j1, j2, settings, reference_quat_rel=ref)
     tracker.screen.done = True  # track() has applied magfree.plausibility to the whole arrays
     tracker.update_batch(arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"])
     c = tracker.last_chunk
-    notes = _input_notes(arrays, rate)
+    notes = screened + _input_notes(arrays, rate)
     notes += tracker.dropout_notes()
     if j1 is None:
         if not tracker.axes_converged:

@@ -11,6 +11,7 @@ from magfree.io import columns
 from magfree.io.checks import DataWarning
 from magfree.io.imu import Units, read_imu_csv, read_imu_pair_csv
 from magfree.io.recording import RecordingSpec, load, load_truth
+from magfree.quality import MagfreeWarning
 
 from .files import imu_table, recording, write_csv, write_pair
 
@@ -191,7 +192,7 @@ def test_fuzz_imu_reader_and_time_base(tmp_path, header, rows):
     p.write_text(",".join(header) + "\n" + "".join(",".join(r) + "\n" for r in rows))
     try:
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DataWarning)
+            warnings.simplefilter("ignore", MagfreeWarning)  # DataWarning and the rest
             aligned = load(RecordingSpec((p, p), rate=10.0))
     except ValueError as exc:
         assert "\n" not in str(exc)

@@ -1,5 +1,7 @@
 """The numeric CSV reader and the fast fixed-point writer."""
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -7,6 +9,7 @@ from hypothesis import strategies as st
 
 from magfree.io.csvformat import format_rows
 from magfree.io.table import read_table, write_table
+from magfree.quality import MagfreeWarning
 
 
 def _python_format(data, decimals):
@@ -153,7 +156,9 @@ def test_fuzz_reader_fails_only_with_value_error(tmp_path, content):
     else:
         p.write_bytes(content)
     try:
-        t = read_table(p)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", MagfreeWarning)  # e.g. a preamble skipped: reported
+            t = read_table(p)
     except ValueError as exc:
         assert "\n" not in str(exc)
     else:
