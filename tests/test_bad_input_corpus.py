@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from magfree import quat
-from magfree.io.results import read_result
+from magfree.io.results import read_metadata, read_result
 from magfree.io.table import write_table
 
 from .io.files import IMU_DECIMALS, IMU_NAMES, axis_args, imu_table, recording, write_pair
@@ -231,6 +231,8 @@ def test_warned_and_accurate_elsewhere(case, tmp_path, capsys, clean):
     assert "Traceback" not in err
     warning = [line for line in err.splitlines() if line.startswith("magfree: warning:")]
     assert any(all(f in w for f in case.fragments) for w in warning), err
+    noted = read_metadata(out)["warnings"]  # the output records it too
+    assert any(all(f in w for f in case.fragments) for w in noted), noted
     got = read_result(out)
     keep = np.ones(len(got["t"]), dtype=bool)
     keep[list(case.flagged)] = False

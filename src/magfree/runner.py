@@ -5,6 +5,9 @@ Shared by ``magfree track``, ``magfree evaluate`` and ``magfree batch``.
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -15,6 +18,7 @@ from . import evaluate, joint
 from .io.recording import RecordingSpec, load, load_synced_truth
 from .io.results import output_metadata, write_result
 from .io.timebase import Aligned
+from .quality import MagfreeWarning
 from .sync import SyncedTruth
 from .tracker import TrackResult, track
 
@@ -169,6 +173,25 @@ def title_of(spec: RecordingSpec) -> str:
     return " + ".join(f"{p.parent.name}/{p.name}" if p.parent.name else p.name for p in paths) + seg
 
 
+@contextmanager
+def _noted() -> Iterator[list[str]]:
+    """Collect the messages of the MagfreeWarnings issued inside, and issue them on."""
+    notes: list[str] = []
+    caught: list[warnings.WarningMessage] = []
+    try:
+        with warnings.catch_warnings(record=True) as record:
+            warnings.simplefilter("always")
+            try:
+                yield notes
+            finally:
+                caught = list(record)
+    finally:  # also when reading fails: its warnings still come before the error
+        for w in caught:
+            if issubclass(w.category, MagfreeWarning):
+                notes.append(str(w.message))
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+
+
 def run(job: Job) -> Outcome:
     """Load, track and write one recording as ``job`` says.
 
@@ -177,10 +200,13 @@ def run(job: Job) -> Outcome:
     ValueError
         For any problem with the inputs, one line naming the file, column or option.
     """
-    aligned = load(job.spec)
-    synced = (
-        load_synced_truth(job.truth, job.spec, aligned, job.sync) if job.truth is not None else None
-    )
+    with _noted() as notes:  # the readers' warnings: shown as they come, and kept
+        aligned = load(job.spec)
+        synced = (
+            load_synced_truth(job.truth, job.spec, aligned, job.sync)
+            if job.truth is not None
+            else None
+        )
     truth = synced.quat_rel if synced is not None else None
     result = _track(
         aligned, job.axis1, job.axis2, causal=job.causal, reference_quat_rel=job.zero_quat
@@ -193,6 +219,7 @@ def run(job: Job) -> Outcome:
         options=job_options(job),
         truth=None if job.truth is None else str(job.truth),
         truth_time_offset=synced.offset_s if synced is not None else None,
+        notes=notes,
     )
     if job.output is not None:
         write_result(job.output, aligned.t, result, metadata)

@@ -70,6 +70,7 @@ def output_metadata(
     truth: str | None = None,
     truth_time_offset: float | None = None,
     settings: Settings | None = None,
+    notes: Sequence[str] = (),
 ) -> dict[str, object]:
     """What an output file records about how it was made (JSON-able, insertion-ordered).
 
@@ -88,6 +89,9 @@ def output_metadata(
         Time offset applied to the truth, s (``truth_t + offset`` = recording time).
     settings : Settings, optional
         The estimator settings used; the fields that differ from the defaults are recorded.
+    notes : sequence of str
+        Warnings about the input (reading it: samples not trusted, by line), recorded under
+        ``warnings`` before ``result.warnings``.
     """
     from .. import __version__
 
@@ -114,6 +118,8 @@ def output_metadata(
         meta["truth_time_offset_s"] = (
             0.0 if truth_time_offset is None else round(float(truth_time_offset), 6)
         )
+    if notes or result.warnings:  # what was not trusted or changed, as on standard error
+        meta["warnings"] = [*notes, *result.warnings]
     return meta
 
 
