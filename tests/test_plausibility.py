@@ -163,22 +163,6 @@ def test_hinge_tracker_takes_samples_beyond_full_scale_as_dropouts(rec):
         assert np.nanmax(np.degrees(quat.relative_angle(q_ref, q))) < 0.2
 
 
-def test_stream_watch_strict_raises_with_the_flag(rec):
-    watch = plausibility.StreamWatch(rec.rate, seconds=1.0, strict=True, flags=True)
-    with pytest.raises(ValueError, match="add --acc-unit g"):
-        watch.add(rec.gyr1[:200], rec.acc1[:200] / 9.80665, rec.gyr2[:200], rec.acc2[:200])
-
-
-def test_stream_watch_waits_through_dropouts(rec):
-    watch = plausibility.StreamWatch(rec.rate, seconds=2.0)
-    nan = np.full((300, 3), np.nan)
-    watch.add(nan, nan, nan, nan)  # a sensor not yet connected: not "dead"
-    assert not watch.done
-    with pytest.warns(MagfreeWarning, match="acc2: the values have a median norm"):
-        watch.add(rec.gyr1[:250], rec.acc1[:250], rec.gyr2[:250], rec.acc2[:250] / 9.80665)
-    assert watch.done
-
-
 def test_the_accelerometer_tells_deg_s_from_rad_s(rec):
     for gyr, acc in ((rec.gyr1, rec.acc1), (rec.gyr2, rec.acc2)):
         k, fit = plausibility.gyro_scale(gyr, acc, rec.rate)

@@ -26,6 +26,7 @@ from ._steps import Steps, drain
 from .axes import HingeAxes, HingeAxisEstimator
 from .heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
 from .settings import Settings
+from .stream_watch import StreamWatch
 
 FloatArray = NDArray[np.float64]
 
@@ -110,7 +111,7 @@ class HingeTracker:
         :meth:`update_batch` call.
     n : int
         Samples processed so far.
-    screen : magfree.plausibility.StreamWatch
+    screen : magfree.stream_watch.StreamWatch
         The input rule: samples beyond any real IMU's full scale are dropouts; the units
         (deg/s, g, mg) are judged once on the first 10 s and a contradiction is warned about
         (``MagfreeWarning``), a dead sensor raises ``ValueError``. Replace it to judge
@@ -149,7 +150,7 @@ class HingeTracker:
         self._gaps1 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
         self._gaps2 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
         # units and dead sensors judged on the first 10 s; beyond full scale: a dropout
-        self.screen = plausibility.StreamWatch(self.rate, check=self.settings.check_units)
+        self.screen = StreamWatch(self.rate, check=self.settings.check_units)
         self._rating_var = self._heading_params.rating_var
         self._last = (1.0, 0.0, 0.0, 0.0)  # last finite output, for a continuous sign
         self._started = False
@@ -638,7 +639,7 @@ def _restart(filt: vqf.VQF) -> None:
 
 
 def _drop_beyond_full_scale(
-    screen: plausibility.StreamWatch, gyr: FloatArray, acc: FloatArray
+    screen: StreamWatch, gyr: FloatArray, acc: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
     """One sensor's chunk ``(n, 3)`` with the samples beyond full scale NaN (dropouts)."""
     return plausibility.as_dropouts(gyr, acc, screen.beyond_full_scale(gyr, acc))
