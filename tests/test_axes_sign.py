@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import warnings
+from contextlib import nullcontext
 
 import numpy as np
 import pytest
@@ -191,7 +193,9 @@ def test_soft_mounting_is_still_a_hinge():
 @pytest.mark.parametrize("causal", [False, True])
 def test_track_refuses_a_pair_that_is_not_a_hinge(causal):
     g1, a1, g2, a2 = not_hinge_pairs(0)["files of two recordings"]
-    with pytest.raises(ValueError, match="not a hinge pair") as info:
+    # causally the online estimate says so as it finds it (a warning), then track() refuses
+    said = pytest.warns(MagfreeWarning, match="not a hinge pair") if causal else nullcontext()
+    with said, pytest.raises(ValueError, match="not a hinge pair") as info:
         magfree.track(g1, a1, g2, a2, 100.0, causal=causal)
     assert "\n" not in str(info.value)
 
@@ -232,10 +236,13 @@ def test_online_axes_converge_or_say_why():
     for seed in range(6):
         rec = simulate_hinge(duration=30.0, rate=100.0, seed=seed)
         try:
-            r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, 100.0, causal=True)
+            with warnings.catch_warnings(record=True) as said:
+                warnings.simplefilter("always", MagfreeWarning)
+                r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, 100.0, causal=True)
         except ValueError as exc:  # measured: seed 0, axis std 3.4° after 30 s
             assert "axis std" in str(exc)
             continue
+        assert any("estimated online; output from" in str(w.message) for w in said)
         converged += 1
         first = int(np.argmax(np.isfinite(r.quat_rel[:, 0])))
         # measured 4.4–22.4 s: the online orientations of the first seconds are less accurate

@@ -16,9 +16,7 @@ def shade(ax, t: FloatArray, mask: NDArray[np.bool_], style: dict, label: str | 
     edges = np.flatnonzero(m[1:] != m[:-1]).reshape(-1, 2)
     half = 0.5 * (t[1] - t[0]) if len(t) > 1 else 0.0
     for k, (a, b) in enumerate(edges):
-        ax.axvspan(
-            t[a] - half, t[b - 1] + half, lw=0, label=label if k == 0 else None, **style
-        )
+        ax.axvspan(t[a] - half, t[b - 1] + half, lw=0, label=label if k == 0 else None, **style)
 
 
 UNCERTAIN_STYLE = {"facecolor": "#ff7f0e", "alpha": 0.22, "zorder": 0}

@@ -7,13 +7,14 @@ constraint (``heading``) → relative orientation by eq. (1) and joint angle (``
 from __future__ import annotations
 
 import itertools
+import warnings
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import constraint, dropouts, fusion, heading, joint, quality, quat, validate
+from . import constraint, dropouts, fusion, heading, joint, plausibility, quality, quat, validate
 from .axes import HingeAxes, estimate_hinge_axes, given_axes
 from .heading import estimate_heading
 from .settings import Settings
@@ -166,14 +167,17 @@ def track(
     ValueError
         For input that cannot be tracked; the message names the argument and the problem
         (``axis1/axis2: hinge axes not identifiable from the motion (...)`` for axes the motion
-        does not show, or a pair of sensors that does not move like the two sides of a hinge).
+        does not show, or a pair of sensors that does not move like the two sides of a hinge;
+        a dead sensor: :mod:`magfree.plausibility`).
 
     Warns
     -----
     MagfreeWarning
-        For what the user should know while tracking went on: dropouts bridged or not,
-        saturated sensors, phases where δ was not observable. Each message is also in
-        ``TrackResult.warnings``. To silence them:
+        For what the user should know while tracking went on: input that looks like deg/s,
+        g or mg, samples beyond full scale or isolated glitches taken as dropouts
+        (:mod:`magfree.plausibility`), dropouts bridged or not, saturated sensors, phases
+        where δ was not observable. Each message is also in ``TrackResult.warnings``. To
+        silence them:
         ``warnings.simplefilter("ignore", magfree.MagfreeWarning)``; to make them errors:
         ``"error"``.
 
@@ -240,17 +244,18 @@ def track(
         if reference_quat_rel is None
         else validate.quaternion(reference_quat_rel, "reference_quat_rel")
     )
-    if method == "kc" and causal:
-        # the causal flow is the streaming tracker run on the whole recording
-        return _track_causal(arrays, rate, j1, j2, settings, ref)
-
-    n = len(arrays["gyr1"])
     q0 = None
     if method == "6d":
         if initial_quat_rel is None:
             raise ValueError("method='6d': needs initial_quat_rel, q_S1_S2 at sample 0")
         q0 = validate.quaternion(initial_quat_rel, "initial_quat_rel")
-    notes = _input_notes(arrays, rate)
+    screened = _screen(arrays, rate, settings)
+    if method == "kc" and causal:
+        # the causal flow is the streaming tracker run on the whole recording
+        return _track_causal(arrays, rate, j1, j2, settings, ref, screened)
+
+    n = len(arrays["gyr1"])
+    notes = screened + _input_notes(arrays, rate)
     kinds = ("gyr", "acc", "mag") if method == "9d" else ("gyr", "acc")
     plans = {
         i: dropouts.plan_offline([arrays[f"{k}{i}"] for k in kinds], rate, settings.max_bridge_gap)
@@ -297,6 +302,27 @@ def track(
     return _result(
         q_rel, delta, rating, var, q1, q2, j1, j2, rate, method, causal, ref, notes, axes
     )
+
+
+def _screen(arrays: dict[str, FloatArray], rate: float, settings: Settings) -> list[str]:
+    """Apply :mod:`magfree.plausibility` to both sensors (in ``arrays``, in place: untrusted
+    samples become NaN); its warnings, returned as notes for ``TrackResult.warnings``.
+
+    Raises
+    ------
+    ValueError
+        For a dead sensor.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", quality.MagfreeWarning)
+        for i in (1, 2):
+            arrays[f"gyr{i}"], arrays[f"acc{i}"] = plausibility.screen_sensor(
+                arrays[f"gyr{i}"], arrays[f"acc{i}"], i, rate, settings.check_units
+            )
+    for w in caught:  # anything else than the rule's notes goes on as it came
+        if not issubclass(w.category, quality.MagfreeWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return [str(w.message) for w in caught if issubclass(w.category, quality.MagfreeWarning)]
 
 
 def _input_notes(arrays: dict[str, FloatArray], rate: float) -> list[str]:
@@ -426,11 +452,13 @@ def _track_causal(
     j2: FloatArray | None,
     settings: Settings,
     ref: FloatArray | None,
+    screened: list[str],
 ) -> TrackResult:
     tracker = HingeTracker(rate, j1, j2, settings, reference_quat_rel=ref)
+    tracker.screen.done = True  # track() has applied magfree.plausibility to the whole arrays
     tracker.update_batch(arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"])
     c = tracker.last_chunk
-    notes = _input_notes(arrays, rate)
+    notes = screened + _input_notes(arrays, rate)
     notes += tracker.dropout_notes()
     if j1 is None:
         if not tracker.axes_converged:

@@ -16,8 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..plausibility import ACC_UNITS, GYR_UNITS, as_dropouts
 from . import checks
-from .imu import ACC_UNITS, GYR_UNITS, ImuData, Units
+from .imu import ImuData, Units
 from .table import Table, read_table
 
 _KINDS = {"gyr": ("angular", "gyr", "velocit"), "acc": ("accel",)}
@@ -87,15 +88,23 @@ def read_pair(
         gyr = _vec(gyr_t, imu)
         acc = _vec(acc_t, imu)
         source = f"{gyr_t.path} + {acc_t.path} ({imu})"
-        if units.check:
-            checks.check_gyr_unit(gyr, gyr_unit, source, f"{imu}_x..z")
-            checks.check_acc_unit(acc, acc_unit, source, f"{imu}_x..z")
+        bad = checks.screen_imu(
+            gyr,
+            acc,
+            (gyr_unit, acc_unit),
+            source,
+            (f"{imu}_x..z", f"{imu}_x..z"),
+            units.check,
+            gyr_t.where,
+        )
+        with np.errstate(over="ignore"):  # only untrusted rows can overflow: made NaN
+            gyr, acc = as_dropouts(gyr * GYR_UNITS[gyr_unit], acc * ACC_UNITS[acc_unit], bad)
         out.append(
             ImuData(
                 source=source,
                 t=times[0],
-                gyr=np.ascontiguousarray(gyr * GYR_UNITS[gyr_unit]),
-                acc=np.ascontiguousarray(acc * ACC_UNITS[acc_unit]),
+                gyr=np.ascontiguousarray(gyr),
+                acc=np.ascontiguousarray(acc),
                 mag=None,
                 rate=gyr_t.rate_comment(),
                 names={
@@ -104,6 +113,8 @@ def read_pair(
                     "t": ["time"],
                 },
                 table=gyr_t,
+                untrusted=bad if bad.any() else None,
+                gyr_unit=gyr_unit,
             )
         )
     return out[0], out[1]

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from ..plausibility import as_dropouts, check_gyro_scale
 from ..sync import SyncedTruth
 from . import checks, opensense
 from .diodem import read_diodem
@@ -119,9 +120,16 @@ def _diodem_imus(spec: RecordingSpec) -> tuple[ImuData, ImuData]:
             raise ValueError(f"{f.path}: no segment {seg!r} (segments: {', '.join(f.segments())})")
         gyr, acc = f.vector(seg, "gyr"), f.vector(seg, "acc")
         source = f"{f.path} ({seg})"
-        if spec.units.check:
-            checks.check_gyr_unit(gyr, "rad/s", source, f"{seg}_gyr_x..z")
-            checks.check_acc_unit(acc, "m/s^2", source, f"{seg}_acc_x..z")
+        bad = checks.screen_imu(
+            gyr,
+            acc,
+            ("rad/s", "m/s^2"),
+            source,
+            (f"{seg}_gyr_x..z", f"{seg}_acc_x..z"),
+            spec.units.check,
+            _data_rows,
+        )
+        gyr, acc = as_dropouts(gyr, acc, bad)
         out.append(
             ImuData(
                 source=source,
@@ -135,9 +143,16 @@ def _diodem_imus(spec: RecordingSpec) -> tuple[ImuData, ImuData]:
                     for q in ("gyr", "acc", "mag")
                     if f.has(seg, q)
                 },
+                untrusted=bad if bad.any() else None,
             )
         )
     return out[0], out[1]
+
+
+def _data_rows(rows: NDArray[np.intp]) -> str:
+    """Rows of a DIODEM file's data (1-based) for messages."""
+    first = int(rows[0]) + 1
+    return f"data row {first}" if rows.size == 1 else f"{rows.size} data rows from {first}"
 
 
 def read_imus(spec: RecordingSpec) -> tuple[ImuData, ImuData]:
@@ -164,8 +179,11 @@ def read_imus(spec: RecordingSpec) -> tuple[ImuData, ImuData]:
 
 
 def report_data(imu: ImuData) -> None:
-    """Warn about rows with NaN values of one sensor, naming its lines (before alignment)."""
+    """Warn about rows with NaN values of one sensor, naming its lines (before alignment);
+    rows made NaN as untrusted were reported when read."""
     groups = {imu.columns_of(q): getattr(imu, q) for q in ("gyr", "acc")}
+    if imu.untrusted is not None:
+        groups = {k: np.where(imu.untrusted[:, None], 0.0, v) for k, v in groups.items()}
     checks.report_nan_rows(groups, imu.source, imu.where)
 
 
@@ -180,7 +198,23 @@ def load(spec: RecordingSpec) -> Aligned:
     imu1, imu2 = read_imus(spec)
     report_data(imu1)
     report_data(imu2)
-    return align(imu1, imu2, spec.rate, spec.use_time)
+    aligned = align(imu1, imu2, spec.rate, spec.use_time, spec.units.check)
+    if spec.units.check:  # the gyroscope against the accelerometer, now that the rate is known
+        for imu, gyr, acc in (
+            (imu1, aligned.gyr1, aligned.acc1),
+            (imu2, aligned.gyr2, aligned.acc2),
+        ):
+            check_gyro_scale(
+                gyr,
+                acc,
+                aligned.rate,
+                f"{imu.source}: gyroscope columns {imu.columns_of('gyr')}",
+                unit=imu.gyr_unit,
+                strict=True,
+                flags=True,
+                header=imu.gyr_unit_from_header,
+            )
+    return aligned
 
 
 def read_truth(path: str | Path, spec: RecordingSpec, aligned: Aligned) -> TruthFile:

@@ -15,7 +15,11 @@ Policy (every step that changes the samples is announced with a :class:`~.checks
     are gaps there, left NaN);
   - sensor 2 is used where it overlaps sensor 1 and, unless its samples are at the same instants,
     linearly interpolated onto sensor 1's time base (its own gaps stay NaN);
-  - a ``rate`` given as well must agree with the time column within 1 %.
+  - a ``rate`` given as well must agree with the time column within 1 %;
+  - the time unit is checked as the gyroscope and accelerometer units are: a median interval
+    that gives a rate outside 1 Hz–20 kHz (no IMU samples so) stops with the ``--time-unit``
+    to add, and so does a ``rate`` that the time column matches only in another unit;
+    without time columns, a ``rate`` (given or stated) outside that range stops too.
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .checks import runs, warn
-from .imu import ImuData
+from .imu import TIME_UNITS, ImuData
 
 FloatArray = NDArray[np.float64]
 
@@ -34,6 +38,7 @@ JITTER = 0.05  # fraction of the sample interval tolerated as "the same instant"
 GAP = 1.5  # an interval of this many sample intervals or more is a gap
 JITTER_GAP = 2.5  # the same for timestamps that jitter
 RATE_TOLERANCE = 0.01
+PLAUSIBLE_RATE = (1.0, 20000.0)  # Hz: the sampling rates of IMUs
 
 
 @dataclass(frozen=True)
@@ -114,6 +119,58 @@ def check_times(imu: ImuData) -> FloatArray:
     return t
 
 
+def time_unit_for(dt: float, read_in: str, rate: float | None = None) -> str | None:
+    """The time unit in which a median interval ``dt`` (s, as read in the unit ``read_in``)
+    gives ``rate`` (within 1 %) or, without one, a plausible rate nearest 100 Hz; None if
+    there is none or it is ``read_in``."""
+    raw = dt / TIME_UNITS.get(read_in, 1.0)  # the interval in the file's own numbers
+    fits = []
+    for unit, factor in TIME_UNITS.items():
+        r = 1.0 / (raw * factor)
+        if rate is not None:
+            if abs(rate / r - 1.0) <= RATE_TOLERANCE:
+                fits.append((0.0, unit))
+        elif PLAUSIBLE_RATE[0] <= r <= PLAUSIBLE_RATE[1]:
+            fits.append((abs(np.log10(r / 100.0)), unit))
+    best = min(fits, default=None)
+    return None if best is None or best[1] == read_in else best[1]
+
+
+def check_time_unit(imu: ImuData, t: FloatArray, rate: float | None) -> None:
+    """Stop when the time column ``t`` (s) plainly has another unit than it was read in.
+
+    Raises
+    ------
+    ValueError
+        When the median interval gives a rate outside ``PLAUSIBLE_RATE``, or when ``rate`` (Hz)
+        contradicts it but fits another unit; the message names the ``--time-unit`` to add.
+    """
+    dt = float(np.median(np.diff(t)))
+    file_rate = 1.0 / dt
+    name = imu.columns_of("t")
+    read = f"read in {imu.time_unit}"
+    if rate is not None and abs(rate * dt - 1.0) > RATE_TOLERANCE:
+        unit = time_unit_for(dt, imu.time_unit, rate)
+        if unit is not None:
+            raise ValueError(
+                f"{imu.source}: --rate {rate:g} Hz contradicts time column {name} {read} "
+                f"({file_rate:.6g} Hz) but fits it in {unit}: add --time-unit {unit}"
+            )
+    if not PLAUSIBLE_RATE[0] <= file_rate <= PLAUSIBLE_RATE[1]:
+        unit = time_unit_for(dt, imu.time_unit)
+        todo = (
+            f"the times look like {unit}: add --time-unit {unit} (it applies to every input "
+            f"file; or write the unit in this file's header, e.g. 't [{unit}]')"
+            if unit is not None
+            else "check the time column, or give --no-time --rate HZ"
+        )
+        raise ValueError(
+            f"{imu.source}: time column {name} {read} has a median interval of {dt:.4g} s "
+            f"({file_rate:.6g} Hz), implausible for an IMU ({PLAUSIBLE_RATE[0]:g} Hz–"
+            f"{PLAUSIBLE_RATE[1] / 1000:g} kHz): {todo}"
+        )
+
+
 def interpolate(
     t_dst: FloatArray, t_src: FloatArray, values: FloatArray, max_interval: float
 ) -> FloatArray:
@@ -181,9 +238,12 @@ def _grid_of_sensor1(imu: ImuData, t1: FloatArray) -> _Grid:
     return _Grid(grid, dt0, [interpolate(grid, t1, a, JITTER_GAP * dt0) for a in sig])
 
 
-def _align_by_time(imu1: ImuData, imu2: ImuData, rate: float | None) -> Aligned:
+def _align_by_time(imu1: ImuData, imu2: ImuData, rate: float | None, check_units: bool) -> Aligned:
     t1 = check_times(imu1)
     t2 = check_times(imu2)
+    if check_units:
+        check_time_unit(imu1, t1, rate)
+        check_time_unit(imu2, t2, None)
     g = _grid_of_sensor1(imu1, t1)
     file_rate = float(f"{1.0 / g.dt:.9g}")  # 100 Hz, not 100.00000000000001
     if rate is not None and abs(rate * g.dt - 1.0) > RATE_TOLERANCE:
@@ -224,8 +284,9 @@ def _align_by_time(imu1: ImuData, imu2: ImuData, rate: float | None) -> Aligned:
     return _make(imu1, imu2, t, file_rate, sig1, sig2, t1)
 
 
-def _align_by_rate(imu1: ImuData, imu2: ImuData, rate: float | None) -> Aligned:
+def _align_by_rate(imu1: ImuData, imu2: ImuData, rate: float | None, check_units: bool) -> Aligned:
     stated = {r for r in (imu1.rate, imu2.rate) if r is not None}
+    where = "--rate"
     if rate is None:
         if len(stated) > 1:
             raise ValueError(
@@ -235,6 +296,12 @@ def _align_by_rate(imu1: ImuData, imu2: ImuData, rate: float | None) -> Aligned:
         if not stated:
             raise ValueError(f"{imu1.source} has no time column and no stated rate: give --rate HZ")
         rate = stated.pop()
+        where = f"the rate stated in {imu1.source if imu1.rate is not None else imu2.source}"
+    if check_units and not PLAUSIBLE_RATE[0] <= rate <= PLAUSIBLE_RATE[1]:
+        raise ValueError(
+            f"{where}: {rate:g} Hz is implausible for an IMU ({PLAUSIBLE_RATE[0]:g} Hz–"
+            f"{PLAUSIBLE_RATE[1] / 1000:g} kHz); give the rate in Hz (or --no-unit-check)"
+        )
     n = min(imu1.n, imu2.n)
     if imu1.n != imu2.n:
         longer = imu1 if imu1.n > imu2.n else imu2
@@ -270,7 +337,11 @@ def _make(imu1, imu2, t, rate, sig1, sig2, times1) -> Aligned:
 
 
 def align(
-    imu1: ImuData, imu2: ImuData, rate: float | None = None, use_time: bool = True
+    imu1: ImuData,
+    imu2: ImuData,
+    rate: float | None = None,
+    use_time: bool = True,
+    check_units: bool = True,
 ) -> Aligned:
     """Bring two sensors onto one time base (see the module docstring for the policy).
 
@@ -282,6 +353,9 @@ def align(
         Sampling rate, Hz: needed without time columns (unless the files state it).
     use_time : bool
         Use the time columns; False ignores them and relies on ``rate``.
+    check_units : bool
+        Check the time columns' unit (:func:`check_time_unit`; ``--no-unit-check`` turns it
+        off).
 
     Returns
     -------
@@ -296,7 +370,7 @@ def align(
         raise ValueError(f"--rate: must be a positive number of Hz, got {rate!r}")
     has1, has2 = imu1.t is not None, imu2.t is not None
     if use_time and has1 and has2:
-        return _align_by_time(imu1, imu2, rate)
+        return _align_by_time(imu1, imu2, rate, check_units)
     if use_time and has1 != has2:
         with_t, without = (imu1, imu2) if has1 else (imu2, imu1)
         raise ValueError(
@@ -305,4 +379,4 @@ def align(
         )
     if not use_time and (has1 or has2) and rate is None:
         raise ValueError("--no-time needs --rate HZ")
-    return _align_by_rate(imu1, imu2, rate)
+    return _align_by_rate(imu1, imu2, rate, check_units)

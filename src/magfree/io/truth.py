@@ -10,7 +10,10 @@ Two sources:
 Quaternions are interpolated by slerp; samples without truth (occlusions, outside the truth's time
 span) are NaN. The truth's clock may be offset against the IMUs' (optical motion capture): the
 offset is estimated, given or left off (:mod:`magfree.sync`) and applied to the times at which the
-truth is read, before the slerp.
+truth is read, before the slerp. A truth time column whose median interval gives less than 5 Hz
+or more than 20 kHz (e.g. ms or µs read as s), or that has no time in common with the recording,
+is refused, naming the unit it would fit in; a truth with no value on the recording's times is
+refused, one that covers less than half of the recording is warned about.
 """
 
 from __future__ import annotations
@@ -27,21 +30,76 @@ from .checks import warn
 from .diodem import read_diodem
 from .imu import TIME_UNITS
 from .table import read_table
-from .timebase import Aligned
+from .timebase import PLAUSIBLE_RATE, Aligned, time_unit_for
 
 FloatArray = NDArray[np.float64]
 
 NORM_TOLERANCE = 1e-3
+TRUTH_MIN_RATE = 5.0  # Hz: a truth sampled more slowly cannot follow a joint (ms read as s)
+MIN_COVERAGE = 0.5  # fraction of the recording's samples with truth below which a warning says so
+
+
+def _overlap(t_truth: FloatArray, aligned: Aligned) -> bool:
+    """Whether at least two truth samples fall within the recording's time span."""
+    eps = 0.5 / aligned.rate
+    inside = (t_truth >= aligned.t[0] - eps) & (t_truth <= aligned.t[-1] + eps)
+    return int(inside.sum()) >= 2
+
+
+def _check_time_overlap(t_truth: FloatArray, unit: str, name: str, path: Path, aligned) -> None:
+    """Refuse a truth time column (s, read in ``unit``) whose median interval is implausible
+    or that has no time in common with the recording, naming the unit that would fit."""
+    dt = float(np.median(np.diff(t_truth)))
+    if not TRUTH_MIN_RATE <= 1.0 / dt <= PLAUSIBLE_RATE[1]:
+        fit = time_unit_for(dt, unit)
+        hint = f": the times look like {fit}: write it in the header (e.g. '{name} [{fit}]')"
+        raise ValueError(
+            f"{path}: time column {name!r} read in {unit} has a median interval of {dt:.4g} s "
+            f"({1.0 / dt:.6g} Hz), implausible for a truth{hint if fit else ''}"
+        )
+    if _overlap(t_truth, aligned):
+        return
+    raw = t_truth / TIME_UNITS[unit]
+    fits = [u for u, f in TIME_UNITS.items() if u != unit and _overlap(raw * f, aligned)]
+    hint = (
+        f"; the times fit it in {fits[0]}: name the unit in the header (e.g. '{name} [{fits[0]}]')"
+        if fits
+        else ""
+    )
+    raise ValueError(
+        f"{path}: time column {name!r} read in {unit} (t = {t_truth[0]:.6g}–{t_truth[-1]:.6g} s)"
+        f" has no time in common with the recording (fewer than 2 samples within its t = "
+        f"{aligned.t[0]:.6g}–"
+        f"{aligned.t[-1]:.6g} s){hint}"
+    )
+
+
+def _checked(q: FloatArray, path: Path) -> FloatArray:
+    """The truth on the recording's time base ``(N, 4)``: refused without any sample, warned
+    about when it covers less than ``MIN_COVERAGE`` of the recording."""
+    has = np.isfinite(q).all(axis=1)
+    if not has.any():
+        raise ValueError(f"{path}: the truth has no sample with a value on the recording's times")
+    if has.mean() < MIN_COVERAGE:
+        warn(
+            f"{path}: truth on only {int(has.sum())} of {len(q)} samples "
+            f"({100 * has.mean():.0f} %) of the recording; errors are over those samples only"
+        )
+    return q
 
 
 def _unit_rows(q: FloatArray, path: Path, where) -> FloatArray:
-    norms = np.linalg.norm(q, axis=1)
-    finite = np.isfinite(norms)
+    finite = np.isfinite(q).all(axis=1)
+    small = np.where((np.abs(q) <= 2.0).all(axis=1, keepdims=True), q, 2.0)  # no overflow
+    norms = np.linalg.norm(small, axis=1)
     off = np.flatnonzero(finite & (np.abs(norms - 1.0) > NORM_TOLERANCE))
     if off.size:
+        row = q[off[0]]
+        peak = float(np.abs(row).max())
+        what = f"norm {float(np.linalg.norm(row)):.4g}" if peak <= 2.0 else f"a value {peak:.4g}"
         raise ValueError(
             f"{path}: the quaternion columns are not unit quaternions at {where(off[:1])} "
-            f"(norm {norms[off[0]]:.4g}); {off.size} row(s) in all"
+            f"({what}); {off.size} row(s) in all"
         )
     return q / np.where(finite, norms, 1.0)[:, None]
 
@@ -72,10 +130,11 @@ class TruthFile:
         Raises
         ------
         ValueError
-            When ``"auto"`` cannot identify the offset, or it is implausibly large (> 0.5 s).
+            When ``"auto"`` cannot identify the offset, or it is implausibly large (> 0.5 s),
+            or when the truth has no value on ``aligned.t``.
         """
         try:
-            return sync_truth(
+            out = sync_truth(
                 aligned.t,
                 aligned.rate,
                 aligned.gyr1,
@@ -87,6 +146,8 @@ class TruthFile:
             )
         except ValueError as exc:
             raise ValueError(f"{self.path}: {exc}") from None
+        _checked(out.quat_rel, self.path)
+        return out
 
 
 def read_truth_csv(path: str | Path, aligned: Aligned) -> FloatArray:
@@ -131,9 +192,12 @@ def read_truth_csv_file(path: str | Path, aligned: Aligned) -> TruthFile:
         )
     q = _unit_rows(table.data[:, idx], table.path, table.where)
     if t_col is not None:
-        t_truth = table.data[:, t_col] * TIME_UNITS.get(t_unit, 1.0)
-        if not np.all(np.diff(t_truth) > 0):
+        if t_unit not in TIME_UNITS:
+            raise ValueError(f"{table.path}: unit {t_unit!r} is not a time unit")
+        t_truth = table.data[:, t_col] * TIME_UNITS[t_unit]
+        if not np.all(np.diff(t_truth) > 0):  # NaN fails too
             raise ValueError(f"{table.path}: time column {table.names[t_col]!r} is not increasing")
+        _check_time_overlap(t_truth, t_unit, table.names[t_col], table.path, aligned)
     else:
         n = min(len(q), len(aligned.times1))
         if len(q) != len(aligned.times1):
