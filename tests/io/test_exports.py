@@ -196,3 +196,42 @@ def test_opensense_pair_of_tables(tmp_path):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", MagfreeWarning)
             load(RecordingSpec((g, a), segments=("femur_imu", "knee_imu")))
+
+
+def _xsens_without_preamble(path, rec, step: int, gyr: np.ndarray) -> None:
+    """An Xsens-family export saved without its preamble, comma-separated."""
+    ticks = 1000 + np.arange(N) * step
+    head = "PacketCounter,SampleTimeFine,Acc_X,Acc_Y,Acc_Z,Gyr_X,Gyr_Y,Gyr_Z\n"
+    path.write_text(head + _rows([np.arange(N), ticks, *rec.acc1[:N].T, *gyr.T], ","))
+
+
+def test_xsens_export_without_preamble_is_told_by_its_sample_time_step(tmp_path):
+    rec = recording()
+    # MT Manager exported comma-separated with the header option off: 100 µs ticks, rad/s; it
+    # must not be taken for a DOT file (which would divide the gyroscope by 57)
+    p = tmp_path / "mt.csv"
+    _xsens_without_preamble(p, rec, 200, rec.gyr1[:N])  # 50 Hz in 100 µs ticks
+    imu, notes = _read(p)
+    np.testing.assert_allclose(imu.gyr, rec.gyr1[:N], atol=1e-6)
+    np.testing.assert_allclose(np.diff(imu.t), 0.02, atol=1e-9)
+    assert "Xsens MT Manager" in notes[0]
+    # a DOT file without its preamble: µs, deg/s
+    p = tmp_path / "dot.csv"
+    _xsens_without_preamble(p, rec, 20000, np.degrees(rec.gyr1[:N]))  # 50 Hz in µs
+    imu, notes = _read(p)
+    np.testing.assert_allclose(imu.gyr, rec.gyr1[:N], atol=1e-6)
+    np.testing.assert_allclose(np.diff(imu.t), 0.02, atol=1e-9)
+    assert "Movella DOT" in notes[0]
+
+
+def test_slash_comments_alone_do_not_make_an_xsens_file(tmp_path):
+    rec = recording()
+    p = tmp_path / "logger.csv"
+    head = "t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n"
+    cols = [rec.t[:N], *rec.gyr1[:N].T, *rec.acc1[:N].T]
+    p.write_text("// my logger v2\n// subject 7\n" + head + _rows(cols, ","))
+    imu, notes = _read(p)
+    with pytest.warns(MagfreeWarning, match="skipped 2 preamble"):
+        assert read_table(p).format is None
+    (note,) = notes
+    assert "skipped 2 preamble line(s)" in note and "Xsens" not in note and "rad/s" not in note

@@ -145,21 +145,53 @@ def _note(pre: Preamble, i: int, s: str) -> None:
             pre.rate = float(m.group(1))
         except ValueError:
             pass
-    if s.startswith("//"):
-        pre.vendor = pre.vendor or "xsens-mt"
     low = s.lower()
     if low.startswith(("devicetag", "sep=")) or "movella dot" in low or "xsens dot" in low:
         pre.vendor = "movella-dot"
 
 
-def recognise(pre: Preamble, names: list[str], delimiter: str | None) -> str | None:
-    """The vendor layout of a table with header ``names``, or None for a plain table."""
+_XSENS_MARKERS = (
+    "update rate",
+    "filter profile",
+    "mt manager",
+    "xsens",
+    "deviceid",
+    "option flags",
+)
+_DOT_MIN_STEP = 5000.0
+"""A ``SampleTimeFine`` step from this many counts up is in µs (a DOT, at most 120 Hz: 8333 µs);
+below, in MT Manager's 100 µs ticks (an MT at 2 Hz or more)."""
+
+
+def recognise(pre: Preamble, names: list[str], data: FloatArray | None = None) -> str | None:
+    """The vendor layout of a table with header ``names`` (and its ``data``), or None.
+
+    A Movella DOT or OpenSim preamble says what it is. A ``//`` preamble is an MT Manager
+    export only with Xsens columns (``PacketCounter``, ``SampleTimeFine``) or Xsens lines
+    (``// Update Rate``, ``// Filter Profile``, ...): other ``//`` comments are just skipped.
+    Without a preamble, a header with ``PacketCounter`` and ``SampleTimeFine`` is told apart by
+    the counter's step (:data:`_DOT_MIN_STEP`), not guessed from the separator: the two differ
+    in their gyroscope unit (rad/s, deg/s) and time unit (100 µs, 1 µs).
+    """
     if pre.vendor is not None:
         return pre.vendor
-    keys = {n.strip().lower() for n in names}
-    if {"packetcounter", "sampletimefine"} <= keys:  # Xsens without its preamble
-        return "xsens-mt" if delimiter == "\t" else "movella-dot"
+    keys = [n.strip().lower() for n in names]
+    xsens_columns = "packetcounter" in keys or "sampletimefine" in keys
+    slashes = [s.lower() for _, s in pre.skipped if s.startswith("//")]
+    if slashes and (xsens_columns or any(m in s for s in slashes for m in _XSENS_MARKERS)):
+        return "xsens-mt"
+    if {"packetcounter", "sampletimefine"} <= set(keys) and data is not None:
+        step = _median_step(data[:, keys.index("sampletimefine")])
+        if step is not None:
+            return "movella-dot" if step >= _DOT_MIN_STEP else "xsens-mt"
     return None
+
+
+def _median_step(ticks: FloatArray) -> float | None:
+    """The median positive step of a counter column (None without two finite values)."""
+    step = np.diff(ticks[np.isfinite(ticks)])
+    step = step[step > 0]
+    return float(np.median(step)) if step.size else None
 
 
 def sto_names(names: list[str], first_row: str) -> list[str] | None:

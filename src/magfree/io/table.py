@@ -386,7 +386,7 @@ def read_table(path: str | Path) -> Table:
         raise ValueError(f"{path}: no data rows after the header (line {line_no})")
     if index_column:
         names, data = names[1:], data[:, 1:]
-    vendor = exports.recognise(pre, names, delimiter)
+    vendor = exports.recognise(pre, names, data)
     if vendor in ("xsens-mt", "movella-dot"):
         names, data, done = exports.convert(vendor, names, data)
         notes += done
