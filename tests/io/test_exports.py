@@ -231,6 +231,7 @@ def test_slash_comments_alone_do_not_make_an_xsens_file(tmp_path):
     cols = [rec.t[:N], *rec.gyr1[:N].T, *rec.acc1[:N].T]
     p.write_text("// my logger v2\n// subject 7\n" + head + _rows(cols, ","))
     imu, notes = _read(p)
+    np.testing.assert_allclose(imu.gyr, rec.gyr1[:N], atol=1e-6)  # as given: rad/s
     with pytest.warns(MagfreeWarning, match="skipped 2 preamble"):
         assert read_table(p).format is None
     (note,) = notes
