@@ -299,6 +299,14 @@ def test_batch_reports_failed_recordings_and_goes_on(tmp_path, capsys):
     )
     assert code == 1 and "Traceback" not in err
     assert "error: " in stdout and "1 of 2 recordings failed" in err
+    # the reason in full on stderr (the table cuts it), naming the recording and the column
+    (reason,) = [line for line in err.splitlines() if line.startswith("magfree: [bad] error:")]
+    assert "imu1.csv" in reason and "gyroscope" in reason
+
+
+def test_batch_jobs_below_one_is_a_command_line_error(tmp_path, capsys):
+    code, _, err = run_cli(["batch", tmp_path, "--jobs", "0"], capsys)
+    assert code == 2 and "--jobs" in err and "at least 1" in err
 
 
 def test_parquet_output_needs_pyarrow(pair, tmp_path, capsys):
@@ -307,7 +315,7 @@ def test_parquet_output_needs_pyarrow(pair, tmp_path, capsys):
     try:
         import pyarrow  # noqa: F401
     except ImportError:
-        assert_one_line_error(code, err, "needs the optional package pyarrow")
+        assert_one_line_error(code, err, "needs pyarrow")
     else:
         assert code == 0 and len(read_result(tmp_path / "o.parquet")["t"]) == len(recording().t)
 

@@ -440,6 +440,8 @@ def run_batch(
         raise ValueError(f"{summary_path}: cannot write ({exc.strerror})") from None
     print(f"wrote {summary_path}")
     failed = [r for r in ordered if r["status"].startswith(("error", "internal"))]
+    for r in failed:  # in full: the table cuts the status to 40 characters
+        print(f"magfree: [{r['recording']}] {r['status']}", file=sys.stderr)
     if failed:
         print(f"magfree: error: {len(failed)} of {len(ordered)} recordings failed", file=sys.stderr)
         return 1
