@@ -63,6 +63,16 @@ def test_zero_quat_counts_from_the_given_pose(pair, tmp_path, capsys):
         ["track", a, b, *axis_args(), "-o", out, "--zero-quat", "0,0,0,0"], capsys
     )
     assert code == 2 and "not a quaternion" in err
+    # a pose that is no rotation about the hinge (here the identity, axis1 != axis2): warned
+    code, _, err = run_cli(
+        ["track", a, b, *axis_args(), "-o", out, "--zero-quat", "1,0,0,0"], capsys
+    )
+    assert code == 0 and "from any rotation about the hinge axes" in err
+    code, _, err = run_cli(
+        ["track", a, b, *axis_args(), "-o", out, "--zero-quat", ",".join(f"{c:.9f}" for c in q0)],
+        capsys,
+    )
+    assert "rotation about the hinge" not in err
 
 
 def test_library_echoes_given_axes_and_reference():

@@ -5,6 +5,7 @@ Shared by ``magfree track``, ``magfree evaluate`` and ``magfree batch``.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -15,6 +16,7 @@ from . import evaluate, joint
 from .io.recording import RecordingSpec, load, load_truth
 from .io.results import output_metadata, write_result
 from .io.timebase import Aligned
+from .quality import MagfreeWarning
 from .tracker import TrackResult, track
 
 FloatArray = NDArray[np.float64]
@@ -87,6 +89,9 @@ class Outcome:
 ZERO_WINDOW = 0.1
 """Half width of the window (s) over which ``--zero-at`` averages the estimated pose."""
 
+ZERO_QUAT_MAX_RESIDUAL = 20.0
+"""A ``--zero-quat`` pose farther than this (deg) from any rotation about the hinge is warned of."""
+
 DEFAULT_ZERO = (
     "default: 0 where the hinge frames coincide (each sensor frame turned by the smallest "
     "rotation taking its x axis onto its hinge axis); with axis1 == axis2, where q_S1_S2 = 1"
@@ -137,6 +142,16 @@ def _apply_zero(job: Job, aligned: Aligned, result: TrackResult) -> tuple[TrackR
         return replace(result, joint_angle=angle, reference_quat_rel=ref), words
     if job.zero_quat is not None:
         ref = result.reference_quat_rel
+        off = float(np.degrees(joint.residual(ref[None, :], result.axis1, result.axis2)[0]))
+        if off > ZERO_QUAT_MAX_RESIDUAL:
+            warnings.warn(
+                f"--zero-quat {','.join(f'{c:g}' for c in job.zero_quat)}: that pose is "
+                f"{off:.0f}° from any rotation about the hinge axes, so it is not a pose of this "
+                "joint (is it q_S1_S2 — segment 2 in segment 1 — scalar first?); the angle is "
+                "counted from its rotation about the hinge",
+                MagfreeWarning,
+                stacklevel=2,
+            )
         return result, "given pose q_S1_S2 = " + ",".join(f"{c:.6f}" for c in ref)
     return result, DEFAULT_ZERO
 
