@@ -192,6 +192,10 @@ def test_report_draws_what_it_says(tmp_path):
     kc_line = next(ln for ln in err_ax.lines if ln.get_label().startswith("magfree"))
     assert floor_line.get_zorder() > kc_line.get_zorder()  # the floor is drawn over the error
     assert len(kc_line.get_xdata()) <= report.MAX_POINTS  # long traces are binned
+    # the floor's grey area reaches up to its line (the bins' mean), not to the bins' maxima
+    (area,) = [c for c in err_ax.collections if c.get_zorder() == 3]
+    top = max(path.vertices[:, 1].max() for path in area.get_paths())
+    assert top == pytest.approx(np.nanmax(floor_line.get_ydata()), rel=1e-6)
     report.save(fig, tmp_path / "r.png")
 
 

@@ -51,3 +51,11 @@ def trace(ax, t: FloatArray, y: FloatArray, color: str, lw: float, label=None, *
     tc, lo, hi, mean = binned(t, y, MAX_POINTS // 2)
     ax.fill_between(tc, lo, hi, color=color, alpha=0.25, lw=0)
     ax.plot(tc, mean, color=color, lw=lw, label=label, **kw)
+
+
+def area(ax, t: FloatArray, y: FloatArray, color: str, alpha: float, zorder: float) -> None:
+    """The area from 0 up to the line :func:`trace` draws for ``y`` (when long: to the bins'
+    mean, not to their maxima, so that the area's top is the line it is read against)."""
+    if len(y) > MAX_POINTS:
+        t, _, _, y = binned(t, y, MAX_POINTS // 2)
+    ax.fill_between(t, 0.0, y, color=color, alpha=alpha, lw=0, zorder=zorder)

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from . import evaluate, joint
 from ._plotting import MAX_POINTS as MAX_POINTS  # re-exported: the report's limits
-from ._plotting import MISSING_STYLE, UNCERTAIN_STYLE, ZOOM_SECONDS, shade, trace
+from ._plotting import MISSING_STYLE, UNCERTAIN_STYLE, ZOOM_SECONDS, area, shade, trace
 from .settings import Settings
 from .tracker import TrackResult
 
@@ -438,7 +438,7 @@ def _error_panel(ax, result: TrackResult, t, truth_quat_rel, summary: Figures) -
     fe = evaluate.orientation_error_deg(truth_quat_rel, q_floor)
     trace(ax, t, err, _COLORS["kc"], 0.8, f"magfree: mean {summary.error.mean:.2f}°")
     # the floor on top, opaque enough to be seen where the estimate's error is larger
-    ax.fill_between(t, 0.0, fe, color=_COLORS["floor"], alpha=0.55, lw=0, zorder=3)
+    area(ax, t, fe, _COLORS["floor"], 0.55, 3)
     trace(
         ax,
         t,
