@@ -75,7 +75,7 @@ def test_movella_dot_csv_export(tmp_path):
     us = 2974023062 + np.arange(N) * 20000
     pre = (
         "sep=,\nDeviceTag:,knee\nFirmwareVersion:,2.0.0\nAppVersion:,2023.0\n"
-        "StartTime: ,2023-08-30_17:05:05_000 GMT+2\n© Movella 2005-2023\n\n"
+        "OutputRate:,50Hz\nStartTime: ,2023-08-30_17:05:05_000 GMT+2\n© Movella 2005-2023\n\n"
     )
     head = (
         "PacketCounter,SampleTimeFine,Euler_X,Euler_Y,Euler_Z,Acc_X,Acc_Y,Acc_Z,Gyr_X,Gyr_Y,Gyr_Z\n"
@@ -86,9 +86,10 @@ def test_movella_dot_csv_export(tmp_path):
     p.write_text(pre + head + _rows(cols, ","))
     imu, notes = _read(p)
     np.testing.assert_allclose(imu.gyr, rec.gyr2[:N], atol=1e-7)  # deg/s read as such
+    assert imu.rate == 50.0  # 'OutputRate:,50Hz'
     np.testing.assert_allclose(np.diff(imu.t), 0.02, atol=1e-9)
     (note,) = notes
-    assert "Movella DOT" in note and "deg/s" in note and "skipped 6 preamble line(s)" in note
+    assert "Movella DOT" in note and "deg/s" in note and "skipped 7 preamble line(s)" in note
 
 
 def test_opensim_sto_with_vector_cells(tmp_path):

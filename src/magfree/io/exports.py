@@ -36,7 +36,7 @@ FloatArray = NDArray[np.float64]
 
 _FIELD_SEPARATORS = (",", ";", "\t")
 _RATE_LINE = re.compile(
-    r"(?:update\s*rate|sampling\s*(?:frequency|rate)|sample\s*rate|datarate|rate)\s*[:=]\s*"
+    r"(?:update\s*rate|sampling\s*(?:frequency|rate)|sample\s*rate|datarate|rate)\s*[:=]\s*[,;\t]?\s*"
     r"([0-9.eE+-]+)\s*(?:hz)?\s*$",
     re.IGNORECASE,
 )
