@@ -237,3 +237,18 @@ def test_slash_comments_alone_do_not_make_an_xsens_file(tmp_path):
         assert read_table(p).format is None
     (note,) = notes
     assert "skipped 2 preamble line(s)" in note and "Xsens" not in note and "rad/s" not in note
+
+
+def test_dot_sensor_fusion_export_says_free_acceleration_is_not_the_accelerometer(tmp_path):
+    # the DOT's sensor-fusion modes export orientation and free acceleration only
+    pre = "sep=,\nDeviceTag:,knee\nMeasurement Mode:,Sensor fusion Mode - Extended(Quaternion)\n\n"
+    head = (
+        "PacketCounter,SampleTimeFine,Quat_W,Quat_X,Quat_Y,Quat_Z,FreeAcc_X,FreeAcc_Y,FreeAcc_Z\n"
+    )
+    body = "".join(f"{k},{3343444552 + 16667 * k},1,0,0,0,0.01,0.02,-0.04\n" for k in range(20))
+    p = tmp_path / "knee.csv"
+    p.write_text(pre + head + body)
+    with pytest.raises(ValueError) as info:
+        _read(p)
+    msg = str(info.value)
+    assert "\n" not in msg and "FreeAcc_X.. is free acceleration, gravity removed" in msg

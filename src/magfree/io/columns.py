@@ -211,8 +211,15 @@ def missing_message(
         if i not in axes_found[q]
     ]
     header = ", ".join(names[:10]) + (", ..." if len(names) > 10 else "")
+    free = [n for n in names if parse_name(n).key.startswith(("freeacc", "free_acc"))]
+    hint = (
+        f" ({free[0]}.. is free acceleration, gravity removed, not the accelerometer: export "
+        "Acc_X.. and Gyr_X..)"
+        if free and (quantity == "acc" or not found["acc"])
+        else ""
+    )
     return (
         f"{path}: no {_WHAT[quantity]} column for {letter} (looked for {' / '.join(spellings)}, "
         f"any case){f' in this {fmt}' if fmt else ''}; found: {'; '.join(have) or 'nothing usable'}"
-        f"; missing: {', '.join(missing)}; the header has: {header}"
+        f"; missing: {', '.join(missing)}{hint}; the header has: {header}"
     )
