@@ -1,9 +1,12 @@
+import warnings
+
 import numpy as np
 import pytest
 import vqf
 
 import magfree
 from magfree import evaluate, quat
+from magfree.quality import MagfreeWarning
 from magfree.simulate import simulate_hinge
 
 
@@ -180,7 +183,11 @@ def test_settings_are_validated():
 @pytest.mark.parametrize("causal", [False, True])
 def test_axes_estimated_when_not_given(causal):
     rec = simulate_hinge(duration=90.0, rate=100.0, seed=11)
-    r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, causal=causal)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MagfreeWarning)
+        r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, causal=causal)
+    issued = [str(w.message) for w in caught if issubclass(w.category, MagfreeWarning)]
+    assert issued == list(r.warnings)  # causally the late start is warned of, as it is returned
     assert r.axes is not None and r.axes.identifiable
     sign = np.sign(r.axis1 @ rec.axis1)
     assert np.degrees(np.arccos(min(1.0, sign * (r.axis1 @ rec.axis1)))) < 1.0
