@@ -199,6 +199,19 @@ def test_report_draws_what_it_says(tmp_path):
     report.save(fig, tmp_path / "r.png")
 
 
+def test_floor_is_summarised_on_the_samples_with_an_estimate():
+    # e.g. causal tracking with axes estimated online: no output until they converged
+    rec = simulate_hinge(duration=40.0, rate=100.0, seed=2)
+    r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
+    q = r.quat_rel.copy()
+    q[: len(q) // 2] = np.nan
+    got = report.figures(replace(r, quat_rel=q), rec.t, rec.quat_rel)
+    q_floor = magfree.evaluate.oracle_quat_rel(r.quat1, r.quat2, rec.quat_rel)
+    fe = magfree.evaluate.orientation_error_deg(rec.quat_rel, q_floor)
+    fe[: len(q) // 2] = np.nan
+    assert got.floor.mean == pytest.approx(magfree.evaluate.summarize(fe, rec.rate).mean)
+
+
 @pytest.mark.parametrize("causal", [False, True])
 def test_rating_on_a_perfect_hinge_reaches_its_stated_best(causal):
     rec = simulate_hinge(

@@ -158,7 +158,8 @@ class Figures:
     error : evaluate.ErrorSummary or None
         Error against the truth after the first 5 s (None without truth).
     floor : evaluate.ErrorSummary or None
-        The heading-oracle floor's error.
+        The heading-oracle floor's error, on the samples that have an estimate (so that the
+        excess ``error.mean - floor.mean`` compares the same samples).
     """
 
     samples: int
@@ -224,9 +225,9 @@ def figures(
             evaluate.orientation_error_deg(truth_quat_rel, result.quat_rel), result.rate
         )
         q_floor = evaluate.oracle_quat_rel(result.quat1, result.quat2, truth_quat_rel)
-        floor = evaluate.summarize(
-            evaluate.orientation_error_deg(truth_quat_rel, q_floor), result.rate
-        )
+        floor_err = evaluate.orientation_error_deg(truth_quat_rel, q_floor)
+        floor_err[~ok] = np.nan  # on the samples the estimate has: the excess compares like
+        floor = evaluate.summarize(floor_err, result.rate)
     return Figures(
         samples=result.n,
         duration=float(t[-1] - t[0]) + 1.0 / result.rate if result.n else 0.0,
