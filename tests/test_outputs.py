@@ -72,7 +72,16 @@ def test_zero_quat_counts_from_the_given_pose(pair, tmp_path, capsys):
         ["track", a, b, *axis_args(), "-o", out, "--zero-quat", ",".join(f"{c:.9f}" for c in q0)],
         capsys,
     )
-    assert "rotation about the hinge" not in err
+    assert "rotation about the hinge" not in err and "wraps" not in err
+    # a zero 180° from the joint's poses: the angle jumps between ±180°, and that is warned of
+    turn = magfree.quat.from_axis_angle(rec.axis2, np.pi)
+    q180 = magfree.quat.multiply(q0, turn)  # q0, segment 2 turned by 180° about the hinge
+    code, _, err = run_cli(
+        ["track", a, b, *axis_args(), "-o", out, "--zero-quat", ",".join(f"{c:.9f}" for c in q180)],
+        capsys,
+    )
+    assert code == 0 and "wraps between +180° and -180°" in err and "--zero-at" in err
+    assert "rotation about the hinge" not in err  # a pose of the joint, only far from the rest
 
 
 def test_library_echoes_given_axes_and_reference():

@@ -156,6 +156,21 @@ def _apply_zero(job: Job, aligned: Aligned, result: TrackResult) -> tuple[TrackR
     return result, DEFAULT_ZERO
 
 
+def _warn_wraps(t: FloatArray, angle: FloatArray) -> None:
+    """Warn when the joint angle jumps between +180° and -180° (its range is (-180°, 180°]):
+    the zero is then far from the poses of the joint, and a plot of the column shows jumps."""
+    a = np.asarray(angle)
+    jumps = np.flatnonzero(np.abs(np.diff(a)) > np.pi)  # NaN compares False
+    if jumps.size:
+        warnings.warn(
+            f"the joint angle wraps between +180° and -180° {jumps.size} time(s), first at "
+            f"t = {t[jumps[0] + 1]:.2f} s: its zero is far from the joint's poses; count it "
+            "from a pose of the joint with --zero-at SECONDS (or --zero-quat)",
+            MagfreeWarning,
+            stacklevel=3,
+        )
+
+
 def _track(aligned: Aligned, axis1, axis2, **kwargs) -> TrackResult:
     try:
         return track(
@@ -195,6 +210,7 @@ def run(job: Job) -> Outcome:
         aligned, job.axis1, job.axis2, causal=job.causal, reference_quat_rel=job.zero_quat
     )
     result, zero = _apply_zero(job, aligned, result)
+    _warn_wraps(aligned.t, result.joint_angle)
     metadata = output_metadata(
         result,
         inputs=[str(p) for p in job.spec.inputs],
