@@ -252,3 +252,16 @@ def test_dot_sensor_fusion_export_says_free_acceleration_is_not_the_acceleromete
         _read(p)
     msg = str(info.value)
     assert "\n" not in msg and "FreeAcc_X.. is free acceleration, gravity removed" in msg
+
+
+def test_sample_time_fine_wrap_next_to_a_missing_value():
+    from magfree.io import exports
+
+    ticks = np.array([2**32 - 200, 2**32 - 100, np.nan, 100, 200.0])  # the wrap at a blank
+    data = np.column_stack((np.arange(5), ticks, np.zeros(5)))
+    names, out, notes = exports.convert(
+        "xsens-mt", ["PacketCounter", "SampleTimeFine", "Gyr_X"], data
+    )
+    t = out[:, names.index("time [s]")]
+    np.testing.assert_allclose(np.diff(t[[0, 1, 3, 4]]), [0.01, 0.02, 0.01], atol=1e-9)
+    assert np.isnan(t[2]) and "1 counter wrap" in notes[0]

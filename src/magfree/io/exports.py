@@ -222,14 +222,17 @@ def convert(
     if vendor in _TICKS and "sampletimefine" in keys:
         j = keys.index("sampletimefine")
         ticks = data[:, j]
-        if np.isfinite(ticks).any():
-            step = np.diff(ticks)
-            wraps = np.concatenate(([0.0], np.cumsum(np.where(step < -0.5 * _WRAP, _WRAP, 0.0))))
+        ok = np.isfinite(ticks)
+        if ok.any():
+            # wraps between consecutive finite values (a missing value at the wrap must not hide it)
+            back = np.diff(ticks[ok]) < -0.5 * _WRAP
+            wraps = np.zeros(len(ticks))
+            wraps[ok] = np.concatenate(([0.0], np.cumsum(np.where(back, _WRAP, 0.0))))
             data = data.copy()
             data[:, j] = (ticks + wraps) * _TICKS[vendor]
             names[j] = "time [s]"
             unit = "100 µs ticks" if vendor == "xsens-mt" else "µs"
-            wrapped = int(np.count_nonzero(step < -0.5 * _WRAP))
+            wrapped = int(np.count_nonzero(back))
             notes.append(
                 f"time from SampleTimeFine ({unit})"
                 + (f", unwrapped at {wrapped} counter wrap(s)" if wrapped else "")
