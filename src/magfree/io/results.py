@@ -143,7 +143,21 @@ def metadata_lines(meta: Mapping[str, object]) -> list[str]:
 
 
 def read_metadata(path: str | Path) -> dict[str, object]:
-    """The metadata of an output file of ``magfree track`` (CSV comments or Parquet schema)."""
+    """The metadata of an output file of ``magfree track`` (CSV comments or Parquet schema).
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``.csv`` or ``.parquet`` file written by :func:`write_result`.
+
+    Returns
+    -------
+    dict
+        The keys of :func:`output_metadata` (``magfree_version``, ``axis1_S1``,
+        ``axes_source``, ``joint_angle_zero``, ``units``, ...); values that were JSON (lists,
+        numbers, objects) come back as such, the rest as text. Empty for a file without
+        metadata.
+    """
     path = Path(path)
     if path.suffix.lower() == ".parquet":
         import pyarrow.parquet as pq
@@ -209,7 +223,10 @@ def write_result(
 
 
 def write_parquet(
-    path: Path, names, data: FloatArray, metadata: Mapping[str, object] | None = None
+    path: Path,
+    names: Sequence[str],
+    data: FloatArray,
+    metadata: Mapping[str, object] | None = None,
 ) -> Path:
     """Write float columns to a Parquet file with pyarrow, ``metadata`` as JSON in the schema."""
     try:
