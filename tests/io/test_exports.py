@@ -193,6 +193,10 @@ def test_opensense_pair_of_tables(tmp_path):
         aligned = load(RecordingSpec((a, g), segments=("femur_imu", "tibia_imu")))
     np.testing.assert_allclose(aligned.gyr1, rec.gyr1, atol=1e-6)
     np.testing.assert_allclose(aligned.acc2, rec.acc2, atol=1e-6)
+    with pytest.raises(ValueError, match="give its angular-velocity and its linear-acc"):
+        with warnings.catch_warnings():  # one table alone: say what else is needed
+            warnings.simplefilter("ignore", MagfreeWarning)
+            load(RecordingSpec((g,)))
     with pytest.raises(ValueError, match="no IMU column 'knee_imu'"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", MagfreeWarning)

@@ -158,6 +158,12 @@ def read_imus(spec: RecordingSpec) -> tuple[ImuData, ImuData]:
         raise ValueError(
             f"{table.path}: one file needs columns of both sensors prefixed imu1_ and imu2_ "
             "(e.g. imu1_gyr_x, imu2_acc_z); otherwise give two files, one per sensor"
+            + (
+                " (an OpenSense table of one quantity: give its angular-velocity and its "
+                "linear-acceleration .sto files, and --segments IMU1,IMU2)"
+                if table.format == "opensim-sto"
+                else ""
+            )
         )
     return imu_from_table(table, spec.units, 1), imu_from_table(table, spec.units, 2)
 
