@@ -63,6 +63,25 @@ def test_zero_quat_counts_from_the_given_pose(pair, tmp_path, capsys):
         ["track", a, b, *axis_args(), "-o", out, "--zero-quat", "0,0,0,0"], capsys
     )
     assert code == 2 and "not a quaternion" in err
+    # a pose that is no rotation about the hinge (here the identity, axis1 != axis2): warned
+    code, _, err = run_cli(
+        ["track", a, b, *axis_args(), "-o", out, "--zero-quat", "1,0,0,0"], capsys
+    )
+    assert code == 0 and "from any rotation about the hinge axes" in err
+    code, _, err = run_cli(
+        ["track", a, b, *axis_args(), "-o", out, "--zero-quat", ",".join(f"{c:.9f}" for c in q0)],
+        capsys,
+    )
+    assert "rotation about the hinge" not in err and "wraps" not in err
+    # a zero 180° from the joint's poses: the angle jumps between ±180°, and that is warned of
+    turn = magfree.quat.from_axis_angle(rec.axis2, np.pi)
+    q180 = magfree.quat.multiply(q0, turn)  # q0, segment 2 turned by 180° about the hinge
+    code, _, err = run_cli(
+        ["track", a, b, *axis_args(), "-o", out, "--zero-quat", ",".join(f"{c:.9f}" for c in q180)],
+        capsys,
+    )
+    assert code == 0 and "wraps between +180° and -180°" in err and "--zero-at" in err
+    assert "rotation about the hinge" not in err  # a pose of the joint, only far from the rest
 
 
 def test_library_echoes_given_axes_and_reference():
@@ -182,7 +201,24 @@ def test_report_draws_what_it_says(tmp_path):
     kc_line = next(ln for ln in err_ax.lines if ln.get_label().startswith("magfree"))
     assert floor_line.get_zorder() > kc_line.get_zorder()  # the floor is drawn over the error
     assert len(kc_line.get_xdata()) <= report.MAX_POINTS  # long traces are binned
+    # the floor's grey area reaches up to its line (the bins' mean), not to the bins' maxima
+    (area,) = [c for c in err_ax.collections if c.get_zorder() == 3]
+    top = max(path.vertices[:, 1].max() for path in area.get_paths())
+    assert top == pytest.approx(np.nanmax(floor_line.get_ydata()), rel=1e-6)
     report.save(fig, tmp_path / "r.png")
+
+
+def test_floor_is_summarised_on_the_samples_with_an_estimate():
+    # e.g. causal tracking with axes estimated online: no output until they converged
+    rec = simulate_hinge(duration=40.0, rate=100.0, seed=2)
+    r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
+    q = r.quat_rel.copy()
+    q[: len(q) // 2] = np.nan
+    got = report.figures(replace(r, quat_rel=q), rec.t, rec.quat_rel)
+    q_floor = magfree.evaluate.oracle_quat_rel(r.quat1, r.quat2, rec.quat_rel)
+    fe = magfree.evaluate.orientation_error_deg(rec.quat_rel, q_floor)
+    fe[: len(q) // 2] = np.nan
+    assert got.floor.mean == pytest.approx(magfree.evaluate.summarize(fe, rec.rate).mean)
 
 
 @pytest.mark.parametrize("causal", [False, True])

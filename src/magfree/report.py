@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from . import evaluate, joint
 from ._plotting import MAX_POINTS as MAX_POINTS  # re-exported: the report's limits
-from ._plotting import MISSING_STYLE, UNCERTAIN_STYLE, ZOOM_SECONDS, shade, trace
+from ._plotting import MISSING_STYLE, UNCERTAIN_STYLE, ZOOM_SECONDS, area, shade, trace
 from .settings import Settings
 from .tracker import TrackResult
 
@@ -158,7 +158,8 @@ class Figures:
     error : evaluate.ErrorSummary or None
         Error against the truth after the first 5 s (None without truth).
     floor : evaluate.ErrorSummary or None
-        The heading-oracle floor's error.
+        The heading-oracle floor's error, on the samples that have an estimate (so that the
+        excess ``error.mean - floor.mean`` compares the same samples).
     truth_offset_s : float or None
         Time offset applied to the truth, s (read at IMU time + offset); None without truth.
     """
@@ -237,9 +238,9 @@ def figures(
             evaluate.orientation_error_deg(truth_quat_rel, result.quat_rel), result.rate
         )
         q_floor = evaluate.oracle_quat_rel(result.quat1, result.quat2, truth_quat_rel)
-        floor = evaluate.summarize(
-            evaluate.orientation_error_deg(truth_quat_rel, q_floor), result.rate
-        )
+        floor_err = evaluate.orientation_error_deg(truth_quat_rel, q_floor)
+        floor_err[~ok] = np.nan  # on the samples the estimate has: the excess compares like
+        floor = evaluate.summarize(floor_err, result.rate)
     return Figures(
         samples=result.n,
         duration=float(t[-1] - t[0]) + 1.0 / result.rate if result.n else 0.0,
@@ -455,7 +456,7 @@ def _error_panel(ax, result: TrackResult, t, truth_quat_rel, summary: Figures) -
     fe = evaluate.orientation_error_deg(truth_quat_rel, q_floor)
     trace(ax, t, err, _COLORS["kc"], 0.8, f"magfree: mean {summary.error.mean:.2f}°")
     # the floor on top, opaque enough to be seen where the estimate's error is larger
-    ax.fill_between(t, 0.0, fe, color=_COLORS["floor"], alpha=0.55, lw=0, zorder=3)
+    area(ax, t, fe, _COLORS["floor"], 0.55, 3)
     trace(
         ax,
         t,

@@ -98,6 +98,9 @@ class Outcome:
 ZERO_WINDOW = 0.1
 """Half width of the window (s) over which ``--zero-at`` averages the estimated pose."""
 
+ZERO_QUAT_MAX_RESIDUAL = 20.0
+"""A ``--zero-quat`` pose farther than this (deg) from any rotation about the hinge is warned of."""
+
 DEFAULT_ZERO = (
     "default: 0 where the hinge frames coincide (each sensor frame turned by the smallest "
     "rotation taking its x axis onto its hinge axis); with axis1 == axis2, where q_S1_S2 = 1"
@@ -144,8 +147,33 @@ def _apply_zero(job: Job, aligned: Aligned, result: TrackResult) -> tuple[TrackR
         return replace(result, joint_angle=angle, reference_quat_rel=ref), words
     if job.zero_quat is not None:
         ref = result.reference_quat_rel
+        off = float(np.degrees(joint.residual(ref[None, :], result.axis1, result.axis2)[0]))
+        if off > ZERO_QUAT_MAX_RESIDUAL:
+            warnings.warn(
+                f"--zero-quat {','.join(f'{c:g}' for c in job.zero_quat)}: that pose is "
+                f"{off:.0f}° from any rotation about the hinge axes, so it is not a pose of this "
+                "joint (is it q_S1_S2 — segment 2 in segment 1 — scalar first?); the angle is "
+                "counted from its rotation about the hinge",
+                MagfreeWarning,
+                stacklevel=2,
+            )
         return result, "given pose q_S1_S2 = " + ",".join(f"{c:.6f}" for c in ref)
     return result, DEFAULT_ZERO
+
+
+def _warn_wraps(t: FloatArray, angle: FloatArray) -> None:
+    """Warn when the joint angle jumps between +180° and -180° (its range is (-180°, 180°]):
+    the zero is then far from the poses of the joint, and a plot of the column shows jumps."""
+    a = np.asarray(angle)
+    jumps = np.flatnonzero(np.abs(np.diff(a)) > np.pi)  # NaN compares False
+    if jumps.size:
+        warnings.warn(
+            f"the joint angle wraps between +180° and -180° {jumps.size} time(s), first at "
+            f"t = {t[jumps[0] + 1]:.2f} s: its zero is far from the joint's poses; count it "
+            "from a pose of the joint with --zero-at SECONDS (or --zero-quat)",
+            MagfreeWarning,
+            stacklevel=3,
+        )
 
 
 def _track(aligned: Aligned, axis1, axis2, **kwargs) -> TrackResult:
@@ -212,6 +240,7 @@ def run(job: Job) -> Outcome:
         aligned, job.axis1, job.axis2, causal=job.causal, reference_quat_rel=job.zero_quat
     )
     result, zero = _apply_zero(job, aligned, result)
+    _warn_wraps(aligned.t, result.joint_angle)
     metadata = output_metadata(
         result,
         inputs=[str(p) for p in job.spec.inputs],

@@ -75,7 +75,7 @@ def test_movella_dot_csv_export(tmp_path):
     us = 2974023062 + np.arange(N) * 20000
     pre = (
         "sep=,\nDeviceTag:,knee\nFirmwareVersion:,2.0.0\nAppVersion:,2023.0\n"
-        "StartTime: ,2023-08-30_17:05:05_000 GMT+2\n© Movella 2005-2023\n\n"
+        "OutputRate:,50Hz\nStartTime: ,2023-08-30_17:05:05_000 GMT+2\n© Movella 2005-2023\n\n"
     )
     head = (
         "PacketCounter,SampleTimeFine,Euler_X,Euler_Y,Euler_Z,Acc_X,Acc_Y,Acc_Z,Gyr_X,Gyr_Y,Gyr_Z\n"
@@ -86,9 +86,10 @@ def test_movella_dot_csv_export(tmp_path):
     p.write_text(pre + head + _rows(cols, ","))
     imu, notes = _read(p)
     np.testing.assert_allclose(imu.gyr, rec.gyr2[:N], atol=1e-7)  # deg/s read as such
+    assert imu.rate == 50.0  # 'OutputRate:,50Hz'
     np.testing.assert_allclose(np.diff(imu.t), 0.02, atol=1e-9)
     (note,) = notes
-    assert "Movella DOT" in note and "deg/s" in note and "skipped 6 preamble line(s)" in note
+    assert "Movella DOT" in note and "deg/s" in note and "skipped 7 preamble line(s)" in note
 
 
 def test_opensim_sto_with_vector_cells(tmp_path):
@@ -192,7 +193,79 @@ def test_opensense_pair_of_tables(tmp_path):
         aligned = load(RecordingSpec((a, g), segments=("femur_imu", "tibia_imu")))
     np.testing.assert_allclose(aligned.gyr1, rec.gyr1, atol=1e-6)
     np.testing.assert_allclose(aligned.acc2, rec.acc2, atol=1e-6)
+    with pytest.raises(ValueError, match="give its angular-velocity and its linear-acc"):
+        with warnings.catch_warnings():  # one table alone: say what else is needed
+            warnings.simplefilter("ignore", MagfreeWarning)
+            load(RecordingSpec((g,)))
     with pytest.raises(ValueError, match="no IMU column 'knee_imu'"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", MagfreeWarning)
             load(RecordingSpec((g, a), segments=("femur_imu", "knee_imu")))
+
+
+def _xsens_without_preamble(path, rec, step: int, gyr: np.ndarray) -> None:
+    """An Xsens-family export saved without its preamble, comma-separated."""
+    ticks = 1000 + np.arange(N) * step
+    head = "PacketCounter,SampleTimeFine,Acc_X,Acc_Y,Acc_Z,Gyr_X,Gyr_Y,Gyr_Z\n"
+    path.write_text(head + _rows([np.arange(N), ticks, *rec.acc1[:N].T, *gyr.T], ","))
+
+
+def test_xsens_export_without_preamble_is_told_by_its_sample_time_step(tmp_path):
+    rec = recording()
+    # MT Manager exported comma-separated with the header option off: 100 µs ticks, rad/s; it
+    # must not be taken for a DOT file (which would divide the gyroscope by 57)
+    p = tmp_path / "mt.csv"
+    _xsens_without_preamble(p, rec, 200, rec.gyr1[:N])  # 50 Hz in 100 µs ticks
+    imu, notes = _read(p)
+    np.testing.assert_allclose(imu.gyr, rec.gyr1[:N], atol=1e-6)
+    np.testing.assert_allclose(np.diff(imu.t), 0.02, atol=1e-9)
+    assert "Xsens MT Manager" in notes[0]
+    # a DOT file without its preamble: µs, deg/s
+    p = tmp_path / "dot.csv"
+    _xsens_without_preamble(p, rec, 20000, np.degrees(rec.gyr1[:N]))  # 50 Hz in µs
+    imu, notes = _read(p)
+    np.testing.assert_allclose(imu.gyr, rec.gyr1[:N], atol=1e-6)
+    np.testing.assert_allclose(np.diff(imu.t), 0.02, atol=1e-9)
+    assert "Movella DOT" in notes[0]
+
+
+def test_slash_comments_alone_do_not_make_an_xsens_file(tmp_path):
+    rec = recording()
+    p = tmp_path / "logger.csv"
+    head = "t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n"
+    cols = [rec.t[:N], *rec.gyr1[:N].T, *rec.acc1[:N].T]
+    p.write_text("// my logger v2\n// subject 7\n" + head + _rows(cols, ","))
+    imu, notes = _read(p)
+    np.testing.assert_allclose(imu.gyr, rec.gyr1[:N], atol=1e-6)  # as given: rad/s
+    with pytest.warns(MagfreeWarning, match="skipped 2 preamble"):
+        assert read_table(p).format is None
+    (note,) = notes
+    assert "skipped 2 preamble line(s)" in note and "Xsens" not in note and "rad/s" not in note
+
+
+def test_dot_sensor_fusion_export_says_free_acceleration_is_not_the_accelerometer(tmp_path):
+    # the DOT's sensor-fusion modes export orientation and free acceleration only
+    pre = "sep=,\nDeviceTag:,knee\nMeasurement Mode:,Sensor fusion Mode - Extended(Quaternion)\n\n"
+    head = (
+        "PacketCounter,SampleTimeFine,Quat_W,Quat_X,Quat_Y,Quat_Z,FreeAcc_X,FreeAcc_Y,FreeAcc_Z\n"
+    )
+    body = "".join(f"{k},{3343444552 + 16667 * k},1,0,0,0,0.01,0.02,-0.04\n" for k in range(20))
+    p = tmp_path / "knee.csv"
+    p.write_text(pre + head + body)
+    with pytest.raises(ValueError) as info:
+        _read(p)
+    msg = str(info.value)
+    assert "\n" not in msg and "FreeAcc_X.. is free acceleration, gravity removed" in msg
+
+
+def test_sample_time_fine_wrap_next_to_a_missing_value():
+    from magfree.io import exports
+
+    ticks = np.array([2**32 - 200, 2**32 - 100, np.nan, 100, 200.0])  # the wrap at a blank
+    data = np.column_stack((np.arange(5), ticks, np.zeros(5)))
+    names, out, notes = exports.convert(
+        "xsens-mt", ["PacketCounter", "SampleTimeFine", "Gyr_X"], data
+    )
+    t = out[:, names.index("time [s]")]
+    np.testing.assert_allclose(np.diff(t[[0, 1, 3, 4]]), [0.01, 0.02, 0.01], atol=1e-9)
+    assert np.isnan(t[2]) and "1 counter wrap" in notes[0]
