@@ -397,6 +397,11 @@ def difference(key: str, a: np.ndarray, b: np.ndarray) -> tuple[float, str]:
     return (float(d.max()) if d.size else 0.0), ""
 
 
+def error_text(a: np.ndarray, key: str) -> str:
+    """The message of an error entry (a path that could not run), for the report."""
+    return f": {short(a)}" if key.endswith(ERROR) else ""
+
+
 def short(a: np.ndarray) -> str:
     s = repr(a.tolist() if a.ndim else a.item())
     return s if len(s) < 120 else s[:117] + "..."
@@ -416,9 +421,9 @@ def compare(ref: dict, new: dict, tol: float, allow: list[str], verbose: bool) -
         if key.startswith("__meta__/"):
             continue
         if key not in new:
-            d, note = np.inf, "missing (in the reference only)"
+            d, note = np.inf, "missing (in the reference only)" + error_text(ref[key], key)
         elif key not in ref:
-            d, note = np.inf, "new (not in the reference)"
+            d, note = np.inf, "new (not in the reference)" + error_text(new[key], key)
         else:
             d, note = difference(key, ref[key], new[key])
         case_path, field = key.rsplit("/", 1)
