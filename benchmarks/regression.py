@@ -300,7 +300,7 @@ def simulated(quick: bool) -> Iterator[tuple[str, dict, bool]]:
         return d
 
     if quick:
-        yield "tiny", pack(simulate_hinge(8.0, rate=50.0, seed=3, magnetometer=True)), True
+        yield "tiny", pack(simulate_hinge(16.0, rate=50.0, seed=3, magnetometer=True)), True
         return
     yield "mech100", pack(simulate_hinge(60.0, rate=100.0, seed=1, magnetometer=True)), True
     yield "soft100", pack(simulate_hinge(60.0, rate=100.0, seed=2, wobble_rms=0.03)), False

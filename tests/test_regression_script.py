@@ -41,7 +41,7 @@ def test_covers_every_path(saved):
     expected |= {"batch_all", "batch_noaxes_all", "6d", "6d_causal", "9d", "9d_causal"}
     assert expected <= paths
     assert not [k for k in ref if k.endswith("__error__")]
-    assert ref["tiny/offline/quat_rel"].shape == (400, 4)
+    assert ref["tiny/offline/quat_rel"].shape == (800, 4)
     assert "tiny/offline/axes.certainty" in ref  # nested result fields, by introspection
     assert "tiny/batch_7/last_chunk.heading_variance" in ref
     assert "tiny/offline/eval.kc.mean" in ref
