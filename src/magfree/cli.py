@@ -2,7 +2,7 @@
 
 Commands: ``track`` (files in, joint angle file and report out), ``evaluate`` (a Table-1-style
 comparison against truth), ``batch`` (many recordings in parallel), ``stream`` (live: CSV lines
-in, one line per sample out), ``demo``.
+in, one line per sample out), ``lsl-replay`` (a recording as a live LSL stream), ``demo``.
 
 Every user mistake ends in one line ``magfree: error: ...`` and a non-zero exit, never a
 traceback; warnings are printed as ``magfree: warning: ...`` on standard error.
@@ -248,43 +248,17 @@ def _vec(v) -> str:
 
 
 def _cmd_stream(args: argparse.Namespace) -> int:
-    from .io.imu import Units
-    from .io.stream import parse_header, track_lines
-    from .settings import Settings
-    from .streaming import HingeTracker
+    from .livecmd import run_stream
 
     _check_axes(args)
-    units = Units(gyr=args.gyr_unit, acc=args.acc_unit, time=args.time_unit, check=False)
-    stdin = sys.stdin
-    header = stdin.readline()
-    if not header:
-        raise ValueError("<stdin>: no input (expected a header line, then one line per sample)")
-    fmt = parse_header(header, units)
-    tracker = HingeTracker(args.rate, args.axis1, args.axis2, Settings())
-    bad = []
+    return run_stream(args)
 
-    def on_bad(line_no: int) -> None:
-        if not bad:
-            print(
-                f"magfree: warning: <stdin> line {line_no} is malformed: taken as a dropout "
-                "(NaN output); later ones are counted",
-                file=sys.stderr,
-            )
-        bad.append(line_no)
 
-    out = sys.stdout
-    try:
-        for line in track_lines(stdin, args.rate, tracker, fmt, on_bad=on_bad):
-            out.write(line + "\n")
-            out.flush()
-    except BrokenPipeError:  # the reader went away: a clean end
-        sys.stderr.close()
-        return 0
-    except KeyboardInterrupt:
-        pass
-    if len(bad) > 1:
-        print(f"magfree: warning: {len(bad)} malformed line(s) taken as dropouts", file=sys.stderr)
-    return 0
+def _cmd_lsl_replay(args: argparse.Namespace) -> int:
+    from .livecmd import run_replay
+
+    _check_inputs(args.inputs)
+    return run_replay(args, _spec(args))
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
@@ -452,25 +426,19 @@ def build_parser() -> argparse.ArgumentParser:
     batch.add_argument("--no-progress", action="store_true", help="no progress bar")
     batch.set_defaults(func=_cmd_batch)
 
+    from .livecmd import STREAM_HELP, add_replay_parser, add_stream_options
+
     stream = sub.add_parser(
         "stream",
-        help="live tracking: CSV lines on standard input, one output line per sample",
-        description="Reads samples as CSV lines on standard input — a header line first, with "
-        "both sensors' columns prefixed imu1_ and imu2_ (imu1_gyr_x, ..., imu2_acc_z; optional "
-        "time column t in s) — and writes one line per sample to standard output, flushed at "
-        "once: t, joint_angle_deg, heading_offset_deg, rating, q_w, q_x, q_y, q_z. Causal: each "
-        "output uses only the samples so far. Empty fields or a garbled line are a dropout: "
-        "bridged when short (up to 0.1 s), NaN output beyond. Ends cleanly at the end of input "
-        "or on Ctrl-C. Without axes, they are estimated online and the output is NaN until "
-        "they have converged.",
-        epilog="Example: my_sensor_bridge | magfree stream --rate 100 --axis1 0,1,0 --axis2 0,1,0",
+        help="live tracking: CSV lines on standard input or LSL, one output line per sample",
+        description=STREAM_HELP + " " + UNIT_RULE,
+        epilog="Examples: my_sensor_bridge | magfree stream --rate 100 --axis1 0,1,0 --axis2 "
+        "0,1,0;  magfree stream --lsl-in imu --lsl-out knee --axis1 y --axis2 y",
     )
-    stream.add_argument(
-        "--rate", type=_positive_rate, required=True, metavar="HZ", help="sampling rate in Hz"
-    )
-    _add_axis_options(stream)
-    _add_unit_options(stream)
+    add_stream_options(stream, _positive_rate, _add_axis_options, _add_unit_options)
     stream.set_defaults(func=_cmd_stream)
+    add_replay_parser(sub, _add_input_options)
+    sub.choices["lsl-replay"].set_defaults(func=_cmd_lsl_replay)
 
     demo = sub.add_parser(
         "demo",

@@ -1,7 +1,9 @@
-"""Live CSV lines: the same numbers as causal tracking, dropouts for bad lines, clean ends."""
+"""Live CSV lines: the numbers of ``track --causal``, and what ``track`` checks, line by line."""
 
 from __future__ import annotations
 
+import io
+import math
 import subprocess
 import sys
 
@@ -9,58 +11,173 @@ import numpy as np
 import pytest
 
 import magfree
+from magfree.cli import main
 from magfree.io.imu import Units
-from magfree.io.stream import parse_header, track_lines
+from magfree.io.stream import parse_header, rate_from_lines, read_line, read_lines
+from magfree.simulate import simulate_hinge
 
 from .files import recording
 
 NAMES = ["t"] + [f"imu{i}_{k}_{c}" for i in (1, 2) for k in ("gyr", "acc") for c in "xyz"]
 
 
-def _lines(rec, n=None, gyr_scale=1.0):
-    n = n or len(rec.t)
-    rows = np.column_stack((rec.t, rec.gyr1 * gyr_scale, rec.acc1, rec.gyr2 * gyr_scale, rec.acc2))[
-        :n
-    ]
-    return [",".join(NAMES)] + [",".join(repr(float(v)) for v in row) for row in rows]
+def _rows(rec, gyr_scale=1.0, acc_scale=1.0):
+    g, a = gyr_scale, acc_scale
+    return np.column_stack((rec.t, rec.gyr1 * g, rec.acc1 * a, rec.gyr2 * g, rec.acc2 * a))
 
 
-def test_lines_give_the_numbers_of_track_causal():
+def _text(rows, header=None) -> list[str]:
+    return [header or ",".join(NAMES)] + [",".join(repr(float(v)) for v in r) for r in rows]
+
+
+def _axes(rec) -> list[str]:
+    return ["--axis1", ",".join(map(str, rec.axis1)), "--axis2", ",".join(map(str, rec.axis2))]
+
+
+def stream(lines, args, monkeypatch, capsys):
+    """``magfree stream ARGS`` in-process on ``lines``: exit code, output array, stderr."""
+    monkeypatch.setattr(sys, "stdin", io.StringIO("\n".join(lines) + "\n"))
+    code = main(["stream", *args])
+    out = capsys.readouterr()
+    body = out.out.strip().splitlines()
+    values = np.array([[float(v) for v in ln.split(",")] for ln in body[1:]]).reshape(-1, 8)
+    return code, values, out.err
+
+
+def _causal(rec, missing=None):
+    """track(causal=True) on ``rec``, with NaN samples where ``missing`` (a slice) says."""
+    arrays = [x.copy() for x in (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)]
+    if missing is not None:
+        for x in arrays:
+            x[missing] = np.nan
+    return magfree.track(*arrays, rec.rate, rec.axis1, rec.axis2, causal=True)
+
+
+def assert_equals_track(values, t, r):
+    """The output lines are track(causal=True) up to the printed precision, NaN alike."""
+    assert np.allclose(values[:, 0], t, atol=1e-6)
+    assert np.array_equal(np.isnan(values[:, 4]), np.isnan(r.quat_rel[:, 0]))
+    sign = np.sign(np.nansum(values[:, 4:] * r.quat_rel, axis=1))[:, None]
+    assert np.allclose(values[:, 4:] * sign, r.quat_rel, atol=1e-8, equal_nan=True)
+    assert np.allclose(values[:, 1], np.degrees(r.joint_angle), atol=1e-4, equal_nan=True)
+
+
+def test_lines_give_the_numbers_of_track_causal(monkeypatch, capsys):
     rec = recording(duration=20.0, rate=50.0)
-    lines = _lines(rec)
-    fmt = parse_header(lines[0], Units())
-    tr = magfree.HingeTracker(rec.rate, rec.axis1, rec.axis2)
-    out = list(track_lines(lines[1:], rec.rate, tr, fmt))
-    assert out[0] == "t,joint_angle_deg,heading_offset_deg,rating,q_w,q_x,q_y,q_z"
-    values = np.array([[float(v) for v in line.split(",")] for line in out[1:]])
-    r = magfree.track(
-        rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, causal=True
+    code, values, err = stream(
+        _text(_rows(rec)), ["--rate", "50", *_axes(rec)], monkeypatch, capsys
     )
-    assert np.allclose(values[:, 0], rec.t)
-    assert np.allclose(values[:, 1], np.degrees(r.joint_angle), atol=1e-3, equal_nan=True)
-    sign = np.sign(np.sum(values[:, 4:] * r.quat_rel, axis=1))[:, None]
-    assert np.allclose(values[:, 4:] * sign, r.quat_rel, atol=1e-7, equal_nan=True)
+    assert code == 0, err
+    assert_equals_track(values, rec.t, _causal(rec))
+    assert "warning" not in err
 
 
-def test_units_from_the_header_and_bad_lines_are_dropouts():
+def test_the_rate_comes_from_the_time_column_or_is_checked_against_it(monkeypatch, capsys):
+    rec = recording(duration=6.0, rate=50.0)
+    lines = _text(_rows(rec))
+    code, values, err = stream(lines, _axes(rec), monkeypatch, capsys)
+    assert code == 0 and "50 Hz from the time column" in err
+    assert_equals_track(values, rec.t, _causal(rec))
+    code, _, err = stream(lines, ["--rate", "100", *_axes(rec)], monkeypatch, capsys)
+    assert code == 1 and "--rate 100 Hz contradicts the timestamps of <stdin> (50 Hz" in err
+    no_t = [",".join(NAMES[1:])] + [ln.split(",", 1)[1] for ln in lines[1:]]
+    code, _, err = stream(no_t, _axes(rec), monkeypatch, capsys)
+    assert code == 1 and "no time column: give --rate HZ" in err
+    ms = [lines[0]] + [
+        f"{float(ln.split(',')[0]) * 1e3!r}," + ln.split(",", 1)[1] for ln in lines[1:]
+    ]
+    code, _, err = stream(ms, _axes(rec), monkeypatch, capsys)
+    assert code == 1 and "--time-unit ms" in err
+    code, values, err = stream(ms, ["--time-unit", "ms", *_axes(rec)], monkeypatch, capsys)
+    assert code == 0 and np.allclose(values[:, 0], rec.t)
+
+
+def test_a_gap_in_the_time_column_is_a_dropout_like_track(monkeypatch, capsys, tmp_path):
+    rec = recording(duration=20.0, rate=50.0)
+    rows = _rows(rec)
+    kept = np.r_[0:300, 350 : len(rows)]  # 1 s missing: t = 6.00–6.98 s
+    code, values, err = stream(
+        _text(rows[kept]), ["--rate", "50", *_axes(rec)], monkeypatch, capsys
+    )
+    assert code == 0, err
+    assert "line 302: no samples from t = 5.98 s to 7 s (50 missing at 50 Hz)" in err
+    assert len(values) == len(rec.t)  # one line per instant, as track's NaN rows
+    assert_equals_track(values, rec.t, _causal(rec, slice(300, 350)))
+    assert np.isnan(values[310:350, 4]).all()
+    # and track itself on the same lines: the same rows
+    path = tmp_path / "gap.csv"
+    path.write_text("\n".join(_text(rows[kept])) + "\n")
+    assert main(["track", str(path), *_axes(rec), "--causal", "-o", str(tmp_path / "t.csv")]) == 0
+    ref = np.genfromtxt(tmp_path / "t.csv", delimiter=",", skip_header=1)
+    assert np.array_equal(np.isnan(ref[:, 4]), np.isnan(values[:, 4]))
+    assert np.allclose(ref[:, 1], values[:, 1], atol=2e-4, equal_nan=True)
+
+
+def test_time_going_backwards_is_refused_line_by_line(monkeypatch, capsys):
+    rec = recording(duration=6.0, rate=50.0)
+    lines = _text(_rows(rec))
+    lines[101] = lines[100]  # line 102 repeats line 101's time
+    lines[150] = lines[120]  # line 151 goes back
+    code, values, err = stream(lines, ["--rate", "50", *_axes(rec)], monkeypatch, capsys)
+    assert code == 0
+    assert "line 102: time repeats" in err and "2 samples refused in all" in err
+    # a refused line gives no output; its instant is then missing: a NaN sample (a dropout,
+    # bridged as short), as in a gap
+    assert len(values) == len(rec.t) and np.allclose(values[:, 0], rec.t)
+    assert "no samples from t = 1.98 s to 2.02 s (1 missing" in err
+    assert np.all(np.diff(values[:, 0]) > 0)
+
+
+def test_garbled_lines_keep_their_own_time():
+    fmt = parse_header(",".join(NAMES), Units())
+    ln = read_line(fmt, "1.25,garbage,x", 7)
+    assert ln.garbled and ln.t == 1.25 and all(math.isnan(v) for v in ln.raw)
+    assert math.isnan(read_line(fmt, "what,is,this", 8).t)
+    ok = read_line(fmt, ",".join(["0.5"] + ["1"] * 12), 9)
+    assert not ok.garbled and ok.t == 0.5 and ok.raw == [1.0] * 12
+
+
+def test_garbled_and_empty_lines_in_the_command(monkeypatch, capsys):
+    rec = recording(duration=6.0, rate=50.0)
+    lines = _text(_rows(rec))
+    lines[100] = lines[100].split(",")[0] + ",garbage,line"
+    lines[101] = ",".join(lines[101].split(",")[:5])
+    code, values, err = stream(lines, ["--rate", "50", *_axes(rec)], monkeypatch, capsys)
+    assert code == 0
+    assert "line 101 is malformed" in err and "2 malformed line(s)" in err
+    assert np.allclose(values[:, 0], rec.t)  # their own times, not NaN
+    assert not np.isnan(values[99:101, 4]).any()  # a short dropout: bridged
+
+
+@pytest.mark.parametrize(
+    ("gyr", "acc", "flag"),
+    [(180 / np.pi, 1.0, "--gyr-unit deg/s"), (1.0, 1 / 9.81, "--acc-unit g")],
+)
+def test_units_are_judged_as_track_judges_them(monkeypatch, capsys, tmp_path, gyr, acc, flag):
     rec = recording(duration=10.0, rate=50.0)
-    lines = _lines(rec, gyr_scale=180 / np.pi)
-    lines[0] = lines[0].replace("gyr_x", "gyr_x [deg/s]").replace("gyr_y", "gyr_y [deg/s]")
-    lines[0] = lines[0].replace("gyr_z", "gyr_z [deg/s]")
-    lines[100] = "garbage,line"
-    lines[101] = ",".join(["1.0"] * 5)
-    fmt = parse_header(lines[0], Units())
-    bad = []
-    tr = magfree.HingeTracker(rec.rate, rec.axis1, rec.axis2)
-    out = list(track_lines(lines[1:], rec.rate, tr, fmt, on_bad=bad.append))
-    assert bad == [101, 102]  # line numbers of the input, header = line 1
-    # two missing samples are a short dropout: bridged (held), so still an output
-    assert out[100].split(",")[4] != "nan" and out[101].split(",")[4] != "nan"
-    ref = magfree.track(
-        rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, causal=True
+    lines = _text(_rows(rec, gyr, acc))
+    code, values, err = stream(lines, ["--rate", "50", *_axes(rec)], monkeypatch, capsys)
+    assert code == 1 and flag in err and "t = 0.000–1.980 s" in err
+    assert len(values) <= 100  # stopped after the first 2 s
+    path = tmp_path / "x.csv"
+    path.write_text("\n".join(lines) + "\n")
+    code = main(["track", str(path), *_axes(rec), "-o", str(tmp_path / "o.csv")])
+    assert code == 1 and flag in capsys.readouterr().err  # track says the same
+    unit = flag.split()[1]
+    code, values, err = stream(
+        lines, ["--rate", "50", flag.split()[0], unit, *_axes(rec)], monkeypatch, capsys
     )
-    first = np.array([float(v) for v in out[50].split(",")[4:]])
-    assert abs(abs(first @ ref.quat_rel[49]) - 1) < 1e-6  # before the bad lines: the same
+    assert code == 0, err
+    assert_equals_track(values, rec.t, _causal(rec))
+
+
+def test_units_are_re_judged_when_later_data_contradict_them(monkeypatch, capsys):
+    rec = recording(duration=20.0, rate=50.0)
+    rows = _rows(rec, 180 / np.pi)
+    rows[:200, 1:4] = rows[:200, 7:10] = 0.01  # still at first: deg/s does not show
+    code, values, err = stream(_text(rows), ["--rate", "50", *_axes(rec)], monkeypatch, capsys)
+    assert code == 1 and "--gyr-unit deg/s" in err and "t = 2.000–" in err
+    assert 100 < len(values) <= 600
 
 
 def test_header_without_a_sensor_is_refused():
@@ -70,25 +187,47 @@ def test_header_without_a_sensor_is_refused():
         parse_header("   ", Units())
 
 
+def test_rate_from_lines_needs_two_times():
+    fmt = parse_header(",".join(NAMES), Units())
+    lines = list(read_lines(["0.0," + ",".join(["1"] * 12), "x"], fmt))
+    with pytest.raises(ValueError, match="give --rate HZ"):
+        rate_from_lines(lines)
+
+
+def test_without_axes_stderr_says_what_the_tracker_does(monkeypatch, capsys):
+    rec = simulate_hinge(duration=60.0, rate=50.0, seed=3)  # converges after about 50 s
+    code, values, err = stream(_text(_rows(rec)), ["--rate", "50"], monkeypatch, capsys)
+    lines = err.splitlines()
+    assert "estimating the hinge axes from the motion" in lines[0]
+    converged = [ln for ln in lines if "hinge axes converged" in ln]
+    if code == 0:
+        assert len(converged) == 1 and "certainty" in converged[0]
+        t_conv = float(converged[0].split("t = ")[1].split(" s")[0])
+        first = values[np.isfinite(values[:, 4]), 0][0]
+        assert abs(first - t_conv) < 0.05
+    else:  # never converged: refused, not an all-NaN output with exit 0
+        assert "no output in" in err and not converged
+    assert len(lines) < 10  # events, not samples
+
+
 def test_magfree_stream_command_pipes_and_ends_cleanly():
     rec = recording(duration=6.0, rate=50.0)
-    text = "\n".join(_lines(rec)) + "\n"
-    args = [
-        sys.executable,
-        "-m",
-        "magfree.cli",
-        "stream",
-        "--rate",
-        "50",
-        "--axis1",
-        ",".join(map(str, rec.axis1)),
-        "--axis2",
-        ",".join(map(str, rec.axis2)),
-    ]
+    text = "\n".join(_text(_rows(rec))) + "\n"
+    args = [sys.executable, "-m", "magfree.cli", "stream", "--rate", "50", *_axes(rec)]
     done = subprocess.run(args, input=text, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     out = done.stdout.strip().splitlines()
     assert len(out) == len(rec.t) + 1 and out[0].startswith("t,joint_angle_deg")
+    head = subprocess.run(
+        " ".join([*args[:2], "magfree.cli", *args[3:]]) + " | head -3",
+        input=text,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        shell=True,
+    )
+    assert head.returncode == 0 and len(head.stdout.splitlines()) == 3
+    assert "Traceback" not in head.stderr and "error" not in head.stderr
     empty = subprocess.run(args, input="", capture_output=True, text=True, timeout=120)
     assert empty.returncode == 1 and empty.stderr.startswith("magfree: error: <stdin>: no input")
     assert "Traceback" not in empty.stderr

@@ -3,34 +3,73 @@
 Input: a header line with the generic column names prefixed ``imu1_`` / ``imu2_`` (the
 single-file format of :mod:`magfree.io.imu`, e.g. ``t,imu1_gyr_x,...,imu2_acc_z``), then one line
 per sample. Output: ``t, joint_angle_deg, heading_offset_deg, rating, q_w, q_x, q_y, q_z`` per
-input line, written and flushed at once, so a sensor bridge can pipe into it.
+sample, written and flushed at once, so a sensor bridge can pipe into it. What is checked and
+done with the samples is :class:`magfree.live.LiveTracker`'s.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..streaming import HingeTracker
+from ..live import LiveTracker, Row, SensorColumns
+from .checks import warn
 from .imu import ColumnMap, Units, column_map
-from .results import COLUMNS
 from .table import Table
 
 _SEPARATORS = (",", ";", "\t")
+SOURCE = "<stdin>"
 
 
 @dataclass(frozen=True)
 class StreamFormat:
-    """How the lines of a stream are read: separator and both sensors' column maps."""
+    """How the lines of a stream are read: separator, both sensors' column maps, the names."""
 
     separator: str
     sensor1: ColumnMap
     sensor2: ColumnMap
     width: int
+    names: tuple[str, ...] = ()
+
+    @property
+    def time(self) -> int | None:
+        """Index of the time column (None without one)."""
+        return self.sensor1.time
+
+    @property
+    def indices(self) -> list[int]:
+        """The 12 columns of a sample: sensor 1 gyr, acc, sensor 2 gyr, acc."""
+        return self.sensor1.gyr + self.sensor1.acc + self.sensor2.gyr + self.sensor2.acc
+
+    @property
+    def factors(self) -> list[float]:
+        """Per value of a sample: the factor to rad/s or m/s²."""
+        return [
+            f for m in (self.sensor1, self.sensor2) for f in [m.gyr_factor] * 3 + [m.acc_factor] * 3
+        ]
+
+    def sensors(self) -> list[SensorColumns]:
+        """Both sensors' columns, for the unit rule's messages."""
+        out = []
+        for k, m in enumerate((self.sensor1, self.sensor2)):
+            g = [self.names[i] for i in m.gyr]
+            a = [self.names[i] for i in m.acc]
+            out.append(
+                SensorColumns(
+                    source=f"{SOURCE} (imu{k + 1}_ columns)",
+                    gyr=slice(6 * k, 6 * k + 3),
+                    acc=slice(6 * k + 3, 6 * k + 6),
+                    gyr_unit=m.gyr_unit,
+                    acc_unit=m.acc_unit,
+                    gyr_names=f"{g[0]}..{g[-1]}",
+                    acc_names=f"{a[0]}..{a[-1]}",
+                )
+            )
+        return out
 
 
 def parse_header(line: str, units: Units) -> StreamFormat:
@@ -43,53 +82,109 @@ def parse_header(line: str, units: Units) -> StreamFormat:
     """
     text = line.strip()
     if not text:
-        raise ValueError("<stdin>: the first line must be a header (it is empty)")
+        raise ValueError(f"{SOURCE}: the first line must be a header (it is empty)")
     sep = max(_SEPARATORS, key=text.count)
     names = [n.strip().strip("\"'") for n in text.split(sep)]
-    table = Table(path=Path("<stdin>"), names=names, data=np.empty((0, len(names))), first_line=2)
-    return StreamFormat(sep, column_map(table, units, 1), column_map(table, units, 2), len(names))
+    table = Table(path=Path(SOURCE), names=names, data=np.empty((0, len(names))), first_line=2)
+    return StreamFormat(
+        sep, column_map(table, units, 1), column_map(table, units, 2), len(names), tuple(names)
+    )
 
 
-def _sample(fmt: StreamFormat, fields: list[float], m: ColumnMap):
-    gyr = np.array([fields[i] for i in m.gyr]) * m.gyr_factor
-    acc = np.array([fields[i] for i in m.acc]) * m.acc_factor
-    return gyr, acc
+def _number(text: str) -> float:
+    try:
+        return float(text) if text.strip() else math.nan
+    except ValueError:
+        return math.nan
 
 
-def track_lines(
-    lines: Iterable[str],
-    rate: float,
-    tracker: HingeTracker,
-    fmt: StreamFormat,
-    first_line: int = 2,
-    on_bad: Callable[[int], None] | None = None,
-) -> Iterator[str]:
-    """The output header, then one output line per input line.
+@dataclass(frozen=True)
+class Line:
+    """One input line read: its time (s, NaN if unreadable), 12 raw values, whether garbled."""
 
-    A malformed line (not numbers, or the wrong number of fields) is a dropout: its output is
-    NaN and ``on_bad`` is called with its line number. Blank lines are skipped.
+    number: int
+    t: float
+    raw: list[float]
+    garbled: bool
+
+
+def read_line(fmt: StreamFormat, text: str, number: int) -> Line:
+    """The numbers of one line. A garbled line (not numbers, or the wrong number of fields)
+    keeps its time when its time field is readable; its values are NaN (a dropout)."""
+    parts = text.split(fmt.separator)
+    time_col = fmt.time
+    factor = fmt.sensor1.time_factor
+    try:
+        fields = [float(v) if v.strip() else math.nan for v in parts]
+        garbled = len(fields) != fmt.width
+    except ValueError:
+        fields, garbled = [], True
+    if not garbled:
+        t = fields[time_col] * factor if time_col is not None else math.nan
+        return Line(number, t, [fields[i] for i in fmt.indices], False)
+    t = math.nan
+    if time_col is not None and time_col < len(parts):
+        t = _number(parts[time_col]) * factor
+    return Line(number, t, [math.nan] * 12, True)
+
+
+def read_lines(lines: Iterable[str], fmt: StreamFormat, first_line: int = 2) -> Iterator[Line]:
+    """The non-blank lines of a stream, read (``first_line``: the number of the first one)."""
+    for k, text in enumerate(lines):
+        text = text.strip()
+        if text:
+            yield read_line(fmt, text, first_line + k)
+
+
+def rate_from_lines(first: list[Line], time_unit_hint: bool = True) -> float:
+    """The sampling rate, Hz, from the median interval of the first lines' times.
+
+    Raises
+    ------
+    ValueError
+        With fewer than 2 readable times, or an implausible rate (below 1 Hz: likely ms).
     """
-    dt = 1.0 / rate
-    time_col = fmt.sensor1.time
-    yield ",".join(COLUMNS)
-    for k, line in enumerate(lines):
-        text = line.strip()
-        if not text:
-            continue
-        try:
-            fields = [float(v) if v.strip() else math.nan for v in text.split(fmt.separator)]
-        except ValueError:
-            fields = []
-        if len(fields) != fmt.width:  # a garbled line: a dropout, not the end of the stream
-            fields = [math.nan] * fmt.width
-            if on_bad is not None:
-                on_bad(first_line + k)
-        g1, a1 = _sample(fmt, fields, fmt.sensor1)
-        g2, a2 = _sample(fmt, fields, fmt.sensor2)
-        q = tracker.update(g1, a1, g2, a2)
-        t = fields[time_col] * fmt.sensor1.time_factor if time_col is not None else k * dt
-        yield (
-            f"{t:.6f},{math.degrees(tracker.joint_angle):.4f},"
-            f"{math.degrees(tracker.heading_offset):.4f},{tracker.rating:.4f},"
-            f"{q[0]:.8f},{q[1]:.8f},{q[2]:.8f},{q[3]:.8f}"
+    t = np.array([ln.t for ln in first if math.isfinite(ln.t)])
+    d = np.diff(t)
+    d = d[d > 0]
+    if d.size == 0:
+        raise ValueError(
+            f"{SOURCE}: cannot find the rate from the time column (fewer than 2 increasing "
+            "times in the first lines): give --rate HZ"
         )
+    rate = float(f"{1.0 / float(np.median(d)):.9g}")
+    if rate < 1.0 and time_unit_hint:
+        raise ValueError(
+            f"{SOURCE}: the time column gives {rate:.3g} Hz, no IMU's rate: is it in ms? "
+            "give --time-unit ms (or --rate HZ with --no-time)"
+        )
+    return rate
+
+
+def format_row(row: Row) -> str:
+    """One output line (the columns of ``track``'s output, to its printed precision)."""
+    t, alpha, delta, rating, w, x, y, z = row
+    return (
+        f"{t:.6f},{math.degrees(alpha):.4f},{math.degrees(delta):.4f},{rating:.4f},"
+        f"{w:.8f},{x:.8f},{y:.8f},{z:.8f}"
+    )
+
+
+def track_lines(lines: Iterable[Line], live: LiveTracker) -> Iterator[list[Row]]:
+    """For each input line, the output rows it gives (:meth:`LiveTracker.push`).
+
+    The first garbled line is warned about with its number, later ones are counted
+    (``live.garbled``).
+    """
+    garbled = 0
+    for ln in lines:
+        if ln.garbled:
+            garbled += 1
+            if garbled == 1:
+                warn(
+                    f"{SOURCE} line {ln.number} is malformed: taken as a dropout (NaN values, "
+                    "its own time kept when readable); later ones are counted"
+                )
+        yield live.push(ln.t, ln.raw, f" line {ln.number}")
+    if garbled > 1:
+        warn(f"{SOURCE}: {garbled} malformed line(s) taken as dropouts")

@@ -1,0 +1,423 @@
+"""A live stream of samples, as carefully as ``magfree track`` treats a file.
+
+:class:`LiveTracker` sits between a source of samples (CSV lines on standard input, Lab Streaming
+Layer inlets) and :class:`~magfree.streaming.HingeTracker`. For every sample it
+
+- places it in time: with timestamps, a gap of 1.5 sample intervals or more becomes NaN samples
+  (a dropout, one output row each, as ``track`` makes NaN rows), a time that does not increase
+  is refused (no output, a warning), the rate is checked against the first intervals; without
+  timestamps sample ``k`` is at ``k / rate``;
+- judges the units by the rule of :mod:`magfree.io.checks` on the first seconds, and again on each
+  later block of samples (:class:`UnitJudge`);
+- says what the tracker does, one line per event (:class:`Events`): estimating the axes, axes
+  converged (with their certainty), long dropouts, phases where δ is not observable.
+
+Outputs are rows ``(t, joint_angle, heading_offset, rating, q_w, q_x, q_y, q_z)`` (s, rad, rad,
+0..1, ``q_S1_S2``), the numbers of ``track(..., causal=True)`` on the same samples.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .io import checks
+from .quality import describe_phases
+from .streaming import HingeTracker
+
+FloatArray = NDArray[np.float64]
+Row = tuple[float, float, float, float, float, float, float, float]
+Notify = Callable[[str], None]
+
+GAP = 1.5  # an interval of this many sample intervals or more is a gap (as io.timebase)
+RATE_TOLERANCE = 0.01  # --rate against the timestamps (as io.timebase)
+RATE_INTERVALS = 10  # the rate of the timestamps is the median of this many first intervals
+JUDGE_FIRST = 2.0  # s: the units are judged on the first seconds ...
+JUDGE_BLOCK = 10.0  # s: ... and re-judged on each later block of this length
+LOW_RATING = 0.25  # δ not observable: rating below this (as quality.unobservable_phases) ...
+LOW_RATING_MIN = 2.0  # s: ... for at least this long
+_BATCH = 16  # NaN samples of a gap from this many on go through update_batch
+
+
+@dataclass(frozen=True)
+class SensorColumns:
+    """Where one sensor's values are in a sample of 12, and what they are, for messages.
+
+    Attributes
+    ----------
+    source : str
+        The sensor's source (``"<stdin> (imu1_ columns)"``, an LSL stream).
+    gyr, acc : slice
+        Its gyroscope and accelerometer values in the 12 raw values of a sample.
+    gyr_unit, acc_unit : str
+        The units the values are in (e.g. ``"deg/s"``, ``"g"``).
+    gyr_names, acc_names : str
+        The columns or channels, e.g. ``"imu1_gyr_x..imu1_gyr_z"``.
+    """
+
+    source: str
+    gyr: slice
+    acc: slice
+    gyr_unit: str
+    acc_unit: str
+    gyr_names: str
+    acc_names: str
+
+
+def unit_rule(raw: FloatArray, sensor: SensorColumns) -> None:
+    """The unit rule of :mod:`magfree.io.checks` on one sensor's raw values ``(N, 12)``.
+
+    The one place that calls it, so that a change of its API is mended here.
+
+    Raises
+    ------
+    ValueError
+        When the values plainly contradict the unit (naming the source, columns and the flag).
+    """
+    checks.check_gyr_unit(raw[:, sensor.gyr], sensor.gyr_unit, sensor.source, sensor.gyr_names)
+    checks.check_acc_unit(raw[:, sensor.acc], sensor.acc_unit, sensor.source, sensor.acc_names)
+
+
+class UnitJudge:
+    """The unit rule on a stream: judged on the first ``JUDGE_FIRST`` s, re-judged on every later
+    block of ``JUDGE_BLOCK`` s (a recording that starts at rest shows deg/s only once it moves).
+
+    Parameters
+    ----------
+    rate : float
+        Hz.
+    sensors : list of SensorColumns
+        Both sensors.
+    """
+
+    def __init__(self, rate: float, sensors: list[SensorColumns]) -> None:
+        self.sensors = sensors
+        self._first = max(2, round(JUDGE_FIRST * rate))
+        self._block = max(2, round(JUDGE_BLOCK * rate))
+        self._buf = np.empty((max(self._first, self._block), 12))
+        self._size = self._first
+        self._k = 0
+        self._t0 = math.nan
+        self._said: set[str] = set()
+
+    def add(self, t: float, raw: list[float]) -> None:
+        """Keep one sample's raw values ``(12,)`` at time ``t`` (s); judge when a block is full."""
+        if self._k == 0:
+            self._t0 = t
+        self._buf[self._k] = raw
+        self._k += 1
+        if self._k == self._size:
+            self._judge(t)
+            self._size = self._block
+            self._k = 0
+
+    def finish(self, t: float) -> None:
+        """Judge the samples kept since the last judgement (at the end of the stream)."""
+        if self._k:
+            self._judge(t)
+            self._k = 0
+
+    def _judge(self, t: float) -> None:
+        raw = self._buf[: self._k]
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            try:
+                for s in self.sensors:
+                    unit_rule(raw, s)
+            except ValueError as exc:
+                raise ValueError(
+                    f"{exc} [judged on the samples of t = {self._t0:.3f}–{t:.3f} s]"
+                ) from None
+        for w in seen:  # each kind of warning once per stream, not once per block
+            key = str(w.message).split(" have ")[0]
+            if key not in self._said:
+                self._said.add(key)
+                checks.warn(str(w.message))
+
+
+class Events:
+    """What the tracker is doing, one line per event (to ``notify``), not one per sample."""
+
+    def __init__(self, tracker: HingeTracker, notify: Notify) -> None:
+        self.tr = tracker
+        self.notify = notify
+        self.estimating = tracker.axes_converged is False
+        self._axes = None
+        self._last_note = -math.inf
+        self._low_since: float | None = None
+        self._low_n = 0
+        self._low_rest = 0
+        self._low_obs = 0.0
+        self._low_said = False
+        self._drop: tuple[float, int] | None = None  # start time and samples of a dropout
+        self._min_low = 0
+        self.bridged = 0  # dropouts short enough to be bridged
+        self.long_dropouts = 0
+        self.finite_outputs = 0
+        if self.estimating:
+            notify(
+                "estimating the hinge axes from the motion: the output is NaN until they "
+                "have converged (move the joint through its range)"
+            )
+
+    def sample(self, t: float, missing: bool, rate: float) -> None:
+        """After one sample at ``t`` s; ``missing``: its input had a NaN value."""
+        tr = self.tr
+        if tr.axes is not self._axes:
+            self._new_axes(t)
+        if missing:
+            if self._drop is None:
+                self._drop = (t, 0)
+            self._drop = (self._drop[0], self._drop[1] + 1)
+        elif self._drop is not None:
+            self._end_dropout(t, rate)
+        if tr.quat_rel[0] == tr.quat_rel[0]:  # not NaN
+            self.finite_outputs += 1
+        rating = tr.rating
+        if rating < LOW_RATING:
+            if self._low_since is None:
+                self._low_since, self._low_n, self._low_rest, self._low_obs = t, 0, 0, 0.0
+            self._low_n += 1
+            self._low_rest += tr.rest
+            obs = tr.observability
+            self._low_obs += obs if obs == obs else 0.0
+            if not self._low_said and t - self._low_since >= LOW_RATING_MIN:
+                self._low_said = True
+                self.notify(
+                    f"t = {t:.2f} s: heading offset not observable since t = "
+                    f"{self._low_since:.2f} s ({self._reason()}): held, rating {rating:.2f}"
+                )
+        elif self._low_since is not None:  # rating fine again, or NaN (no axes, dropout)
+            if self._low_said and rating == rating:
+                self.notify(
+                    f"t = {t:.2f} s: heading offset observable again (rating {rating:.2f}); "
+                    + describe_phases([(self._low_since, t, self._reason())])
+                )
+            self._low_since, self._low_said = None, False
+
+    def _reason(self) -> str:
+        if self._low_rest > 0.5 * self._low_n:
+            return "both sensors at rest"
+        if self._low_obs < 0.25 * self._low_n:
+            return "hinge axis near vertical"
+        return "little information about the heading"
+
+    def _new_axes(self, t: float) -> None:
+        tr, old = self.tr, self._axes
+        self._axes = ax = tr.axes
+        if ax is None:
+            return
+        converged = tr.axes_converged and np.allclose(tr.axis1, ax.axis1)
+        axes = f"axis1 {_vec(ax.axis1)} (S1), axis2 {_vec(ax.axis2)} (S2)"
+        if converged and self.estimating:
+            self.estimating = False
+            self.notify(
+                f"t = {t:.2f} s: hinge axes converged: {axes}, certainty {ax.certainty:.2f}; "
+                "tracking"
+            )
+        elif converged and old is not None and _angle_deg(old.axis1, ax.axis1) > 1.0:
+            self.notify(f"t = {t:.2f} s: hinge axes refined: {axes}, certainty {ax.certainty:.2f}")
+        elif self.estimating and t - self._last_note >= 20.0:
+            self._last_note = t
+            self.notify(
+                f"t = {t:.2f} s: hinge axes not converged yet (certainty {ax.certainty:.2f}); "
+                "still estimating"
+            )
+
+    def _end_dropout(self, t: float, rate: float) -> None:
+        assert self._drop is not None
+        start, n = self._drop
+        self._drop = None
+        if n <= self.tr.settings.max_bridge_gap * rate:
+            self.bridged += 1
+            return
+        self.long_dropouts += 1
+        self.notify(
+            f"t = {t:.2f} s: dropout t = {start:.3f}–{t:.3f} s ({n} samples): no output there; "
+            "the fusion and the heading estimate started anew"
+        )
+
+
+def _vec(v) -> str:
+    return ",".join(f"{c:.4f}" for c in v)
+
+
+def _angle_deg(a, b) -> float:
+    return math.degrees(math.acos(min(1.0, abs(float(np.dot(a, b))))))
+
+
+class LiveTracker:
+    """One live stream through a :class:`HingeTracker`, with the checks of ``track``.
+
+    Parameters
+    ----------
+    tracker : HingeTracker
+        The tracker (its rate is the stream's).
+    factors : (12,) array-like
+        Multiply the raw values by these for rad/s and m/s² (sensor 1 gyr, acc, sensor 2 gyr,
+        acc).
+    source : str
+        The stream, for messages (``"<stdin>"``, ``"LSL stream 'imu'"``).
+    timed : bool
+        Samples come with timestamps (s); else sample ``k`` is at ``k / rate``.
+    judge : UnitJudge or None
+        The unit rule (None: ``--no-unit-check``).
+    notify : callable
+        Receives one line per event.
+    rate_given : bool
+        The rate was given by the user (checked against the first intervals of the timestamps).
+    """
+
+    def __init__(
+        self,
+        tracker: HingeTracker,
+        factors,
+        source: str,
+        timed: bool,
+        judge: UnitJudge | None,
+        notify: Notify,
+        rate_given: bool = False,
+    ) -> None:
+        self.tr = tracker
+        self.rate = tracker.rate
+        self.dt = 1.0 / tracker.rate
+        self._factors = np.asarray(factors, dtype=np.float64)
+        self.source = source
+        self.timed = timed
+        self.judge = judge
+        self.notify = notify
+        self.events = Events(tracker, notify)
+        self._intervals: list[float] | None = [] if (timed and rate_given) else None
+        self.last_t: float | None = None
+        self.k = 0  # samples fed to the tracker
+        self.refused: list[str] = []
+        self.gaps = 0
+
+    def push(self, t: float | None, raw: list[float], where: str = "") -> list[Row]:
+        """One input sample: its time (s; None or NaN: unknown) and its 12 raw values.
+
+        Returns the output rows it gives: one, none (its time was refused), or more (a gap
+        before it, filled with NaN samples).
+        """
+        rows: list[Row] = []
+        if not self.timed:
+            t = self.k * self.dt
+        elif t is None or t != t:  # a line without a readable time: the next instant
+            t = (self.last_t + self.dt) if self.last_t is not None else 0.0
+        elif self.last_t is not None:
+            d = t - self.last_t
+            if not d > 0:
+                self._refuse(t, where)
+                return rows
+            if self._intervals is not None:
+                self._check_rate(d)
+            if d >= GAP * self.dt:
+                rows = self._gap(t, d, where)
+        self.last_t = t
+        if self.judge is not None:
+            self.judge.add(t, raw)
+        si = np.asarray(raw) * self._factors
+        q = self.tr.update(si[0:3], si[3:6], si[6:9], si[9:12])
+        self.k += 1
+        tr = self.tr
+        self.events.sample(t, not math.isfinite(sum(raw)), self.rate)
+        rows.append((t, tr.joint_angle, tr.heading_offset, tr.rating, q[0], q[1], q[2], q[3]))
+        return rows
+
+    def _refuse(self, t: float, where: str) -> None:
+        self.refused.append(where)
+        if len(self.refused) == 1:
+            what = "repeats" if t == self.last_t else "goes backwards"
+            checks.warn(
+                f"{self.source}{where}: time {what} (t = {t:.6g} s after {self.last_t:.6g} s): "
+                "sample refused, no output for it; later ones are counted"
+            )
+
+    def _check_rate(self, d: float) -> None:
+        assert self._intervals is not None
+        self._intervals.append(d)
+        if len(self._intervals) < RATE_INTERVALS:
+            return
+        median = float(np.median(self._intervals))
+        self._intervals = None
+        if abs(self.rate * median - 1.0) > RATE_TOLERANCE:
+            raise ValueError(
+                f"--rate {self.rate:g} Hz contradicts the timestamps of {self.source} "
+                f"({1.0 / median:.6g} Hz over their first {RATE_INTERVALS} intervals): leave out "
+                "--rate, or give --no-time to ignore the timestamps"
+            )
+
+    def _gap(self, t: float, d: float, where: str) -> list[Row]:
+        """NaN samples for the instants missing before ``t``; one warning naming the times."""
+        assert self.last_t is not None
+        m = round(d * self.rate) - 1
+        times = self.last_t + self.dt * np.arange(1, m + 1)
+        self.gaps += 1
+        checks.warn(
+            f"{self.source}{where}: no samples from t = {self.last_t:.6g} s to {t:.6g} s "
+            f"({m} missing at {self.rate:g} Hz): NaN samples there (a dropout)"
+        )
+        nan3 = np.full(3, np.nan)
+        tr = self.tr
+        rows: list[Row] = []
+        if m >= _BATCH:
+            nan = np.full((m, 3), np.nan)
+            q = tr.update_batch(nan, nan, nan, nan)
+            c = tr.last_chunk
+            for j in range(m):  # the rows of the gap: a user expects one each
+                rows.append(
+                    (
+                        float(times[j]),
+                        float(c.joint_angle[j]),
+                        float(c.heading_offset[j]),
+                        float(c.rating[j]),
+                        *q[j].tolist(),
+                    )
+                )
+            self.events.sample(float(times[-1]), True, self.rate)
+        else:
+            for j in range(m):
+                q = tr.update(nan3, nan3, nan3, nan3)
+                self.events.sample(float(times[j]), True, self.rate)
+                rows.append(
+                    (float(times[j]), tr.joint_angle, tr.heading_offset, tr.rating, *q.tolist())
+                )
+        self.k += m
+        return rows
+
+    def finish(self) -> None:
+        """At the end of the stream: the last judgement and a summary of what was done.
+
+        Raises
+        ------
+        ValueError
+            When the units contradict the data, or when the stream gave no output at all.
+        """
+        if self.judge is not None and self.last_t is not None:
+            self.judge.finish(self.last_t)
+        ev = self.events
+        if len(self.refused) > 1:
+            checks.warn(
+                f"{self.source}: {len(self.refused)} samples refused in all (time not increasing)"
+            )
+        for note in self.tr.dropout_notes():
+            if note:
+                checks.warn(note)
+        if self.k and ev.finite_outputs == 0:
+            if ev.estimating:
+                why = "the hinge axes did not converge"
+                if self.tr.axes is not None:
+                    why += f" (certainty {self.tr.axes.certainty:.2f})"
+                raise ValueError(
+                    f"{self.source}: no output in {self.k} samples ({self.k * self.dt:.1f} s): "
+                    f"{why}; give --axis1/--axis2, or move the joint through its range for longer"
+                )
+            raise ValueError(
+                f"{self.source}: no output in {self.k} samples: every sample was a dropout "
+                "or no heading window had ended"
+            )
