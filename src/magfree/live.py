@@ -269,8 +269,10 @@ class LiveTracker:
         The unit rule (None: ``--no-unit-check``).
     notify : callable
         Receives one line per event.
-    rate_given : bool
-        The rate was given by the user (checked against the first intervals of the timestamps).
+    rate_check : (str, str) or None
+        Where the rate came from and what to do if the timestamps contradict it, e.g.
+        ``("--rate 50 Hz", "leave out --rate")``: the rate is then checked against the median
+        of the first intervals of the timestamps. None: not checked (taken from them).
     """
 
     def __init__(
@@ -281,7 +283,7 @@ class LiveTracker:
         timed: bool,
         judge: UnitJudge | None,
         notify: Notify,
-        rate_given: bool = False,
+        rate_check: tuple[str, str] | None = None,
     ) -> None:
         self.tr = tracker
         self.rate = tracker.rate
@@ -292,7 +294,8 @@ class LiveTracker:
         self.judge = judge
         self.notify = notify
         self.events = Events(tracker, notify)
-        self._intervals: list[float] | None = [] if (timed and rate_given) else None
+        self._rate_check = rate_check
+        self._intervals: list[float] | None = [] if (timed and rate_check) else None
         self.last_t: float | None = None
         self.k = 0  # samples fed to the tracker
         self.refused: list[str] = []
@@ -346,10 +349,11 @@ class LiveTracker:
         median = float(np.median(self._intervals))
         self._intervals = None
         if abs(self.rate * median - 1.0) > RATE_TOLERANCE:
+            assert self._rate_check is not None
+            what, hint = self._rate_check
             raise ValueError(
-                f"--rate {self.rate:g} Hz contradicts the timestamps of {self.source} "
-                f"({1.0 / median:.6g} Hz over their first {RATE_INTERVALS} intervals): leave out "
-                "--rate, or give --no-time to ignore the timestamps"
+                f"{what} contradicts the timestamps of {self.source} ({1.0 / median:.6g} Hz "
+                f"over their first {RATE_INTERVALS} intervals): {hint}"
             )
 
     def _gap(self, t: float, d: float, where: str) -> list[Row]:

@@ -11,6 +11,7 @@ import argparse
 import itertools
 import sys
 from collections.abc import Callable
+from dataclasses import replace
 
 from .live import RATE_INTERVALS, LiveTracker, Row, UnitJudge
 
@@ -78,6 +79,13 @@ def add_stream_options(p: argparse.ArgumentParser, rate_type, add_axes, add_unit
         help="give up when the --lsl-in stream is not found within S seconds (default 10)",
     )
     lsl.add_argument(
+        "--lsl-end-after",
+        type=rate_type,
+        metavar="S",
+        help="end when the --lsl-in stream has sent nothing for S seconds (default: wait for "
+        "it to come back until Ctrl-C)",
+    )
+    lsl.add_argument(
         "--no-stdout",
         action="store_true",
         help="do not write the output lines to standard output (with --lsl-out)",
@@ -127,21 +135,13 @@ def run_stream(args: argparse.Namespace) -> int:
     sinks = None
     try:
         if args.lsl_in:
-            from .io import lsl
-
-            source = lsl.open_source(args.lsl_in, args.lsl_timeout, args, _notify)
-            live = LiveTracker(
-                _tracker(args, source.rate),
-                source.factors,
-                source.name,
-                timed=not args.no_time,
-                judge=None if args.no_unit_check else UnitJudge(source.rate, source.sensors),
-                notify=_notify,
-            )
+            live, samples = _lsl_source(args)
             if args.lsl_out:
-                outlet = lsl.Outlet(args.lsl_out, source.rate, source.name)
+                from .io import lsl
+
+                outlet = lsl.Outlet(args.lsl_out, live.rate, live.source)
             sinks = _Sinks(not args.no_stdout, outlet)
-            for t, raw in source.samples():
+            for t, raw in samples:
                 sinks.write(live.push(t, raw), None)
         else:
             live, lines = _stdin_source(args)
@@ -161,6 +161,81 @@ def run_stream(args: argparse.Namespace) -> int:
         if outlet is not None:
             outlet.close()
     return 0
+
+
+def _lsl_source(args: argparse.Namespace):
+    """The LiveTracker and the samples of ``--lsl-in NAME`` or ``--lsl-in NAME1,NAME2``."""
+    from .io import lsl
+    from .io.imu import Units
+
+    units = Units(gyr=args.gyr_unit, acc=args.acc_unit, check=False)
+    names = [n.strip() for n in args.lsl_in.split(",")]
+    if len(names) > 2 or not all(names):
+        raise ValueError(f"--lsl-in {args.lsl_in!r}: give one stream name, or two (NAME1,NAME2)")
+    if args.no_time:
+        raise ValueError("--no-time: LSL samples carry timestamps; they place the samples")
+    end = args.lsl_end_after
+    if len(names) == 1:
+        inlet = lsl.open_inlet(names[0], args.lsl_timeout, units, (1, 2), _notify)
+        inlets = [inlet]
+        samples = lsl.pull(inlet, _notify, end)
+    else:
+        from .io.lslpair import pull_pair
+
+        inlets = [
+            lsl.open_inlet(n, args.lsl_timeout, units, (k,), _notify)
+            for k, n in zip((1, 2), names, strict=True)
+        ]
+        for k, i in enumerate(inlets):
+            i.sensors[0] = replace(
+                i.sensors[0],
+                gyr=slice(6 * k, 6 * k + 3),
+                acc=slice(6 * k + 3, 6 * k + 6),
+            )
+        samples = None
+    first = inlets[0]
+    rate, check = first.rate, None
+    if rate <= 0:  # LSL's IRREGULAR_RATE
+        if args.rate is None:
+            raise ValueError(
+                f"{first.source} has an irregular rate (nominal rate 0): magfree needs regular "
+                "samples; give --rate HZ to resample it onto a regular grid (linear "
+                "interpolation)"
+            )
+        rate = args.rate
+        _notify(f"{first.source}: irregular; resampled onto a regular {rate:g} Hz grid")
+    elif args.rate is not None and abs(args.rate / rate - 1.0) > 0.01:
+        raise ValueError(
+            f"--rate {args.rate:g} Hz contradicts the nominal rate of {first.source} "
+            f"({rate:g} Hz): leave out --rate"
+        )
+    else:
+        check = (f"the nominal rate {rate:g} Hz", "check the sender's rate")
+    if len(inlets) == 2:
+        if inlets[1].rate <= 0:
+            raise ValueError(
+                f"{inlets[1].source} has an irregular rate (nominal rate 0): give a stream "
+                "with a nominal rate for sensor 2"
+            )
+        samples = pull_pair((inlets[0], inlets[1]), _notify, end)
+        sensors = [inlets[0].sensors[0], inlets[1].sensors[0]]
+        factors = inlets[0].factors + inlets[1].factors
+        source = f"{inlets[0].source} + {inlets[1].source}"
+    else:
+        sensors, factors, source = first.sensors, first.factors, first.source
+    if first.rate <= 0:
+        samples = lsl.resample(samples, rate)
+    _notify(f"{source}: {rate:g} Hz, subscribed")
+    live = LiveTracker(
+        _tracker(args, rate),
+        factors,
+        source,
+        timed=not args.no_time,
+        judge=None if args.no_unit_check else UnitJudge(rate, sensors),
+        notify=_notify,
+        rate_check=check,
+    )
+    return live, samples
 
 
 def _stdin_source(args: argparse.Namespace):
@@ -190,7 +265,12 @@ def _stdin_source(args: argparse.Namespace):
         timed=timed,
         judge=None if args.no_unit_check else UnitJudge(rate, fmt.sensors()),
         notify=_notify,
-        rate_given=args.rate is not None,
+        rate_check=None
+        if args.rate is None
+        else (
+            f"--rate {rate:g} Hz",
+            "leave out --rate, or give --no-time to ignore the timestamps",
+        ),
     )
     return live, lines
 
