@@ -82,8 +82,8 @@ def add_stream_options(p: argparse.ArgumentParser, rate_type, add_axes, add_unit
         "--lsl-end-after",
         type=rate_type,
         metavar="S",
-        help="end when the --lsl-in stream has sent nothing for S seconds (default: wait for "
-        "it to come back until Ctrl-C)",
+        help="end when the --lsl-in stream has sent nothing for S seconds since its last "
+        "sample (default: wait for it to come back until Ctrl-C)",
     )
     lsl.add_argument(
         "--no-stdout",

@@ -164,7 +164,9 @@ def resolve(name: str, timeout: float, notify: Notify):
     lsl = pylsl()
     found = lsl.resolve_byprop("name", name, minimum=1, timeout=timeout)
     if not found:
-        seen = lsl.resolve_streams(wait_time=0.5)
+        everything = lsl.ContinuousResolver()  # the streams there, for the message
+        time.sleep(0.5)
+        seen = everything.results()
         listed = ", ".join(
             f"{s.name()!r} ({s.type()}, {s.channel_count()} channels)" for s in seen[:8]
         )
@@ -202,11 +204,11 @@ def open_inlet(
 ) -> Inlet:
     """Resolve ``name``, check its channels and subscribe (timestamps in this machine's clock)."""
     lsl = pylsl()
-    info = resolve(name, timeout, notify)
+    found = resolve(name, timeout, notify)
+    inlet = lsl.StreamInlet(found, max_buflen=60, processing_flags=lsl.proc_clocksync, recover=True)
+    info = inlet.info(timeout=timeout)  # with the description (a resolved info has none)
     maps = stream_columns(info, name, units, sensors)
-    inlet = lsl.StreamInlet(info, max_buflen=60, processing_flags=lsl.proc_clocksync, recover=True)
-    full = inlet.info(timeout=timeout)  # with the description
-    names = channel_names(full, name) or [str(i) for i in range(info.channel_count())]
+    names = channel_names(info, name)
     if len(names) != info.channel_count() or not any(names):
         names = [f"channel {i + 1}" for i in range(info.channel_count())]
     index, factors, cols = [], [], []
@@ -225,12 +227,12 @@ def pull(inlet: Inlet, notify: Notify, end_after: float | None, stop=None) -> It
 
     A stream silent for ``LOST_AFTER`` s is reported lost (the inlet reconnects by itself when
     it returns; the timestamps then show the gap); with ``end_after`` the generator ends after
-    that many seconds of silence, and when the event ``stop`` is set.
+    that many seconds of silence after a sample, and when the event ``stop`` is set.
     """
     lsl = pylsl()
     clock, get, index = lsl.local_clock, inlet.inlet.pull_sample, inlet.index
     last = clock()
-    lost = False
+    lost = started = False
     while stop is None or not stop.is_set():
         x, ts = get(timeout=0.1)
         if ts is None:
@@ -241,7 +243,7 @@ def pull(inlet: Inlet, notify: Notify, end_after: float | None, stop=None) -> It
                     f"{inlet.source} lost (no sample for {quiet:.1f} s): waiting for it, it "
                     "reconnects by itself; the missing samples will be a dropout (Ctrl-C ends)"
                 )
-            if end_after is not None and quiet > end_after:
+            if end_after is not None and quiet > end_after and started:
                 notify(f"{inlet.source}: no sample for {end_after:g} s: stream ended")
                 return
             continue
@@ -249,6 +251,7 @@ def pull(inlet: Inlet, notify: Notify, end_after: float | None, stop=None) -> It
             lost = False
             notify(f"{inlet.source} is back (t = {ts:.3f} s)")
         last = clock()
+        started = True
         yield ts, [x[i] for i in index]
 
 

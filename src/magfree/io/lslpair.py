@@ -11,7 +11,9 @@ Sensor 1's stream is the time base: each of its samples gets sensor 2's value at
   sensor 2's next one.
 
 A sample waits for sensor 2 until sensor 2 has a later sample, or is lost (silent for
-``LOST_AFTER`` s), or sensor 1 runs ``MAX_LAG`` s ahead of it; it then comes with sensor 2 NaN.
+``LOST_AFTER`` s); it then comes with sensor 2 NaN. Pairings that fail while sensor 2 does send
+(its samples all too early or too late) are counted; when most of the first ones fail, the
+clocks do not agree and the streams are refused.
 """
 
 from __future__ import annotations
@@ -26,7 +28,6 @@ import numpy as np
 
 from .lsl import JITTER_GAP, LOST_AFTER, Inlet, Sample, pull, pylsl
 
-MAX_LAG = 0.5  # s of sensor 1's samples that may wait for sensor 2
 RATE_TOLERANCE = 0.01
 CHECK_PAIRS = 50  # the first pairings: offset reported, or the clocks refused
 _NAN6 = [math.nan] * 6
@@ -58,6 +59,7 @@ class Pairer:
         self.unpaired2 = 0  # sensor 2 samples paired with none of sensor 1's
         self.missing2 = 0  # sensor 1 samples without sensor 2
         self._offsets: list[float] = []
+        self._missed = 0  # sensor 1 samples without sensor 2 while sensor 2 sent around them
         self._checked = False
         a, b = names
         if self.nearest:
@@ -78,13 +80,15 @@ class Pairer:
             t1, x1 = buf1[0]
             x2 = self._nearest(t1) if self.nearest else self._interpolated(t1)
             if x2 is None:  # sensor 2 not there yet
-                if not (lost2 or buf1[-1][0] - t1 > MAX_LAG):
+                if not lost2:
                     return
                 x2 = _NAN6
+            elif x2 is _NAN6:
+                self._missed += 1
             buf1.popleft()
             if x2 is _NAN6:
                 self.missing2 += 1
-            self._check(t1, x2 is not _NAN6)
+            self._check()
             yield t1, x1 + x2
 
     def _nearest(self, t1: float) -> list[float] | None:
@@ -115,17 +119,18 @@ class Pairer:
         self._offsets.append(0.0)
         return [p + w * (q - p) for p, q in zip(a[1], b[1], strict=True)]
 
-    def _check(self, t1: float, paired: bool) -> None:
+    def _check(self) -> None:
         """After the first pairings: report the offset, or refuse clocks that never meet."""
-        if self._checked or len(self._offsets) + self.missing2 < CHECK_PAIRS:
+        met = len(self._offsets)
+        if self._checked or met + self._missed < CHECK_PAIRS:
             return
         self._checked = True
         a, b = self.names
-        if len(self._offsets) < CHECK_PAIRS // 2:
+        if met < self._missed:
             raise ValueError(
-                f"the timestamps of {a} and {b} do not meet: only {len(self._offsets)} of the "
-                f"first {CHECK_PAIRS} samples of {a} have one of {b} within half an interval; "
-                "are both sensors' clocks synchronised (LSL clock sync), and do they run?"
+                f"the timestamps of {a} and {b} do not meet: of the first {met + self._missed} "
+                f"samples of {a} while {b} was sending, only {met} had one of {b} within half "
+                "an interval; are the sensors' clocks synchronised (LSL clock sync)?"
             )
         if self.nearest:
             off = float(np.median(self._offsets))
@@ -154,7 +159,10 @@ def pull_pair(
     threads = [threading.Thread(target=read, args=(k,), daemon=True) for k in (0, 1)]
     for th in threads:
         th.start()
-    last2 = lsl.local_clock()
+    # sensor 2 is lost when silent for LOST_AFTER s: since its last sample, or before its
+    # first one since sensor 1's first (not since the start: streams may begin at any time)
+    last2: float | None = None
+    first1: float | None = None
     ended = [False, False]
     try:
         while not ended[0]:
@@ -166,11 +174,14 @@ def pull_pair(
                 ended[k] = True
             elif k == 0:
                 pairer.buf1.append((ts, x))
+                if first1 is None:
+                    first1 = lsl.local_clock()
             elif k == 1:
                 pairer.buf2.append((ts, x))
                 last2 = lsl.local_clock()
-            lost2 = ended[1] or lsl.local_clock() - last2 > LOST_AFTER
-            yield from pairer.ready(lost2)
+            since = last2 if last2 is not None else first1
+            silent = since is not None and lsl.local_clock() - since > LOST_AFTER
+            yield from pairer.ready(ended[1] or silent)
         yield from pairer.ready(True)
     finally:
         stop.set()

@@ -1,0 +1,255 @@
+"""Lab Streaming Layer through real local outlets and inlets (no mock): the output stream is
+``track(causal=True)`` on the same samples, timestamps go through, gaps are dropouts.
+
+LSL is kept to this machine and to a session of its own (an ``lsl_api.cfg`` through
+``LSLAPICFG``), so that tests running at the same time on the machine do not see each other.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import uuid
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+_CFG = Path(tempfile.mkdtemp(prefix="magfree-lsl-")) / "lsl_api.cfg"
+_CFG.write_text(
+    "[ports]\nIPv6 = disable\n[multicast]\nResolveScope = machine\n"
+    f"[lab]\nSessionID = magfree-tests-{uuid.uuid4().hex}\n[log]\nlevel = -3\n"
+)
+os.environ["LSLAPICFG"] = str(_CFG)  # before liblsl reads its configuration
+pylsl = pytest.importorskip("pylsl")
+
+import magfree  # noqa: E402
+from magfree.cli import main  # noqa: E402
+from magfree.io import lsl  # noqa: E402
+from magfree.io.imu import Units  # noqa: E402
+
+from .files import recording  # noqa: E402
+
+LABELS = [f"{q}_{c}" for q in ("gyr", "acc") for c in "xyz"]
+
+
+def _name(what: str) -> str:
+    return f"{what}-{uuid.uuid4().hex[:8]}"
+
+
+def _outlet(name, rate, labels, units):
+    info = pylsl.StreamInfo(name, "IMU", len(labels), rate, pylsl.cf_double64, name)
+    chans = info.desc().append_child("channels")
+    for label, unit in zip(labels, units, strict=True):
+        ch = chans.append_child("channel")
+        ch.append_child_value("label", label)
+        ch.append_child_value("unit", unit)
+    return pylsl.StreamOutlet(info)
+
+
+def _axes(rec):
+    return ["--axis1", ",".join(map(str, rec.axis1)), "--axis2", ",".join(map(str, rec.axis2))]
+
+
+class _Stream(threading.Thread):
+    """``magfree stream ARGS`` in-process, in a thread (its exit code in ``.code``)."""
+
+    def __init__(self, args):
+        super().__init__(daemon=True)
+        self.args, self.code = args, None
+
+    def run(self):
+        self.code = main(["stream", *self.args])
+
+
+def _subscribe(name, timeout=10.0):
+    found = pylsl.resolve_byprop("name", name, timeout=timeout)
+    assert found, f"output stream {name} not found"
+    inlet = pylsl.StreamInlet(found[0], max_buflen=60)
+    inlet.open_stream(timeout=timeout)
+    return inlet
+
+
+def _collect(inlet, n, timeout=15.0):
+    values, stamps = [], []
+    end = time.monotonic() + timeout
+    while len(stamps) < n and time.monotonic() < end:
+        chunk, ts = inlet.pull_chunk(timeout=0.2)
+        values += chunk
+        stamps += ts
+    return np.array(values).reshape(-1, 7), np.array(stamps)
+
+
+def _reference(rec, missing1=(), missing2=()):
+    arrays = [x.copy() for x in (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)]
+    for k in missing1:
+        arrays[0][k] = arrays[1][k] = np.nan
+    for k in missing2:
+        arrays[2][k] = arrays[3][k] = np.nan
+    return magfree.track(*arrays, rec.rate, rec.axis1, rec.axis2, causal=True)
+
+
+def _assert_equal_to_track(values, r):
+    q = values[:, 3:]
+    assert np.array_equal(np.isnan(q[:, 0]), np.isnan(r.quat_rel[:, 0]))
+    sign = np.where(np.nansum(q * r.quat_rel, axis=1) < 0, -1.0, 1.0)[:, None]
+    assert np.nanmax(np.abs(q * sign - r.quat_rel)) <= 1e-6
+    ok = np.isfinite(r.joint_angle)
+    assert np.allclose(values[ok, 0], np.degrees(r.joint_angle[ok]), atol=1e-6)
+    assert np.allclose(values[:, 2], r.rating, atol=1e-9, equal_nan=True)
+
+
+def test_lsl_in_and_out_equal_track_causal_with_a_gap(capsys):
+    rec = recording(duration=20.0, rate=50.0)
+    name_in, name_out = _name("in"), _name("out")
+    # labelled channels in another order, the gyroscopes in deg/s
+    order = [f"imu{k}_{c}" for k in (2, 1) for c in reversed(LABELS)]
+    units = ["deg/s" if "gyr" in c else "m/s^2" for c in order]
+    outlet = _outlet(name_in, rec.rate, order, units)
+    data = {
+        f"imu{k}_{q}_{c}": getattr(rec, f"{q}{k}")[:, i] * (180 / np.pi if q == "gyr" else 1.0)
+        for k in (1, 2)
+        for q in ("gyr", "acc")
+        for i, c in enumerate("xyz")
+    }
+    table = np.column_stack([data[c] for c in order])
+    args = ["--lsl-in", name_in, "--lsl-out", name_out, "--no-stdout", *_axes(rec)]
+    runner = _Stream([*args, "--lsl-end-after", "0.3"])
+    runner.start()
+    inlet = _subscribe(name_out)
+    assert outlet.wait_for_consumers(10.0)
+    t0 = pylsl.local_clock()
+    gap = range(400, 450)  # 1 s of the stream missing
+    for k in range(len(rec.t)):
+        if k not in gap:
+            outlet.push_sample(table[k].tolist(), t0 + rec.t[k])
+    values, stamps = _collect(inlet, len(rec.t))
+    runner.join(timeout=20.0)
+    err = capsys.readouterr().err
+    assert runner.code == 0, err
+    assert len(stamps) == len(rec.t)  # one per instant, NaN rows in the gap
+    assert np.max(np.abs(stamps - (t0 + rec.t))) < 5e-3  # through LSL's clock sync
+    assert np.ptp(stamps - (t0 + rec.t)) < 1e-3
+    _assert_equal_to_track(values, _reference(rec, missing1=gap, missing2=gap))
+    assert "no samples from t = " in err and "(50 missing at 50 Hz)" in err
+    assert np.isnan(values[410:450, 3]).all() and np.isfinite(values[600:, 3]).all()
+
+
+def test_one_stream_per_sensor_paired_by_timestamps(capsys):
+    rec = recording(duration=20.0, rate=50.0)
+    a, b, name_out = _name("s1"), _name("s2"), _name("out")
+    units = ["rad/s"] * 3 + ["m/s^2"] * 3
+    out1, out2 = _outlet(a, rec.rate, LABELS, units), _outlet(b, rec.rate, LABELS, units)
+    runner = _Stream(["--lsl-in", f"{a},{b}", "--lsl-out", name_out, "--no-stdout", *_axes(rec)])
+    runner.args += ["--lsl-end-after", "0.3"]
+    runner.start()
+    inlet = _subscribe(name_out)
+    assert out1.wait_for_consumers(10.0) and out2.wait_for_consumers(10.0)
+    t0 = pylsl.local_clock()
+    lost2 = range(300, 310)  # sensor 2 sends nothing there
+    for k in range(len(rec.t)):
+        out1.push_sample(np.r_[rec.gyr1[k], rec.acc1[k]].tolist(), t0 + rec.t[k])
+        if k not in lost2:  # 3 ms after sensor 1
+            out2.push_sample(np.r_[rec.gyr2[k], rec.acc2[k]].tolist(), t0 + rec.t[k] + 0.003)
+    values, stamps = _collect(inlet, len(rec.t))
+    runner.join(timeout=20.0)
+    err = capsys.readouterr().err
+    assert runner.code == 0, err
+    assert len(stamps) == len(rec.t)
+    assert "ms from" in err and "paired with the nearest" in err
+    assert "10 sample(s) of" in err  # sensor 1 samples without sensor 2
+    _assert_equal_to_track(values, _reference(rec, missing2=lost2))
+
+
+def test_a_stream_that_does_not_exist_ends_after_the_timeout(capsys):
+    t = time.monotonic()
+    code = main(["stream", "--lsl-in", _name("nothing"), "--lsl-timeout", "0.3", "--rate", "50"])
+    err = capsys.readouterr().err
+    assert code == 1 and "no LSL stream named" in err and "within 0.3 s" in err
+    assert time.monotonic() - t < 5.0
+
+
+def test_an_irregular_stream_is_refused_with_the_reason(capsys):
+    name = _name("irr")
+    outlet = _outlet(
+        name,
+        pylsl.IRREGULAR_RATE,
+        [f"imu{k}_{c}" for k in (1, 2) for c in LABELS],
+        ["rad/s", "rad/s", "rad/s", "m/s^2", "m/s^2", "m/s^2"] * 2,
+    )
+    code = main(["stream", "--lsl-in", name, "--lsl-timeout", "5"])
+    err = capsys.readouterr().err
+    assert code == 1 and "irregular rate" in err and "--rate HZ" in err
+    del outlet
+
+
+def test_channels_from_labels_units_and_their_errors():
+    info = pylsl.StreamInfo("x", "IMU", 7, 100.0, pylsl.cf_float32, "x")
+    chans = info.desc().append_child("channels")
+    for label, unit in [
+        ("Acc_Z", "g"),
+        ("Gyr_X", "degrees/s"),
+        ("Acc_X", "g"),
+        ("temp", "C"),
+        ("Gyr_Z", "deg/s"),
+        ("Acc_Y", "g"),
+        ("Gyr_Y", "deg/s"),
+    ][:7]:
+        ch = chans.append_child("channel")
+        ch.append_child_value("label", label)
+        ch.append_child_value("unit", unit if label != "temp" else "")
+    (m,) = lsl.stream_columns(info, "x", Units(), (1,))
+    assert m.gyr == [1, 6, 4] and m.acc == [2, 5, 0]
+    assert m.gyr_unit == "deg/s" and m.acc_unit == "g"
+    bare = pylsl.StreamInfo("y", "IMU", 9, 100.0, pylsl.cf_float32, "y")
+    with pytest.raises(ValueError, match="has 9 channels and no channel labels in its description: expected 12"):
+        lsl.stream_columns(bare, "y", Units(), (1, 2))
+    odd = pylsl.StreamInfo("z", "IMU", 6, 100.0, pylsl.cf_float32, "z")
+    ch = odd.desc().append_child("channels").append_child("channel")
+    ch.append_child_value("label", "gyr_x")
+    ch.append_child_value("unit", "furlongs")
+    with pytest.raises(ValueError, match="unit 'furlongs'"):
+        lsl.channel_names(odd, "z")
+
+
+def test_lsl_replay_to_stream_and_ctrl_c_ends_cleanly(tmp_path):
+    rec = recording(duration=1.0, rate=50.0)
+    names = ["t"] + [f"imu{k}_{q}" for k in (1, 2) for q in LABELS]
+    rows = np.column_stack((rec.t, rec.gyr1, rec.acc1, rec.gyr2, rec.acc2))
+    path = tmp_path / "rec.csv"
+    path.write_text(
+        ",".join(names) + "\n" + "\n".join(",".join(map(repr, r)) for r in rows.tolist())
+    )
+    name = _name("replay")
+    cmd = [sys.executable, "-m", "magfree.cli"]
+    stream = subprocess.Popen(
+        [*cmd, "stream", "--lsl-in", name, *_axes(rec)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    replay = subprocess.run(
+        [*cmd, "lsl-replay", str(path), "--name", name, "--wait", "20"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert replay.returncode == 0, replay.stderr
+    assert f"published {len(rec.t)} samples at 50 Hz" in replay.stdout
+    time.sleep(0.5)
+    stream.send_signal(signal.SIGINT)
+    out, err = stream.communicate(timeout=20)
+    assert stream.returncode == 0, err
+    assert "Traceback" not in err and "interrupted" in err
+    lines = out.strip().splitlines()
+    assert lines[0].startswith("t,joint_angle_deg") and len(lines) == len(rec.t) + 1
+    got = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+    r = _reference(rec)
+    sign = np.where(np.nansum(got[:, 4:] * r.quat_rel, axis=1) < 0, -1.0, 1.0)[:, None]
+    assert np.allclose(got[:, 4:] * sign, r.quat_rel, atol=1e-8, equal_nan=True)
+    assert np.allclose(np.diff(got[:, 0]), 0.02, atol=1e-4)  # LSL's timestamps, 50 Hz
