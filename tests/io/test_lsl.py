@@ -207,7 +207,9 @@ def test_channels_from_labels_units_and_their_errors():
     assert m.gyr == [1, 6, 4] and m.acc == [2, 5, 0]
     assert m.gyr_unit == "deg/s" and m.acc_unit == "g"
     bare = pylsl.StreamInfo("y", "IMU", 9, 100.0, pylsl.cf_float32, "y")
-    with pytest.raises(ValueError, match="has 9 channels and no channel labels in its description: expected 12"):
+    with pytest.raises(
+        ValueError, match="9 channels and no channel labels in its description: expected 12"
+    ):
         lsl.stream_columns(bare, "y", Units(), (1, 2))
     odd = pylsl.StreamInfo("z", "IMU", 6, 100.0, pylsl.cf_float32, "z")
     ch = odd.desc().append_child("channels").append_child("channel")
