@@ -96,7 +96,7 @@ def _notify(text: str) -> None:
     print(f"magfree: {text}", file=sys.stderr, flush=True)
 
 
-class _Sinks:
+class Sinks:
     """Standard output and/or an LSL outlet."""
 
     def __init__(self, stdout: bool, outlet=None) -> None:
@@ -135,12 +135,12 @@ def run_stream(args: argparse.Namespace) -> int:
     sinks = None
     try:
         if args.lsl_in:
-            live, samples = _lsl_source(args)
+            live, samples = lsl_source(args)
             if args.lsl_out:
                 from .io import lsl
 
                 outlet = lsl.Outlet(args.lsl_out, live.rate, live.source)
-            sinks = _Sinks(not args.no_stdout, outlet)
+            sinks = Sinks(not args.no_stdout, outlet)
             for t, raw in samples:
                 sinks.write(live.push(t, raw), None)
         else:
@@ -149,7 +149,7 @@ def run_stream(args: argparse.Namespace) -> int:
                 from .io import lsl
 
                 outlet = lsl.Outlet(args.lsl_out, live.rate, "<stdin>")
-            sinks = _Sinks(not args.no_stdout, outlet)
+            sinks = Sinks(not args.no_stdout, outlet)
             _run_lines(live, lines, sinks)
         live.finish()
     except BrokenPipeError:  # the reader went away: a clean end
@@ -163,7 +163,7 @@ def run_stream(args: argparse.Namespace) -> int:
     return 0
 
 
-def _lsl_source(args: argparse.Namespace):
+def lsl_source(args: argparse.Namespace):
     """The LiveTracker and the samples of ``--lsl-in NAME`` or ``--lsl-in NAME1,NAME2``."""
     from .io import lsl
     from .io.imu import Units
@@ -275,7 +275,7 @@ def _stdin_source(args: argparse.Namespace):
     return live, lines
 
 
-def _run_lines(live: LiveTracker, lines, sinks: _Sinks) -> None:
+def _run_lines(live: LiveTracker, lines, sinks: Sinks) -> None:
     from .io.stream import track_lines
 
     clock = None

@@ -208,6 +208,7 @@ def open_inlet(
     inlet = lsl.StreamInlet(found, max_buflen=60, processing_flags=lsl.proc_clocksync, recover=True)
     info = inlet.info(timeout=timeout)  # with the description (a resolved info has none)
     maps = stream_columns(info, name, units, sensors)
+    inlet.time_correction(timeout=timeout)  # the first clock offset now, not at the first sample
     names = channel_names(info, name)
     if len(names) != info.channel_count() or not any(names):
         names = [f"channel {i + 1}" for i in range(info.channel_count())]
@@ -218,7 +219,6 @@ def open_inlet(
         factors += [m.gyr_factor] * 3 + [m.acc_factor] * 3
         label = source + (f" (imu{k + 1}_ channels)" if len(maps) == 2 else "")
         cols.append(sensor_columns(label, m, names, k))
-    inlet.open_stream(timeout=timeout)
     return Inlet(name, inlet, float(info.nominal_srate()), index, factors, cols)
 
 
@@ -230,6 +230,7 @@ def pull(inlet: Inlet, notify: Notify, end_after: float | None, stop=None) -> It
     that many seconds of silence after a sample, and when the event ``stop`` is set.
     """
     lsl = pylsl()
+    inlet.inlet.open_stream(timeout=LOST_AFTER)  # subscribed only now: the output is ready
     clock, get, index = lsl.local_clock, inlet.inlet.pull_sample, inlet.index
     last = clock()
     lost = started = False
@@ -367,6 +368,7 @@ def replay(aligned, name: str, per_sensor: bool = False, loop: bool = False, wai
     if wait > 0:
         for o in outs:
             o.wait_for_consumers(wait)
+        time.sleep(0.2)  # a consumer just connected may not take samples at once
     span = t[-1] + 1.0 / aligned.rate
     sent = 0
     rep = 0
