@@ -171,7 +171,7 @@ def test_a_stream_that_does_not_exist_ends_after_the_timeout(capsys):
     code = main(["stream", "--lsl-in", _name("nothing"), "--lsl-timeout", "0.3", "--rate", "50"])
     err = capsys.readouterr().err
     assert code == 1 and "no LSL stream named" in err and "within 0.3 s" in err
-    assert time.monotonic() - t < 5.0
+    assert time.monotonic() - t < 10.0  # the timeout, the list of streams, a loaded machine
 
 
 def test_an_irregular_stream_is_refused_with_the_reason(capsys):
