@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import signal
 import sys
+import threading
 from collections.abc import Callable
 from dataclasses import replace
 
@@ -127,31 +129,34 @@ def _tracker(args: argparse.Namespace, rate: float):
     return HingeTracker(rate, args.axis1, args.axis2, Settings())
 
 
+def _terminate_as_interrupt() -> None:
+    """SIGTERM (``kill``, ``timeout``) ends a live command as cleanly as Ctrl-C."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, signal.default_int_handler)
+
+
 def run_stream(args: argparse.Namespace) -> int:
     """``magfree stream``: returns the exit code."""
+    _terminate_as_interrupt()
     if args.no_stdout and not args.lsl_out:
         raise ValueError("--no-stdout without --lsl-out leaves no output: give --lsl-out NAME")
     outlet = None
-    sinks = None
+    live = None
     try:
         if args.lsl_in:
             live, samples = lsl_source(args)
-            if args.lsl_out:
-                from .io import lsl
+        else:
+            live, lines = _stdin_source(args)
+        if args.lsl_out:
+            from .io import lsl
 
-                outlet = lsl.Outlet(args.lsl_out, live.rate, live.source)
-            sinks = Sinks(not args.no_stdout, outlet)
+            outlet = lsl.Outlet(args.lsl_out, live.rate, live.source)
+        sinks = Sinks(not args.no_stdout, outlet)
+        if args.lsl_in:
             for t, raw in samples:
                 sinks.write(live.push(t, raw), None)
         else:
-            live, lines = _stdin_source(args)
-            if args.lsl_out:
-                from .io import lsl
-
-                outlet = lsl.Outlet(args.lsl_out, live.rate, "<stdin>")
-            sinks = Sinks(not args.no_stdout, outlet)
             _run_lines(live, lines, sinks)
-        live.finish()
     except BrokenPipeError:  # the reader went away: a clean end
         sys.stderr.close()
         return 0
@@ -160,6 +165,8 @@ def run_stream(args: argparse.Namespace) -> int:
     finally:
         if outlet is not None:
             outlet.close()
+    if live is not None:
+        live.finish()  # the last unit judgement and the summary (an error if no output at all)
     return 0
 
 
@@ -323,6 +330,7 @@ def run_replay(args: argparse.Namespace, spec) -> int:
     from .io.recording import load
 
     aligned = load(spec)
+    _terminate_as_interrupt()
     try:
         n = lsl.replay(
             aligned, args.name, per_sensor=args.per_sensor, loop=args.loop, wait=args.wait

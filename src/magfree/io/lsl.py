@@ -391,4 +391,5 @@ def replay(aligned, name: str, per_sensor: bool = False, loop: bool = False, wai
             sent += 1
         rep += 1
         if not loop:
+            time.sleep(0.5)  # the last samples still on their way when the outlet goes
             return sent
