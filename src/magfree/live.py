@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .io import checks
+from .io.imu import ColumnMap
 from .quality import describe_phases
 from .streaming import HingeTracker
 
@@ -67,6 +68,20 @@ class SensorColumns:
     acc_unit: str
     gyr_names: str
     acc_names: str
+
+    @classmethod
+    def of(cls, source: str, m: ColumnMap, names: list[str], k: int) -> SensorColumns:
+        """Sensor ``k + 1`` (``k`` = 0, 1: its place in a sample) found by ``m`` in ``names``."""
+        g, a = [names[i] for i in m.gyr], [names[i] for i in m.acc]
+        return cls(
+            source=source,
+            gyr=slice(6 * k, 6 * k + 3),
+            acc=slice(6 * k + 3, 6 * k + 6),
+            gyr_unit=m.gyr_unit,
+            acc_unit=m.acc_unit,
+            gyr_names=f"{g[0]}..{g[-1]}",
+            acc_names=f"{a[0]}..{a[-1]}",
+        )
 
 
 def unit_rule(raw: FloatArray, sensor: SensorColumns) -> None:

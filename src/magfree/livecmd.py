@@ -13,7 +13,6 @@ import signal
 import sys
 import threading
 from collections.abc import Callable
-from dataclasses import replace
 
 from .live import RATE_INTERVALS, LiveTracker, Row, UnitJudge
 
@@ -193,12 +192,6 @@ def lsl_source(args: argparse.Namespace):
             lsl.open_inlet(n, args.lsl_timeout, units, (k,), _notify)
             for k, n in zip((1, 2), names, strict=True)
         ]
-        for k, i in enumerate(inlets):
-            i.sensors[0] = replace(
-                i.sensors[0],
-                gyr=slice(6 * k, 6 * k + 3),
-                acc=slice(6 * k + 3, 6 * k + 6),
-            )
         samples = None
     first = inlets[0]
     rate, check = first.rate, None

@@ -139,20 +139,6 @@ def stream_columns(info, name: str, units: Units, sensors: tuple[int, ...]) -> l
         return [column_map(table, units, sensors[0])]
 
 
-def sensor_columns(source: str, m: ColumnMap, names: list[str], k: int) -> SensorColumns:
-    """The :class:`SensorColumns` of sensor ``k`` (0 or 1) found by ``m`` among ``names``."""
-    g, a = [names[i] for i in m.gyr], [names[i] for i in m.acc]
-    return SensorColumns(
-        source=source,
-        gyr=slice(6 * k, 6 * k + 3),
-        acc=slice(6 * k + 3, 6 * k + 6),
-        gyr_unit=m.gyr_unit,
-        acc_unit=m.acc_unit,
-        gyr_names=f"{g[0]}..{g[-1]}",
-        acc_names=f"{a[0]}..{a[-1]}",
-    )
-
-
 def resolve(name: str, timeout: float, notify: Notify):
     """The stream info of the LSL stream ``name``.
 
@@ -218,7 +204,7 @@ def open_inlet(
         index += m.gyr + m.acc
         factors += [m.gyr_factor] * 3 + [m.acc_factor] * 3
         label = source + (f" (imu{k + 1}_ channels)" if len(maps) == 2 else "")
-        cols.append(sensor_columns(label, m, names, k))
+        cols.append(SensorColumns.of(label, m, names, k if len(maps) == 2 else sensors[0] - 1))
     return Inlet(name, inlet, float(info.nominal_srate()), index, factors, cols)
 
 

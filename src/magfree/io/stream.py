@@ -54,22 +54,11 @@ class StreamFormat:
 
     def sensors(self) -> list[SensorColumns]:
         """Both sensors' columns, for the unit rule's messages."""
-        out = []
-        for k, m in enumerate((self.sensor1, self.sensor2)):
-            g = [self.names[i] for i in m.gyr]
-            a = [self.names[i] for i in m.acc]
-            out.append(
-                SensorColumns(
-                    source=f"{SOURCE} (imu{k + 1}_ columns)",
-                    gyr=slice(6 * k, 6 * k + 3),
-                    acc=slice(6 * k + 3, 6 * k + 6),
-                    gyr_unit=m.gyr_unit,
-                    acc_unit=m.acc_unit,
-                    gyr_names=f"{g[0]}..{g[-1]}",
-                    acc_names=f"{a[0]}..{a[-1]}",
-                )
-            )
-        return out
+        names = list(self.names)
+        return [
+            SensorColumns.of(f"{SOURCE} (imu{k + 1}_ columns)", m, names, k)
+            for k, m in enumerate((self.sensor1, self.sensor2))
+        ]
 
 
 def parse_header(line: str, units: Units) -> StreamFormat:
