@@ -219,7 +219,7 @@ def test_channels_from_labels_units_and_their_errors():
         lsl.channel_names(odd, "z")
 
 
-def test_lsl_replay_to_stream_and_ctrl_c_ends_cleanly(tmp_path):
+def test_replay_lost_stream_reconnects_as_a_dropout_and_ctrl_c_ends_cleanly(tmp_path):
     rec = recording(duration=1.0, rate=50.0)
     names = ["t"] + [f"imu{k}_{q}" for k in (1, 2) for q in LABELS]
     rows = np.column_stack((rec.t, rec.gyr1, rec.acc1, rec.gyr2, rec.acc2))
@@ -235,23 +235,29 @@ def test_lsl_replay_to_stream_and_ctrl_c_ends_cleanly(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    replay = subprocess.run(
-        [*cmd, "lsl-replay", str(path), "--name", name, "--wait", "20"],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
-    assert replay.returncode == 0, replay.stderr
-    assert f"published {len(rec.t)} samples at 50 Hz" in replay.stdout
+    replay = [*cmd, "lsl-replay", str(path), "--name", name, "--wait", "30"]
+    for _ in range(2):  # the stream goes away after the first; the inlet finds it again
+        done = subprocess.run(replay, capture_output=True, text=True, timeout=60)
+        assert done.returncode == 0, done.stderr
+        assert f"published {len(rec.t)} samples at 50 Hz" in done.stdout
     time.sleep(0.5)
     stream.send_signal(signal.SIGINT)
     out, err = stream.communicate(timeout=20)
     assert stream.returncode == 0, err
     assert "Traceback" not in err and "interrupted" in err
+    assert "lost (no sample for" in err and "is back" in err and "no samples from t = " in err
     lines = out.strip().splitlines()
-    assert lines[0].startswith("t,joint_angle_deg") and len(lines) == len(rec.t) + 1
+    assert lines[0].startswith("t,joint_angle_deg")
     got = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
-    r = _reference(rec)
-    sign = np.where(np.nansum(got[:, 4:] * r.quat_rel, axis=1) < 0, -1.0, 1.0)[:, None]
-    assert np.allclose(got[:, 4:] * sign, r.quat_rel, atol=1e-8, equal_nan=True)
-    assert np.allclose(np.diff(got[:, 0]), 0.02, atol=1e-4)  # LSL's timestamps, 50 Hz
+    n = len(rec.t)
+    assert len(got) > 2 * n  # the first replay, NaN samples while away, the second one
+    # LSL's timestamps at 50 Hz; the NaN samples on the old grid, the new stream on its own
+    d = np.diff(got[:, 0])
+    assert np.sum(np.abs(d - 0.02) > 1e-4) <= 1 and np.all((d > 0.01) & (d < 0.03))
+    r = _reference(rec)  # before the stream went away: track(causal=True)
+    first = got[:n, 4:]
+    assert np.array_equal(np.isnan(first[:, 0]), np.isnan(r.quat_rel[:, 0]))
+    sign = np.where(np.nansum(first * r.quat_rel, axis=1) < 0, -1.0, 1.0)[:, None]
+    assert np.allclose(first * sign, r.quat_rel, atol=1e-8, equal_nan=True)
+    assert np.isnan(got[n + 5 : n + 50, 4]).all()  # a dropout: held 0.1 s, then NaN
+    assert np.isfinite(got[-1, 4])  # and tracking again
