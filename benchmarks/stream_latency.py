@@ -7,8 +7,10 @@ Usage: ``python benchmarks/stream_latency.py [--seconds 30] [--rates 100,1000] [
   functions) and times each sample from its arrival (the inlet hands it over) to the end of its
   push to the output outlet (formatting of the stdout line included), and from the replay's
   push (the sample's LSL timestamp) to the output push (LSL transport included).
-- **stdin**: ``magfree stream`` in its own process; this process writes one CSV line at a time at
-  the rate and times until the output line for it is back (both pipes included).
+- **stdin**: the functions ``magfree stream`` runs on a line, timed from the line read to its
+  output line formatted; and ``magfree stream`` in its own process, fed one CSV line at a time
+  at the rate, timed until the output line for it is back (both pipes and two processes'
+  scheduling included).
 
 Known axes (the flow that runs once tracking), and axes estimated online (their estimates are
 spread over the samples after each refresh instant). Target: median ≤ 1 ms, 99th percentile
@@ -107,6 +109,41 @@ def lsl_latency(rec, csv: Path, axes: bool) -> tuple[np.ndarray, np.ndarray]:
     return (d - a) * 1e3, (d - s) * 1e3
 
 
+def stdin_processing(rec, axes: bool) -> np.ndarray:
+    """Per line, in this process: a line read → its output line formatted (ms), the functions
+    ``magfree stream`` runs on standard input (no pipes)."""
+    import warnings
+
+    from magfree.io.imu import Units
+    from magfree.io.stream import format_row, parse_header, read_line
+    from magfree.live import LiveTracker, UnitJudge
+    from magfree.streaming import HingeTracker
+
+    fmt = parse_header(",".join(NAMES), Units())
+    tracker = HingeTracker(rec.rate, *((rec.axis1, rec.axis2) if axes else ()))
+    live = LiveTracker(
+        tracker, fmt.factors, "<stdin>", True, UnitJudge(rec.rate, fmt.sensors()), lambda s: None
+    )
+    rows = np.column_stack((rec.t, rec.gyr1, rec.acc1, rec.gyr2, rec.acc2))
+    lines = [",".join(f"{v:.9g}" for v in r) for r in rows.tolist()]
+    ms = np.empty(len(lines))
+    clock = time.perf_counter
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for k, text in enumerate(lines):
+            t0 = clock()
+            out = "".join(
+                format_row(r) + "\n" for r in live.push(*_fields(read_line(fmt, text, k)))
+            )
+            ms[k] = clock() - t0
+    assert out
+    return ms * 1e3
+
+
+def _fields(line):
+    return line.t, line.raw
+
+
 def stdin_latency(rec, axes: bool) -> np.ndarray:
     """Per line: written → its output line read back (ms), lines paced at the rate."""
     cmd = [sys.executable, "-m", "magfree.cli", "stream", "--rate", f"{rec.rate:g}"]
@@ -166,8 +203,10 @@ def main() -> None:
                 print(f"{rate:g} Hz, {what}, LSL arrival → output push: {_percentiles(proc)}")
                 print(f"{rate:g} Hz, {what}, LSL source push → output push: {_percentiles(total)}")
             if not opts.no_stdin:
+                ms = stdin_processing(rec, axes)
+                print(f"{rate:g} Hz, {what}, stdin line read → output line: {_percentiles(ms)}")
                 ms = stdin_latency(rec, axes)
-                print(f"{rate:g} Hz, {what}, stdin line → output line: {_percentiles(ms)}")
+                print(f"{rate:g} Hz, {what}, stdin round trip (pipes): {_percentiles(ms)}")
         sys.stdout.flush()
 
 
