@@ -84,7 +84,9 @@ def _positive_rate(text: str) -> float:
     return r
 
 
-def _add_input_options(p: argparse.ArgumentParser, with_files: bool = True) -> None:
+def _add_input_options(
+    p: argparse.ArgumentParser, with_files: bool = True, with_axes: bool = True
+) -> None:
     if with_files:
         p.add_argument(
             "inputs",
@@ -94,7 +96,8 @@ def _add_input_options(p: argparse.ArgumentParser, with_files: bool = True) -> N
             help="IMU1.csv IMU2.csv (one file per sensor), or one file with both sensors "
             "(imu1_/imu2_ columns, or DIODEM with --segments)",
         )
-    _add_axis_options(p)
+    if with_axes:
+        _add_axis_options(p)
     p.add_argument(
         "--rate",
         type=_positive_rate,

@@ -302,7 +302,7 @@ def add_replay_parser(sub, add_input_options) -> None:
         epilog="Example: magfree lsl-replay imu1.csv imu2.csv --name knee &  magfree stream "
         "--lsl-in knee --axis1 y --axis2 y",
     )
-    add_input_options(p)
+    add_input_options(p, with_axes=False)
     p.add_argument("--name", default="magfree_replay", help="stream name (default magfree_replay)")
     p.add_argument(
         "--per-sensor", action="store_true", help="one stream per sensor (NAME_imu1, NAME_imu2)"

@@ -261,3 +261,38 @@ def test_replay_lost_stream_reconnects_as_a_dropout_and_ctrl_c_ends_cleanly(tmp_
     assert np.allclose(first * sign, r.quat_rel, atol=1e-8, equal_nan=True)
     assert np.isnan(got[n + 5 : n + 50, 4]).all()  # a dropout: held 0.1 s, then NaN
     assert np.isfinite(got[-1, 4])  # and tracking again
+
+
+def test_stdin_to_lsl_out_alongside_stdout(monkeypatch, capsys):
+    import io
+
+    rec = recording(duration=6.0, rate=50.0)
+    names = ["t"] + [f"imu{k}_{q}" for k in (1, 2) for q in LABELS]
+    rows = np.column_stack((rec.t, rec.gyr1, rec.acc1, rec.gyr2, rec.acc2))
+    text = ",".join(names) + "\n" + "\n".join(",".join(map(repr, r)) for r in rows.tolist())
+    name_out = _name("out")
+    gate = threading.Event()
+
+    class Lines(io.StringIO):  # the header at once, the samples once the test has subscribed
+        def __iter__(self):
+            gate.wait(20.0)
+            return super().__iter__()
+
+    monkeypatch.setattr(sys, "stdin", Lines(text + "\n"))
+    runner = _Stream(["--rate", "50", "--lsl-out", name_out, *_axes(rec)])
+    runner.start()
+    inlet = _subscribe(name_out)
+    gate.set()
+    values, stamps = _collect(inlet, len(rec.t))
+    runner.join(timeout=20.0)
+    out = capsys.readouterr()
+    assert runner.code == 0, out.err
+    assert len(out.out.strip().splitlines()) == len(rec.t) + 1  # stdout as well
+    _assert_equal_to_track(values, _reference(rec))
+    assert np.all(np.diff(stamps) >= 0)  # stamped with the lines' arrival
+    desc = inlet.info().desc().child("channels").child("channel")
+    labels = []
+    while not desc.empty():
+        labels.append(desc.child_value("label"))
+        desc = desc.next_sibling()
+    assert labels == [c for c, _, _ in lsl.OUT_CHANNELS]
