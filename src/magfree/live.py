@@ -170,6 +170,7 @@ class Events:
         self._low_obs = 0.0
         self._low_said = False
         self._drop: tuple[float, int] | None = None  # start time and samples of a dropout
+        self._drop_said = False  # it was warned about already (a gap in the timestamps)
         self._min_low = 0
         self.bridged = 0  # dropouts short enough to be bridged
         self.long_dropouts = 0
@@ -186,9 +187,7 @@ class Events:
         if tr.axes is not self._axes:
             self._new_axes(t)
         if missing:
-            if self._drop is None:
-                self._drop = (t, 0)
-            self._drop = (self._drop[0], self._drop[1] + 1)
+            self.missing(t, 1)
         elif self._drop is not None:
             self._end_dropout(t, rate)
         if tr.quat_rel[0] == tr.quat_rel[0]:  # not NaN
@@ -214,6 +213,12 @@ class Events:
                     + describe_phases([(self._low_since, t, self._reason())])
                 )
             self._low_since, self._low_said = None, False
+
+    def missing(self, t: float, m: int, said: bool = False) -> None:
+        """``m`` samples from ``t`` s had no values (a dropout); ``said``: already warned."""
+        start, n = self._drop if self._drop is not None else (t, 0)
+        self._drop = (start, n + m)
+        self._drop_said |= said
 
     def _reason(self) -> str:
         if self._low_rest > 0.5 * self._low_n:
@@ -247,15 +252,16 @@ class Events:
     def _end_dropout(self, t: float, rate: float) -> None:
         assert self._drop is not None
         start, n = self._drop
-        self._drop = None
+        said, self._drop, self._drop_said = self._drop_said, None, False
         if n <= self.tr.settings.max_bridge_gap * rate:
             self.bridged += 1
             return
         self.long_dropouts += 1
-        self.notify(
-            f"t = {t:.2f} s: dropout t = {start:.3f}–{t:.3f} s ({n} samples): no output there; "
-            "the fusion and the heading estimate started anew"
-        )
+        if not said:
+            self.notify(
+                f"t = {t:.2f} s: dropout t = {start:.3f}–{t:.3f} s ({n} samples): no output "
+                "there; the fusion and the heading estimate started anew"
+            )
 
 
 def _vec(v) -> str:
@@ -398,8 +404,9 @@ class LiveTracker:
                         *q[j].tolist(),
                     )
                 )
-            self.events.sample(float(times[-1]), True, self.rate)
+            self.events.missing(float(times[0]), m, said=True)
         else:
+            self.events.missing(float(times[0]), 0, said=True)
             for j in range(m):
                 q = tr.update(nan3, nan3, nan3, nan3)
                 self.events.sample(float(times[j]), True, self.rate)

@@ -104,6 +104,7 @@ def test_a_gap_in_the_time_column_is_a_dropout_like_track(monkeypatch, capsys, t
     assert len(values) == len(rec.t)  # one line per instant, as track's NaN rows
     assert_equals_track(values, rec.t, _causal(rec, slice(300, 350)))
     assert np.isnan(values[310:350, 4]).all()
+    assert "dropout t =" not in err  # one line for the event: the gap's warning
     # and track itself on the same lines: the same rows
     path = tmp_path / "gap.csv"
     path.write_text("\n".join(_text(rows[kept])) + "\n")
@@ -147,6 +148,12 @@ def test_garbled_and_empty_lines_in_the_command(monkeypatch, capsys):
     assert "line 101 is malformed" in err and "2 malformed line(s)" in err
     assert np.allclose(values[:, 0], rec.t)  # their own times, not NaN
     assert not np.isnan(values[99:101, 4]).any()  # a short dropout: bridged
+    assert "dropout t =" not in err
+    for k in range(200, 220):  # 0.4 s of garbage: a long dropout, one line for it
+        lines[k] = "?"
+    code, values, err = stream(lines, ["--rate", "50", *_axes(rec)], monkeypatch, capsys)
+    assert code == 0 and err.count("dropout t = 3.980–4.380 s (20 samples): no output") == 1
+    assert np.isnan(values[205:219, 4]).all() and np.allclose(values[:, 0], rec.t)
 
 
 @pytest.mark.parametrize(
