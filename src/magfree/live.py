@@ -171,7 +171,6 @@ class Events:
         self._low_said = False
         self._drop: tuple[float, int] | None = None  # start time and samples of a dropout
         self._drop_said = False  # it was warned about already (a gap in the timestamps)
-        self._min_low = 0
         self.bridged = 0  # dropouts short enough to be bridged
         self.long_dropouts = 0
         self.finite_outputs = 0
@@ -318,6 +317,7 @@ class LiveTracker:
         self._rate_check = rate_check
         self._intervals: list[float] | None = [] if (timed and rate_check) else None
         self.last_t: float | None = None
+        self.first_t: float | None = None
         self.k = 0  # samples fed to the tracker
         self.refused: list[str] = []
         self.gaps = 0
@@ -343,6 +343,8 @@ class LiveTracker:
             if d >= GAP * self.dt:
                 rows = self._gap(t, d, where)
         self.last_t = t
+        if self.first_t is None:
+            self.first_t = t
         if self.judge is not None:
             self.judge.add(t, raw)
         si = np.asarray(raw) * self._factors
@@ -431,9 +433,12 @@ class LiveTracker:
             checks.warn(
                 f"{self.source}: {len(self.refused)} samples refused in all (time not increasing)"
             )
+        since = (
+            "" if not self.first_t else f" (times from the first sample, t = {self.first_t:.6g} s)"
+        )
         for note in self.tr.dropout_notes():
             if note:
-                checks.warn(note)
+                checks.warn(note + since)
         if self.k and ev.finite_outputs == 0:
             if ev.estimating:
                 why = "the hinge axes did not converge"

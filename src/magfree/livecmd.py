@@ -102,7 +102,9 @@ class Sinks:
 
     def __init__(self, stdout: bool, outlet=None) -> None:
         from .io.results import COLUMNS
+        from .io.stream import format_row
 
+        self._format = format_row
         self.out = sys.stdout if stdout else None
         self.outlet = outlet
         if self.out is not None:
@@ -112,9 +114,8 @@ class Sinks:
     def write(self, rows: list[Row], stamp: Callable[[float], float] | None) -> None:
         """The rows of one input sample; ``stamp`` maps a row's t to its LSL timestamp."""
         if self.out is not None:
-            from .io.stream import format_row
-
-            self.out.write("".join(format_row(r) + "\n" for r in rows))
+            fmt = self._format
+            self.out.write("".join(fmt(r) + "\n" for r in rows))
             self.out.flush()
         if self.outlet is not None:
             for r in rows:
