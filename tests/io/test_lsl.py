@@ -185,7 +185,27 @@ def test_an_irregular_stream_is_refused_with_the_reason(capsys):
     code = main(["stream", "--lsl-in", name, "--lsl-timeout", "5"])
     err = capsys.readouterr().err
     assert code == 1 and "irregular rate" in err and "--rate HZ" in err
-    del outlet
+    # with --rate: resampled onto a regular grid
+    rec = recording(duration=6.0, rate=50.0)
+    name_out = _name("out")
+    args = ["--lsl-in", name, "--rate", "50", "--lsl-out", name_out, "--no-stdout", *_axes(rec)]
+    runner = _Stream([*args, "--lsl-end-after", "0.3"])
+    runner.start()
+    inlet = _subscribe(name_out)
+    assert outlet.wait_for_consumers(10.0)
+    jitter = np.random.default_rng(2).uniform(-0.006, 0.006, len(rec.t))
+    jitter[0] = 0.0
+    t0 = pylsl.local_clock()
+    for k in range(len(rec.t)):  # the recording's values at jittered instants
+        row = np.r_[rec.gyr1[k], rec.acc1[k], rec.gyr2[k], rec.acc2[k]]
+        outlet.push_sample(row.tolist(), t0 + rec.t[k] + jitter[k])
+    values, stamps = _collect(inlet, len(rec.t) - 1)
+    runner.join(timeout=20.0)
+    err = capsys.readouterr().err
+    assert runner.code == 0, err
+    assert "resampled onto a regular 50 Hz grid" in err
+    assert len(stamps) >= len(rec.t) - 2 and np.allclose(np.diff(stamps), 0.02, atol=1e-6)
+    assert np.isfinite(values[-100:, 3]).all()
 
 
 def test_channels_from_labels_units_and_their_errors():
