@@ -256,10 +256,18 @@ def test_replay_lost_stream_reconnects_as_a_dropout_and_ctrl_c_ends_cleanly(tmp_
         text=True,
     )
     replay = [*cmd, "lsl-replay", str(path), "--name", name, "--wait", "30"]
-    for _ in range(2):  # the stream goes away after the first; the inlet finds it again
-        done = subprocess.run(replay, capture_output=True, text=True, timeout=60)
-        assert done.returncode == 0, done.stderr
-        assert f"published {len(rec.t)} samples at 50 Hz" in done.stdout
+    done = subprocess.run(replay, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert f"published {len(rec.t)} samples at 50 Hz" in done.stdout
+    # the stream is gone; it comes back (the same source): the inlet finds it by itself
+    back = _outlet(
+        name, rec.rate, names[1:], ["rad/s"] * 3 + ["m/s^2"] * 3 + ["rad/s"] * 3 + ["m/s^2"] * 3
+    )
+    assert back.wait_for_consumers(20.0)
+    time.sleep(0.2)
+    t0 = pylsl.local_clock()
+    for k in range(len(rec.t)):
+        back.push_sample(rows[k, 1:].tolist(), t0 + rec.t[k])
     time.sleep(0.5)
     stream.send_signal(signal.SIGINT)
     out, err = stream.communicate(timeout=20)
