@@ -1,6 +1,6 @@
 """Hinge-axis estimation: the joint axis in both sensor frames, from the motion.
 
-The tracker needs the hinge axis ``j1`` in S1 and ``j2`` in S2 (``CONVENTIONS.md``). Here they
+The tracker needs the hinge axis ``j1`` in S1 and ``j2`` in S2 (``docs/conventions.md``). Here they
 are estimated from the recording itself, with the same 6D orientations the tracker uses.
 
 Method
@@ -35,26 +35,30 @@ Sign and identifiability
 (A1) is invariant to flipping both axes (the same hinge); flipping one of them is a different
 hinge, told apart by the vertical components while the axis is inclined. When the axis stays
 horizontal, the flipped pair fits the orientations exactly as well (the mirrored pose, segment 2
-turned by π about the vertical): the data that still separates them is the accelerometer, through
-the joint-centre constraint of Seel et al. (2012): with ``r_k`` the position of sensor k relative
-to the joint centre (in S_k), both sensors must see the same specific force of the joint centre,
+turned by π about the vertical). :mod:`magfree.axes_sign` then weighs what the constraint cannot
+fake: the gyroscopes (for a hinge, ``ω1·(v1 × j1) = ω2·(v2 × j2)`` with ``v_k`` the vertical in
+S_k, heading-free) and the accelerometers, through the joint-centre constraint of Seel et al.
+(2012): with ``r_k`` the position of sensor k relative to the joint centre (in S_k), both sensors
+must see the same specific force of the joint centre,
 
     R_E1_S1 (acc1 − K1 r1) = R_z(δ_c) R_E2_S2 (acc2 − K2 r2),   K r = ω̇ × r + ω × (ω × r),   (A2)
 
-(gravity, vertical, is the same in E1 and E2), linear in ``(r1, r2)``; the pairing whose
-least-squares fit of (A2) leaves the clearly smaller residual wins.
+(gravity, vertical, is the same in E1 and E2), linear in ``(r1, r2)``. When the sources
+disagree, or none decides, the pairing is undecided.
 
-The axes are not identifiable when the motion does not excite them: at rest, with a frozen joint,
-with segment 1 fixed or only turning about the vertical (the azimuth of ``j1`` about the vertical
-trades against δ), or with the hinge axis vertical throughout (the vertical of each sensor then
-satisfies the constraint whatever the joint does, and δ is unobservable anyway). These show as a
-near-singular information matrix, a large standard deviation of the axes, or a small heading
-observability ``mean(|a_h| |b_h|)``; the result then has ``identifiable=False``, a low certainty
-and a message, and :func:`estimate_hinge_axes` warns.
+The axes are not identifiable (:mod:`magfree.axes_verdict`) when the motion does not excite
+them: at rest, with a frozen joint, with segment 1 fixed or only turning about the vertical (the
+azimuth of ``j1`` about the vertical trades against δ), with the hinge axis vertical throughout
+(the vertical of each sensor then satisfies the constraint whatever the joint does, and δ is
+unobservable anyway), or with the sign pairing undecided. These show as a near-singular
+information matrix, a large standard deviation of the axes, or a small heading observability
+``mean(|a_h| |b_h|)``; the result then has ``identifiable=False``, a low certainty and a
+message, and :func:`estimate_hinge_axes` warns. A constraint residual far above that of any
+hinge says the two sensors are not the two sides of one hinge (out-of-sync files, a joint with
+more freedom, sensors not on the two segments): ``hinge_pair=False``, certainty 0.
 
 The chunks assume a heading offset that drifts little within a few seconds (true of 6D filters
-with gyroscope bias estimation), and a hinge: a joint with more freedom, or sensors sliding on
-the segments, show as a large ``residual_rms_deg``.
+with gyroscope bias estimation).
 
 Use with the tracker
 --------------------
@@ -84,6 +88,10 @@ from numpy.typing import ArrayLike, NDArray
 from . import fusion, quat, validate
 from ._steps import Steps, drain, each_within
 from ._threads import one_blas_thread
+from .axes_sign import angle_deg as _angle_deg
+from .axes_sign import decide_sign
+from .axes_verdict import MIN_RATE_RMS as _MIN_RATE_RMS
+from .axes_verdict import verdict
 from .fusion import FusionSettings
 
 FloatArray = NDArray[np.float64]
@@ -153,9 +161,24 @@ class AxisSettings:
     sign_min_reduction : float
         Least relative reduction of the joint-centre residual (A2) for the accelerometers to
         decide the sign pairing. Default 0.2.
+    max_hinge_residual_deg : float
+        Largest RMS constraint residual ``residual_rms_deg`` for a hinge, deg; above it (with a
+        moving joint) the result says "not a hinge pair". Default 8 (measured: rigid and
+        foam-mounted hinges 0.3–3.7°; 2-DoF joints, joints turning freely, out-of-sync files
+        13–26°).
+    sign_acc_min_ratio : float
+        The accelerometers take part in the sign decision only where the RMS horizontal
+        specific force is at least this many times ``g`` times the slow residual (the
+        inclination error that fakes it; ``axes_sign.py``). Default 2 (measured: robot-like
+        slow motion 0.1–1.3, DIODEM, OpenAXES and the default simulation 3.9–34).
+    sign_conflict_t : float
+        A source of sign evidence (inclination, gyroscopes, accelerometers; ``axes_sign.py``)
+        whose t-statistic points against the pairing by at least this much makes it undecided.
+        Default 2.
     converged_std_deg : float
         :attr:`HingeAxisEstimator.converged` once identifiable with an axis standard deviation
-        at most this, deg. Default 1.
+        at most this, deg. Default 2.5 (``max_std_deg``): the online tracker starts with the
+        first identifiable estimate and refines it at each refresh.
     max_iterations : int
         Gauss-Newton iterations per start. Default 50.
     """
@@ -175,7 +198,10 @@ class AxisSettings:
     sign_inclination_deg: float = 1.0
     sign_min_t: float = 3.0
     sign_min_reduction: float = 0.2
-    converged_std_deg: float = 1.0
+    sign_conflict_t: float = 2.0
+    sign_acc_min_ratio: float = 2.0
+    max_hinge_residual_deg: float = 8.0
+    converged_std_deg: float = 2.5
     max_iterations: int = 50
 
     def __post_init__(self) -> None:
@@ -209,10 +235,12 @@ class HingeAxes:
     certainty : float
         0..1: product of a precision factor ``exp(-(std/certainty_std_deg)²/2)``, the heading
         observability and the joint motion (each ramped up to its minimum for
-        ``identifiable``) and 1, or ½ when the sign pairing is undecided. 0 without usable data.
+        ``identifiable``) and 1, or ½ when the sign pairing is undecided. 0 without usable data
+        and for a pair that is not a hinge.
     identifiable : bool
         Whether the motion identified the axes: the joint moved, standard deviation at most
-        ``max_std_deg``, heading observable, sign pairing decided.
+        ``max_std_deg``, heading observable, sign pairing decided, and the two sensors move like
+        the two sides of one hinge (``hinge_pair``).
     method : str
         How the axes were found, e.g. ``"6d-chunks, sign by inclination"``.
     samples_used : int
@@ -234,7 +262,8 @@ class HingeAxes:
     residual_rms_deg : float
         RMS of ``|a − R_z(δ_c) b|`` at the solution, deg: how well the data fit a hinge.
     sign_source : str
-        ``"inclination"``, ``"acceleration"`` or ``"undecided"``.
+        The evidence that decided the sign pairing: ``"inclination"``, ``"gyroscope"``,
+        ``"acceleration"`` or several joined by ``+`` (``axes_sign.py``), or ``"undecided"``.
     sign_margin : float
         Evidence for the chosen pairing over the flipped one: the t-statistic over chunks of the
         deciding test (0 when undecided).
@@ -250,6 +279,23 @@ class HingeAxes:
         degrees at 0.03 rad of wobble in the simulator), so a large value alone is no alarm.
     message : str
         Empty when identifiable, else why not.
+    sign_evidence : dict of str to float
+        t-statistic of each source of sign evidence for the pairing given (positive: for it;
+        NaN where a source could not be evaluated).
+    hinge_fit : float
+        How well the gyroscopes fit a hinge about these axes, 0..1: the share of the relative
+        angular velocity (ω2 in S1 minus ω1, mean-square) that lies along ``axis1``: near 1 for
+        a rigid hinge, lower with soft mountings (0.65–0.8 at 0.05 rad of wobble) and when the
+        sensors do not move like the two sides of one hinge. A diagnostic (the verdict uses
+        ``residual_rms_deg``). NaN without motion.
+    hinge_pair : bool
+        False when the two sensors do not move like the two sides of one hinge (constraint
+        residual above ``max_hinge_residual_deg`` with a moving joint); ``message`` then starts
+        with "not a hinge pair".
+    heading_std_deg : float
+        Standard deviation of the heading offset δ caused by the uncertainty of the axes, deg
+        (RMS over the chunks): what the axis uncertainty does to the output, since the relative
+        orientation depends on the axes through δ only (eq. 1). Inf when singular.
     """
 
     axis1: FloatArray
@@ -269,6 +315,10 @@ class HingeAxes:
     flip_axis_angle_deg: float
     gyro_agreement_deg: float
     message: str = field(default="")
+    sign_evidence: dict[str, float] = field(default_factory=dict)
+    hinge_fit: float = float("nan")
+    hinge_pair: bool = True
+    heading_std_deg: float = float("inf")
 
 
 # --- the estimator ------------------------------------------------------------------------------
@@ -329,6 +379,7 @@ class HingeAxisEstimator:
         self._chunk_index = np.empty(self._chunk_len, dtype=np.int64)
         self._n_chunk = 0
         self._n_decimated = 0  # decimated samples seen (valid or not)
+        self._n_used = 0  # decimated samples appended to chunks
         self._chunk_seq = 0
         self._store: list[_Chunk] = []
         self._cached: HingeAxes | None = None
@@ -470,6 +521,18 @@ class HingeAxisEstimator:
         return self.is_converged(self.estimate())
 
     @property
+    def min_new_samples(self) -> int:
+        """Decimated samples in half a chunk: the least new data worth a new estimate."""
+        return max(1, self._chunk_len // 2)
+
+    @property
+    def samples_used(self) -> int:
+        """Decimated samples that went into chunks so far (kept or not): the estimate can
+        change when this grows."""
+        self._flush()
+        return self._n_used
+
+    @property
     def chunks_seen(self) -> int:
         """Chunks completed so far (kept or not): the estimate can change when this grows."""
         self._flush()
@@ -565,6 +628,7 @@ class HingeAxisEstimator:
 
     def _append(self, dec: FloatArray, index: IntArray) -> None:
         """Append valid decimated samples to the chunk being filled; store full chunks."""
+        self._n_used += len(dec)
         while len(dec):
             take = min(self._chunk_len - self._n_chunk, len(dec))
             self._chunk[self._n_chunk : self._n_chunk + take] = dec[:take]
@@ -676,7 +740,6 @@ def estimate_hinge_axes(
 
 # --- chunks and decimation ----------------------------------------------------------------------
 
-_MIN_RATE_RMS = 0.1  # rad/s: below it (both gyroscopes together) the sensors are taken as still
 _NCOL = 20  # q1(4) q2(4) gyr1 acc1 gyr2 acc2 (3 each)
 _RAW_BUFFER = 64  # raw samples update() buffers before passing them on (rounded to blocks)
 _NAN4 = np.full(4, np.nan)
@@ -859,6 +922,7 @@ class _Problem:
             S=0.5 * (S + S.T),
             grad=chunk_grad.sum(axis=0),
             chunk_grad=chunk_grad,
+            delta_sens=-Hud / Hdd[:, None],
             B1=B1,
             B2=B2,
             a=a,
@@ -918,8 +982,25 @@ class _Problem:
         r = float(np.hypot(np.mean(np.cos(theta)), np.mean(np.sin(theta))))
         return math.degrees(math.sqrt(-2.0 * math.log(min(max(r, 1e-300), 1.0))))
 
+    def hinge_fit(self, lin: _Linearization) -> float:
+        """Share of the relative angular velocity along the axis, 0..1 (NaN without motion).
+
+        ``ω_rel = R_z(δ_c) R_E2_S2 ω2 − R_E1_S1 ω1`` (in E1) lies along ``a = R_E1_S1 j1`` for a
+        hinge; the result is ``Σ (ω_rel · a)² / Σ |ω_rel|²``.
+        """
+        cd = np.cos(lin.delta)[self.chunk]
+        sd = np.sin(lin.delta)[self.chunk]
+        w1 = np.einsum("mij,mj->mi", self.R1, self.gyr1)
+        w2 = _rot_z_rows(np.einsum("mij,mj->mi", self.R2, self.gyr2), cd, sd)
+        rel = w2 - w1
+        total = float(np.sum(rel * rel))
+        if not total > (_MIN_RATE_RMS**2) * self.m * 1e-2:
+            return float("nan")
+        along = np.einsum("mi,mi->m", rel, lin.a)
+        return float(np.sum(along * along) / total)
+
     def joint_centre_residuals(self, j1: FloatArray, j2: FloatArray) -> FloatArray:
-        """Per-chunk residual energy of the least-squares fit of (A2) for this pairing ``(W,)``.
+        """Residual energy per sample ``(M,)`` of the least-squares fit of (A2) for this pairing.
 
         Unknowns: the lever arms ``r1`` (S1), ``r2`` (S2), m; ``δ_c`` from (A1). The gravity in
         both accelerometers cancels (same vertical). ``ω̇`` by central differences within runs of
@@ -940,7 +1021,7 @@ class _Problem:
         A = np.concatenate((A1, -A2r), axis=2).reshape(-1, 6)
         lever, *_ = np.linalg.lstsq(A, y.reshape(-1), rcond=None)
         e = (y.reshape(-1) - A @ lever).reshape(-1, 3)
-        return self.chunk_sum(np.einsum("mi,mi->m", e, e))
+        return np.einsum("mi,mi->m", e, e)
 
     def _angular_acceleration(self) -> tuple[FloatArray, FloatArray]:
         idx, ch = self.index, self.chunk
@@ -962,6 +1043,7 @@ class _Problem:
 class _Linearization:
     """(A1) at the axes ``j1``, ``j2``: the slow residual (rad, RMS of 1-s means), chunk costs,
     ``δ_c``, information ``S`` (4×4, δ eliminated), gradient, per-chunk gradients ``(W, 4)``,
+    the sensitivity ``∂δ_c/∂u`` of each chunk's best heading offset to the axes ``(W, 4)``,
     tangent bases, ``a`` and ``b``."""
 
     j1: FloatArray
@@ -972,6 +1054,7 @@ class _Linearization:
     S: FloatArray
     grad: FloatArray
     chunk_grad: FloatArray
+    delta_sens: FloatArray
     B1: FloatArray
     B2: FloatArray
     a: FloatArray
@@ -1018,60 +1101,45 @@ def _solve_steps(
     j1, j2, _ = best
     lin = prob.linearize(j1, j2)
     yield
-    # --- sign pairing ---------------------------------------------------------------------------
-    sign_source, margin, (j1, j2), flip_angle = yield from _decide_sign(prob, lin, s)
-    if sign_source == "acceleration" and not np.allclose((j1, j2), best[:2]):
+    # --- sign pairing (axes_sign.py) ------------------------------------------------------------
+    sign = yield from decide_sign(prob, lin, s)
+    sign_source, margin, (j1, j2), flip_angle = (
+        sign.source,
+        sign.margin,
+        sign.axes,
+        sign.flip_axis_angle_deg,
+    )
+    if not np.allclose((j1, j2), best[:2]):
         lin = prob.linearize(j1, j2)
         yield
     # --- uncertainty --------------------------------------------------------------------------
-    std, excitation = _axis_std(lin, prob, s)
+    std, excitation, heading_std = _axis_std(lin, prob, s)
     a, b = lin.a, lin.b
     h_obs = float(np.mean(np.hypot(a[:, 0], a[:, 1]) * np.hypot(b[:, 0], b[:, 1])))
     resid = math.degrees(math.sqrt(max(float(lin.costs.sum()), 0.0) / prob.m))
     motion = prob.joint_motion_deg(lin)
     yield
     gyro = yield from _gyro_agreement(prob, lifted, j1, j2)
-    # --- verdict ------------------------------------------------------------------------------
-    reasons = []
+    # --- verdict (axes_verdict.py) ---------------------------------------------------------------
+    fit = prob.hinge_fit(lin)
     rate_rms = math.sqrt(float(np.mean(np.sum(prob.gyr1**2 + prob.gyr2**2, axis=1))))
-    if rate_rms < _MIN_RATE_RMS:
-        reasons.append(f"the sensors barely moved (RMS angular rate {rate_rms:.3f} rad/s)")
-    elif motion < s.min_joint_motion_deg:
-        reasons.append(
-            f"the joint barely moved (joint angle spread {motion:.1f}° < "
-            f"{s.min_joint_motion_deg:g}°)"
-        )
-    worst = float(np.max(std))
-    if not worst <= s.max_std_deg:
-        reasons.append(
-            f"the motion does not excite the axes enough (axis std {worst:.1f}° > "
-            f"{s.max_std_deg:g}°: rest, frozen joint, too short, or segment 1 fixed or only "
-            "turning about the vertical)"
-        )
-    if h_obs < s.min_heading_observability:
-        reasons.append(
-            f"the axes found stay (near) vertical (heading observability {h_obs:.2f} < "
-            f"{s.min_heading_observability:g}): a vertical axis meets the hinge constraint "
-            "whatever the joint does, and the heading offset is then unobservable"
-        )
-    if sign_source == "undecided":
-        reasons.append(
-            "the relative sign of the axes is undecided (the axis stays horizontal and the "
-            "accelerometers do not tell the mirrored solution apart)"
-        )
-    motion_factor = min(1.0, motion / s.min_joint_motion_deg) if s.min_joint_motion_deg > 0 else 1.0
-    precision = math.exp(-0.5 * (worst / s.certainty_std_deg) ** 2) if np.isfinite(worst) else 0.0
-    observ = (
-        min(1.0, h_obs / s.min_heading_observability) if s.min_heading_observability > 0 else 1.0
+    v = verdict(
+        rate_rms=rate_rms,
+        motion_deg=motion,
+        axis_std_deg=std,
+        heading_observability=h_obs,
+        residual_deg=resid,
+        hinge_fit=fit,
+        sign=sign,
+        s=s,
     )
-    certainty = precision * observ * motion_factor * (0.5 if sign_source == "undecided" else 1.0)
     if j1[int(np.argmax(np.abs(j1)))] < 0:
         j1, j2 = -j1, -j2
     return HingeAxes(
         axis1=j1,
         axis2=j2,
-        certainty=float(certainty),
-        identifiable=not reasons,
+        certainty=v.certainty,
+        identifiable=not v.reasons,
         method=f"6d-chunks, sign by {sign_source}",
         samples_used=int(samples),
         chunks_used=prob.w,
@@ -1084,7 +1152,38 @@ def _solve_steps(
         sign_margin=float(margin),
         flip_axis_angle_deg=float(flip_angle),
         gyro_agreement_deg=gyro,
-        message="; ".join(reasons),
+        message="; ".join(v.reasons),
+        sign_evidence=sign.evidence,
+        hinge_fit=fit,
+        hinge_pair=v.hinge_pair,
+        heading_std_deg=heading_std,
+    )
+
+
+def given_axes(axis1: FloatArray, axis2: FloatArray) -> HingeAxes:
+    """The :class:`HingeAxes` record of axes the user gave (unit vectors, not estimated).
+
+    ``method="given"``, certainty 1, identifiable; the estimation figures are NaN (nothing was
+    estimated).
+    """
+    nan = float("nan")
+    return HingeAxes(
+        axis1=np.array(axis1, dtype=np.float64),
+        axis2=np.array(axis2, dtype=np.float64),
+        certainty=1.0,
+        identifiable=True,
+        method="given",
+        samples_used=0,
+        chunks_used=0,
+        axis_std_deg=np.zeros(2),
+        excitation=nan,
+        heading_observability=nan,
+        joint_motion_deg=nan,
+        residual_rms_deg=nan,
+        sign_source="given",
+        sign_margin=nan,
+        flip_axis_angle_deg=nan,
+        gyro_agreement_deg=nan,
     )
 
 
@@ -1222,71 +1321,11 @@ def _gyro_agreement(
     return max(_angle_deg(j1, fit[0], signed=False), _angle_deg(j2, fit[1], signed=False))
 
 
-def _decide_sign(
-    prob: _Problem, lin: _Linearization, s: AxisSettings
-) -> Steps[tuple[str, float, tuple[FloatArray, FloatArray], float]]:
-    """The sign pairing: ``(source, t-statistic, axes, flip_axis_angle_deg)``. :data:`Steps`.
-
-    ``lin`` is at the best solution ``(j1, j2)`` found. Flipping ``j2`` adds ``4 Σ a_z b_z`` to
-    each chunk's cost (A1), so at a minimum ``Σ a_z b_z ≥ 0``; the vertical components decide
-    when that corresponds to an RMS axis inclination of at least ``sign_inclination_deg`` and
-    twice the slow residual (the inclination error of the orientations), consistently over the
-    chunks (t-statistic at least ``sign_min_t``, or under 5 % of the evidence against).
-    Otherwise the flipped pair is refined: it either finds the mirrored solution (the axis stays
-    horizontal) or runs back to this hinge; the joint-centre residual (A2) of the two pairings
-    then decides when one is clearly smaller, consistently over the chunks.
-    """
-    a, b, j1, j2 = lin.a, lin.b, lin.j1, lin.j2
-    d = 4.0 * prob.chunk_sum(a[:, 2] * b[:, 2])
-    inclination = math.degrees(math.asin(min(1.0, math.sqrt(max(d.sum(), 0.0) / (4.0 * prob.m)))))
-    needed = max(s.sign_inclination_deg, 2.0 * math.degrees(lin.slow_residual))
-    t_inc = _t_statistic(d)
-    if inclination >= needed and _consistent(d, t_inc, s):
-        return "inclination", t_inc, (j1, j2), float("nan")
-    k1, k2, _ = yield from prob.refine(j1, -j2, s.max_iterations)
-    if k1 @ j1 > 0.0 > k2 @ j2 or k1 @ j1 < 0.0 < k2 @ j2:
-        flip_angle = max(_angle_deg(j1, k1, signed=False), _angle_deg(j2, k2, signed=False))
-    else:
-        k1, k2, flip_angle = j1, -j2, float("nan")
-    lengths = np.diff(np.append(prob.starts, prob.m))
-    e_best = prob.joint_centre_residuals(j1, j2)
-    yield
-    e_flip = prob.joint_centre_residuals(k1, k2)
-    yield
-    d_acc = e_flip - e_best
-    total = max(float(e_best.sum()), float(e_flip.sum()), 1e-12)
-    reduction = abs(float(d_acc.sum())) / total
-    t_acc = _t_statistic(d_acc / lengths)
-    if reduction >= s.sign_min_reduction and _consistent(
-        np.sign(d_acc.sum()) * d_acc, abs(t_acc), s
-    ):
-        axes = (j1, j2) if d_acc.sum() > 0 else (k1, k2)
-        return "acceleration", abs(t_acc), axes, flip_angle
-    return "undecided", 0.0, (j1, j2), flip_angle
-
-
-def _consistent(d: FloatArray, t: float, s: AxisSettings) -> bool:
-    """Whether per-chunk evidence ``d`` (positive: for) agrees over the chunks.
-
-    Either its t-statistic ``t`` reaches ``sign_min_t``, or the chunks against carry at most 5 %
-    of the evidence (the t-statistic alone fails when a few chunks of strong motion dominate).
-    """
-    return t >= s.sign_min_t or float(np.sum(-d[d < 0])) <= 0.05 * float(np.sum(np.abs(d)))
-
-
-def _t_statistic(d: FloatArray) -> float:
-    """``mean / (std / √W)`` of per-chunk differences; ±inf for one chunk or zero spread."""
-    if len(d) < 2:
-        return math.copysign(math.inf, float(d.sum())) if d.sum() != 0 else 0.0
-    sd = float(np.std(d, ddof=1))
-    mean = float(np.mean(d))
-    if sd == 0.0:
-        return math.copysign(math.inf, mean) if mean != 0 else 0.0
-    return mean / (sd / math.sqrt(len(d)))
-
-
-def _axis_std(lin: _Linearization, prob: _Problem, s: AxisSettings) -> tuple[FloatArray, float]:
-    """Standard deviation (deg) of each axis direction and the per-sample excitation.
+def _axis_std(
+    lin: _Linearization, prob: _Problem, s: AxisSettings
+) -> tuple[FloatArray, float, float]:
+    """Standard deviation (deg) of each axis direction, the per-sample excitation, and the
+    standard deviation (deg) of the heading offset that the axis uncertainty causes.
 
     Covariance of the tangent coordinates: the chunk-clustered sandwich
     ``S⁻¹ (Σ_c g_c g_cᵀ) S⁻¹`` (chunks as independent units; ``g_c`` the chunk's gradient with
@@ -1296,11 +1335,16 @@ def _axis_std(lin: _Linearization, prob: _Problem, s: AxisSettings) -> tuple[Flo
     Chunks are few and their gradients fitted, so the sandwich alone runs low; the floor keeps a
     weakly excited direction from looking certain when errors of the orientations, not the
     motion, excite it.
+
+    The output depends on the axes through the heading offset only (eq. 1): a direction of the
+    axes that the motion does not excite may also leave δ unchanged. The heading standard
+    deviation is ``√(Σ_c L_c h_c C h_cᵀ / Σ_c L_c)`` with ``h_c = ∂δ_c/∂u`` and ``C`` the
+    covariance above.
     """
     ev, V = np.linalg.eigh(lin.S)
     excitation = float(max(ev[0], 0.0) / prob.m)
     if not ev[0] > 1e-12 * max(ev[-1], 1e-300):
-        return np.full(2, np.inf), excitation
+        return np.full(2, np.inf), excitation, math.inf
     S_inv = (V / ev) @ V.T
     eps = max(math.radians(s.model_error_deg), lin.slow_residual)
     mean_len = prob.m / prob.w
@@ -1311,7 +1355,11 @@ def _axis_std(lin: _Linearization, prob: _Problem, s: AxisSettings) -> tuple[Flo
             for k in (0, 2)
         ]
     )
-    return std, excitation
+    lengths = np.diff(np.append(prob.starts, prob.m))
+    h = lin.delta_sens
+    var_delta = np.einsum("ci,ij,cj->c", h, cov, h)
+    heading_std = math.degrees(math.sqrt(max(float(lengths @ var_delta) / prob.m, 0.0)))
+    return std, excitation, heading_std
 
 
 # --- small vector helpers (quaternion algebra lives in quat.py) ---------------------------------
@@ -1351,9 +1399,3 @@ def _same_lines(
 ) -> bool:
     """Whether both axes of ``p`` lie within ``tol_deg`` of the lines of those of ``q``."""
     return max(_angle_deg(p[0], q[0], False), _angle_deg(p[1], q[1], False)) <= tol_deg
-
-
-def _angle_deg(u: FloatArray, v: FloatArray, signed: bool = True) -> float:
-    """Angle between unit vectors, deg; with ``signed=False`` the angle between the lines."""
-    c = float(np.clip(u @ v, -1.0, 1.0))
-    return math.degrees(math.acos(c if signed else abs(c)))

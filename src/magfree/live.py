@@ -243,10 +243,7 @@ class Events:
             self.notify(f"t = {t:.2f} s: hinge axes refined: {axes}, certainty {ax.certainty:.2f}")
         elif self.estimating and t - self._last_note >= 20.0:
             self._last_note = t
-            self.notify(
-                f"t = {t:.2f} s: hinge axes not converged yet (certainty {ax.certainty:.2f}); "
-                "still estimating"
-            )
+            self.notify(f"t = {t:.2f} s: hinge axes not converged yet: {tr.axes_status()}")
 
     def _end_dropout(self, t: float, rate: float) -> None:
         assert self._drop is not None
@@ -441,12 +438,11 @@ class LiveTracker:
                 checks.warn(note + since)
         if self.k and ev.finite_outputs == 0:
             if ev.estimating:
-                why = "the hinge axes did not converge"
-                if self.tr.axes is not None:
-                    why += f" (certainty {self.tr.axes.certainty:.2f})"
                 raise ValueError(
-                    f"{self.source}: no output in {self.k} samples ({self.k * self.dt:.1f} s): "
-                    f"{why}; give --axis1/--axis2, or move the joint through its range for longer"
+                    f"hinge axes not identifiable from the motion ({self.tr.axes_status()}): no "
+                    f"joint angle in {self.k} samples ({self.k * self.dt:.1f} s) of "
+                    f"{self.source}; give --axis1/--axis2 if you know them, or move the joint "
+                    "through its range for longer"
                 )
             raise ValueError(
                 f"{self.source}: no output in {self.k} samples: every sample was a dropout "

@@ -48,13 +48,19 @@ class Settings:
         no output and tracking starts anew after them (``magfree.dropouts``).
     axis_refresh : float
         When the axes are estimated while tracking causally: every this many seconds the
-        online estimate is refreshed (default 5 s); tracking starts once it has converged.
+        online estimate is refreshed (default 2 s) while it has not converged; tracking starts
+        once it has.
     axis_refresh_max : float
         Once an online estimate has converged, the interval between refreshes doubles after
         each converged estimate, up to this many seconds (default 60 s): the stored motion
         changes little by then, and each estimate costs tens of ms. An estimate that has not
         converged sets the interval back to ``axis_refresh``. Set it to
         ``axis_refresh`` to refresh at a fixed interval.
+    axis_settle : float
+        The first this many seconds are left out of the online axis estimate, s (default 1):
+        the online orientation filters have just started, and their inclination is least
+        accurate then (measured: the online axes converge 0–6 s sooner on simulated and DIODEM
+        recordings without them; the offline estimate uses the whole recording).
     reference_tau : float
         Time constant of the causal reference used to unwrap δ across ±π, s (default 2).
     rating_sigma : float
@@ -70,8 +76,9 @@ class Settings:
     gauss_newton_steps: int = 0
     rest_information: float = 0.02
     max_bridge_gap: float = 0.1
-    axis_refresh: float = 5.0
+    axis_refresh: float = 2.0
     axis_refresh_max: float = 60.0
+    axis_settle: float = 1.0
     reference_tau: float = 2.0
     rating_sigma: float = math.radians(2.0)
     fusion: FusionSettings = field(default_factory=FusionSettings)
@@ -90,7 +97,7 @@ class Settings:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"Settings.{name}: must be a positive number, got {value!r}")
-        for name in ("rest_information", "max_bridge_gap"):
+        for name in ("rest_information", "max_bridge_gap", "axis_settle"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"Settings.{name}: must be a number ≥ 0, got {value!r}")

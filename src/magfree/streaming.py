@@ -21,9 +21,9 @@ import numpy as np
 import vqf
 from numpy.typing import ArrayLike, NDArray
 
-from . import constraint, dropouts, joint, quat, validate
+from . import constraint, dropouts, joint, quality, quat, validate
 from ._steps import Steps, drain
-from .axes import HingeAxes, HingeAxisEstimator
+from .axes import AxisSettings, HingeAxes, HingeAxisEstimator
 from .heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
 from .settings import Settings
 
@@ -82,7 +82,9 @@ class HingeTracker:
     settings : Settings, optional
         Estimator parameters; defaults when omitted.
     reference_quat_rel : (4,) array-like, optional
-        ``q_S1_S2`` that defines joint angle 0.
+        ``q_S1_S2`` that defines joint angle 0. Without it, 0 is where the hinge frames
+        coincide (with ``axis1 == axis2``: where ``q_S1_S2`` is the identity); see
+        :func:`magfree.track` and ``docs/conventions.md``.
 
     Attributes
     ----------
@@ -101,6 +103,9 @@ class HingeTracker:
         The axes in use (NaN while they are being estimated and have not converged).
     axes : HingeAxes or None
         The latest online axis estimate (None with given axes).
+    last_chunk : StreamChunk
+        Every per-sample output (joint angle, δ, rating, ...) of the latest
+        :meth:`update_batch` call.
     n : int
         Samples processed so far.
 
@@ -146,14 +151,19 @@ class HingeTracker:
         self._due: tuple[HingeAxes, int] | None = None  # its result and takeover sample (batch)
         self.axis1 = self.axis2 = np.full(3, np.nan)
         if axis1 is None:
-            self._estimator = HingeAxisEstimator(self.rate, fusion_settings=self.settings.fusion)
+            self._estimator = HingeAxisEstimator(
+                self.rate,
+                AxisSettings(settle_time=self.settings.axis_settle),
+                fusion_settings=self.settings.fusion,
+            )
             self._refresh = max(1, round(self.settings.axis_refresh * self.rate))
             self._refresh_max = max(
                 self._refresh, round(self.settings.axis_refresh_max * self.rate)
             )
             self._interval = self._refresh  # samples between refresh instants
             self._next_refresh = self._refresh  # sample count of the next refresh instant
-            self._chunks_seen = 0
+            self._samples_seen = 0  # estimator samples behind the last estimate started
+            self._said_not_hinge = False
         else:
             self._use_axes(
                 constraint.unit_axis(axis1, "axis1"), constraint.unit_axis(axis2, "axis2")
@@ -173,6 +183,26 @@ class HingeTracker:
     def axes_converged(self) -> bool:
         """Whether axes are in use: given, or estimated and converged."""
         return self._heading is not None
+
+    def axes_status(self) -> str:
+        """One line: where the online axis estimate stands (why it has not converged)."""
+        if self._estimator is None:
+            return "axes given"
+        if self.axes_converged:
+            return f"converged ({self.axes.method})" if self.axes is not None else "converged"
+        secs = self.n / self.rate
+        if self.axes is None:
+            return (
+                f"no estimate after {secs:.1f} s of input (the first needs "
+                f"{self._estimator.settings.chunk_duration / 2:g} s of valid samples)"
+            )
+        if not self.axes.identifiable:
+            return f"after {secs:.1f} s: {self.axes.message}"
+        std = float(np.max(self.axes.axis_std_deg))
+        return (
+            f"after {secs:.1f} s: axis std {std:.1f}° > "
+            f"{self._estimator.settings.converged_std_deg:g}° needed to converge"
+        )
 
     def _use_axes(self, j1: FloatArray, j2: FloatArray) -> None:
         """Track with the hinge axes ``j1`` (S1), ``j2`` (S2) from now on."""
@@ -223,9 +253,10 @@ class HingeTracker:
 
     def _start_estimate(self, stepwise: bool) -> None:
         est = self._estimator
-        if est is None or est.chunks_seen == self._chunks_seen:
+        # a new estimate once there is at least half a chunk of new data
+        if est is None or est.samples_used - self._samples_seen < est.min_new_samples:
             return
-        self._chunks_seen = est.chunks_seen
+        self._samples_seen = est.samples_used
         self._finish_estimate()
         steps = est.estimate_steps()
         if stepwise:
@@ -275,6 +306,12 @@ class HingeTracker:
             self._interval = min(2 * self._interval, self._refresh_max)
         else:  # not (or no longer) converged: refresh at the base interval again
             self._interval = self._refresh
+            if not result.hinge_pair and not self._said_not_hinge:
+                # a first-class answer: say it once, while the output stays NaN
+                self._said_not_hinge = True
+                quality.warn(
+                    f"hinge axes (online, after {self.n / self.rate:.1f} s): {result.message}"
+                )
 
     # --- one sample ---------------------------------------------------------------------------
 
@@ -405,7 +442,16 @@ class HingeTracker:
         """Process ``n`` samples of each sensor; return ``q_S1_S2`` ``(n, 4)``.
 
         The same numbers as ``n`` calls of :meth:`update` (up to rounding and quaternion
-        sign). All outputs of the chunk are in :attr:`last_chunk`.
+        sign). Only the quaternions are returned; **every per-sample output of the chunk** —
+        joint angle, heading offset, rating, residual, δ variance, the 6D orientations — is
+        in :attr:`last_chunk` (a :class:`StreamChunk` of ``(n,)`` / ``(n, 4)`` arrays), read
+        it right after the call (the next call replaces it)::
+
+            q = tracker.update_batch(g1, a1, g2, a2)
+            angles = tracker.last_chunk.joint_angle  # (n,) rad, one per sample of the chunk
+            rating = tracker.last_chunk.rating       # (n,) 0..1
+
+        The scalar attributes (``joint_angle``, ``rating``, ...) hold the chunk's last sample.
 
         Parameters
         ----------

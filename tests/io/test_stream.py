@@ -13,6 +13,7 @@ import pytest
 import magfree
 from magfree.cli import main
 from magfree.io.imu import Units
+from magfree.io.results import read_result
 from magfree.io.stream import parse_header, rate_from_lines, read_line, read_lines
 from magfree.simulate import simulate_hinge
 
@@ -109,9 +110,9 @@ def test_a_gap_in_the_time_column_is_a_dropout_like_track(monkeypatch, capsys, t
     path = tmp_path / "gap.csv"
     path.write_text("\n".join(_text(rows[kept])) + "\n")
     assert main(["track", str(path), *_axes(rec), "--causal", "-o", str(tmp_path / "t.csv")]) == 0
-    ref = np.genfromtxt(tmp_path / "t.csv", delimiter=",", skip_header=1)
-    assert np.array_equal(np.isnan(ref[:, 4]), np.isnan(values[:, 4]))
-    assert np.allclose(ref[:, 1], values[:, 1], atol=2e-4, equal_nan=True)
+    ref = read_result(tmp_path / "t.csv")
+    assert np.array_equal(np.isnan(ref["q_w"]), np.isnan(values[:, 4]))
+    assert np.allclose(ref["joint_angle_deg"], values[:, 1], atol=2e-4, equal_nan=True)
 
 
 def test_time_going_backwards_is_refused_line_by_line(monkeypatch, capsys):
