@@ -1,10 +1,12 @@
 """The report figure of ``magfree track --report`` and its summary figures."""
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
 import magfree
 from magfree import report
+from magfree.simulate import simulate_hinge
 
 from .io.files import recording
 
@@ -51,3 +53,22 @@ def test_report_marks_missing_and_uncertain_spans(tracked, tmp_path):
     labels = [h.get_label() for h in fig.axes[0].get_legend().legend_handles]
     assert "no estimate" in labels and "δ uncertain (rating < 0.3)" in labels
     report.save(fig, tmp_path / "m.png")
+
+
+def test_plot_tracking_stays_readable_on_long_recordings():
+    rec = simulate_hinge(duration=90.0, rate=100.0, seed=4)
+    r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
+    fig = report.plot_tracking(r, truth_quat_rel=rec.quat_rel, baselines={"6D": rec.quat_rel})
+    ax_j, ax_d, ax_r, ax_e = fig.axes[:4]
+    lo, hi = ax_j.get_xlim()
+    assert hi - lo == pytest.approx(report.ZOOM_SECONDS)  # the joint angle: a readable window
+    assert "zoom" in ax_j.get_ylabel()
+    assert ax_r.get_xlim() == ax_d.get_xlim() == ax_e.get_xlim()  # the rest: the whole recording
+    assert ax_d.get_xlim()[1] - ax_d.get_xlim()[0] > 80.0
+    # long traces are binned (each pixel column's range and mean), not 9000 points
+    assert all(len(line.get_xdata()) <= report.MAX_POINTS for line in ax_r.get_lines())
+    rating_axis = fig.axes[4]  # the twin axis of δ
+    assert any("best possible" in text.get_text() for text in rating_axis.texts)
+    labels = [t.get_text() for t in ax_e.get_legend().get_texts()]
+    assert labels[-2].startswith("magfree (KC)") and labels[-1].startswith("heading-oracle")
+    plt.close(fig)

@@ -50,7 +50,7 @@ def demo_cases(seed: int = 7) -> list[DemoCase]:
 def run_demo(out: Path) -> tuple[str, Path]:
     """Run KC (offline and causal), 6D and 9D on the demo cases; table text and figure path."""
     rows: list[evaluate.Row] = []
-    fig, axes = plt.subplots(4, 2, figsize=(14, 9), sharex=True, constrained_layout=True)
+    fig, axes = plt.subplots(4, 2, figsize=(14, 9), constrained_layout=True)
     for col, case in enumerate(demo_cases()):
         rec = case.recording
         args = (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)

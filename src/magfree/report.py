@@ -72,19 +72,30 @@ def plot_tracking(
     matplotlib.figure.Figure
     """
     if axes is None:
-        fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True, constrained_layout=True)
+        fig, axes = plt.subplots(4, 1, figsize=(10, 9), constrained_layout=True)
     else:
         fig = axes[0].figure
     t = result.t if t is None else np.asarray(t, dtype=np.float64)
     ax_j, ax_d, ax_r, ax_e = axes
+    for ax in (ax_r, ax_e):  # the joint angle may be a zoom; the rest share the whole time axis
+        ax.sharex(ax_d)
 
+    # a long recording's joint angle is a solid block at full length: show a readable window
+    zoom = len(t) > 1 and t[-1] - t[0] > 3 * ZOOM_SECONDS
     if truth_quat_rel is not None:
         true_angle = joint.joint_angle(truth_quat_rel, result.axis1, result.axis2)
         ax_j.plot(
             t, np.degrees(true_angle), color=_COLORS["truth"], lw=2.2, alpha=0.5, label="truth"
         )
     ax_j.plot(t, np.degrees(result.joint_angle), color=_COLORS["kc"], lw=1.0, label="magfree (KC)")
-    ax_j.set_ylabel("joint angle (deg)")
+    if zoom:
+        mid = 0.5 * (t[0] + t[-1])
+        ax_j.set_xlim(mid - ZOOM_SECONDS / 2, mid + ZOOM_SECONDS / 2)
+        ax_j.set_ylabel(f"joint angle (deg)\n{ZOOM_SECONDS:g} s zoom")
+        ax_j.set_xlabel("time (s)", fontsize=8)
+    else:
+        ax_j.sharex(ax_d)
+        ax_j.set_ylabel("joint angle (deg)")
     ax_j.legend(loc="upper right", fontsize=8)
     if title:
         ax_j.set_title(title)
@@ -92,34 +103,40 @@ def plot_tracking(
     ax_d.plot(t, _unwrapped_deg(result.heading_offset), color=_COLORS["kc"], lw=1.2)
     ax_d.set_ylabel("heading offset δ (deg)")
     ax_rating = ax_d.twinx()
-    ax_rating.fill_between(t, 0, result.rating, color="#d62728", alpha=0.12, step="mid")
-    ax_rating.plot(t, result.rating, color="#d62728", lw=0.6, alpha=0.7)
+    area(ax_rating, t, result.rating, "#d62728", 0.12, 0)
+    trace(ax_rating, t, result.rating, "#d62728", 0.6, alpha=0.7)
+    best = best_rating(result.rate, result.causal)
+    ax_rating.axhline(best, color="#d62728", lw=0.8, ls="--", alpha=0.8)
+    label = f" best possible {best:.2f}"
+    ax_rating.text(t[-1], best, label, color="#d62728", fontsize=7, va="bottom", ha="right")
     ax_rating.set_ylim(0, 1.05)
     ax_rating.set_ylabel("rating (0..1)", color="#d62728")
     ax_rating.tick_params(axis="y", colors="#d62728")
 
-    ax_r.plot(t, np.degrees(result.residual), color="#9467bd", lw=0.8)
+    trace(ax_r, t, np.degrees(result.residual), "#9467bd", 0.8)
     ax_r.set_ylabel("constraint\nresidual (deg)")
     ax_r.set_ylim(bottom=0)
 
     if truth_quat_rel is not None:
-        curves = {"magfree (KC)": result.quat_rel}
+        # the baselines first, magfree over them, so that it is not hidden where they are close
+        curves = [
+            (name, q, _COLORS.get(name.lower(), "#444444")) for name, q in (baselines or {}).items()
+        ]
+        curves.append(("magfree (KC)", result.quat_rel, _COLORS["kc"]))
         floor = evaluate.oracle_quat_rel(result.quat1, result.quat2, truth_quat_rel)
-        for name, q in (baselines or {}).items():
-            curves[name] = q
-        for name, q in curves.items():
+        for name, q, color in curves:
             err = evaluate.orientation_error_deg(truth_quat_rel, q)
             s = evaluate.summarize(err, result.rate)
-            color = _COLORS.get(name.split()[0].lower(), None)
-            ax_e.plot(t, err, lw=0.9, color=color, label=f"{name}: {s.mean:.1f}° mean")
+            trace(ax_e, t, err, color, 0.9, label=f"{name}: {s.mean:.1f}° mean")
         fe = evaluate.orientation_error_deg(truth_quat_rel, floor)
-        ax_e.plot(
+        trace(
+            ax_e,
             t,
             fe,
-            lw=0.8,
-            color=_COLORS["floor"],
-            ls=":",
+            _COLORS["floor"],
+            0.8,
             label=f"heading-oracle floor: {evaluate.summarize(fe, result.rate).mean:.1f}°",
+            ls=":",
         )
         ax_e.set_ylabel("orientation\nerror (deg)")
         ax_e.set_yscale("log")
