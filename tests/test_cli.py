@@ -437,3 +437,33 @@ def test_evaluate_refuses_an_unidentifiable_offset(tmp_path, capsys):
     assert_one_line_error(code, err, "truth.csv", "too little motion", "--sync off")
     code, _, err = run_cli([*args, "--sync", "off"], capsys)
     assert code == 0, err
+
+
+def test_batch_syncs_each_truth_as_evaluate_does(tmp_path, capsys):
+    from magfree.io.results import read_metadata
+
+    rec = recording(duration=20.0, rate=50.0, seed=9)
+    data = tmp_path / "data"
+    write_pair(data / "one", rec)
+    out = tmp_path / "r"
+    args = ["batch", data, *axis_args(rec), "--out-dir", out, "--jobs", "1"]
+    code, stdout, err = run_cli(args, capsys)
+    assert code == 0, err
+    text = (out / "summary.csv").read_text()
+    assert "# truth_time_offset: estimated per recording" in text
+    names, row = [line.split(",") for line in text.splitlines() if not line.startswith("#")]
+    offset_ms = float(row[names.index("truth_offset_ms")])
+    # the simulator's truth is one sample late in the estimator's convention (tests/test_sync.py)
+    assert abs(offset_ms - 1e3 / rec.rate) < 1.0
+    meta = read_metadata(out / "one.csv")
+    assert meta["truth_time_offset_s"] == pytest.approx(offset_ms / 1e3, abs=1e-4)
+    # another sync is another setting: the recording is redone, not skipped
+    code, stdout, err = run_cli([*args, "--sync", "off"], capsys)
+    assert code == 0 and "skipped" not in stdout
+    names, row = [
+        line.split(",")
+        for line in (out / "summary.csv").read_text().splitlines()
+        if not line.startswith("#")
+    ]
+    assert float(row[names.index("truth_offset_ms")]) == 0.0
+    assert read_metadata(out / "one.csv")["options"]["sync"] == "off"

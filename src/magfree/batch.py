@@ -48,6 +48,7 @@ SUMMARY_COLUMNS = (
     "error_mean_deg",
     "error_max_deg",
     "excess_deg",
+    "truth_offset_ms",
 )
 _NOT_RECORDINGS = ("truth.csv", "summary.csv")
 
@@ -74,6 +75,10 @@ class BatchOptions:
         Count each joint angle from the pose at this time, s (``--zero-at``).
     zero_quat : (4,) tuple of float, optional
         Count each joint angle from this pose ``q_S1_S2`` (``--zero-quat``).
+    sync : "auto", "off" or float
+        The time offset of each recording's truth (``--sync``), as ``evaluate`` and ``track``:
+        estimated per recording (default; a recording whose offset the motion does not
+        identify fails with the reason), none, or this one (s).
     """
 
     out_dir: Path = Path("magfree_out")
@@ -84,6 +89,7 @@ class BatchOptions:
     progress: bool = True
     zero_at: float | None = None
     zero_quat: tuple[float, float, float, float] | None = None
+    sync: str | float = "auto"
 
 
 @dataclass(frozen=True)
@@ -202,6 +208,7 @@ def _settings_key(job: Job) -> dict:
         "segments": list(job.spec.segments) if job.spec.segments else None,
         "zero_at": job.zero_at,
         "zero_quat": None if job.zero_quat is None else list(job.zero_quat),
+        "sync": job.sync if job.truth is not None else None,
     }
 
 
@@ -219,7 +226,7 @@ def _is_done(job: Job, summary_file: Path) -> bool:
     return saved.get("settings") == _settings_key(job) and saved.get("status") == "ok"
 
 
-def _row(name: str, status: str, fig=None) -> dict:
+def _row(name: str, status: str, fig=None, truth_offset_s: float | None = None) -> dict:
     row = dict.fromkeys(SUMMARY_COLUMNS, "")
     row["recording"], row["status"] = name, status
     if fig is not None:
@@ -237,6 +244,8 @@ def _row(name: str, status: str, fig=None) -> dict:
                 error_max_deg=round(fig.error.max, 2),
                 excess_deg=round(fig.excess_deg, 3),
             )
+    if truth_offset_s is not None:
+        row["truth_offset_ms"] = round(1e3 * truth_offset_s, 2)
     return row
 
 
@@ -252,7 +261,9 @@ def work(name: str, job: Job, summary_file: Path) -> tuple[dict, list[str]]:
         try:
             out = run(job)
             metadata = out.metadata
-            row = _row(name, "ok", report.figures(out.result, out.aligned.t, out.truth))
+            offset = out.synced.offset_s if out.synced is not None else None
+            fig = report.figures(out.result, out.aligned.t, out.truth, offset)
+            row = _row(name, "ok", fig, offset)
         except (ValueError, OSError) as exc:
             row = _row(name, "error: " + " ".join(str(exc).split()))
         except Exception as exc:  # a bug: report it in the table, keep the batch going
@@ -351,9 +362,19 @@ def _summary_comments(axis1, axis2, options: BatchOptions) -> list[str]:
         f"axes: {axes}",
         f"mode: {'causal' if options.causal else 'offline'}",
         f"joint_angle_zero: {zero}",
+        f"truth_time_offset: {_sync_words(options.sync)}",
         "units: duration s; angles, residual and errors deg; certain_pct % of samples with "
-        "rating >= 0.3; errors after the first 5 s",
+        "rating >= 0.3; errors after the first 5 s; truth_offset_ms: the truth for IMU time t "
+        "read at t + offset",
     ]
+
+
+def _sync_words(sync: str | float) -> str:
+    if sync == "auto":
+        return "estimated per recording from the gyroscopes and the truth (--sync auto)"
+    if sync == "off":
+        return "none (--sync off)"
+    return f"given: {1e3 * float(sync):+.1f} ms"
 
 
 def run_batch(
@@ -401,6 +422,7 @@ def run_batch(
             zero_at=options.zero_at,
             zero_quat=options.zero_quat,
             title=f"{rec.name}: {title_of(spec)}",
+            sync=options.sync,
         )
         summary_file = out_dir / f"{rec.name}.json"
         if not options.force and _is_done(job, summary_file):

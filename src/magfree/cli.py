@@ -405,6 +405,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         zero_at=args.zero_at,
         zero_quat=args.zero_quat,
+        sync=args.sync,
     )
     return run_batch(args.inputs, lambda files: _spec(args, files), args.axis1, args.axis2, options)
 
@@ -538,6 +539,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     batch.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_zero_options(batch)
+    batch.add_argument("--sync", type=_sync, default="auto", metavar="auto|off|MS", help=SYNC_HELP)
     batch.set_defaults(func=_cmd_batch)
 
     from .livecmd import STREAM_HELP, add_replay_parser, add_stream_options

@@ -51,7 +51,8 @@ class Job:
     title : str, optional
         First line of the report's title (default: the input files, :func:`title_of`).
     sync : "auto", "off" or float
-        The truth's time offset: estimated, none, or this one (s); see :mod:`magfree.sync`.
+        The truth's time offset: estimated (default, as ``evaluate``), none, or this one (s);
+        see :mod:`magfree.sync`.
     """
 
     spec: RecordingSpec
@@ -64,7 +65,7 @@ class Job:
     zero_at: float | None = None
     zero_quat: tuple[float, float, float, float] | None = None
     title: str | None = None
-    sync: str | float = "off"
+    sync: str | float = "auto"
 
 
 @dataclass(frozen=True)
@@ -296,6 +297,10 @@ def job_options(job: Job) -> dict[str, object]:
         out["zero_at_s"] = job.zero_at
     if job.zero_quat is not None:
         out["zero_quat"] = list(job.zero_quat)
+    if job.truth is not None and job.sync == "off":
+        out["sync"] = "off"
+    elif job.truth is not None and job.sync != "auto":
+        out["sync_ms"] = 1e3 * float(job.sync)
     return out
 
 
