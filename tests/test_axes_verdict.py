@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
-from magfree.axes import AxisSettings
+from magfree import simulate
+from magfree.axes import AxisSettings, estimate_hinge_axes
 from magfree.axes_sign import SignDecision
 from magfree.axes_verdict import verdict
 
@@ -47,13 +49,45 @@ def test_each_failed_condition_gives_its_reason():
 
 
 def test_not_a_hinge_pair_is_the_only_reason_and_certainty_zero():
-    v = judge(residual_deg=15.0, axis_std_deg=np.array([9.0, 9.0]), sign=UNDECIDED)
+    v = judge(residual_deg=25.0, axis_std_deg=np.array([9.0, 9.0]), sign=UNDECIDED)
     assert not v.hinge_pair
     assert len(v.reasons) == 1 and v.reasons[0].startswith("not a hinge pair")
     assert v.certainty == 0.0
     # a still joint is not judged as a hinge or not
-    assert judge(residual_deg=15.0, motion_deg=1.0).hinge_pair
+    assert judge(residual_deg=25.0, motion_deg=1.0).hinge_pair
 
 
 def test_certainty_is_never_negative():
     assert judge(motion_deg=-0.0, axis_std_deg=np.array([np.inf, np.inf])).certainty == 0.0
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="review3: AxisSettings.max_hinge_residual_deg 8° refuses hinges on soft tissue "
+    "(8° RMS wobble per sensor: constraint residual 9.1-9.4°, refused on 10 of 10 seeds); "
+    "proposed 15° in axes.py (non-hinge pairs measured at 16-33°), owned by the fusion refactor",
+)
+def test_a_hinge_on_soft_tissue_is_not_refused_as_not_a_hinge():
+    # thigh/shank-like wobble of each sensor on its segment: still a hinge, its axes as good as
+    # the true ones for tracking (benchmarks/hinge_verdict.py)
+    rec = simulate.simulate_hinge(duration=40.0, seed=2, wobble_rms=math.radians(8.0))
+    est = estimate_hinge_axes(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, warn=False)
+    assert est.hinge_pair, est.message
+    assert est.identifiable, est.message
+
+
+def test_pairs_that_are_no_hinge_stay_refused_at_the_soft_tissue_limit():
+    # two sensors 5 s apart (files not recorded together): residual 16-20° on the simulator
+    rec = simulate.simulate_hinge(duration=40.0, seed=1)
+    s = 500
+    est = estimate_hinge_axes(
+        rec.gyr1[:-s],
+        rec.acc1[:-s],
+        rec.gyr2[s:],
+        rec.acc2[s:],
+        rec.rate,
+        settings=AxisSettings(max_hinge_residual_deg=15.0),
+        warn=False,
+    )
+    assert not est.hinge_pair and not est.identifiable
+    assert est.message.count("\n") == 0 and "not a hinge pair" in est.message
