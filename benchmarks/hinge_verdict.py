@@ -116,7 +116,7 @@ def diodem(root: Path, limit: float) -> None:
             ax = _estimate(g1, a1, g2, a2, f.rate, limit)
             print(
                 f"{kind:9s} {a}-{b}  {what:9s} {ax.residual_rms_deg:8.1f}  "
-                f"{str(ax.hinge_pair):10s}  {ax.identifiable}"
+                f"{ax.hinge_pair!s:10s}  {ax.identifiable}"
             )
 
 
