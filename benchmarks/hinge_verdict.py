@@ -1,6 +1,6 @@
 """The "not a hinge pair" verdict: false refusals of real hinges on soft tissue, and non-hinges.
 
-Usage: ``python benchmarks/hinge_verdict.py [--seeds N] [--limits 8,15] [--shared PATH]``
+Usage: ``python benchmarks/hinge_verdict.py [--seeds N] [--limits 8,12] [--shared PATH]``
 
 A hinge whose sensors wobble on soft tissue (thigh, shank: ``magfree.simulate`` with
 ``wobble_rms``, RMS rotation of each sensor on its segment) is still a hinge; refusing it is as
@@ -123,7 +123,7 @@ def diodem(root: Path, limit: float) -> None:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=10)
-    p.add_argument("--limits", default=f"{AxisSettings().max_hinge_residual_deg:g},15")
+    p.add_argument("--limits", default=f"{AxisSettings().max_hinge_residual_deg:g},12")
     p.add_argument("--shared", type=Path, default=Path(__file__).parents[1] / ".." / "shared")
     args = p.parse_args()
     warnings.simplefilter("ignore")
