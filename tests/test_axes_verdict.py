@@ -65,7 +65,8 @@ def test_certainty_is_never_negative():
     strict=True,
     reason="review3: AxisSettings.max_hinge_residual_deg 8° refuses hinges on soft tissue "
     "(8° RMS wobble per sensor: constraint residual 9.1-9.4°, refused on 10 of 10 seeds); "
-    "proposed 12° in axes.py (non-hinge pairs measured at 14.5-33°: openaxes-unsynced 14.5°), owned by the fusion refactor",
+    "proposed 12° in axes.py (non-hinge pairs measured at 14.5-33°: openaxes-unsynced 14.5°), "
+    "owned by the fusion refactor",
 )
 def test_a_hinge_on_soft_tissue_is_not_refused_as_not_a_hinge():
     # thigh/shank-like wobble of each sensor on its segment: still a hinge, its axes as good as
