@@ -131,3 +131,17 @@ def test_diodem_trial1_truth_runs_28_6_ms_late():
     assert abs(est.offset_s - 0.0286) < 0.5e-3, est
     assert max(est.per_segment_s) - min(est.per_segment_s) < 0.5e-3
     assert abs(est.halves_s[0] - est.halves_s[1]) < 0.5e-3
+
+
+def test_a_relative_truth_says_where_its_offset_comes_from():
+    rec = _rec()
+    _, q_rel = _late_truth(rec, rec.quat_rel, 0.02, RATE)
+    q_rel = quat.resample(np.arange(0.0, rec.t[-1], 1 / RATE), q_rel, rec.t)
+    est = sync.estimate_relative_truth_offset(rec.gyr1, rec.gyr2, q_rel, RATE)
+    assert est.ok and est.relative
+    assert "relative rate of q_S1_S2" in str(est) and "segments" not in str(est)
+    _, q1 = _late_truth(rec, rec.sensor_quat1, 0.02, RATE)
+    _, q2 = _late_truth(rec, rec.sensor_quat2, 0.02, RATE)
+    tau = np.arange(0.0, rec.t[-1], 1 / RATE)
+    est = sync.estimate_truth_offset([rec.gyr1, rec.gyr2], [q1, q2], RATE, t_truth=tau)
+    assert not est.relative and "segments +20" in str(est)

@@ -391,8 +391,9 @@ def rows_json(rows: list[evaluate.Row], synced: SyncedTruth) -> str:
 
     Keys: ``truth_offset_s`` (applied), ``sync`` (``auto``/``given``/``off``), ``sync_estimate``
     (with ``auto``: ``offset_s``, ``per_segment_s``, ``halves_s``, ``correlation``,
-    ``motion_rad_s``, ``samples``), ``rows`` (``recording``, ``method``, ``mean_deg``,
-    ``max_deg``, ``samples``, ``excess_deg``), degrees after the first 5 s.
+    ``motion_rad_s``, ``samples``, ``from``: ``segments`` or ``relative rate``), ``rows``
+    (``recording``, ``method``, ``mean_deg``, ``max_deg``, ``samples``, ``excess_deg``), degrees
+    after the first 5 s.
     """
     import json
 
@@ -412,6 +413,7 @@ def rows_json(rows: list[evaluate.Row], synced: SyncedTruth) -> str:
             "correlation": num(est.correlation),
             "motion_rad_s": num(est.motion),
             "samples": est.samples,
+            "from": "relative rate" if est.relative else "segments",
         },
         "skip_s": evaluate.SKIP_SECONDS,
         "rows": [

@@ -36,7 +36,7 @@ The truth's segment frames must be the sensor frames (for ``q_S1_S2`` they are b
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -100,6 +100,9 @@ class TruthOffset:
         truth sparser than the IMU samples), each with data at every lag scanned.
     reason : str
         Empty when the offset is identified and plausible; else why it cannot be used.
+    relative : bool
+        Estimated from the relative rate against a truth of ``q_S1_S2`` only
+        (``per_segment_s`` then holds that one estimate).
     """
 
     offset_s: float
@@ -109,6 +112,7 @@ class TruthOffset:
     motion: float
     samples: int
     reason: str = ""
+    relative: bool = False
 
     @property
     def ok(self) -> bool:
@@ -122,9 +126,12 @@ class TruthOffset:
         return self.offset_s
 
     def __str__(self) -> str:
-        segs = ", ".join(f"{1e3 * s:+.1f}" for s in self.per_segment_s)
+        if self.relative:
+            source = "from the relative rate of q_S1_S2"
+        else:
+            source = "segments " + ", ".join(f"{1e3 * s:+.1f}" for s in self.per_segment_s) + " ms"
         return (
-            f"{1e3 * self.offset_s:+.1f} ms (segments {segs} ms; halves "
+            f"{1e3 * self.offset_s:+.1f} ms ({source}; halves "
             f"{1e3 * self.halves_s[0]:+.1f} / {1e3 * self.halves_s[1]:+.1f} ms; correlation "
             f"{self.correlation:.3f})"
         )
@@ -309,7 +316,7 @@ def estimate_relative_truth_offset(
     comp = make_comparison(t, t_src, q, g2, g1)
     q_t = quat.resample(t_src, q, t)
     motion = _motion(g2 - quat.rotate(quat.conj(q_t), g1))
-    return _estimate([comp], _interval(comp, t, t_src), motion)
+    return replace(_estimate([comp], _interval(comp, t, t_src), motion), relative=True)
 
 
 @dataclass(frozen=True)
