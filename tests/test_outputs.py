@@ -121,7 +121,6 @@ def test_outputs_record_axes_zero_options_units_version(pair, tmp_path, capsys, 
 def _write_diodem(folder, rec, segments=3):
     """A DIODEM-layout trial folder: imu_rigid.csv (segments seg1..) and omc.csv (quaternions)."""
     folder.mkdir(parents=True)
-    n = len(rec.t)
     names, cols = [], []
     for k in range(1, segments + 1):
         gyr, acc = (rec.gyr1, rec.acc1) if k % 2 else (rec.gyr2, rec.acc2)
@@ -132,7 +131,8 @@ def _write_diodem(folder, rec, segments=3):
     head = f"# sampling frequency: {rec.rate:g}\n# units are seconds/meters/radians/a.u.\n"
     body = "\n".join(",".join(f"{v:.9f}" for v in row) for row in data)
     (folder / "imu_rigid.csv").write_text(head + ",".join(names) + "\n" + body + "\n")
-    quats = [np.tile([1.0, 0, 0, 0], (n, 1)) if k % 2 else rec.quat_rel for k in (1, 2, 3)]
+    # each segment's truth in one lab frame, following its gyroscope (the truth is synced)
+    quats = [rec.sensor_quat1 if k % 2 else rec.sensor_quat2 for k in (1, 2, 3)]
     names = [f"seg{k}_quat_{c}" for k in (1, 2, 3) for c in "wxyz"]
     body = "\n".join(",".join(f"{v:.9f}" for v in row) for row in np.column_stack(quats))
     (folder / "omc.csv").write_text(head + ",".join(names) + "\n" + body + "\n")
@@ -168,7 +168,10 @@ def test_batch_on_a_diodem_folder(tmp_path, capsys, monkeypatch):
     assert len(saved["metadata"]["axis1_S1"]) == 3
     summary = (out / "summary.csv").read_text().splitlines()
     assert summary[0].startswith("# magfree ") and "estimated per recording" in summary[1]
-    assert summary[5].startswith("recording,status")
+    assert summary[4].startswith("# truth_time_offset: estimated per recording")
+    assert summary[6].startswith("recording,status")
+    # the simulator's truth is one sample late in the estimator's convention (tests/test_sync.py)
+    assert abs(saved["row"]["truth_offset_ms"] - 1e3 / rec.rate) < 1.0
     # a failing glob makes no output folder (here, nor in the working folder)
     monkeypatch.chdir(tmp_path)
     code, _, err = run_cli(["batch", tmp_path / "nothing*"], capsys)

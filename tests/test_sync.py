@@ -145,3 +145,36 @@ def test_a_relative_truth_says_where_its_offset_comes_from():
     tau = np.arange(0.0, rec.t[-1], 1 / RATE)
     est = sync.estimate_truth_offset([rec.gyr1, rec.gyr2], [q1, q2], RATE, t_truth=tau)
     assert not est.relative and "segments +20" in str(est)
+
+
+def _periodic(t: np.ndarray, period: float) -> np.ndarray:
+    a = 0.8 * np.sin(2 * np.pi * t / period)
+    b = 0.5 * np.sin(4 * np.pi * t / period + 0.3)
+    qx = np.stack([np.cos(a / 2), np.sin(a / 2), 0 * a, 0 * a], axis=1)
+    qy = np.stack([np.cos(b / 2), 0 * b, np.sin(b / 2), 0 * b], axis=1)
+    return quat.multiply(qx, qy)
+
+
+@pytest.mark.parametrize("period", [0.5, 0.8])
+def test_periodic_motion_is_ambiguous_not_a_confident_wrong_offset(period):
+    # a robot repeating one path: the correlation peaks alike one period apart (±1 s scanned)
+    n = 4000
+    q = _periodic(np.arange(n + 1) / RATE - 1 / RATE, period)
+    gyr = quat.to_rotvec(quat.multiply(quat.conj(q[:-1]), q[1:])) * RATE  # interval ending at k
+    gyr = gyr + 0.01 * np.random.default_rng(0).standard_normal(gyr.shape)
+    tau = np.arange(0.0, (n - 1) / RATE, 1 / RATE)
+    est = sync.estimate_truth_offset([gyr], [_periodic(tau - 0.03, period)], RATE, t_truth=tau)
+    assert not est.ok and "ambiguous" in est.reason and "periodic" in est.reason
+    assert "\n" not in est.reason
+
+
+def test_a_still_truth_of_a_moving_sensor_is_refused_in_words():
+    rec = _rec()
+    tau = np.arange(0.0, rec.t[-1], 1 / RATE)
+    still = np.tile([1.0, 0.0, 0.0, 0.0], (len(tau), 1))
+    _, q2 = _late_truth(rec, rec.sensor_quat2, 0.02, RATE)
+    est = sync.estimate_truth_offset([rec.gyr1, rec.gyr2], [still, q2], RATE, t_truth=tau)
+    assert not est.ok and "does not turn while its gyroscope does" in est.reason
+    assert "nan" not in est.reason
+    est = sync.estimate_truth_offset([rec.gyr1], [still], RATE, t_truth=tau)
+    assert not est.ok and "does not turn while its gyroscope does" in est.reason

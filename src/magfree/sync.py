@@ -22,6 +22,9 @@ segments. The coarse scan uses an even subsample of at most ``COARSE_SAMPLES`` i
 fine one at most ``FINE_SAMPLES`` (1 hour at 100 Hz with a 30 Hz truth: about 10 s).
 ``L > 0``: the truth runs late; the truth for IMU time ``t`` is read at ``t + L``.
 
+Periodic motion (a robot repeating one path) makes peaks one period apart alike; a second
+peak within ``RIVAL_MARGIN`` of the best is refused as ambiguous.
+
 The truth may have NaN gaps (occlusions): only intervals whose data are defined at every lag
 scanned take part. Truth samples between which it turns far faster than the gyroscopes ever do
 (glitches: a marker swap, a jump) count as missing.
@@ -73,6 +76,9 @@ MIN_MOTION = 0.05  # rad/s: RMS of the gyroscopes (means removed) below this is 
 MIN_CORRELATION = 0.5  # a peak below this: the truth does not follow the gyroscopes
 MAX_HALVES_S = 0.005  # the first and second half must agree within this, else the peak is flat
 MIN_SECONDS = 5.0  # at least this much data with truth
+_STILL_TRUTH = "no correlation: a truth series that does not turn while its gyroscope does"
+RIVAL_MARGIN = 0.02  # another correlation peak this close to the best: ambiguous (periodic)
+RIVAL_SEPARATION_S = 0.05  # ... and at least this far from it
 COARSE_SAMPLES = 10000  # the coarse scans use at most about this many samples (evenly spread)
 FINE_SAMPLES = 100000  # and the fine scan at most about this many
 
@@ -176,7 +182,20 @@ def _estimate(comps: Sequence[Comparison], interval: float, motion: float) -> Tr
         return *curves(comps, lags, idx), idx
 
     coarse, _, _ = scan(lags, COARSE_SAMPLES)
-    c0 = float(lags[int(np.nanargmax(np.nanmean(coarse, 0)))])
+    with np.errstate(invalid="ignore"):
+        curve = np.nanmean(coarse, 0) if np.isfinite(coarse).any() else coarse[0]
+    if not np.isfinite(curve).any():
+        return fail(f"the truth does not follow the gyroscopes ({_STILL_TRUTH})", int(ok.sum()))
+    best = int(np.nanargmax(curve))
+    c0 = float(lags[best])
+    rival = _rival_peak(lags, curve, best)
+    if rival is not None:
+        return fail(
+            f"the time offset is ambiguous: the correlation peaks alike at {1e3 * c0:+.0f} ms "
+            f"({curve[best]:.3f}) and {1e3 * lags[rival]:+.0f} ms ({curve[rival]:.3f}), as in "
+            "periodic motion (more varied motion is needed, or give the offset)",
+            int(ok.sum()),
+        )
     # a 1 ms grid around the coarse peak
     for c in comps:
         c.prepare(c0)
@@ -185,7 +204,7 @@ def _estimate(comps: Sequence[Comparison], interval: float, motion: float) -> Tr
     mean = np.mean(whole, 0)
     offset = peak(lags, mean)
     hv = (peak(lags, np.mean(halves[:, 0], 0)), peak(lags, np.mean(halves[:, 1], 0)))
-    corr = float(np.nanmax(mean))
+    corr = float(np.nanmax(mean)) if np.isfinite(mean).any() else nan
     out = dict(
         offset_s=offset,
         per_segment_s=tuple(peak(lags, c) for c in whole),
@@ -196,8 +215,13 @@ def _estimate(comps: Sequence[Comparison], interval: float, motion: float) -> Tr
     )
     if not corr >= MIN_CORRELATION:
         return TruthOffset(
-            reason=f"the truth does not follow the gyroscopes (correlation {corr:.2f} at best, "
-            f"needs {MIN_CORRELATION:g}): other segments, frames or recordings?",
+            reason="the truth does not follow the gyroscopes ("
+            + (
+                f"correlation {corr:.2f} at best, needs {MIN_CORRELATION:g}"
+                if np.isfinite(corr)
+                else _STILL_TRUTH
+            )
+            + "): other segments, frames or recordings?",
             **out,
         )
     if abs(c0) >= SEARCH_S - COARSE_STEP_S / 2:
@@ -220,6 +244,16 @@ def _estimate(comps: Sequence[Comparison], interval: float, motion: float) -> Tr
             **out,
         )
     return TruthOffset(**out)
+
+
+def _rival_peak(lags: FloatArray, curve: FloatArray, best: int) -> int | None:
+    """Index of another local maximum of ``curve`` at least :data:`RIVAL_SEPARATION_S` from the
+    best one and within :data:`RIVAL_MARGIN` of its correlation (periodic motion), else None."""
+    c = np.where(np.isfinite(curve), curve, -np.inf)
+    inner = np.flatnonzero((c[1:-1] >= c[:-2]) & (c[1:-1] >= c[2:])) + 1
+    far = inner[np.abs(lags[inner] - lags[best]) >= RIVAL_SEPARATION_S]
+    close = far[c[far] >= c[best] - RIVAL_MARGIN]
+    return int(close[np.argmax(c[close])]) if close.size else None
 
 
 def _prepare(t, rate, n, t_truth, q_list):
