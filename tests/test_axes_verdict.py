@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 from magfree import simulate
 from magfree.axes import AxisSettings, estimate_hinge_axes
@@ -61,13 +60,6 @@ def test_certainty_is_never_negative():
     assert judge(motion_deg=-0.0, axis_std_deg=np.array([np.inf, np.inf])).certainty == 0.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="review3: AxisSettings.max_hinge_residual_deg 8° refuses hinges on soft tissue "
-    "(8° RMS wobble per sensor: constraint residual 9.1-9.4°, refused on 10 of 10 seeds); "
-    "proposed 12° in axes.py (non-hinge pairs measured at 14.5-33°: openaxes-unsynced 14.5°), "
-    "owned by the fusion refactor",
-)
 def test_a_hinge_on_soft_tissue_is_not_refused_as_not_a_hinge():
     # thigh/shank-like wobble of each sensor on its segment: still a hinge, its axes as good as
     # the true ones for tracking (benchmarks/hinge_verdict.py)

@@ -163,9 +163,9 @@ class AxisSettings:
         decide the sign pairing. Default 0.2.
     max_hinge_residual_deg : float
         Largest RMS constraint residual ``residual_rms_deg`` for a hinge, deg; above it (with a
-        moving joint) the result says "not a hinge pair". Default 8 (measured: rigid and
-        foam-mounted hinges 0.3–3.7°; 2-DoF joints, joints turning freely, out-of-sync files
-        13–26°).
+        moving joint) the result says "not a hinge pair". Default 12 (measured: rigid and
+        foam-mounted hinges 0.3–3.7°, simulated hinges with 7–10° RMS soft-tissue wobble per
+        sensor 8–11.5°; 2-DoF joints, joints turning freely, out-of-sync files 14.5–33°).
     sign_acc_min_ratio : float
         The accelerometers take part in the sign decision only where the RMS horizontal
         specific force is at least this many times ``g`` times the slow residual (the
@@ -200,7 +200,7 @@ class AxisSettings:
     sign_min_reduction: float = 0.2
     sign_conflict_t: float = 2.0
     sign_acc_min_ratio: float = 2.0
-    max_hinge_residual_deg: float = 8.0
+    max_hinge_residual_deg: float = 12.0
     converged_std_deg: float = 2.5
     max_iterations: int = 50
 
