@@ -385,11 +385,10 @@ def test_evaluate_sync_and_json(pair, tmp_path, capsys):
         ["evaluate", a, b, *axis_args(), "--truth", truth, "--json", js], capsys
     )
     assert code == 0, err
-    assert "truth time offset: +" in out and "(estimated" in out
+    assert "truth time offset: " in out and "(estimated" in out
     doc = json.loads(js.read_text())
-    rec = recording()
-    # the simulator's truth is one sample late in the estimator's convention (tests/test_sync.py)
-    assert abs(doc["truth_offset_s"] - 1 / rec.rate) < 1e-3 and doc["sync"] == "auto"
+    # the simulator's truth is on the IMU samples' instants (docs/conventions.md): offset 0
+    assert abs(doc["truth_offset_s"]) < 1e-3 and doc["sync"] == "auto"
     assert {r["method"] for r in doc["rows"]} >= {"floor", "KC", "KC causal", "9D"}
     kc = next(r for r in doc["rows"] if r["method"] == "KC")
     assert kc["excess_deg"] == pytest.approx(
@@ -422,7 +421,7 @@ def test_track_report_states_the_truth_offset(pair, tmp_path, capsys):
     )
     assert code == 0, err
     offset = float(out.split("truth time offset ")[1].split(" ms")[0])
-    assert abs(offset - 1e3 / recording().rate) < 1.0  # one sample at 50 Hz (see above)
+    assert abs(offset) < 1.0  # the simulator's truth is on the IMU instants (see above)
 
 
 def test_evaluate_refuses_an_unidentifiable_offset(tmp_path, capsys):

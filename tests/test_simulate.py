@@ -54,13 +54,17 @@ def rec_phases() -> Recording:
 
 
 def _strapdown(q0: np.ndarray, gyr: np.ndarray, rate: float) -> np.ndarray:
-    """Integrate ``q_{k+1} = q_k ⊗ exp(gyr_k·Ts/2)`` from ``q0``; ``(N, 4)`` starting with q0."""
+    """Integrate ``q_k = q_{k-1} ⊗ exp(gyr_k·Ts/2)`` (VQF's step) from ``q0``; ``(N, 4)``.
+
+    ``gyr[0]`` (the interval before ``t[0]``) is not used: the result starts with ``q0``.
+    """
     steps = quat.from_rotvec(gyr / rate)
     out = np.empty((len(gyr), 4))
     q = tuple(q0)
-    for k in range(len(gyr)):
-        out[k] = q
+    out[0] = q
+    for k in range(1, len(gyr)):
         q = quat.multiply_1(*q, *steps[k])
+        out[k] = q
     return out
 
 
@@ -203,7 +207,7 @@ def test_gyro_is_body_rate_in_sensor_frame() -> None:
         joint_amplitude=0.0,
         **CLEAN,
     )
-    gyr_e = quat.rotate(rec.quat1[:-1], rec.gyr1[:-1])
+    gyr_e = quat.rotate(rec.quat1[1:], rec.gyr1[1:])  # sample k: the interval (t[k-1], t[k]]
     psi = quat.heading(quat.multiply(rec.quat1, quat.conj(rec.quat1[0])))
     assert np.abs(gyr_e[:, :2]).max() < 1e-9
     np.testing.assert_allclose(gyr_e[:, 2], np.diff(np.unwrap(psi)) * rec.rate, atol=1e-9)
@@ -217,7 +221,8 @@ def test_gyro_hinge_kinematics(rec_fast_clean: Recording) -> None:
     q_rel_mid = quat.multiply(
         quat.from_axis_angle(rec.axis1, 0.5 * (theta[1:] + theta[:-1])), rec.quat_rel_zero
     )
-    w_rel = rec.gyr2[:-1] - quat.rotate(quat.conj(q_rel_mid), rec.gyr1[:-1])
+    # gyroscope sample k is the mean rate over (t[k-1], t[k]]
+    w_rel = rec.gyr2[1:] - quat.rotate(quat.conj(q_rel_mid), rec.gyr1[1:])
     expected = np.diff(theta)[:, None] * rec.rate * rec.axis2
     assert np.abs(w_rel - expected).max() < 1e-5
     assert np.abs(np.diff(theta) * rec.rate).max() > 1.0
@@ -336,8 +341,13 @@ def test_rest_is_still(rec_phases: Recording) -> None:
     r = rec_phases
     rest = r.phase_mask("rest")
     assert rest.sum() == 5000
-    assert np.abs(r.gyr1[rest]).max() < 1e-12
-    assert np.abs(r.gyr2[rest]).max() < 1e-12
+    # gyroscope sample k covers (t[k-1], t[k]]: still where the interval before it is rest too
+    # (the first settled sample's interval ends the blend, where the motion is not yet frozen)
+    still = rest.copy()
+    still[1:] &= rest[:-1]
+    assert still.sum() == rest.sum() - sum(n == "rest" for n, _, _ in r.phases)
+    assert np.abs(r.gyr1[still]).max() < 1e-12
+    assert np.abs(r.gyr2[still]).max() < 1e-12
     for q, acc in ((r.quat1, r.acc1), (r.quat2, r.acc2)):
         np.testing.assert_allclose(acc[rest], quat.rotate(quat.conj(q[rest]), G_E), atol=1e-12)
     for name, start, end in r.phases:

@@ -22,10 +22,9 @@ def _rec(seed: int = 3, phases=None):
 
 
 def _state_times(rec) -> np.ndarray:
-    # The simulator's gyr[k] carries quat[k] to quat[k+1]; in the convention of the estimator
-    # (and of VQF) a gyroscope sample is the rate over the interval ending at it, so quat[k + 1]
-    # is the state at sample k: quat[j] belongs to IMU time t[j] - 1/rate.
-    return rec.t - 1.0 / rec.rate
+    # The simulator's gyr[k] is the rate over (t[k-1], t[k]], the convention of the estimator
+    # and of VQF (docs/conventions.md), so quat[k] is the state at IMU time t[k].
+    return rec.t
 
 
 def _late_truth(rec, q: np.ndarray, lag: float, truth_rate: float, gaps=()) -> tuple:

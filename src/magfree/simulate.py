@@ -24,10 +24,16 @@ built from sums of sinusoids with random frequencies (in a band), phases and wei
 
 Signals
 -------
-- gyroscope: ``gyr_k = 2·log(q_k* ⊗ q_{k+1})·rate`` (q the *sensor* orientation), the constant
-  angular velocity in the sensor frame that carries ``q_k`` to ``q_{k+1}`` over one sample — the
-  convention of strapdown integration ``q_{k+1} = q_k ⊗ exp(gyr_k·Ts/2)`` used by VQF; then plus
-  bias (constant + random walk) and white noise;
+All signals of sample k belong to the instant ``t[k] = k/rate``, as the truth does:
+
+- gyroscope: ``gyr_k = 2·log(q_{k-1}* ⊗ q_k)·rate`` (q the *sensor* orientation, ``q_k`` at
+  ``t[k]``), the constant angular velocity in the sensor frame that carries ``q_{k-1}`` to ``q_k``:
+  the rate over the sample interval *ending* at ``t[k]``, ``(t[k-1], t[k]]``, as a real IMU
+  delivers it at ``t[k]`` and as VQF uses it (``updateGyr`` turns its estimate by
+  ``exp(gyr_k·Ts/2)`` and ``updateAcc`` then corrects it with ``acc_k``, so the estimate after
+  sample k is the orientation at ``t[k]``): ``q_k = q_{k-1} ⊗ exp(gyr_k·Ts/2)``. Sample 0 covers
+  ``(-Ts, 0]``, the motion being continued smoothly before ``t = 0``. Then plus bias (constant +
+  random walk) and white noise;
 - accelerometer: ``acc = R_S_E·(p̈ + [0, 0, g])`` at the sample instants, ``p̈`` computed
   analytically (joint-centre acceleration plus ``α × ρ + ω × (ω × ρ)`` of the lever arm ρ), plus
   white noise; at rest it reads ``+g`` along the sensor axis that points up;
@@ -404,6 +410,8 @@ class Recording:
 
         With ``settled`` (default) the blend at the start of each phase (``transition`` s, except
         for the first phase) is left out, so the mask holds only samples in the pure phase state.
+        The mask is of sample instants: the gyroscope of its first sample in a phase still
+        covers the interval before it (module docstring).
         """
         if name not in PHASE_NAMES:
             raise ValueError(f"unknown phase {name!r}; known: {PHASE_NAMES}")
@@ -463,8 +471,10 @@ def simulate_hinge(
     def rng(name: str) -> np.random.Generator:
         return np.random.default_rng(streams[name])
 
-    # the motion is evaluated at n + 1 instants: the gyroscope of sample k needs q_{k+1}
-    t_ext = np.arange(n + 1) / rate
+    # the motion is evaluated at n + 1 instants t[-1], t[0], …, t[n-1] (t[k] = k/rate): the
+    # gyroscope of sample k is the rotation over (t[k-1], t[k]], so sample 0 needs q(-1/rate);
+    # the motion continues smoothly before t = 0. Index i of these arrays is sample i - 1.
+    t_ext = np.arange(-1, n) / rate
     schedule = _Schedule(phases, cfg.transition)
     body_clock = schedule.clock(t_ext, [_PHASE_TARGETS[p[0]][0] for p in phases])
     joint_clock = schedule.clock(t_ext, [_PHASE_TARGETS[p[0]][1] for p in phases])
@@ -537,9 +547,9 @@ def simulate_hinge(
     gyr1 = _gyro_from_quat(sq1, rate)
     gyr2 = _gyro_from_quat(sq2, rate)
     gvec = np.array([0.0, 0.0, cfg.gravity])
-    sq1, sq2 = sq1[:n], sq2[:n]
-    acc1 = quat.rotate(quat.conj(sq1), acc_e1[:n] + gvec)
-    acc2 = quat.rotate(quat.conj(sq2), acc_e2[:n] + gvec)
+    sq1, sq2 = sq1[1:], sq2[1:]
+    acc1 = quat.rotate(quat.conj(sq1), acc_e1[1:] + gvec)
+    acc2 = quat.rotate(quat.conj(sq2), acc_e2[1:] + gvec)
 
     # --- errors: bias (constant + random walk), white noise --------------------------------------
     bias = _gyro_bias(rng("gyr_bias"), cfg, n, rate)
@@ -556,14 +566,14 @@ def simulate_hinge(
         field_fn = _MagneticField.draw(rng("mag_env"), cfg)
         mag_rng = rng("mag_noise")
         mag_std = cfg.mag_noise_density * math.sqrt(rate)
-        t = t_ext[:n]
-        mag1 = quat.rotate(quat.conj(sq1), field_fn(pos1[:n], t))
+        t = t_ext[1:]
+        mag1 = quat.rotate(quat.conj(sq1), field_fn(pos1[1:], t))
         mag1 = mag1 + mag_std * mag_rng.standard_normal((n, 3))
-        mag2 = quat.rotate(quat.conj(sq2), field_fn(pos2[:n], t))
+        mag2 = quat.rotate(quat.conj(sq2), field_fn(pos2[1:], t))
         mag2 = mag2 + mag_std * mag_rng.standard_normal((n, 3))
 
     return Recording(
-        t=t_ext[:n],
+        t=t_ext[1:],
         rate=float(rate),
         gyr1=gyr1,
         acc1=acc1,
@@ -571,10 +581,10 @@ def simulate_hinge(
         acc2=acc2,
         mag1=mag1,
         mag2=mag2,
-        quat1=q1[:n],
-        quat2=q2[:n],
-        quat_rel=q_rel[:n],
-        joint_angle=th[:n],
+        quat1=q1[1:],
+        quat2=q2[1:],
+        quat_rel=q_rel[1:],
+        joint_angle=th[1:],
         axis1=axis1,
         axis2=axis2,
         quat_rel_zero=q_rel_zero,
@@ -582,8 +592,8 @@ def simulate_hinge(
         transition=float(cfg.transition),
         sensor_quat1=sq1,
         sensor_quat2=sq2,
-        pos1=pos1[:n],
-        pos2=pos2[:n],
+        pos1=pos1[1:],
+        pos2=pos2[1:],
         gyr_bias1=bias[0],
         gyr_bias2=bias[1],
         config=cfg,
@@ -600,9 +610,11 @@ def _unit(v: Sequence[float] | FloatArray) -> FloatArray:
 
 
 def _gyro_from_quat(q: FloatArray, rate: float) -> FloatArray:
-    """``(M-1, 3)`` sensor-frame rates carrying ``q[k]`` to ``q[k+1]`` in ``1/rate`` s.
+    """``(M-1, 3)`` sensor-frame rates, row i carrying ``q[i]`` to ``q[i+1]`` in ``1/rate`` s.
 
-    ``gyr_k = 2·log(q_k* ⊗ q_{k+1})·rate``, so that ``q_{k+1} = q_k ⊗ exp(gyr_k/(2·rate))``.
+    ``w_i = 2·log(q_i* ⊗ q_{i+1})·rate``, so that ``q_{i+1} = q_i ⊗ exp(w_i/(2·rate))``. With
+    ``q`` sampled at ``t[-1], t[0], …`` row k is the gyroscope of sample k: the rotation over
+    ``(t[k-1], t[k]]``, the interval ending at the sample (module docstring).
     """
     return quat.to_rotvec(quat.multiply(quat.conj(q[:-1]), q[1:])) * rate
 
