@@ -197,6 +197,35 @@ def test_strapdown_integration_reproduces_sensor_orientation(wobble: float) -> N
             assert quat.relative_angle(q_segment, integrated).max() > 0.5 * wobble
 
 
+def test_vqf_estimate_after_sample_k_is_the_truth_at_t_k() -> None:
+    # VQF turns its estimate by gyr[k], then corrects it with acc[k]: its estimate after sample
+    # k must be the truth at t[k], not at t[k+1] (docs/conventions.md, "Sample instants").
+    # Sensor 2 turns fast with the joint; at 40 Hz one sample is several degrees.
+    rate = 40.0
+    rec = simulate_hinge(duration=30.0, rate=rate, seed=5, **CLEAN)
+    est = vqf.VQF(1.0 / rate).updateBatch(rec.gyr2, rec.acc2)["quat6D"]
+
+    def error(q_truth: np.ndarray, q_est: np.ndarray) -> float:
+        # against the truth in VQF's frame: the two differ by a constant heading (no bias)
+        psi = quat.heading(quat.multiply(q_est, quat.conj(q_truth)))
+        delta = np.angle(np.mean(np.exp(1j * psi)))
+        q_e = quat.multiply(quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), delta), q_truth)
+        return float(np.degrees(quat.relative_angle(q_est, q_e))[int(5 * rate) :].mean())
+
+    aligned = error(rec.quat2, est)
+    assert aligned < 0.5 * error(rec.quat2[1:], est[:-1])  # the truth read one sample later
+    assert aligned < 0.5 * error(rec.quat2[:-1], est[1:])  # ... one sample earlier
+
+
+@pytest.mark.parametrize("rate", [40.0, 200.0])
+def test_sync_finds_no_offset_between_simulated_gyroscopes_and_truth(rate: float) -> None:
+    from magfree import sync
+
+    rec = simulate_hinge(duration=30.0, rate=rate, seed=5)
+    off = sync.estimate_truth_offset([rec.gyr1, rec.gyr2], [rec.quat1, rec.quat2], rate)
+    assert off.ok and abs(off.offset_s) < 0.05 / rate, off
+
+
 def test_gyro_is_body_rate_in_sensor_frame() -> None:
     # pure heading rotation: the rate seen in E must be vertical and equal to dψ/dt
     rec = simulate_hinge(
