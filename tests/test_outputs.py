@@ -170,8 +170,8 @@ def test_batch_on_a_diodem_folder(tmp_path, capsys, monkeypatch):
     assert summary[0].startswith("# magfree ") and "estimated per recording" in summary[1]
     assert summary[4].startswith("# truth_time_offset: estimated per recording")
     assert summary[6].startswith("recording,status")
-    # the simulator's truth is one sample late in the estimator's convention (tests/test_sync.py)
-    assert abs(saved["row"]["truth_offset_ms"] - 1e3 / rec.rate) < 1.0
+    # the simulator's truth and IMU share one clock (its sample convention is VQF's)
+    assert abs(saved["row"]["truth_offset_ms"]) < 1.0
     # a failing glob makes no output folder (here, nor in the working folder)
     monkeypatch.chdir(tmp_path)
     code, _, err = run_cli(["batch", tmp_path / "nothing*"], capsys)
