@@ -85,13 +85,15 @@ class SensorColumns:
         )
 
 
-def unit_rule(raw: FloatArray, sensor: SensorColumns) -> None:
-    """The input rule of :mod:`magfree.plausibility` on one sensor's raw values ``(N, 12)``.
+def unit_rule(raw: FloatArray, sensor: SensorColumns, rate: float) -> None:
+    """The input rule of :mod:`magfree.plausibility` on one sensor's raw values ``(N, 12)`` at
+    ``rate`` Hz.
 
     The same rule as ``magfree track`` applies to a file (dead sensors refused, the unit judged
-    on the bulk of the values), strict as on the command line: a contradiction stops the stream
-    with the flag to add. Samples beyond full scale are the tracker's dropouts
-    (``HingeTracker.screen``), so the returned mask is not needed here.
+    on the bulk of the values, the gyroscope against the accelerometer's gravity direction),
+    strict as on the command line: a contradiction stops the stream with the flag to add.
+    Samples beyond full scale are the tracker's dropouts (``HingeTracker.screen``), so the
+    returned mask is not needed here (they are left out of the gyroscope's scale check).
 
     Raises
     ------
@@ -101,11 +103,27 @@ def unit_rule(raw: FloatArray, sensor: SensorColumns) -> None:
     """
     gyr, acc = raw[:, sensor.gyr], raw[:, sensor.acc]
     plausibility.check_alive(gyr, acc, sensor.source)
-    for x, kind, unit, names in (
-        (gyr, "gyr", sensor.gyr_unit, sensor.gyr_names),
-        (acc, "acc", sensor.acc_unit, sensor.acc_names),
-    ):
+    bad = [
         plausibility.check_unit(x, kind, unit, f"{sensor.source}: {names}", strict=True, flags=True)
+        for x, kind, unit, names in (
+            (gyr, "gyr", sensor.gyr_unit, sensor.gyr_names),
+            (acc, "acc", sensor.acc_unit, sensor.acc_names),
+        )
+    ]
+    gyr_si, acc_si = plausibility.as_dropouts(
+        gyr * plausibility.GYR_UNITS[sensor.gyr_unit],
+        acc * plausibility.ACC_UNITS[sensor.acc_unit],
+        bad[0] | bad[1],
+    )
+    plausibility.check_gyro_scale(  # step 4, as track: slow motion in deg/s looks like rad/s
+        gyr_si,
+        acc_si,
+        rate,
+        f"{sensor.source}: {sensor.gyr_names}",
+        unit=sensor.gyr_unit,
+        strict=True,
+        flags=True,
+    )
 
 
 class UnitJudge:
@@ -122,6 +140,7 @@ class UnitJudge:
 
     def __init__(self, rate: float, sensors: list[SensorColumns]) -> None:
         self.sensors = sensors
+        self.rate = rate
         self._first = max(2, round(JUDGE_FIRST * rate))
         self._block = max(2, round(JUDGE_BLOCK * rate))
         self._buf = np.empty((max(self._first, self._block), 12))
@@ -153,7 +172,7 @@ class UnitJudge:
             warnings.simplefilter("always")
             try:
                 for s in self.sensors:
-                    unit_rule(raw, s)
+                    unit_rule(raw, s, self.rate)
             except ValueError as exc:
                 raise ValueError(
                     f"{exc} [judged on the samples of t = {self._t0:.3f}–{t:.3f} s]"

@@ -244,3 +244,26 @@ def test_magfree_stream_command_pipes_and_ends_cleanly():
     empty = subprocess.run(args, input="", capture_output=True, text=True, timeout=120)
     assert empty.returncode == 1 and empty.stderr.startswith("magfree: error: <stdin>: no input")
     assert "Traceback" not in empty.stderr
+
+
+def test_slow_motion_in_deg_per_s_is_refused_as_track_refuses_it(monkeypatch, capsys, tmp_path):
+    # 5 times slower motion in deg/s: its magnitudes look like rad/s (median |ω| below 10);
+    # only the gyroscope against the accelerometer's gravity direction tells (step 4 of the rule)
+    rec = recording(duration=20.0, rate=50.0)
+    slow = 5.0
+    t = np.arange(0.0, 20.0, 1 / 50.0)
+    cols = [
+        np.interp(t, rec.t * slow, x[:, c])
+        for x in (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)
+        for c in range(3)
+    ]
+    rows = np.column_stack([t, *cols])
+    rows[:, [1, 2, 3, 7, 8, 9]] *= 180 / np.pi / slow
+    assert np.median(np.linalg.norm(rows[:, 1:4], axis=1)) < 10
+    lines = _text(rows)
+    code, _, err = stream(lines, _axes(rec), monkeypatch, capsys)
+    assert code == 1 and "--gyr-unit deg/s" in err and "gravity direction" in err, err
+    path = tmp_path / "x.csv"
+    path.write_text("\n".join(lines) + "\n")
+    code = main(["track", str(path), *_axes(rec), "-o", str(tmp_path / "o.csv")])
+    assert code == 1 and "--gyr-unit deg/s" in capsys.readouterr().err  # track says the same
