@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -389,6 +389,29 @@ class LiveTracker:
                 f"{self.source}{where}: time {what} (t = {t:.6g} s after {self.last_t:.6g} s): "
                 "sample refused, no output for it; later ones are counted"
             )
+
+    def check_rate(self, times: Iterable[float | None]) -> None:
+        """Check the rate against the first timestamps (s) before their samples are tracked:
+        a wrong rate is then one error, not first a gap warning for every interval.
+
+        Raises
+        ------
+        ValueError
+            As :meth:`push` does when the rate contradicts the timestamps.
+        """
+        if self._intervals is None:
+            return
+        last = None
+        for t in times:
+            if t is None or t != t:
+                continue
+            if last is not None and t > last:
+                self._check_rate(t - last)
+                if self._intervals is None:
+                    return
+            if last is None or t > last:  # as push: a refused time is not the last one
+                last = t
+        self._intervals = []  # too few intervals yet: push collects them again
 
     def _check_rate(self, d: float) -> None:
         assert self._intervals is not None

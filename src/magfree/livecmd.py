@@ -152,6 +152,14 @@ def run_stream(args: argparse.Namespace) -> int:
 
             outlet = lsl.Outlet(args.lsl_out, live.rate, live.source)
         sinks = Sinks(not args.no_stdout, outlet)
+        if args.lsl_in:  # the rate checked on the first timestamps before any is tracked
+            first = list(itertools.islice(samples, RATE_INTERVALS + 1))
+            live.check_rate(t for t, _ in first)
+            samples = itertools.chain(first, samples)
+        else:
+            first = list(itertools.islice(lines, RATE_INTERVALS + 1))
+            live.check_rate(ln.t for ln in first)
+            lines = itertools.chain(first, lines)
         if args.lsl_in:
             for t, raw in samples:
                 sinks.write(live.push(t, raw), None)

@@ -84,8 +84,9 @@ def test_the_rate_comes_from_the_time_column_or_is_checked_against_it(monkeypatc
     code, values, err = stream(lines, _axes(rec), monkeypatch, capsys)
     assert code == 0 and "50 Hz from the time column" in err
     assert_equals_track(values, rec.t, _causal(rec))
-    code, _, err = stream(lines, ["--rate", "100", *_axes(rec)], monkeypatch, capsys)
+    code, values, err = stream(lines, ["--rate", "100", *_axes(rec)], monkeypatch, capsys)
     assert code == 1 and "--rate 100 Hz contradicts the timestamps of <stdin> (50 Hz" in err
+    assert len(err.splitlines()) == 1 and not values.size  # one line, no gap warnings before
     no_t = [",".join(NAMES[1:])] + [ln.split(",", 1)[1] for ln in lines[1:]]
     code, _, err = stream(no_t, _axes(rec), monkeypatch, capsys)
     assert code == 1 and "no time column: give --rate HZ" in err
