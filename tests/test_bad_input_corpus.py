@@ -72,7 +72,12 @@ def _time(factor: float):
     return spoil
 
 
+def _swap_xy(t1, t2):
+    t2[:, [1, 2, 4, 5]] = t2[:, [2, 1, 5, 4]]  # a mirror image: a left-handed frame
+
+
 REFUSED = [
+    Case("sensor 2's x and y swapped", _swap_xy, ("imu2.csv", "left-handed frame")),
     Case("gyroscope in deg/s", _scale(1, GYR, 180 / np.pi), ("deg/s", "add --gyr-unit deg/s")),
     Case("accelerometer in g", _scale(2, ACC, 1 / 9.80665), ("is g, not m/s^2", "--acc-unit g")),
     Case(

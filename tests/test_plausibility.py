@@ -197,3 +197,26 @@ def test_hinge_tracker_tells_slow_deg_s_by_the_accelerometer(rec):
         match="gyr1: the values say the sensor turns 5.* times as fast as the accelerometer's",
     ):
         tr.update_batch(np.degrees(rec.gyr1) / 10, rec.acc1, rec.gyr2 / 10, rec.acc2)
+
+
+@pytest.mark.parametrize(
+    ("columns", "signs"),
+    [([1, 0, 2], [1, 1, 1]), ([0, 1, 2], [1, -1, 1])],
+    ids=["x and y swapped", "y sign flipped"],
+)
+def test_a_left_handed_frame_is_told_by_the_accelerometer(rec, columns, signs):
+    # two axes swapped, or one axis's sign flipped, in both the gyroscope and the accelerometer:
+    # the gyroscope (an axial vector) then turns against the gravity direction, k = -1
+    gyr, acc = rec.gyr2[:, columns] * signs, rec.acc2[:, columns] * signs
+    k, fit = plausibility.gyro_scale(gyr, acc, rec.rate)
+    assert -2.0 < k < -0.3 and fit > 0.05
+    message = "gyr2: the gyroscope turns against the accelerometer's gravity direction"
+    with pytest.warns(MagfreeWarning, match=message):
+        magfree.track(rec.gyr1, rec.acc1, gyr, acc, rec.rate, rec.axis1, rec.axis2)
+    with pytest.raises(ValueError, match=r"left-handed frame.*--no-unit-check"):
+        plausibility.check_gyro_scale(gyr, acc, rec.rate, "gyr2", strict=True, flags=True)
+    # the rule needs 10 s: a shorter piece claims nothing, and the right frame passes
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MagfreeWarning)
+        plausibility.check_gyro_scale(gyr[:500], acc[:500], rec.rate, "gyr2", strict=True)
+        plausibility.check_gyro_scale(rec.gyr2, rec.acc2, rec.rate, "gyr2", strict=True)

@@ -25,7 +25,9 @@ The rule, for one ``(N, 3)`` signal in its declared unit (judged in SI: rad/s, m
    scale ``k`` of that fit is about 1 in rad/s (0.5–4.2 on the recordings we have) and about
    1/57 when deg/s are read as rad/s. ``k`` in 0.005..0.1 with a fit that explains at least 2 %
    of ``da/dt`` is deg/s — this catches slow motion recorded in deg/s, whose magnitudes look
-   like rad/s (:func:`gyro_scale`); read as deg/s, ``k`` in 15..1000 is rad/s.
+   like rad/s (:func:`gyro_scale`); read as deg/s, ``k`` in 15..1000 is rad/s. ``k`` in
+   −10..−0.2 over 10 s or more (fit ≥ 5 %) is a left-handed frame: two axes swapped, or one
+   axis's sign flipped, in the gyroscope or the accelerometer columns.
 5. **Dead sensor** — an accelerometer whose median norm is below 0.5 m/s² (no gravity), or a
    sensor whose gyroscope and accelerometer are both constant in every sample, is refused.
 
@@ -326,6 +328,9 @@ def check_alive(gyr: ArrayLike, acc: ArrayLike, name: str, min_samples: int = 10
 DEG_AS_RAD_SCALE = (0.005, 0.1)  # k of deg/s read as rad/s (1/57 = 0.0175, with a margin)
 RAD_AS_DEG_SCALE = (15.0, 1000.0)  # k of rad/s read as deg/s (57)
 MIN_FIT = 0.02  # fraction of da/dt the fit must explain for k to count
+MIRRORED_SCALE = (-10.0, -0.2)  # k of a left-handed frame (-1: two axes swapped, a sign flipped)
+MIRRORED_MIN_FIT = 0.05  # ... with a fit this good (0.07-0.57 on the real and simulated ones) ...
+MIRRORED_MIN_S = 10.0  # ... over at least this long (2 s pieces of real data reach k = -1.3)
 SMOOTH = 0.1  # s: span of the central difference that gives da/dt
 
 
@@ -383,8 +388,21 @@ def check_gyro_scale(
     """Step 4 of the rule: refuse (``strict``) or warn when a gyroscope ``(N, 3)`` (rad/s,
     converted from the declared ``unit``) turns 57 times faster or slower than the gravity
     direction of ``acc`` (m/s²) says: deg/s read as rad/s, or rad/s read as deg/s
-    (``flags``, ``header``: as for :func:`check_unit`)."""
+    (``flags``, ``header``: as for :func:`check_unit`); or, over 10 s or more, the opposite
+    way (``k`` near −1): a left-handed frame (axes swapped, a sign flipped)."""
     k, r2 = gyro_scale(gyr, acc, rate)
+    mirrored = MIRRORED_SCALE[0] <= k <= MIRRORED_SCALE[1] and r2 >= MIRRORED_MIN_FIT
+    if mirrored and len(gyr) >= MIRRORED_MIN_S * rate:
+        message = (
+            f"{name}: the gyroscope turns against the accelerometer's gravity direction (scale "
+            f"{k:.2g}; 1 when they agree, -1 in a mirror image): the axes form a left-handed "
+            "frame, two axes swapped or one axis's sign flipped in the gyroscope or the "
+            "accelerometer columns: correct them" + (" (or --no-unit-check)" if flags else "")
+        )
+        if strict:
+            raise ValueError(message)
+        warn(message)
+        return
     band = DEG_AS_RAD_SCALE if unit == "rad/s" else RAD_AS_DEG_SCALE
     if not (band[0] <= k <= band[1] and r2 >= MIN_FIT):
         return
