@@ -126,7 +126,9 @@ def _tracker(args: argparse.Namespace, rate: float):
     from .settings import Settings
     from .streaming import HingeTracker
 
-    return HingeTracker(rate, args.axis1, args.axis2, Settings())
+    # the units are judged by the stream's UnitJudge (strict, with the flags; off with
+    # --no-unit-check): the tracker's own screen keeps the full-scale and dead-sensor steps only
+    return HingeTracker(rate, args.axis1, args.axis2, Settings(check_units=False))
 
 
 def _terminate_as_interrupt() -> None:

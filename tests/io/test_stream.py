@@ -268,3 +268,16 @@ def test_slow_motion_in_deg_per_s_is_refused_as_track_refuses_it(monkeypatch, ca
     path.write_text("\n".join(lines) + "\n")
     code = main(["track", str(path), *_axes(rec), "-o", str(tmp_path / "o.csv")])
     assert code == 1 and "--gyr-unit deg/s" in capsys.readouterr().err  # track says the same
+
+
+def test_no_unit_check_turns_the_whole_unit_rule_off(monkeypatch, capsys):
+    # one rule in a stream: the tracker does not judge the units a second time, in the
+    # library's words, after --no-unit-check (or before the stream's own judgement)
+    rec = recording(duration=20.0, rate=50.0)
+    rows = _rows(rec)
+    rows[:, [7, 8, 10, 11]] = rows[:, [8, 7, 11, 10]]  # sensor 2 mirrored: x and y swapped
+    lines = _text(rows)
+    code, _, err = stream(lines, ["--no-unit-check", *_axes(rec)], monkeypatch, capsys)
+    assert code == 0 and "left-handed" not in err, err
+    code, _, err = stream(lines, _axes(rec), monkeypatch, capsys)
+    assert code == 1 and err.count("left-handed") == 1 and "--no-unit-check" in err, err
