@@ -11,9 +11,10 @@ import pytest
 import magfree
 from magfree.cli import build_parser, main
 from magfree.io.imu import read_imu_csv
-from magfree.io.results import COLUMNS, read_result
+from magfree.io.results import COLUMNS, read_metadata, read_result
 
 from .conftest import require_diodem
+from .io.files import IMU_NAMES as IMU_NAMES_MAG
 from .io.files import axis_args, imu_table, recording, write_csv, write_pair
 
 IMU_NAMES = ["t", "gyr_x", "gyr_y", "gyr_z", "acc_x", "acc_y", "acc_z"]
@@ -437,3 +438,19 @@ def test_evaluate_refuses_an_unidentifiable_offset(tmp_path, capsys):
     assert_one_line_error(code, err, "truth.csv", "too little motion", "--sync off")
     code, _, err = run_cli([*args, "--sync", "off"], capsys)
     assert code == 0, err
+
+
+def test_given_axes_that_do_not_fit_the_motion_are_warned_of(tmp_path, capsys):
+    # sensor 2 upside down (turned 180° about x): a real frame, but the given axis2 is now wrong
+    rec = recording()
+    t1, t2 = imu_table(rec, 1), imu_table(rec, 2)
+    t2[:, [2, 3, 5, 6, 8, 9]] *= -1
+    f1 = write_csv(tmp_path / "imu1.csv", IMU_NAMES_MAG, t1)
+    f2 = write_csv(tmp_path / "imu2.csv", IMU_NAMES_MAG, t2)
+    out = tmp_path / "out.csv"
+    code, _, err = run_cli(["track", f1, f2, *axis_args(rec), "-o", out], capsys)
+    assert code == 0 and "the given hinge axes do not fit the motion" in err, err
+    assert any("do not fit" in w for w in read_metadata(out)["warnings"])
+    good = write_csv(tmp_path / "imu2_ok.csv", IMU_NAMES_MAG, imu_table(rec, 2))
+    code, _, err = run_cli(["track", f1, good, *axis_args(rec), "-o", out], capsys)
+    assert code == 0 and "do not fit" not in err, err
