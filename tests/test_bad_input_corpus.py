@@ -79,6 +79,11 @@ def _swap_xy(t1, t2):
 REFUSED = [
     Case("sensor 2's x and y swapped", _swap_xy, ("imu2.csv", "left-handed frame")),
     Case("gyroscope in deg/s", _scale(1, GYR, 180 / np.pi), ("deg/s", "add --gyr-unit deg/s")),
+    Case(  # the other file in rad/s: the flag alone would spoil it, its header is the way
+        "one file's gyroscope in deg/s",
+        _scale(2, GYR, 180 / np.pi),
+        ("imu2.csv", "the flag applies to both sensors", "in its header instead (gyr_x [deg/s])"),
+    ),
     Case("accelerometer in g", _scale(2, ACC, 1 / 9.80665), ("is g, not m/s^2", "--acc-unit g")),
     Case(
         "slow motion in deg/s",  # magnitudes like rad/s: the accelerometer tells

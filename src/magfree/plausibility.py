@@ -196,7 +196,13 @@ def unit_message(j: UnitCheck, name: str, flags: bool, header: bool = False) -> 
     if header:
         todo = f"the header says {j.unit}: correct it (or give --no-unit-check)"
     elif flags:
-        todo = f"add {FLAG[j.kind]} {j.likely} (or --no-unit-check)"
+        # the flag applies to both sensors: where only one is off, its header says the unit
+        field = "gyr_x" if j.kind == "gyr" else "acc_x"
+        todo = (
+            f"add {FLAG[j.kind]} {j.likely} (or --no-unit-check); the flag applies to both "
+            f"sensors: if only this one is in {j.likely}, give the unit in its header instead "
+            f"({field} [{j.likely}])"
+        )
     else:
         f = UNITS[j.kind][str(j.likely)] / UNITS[j.kind][j.unit]
         todo = f"convert the {WHAT[j.kind]} to {j.unit} (multiply by {f:.6g})"
