@@ -126,6 +126,14 @@ def unit_rule(raw: FloatArray, sensor: SensorColumns, rate: float) -> None:
     )
 
 
+def _frozen(raw: FloatArray, sensor: SensorColumns) -> bool:
+    """Whether one sensor's values in ``raw`` ``(N, 12)`` are all the same (a sensor that starts
+    frozen is refused only if it stays so in the next block too)."""
+    x = raw[:, sensor.gyr.start : sensor.acc.stop]
+    x = x[np.isfinite(x).all(axis=1)]
+    return len(x) > 1 and bool((x == x[0]).all())
+
+
 class UnitJudge:
     """The unit rule on a stream: judged on the first ``JUDGE_FIRST`` s, re-judged on every later
     block of ``JUDGE_BLOCK`` s (a recording that starts at rest shows deg/s only once it moves).
@@ -163,15 +171,18 @@ class UnitJudge:
     def finish(self, t: float) -> None:
         """Judge the samples kept since the last judgement (at the end of the stream)."""
         if self._k:
-            self._judge(t)
+            self._judge(t, final=True)
             self._k = 0
 
-    def _judge(self, t: float) -> None:
+    def _judge(self, t: float, final: bool = False) -> None:
         raw = self._buf[: self._k]
+        first = self._size == self._first
         with warnings.catch_warnings(record=True) as seen:
             warnings.simplefilter("always")
             try:
                 for s in self.sensors:
+                    if first and not final and _frozen(raw, s):
+                        continue  # as track, which judges the whole file: wait for the next
                     unit_rule(raw, s, self.rate)
             except ValueError as exc:
                 raise ValueError(

@@ -281,3 +281,15 @@ def test_no_unit_check_turns_the_whole_unit_rule_off(monkeypatch, capsys):
     assert code == 0 and "left-handed" not in err, err
     code, _, err = stream(lines, _axes(rec), monkeypatch, capsys)
     assert code == 1 and err.count("left-handed") == 1 and "--no-unit-check" in err, err
+
+
+def test_a_sensor_frozen_only_at_the_start_is_not_dead(monkeypatch, capsys):
+    # track judges a dead sensor on the whole file; a stream waits one block before refusing
+    rec = recording(duration=20.0, rate=50.0)
+    rows = _rows(rec)
+    rows[:150, 1:7] = rows[0, 1:7]  # sensor 1 sends one value for its first 3 s
+    code, values, err = stream(_text(rows), _axes(rec), monkeypatch, capsys)
+    assert code == 0 and "constant" not in err and len(values) == len(rows), err
+    rows[:, 1:7] = rows[0, 1:7]  # ... and for good: refused
+    code, values, err = stream(_text(rows), _axes(rec), monkeypatch, capsys)
+    assert code == 1 and "constant in all" in err and "dead or disconnected" in err, err
