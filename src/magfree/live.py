@@ -43,6 +43,10 @@ JUDGE_FIRST = 2.0  # s: the units are judged on the first seconds ...
 JUDGE_BLOCK = 10.0  # s: ... and re-judged on each later block of this length
 LOW_RATING = 0.25  # δ not observable: rating below this (as quality.unobservable_phases) ...
 LOW_RATING_MIN = 2.0  # s: ... for at least this long
+_GYR2 = plausibility.PLAUSIBLE["gyr"] ** 2  # squared norms beyond the common full scale
+_ACC2 = plausibility.PLAUSIBLE["acc"] ** 2
+_FULL = plausibility.FULL_SCALE["gyr"]
+_ACC_PER_GYR = plausibility.FULL_SCALE["acc"] / plausibility.FULL_SCALE["gyr"]
 _BATCH = 16  # NaN samples of a gap from this many on go through update_batch
 
 
@@ -85,15 +89,16 @@ class SensorColumns:
         )
 
 
-def unit_rule(raw: FloatArray, sensor: SensorColumns, rate: float) -> None:
+def unit_rule(raw: FloatArray, sensor: SensorColumns, rate: float, t0: float = 0.0) -> None:
     """The input rule of :mod:`magfree.plausibility` on one sensor's raw values ``(N, 12)`` at
-    ``rate`` Hz.
+    ``rate`` Hz, the first at ``t0`` s.
 
-    The same rule as ``magfree track`` applies to a file (dead sensors refused, the unit judged
-    on the bulk of the values, the gyroscope against the accelerometer's gravity direction),
-    strict as on the command line: a contradiction stops the stream with the flag to add.
-    Samples beyond full scale are the tracker's dropouts (``HingeTracker.screen``), so the
-    returned mask is not needed here (they are left out of the gyroscope's scale check).
+    The rule ``magfree track`` applies to a file (:func:`magfree.io.checks.screen_imu`: dead
+    sensors refused, the unit judged on the bulk of the values; then the gyroscope against the
+    accelerometer's gravity direction), strict as on the command line: a contradiction stops
+    the stream with the flag to add. Samples beyond full scale are the tracker's dropouts
+    (``HingeTracker.screen``), so the returned mask is not needed here (they are left out of
+    the gyroscope's scale check).
 
     Raises
     ------
@@ -102,24 +107,25 @@ def unit_rule(raw: FloatArray, sensor: SensorColumns, rate: float) -> None:
         columns and the flag).
     """
     gyr, acc = raw[:, sensor.gyr], raw[:, sensor.acc]
-    plausibility.check_alive(gyr, acc, sensor.source)
-    bad = [
-        plausibility.check_unit(x, kind, unit, f"{sensor.source}: {names}", strict=True, flags=True)
-        for x, kind, unit, names in (
-            (gyr, "gyr", sensor.gyr_unit, sensor.gyr_names),
-            (acc, "acc", sensor.acc_unit, sensor.acc_names),
-        )
-    ]
+    bad = checks.screen_imu(
+        gyr,
+        acc,
+        (sensor.gyr_unit, sensor.acc_unit),
+        sensor.source,
+        (sensor.gyr_names, sensor.acc_names),
+        True,
+        lambda rows: f"t ≈ {t0 + rows[0] / rate:.3f} s ({rows.size} in all)",
+    )
     gyr_si, acc_si = plausibility.as_dropouts(
         gyr * plausibility.GYR_UNITS[sensor.gyr_unit],
         acc * plausibility.ACC_UNITS[sensor.acc_unit],
-        bad[0] | bad[1],
+        bad,
     )
     plausibility.check_gyro_scale(  # step 4, as track: slow motion in deg/s looks like rad/s
         gyr_si,
         acc_si,
         rate,
-        f"{sensor.source}: {sensor.gyr_names}",
+        f"{sensor.source}: gyroscope columns {sensor.gyr_names}",
         unit=sensor.gyr_unit,
         strict=True,
         flags=True,
@@ -183,7 +189,7 @@ class UnitJudge:
                 for s in self.sensors:
                     if first and not final and _frozen(raw, s):
                         continue  # as track, which judges the whole file: wait for the next
-                    unit_rule(raw, s, self.rate)
+                    unit_rule(raw, s, self.rate, self._t0)
             except ValueError as exc:
                 raise ValueError(
                     f"{exc} [judged on the samples of t = {self._t0:.3f}–{t:.3f} s]"
@@ -358,6 +364,7 @@ class LiveTracker:
         self.k = 0  # samples fed to the tracker
         self.refused: list[str] = []
         self.gaps = 0
+        self.glitches = 0  # samples taken as glitches (dropouts)
 
     def push(self, t: float | None, raw: list[float], where: str = "") -> list[Row]:
         """One input sample: its time (s; None or NaN: unknown) and its 12 raw values.
@@ -385,12 +392,33 @@ class LiveTracker:
         if self.judge is not None:
             self.judge.add(t, raw)
         si = np.asarray(raw) * self._factors
+        missing = not math.isfinite(sum(raw))
+        if self.judge is not None and self._glitch(si):
+            missing = True
         q = self.tr.update(si[0:3], si[3:6], si[6:9], si[9:12])
         self.k += 1
         tr = self.tr
-        self.events.sample(t, not math.isfinite(sum(raw)), self.rate)
+        self.events.sample(t, missing, self.rate)
         rows.append((t, tr.joint_angle, tr.heading_offset, tr.rating, q[0], q[1], q[2], q[3]))
         return rows
+
+    def _glitch(self, si: FloatArray) -> bool:
+        """Make a sensor's values in ``si`` ``(12,)`` (rad/s, m/s²; changed in place) NaN when
+        they are a glitch by the rule of :mod:`magfree.plausibility`: beyond the common full
+        scale (35 rad/s, 160 m/s²) while such samples are as few as ``track`` takes for
+        glitches (at most 5, or 0.1 % of the samples so far; more are the unit judgement's)."""
+        found = False
+        for k in (0, 6):
+            g, a = si[k : k + 3], si[k + 3 : k + 6]
+            if max(abs(g).max(), abs(a).max() / _ACC_PER_GYR) > _FULL:
+                continue  # beyond full scale: the tracker's screen takes it (no overflow here)
+            if (g @ g > _GYR2 or a @ a > _ACC2) and self.glitches < max(
+                plausibility.GLITCH_COUNT, plausibility.GLITCH_FRACTION * self.k
+            ):
+                si[k : k + 6] = np.nan
+                self.glitches += 1
+                found = True
+        return found
 
     def _refuse(self, t: float, where: str) -> None:
         self.refused.append(where)

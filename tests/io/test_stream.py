@@ -293,3 +293,21 @@ def test_a_sensor_frozen_only_at_the_start_is_not_dead(monkeypatch, capsys):
     rows[:, 1:7] = rows[0, 1:7]  # ... and for good: refused
     code, values, err = stream(_text(rows), _axes(rec), monkeypatch, capsys)
     assert code == 1 and "constant in all" in err and "dead or disconnected" in err, err
+
+
+def test_an_isolated_glitch_is_a_dropout_as_in_track(monkeypatch, capsys):
+    # one gyroscope sample of 100 rad/s (below full scale, above any common range): track takes
+    # it as a dropout; the stream said so too but tracked it (heading offset off by up to 37°)
+    rec = recording(duration=20.0, rate=50.0)
+    rows = _rows(rec)
+    rows[600, 1] = 100.0
+    code, values, err = stream(_text(rows), _axes(rec), monkeypatch, capsys)
+    assert code == 0 and "1 isolated sample(s) beyond 35 rad/s" in err, err
+    gyr1 = rec.gyr1.copy()
+    gyr1[600, 0] = 100.0
+    with pytest.warns(MagfreeWarning, match="isolated sample|dropout"):
+        r = magfree.track(
+            gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, causal=True
+        )
+    assert_equals_track(values, rec.t, r)
+    assert np.allclose(values[:, 2], np.degrees(r.heading_offset), atol=1e-4, equal_nan=True)
