@@ -527,6 +527,12 @@ class LiveTracker:
         for note in self.tr.dropout_notes():
             if note:
                 checks.warn(note + since)
+        if len(self.refused) > self.k:  # most samples: the time column is wrong, not a glitch
+            raise ValueError(
+                f"{self.source}: the time column does not increase ({len(self.refused)} of "
+                f"{len(self.refused) + self.k} samples refused, their time not after the one "
+                "before): check it, or give --no-time to take the samples as consecutive"
+            )
         if self.k and ev.finite_outputs == 0:
             if ev.estimating:
                 raise ValueError(

@@ -134,6 +134,11 @@ def test_time_going_backwards_is_refused_line_by_line(monkeypatch, capsys):
     assert len(values) == len(rec.t) and np.allclose(values[:, 0], rec.t)
     assert "no samples from t = 1.98 s to 2.02 s (1 missing" in err
     assert np.all(np.diff(values[:, 0]) > 0)
+    # a constant time column (or one beyond float resolution): refused with its reason, not
+    # as 'no output'
+    const = [lines[0]] + ["5.0," + ln.split(",", 1)[1] for ln in lines[1:]]
+    code, _, err = stream(const, ["--rate", "50", *_axes(rec)], monkeypatch, capsys)
+    assert code == 1 and "the time column does not increase (299 of 300 samples" in err, err
 
 
 def test_garbled_lines_keep_their_own_time():
