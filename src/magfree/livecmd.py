@@ -126,7 +126,9 @@ def _tracker(args: argparse.Namespace, rate: float):
     from .settings import Settings
     from .streaming import HingeTracker
 
-    return HingeTracker(rate, args.axis1, args.axis2, Settings())
+    # the units are judged by the stream's UnitJudge (strict, with the flags; off with
+    # --no-unit-check): the tracker's own screen keeps the full-scale and dead-sensor steps only
+    return HingeTracker(rate, args.axis1, args.axis2, Settings(check_units=False))
 
 
 def _terminate_as_interrupt() -> None:
@@ -152,6 +154,14 @@ def run_stream(args: argparse.Namespace) -> int:
 
             outlet = lsl.Outlet(args.lsl_out, live.rate, live.source)
         sinks = Sinks(not args.no_stdout, outlet)
+        if args.lsl_in:  # the rate checked on the first timestamps before any is tracked
+            first = list(itertools.islice(samples, RATE_INTERVALS + 1))
+            live.check_rate(t for t, _ in first)
+            samples = itertools.chain(first, samples)
+        else:
+            first = list(itertools.islice(lines, RATE_INTERVALS + 1))
+            live.check_rate(ln.t for ln in first)
+            lines = itertools.chain(first, lines)
         if args.lsl_in:
             for t, raw in samples:
                 sinks.write(live.push(t, raw), None)

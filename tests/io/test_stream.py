@@ -84,8 +84,9 @@ def test_the_rate_comes_from_the_time_column_or_is_checked_against_it(monkeypatc
     code, values, err = stream(lines, _axes(rec), monkeypatch, capsys)
     assert code == 0 and "50 Hz from the time column" in err
     assert_equals_track(values, rec.t, _causal(rec))
-    code, _, err = stream(lines, ["--rate", "100", *_axes(rec)], monkeypatch, capsys)
+    code, values, err = stream(lines, ["--rate", "100", *_axes(rec)], monkeypatch, capsys)
     assert code == 1 and "--rate 100 Hz contradicts the timestamps of <stdin> (50 Hz" in err
+    assert len(err.splitlines()) == 1 and not values.size  # one line, no gap warnings before
     no_t = [",".join(NAMES[1:])] + [ln.split(",", 1)[1] for ln in lines[1:]]
     code, _, err = stream(no_t, _axes(rec), monkeypatch, capsys)
     assert code == 1 and "no time column: give --rate HZ" in err
@@ -133,6 +134,11 @@ def test_time_going_backwards_is_refused_line_by_line(monkeypatch, capsys):
     assert len(values) == len(rec.t) and np.allclose(values[:, 0], rec.t)
     assert "no samples from t = 1.98 s to 2.02 s (1 missing" in err
     assert np.all(np.diff(values[:, 0]) > 0)
+    # a constant time column (or one beyond float resolution): refused with its reason, not
+    # as 'no output'
+    const = [lines[0]] + ["5.0," + ln.split(",", 1)[1] for ln in lines[1:]]
+    code, _, err = stream(const, ["--rate", "50", *_axes(rec)], monkeypatch, capsys)
+    assert code == 1 and "the time column does not increase (299 of 300 samples" in err, err
 
 
 def test_garbled_lines_keep_their_own_time():
@@ -244,3 +250,69 @@ def test_magfree_stream_command_pipes_and_ends_cleanly():
     empty = subprocess.run(args, input="", capture_output=True, text=True, timeout=120)
     assert empty.returncode == 1 and empty.stderr.startswith("magfree: error: <stdin>: no input")
     assert "Traceback" not in empty.stderr
+
+
+def test_slow_motion_in_deg_per_s_is_refused_as_track_refuses_it(monkeypatch, capsys, tmp_path):
+    # 5 times slower motion in deg/s: its magnitudes look like rad/s (median |ω| below 10);
+    # only the gyroscope against the accelerometer's gravity direction tells (step 4 of the rule)
+    rec = recording(duration=20.0, rate=50.0)
+    slow = 5.0
+    t = np.arange(0.0, 20.0, 1 / 50.0)
+    cols = [
+        np.interp(t, rec.t * slow, x[:, c])
+        for x in (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)
+        for c in range(3)
+    ]
+    rows = np.column_stack([t, *cols])
+    rows[:, [1, 2, 3, 7, 8, 9]] *= 180 / np.pi / slow
+    assert np.median(np.linalg.norm(rows[:, 1:4], axis=1)) < 10
+    lines = _text(rows)
+    code, _, err = stream(lines, _axes(rec), monkeypatch, capsys)
+    assert code == 1 and "--gyr-unit deg/s" in err and "gravity direction" in err, err
+    path = tmp_path / "x.csv"
+    path.write_text("\n".join(lines) + "\n")
+    code = main(["track", str(path), *_axes(rec), "-o", str(tmp_path / "o.csv")])
+    assert code == 1 and "--gyr-unit deg/s" in capsys.readouterr().err  # track says the same
+
+
+def test_no_unit_check_turns_the_whole_unit_rule_off(monkeypatch, capsys):
+    # one rule in a stream: the tracker does not judge the units a second time, in the
+    # library's words, after --no-unit-check (or before the stream's own judgement)
+    rec = recording(duration=20.0, rate=50.0)
+    rows = _rows(rec)
+    rows[:, [7, 8, 10, 11]] = rows[:, [8, 7, 11, 10]]  # sensor 2 mirrored: x and y swapped
+    lines = _text(rows)
+    code, _, err = stream(lines, ["--no-unit-check", *_axes(rec)], monkeypatch, capsys)
+    assert code == 0 and "left-handed" not in err, err
+    code, _, err = stream(lines, _axes(rec), monkeypatch, capsys)
+    assert code == 1 and err.count("left-handed") == 1 and "--no-unit-check" in err, err
+
+
+def test_a_sensor_frozen_only_at_the_start_is_not_dead(monkeypatch, capsys):
+    # track judges a dead sensor on the whole file; a stream waits one block before refusing
+    rec = recording(duration=20.0, rate=50.0)
+    rows = _rows(rec)
+    rows[:150, 1:7] = rows[0, 1:7]  # sensor 1 sends one value for its first 3 s
+    code, values, err = stream(_text(rows), _axes(rec), monkeypatch, capsys)
+    assert code == 0 and "constant" not in err and len(values) == len(rows), err
+    rows[:, 1:7] = rows[0, 1:7]  # ... and for good: refused
+    code, values, err = stream(_text(rows), _axes(rec), monkeypatch, capsys)
+    assert code == 1 and "constant in all" in err and "dead or disconnected" in err, err
+
+
+def test_an_isolated_glitch_is_a_dropout_as_in_track(monkeypatch, capsys):
+    # one gyroscope sample of 100 rad/s (below full scale, above any common range): track takes
+    # it as a dropout; the stream said so too but tracked it (heading offset off by up to 37°)
+    rec = recording(duration=20.0, rate=50.0)
+    rows = _rows(rec)
+    rows[600, 1] = 100.0
+    code, values, err = stream(_text(rows), _axes(rec), monkeypatch, capsys)
+    assert code == 0 and "1 isolated sample(s) beyond 35 rad/s" in err, err
+    gyr1 = rec.gyr1.copy()
+    gyr1[600, 0] = 100.0
+    with pytest.warns(MagfreeWarning, match="isolated sample|dropout"):
+        r = magfree.track(
+            gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, causal=True
+        )
+    assert_equals_track(values, rec.t, r)
+    assert np.allclose(values[:, 2], np.degrees(r.heading_offset), atol=1e-4, equal_nan=True)
