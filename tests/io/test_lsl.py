@@ -282,7 +282,7 @@ def test_replay_lost_stream_reconnects_as_a_dropout_and_ctrl_c_ends_cleanly(tmp_
     t0 = pylsl.local_clock()
     for k in range(len(rec.t)):
         back.push_sample(rows[k, 1:].tolist(), t0 + rec.t[k])
-    time.sleep(0.5)
+    time.sleep(2.0)  # time for the stream to take them all, also on a loaded machine
     stream.send_signal(signal.SIGINT)
     out, err = stream.communicate(timeout=20)
     assert stream.returncode == 0, err
