@@ -82,7 +82,6 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-import vqf
 from numpy.typing import ArrayLike, NDArray
 
 from . import fusion, quat, validate
@@ -366,7 +365,7 @@ class HingeAxisEstimator:
         self._skip_until = math.ceil(s.settle_time * self._rate_d)
         self._gap_run = 0  # length of the current run of invalid decimated samples
         self.n = 0
-        self._filters: tuple[vqf.VQF, vqf.VQF] | None = None
+        self._filters: tuple[fusion.OnlineFusion, fusion.OnlineFusion] | None = None
         self._uses_quats: bool | None = None
         # raw samples of the incomplete decimation block: columns q1(4) q2(4) g1 a1 g2 a2 (3 each)
         self._pending = np.empty((self._block, _NCOL))
@@ -546,28 +545,21 @@ class HingeAxisEstimator:
 
     # -- internals -----------------------------------------------------------------------------
 
-    def _online_filters(self) -> tuple[vqf.VQF, vqf.VQF]:
-        """The two online VQF filters used when no orientations are given (made once)."""
+    def _online_filters(self) -> tuple[fusion.OnlineFusion, fusion.OnlineFusion]:
+        """The two online filters used when no orientations are given (made once)."""
         if self._filters is None:
-            params = self._fusion.vqf_params()
-            ts = 1.0 / self.rate
-            self._filters = (vqf.VQF(ts, **params), vqf.VQF(ts, **params))
+            self._filters = (
+                fusion.OnlineFusion(self.rate, self._fusion),
+                fusion.OnlineFusion(self.rate, self._fusion),
+            )
         return self._filters
 
     def _fuse(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
     ) -> tuple[FloatArray, FloatArray]:
         """Online 6D orientations of these samples; NaN rows are skipped by the filters."""
-        filters = self._online_filters()
-        out = []
-        for filt, g, a in ((filters[0], g1, a1), (filters[1], g2, a2)):
-            q = np.full((len(g), 4), np.nan)
-            ok = np.isfinite(g).all(axis=1) & np.isfinite(a).all(axis=1)
-            if ok.any():
-                res = filt.updateBatch(np.ascontiguousarray(g[ok]), np.ascontiguousarray(a[ok]))
-                q[ok] = res["quat6D"]
-            out.append(q)
-        return out[0], out[1]
+        f1, f2 = self._online_filters()
+        return f1.run_finite(g1, a1), f2.run_finite(g2, a2)
 
     def _fuse_one(
         self, g1: ArrayLike, a1: ArrayLike, g2: ArrayLike, a2: ArrayLike
@@ -578,11 +570,7 @@ class HingeAxisEstimator:
         for filt, g, a in ((filters[0], g1, a1), (filters[1], g2, a2)):
             g = np.asarray(g, dtype=np.float64)
             a = np.asarray(a, dtype=np.float64)
-            if np.isfinite(g).all() and np.isfinite(a).all():
-                filt.update(g, a)
-                out.append(filt.getQuat6D())
-            else:
-                out.append(_NAN4)
+            out.append(filt.step(g, a) if np.isfinite(g).all() and np.isfinite(a).all() else _NAN4)
         return out[0], out[1]
 
     def _push_raw(self, rows: FloatArray) -> None:
@@ -728,7 +716,7 @@ def estimate_hinge_axes(
     if quat1 is None and quat2 is None and not causal:
         fs = fusion_settings or FusionSettings()
         quat1, quat2 = (
-            _offline_6d(arrays[g], arrays[a], rate, fs)
+            fusion.fuse_finite(arrays[g], arrays[a], rate, fs)
             for g, a in (("gyr1", "acc1"), ("gyr2", "acc2"))
         )
     est.update_batch(*arrays.values(), quat1=quat1, quat2=quat2)
@@ -776,15 +764,6 @@ def _decimate(rows: FloatArray, d: int) -> FloatArray:
     for sl in (_Q1, _Q2):
         out[:, sl] = quat.mean_blocks(rows[: m * d, sl], d)
     return out
-
-
-def _offline_6d(gyr: FloatArray, acc: FloatArray, rate: float, fs: FusionSettings) -> FloatArray:
-    """Offline VQF 6D orientation (NaN rows skipped and returned as NaN)."""
-    q = np.full((len(gyr), 4), np.nan)
-    ok = np.isfinite(gyr).all(axis=1) & np.isfinite(acc).all(axis=1)
-    if ok.any():
-        q[ok] = fusion.fuse(gyr[ok], acc[ok], rate, settings=fs).quat
-    return q
 
 
 def _rows(value: ArrayLike, width: int, name: str, unit: str = "") -> FloatArray:

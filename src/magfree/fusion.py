@@ -8,6 +8,15 @@ frames that differ by the heading offset δ (paper, Fig. 2).
 Offline (``causal=False``) uses :func:`vqf.offlineVQF`, which runs the filter forwards and
 backwards; causal uses the online :class:`vqf.VQF`, whose output at sample k depends only on
 samples up to k.
+
+This module is the only one that drives VQF:
+
+- :func:`fuse` — one run over a whole recording, offline or causal (6D or 9D);
+- :func:`fuse_segments` — one fresh run per segment between long gaps (``track``);
+- :func:`fuse_finite` — offline, the rows with a NaN skipped and returned as NaN;
+- :class:`OnlineFusion` — one sensor's online filter that lives across calls: a sample at a time
+  (:meth:`~OnlineFusion.step`), in chunks with skipped samples and restarts after long gaps
+  (:meth:`~OnlineFusion.run`), restarted keeping its gyro bias (:meth:`~OnlineFusion.restart`).
 """
 
 from __future__ import annotations
@@ -19,6 +28,7 @@ import vqf
 from numpy.typing import NDArray
 
 from . import quat
+from .dropouts import runs
 
 FloatArray = NDArray[np.float64]
 
@@ -111,6 +121,142 @@ def fuse(
         out = vqf.offlineVQF(gyr, acc, mag, Ts, settings.vqf_params())
     key = "quat6D" if mag is None else "quat9D"
     return Fused(np.asarray(out[key], dtype=np.float64), np.asarray(out["restDetected"], bool))
+
+
+def fuse_segments(
+    gyr: FloatArray,
+    acc: FloatArray,
+    segments: list[tuple[int, int]],
+    rate: float,
+    causal: bool = False,
+    settings: FusionSettings | None = None,
+    mag: FloatArray | None = None,
+) -> Fused:
+    """:func:`fuse` run anew on each segment ``[a, b)``; samples in no segment are NaN.
+
+    Parameters
+    ----------
+    gyr, acc, mag : (N, 3) arrays
+        As in :func:`fuse`; finite inside the segments (gaps bridged before).
+    segments : list of (int, int)
+        Half-open sample ranges, each fused by a fresh filter (e.g. between long dropouts).
+    rate, causal, settings
+        As in :func:`fuse`.
+
+    Returns
+    -------
+    Fused
+        ``quat (N, 4)`` (NaN outside the segments) and ``rest (N,)`` (False outside).
+    """
+    n = len(gyr)
+    q = np.full((n, 4), np.nan)
+    rest = np.zeros(n, dtype=bool)
+    for a, b in segments:  # one fusion run per segment: usually one
+        f = fuse(gyr[a:b], acc[a:b], rate, causal, settings, None if mag is None else mag[a:b])
+        q[a:b] = f.quat
+        rest[a:b] = f.rest
+    return Fused(q, rest)
+
+
+def fuse_finite(
+    gyr: FloatArray, acc: FloatArray, rate: float, settings: FusionSettings | None = None
+) -> FloatArray:
+    """Offline 6D orientation ``q_E_S (N, 4)`` of the finite rows; a row with a NaN gives NaN.
+
+    The rows with a NaN are left out of one offline run (not split into segments).
+    """
+    q = np.full((len(gyr), 4), np.nan)
+    ok = _finite_rows(gyr, acc)
+    if ok.any():
+        q[ok] = fuse(gyr[ok], acc[ok], rate, settings=settings).quat
+    return q
+
+
+def _finite_rows(gyr: FloatArray, acc: FloatArray) -> NDArray[np.bool_]:
+    return np.isfinite(gyr).all(axis=1) & np.isfinite(acc).all(axis=1)
+
+
+class OnlineFusion:
+    """One sensor's online VQF 6D filter, kept across calls (per sample or in chunks).
+
+    Parameters
+    ----------
+    rate : float
+        Sampling rate, Hz.
+    settings : FusionSettings, optional
+        Filter parameters; VQF's defaults when omitted.
+    """
+
+    def __init__(self, rate: float, settings: FusionSettings | None = None) -> None:
+        settings = settings or FusionSettings()
+        self._filt = vqf.VQF(1.0 / float(rate), **settings.vqf_params())
+
+    def step(self, gyr: FloatArray, acc: FloatArray) -> FloatArray:
+        """Take one finite sample ``(3,)`` each; return ``q_E_S (4,)`` after it."""
+        f = self._filt
+        f.update(gyr, acc)
+        return f.getQuat6D()
+
+    @property
+    def rest(self) -> bool:
+        """VQF's rest detection at the last sample."""
+        return bool(self._filt.getRestDetected())
+
+    @property
+    def bias(self) -> FloatArray:
+        """The filter's gyroscope bias estimate ``(3,)``, rad/s, in S."""
+        return np.asarray(self._filt.getBiasEstimate()[0], dtype=np.float64).copy()
+
+    def restart(self) -> None:
+        """Start anew (e.g. after a long dropout), keeping what was learnt of the gyro bias."""
+        f = self._filt
+        bias, sigma = f.getBiasEstimate()
+        f.resetState()
+        f.setBiasEstimate(bias, sigma)
+
+    def run(
+        self,
+        gyr: FloatArray,
+        acc: FloatArray,
+        skipped: NDArray[np.bool_] | None = None,
+        reset: NDArray[np.bool_] | None = None,
+    ) -> tuple[FloatArray, NDArray[np.bool_]]:
+        """A chunk ``(n, 3)``: orientations ``(n, 4)`` and rest flags ``(n,)``.
+
+        Samples where ``skipped`` is True are left out (NaN orientation, no rest); the filter
+        :meth:`restart` s before a run of samples whose first sample has ``reset`` True.
+        """
+        f = self._filt
+        n = len(gyr)
+        if (skipped is None or not skipped.any()) and (reset is None or not reset.any()):
+            out = f.updateBatch(gyr, acc)
+            return out["quat6D"], out["restDetected"].astype(bool)
+        if skipped is None:
+            skipped = np.zeros(n, dtype=bool)
+        q = np.full((n, 4), np.nan)
+        rest = np.zeros(n, dtype=bool)
+        starts, stops = runs(~skipped)
+        for start, stop in zip(starts.tolist(), stops.tolist(), strict=True):  # one per run
+            if reset is not None and reset[start]:
+                self.restart()
+            out = f.updateBatch(
+                np.ascontiguousarray(gyr[start:stop]), np.ascontiguousarray(acc[start:stop])
+            )
+            q[start:stop] = out["quat6D"]
+            rest[start:stop] = out["restDetected"]
+        return q, rest
+
+    def run_finite(self, gyr: FloatArray, acc: FloatArray) -> FloatArray:
+        """A chunk ``(n, 3)`` with the rows that have a NaN skipped: ``q_E_S (n, 4)``, NaN there.
+
+        Unlike :meth:`run`, the finite rows go through one call (no restart, no rest flags).
+        """
+        q = np.full((len(gyr), 4), np.nan)
+        ok = _finite_rows(gyr, acc)
+        if ok.any():
+            g, a = np.ascontiguousarray(gyr[ok]), np.ascontiguousarray(acc[ok])
+            q[ok] = self._filt.updateBatch(g, a)["quat6D"]
+        return q
 
 
 def initial_heading_offset(

@@ -18,10 +18,9 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
-import vqf
 from numpy.typing import ArrayLike, NDArray
 
-from . import constraint, dropouts, joint, plausibility, quality, quat, validate
+from . import constraint, dropouts, fusion, joint, plausibility, quality, quat, validate
 from ._steps import Steps, drain
 from .axes import AxisSettings, HingeAxes, HingeAxisEstimator
 from .heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
@@ -141,10 +140,8 @@ class HingeTracker:
             if reference_quat_rel is None
             else validate.quaternion(reference_quat_rel, "reference_quat_rel")
         )
-        params = self.settings.fusion.vqf_params()
-        Ts = 1.0 / self.rate
-        self._vqf1 = vqf.VQF(Ts, **params)
-        self._vqf2 = vqf.VQF(Ts, **params)
+        self._fusion1 = fusion.OnlineFusion(self.rate, self.settings.fusion)
+        self._fusion2 = fusion.OnlineFusion(self.rate, self.settings.fusion)
         self._heading_params = self.settings.heading_params(self.rate)
         self._heading: CausalHeading | None = None
         self._gaps1 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
@@ -372,19 +369,17 @@ class HingeTracker:
         g2, a2, skip2, reset2 = self._gaps2.process_one(g2, a2, ok2)
         if reset1 or reset2:
             if reset1:
-                _restart(self._vqf1)
+                self._fusion1.restart()
             if reset2:
-                _restart(self._vqf2)
+                self._fusion2.restart()
             if h is not None:
                 h.reset()
         if skip1 or skip2:
             self.quat1 = self.quat2 = _NAN4
             if not skip1:
-                self._vqf1.update(g1, a1)
-                self.quat1 = self._vqf1.getQuat6D()
+                self.quat1 = self._fusion1.step(g1, a1)
             if not skip2:
-                self._vqf2.update(g2, a2)
-                self.quat2 = self._vqf2.getQuat6D()
+                self.quat2 = self._fusion2.step(g2, a2)
             if self._estimator is not None:
                 self._estimator.update(_NAN3, _NAN3, _NAN3, _NAN3, _NAN4, _NAN4)
             self.rest = False
@@ -396,14 +391,12 @@ class HingeTracker:
             self.quat_rel = _NAN4
             self.joint_angle = self.residual = math.nan
             return self.quat_rel
-        self._vqf1.update(g1, a1)
-        self._vqf2.update(g2, a2)
-        q1 = self._vqf1.getQuat6D()
-        q2 = self._vqf2.getQuat6D()
+        q1 = self._fusion1.step(g1, a1)
+        q2 = self._fusion2.step(g2, a2)
         self.quat1, self.quat2 = q1, q2
         if self._estimator is not None:
             self._estimator.update(g1, a1, g2, a2, q1, q2)
-        rest = self._vqf1.getRestDetected() and self._vqf2.getRestDetected()
+        rest = self._fusion1.rest and self._fusion2.rest
         self.rest = rest
         if h is None:  # axes not known yet
             self.quat_rel = _NAN4
@@ -546,8 +539,8 @@ class HingeTracker:
         n = len(g1)
         g1, a1, skip1, reset1 = self._gaps1.process(g1, a1)
         g2, a2, skip2, reset2 = self._gaps2.process(g2, a2)
-        q1, rest1 = _run_filter(self._vqf1, g1, a1, skip1, reset1)
-        q2, rest2 = _run_filter(self._vqf2, g2, a2, skip2, reset2)
+        q1, rest1 = self._fusion1.run(g1, a1, skip1, reset1)
+        q2, rest2 = self._fusion2.run(g2, a2, skip2, reset2)
         rest = rest1 & rest2
         finite = ~(skip1 | skip2)
         if self._estimator is not None:
@@ -635,39 +628,6 @@ class HingeTracker:
             self._started = True
             self._last = tuple(q_rel[b - 1].tolist())
         return q_rel
-
-
-def _run_filter(
-    filt: vqf.VQF,
-    gyr: FloatArray,
-    acc: FloatArray,
-    skipped: NDArray[np.bool_],
-    reset: NDArray[np.bool_],
-) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """VQF over the runs of samples not skipped, reset where asked (``(n, 4)``, ``(n,)``)."""
-    n = len(gyr)
-    if not skipped.any() and not reset.any():
-        out = filt.updateBatch(gyr, acc)
-        return out["quat6D"], out["restDetected"].astype(bool)
-    q = np.full((n, 4), np.nan)
-    rest = np.zeros(n, dtype=bool)
-    starts, stops = dropouts.runs(~skipped)
-    for start, stop in zip(starts.tolist(), stops.tolist(), strict=True):  # one call per run
-        if reset[start]:
-            _restart(filt)
-        out = filt.updateBatch(
-            np.ascontiguousarray(gyr[start:stop]), np.ascontiguousarray(acc[start:stop])
-        )
-        q[start:stop] = out["quat6D"]
-        rest[start:stop] = out["restDetected"]
-    return q, rest
-
-
-def _restart(filt: vqf.VQF) -> None:
-    """Start the filter anew after a long dropout, keeping what it learnt of the gyro bias."""
-    bias, sigma = filt.getBiasEstimate()
-    filt.resetState()
-    filt.setBiasEstimate(bias, sigma)
 
 
 def _drop_beyond_full_scale(

@@ -340,19 +340,11 @@ def _fuse_segments(
     nine_d: bool,
 ) -> tuple[FloatArray, NDArray[np.bool_]]:
     """Orientation and rest flags of sensor ``i``, fused segment by segment between long gaps."""
-    n = len(plan.missing)
     gyr = dropouts.interpolate(arrays[f"gyr{i}"], plan)
     acc = dropouts.interpolate(arrays[f"acc{i}"], plan)
     mag = dropouts.interpolate(arrays[f"mag{i}"], plan) if nine_d else None
-    q = np.full((n, 4), np.nan)
-    rest = np.zeros(n, dtype=bool)
-    for a, b in plan.segments:  # one fusion run per segment: usually one
-        f = fusion.fuse(
-            gyr[a:b], acc[a:b], rate, causal, settings.fusion, None if mag is None else mag[a:b]
-        )
-        q[a:b] = f.quat
-        rest[a:b] = f.rest
-    return q, rest
+    f = fusion.fuse_segments(gyr, acc, plan.segments, rate, causal, settings.fusion, mag)
+    return f.quat, f.rest
 
 
 def _joint_segments(
