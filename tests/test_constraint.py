@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from magfree import constraint, joint, quat
+from magfree.hinge import Hinge
 
 from .hinge_data import perfect_hinge
 
@@ -41,11 +42,10 @@ def test_heading_measurement_from_quaternions_equals_rotated_axes(rng, axis):
     n = 5000  # more than one block
     q1 = quat.normalize(rng.normal(size=(n, 4)))
     q2 = quat.normalize(rng.normal(size=(n, 4)))
-    frames = constraint.HingeFrames.from_axes(j1, j2)
     expected = constraint.heading_measurement(
         constraint.axis_in_reference(q1, j1), constraint.axis_in_reference(q2, j2)
     )
-    assert np.allclose(constraint.heading_measurement_q(q1, q2, frames), expected, atol=1e-12)
+    assert np.allclose(Hinge(j1, j2).measurements(q1, q2), expected, atol=1e-12)
 
 
 def test_residual_derivatives_match_finite_differences(rng):

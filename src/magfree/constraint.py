@@ -93,6 +93,15 @@ class HingeFrames:
         )
 
     @cached_property
+    def hinge_map(self) -> FloatArray:
+        """``(4, 4)`` matrix M with ``q_H1_H2 = M q_S1_S2``.
+
+        ``q_H1_H2 = inverse(q_S1_H1) ⊗ q_S1_S2 ⊗ q_S2_H2`` is the relative orientation of the
+        hinge frames, a constant linear map of ``q_S1_S2``.
+        """
+        return quat.left_matrix(quat.conj(self.q_S1_H1)) @ quat.right_matrix(self.q_S2_H2)
+
+    @cached_property
     def pair_matrices(self) -> tuple[FloatArray, FloatArray]:
         """:func:`pair_matrix` of the :attr:`axis_frames`."""
         q_S1_M1, q_S2_M2 = self.axis_frames
@@ -161,18 +170,6 @@ def heading_measurement_pairs(C1: ComplexArray, C2: ComplexArray) -> ComplexArra
         z[sl] *= np.conj(h2, out=h2)
     z *= 4.0
     return z
-
-
-def heading_measurement_q(
-    q_E1_S1: FloatArray, q_E2_S2: FloatArray, frames: HingeFrames
-) -> ComplexArray:
-    """:func:`heading_measurement` straight from the orientations ``(N, 4)``.
-
-    Two small matrix products and three complex ones per sample
-    (:func:`heading_measurement_pairs`).
-    """
-    F1, F2 = frames.pair_matrices
-    return heading_measurement_pairs(axis_pairs(q_E1_S1, F1), axis_pairs(q_E2_S2, F2))
 
 
 def hinge_quat_parts(

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from scipy.signal import lfilter
 
 from . import _scan, constraint
+from .hinge import Hinge
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -107,14 +108,12 @@ class HeadingEstimate:
     observability: FloatArray
 
 
-def sample_measurements(
-    q_E1_S1: FloatArray, q_E2_S2: FloatArray, frames: constraint.HingeFrames
-) -> ComplexArray:
-    """Per-sample heading measurements ``z`` ``(N,)`` (``constraint.heading_measurement_q``).
+def sample_measurements(q_E1_S1: FloatArray, q_E2_S2: FloatArray, hinge: Hinge) -> ComplexArray:
+    """Per-sample heading measurements ``z`` ``(N,)`` (:meth:`Hinge.measurements`).
 
     Samples whose orientation is not finite measure nothing (``z = 0``).
     """
-    return measured(constraint.heading_measurement_q(q_E1_S1, q_E2_S2, frames))
+    return measured(hinge.measurements(q_E1_S1, q_E2_S2))
 
 
 def measured(z: ComplexArray) -> ComplexArray:
@@ -183,7 +182,7 @@ def solve_windows(
     ref : (M,) array
         Unwrapped reference (rad); each solution is taken on the branch nearest to it.
     A, B_ : (M·block, 4) arrays or None
-        :func:`constraint.hinge_quat_parts` of the windows' samples, for the Gauss-Newton steps
+        :meth:`Hinge.quat_parts` of the windows' samples, for the Gauss-Newton steps
         on the Euler residuals; None skips them.
     params : HeadingParams
 
@@ -276,7 +275,7 @@ class CausalHeading:
         self.params = params
         self.axis1 = np.asarray(axis1, dtype=np.float64)
         self.axis2 = np.asarray(axis2, dtype=np.float64)
-        self._frames = constraint.HingeFrames.from_axes(self.axis1, self.axis2)
+        self.hinge = Hinge(self.axis1, self.axis2)
         self.S = 0j  # forgetting complex sum behind the unwrapping reference
         self.ref: float | None = None  # unwrapped reference of the last window, rad
         self.x = 0.0  # δ after the last window, rad (unwrapped)
@@ -294,7 +293,7 @@ class CausalHeading:
         """Use refined hinge axes from the next sample on; δ and its variance carry over."""
         self.axis1 = np.asarray(axis1, dtype=np.float64)
         self.axis2 = np.asarray(axis2, dtype=np.float64)
-        self._frames = constraint.HingeFrames.from_axes(self.axis1, self.axis2)
+        self.hinge = Hinge(self.axis1, self.axis2)
 
     def reset(self) -> None:
         """Forget δ (after a long dropout the sensors' headings start anew).
@@ -333,7 +332,7 @@ class CausalHeading:
         The output is constant between window ends, so callers can compute what depends on δ
         once per step and spread it with ``np.repeat(values, counts)``; the counts sum to n.
         ``z`` ``(n,)``: the samples' heading measurements when the caller has them already
-        (:func:`constraint.heading_measurement_pairs`); not finite ones count as 0.
+        (:meth:`Hinge.measurements_of_pairs`); not finite ones count as 0.
         """
         n = len(q_E1_S1)
         p = self.params
@@ -342,7 +341,7 @@ class CausalHeading:
             self.last_observability = np.empty(0)
             return np.empty(0), np.empty(0), np.empty(0, dtype=np.intp)
         if z is None:
-            z = sample_measurements(q_E1_S1, q_E2_S2, self._frames)
+            z = sample_measurements(q_E1_S1, q_E2_S2, self.hinge)
         else:
             z = measured(z)
         head = min(n, B - self._count)  # samples that complete the partial window
@@ -404,7 +403,7 @@ class CausalHeading:
         if p.gauss_newton_steps > 0:
             q1w = np.concatenate((_stack(self._buf1), q_E1_S1[head : head + (m - 1) * B]))
             q2w = np.concatenate((_stack(self._buf2), q_E2_S2[head : head + (m - 1) * B]))
-            A, B_ = constraint.hinge_quat_parts(q1w, q2w, self._frames)
+            A, B_ = self.hinge.quat_parts(q1w, q2w)
         # causal unwrapping reference: S_k = Z_k + λ S_{k-1}, unwrapped against the last one
         S = lfilter([1.0], [1.0, -p.ref_lambda], Z, zi=[p.ref_lambda * self.S])[0]
         first = self.ref is None
@@ -444,9 +443,7 @@ class CausalHeading:
             return
         parts = None
         if p.gauss_newton_steps > 0:
-            parts = constraint.hinge_quat_parts(
-                _stack(self._buf1), _stack(self._buf2), self._frames
-            )
+            parts = self.hinge.quat_parts(_stack(self._buf1), _stack(self._buf2))
             self._buf1, self._buf2 = [], []
         self._end_window(self._Z, self._W, parts)
         self._Z, self._W, self._count = 0j, 0.0, 0
@@ -457,7 +454,7 @@ class CausalHeading:
         """Close one window of sums ``Z``, ``W`` in plain Python: reference, eq. (3), one
         Kalman step; the twin of one step of :meth:`push_steps`' vectorised flow.
 
-        ``parts``: :func:`constraint.hinge_quat_parts` of the window's samples, for the
+        ``parts``: :meth:`Hinge.quat_parts` of the window's samples, for the
         Gauss-Newton steps (None: the closed form only).
         """
         p = self.params
@@ -507,6 +504,8 @@ def estimate_heading(
     axis2: FloatArray,
     params: HeadingParams,
     rest: BoolArray | None = None,
+    *,
+    hinge: Hinge | None = None,
 ) -> HeadingEstimate:
     """Offline heading offset δ(t) of two 6D orientations from the hinge constraint.
 
@@ -524,13 +523,16 @@ def estimate_heading(
         Both sensors rest at the sample: at rest the measurement errors do not average out
         (the same inclination errors repeat), so such samples count ``rest_information`` of
         their information.
+    hinge : Hinge, optional
+        ``Hinge(axis1, axis2)`` when the caller holds it already (built here otherwise).
 
     Returns
     -------
     HeadingEstimate
     """
     n = len(q_E1_S1)
-    z = sample_measurements(q_E1_S1, q_E2_S2, constraint.HingeFrames.from_axes(axis1, axis2))
+    hinge = hinge or Hinge(axis1, axis2)
+    z = sample_measurements(q_E1_S1, q_E2_S2, hinge)
     Z, W = window_sums(z, params, rest)
     m = len(Z)
     if m == 0:
@@ -538,10 +540,7 @@ def estimate_heading(
     ref = np.unwrap(np.angle(lfilter([1.0], [1.0, -params.ref_lambda], Z)))
     A = B_ = None
     if params.gauss_newton_steps > 0:
-        frames = constraint.HingeFrames.from_axes(axis1, axis2)
-        A, B_ = constraint.hinge_quat_parts(
-            q_E1_S1[: m * params.block], q_E2_S2[: m * params.block], frames
-        )
+        A, B_ = hinge.quat_parts(q_E1_S1[: m * params.block], q_E2_S2[: m * params.block])
     y, info = solve_windows(Z, W, ref, A, B_, params)
     x, P = kalman_filter(y, info, params, float(ref[0]), INITIAL_VARIANCE)
     xs, Ps = rts_smoother(x, P, params)

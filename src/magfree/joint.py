@@ -135,8 +135,7 @@ def hinge_map(axis1: FloatArray, axis2: FloatArray) -> FloatArray:
     frames (x axis = joint axis, :class:`constraint.HingeFrames`), a constant linear map of
     ``q_S1_S2``.
     """
-    frames = constraint.HingeFrames.from_axes(axis1, axis2)
-    return quat.left_matrix(quat.conj(frames.q_S1_H1)) @ quat.right_matrix(frames.q_S2_H2)
+    return constraint.HingeFrames.from_axes(axis1, axis2).hinge_map
 
 
 def project_onto_hinge(q_S1_S2: FloatArray, axis1: FloatArray, axis2: FloatArray) -> FloatArray:
@@ -190,7 +189,8 @@ def angle_and_residual(
     for sl in _blocks.slices(n):
         _angle_and_residual_into(M @ q_S1_S2[sl].T, alpha[sl], res[sl])
     if reference_quat_rel is not None:
-        alpha_ref = joint_angle(np.asarray(reference_quat_rel)[None, :], axis1, axis2)[0]
+        ref = np.asarray(reference_quat_rel)[None, :]
+        alpha_ref = angle_and_residual(ref, axis1, axis2, hinge=M)[0][0]
         alpha = np.angle(np.exp(1j * (alpha - alpha_ref)))
     return alpha, res
 

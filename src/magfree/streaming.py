@@ -20,7 +20,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import constraint, dropouts, fusion, joint, plausibility, quality, quat, validate
+from . import constraint, dropouts, fusion, plausibility, quality, quat, validate
 from ._steps import Steps, drain
 from .axes import AxisSettings, HingeAxes, HingeAxisEstimator
 from .heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
@@ -216,22 +216,12 @@ class HingeTracker:
         if self._heading is not None and float(j1 @ self.axis1) < 0:
             j1, j2 = -j1, -j2  # the same hinge: keep the direction already in use
         self.axis1, self.axis2 = j1, j2
-        hinge = joint.hinge_map(j1, j2)
-        frames = constraint.HingeFrames.from_axes(j1, j2)
-        self._pairs = frames.pair_matrices  # eq. (1) and z in the axis frames, for batches
-        self._pair_map = joint.pair_map(frames)
-        self._hinge_map = tuple(tuple(r) for r in hinge.tolist())
-        self._j1 = tuple(j1.tolist())
-        self._j2 = tuple(j2.tolist())
-        self._alpha_ref = (
-            0.0
-            if self.reference_quat_rel is None
-            else float(joint.joint_angle(self.reference_quat_rel[None, :], j1, j2)[0])
-        )
         if self._heading is None:
             self._heading = CausalHeading(self._heading_params, j1, j2)
         else:
             self._heading.set_axes(j1, j2)
+        self._hinge = self._heading.hinge  # the one hinge model, shared with the heading filter
+        self._alpha_ref = self._hinge.reference_angle(self.reference_quat_rel)
 
     # --- online axes: an estimate at refresh instants, spread over the samples after ---------
     #
@@ -403,12 +393,9 @@ class HingeTracker:
             self.joint_angle = self.residual = self.observability = math.nan
             self.heading_offset = self.rating = math.nan
             return self.quat_rel
-        w1, x1, y1, z1 = q1.tolist()
-        w2, x2, y2, z2 = q2.tolist()
-        # the per-sample heading measurement z = a_h · conj(b_h) (constraint.heading_measurement)
-        ax, ay, _ = quat.rotate_1(w1, x1, y1, z1, *self._j1)
-        bx, by, _ = quat.rotate_1(w2, x2, y2, z2, *self._j2)
-        zr, zi = ax * bx + ay * by, ay * bx - ax * by
+        hinge = self._hinge
+        t1, t2 = q1.tolist(), q2.tolist()
+        zr, zi = hinge.measurement_1(t1, t2)  # the heading measurement z = a_h · conj(b_h)
         self.observability = math.hypot(zr, zi)
         h.push_one(zr, zi, q1, q2, rest)
         delta = self._set_heading(h.x, h.P)
@@ -417,11 +404,7 @@ class HingeTracker:
             self.quat_rel = _NAN4
             self.joint_angle = self.residual = math.nan
             return self.quat_rel
-        # eq. (1): q_S1_S2 = inverse(q_E1_S1) ⊗ R_z(δ) ⊗ q_E2_S2
-        c, s = math.cos(0.5 * delta), math.sin(0.5 * delta)  # R_z(δ) ⊗ q_E2_S2, then eq. (1)
-        q = quat.multiply_1(
-            w1, -x1, -y1, -z1, c * w2 - s * z2, c * x2 - s * y2, c * y2 + s * x2, c * z2 + s * w2
-        )
+        q = hinge.relative_orientation_1(t1, t2, delta)  # eq. (1)
         lw, lx, ly, lz = self._last
         if self._started and q[0] * lw + q[1] * lx + q[2] * ly + q[3] * lz < 0:
             q = (-q[0], -q[1], -q[2], -q[3])
@@ -429,7 +412,7 @@ class HingeTracker:
             q = (-q[0], -q[1], -q[2], -q[3])
         self._started = True
         self._last = q
-        alpha, self.residual = joint.angle_and_residual_1(q, self._hinge_map)
+        alpha, self.residual = hinge.angle_and_residual_1(q)
         if self._alpha_ref:
             alpha -= self._alpha_ref
             alpha = math.atan2(math.sin(alpha), math.cos(alpha))
@@ -567,9 +550,8 @@ class HingeTracker:
             )
         # the heading estimate starts anew where either sensor's filter did
         cuts = [0, *np.flatnonzero(reset1 | reset2).tolist(), n]
-        C1 = constraint.axis_pairs(q1, self._pairs[0])
-        C2 = constraint.axis_pairs(q2, self._pairs[1])
-        z = constraint.heading_measurement_pairs(C1, C2)
+        C1, C2 = self._hinge.axis_pairs(q1, q2)  # eq. (1) and z from the same pairs
+        z = self._hinge.measurements_of_pairs(C1, C2)
         xs, Ps, counts, obs = [], [], [], []
         for a, b in itertools.pairwise(cuts):  # one step per reset: usually one
             if b == a:
@@ -584,9 +566,7 @@ class HingeTracker:
         # δ is constant between window ends: what depends on it is computed once per step
         x, P, k = np.concatenate(xs), np.concatenate(Ps), np.concatenate(counts)
         half = 0.5 * x  # from the unwrapped δ: R_z(δ) keeps its sign where δ wraps
-        q_rel, alpha, res = joint.hinge_outputs(
-            C1, C2, np.repeat(np.exp(1j * half), k), self._pair_map
-        )
+        q_rel, alpha, res = self._hinge.outputs(C1, C2, np.repeat(np.exp(1j * half), k))
         if self._alpha_ref:
             alpha = np.arctan2(np.sin(alpha - self._alpha_ref), np.cos(alpha - self._alpha_ref))
         q_rel = self._continuous(q_rel)

@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import constraint, dropouts, fusion, heading, joint, plausibility, quality, quat, validate
 from .axes import HingeAxes, estimate_hinge_axes, given_axes
 from .heading import estimate_heading
+from .hinge import Hinge
 from .settings import Settings
 from .streaming import HingeTracker
 
@@ -273,6 +274,7 @@ def track(
     else:
         axes = given_axes(j1, j2)
     rest = rest1 & rest2
+    hinge = Hinge(j1, j2)  # the constraint of these axes, for δ and the outputs
     delta = np.full(n, np.nan)
     var = np.full(n, np.nan)
     observability = np.full(n, np.nan)
@@ -284,7 +286,7 @@ def track(
             if a == 0 and q0 is not None:  # the known pose holds until the fusion starts anew
                 delta[a:b] = fusion.initial_heading_offset(q1[0], q2[0], q0)
         else:
-            est = estimate_heading(q1[a:b], q2[a:b], j1, j2, params, rest[a:b])
+            est = estimate_heading(q1[a:b], q2[a:b], j1, j2, params, rest[a:b], hinge=hinge)
             delta[a:b] = est.delta
             var[a:b] = est.variance
             observability[a:b] = est.observability
@@ -299,9 +301,7 @@ def track(
         notes.append(
             quality.describe_phases(quality.unobservable_phases(rating, observability, rest, rate))
         )
-    return _result(
-        q_rel, delta, rating, var, q1, q2, j1, j2, rate, method, causal, ref, notes, axes
-    )
+    return _result(q_rel, delta, rating, var, q1, q2, hinge, rate, method, causal, ref, notes, axes)
 
 
 def _screen(arrays: dict[str, FloatArray], rate: float, settings: Settings) -> list[str]:
@@ -369,8 +369,7 @@ def _result(
     var: FloatArray,
     q1: FloatArray,
     q2: FloatArray,
-    j1: FloatArray,
-    j2: FloatArray,
+    hinge: Hinge,
     rate: float,
     method: str,
     causal: bool,
@@ -379,7 +378,7 @@ def _result(
     axes: HingeAxes | None,
 ) -> TrackResult:
     messages = _issue(notes)
-    alpha, res = joint.angle_and_residual(q_rel, j1, j2, ref)
+    alpha, res = hinge.angle_and_residual(q_rel, ref)
     return TrackResult(
         quat_rel=q_rel,
         joint_angle=alpha,
@@ -389,8 +388,8 @@ def _result(
         residual=res,
         quat1=q1,
         quat2=q2,
-        axis1=j1,
-        axis2=j2,
+        axis1=hinge.axis1,
+        axis2=hinge.axis2,
         rate=rate,
         method=method,
         causal=bool(causal),
