@@ -29,9 +29,19 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import lfilter
 
-from . import _scan, constraint
+from .heading_filter import (
+    INITIAL_VARIANCE,
+    HeadingParams,
+    kalman_filter,
+    kalman_step,
+    rating_from_variance,
+    reference,
+    reference_step,
+    rts_smoother,
+    solve_window,
+    solve_windows,
+)
 from .hinge import Hinge
 
 FloatArray = NDArray[np.float64]
@@ -40,45 +50,6 @@ IntArray = NDArray[np.intp]
 ComplexArray = NDArray[np.complex128]
 
 _LOOP_WINDOWS = 64  # up to this many windows in a chunk, push_steps loops over them in Python
-INITIAL_VARIANCE = 10.0  # rad², prior variance of δ before any information: "unknown"
-
-
-@dataclass(frozen=True)
-class HeadingParams:
-    """Numbers of the heading estimator, in the units the recurrences use (from ``Settings``).
-
-    Attributes
-    ----------
-    block : int
-        Samples per window (≥ 1).
-    dt_block : float
-        Duration of a window, s.
-    q : float
-        Random-walk variance of δ per window, rad².
-    info_scale : float
-        Information per unit weight, 1/rad²: a sample of weight w adds ``w · info_scale``.
-    weight_power : float
-        Samples are weighted by ``|z|^weight_power`` (2: inverse variance under isotropic
-        noise of the horizontal axis direction).
-    ref_lambda : float
-        Forgetting factor per window of the complex reference used to unwrap δ.
-    rating_var : float
-        σ_r², rad²; the rating is 0.5 when the variance of δ equals it.
-    gauss_newton_steps : int
-        Gauss-Newton steps on the Euler residuals of eq. (3) after the closed-form solution.
-    rest_information : float
-        Fraction of its information a sample counts while both sensors rest (0..1).
-    """
-
-    block: int
-    dt_block: float
-    q: float
-    info_scale: float
-    weight_power: float
-    ref_lambda: float
-    rating_var: float
-    gauss_newton_steps: int
-    rest_information: float
 
 
 @dataclass(frozen=True)
@@ -163,98 +134,6 @@ def _weights(mag: FloatArray, params: HeadingParams, rest: BoolArray | None) -> 
     if rest is not None and rest.any():
         w = np.where(rest, params.rest_information * w, w)
     return w
-
-
-def solve_windows(
-    Z: ComplexArray,
-    W: FloatArray,
-    ref: FloatArray,
-    A: FloatArray | None,
-    B_: FloatArray | None,
-    params: HeadingParams,
-) -> tuple[FloatArray, FloatArray]:
-    """Minimise eq. (3) in every window at once.
-
-    Parameters
-    ----------
-    Z, W : (M,) arrays
-        Window sums from :func:`window_sums`.
-    ref : (M,) array
-        Unwrapped reference (rad); each solution is taken on the branch nearest to it.
-    A, B_ : (M·block, 4) arrays or None
-        :meth:`Hinge.quat_parts` of the windows' samples, for the Gauss-Newton steps
-        on the Euler residuals; None skips them.
-    params : HeadingParams
-
-    Returns
-    -------
-    delta, info : (M,) arrays
-        Solution (rad, unwrapped near ``ref``) and information (1/rad²) of each window.
-    """
-    # closed-form global minimum of the chord form of eq. (3)
-    delta = ref + np.angle(Z * np.exp(-1j * ref))
-    info = W * params.info_scale
-    if A is None or B_ is None or params.gauss_newton_steps <= 0 or len(Z) == 0:
-        return delta, info
-    m = len(Z)
-    # samples without orientation (dropouts) contribute nothing: A = B = 0 gives β = γ = 0
-    Ab = np.nan_to_num(A).reshape(m, params.block, 4)
-    Bb = np.nan_to_num(B_).reshape(m, params.block, 4)
-    H = np.zeros(m)
-    for step in range(params.gauss_newton_steps + 1):
-        # eq. (3): e(δ) = Σ β² + γ²; Gauss-Newton: δ ← δ − Σ(β β' + γ γ') / Σ(β'² + γ'²)
-        beta, gamma, dbeta, dgamma = constraint.residuals(Ab, Bb, delta[:, None])
-        H = np.sum(dbeta * dbeta + dgamma * dgamma, axis=1)
-        if step == params.gauss_newton_steps:
-            break
-        g = np.sum(beta * dbeta + gamma * dgamma, axis=1)
-        ok = H > 1e-9
-        delta = delta - np.clip(np.where(ok, g / np.where(ok, H, 1.0), 0.0), -0.2, 0.2)
-    # information: curvature of the Euler cost at the solution, per unit constraint noise
-    return delta, H * params.info_scale
-
-
-def kalman_filter(
-    y: FloatArray, info: FloatArray, params: HeadingParams, x0: float, p0: float
-) -> tuple[FloatArray, FloatArray]:
-    """Causal Kalman filter of a random walk observed by ``y`` with information ``info``.
-
-    ``P_k = (P_{k-1} + q) / (info_k (P_{k-1} + q) + 1)``, ``K_k = P_k info_k``,
-    ``x_k = (1 - K_k) x_{k-1} + K_k y_k``, from ``x_{-1} = x0``, ``P_{-1} = p0``.
-
-    Returns
-    -------
-    x, P : (M,) arrays
-        Filtered state (rad) and variance (rad²) after each window.
-    """
-    q = params.q
-    one = np.ones_like(info)
-    P = _scan.mobius_scan(one, q * one, info, 1.0 + info * q, p0)
-    K = P * info
-    x = _scan.affine_scan(1.0 - K, K * y, x0)
-    return x, P
-
-
-def rts_smoother(
-    x: FloatArray, P: FloatArray, params: HeadingParams
-) -> tuple[FloatArray, FloatArray]:
-    """Rauch–Tung–Striebel smoothing of :func:`kalman_filter`'s output (offline).
-
-    ``C_k = P_k / (P_k + q)``, ``xs_k = C_k xs_{k+1} + (1 - C_k) x_k``,
-    ``Ps_k = C_k² Ps_{k+1} + P_k - C_k² (P_k + q)``.
-    """
-    if len(x) < 2:
-        return x, P
-    C = P / (P + params.q)
-    Cr = C[-2::-1]
-    xs = _scan.affine_scan(Cr, ((1.0 - C) * x)[-2::-1], x[-1])[::-1]
-    Ps = _scan.affine_scan(Cr**2, (P - C**2 * (P + params.q))[-2::-1], P[-1])[::-1]
-    return np.append(xs, x[-1]), np.append(Ps, P[-1])
-
-
-def rating_from_variance(var: FloatArray, params: HeadingParams) -> FloatArray:
-    """Certainty 0..1 from the variance of δ: ``1 / (1 + var / σ_r²)``."""
-    return 1.0 / (1.0 + var / params.rating_var)
 
 
 class CausalHeading:
@@ -405,10 +284,8 @@ class CausalHeading:
             q2w = np.concatenate((_stack(self._buf2), q_E2_S2[head : head + (m - 1) * B]))
             A, B_ = self.hinge.quat_parts(q1w, q2w)
         # causal unwrapping reference: S_k = Z_k + λ S_{k-1}, unwrapped against the last one
-        S = lfilter([1.0], [1.0, -p.ref_lambda], Z, zi=[p.ref_lambda * self.S])[0]
         first = self.ref is None
-        ang = np.angle(S)
-        ref = np.unwrap(ang) if first else np.unwrap(np.concatenate(([self.ref], ang)))[1:]
+        S, ref = reference(Z, p.ref_lambda, self.S, self.ref)
         y, info = solve_windows(Z, W, ref, A, B_, p)
         x0 = float(ref[0]) if first else self.x
         x, P = kalman_filter(y, info, p, x0, self.P)
@@ -458,27 +335,13 @@ class CausalHeading:
         Gauss-Newton steps (None: the closed form only).
         """
         p = self.params
-        self.S = Z + p.ref_lambda * self.S
-        ang = math.atan2(self.S.imag, self.S.real)
         if self.ref is None:
-            ref = ang
-            self.x = ang
+            self.S, self.ref = reference_step(self.S, None, Z, p.ref_lambda)
+            self.x = self.ref  # a start: the filter begins at the first window's reference
         else:
-            ref = self.ref + _wrap(ang - self.ref)
-        self.ref = ref
-        if parts is None:
-            # solve_windows' closed form for one window
-            rot = Z * complex(math.cos(ref), -math.sin(ref))
-            y, g = ref + math.atan2(rot.imag, rot.real), W * p.info_scale
-        else:
-            A, B_ = parts
-            ys, infos = solve_windows(np.array([Z]), np.array([W]), np.array([ref]), A, B_, p)
-            y, g = float(ys[0]), float(infos[0])
-        # one Kalman step (see kalman_filter)
-        Pp = self.P + p.q
-        self.P = Pp / (g * Pp + 1.0)
-        K = self.P * g
-        self.x = (1.0 - K) * self.x + K * y
+            self.S, self.ref = reference_step(self.S, self.ref, Z, p.ref_lambda)
+        y, g = solve_window(Z, W, self.ref, p, parts)
+        self.x, self.P = kalman_step(self.x, self.P, y, g, p.q)
 
 
 _NAN4 = np.full(4, np.nan)
@@ -487,14 +350,6 @@ _NAN4 = np.full(4, np.nan)
 def _stack(rows: list[FloatArray]) -> FloatArray:
     """Buffered quaternions as an ``(k, 4)`` array (``(0, 4)`` when empty)."""
     return np.array(rows, dtype=np.float64).reshape(-1, 4)
-
-
-def _wrap(a: float) -> float:
-    """Angle wrapped to [-π, π) the way :func:`numpy.unwrap` does (+π kept for positive steps)."""
-    w = (a + math.pi) % (2.0 * math.pi) - math.pi
-    if w == -math.pi and a > 0:
-        w = math.pi
-    return w
 
 
 def estimate_heading(
@@ -537,7 +392,7 @@ def estimate_heading(
     m = len(Z)
     if m == 0:
         return _estimate(np.zeros(n), np.full(n, INITIAL_VARIANCE), params, z)
-    ref = np.unwrap(np.angle(lfilter([1.0], [1.0, -params.ref_lambda], Z)))
+    ref = reference(Z, params.ref_lambda)[1]
     A = B_ = None
     if params.gauss_newton_steps > 0:
         A, B_ = hinge.quat_parts(q_E1_S1[: m * params.block], q_E2_S2[: m * params.block])

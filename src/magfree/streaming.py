@@ -148,7 +148,6 @@ class HingeTracker:
         self._gaps2 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
         # units and dead sensors judged on the first 10 s; beyond full scale: a dropout
         self.screen = StreamWatch(self.rate, check=self.settings.check_units)
-        self._rating_var = self._heading_params.rating_var
         self._last = (1.0, 0.0, 0.0, 0.0)  # last finite output, for a continuous sign
         self._started = False
         self.n = 0
@@ -424,7 +423,7 @@ class HingeTracker:
         delta = math.atan2(math.sin(x), math.cos(x))
         self.heading_offset = delta
         self.heading_variance = P
-        self.rating = 1.0 / (1.0 + P / self._rating_var)
+        self.rating = rating_from_variance(P, self._heading_params)  # a float here
         return delta
 
     # --- a chunk of samples -------------------------------------------------------------------
