@@ -59,9 +59,9 @@ def test_online_fusion_skips_and_restarts_keeping_the_bias():
     assert not np.allclose(q[260:], fusion.fuse(rec.gyr1, rec.acc1, rec.rate, True).quat[260:])
 
 
-def test_fuse_segments_and_fuse_finite():
+def test_fuse_by_segments_and_fuse_finite():
     rec = simulate_hinge(duration=10.0, rate=50.0, seed=5)
-    seg = fusion.fuse_segments(rec.gyr1, rec.acc1, [(0, 100), (150, 500)], rec.rate)
+    seg = fusion.fuse(rec.gyr1, rec.acc1, rec.rate, segments=[(0, 100), (150, 500)])
     assert np.isnan(seg.quat[100:150]).all()
     np.testing.assert_array_equal(
         seg.quat[150:], fusion.fuse(rec.gyr1[150:], rec.acc1[150:], rec.rate).quat

@@ -1,7 +1,7 @@
 import numpy as np
 
 import magfree
-from magfree import constraint, heading, quat
+from magfree import constraint, heading, heading_filter, quat
 
 from .hinge_data import perfect_hinge
 
@@ -38,10 +38,10 @@ def test_kalman_filter_and_smoother_match_the_textbook_loops(rng):
     y = np.cumsum(rng.normal(scale=0.01, size=m)) + rng.normal(scale=0.05, size=m)
     info = rng.uniform(0, 500, m)
     info[1000:1500] = 0.0
-    x, P = heading.kalman_filter(y, info, p, 0.3, heading.INITIAL_VARIANCE)
+    x, P = heading_filter.kalman_filter(y, info, p, 0.3, heading.INITIAL_VARIANCE)
     xr, Pr = _kalman_loop(y, info, p.q, 0.3, heading.INITIAL_VARIANCE)
     assert np.allclose(x, xr, atol=1e-10) and np.allclose(P, Pr, rtol=1e-9)
-    xs, Ps = heading.rts_smoother(x, P, p)
+    xs, Ps = heading_filter.rts_smoother(x, P, p)
     xsr, Psr = _rts_loop(x, P, p.q)
     assert np.allclose(xs, xsr, atol=1e-10) and np.allclose(Ps, Psr, rtol=1e-8)
     # no information: held causally, interpolated by the smoother, variance grows

@@ -12,7 +12,7 @@ samples up to k.
 This module is the only one that drives VQF:
 
 - :func:`fuse` — one run over a whole recording, offline or causal (6D or 9D);
-- :func:`fuse_segments` — one fresh run per segment between long gaps (``track``);
+- :func:`fuse` with ``segments`` — one fresh run per segment between long gaps (``track``);
 - :func:`fuse_finite` — offline, the rows with a NaN skipped and returned as NaN;
 - :class:`OnlineFusion` — one sensor's online filter that lives across calls: a sample at a time
   (:meth:`~OnlineFusion.step`), in chunks with skipped samples and restarts after long gaps
@@ -87,6 +87,7 @@ def fuse(
     causal: bool = False,
     settings: FusionSettings | None = None,
     mag: FloatArray | None = None,
+    segments: list[tuple[int, int]] | None = None,
 ) -> Fused:
     """Orientation ``q_E_S`` of one sensor by VQF: 6D, or 9D when ``mag`` is given.
 
@@ -104,11 +105,23 @@ def fuse(
         Filter parameters; VQF's defaults when omitted.
     mag : (N, 3) array, optional
         Magnetometer in S, any unit: 9D fusion (the baseline; indoors its heading is wrong).
+    segments : list of (int, int), optional
+        Half-open sample ranges, each fused by a fresh filter (e.g. between long dropouts;
+        finite inside, gaps bridged before); samples in none are NaN (rest False).
 
     Returns
     -------
     Fused
     """
+    if segments is not None:
+        q = np.full((len(gyr), 4), np.nan)
+        rest = np.zeros(len(gyr), dtype=bool)
+        for a, b in segments:  # one fusion run per segment: usually one
+            part = None if mag is None else mag[a:b]
+            f = fuse(gyr[a:b], acc[a:b], rate, causal, settings, part)
+            q[a:b] = f.quat
+            rest[a:b] = f.rest
+        return Fused(q, rest)
     settings = settings or FusionSettings()
     gyr = _contiguous(gyr)
     acc = _contiguous(acc)
@@ -121,41 +134,6 @@ def fuse(
         out = vqf.offlineVQF(gyr, acc, mag, Ts, settings.vqf_params())
     key = "quat6D" if mag is None else "quat9D"
     return Fused(np.asarray(out[key], dtype=np.float64), np.asarray(out["restDetected"], bool))
-
-
-def fuse_segments(
-    gyr: FloatArray,
-    acc: FloatArray,
-    segments: list[tuple[int, int]],
-    rate: float,
-    causal: bool = False,
-    settings: FusionSettings | None = None,
-    mag: FloatArray | None = None,
-) -> Fused:
-    """:func:`fuse` run anew on each segment ``[a, b)``; samples in no segment are NaN.
-
-    Parameters
-    ----------
-    gyr, acc, mag : (N, 3) arrays
-        As in :func:`fuse`; finite inside the segments (gaps bridged before).
-    segments : list of (int, int)
-        Half-open sample ranges, each fused by a fresh filter (e.g. between long dropouts).
-    rate, causal, settings
-        As in :func:`fuse`.
-
-    Returns
-    -------
-    Fused
-        ``quat (N, 4)`` (NaN outside the segments) and ``rest (N,)`` (False outside).
-    """
-    n = len(gyr)
-    q = np.full((n, 4), np.nan)
-    rest = np.zeros(n, dtype=bool)
-    for a, b in segments:  # one fusion run per segment: usually one
-        f = fuse(gyr[a:b], acc[a:b], rate, causal, settings, None if mag is None else mag[a:b])
-        q[a:b] = f.quat
-        rest[a:b] = f.rest
-    return Fused(q, rest)
 
 
 def fuse_finite(

@@ -30,18 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .heading_filter import (
-    INITIAL_VARIANCE,
-    HeadingParams,
-    kalman_filter,
-    kalman_step,
-    rating_from_variance,
-    reference,
-    reference_step,
-    rts_smoother,
-    solve_window,
-    solve_windows,
-)
+from . import heading_filter as hf
+from .heading_filter import INITIAL_VARIANCE, HeadingParams, rating_from_variance
 from .hinge import Hinge
 
 FloatArray = NDArray[np.float64]
@@ -285,10 +275,10 @@ class CausalHeading:
             A, B_ = self.hinge.quat_parts(q1w, q2w)
         # causal unwrapping reference: S_k = Z_k + λ S_{k-1}, unwrapped against the last one
         first = self.ref is None
-        S, ref = reference(Z, p.ref_lambda, self.S, self.ref)
-        y, info = solve_windows(Z, W, ref, A, B_, p)
+        S, ref = hf.reference(Z, p.ref_lambda, self.S, self.ref)
+        y, info = hf.solve_windows(Z, W, ref, A, B_, p)
         x0 = float(ref[0]) if first else self.x
-        x, P = kalman_filter(y, info, p, x0, self.P)
+        x, P = hf.kalman_filter(y, info, p, x0, self.P)
         self.S, self.ref = complex(S[-1]), float(ref[-1])
         self.x, self.P = float(x[-1]), float(P[-1])
         return x, P
@@ -336,12 +326,12 @@ class CausalHeading:
         """
         p = self.params
         if self.ref is None:
-            self.S, self.ref = reference_step(self.S, None, Z, p.ref_lambda)
+            self.S, self.ref = hf.reference_step(self.S, None, Z, p.ref_lambda)
             self.x = self.ref  # a start: the filter begins at the first window's reference
         else:
-            self.S, self.ref = reference_step(self.S, self.ref, Z, p.ref_lambda)
-        y, g = solve_window(Z, W, self.ref, p, parts)
-        self.x, self.P = kalman_step(self.x, self.P, y, g, p.q)
+            self.S, self.ref = hf.reference_step(self.S, self.ref, Z, p.ref_lambda)
+        y, g = hf.solve_window(Z, W, self.ref, p, parts)
+        self.x, self.P = hf.kalman_step(self.x, self.P, y, g, p.q)
 
 
 _NAN4 = np.full(4, np.nan)
@@ -392,13 +382,13 @@ def estimate_heading(
     m = len(Z)
     if m == 0:
         return _estimate(np.zeros(n), np.full(n, INITIAL_VARIANCE), params, z)
-    ref = reference(Z, params.ref_lambda)[1]
+    ref = hf.reference(Z, params.ref_lambda)[1]
     A = B_ = None
     if params.gauss_newton_steps > 0:
         A, B_ = hinge.quat_parts(q_E1_S1[: m * params.block], q_E2_S2[: m * params.block])
-    y, info = solve_windows(Z, W, ref, A, B_, params)
-    x, P = kalman_filter(y, info, params, float(ref[0]), INITIAL_VARIANCE)
-    xs, Ps = rts_smoother(x, P, params)
+    y, info = hf.solve_windows(Z, W, ref, A, B_, params)
+    x, P = hf.kalman_filter(y, info, params, float(ref[0]), INITIAL_VARIANCE)
+    xs, Ps = hf.rts_smoother(x, P, params)
     delta, var = _interpolate(xs, Ps, n, params.block)
     return _estimate(delta, var, params, z, y, info)
 

@@ -343,7 +343,7 @@ def _fuse_segments(
     gyr = dropouts.interpolate(arrays[f"gyr{i}"], plan)
     acc = dropouts.interpolate(arrays[f"acc{i}"], plan)
     mag = dropouts.interpolate(arrays[f"mag{i}"], plan) if nine_d else None
-    f = fusion.fuse_segments(gyr, acc, plan.segments, rate, causal, settings.fusion, mag)
+    f = fusion.fuse(gyr, acc, rate, causal, settings.fusion, mag, segments=plan.segments)
     return f.quat, f.rest
 
 
