@@ -18,10 +18,9 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
-import vqf
 from numpy.typing import ArrayLike, NDArray
 
-from . import constraint, dropouts, joint, plausibility, quality, quat, validate
+from . import constraint, dropouts, fusion, plausibility, quality, quat, validate
 from ._steps import Steps, drain
 from .axes import AxisSettings, HingeAxes, HingeAxisEstimator
 from .heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
@@ -141,17 +140,14 @@ class HingeTracker:
             if reference_quat_rel is None
             else validate.quaternion(reference_quat_rel, "reference_quat_rel")
         )
-        params = self.settings.fusion.vqf_params()
-        Ts = 1.0 / self.rate
-        self._vqf1 = vqf.VQF(Ts, **params)
-        self._vqf2 = vqf.VQF(Ts, **params)
+        self._fusion1 = fusion.OnlineFusion(self.rate, self.settings.fusion)
+        self._fusion2 = fusion.OnlineFusion(self.rate, self.settings.fusion)
         self._heading_params = self.settings.heading_params(self.rate)
         self._heading: CausalHeading | None = None
         self._gaps1 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
         self._gaps2 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
         # units and dead sensors judged on the first 10 s; beyond full scale: a dropout
         self.screen = StreamWatch(self.rate, check=self.settings.check_units)
-        self._rating_var = self._heading_params.rating_var
         self._last = (1.0, 0.0, 0.0, 0.0)  # last finite output, for a continuous sign
         self._started = False
         self.n = 0
@@ -219,22 +215,12 @@ class HingeTracker:
         if self._heading is not None and float(j1 @ self.axis1) < 0:
             j1, j2 = -j1, -j2  # the same hinge: keep the direction already in use
         self.axis1, self.axis2 = j1, j2
-        hinge = joint.hinge_map(j1, j2)
-        frames = constraint.HingeFrames.from_axes(j1, j2)
-        self._pairs = frames.pair_matrices  # eq. (1) and z in the axis frames, for batches
-        self._pair_map = joint.pair_map(frames)
-        self._hinge_map = tuple(tuple(r) for r in hinge.tolist())
-        self._j1 = tuple(j1.tolist())
-        self._j2 = tuple(j2.tolist())
-        self._alpha_ref = (
-            0.0
-            if self.reference_quat_rel is None
-            else float(joint.joint_angle(self.reference_quat_rel[None, :], j1, j2)[0])
-        )
         if self._heading is None:
             self._heading = CausalHeading(self._heading_params, j1, j2)
         else:
             self._heading.set_axes(j1, j2)
+        self._hinge = self._heading.hinge  # the one hinge model, shared with the heading filter
+        self._alpha_ref = self._hinge.reference_angle(self.reference_quat_rel)
 
     # --- online axes: an estimate at refresh instants, spread over the samples after ---------
     #
@@ -372,19 +358,17 @@ class HingeTracker:
         g2, a2, skip2, reset2 = self._gaps2.process_one(g2, a2, ok2)
         if reset1 or reset2:
             if reset1:
-                _restart(self._vqf1)
+                self._fusion1.restart()
             if reset2:
-                _restart(self._vqf2)
+                self._fusion2.restart()
             if h is not None:
                 h.reset()
         if skip1 or skip2:
             self.quat1 = self.quat2 = _NAN4
             if not skip1:
-                self._vqf1.update(g1, a1)
-                self.quat1 = self._vqf1.getQuat6D()
+                self.quat1 = self._fusion1.step(g1, a1)
             if not skip2:
-                self._vqf2.update(g2, a2)
-                self.quat2 = self._vqf2.getQuat6D()
+                self.quat2 = self._fusion2.step(g2, a2)
             if self._estimator is not None:
                 self._estimator.update(_NAN3, _NAN3, _NAN3, _NAN3, _NAN4, _NAN4)
             self.rest = False
@@ -396,26 +380,21 @@ class HingeTracker:
             self.quat_rel = _NAN4
             self.joint_angle = self.residual = math.nan
             return self.quat_rel
-        self._vqf1.update(g1, a1)
-        self._vqf2.update(g2, a2)
-        q1 = self._vqf1.getQuat6D()
-        q2 = self._vqf2.getQuat6D()
+        q1 = self._fusion1.step(g1, a1)
+        q2 = self._fusion2.step(g2, a2)
         self.quat1, self.quat2 = q1, q2
         if self._estimator is not None:
             self._estimator.update(g1, a1, g2, a2, q1, q2)
-        rest = self._vqf1.getRestDetected() and self._vqf2.getRestDetected()
+        rest = self._fusion1.rest and self._fusion2.rest
         self.rest = rest
         if h is None:  # axes not known yet
             self.quat_rel = _NAN4
             self.joint_angle = self.residual = self.observability = math.nan
             self.heading_offset = self.rating = math.nan
             return self.quat_rel
-        w1, x1, y1, z1 = q1.tolist()
-        w2, x2, y2, z2 = q2.tolist()
-        # the per-sample heading measurement z = a_h · conj(b_h) (constraint.heading_measurement)
-        ax, ay, _ = quat.rotate_1(w1, x1, y1, z1, *self._j1)
-        bx, by, _ = quat.rotate_1(w2, x2, y2, z2, *self._j2)
-        zr, zi = ax * bx + ay * by, ay * bx - ax * by
+        hinge = self._hinge
+        t1, t2 = q1.tolist(), q2.tolist()
+        zr, zi = hinge.measurement_1(t1, t2)  # the heading measurement z = a_h · conj(b_h)
         self.observability = math.hypot(zr, zi)
         h.push_one(zr, zi, q1, q2, rest)
         delta = self._set_heading(h.x, h.P)
@@ -424,11 +403,7 @@ class HingeTracker:
             self.quat_rel = _NAN4
             self.joint_angle = self.residual = math.nan
             return self.quat_rel
-        # eq. (1): q_S1_S2 = inverse(q_E1_S1) ⊗ R_z(δ) ⊗ q_E2_S2
-        c, s = math.cos(0.5 * delta), math.sin(0.5 * delta)  # R_z(δ) ⊗ q_E2_S2, then eq. (1)
-        q = quat.multiply_1(
-            w1, -x1, -y1, -z1, c * w2 - s * z2, c * x2 - s * y2, c * y2 + s * x2, c * z2 + s * w2
-        )
+        q = hinge.relative_orientation_1(t1, t2, delta)  # eq. (1)
         lw, lx, ly, lz = self._last
         if self._started and q[0] * lw + q[1] * lx + q[2] * ly + q[3] * lz < 0:
             q = (-q[0], -q[1], -q[2], -q[3])
@@ -436,7 +411,7 @@ class HingeTracker:
             q = (-q[0], -q[1], -q[2], -q[3])
         self._started = True
         self._last = q
-        alpha, self.residual = joint.angle_and_residual_1(q, self._hinge_map)
+        alpha, self.residual = hinge.angle_and_residual_1(q)
         if self._alpha_ref:
             alpha -= self._alpha_ref
             alpha = math.atan2(math.sin(alpha), math.cos(alpha))
@@ -448,7 +423,7 @@ class HingeTracker:
         delta = math.atan2(math.sin(x), math.cos(x))
         self.heading_offset = delta
         self.heading_variance = P
-        self.rating = 1.0 / (1.0 + P / self._rating_var)
+        self.rating = rating_from_variance(P, self._heading_params)  # a float here
         return delta
 
     # --- a chunk of samples -------------------------------------------------------------------
@@ -546,8 +521,8 @@ class HingeTracker:
         n = len(g1)
         g1, a1, skip1, reset1 = self._gaps1.process(g1, a1)
         g2, a2, skip2, reset2 = self._gaps2.process(g2, a2)
-        q1, rest1 = _run_filter(self._vqf1, g1, a1, skip1, reset1)
-        q2, rest2 = _run_filter(self._vqf2, g2, a2, skip2, reset2)
+        q1, rest1 = self._fusion1.run(g1, a1, skip1, reset1)
+        q2, rest2 = self._fusion2.run(g2, a2, skip2, reset2)
         rest = rest1 & rest2
         finite = ~(skip1 | skip2)
         if self._estimator is not None:
@@ -574,9 +549,8 @@ class HingeTracker:
             )
         # the heading estimate starts anew where either sensor's filter did
         cuts = [0, *np.flatnonzero(reset1 | reset2).tolist(), n]
-        C1 = constraint.axis_pairs(q1, self._pairs[0])
-        C2 = constraint.axis_pairs(q2, self._pairs[1])
-        z = constraint.heading_measurement_pairs(C1, C2)
+        C1, C2 = self._hinge.axis_pairs(q1, q2)  # eq. (1) and z from the same pairs
+        z = self._hinge.measurements_of_pairs(C1, C2)
         xs, Ps, counts, obs = [], [], [], []
         for a, b in itertools.pairwise(cuts):  # one step per reset: usually one
             if b == a:
@@ -591,9 +565,7 @@ class HingeTracker:
         # δ is constant between window ends: what depends on it is computed once per step
         x, P, k = np.concatenate(xs), np.concatenate(Ps), np.concatenate(counts)
         half = 0.5 * x  # from the unwrapped δ: R_z(δ) keeps its sign where δ wraps
-        q_rel, alpha, res = joint.hinge_outputs(
-            C1, C2, np.repeat(np.exp(1j * half), k), self._pair_map
-        )
+        q_rel, alpha, res = self._hinge.outputs(C1, C2, np.repeat(np.exp(1j * half), k))
         if self._alpha_ref:
             alpha = np.arctan2(np.sin(alpha - self._alpha_ref), np.cos(alpha - self._alpha_ref))
         q_rel = self._continuous(q_rel)
@@ -635,39 +607,6 @@ class HingeTracker:
             self._started = True
             self._last = tuple(q_rel[b - 1].tolist())
         return q_rel
-
-
-def _run_filter(
-    filt: vqf.VQF,
-    gyr: FloatArray,
-    acc: FloatArray,
-    skipped: NDArray[np.bool_],
-    reset: NDArray[np.bool_],
-) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """VQF over the runs of samples not skipped, reset where asked (``(n, 4)``, ``(n,)``)."""
-    n = len(gyr)
-    if not skipped.any() and not reset.any():
-        out = filt.updateBatch(gyr, acc)
-        return out["quat6D"], out["restDetected"].astype(bool)
-    q = np.full((n, 4), np.nan)
-    rest = np.zeros(n, dtype=bool)
-    starts, stops = dropouts.runs(~skipped)
-    for start, stop in zip(starts.tolist(), stops.tolist(), strict=True):  # one call per run
-        if reset[start]:
-            _restart(filt)
-        out = filt.updateBatch(
-            np.ascontiguousarray(gyr[start:stop]), np.ascontiguousarray(acc[start:stop])
-        )
-        q[start:stop] = out["quat6D"]
-        rest[start:stop] = out["restDetected"]
-    return q, rest
-
-
-def _restart(filt: vqf.VQF) -> None:
-    """Start the filter anew after a long dropout, keeping what it learnt of the gyro bias."""
-    bias, sigma = filt.getBiasEstimate()
-    filt.resetState()
-    filt.setBiasEstimate(bias, sigma)
 
 
 def _drop_beyond_full_scale(
