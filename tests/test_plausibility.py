@@ -14,6 +14,9 @@ from magfree.quality import MagfreeWarning
 from magfree.settings import Settings
 from magfree.simulate import simulate_hinge
 
+# what track() also says of such input (tested in test_tracker): not the subject here
+FIT_TOO = "ignore:the given hinge axes do not fit:magfree.quality.MagfreeWarning"
+
 
 @pytest.fixture(scope="module")
 def rec():
@@ -75,6 +78,7 @@ def test_many_samples_beyond_35_rad_s_are_a_unit_not_glitches(rec):
     assert j.likely == "deg/s" and "in 20 of 3000 samples" in j.evidence
 
 
+@pytest.mark.filterwarnings(FIT_TOO)  # garbage in: the constraint does not fit either
 def test_track_warns_on_deg_s_and_g_like_the_cli_refuses(rec):
     with pytest.warns(MagfreeWarning, match=r"gyr1: the values .* which is deg/s, not rad/s"):
         _track(rec, gyr1=np.degrees(rec.gyr1))
@@ -178,6 +182,7 @@ def test_the_accelerometer_tells_deg_s_from_rad_s(rec):
         plausibility.check_gyro_scale(np.degrees(still_gyr), still_acc, 100.0, "gyr1")
 
 
+@pytest.mark.filterwarnings(FIT_TOO)  # garbage in: the constraint does not fit either
 def test_track_warns_on_slow_motion_in_deg_s(rec):
     # the same samples at a tenth of the rate: the motion is 10 times slower, its deg/s
     # look like rad/s in median and peaks; the accelerometer shows 57 times less rotation
@@ -204,6 +209,7 @@ def test_hinge_tracker_tells_slow_deg_s_by_the_accelerometer(rec):
     [([1, 0, 2], [1, 1, 1]), ([0, 1, 2], [1, -1, 1])],
     ids=["x and y swapped", "y sign flipped"],
 )
+@pytest.mark.filterwarnings(FIT_TOO)  # garbage in: the constraint does not fit either
 def test_a_left_handed_frame_is_told_by_the_accelerometer(rec, columns, signs):
     # two axes swapped, or one axis's sign flipped, in both the gyroscope and the accelerometer:
     # the gyroscope (an axial vector) then turns against the gravity direction, k = -1

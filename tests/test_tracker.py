@@ -52,7 +52,8 @@ def test_wrong_axes_make_it_worse(ten_minutes):
     # the constraint must matter: the test above cannot pass with any axis
     rec = ten_minutes
     wrong = quat.rotate(quat.from_axis_angle([0, 0, 1], 0.6), rec.axis2)
-    r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, wrong)
+    with pytest.warns(MagfreeWarning, match="do not fit the motion"):  # and it is said
+        r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, wrong)
     assert evaluate.summarize(_errors(rec, r), rec.rate).mean > 3.0
 
 
@@ -221,3 +222,18 @@ def test_hinge_projection_removes_soft_tissue_wobble():
     # the segments form a perfect hinge, the sensors wobble: below the heading-oracle floor
     assert mean(r.quat_rel_hinge) < 0.8 * floor < mean(r.quat_rel)
     assert np.allclose(joint.residual(r.quat_rel_hinge, r.axis1, r.axis2), 0.0, atol=1e-7)
+
+
+@pytest.mark.parametrize("causal", [False, True])
+def test_given_axes_that_do_not_fit_the_motion_are_warned_of(causal):
+    rec = simulate_hinge(duration=30.0, rate=100.0, seed=5)
+    args = (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
+    r = magfree.track(*args, causal=causal)  # right axes: no word (unexpected warnings fail)
+    assert not any("do not fit" in w for w in r.warnings)
+    # each axis given in the other sensor's frame: median residual 23°, error 160–170°
+    swapped = (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis2, rec.axis1)
+    with warnings.catch_warnings(record=True) as said:  # (wrong axes look vertical too)
+        warnings.simplefilter("always", MagfreeWarning)
+        r = magfree.track(*swapped, causal=causal)
+    assert any("the given hinge axes do not fit the motion" in str(w.message) for w in said)
+    assert any("do not fit" in w for w in r.warnings)

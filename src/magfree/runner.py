@@ -15,7 +15,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import evaluate, joint
-from .axes import AxisSettings
 from .io.recording import RecordingSpec, load, load_synced_truth
 from .io.results import output_metadata, write_result
 from .io.timebase import Aligned
@@ -178,26 +177,6 @@ def _warn_wraps(t: FloatArray, angle: FloatArray) -> None:
         )
 
 
-def _warn_axes_fit(job: Job, result: TrackResult) -> None:
-    """Warn when the axes the user gave do not fit the motion: a median constraint residual
-    above the limit that makes estimated axes 'not a hinge pair' (correct axes: 0.5–4.5° on
-    the DIODEM hinges, rigid and soft-tissue; an upside-down sensor or wrong axes: 10° and more)."""
-    if job.axis1 is None or job.axis2 is None:
-        return
-    res = result.residual[np.isfinite(result.residual)]
-    limit = AxisSettings().max_hinge_residual_deg
-    median = float(np.degrees(np.median(res))) if res.size else 0.0
-    if median > limit:
-        warnings.warn(
-            f"the given hinge axes do not fit the motion: median constraint residual "
-            f"{median:.1f}° (above {limit:g}°, correct axes stay well below): the joint angle "
-            "is not to be trusted; check --axis1/--axis2 against the sensors' frames (a sensor "
-            "upside down, axes in the other sensor's frame), or leave them out to estimate them",
-            MagfreeWarning,
-            stacklevel=3,
-        )
-
-
 def _track(aligned: Aligned, axis1, axis2, **kwargs) -> TrackResult:
     try:
         return track(
@@ -263,7 +242,6 @@ def run(job: Job) -> Outcome:
     )
     result, zero = _apply_zero(job, aligned, result)
     with _noted() as late:  # in the output's metadata too
-        _warn_axes_fit(job, result)
         _warn_wraps(aligned.t, result.joint_angle)
     notes = [*notes, *late]
     metadata = output_metadata(

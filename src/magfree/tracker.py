@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import constraint, dropouts, fusion, heading, joint, plausibility, quality, quat, validate
-from .axes import HingeAxes, estimate_hinge_axes, given_axes
+from .axes import AxisSettings, HingeAxes, estimate_hinge_axes, given_axes
 from .heading import estimate_heading
 from .hinge import Hinge
 from .settings import Settings
@@ -377,8 +377,9 @@ def _result(
     notes: list[str],
     axes: HingeAxes | None,
 ) -> TrackResult:
-    messages = _issue(notes)
     alpha, res = hinge.angle_and_residual(q_rel, ref)
+    given = method == "kc" and axes is not None and axes.method == "given"
+    messages = _issue([*notes, _axes_fit_note(res, given)])
     return TrackResult(
         quat_rel=q_rel,
         joint_angle=alpha,
@@ -396,6 +397,28 @@ def _result(
         warnings=messages,
         axes=axes,
         reference_quat_rel=ref,
+    )
+
+
+def _axes_fit_note(residual: FloatArray, given: bool) -> str:
+    """A note when the axes the user gave do not fit the motion ('' when they do, or were
+    estimated): a median constraint residual above the limit at which estimated axes are "not
+    a hinge pair" (``AxisSettings.max_hinge_residual_deg``). Correct axes stay well below it
+    (0.5–4.5° on the DIODEM hinges, rigid and soft tissue); a sensor upside down or an axis
+    given in the other sensor's frame gives tens of degrees, and a joint angle nobody can
+    trust while every other check passes."""
+    res = residual[np.isfinite(residual)]
+    if not given or not res.size:
+        return ""
+    limit = AxisSettings().max_hinge_residual_deg
+    median = float(np.degrees(np.median(res)))
+    if median <= limit:
+        return ""
+    return (
+        f"the given hinge axes do not fit the motion: median constraint residual {median:.1f}° "
+        f"(above {limit:g}°, correct axes stay well below): the joint angle is not to be "
+        "trusted; check axis1/axis2 against the sensors' frames (a sensor upside down, an axis "
+        "in the other sensor's frame), or leave them out to estimate them"
     )
 
 
@@ -468,6 +491,7 @@ def _track_causal(
             quality.unobservable_phases(c.rating, c.observability, c.rest, rate)
         )
     )
+    notes.append(_axes_fit_note(c.residual, given=j1 is not None))
     messages = _issue(notes)
     return TrackResult(
         quat_rel=c.quat_rel,
