@@ -237,3 +237,28 @@ def test_given_axes_that_do_not_fit_the_motion_are_warned_of(causal):
         r = magfree.track(*swapped, causal=causal)
     assert any("the given hinge axes do not fit the motion" in str(w.message) for w in said)
     assert any("do not fit" in w for w in r.warnings)
+
+
+@pytest.mark.parametrize("causal", [False, True])
+def test_axis_settings_reach_track_through_settings(causal):
+    # Settings.axes is the one place the axis estimation is set, offline and online: a residual
+    # limit no real hinge meets makes the same motion "not a hinge pair"
+    rec = simulate_hinge(duration=60.0, rate=100.0, seed=11)
+    args = (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate)
+    strict = magfree.Settings(axes=magfree.AxisSettings(max_hinge_residual_deg=1e-3))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MagfreeWarning)  # causally: each online estimate's note
+        with pytest.raises(ValueError, match="not a hinge pair"):
+            magfree.track(*args, causal=causal, settings=strict)
+    assert all("not a hinge pair" in str(w.message) for w in caught)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MagfreeWarning)
+        r = magfree.track(*args, causal=causal)
+    assert r.axes is not None and r.axes.identifiable
+    # given axes are judged against the same limit
+    with pytest.warns(MagfreeWarning, match="do not fit the motion"):
+        magfree.track(*args, rec.axis1, rec.axis2, causal, settings=strict)
+    tr = magfree.HingeTracker(rec.rate, settings=strict)
+    assert tr.settings.axes.max_hinge_residual_deg == 1e-3
+    with pytest.raises(TypeError, match=r"Settings\.axes: must be a AxisSettings"):
+        magfree.Settings(axes=magfree.FusionSettings())

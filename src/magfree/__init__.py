@@ -11,6 +11,7 @@ heading offset between the two sensors' 6D reference frames.
 
 from . import evaluate, joint, quat, sync
 from .axes import HingeAxes, estimate_hinge_axes
+from .axis_settings import AxisSettings
 from .fusion import FusionSettings
 from .quality import MagfreeWarning
 from .settings import Settings
@@ -21,6 +22,7 @@ from .tracker import TrackResult, track
 __version__ = "0.1.0"
 
 __all__ = [
+    "AxisSettings",
     "FusionSettings",
     "HingeAxes",
     "HingeTracker",

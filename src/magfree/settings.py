@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .axis_settings import AxisSettings
 from .fusion import FusionSettings
 from .heading import HeadingParams
 
@@ -67,6 +68,11 @@ class Settings:
         Standard deviation of δ at which the rating is 0.5, rad (default 2° = 0.0349 rad).
     fusion : FusionSettings
         Parameters of the VQF orientation filter of each sensor.
+    axes : AxisSettings
+        Parameters of the hinge-axis estimation (:mod:`magfree.axes`), used when ``track()`` or
+        :class:`HingeTracker` estimate the axes (offline and online) and for the limit above
+        which given axes are warned not to fit the motion (``max_hinge_residual_deg``). The
+        online estimate skips ``max(axes.settle_time, axis_settle)`` s at the start.
     check_units : bool
         Judge whether the gyroscopes and accelerometers are plausibly rad/s and m/s²
         (default True; :mod:`magfree.plausibility`): a contradiction is warned about, isolated
@@ -88,9 +94,16 @@ class Settings:
     reference_tau: float = 2.0
     rating_sigma: float = math.radians(2.0)
     fusion: FusionSettings = field(default_factory=FusionSettings)
+    axes: AxisSettings = field(default_factory=AxisSettings)
     check_units: bool = True
 
     def __post_init__(self) -> None:
+        for name, kind in (("fusion", FusionSettings), ("axes", AxisSettings)):
+            value = getattr(self, name)
+            if not isinstance(value, kind):
+                raise TypeError(
+                    f"Settings.{name}: must be a {kind.__name__}, got {type(value).__name__}"
+                )
         positive = (
             "estimation_rate",
             "heading_drift",

@@ -15,14 +15,14 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import constraint, dropouts, fusion, plausibility, quality, quat, validate
 from ._steps import Steps, drain
-from .axes import AxisSettings, HingeAxes, HingeAxisEstimator
+from .axes import HingeAxes, HingeAxisEstimator
 from .heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
 from .settings import Settings
 from .stream_watch import StreamWatch
@@ -159,7 +159,11 @@ class HingeTracker:
         if axis1 is None:
             self._estimator = HingeAxisEstimator(
                 self.rate,
-                AxisSettings(settle_time=self.settings.axis_settle),
+                # the online filters have just started: their inclination is least accurate
+                replace(
+                    self.settings.axes,
+                    settle_time=max(self.settings.axes.settle_time, self.settings.axis_settle),
+                ),
                 fusion_settings=self.settings.fusion,
             )
             self._refresh = max(1, round(self.settings.axis_refresh * self.rate))

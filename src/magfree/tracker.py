@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import constraint, dropouts, fusion, heading, joint, plausibility, quality, quat, validate
-from .axes import AxisSettings, HingeAxes, estimate_hinge_axes, given_axes
+from .axes import HingeAxes, estimate_hinge_axes, given_axes
 from .heading import estimate_heading
 from .hinge import Hinge
 from .settings import Settings
@@ -301,7 +301,10 @@ def track(
         notes.append(
             quality.describe_phases(quality.unobservable_phases(rating, observability, rest, rate))
         )
-    return _result(q_rel, delta, rating, var, q1, q2, hinge, rate, method, causal, ref, notes, axes)
+    limit = settings.axes.max_hinge_residual_deg
+    return _result(
+        q_rel, delta, rating, var, q1, q2, hinge, rate, method, causal, ref, notes, axes, limit
+    )
 
 
 def _screen(arrays: dict[str, FloatArray], rate: float, settings: Settings) -> list[str]:
@@ -376,10 +379,11 @@ def _result(
     ref: FloatArray | None,
     notes: list[str],
     axes: HingeAxes | None,
+    fit_limit: float,
 ) -> TrackResult:
     alpha, res = hinge.angle_and_residual(q_rel, ref)
     given = method == "kc" and axes is not None and axes.method == "given"
-    messages = _issue([*notes, _axes_fit_note(res, given)])
+    messages = _issue([*notes, _axes_fit_note(res, given, fit_limit)])
     return TrackResult(
         quat_rel=q_rel,
         joint_angle=alpha,
@@ -400,17 +404,16 @@ def _result(
     )
 
 
-def _axes_fit_note(residual: FloatArray, given: bool) -> str:
+def _axes_fit_note(residual: FloatArray, given: bool, limit: float) -> str:
     """A note when the axes the user gave do not fit the motion ('' when they do, or were
     estimated): a median constraint residual above the limit at which estimated axes are "not
-    a hinge pair" (``AxisSettings.max_hinge_residual_deg``). Correct axes stay well below it
-    (0.5–4.5° on the DIODEM hinges, rigid and soft tissue); a sensor upside down or an axis
-    given in the other sensor's frame gives tens of degrees, and a joint angle nobody can
-    trust while every other check passes."""
+    a hinge pair" (``limit``, deg: ``Settings.axes.max_hinge_residual_deg``). Correct axes stay
+    well below it (0.5–4.5° on the DIODEM hinges, rigid and soft tissue); a sensor upside down
+    or an axis given in the other sensor's frame gives tens of degrees, and a joint angle nobody
+    can trust while every other check passes."""
     res = residual[np.isfinite(residual)]
     if not given or not res.size:
         return ""
-    limit = AxisSettings().max_hinge_residual_deg
     median = float(np.degrees(np.median(res)))
     if median <= limit:
         return ""
@@ -447,6 +450,7 @@ def _estimate_axes(
         rate,
         quat1=q1,
         quat2=q2,
+        settings=settings.axes,
         fusion_settings=settings.fusion,
         warn=False,
     )
@@ -491,7 +495,7 @@ def _track_causal(
             quality.unobservable_phases(c.rating, c.observability, c.rest, rate)
         )
     )
-    notes.append(_axes_fit_note(c.residual, given=j1 is not None))
+    notes.append(_axes_fit_note(c.residual, j1 is not None, settings.axes.max_hinge_residual_deg))
     messages = _issue(notes)
     return TrackResult(
         quat_rel=c.quat_rel,
