@@ -262,3 +262,21 @@ def test_axis_settings_reach_track_through_settings(causal):
     assert tr.settings.axes.max_hinge_residual_deg == 1e-3
     with pytest.raises(TypeError, match=r"Settings\.axes: must be a AxisSettings"):
         magfree.Settings(axes=magfree.FusionSettings())
+
+
+def test_causal_result_is_the_tracker_chunk_under_one_naming():
+    rec = simulate_hinge(duration=20.0, rate=100.0, seed=4)
+    args = (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)
+    r = magfree.track(*args, rec.rate, rec.axis1, rec.axis2, causal=True)
+    tr = magfree.HingeTracker(rec.rate, rec.axis1, rec.axis2)
+    tr.update_batch(*args)
+    chunk = tr.last_chunk
+    c = magfree.TrackResult.from_chunk(chunk, tr.axis1, tr.axis2, rec.rate)
+    assert (c.method, c.causal, c.rate, c.n) == ("kc", True, rec.rate, len(rec.t))
+    for name in ("quat_rel", "joint_angle", "heading_offset", "rating", "heading_std", "residual"):
+        assert np.array_equal(getattr(c, name), getattr(r, name), equal_nan=True), name
+    # heading_std and heading_variance mean the same on the result, the chunk and the tracker
+    assert np.array_equal(chunk.heading_std, np.sqrt(chunk.heading_variance))
+    assert np.allclose(r.heading_variance, chunk.heading_variance, rtol=1e-12, atol=0)
+    assert tr.heading_std == pytest.approx(np.sqrt(tr.heading_variance), rel=1e-15)
+    assert tr.heading_std == r.heading_std[-1]

@@ -47,7 +47,8 @@ class StreamChunk:
     joint_angle, heading_offset, rating, residual : (n,) arrays
         rad, rad, 0..1, rad (see :class:`magfree.TrackResult`).
     heading_variance : (n,) array
-        Variance of δ, rad².
+        Variance of δ, rad² (its square root is :attr:`heading_std`, as in
+        :class:`magfree.TrackResult`; :meth:`magfree.TrackResult.from_chunk` makes one of it).
     quat1, quat2 : (n, 4) arrays
         Online 6D orientations ``q_E1_S1``, ``q_E2_S2`` (NaN at dropouts).
     observability : (n,) array
@@ -66,6 +67,11 @@ class StreamChunk:
     quat2: FloatArray
     observability: FloatArray
     rest: NDArray[np.bool_]
+
+    @property
+    def heading_std(self) -> FloatArray:
+        """Standard deviation of δ, rad, ``(n,)``: ``sqrt(heading_variance)``."""
+        return np.sqrt(self.heading_variance)
 
 
 class HingeTracker:
@@ -95,8 +101,9 @@ class HingeTracker:
     joint_angle, heading_offset, rating, residual : float
         Of the latest sample: rad, rad (δ), 0..1, rad.
     heading_variance, observability : float
-        Of the latest sample: variance of δ (rad²), and the product of the horizontal
-        projections of the two joint axes (0..1; NaN while the axes are unknown).
+        Of the latest sample: variance of δ (rad²; :attr:`heading_std` is its square root), and
+        the product of the horizontal projections of the two joint axes (0..1; NaN while the
+        axes are unknown).
     quat1, quat2 : (4,) arrays
         Online 6D orientations ``q_E1_S1``, ``q_E2_S2`` of the latest sample.
     rest : bool
@@ -188,6 +195,11 @@ class HingeTracker:
         self.residual = math.nan
         self.observability = math.nan
         self.rest = False
+
+    @property
+    def heading_std(self) -> float:
+        """Standard deviation of δ at the latest sample, rad: ``sqrt(heading_variance)``."""
+        return math.sqrt(self.heading_variance)
 
     @property
     def axes_converged(self) -> bool:

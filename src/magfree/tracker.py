@@ -19,7 +19,7 @@ from .axes import HingeAxes, estimate_hinge_axes, given_axes
 from .heading import estimate_heading
 from .hinge import Hinge
 from .settings import Settings
-from .streaming import HingeTracker
+from .streaming import HingeTracker, StreamChunk
 
 FloatArray = NDArray[np.float64]
 Method = Literal["kc", "6d", "9d"]
@@ -42,7 +42,8 @@ class TrackResult:
     rating : (N,) array
         Certainty 0..1 of δ at each sample (NaN for the baselines, which estimate no δ).
     heading_std : (N,) array
-        Standard deviation of δ, rad (NaN for the baselines).
+        Standard deviation of δ, rad (NaN for the baselines); its square is
+        :attr:`heading_variance`, as in :class:`magfree.StreamChunk`.
     residual : (N,) array
         Constraint residual: angle between ``q_S1_S2 · axis2`` and ``axis1``, rad; 0 for a
         perfect hinge.
@@ -85,6 +86,47 @@ class TrackResult:
     warnings: tuple[str, ...] = ()
     axes: HingeAxes | None = None
     reference_quat_rel: FloatArray | None = None
+
+    @classmethod
+    def from_chunk(
+        cls,
+        chunk: StreamChunk,
+        axis1: ArrayLike,
+        axis2: ArrayLike,
+        rate: float,
+        *,
+        warnings: tuple[str, ...] = (),
+        axes: HingeAxes | None = None,
+        reference_quat_rel: FloatArray | None = None,
+    ) -> TrackResult:
+        """The result of causal tracking (``method="kc"``) from the outputs of
+        :meth:`HingeTracker.update_batch`, ``chunk``, with the axes ``(3,)`` in S1 and S2 that
+        the tracker used and the sampling rate ``rate`` (Hz). The arrays are shared, not copied.
+        """
+        return cls(
+            quat_rel=chunk.quat_rel,
+            joint_angle=chunk.joint_angle,
+            heading_offset=chunk.heading_offset,
+            rating=chunk.rating,
+            heading_std=chunk.heading_std,
+            residual=chunk.residual,
+            quat1=chunk.quat1,
+            quat2=chunk.quat2,
+            axis1=np.asarray(axis1, dtype=float),
+            axis2=np.asarray(axis2, dtype=float),
+            rate=float(rate),
+            method="kc",
+            causal=True,
+            warnings=tuple(warnings),
+            axes=axes,
+            reference_quat_rel=reference_quat_rel,
+        )
+
+    @property
+    def heading_variance(self) -> FloatArray:
+        """Variance of δ, rad², ``(N,)``: ``heading_std**2`` (the name of
+        :class:`magfree.StreamChunk` and :class:`magfree.HingeTracker`)."""
+        return self.heading_std**2
 
     @property
     def n(self) -> int:
@@ -497,20 +539,11 @@ def _track_causal(
     )
     notes.append(_axes_fit_note(c.residual, j1 is not None, settings.axes.max_hinge_residual_deg))
     messages = _issue(notes)
-    return TrackResult(
-        quat_rel=c.quat_rel,
-        joint_angle=c.joint_angle,
-        heading_offset=c.heading_offset,
-        rating=c.rating,
-        heading_std=np.sqrt(c.heading_variance),
-        residual=c.residual,
-        quat1=c.quat1,
-        quat2=c.quat2,
-        axis1=tracker.axis1,
-        axis2=tracker.axis2,
-        rate=rate,
-        method="kc",
-        causal=True,
+    return TrackResult.from_chunk(
+        c,
+        tracker.axis1,
+        tracker.axis2,
+        rate,
         warnings=messages,
         axes=tracker.axes if j1 is None else given_axes(j1, j2),
         reference_quat_rel=ref,
