@@ -15,11 +15,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import constraint, dropouts, fusion, heading, joint, plausibility, quality, quat, validate
-from .axes import AxisSettings, HingeAxes, estimate_hinge_axes, given_axes
+from .axes import HingeAxes, estimate_hinge_axes, given_axes
 from .heading import estimate_heading
 from .hinge import Hinge
 from .settings import Settings
-from .streaming import HingeTracker
+from .streaming import HingeTracker, StreamChunk
 
 FloatArray = NDArray[np.float64]
 Method = Literal["kc", "6d", "9d"]
@@ -42,7 +42,8 @@ class TrackResult:
     rating : (N,) array
         Certainty 0..1 of δ at each sample (NaN for the baselines, which estimate no δ).
     heading_std : (N,) array
-        Standard deviation of δ, rad (NaN for the baselines).
+        Standard deviation of δ, rad (NaN for the baselines); its square is
+        :attr:`heading_variance`, as in :class:`magfree.StreamChunk`.
     residual : (N,) array
         Constraint residual: angle between ``q_S1_S2 · axis2`` and ``axis1``, rad; 0 for a
         perfect hinge.
@@ -85,6 +86,47 @@ class TrackResult:
     warnings: tuple[str, ...] = ()
     axes: HingeAxes | None = None
     reference_quat_rel: FloatArray | None = None
+
+    @classmethod
+    def from_chunk(
+        cls,
+        chunk: StreamChunk,
+        axis1: ArrayLike,
+        axis2: ArrayLike,
+        rate: float,
+        *,
+        warnings: tuple[str, ...] = (),
+        axes: HingeAxes | None = None,
+        reference_quat_rel: FloatArray | None = None,
+    ) -> TrackResult:
+        """The result of causal tracking (``method="kc"``) from the outputs of
+        :meth:`HingeTracker.update_batch`, ``chunk``, with the axes ``(3,)`` in S1 and S2 that
+        the tracker used and the sampling rate ``rate`` (Hz). The arrays are shared, not copied.
+        """
+        return cls(
+            quat_rel=chunk.quat_rel,
+            joint_angle=chunk.joint_angle,
+            heading_offset=chunk.heading_offset,
+            rating=chunk.rating,
+            heading_std=chunk.heading_std,
+            residual=chunk.residual,
+            quat1=chunk.quat1,
+            quat2=chunk.quat2,
+            axis1=np.asarray(axis1, dtype=float),
+            axis2=np.asarray(axis2, dtype=float),
+            rate=float(rate),
+            method="kc",
+            causal=True,
+            warnings=tuple(warnings),
+            axes=axes,
+            reference_quat_rel=reference_quat_rel,
+        )
+
+    @property
+    def heading_variance(self) -> FloatArray:
+        """Variance of δ, rad², ``(N,)``: ``heading_std**2`` (the name of
+        :class:`magfree.StreamChunk` and :class:`magfree.HingeTracker`)."""
+        return self.heading_std**2
 
     @property
     def n(self) -> int:
@@ -301,7 +343,10 @@ def track(
         notes.append(
             quality.describe_phases(quality.unobservable_phases(rating, observability, rest, rate))
         )
-    return _result(q_rel, delta, rating, var, q1, q2, hinge, rate, method, causal, ref, notes, axes)
+    limit = settings.axes.max_hinge_residual_deg
+    return _result(
+        q_rel, delta, rating, var, q1, q2, hinge, rate, method, causal, ref, notes, axes, limit
+    )
 
 
 def _screen(arrays: dict[str, FloatArray], rate: float, settings: Settings) -> list[str]:
@@ -376,10 +421,11 @@ def _result(
     ref: FloatArray | None,
     notes: list[str],
     axes: HingeAxes | None,
+    fit_limit: float,
 ) -> TrackResult:
     alpha, res = hinge.angle_and_residual(q_rel, ref)
     given = method == "kc" and axes is not None and axes.method == "given"
-    messages = _issue([*notes, _axes_fit_note(res, given)])
+    messages = _issue([*notes, _axes_fit_note(res, given, fit_limit)])
     return TrackResult(
         quat_rel=q_rel,
         joint_angle=alpha,
@@ -400,17 +446,16 @@ def _result(
     )
 
 
-def _axes_fit_note(residual: FloatArray, given: bool) -> str:
+def _axes_fit_note(residual: FloatArray, given: bool, limit: float) -> str:
     """A note when the axes the user gave do not fit the motion ('' when they do, or were
     estimated): a median constraint residual above the limit at which estimated axes are "not
-    a hinge pair" (``AxisSettings.max_hinge_residual_deg``). Correct axes stay well below it
-    (0.5–4.5° on the DIODEM hinges, rigid and soft tissue); a sensor upside down or an axis
-    given in the other sensor's frame gives tens of degrees, and a joint angle nobody can
-    trust while every other check passes."""
+    a hinge pair" (``limit``, deg: ``Settings.axes.max_hinge_residual_deg``). Correct axes stay
+    well below it (0.5–4.5° on the DIODEM hinges, rigid and soft tissue); a sensor upside down
+    or an axis given in the other sensor's frame gives tens of degrees, and a joint angle nobody
+    can trust while every other check passes."""
     res = residual[np.isfinite(residual)]
     if not given or not res.size:
         return ""
-    limit = AxisSettings().max_hinge_residual_deg
     median = float(np.degrees(np.median(res)))
     if median <= limit:
         return ""
@@ -447,6 +492,7 @@ def _estimate_axes(
         rate,
         quat1=q1,
         quat2=q2,
+        settings=settings.axes,
         fusion_settings=settings.fusion,
         warn=False,
     )
@@ -491,22 +537,13 @@ def _track_causal(
             quality.unobservable_phases(c.rating, c.observability, c.rest, rate)
         )
     )
-    notes.append(_axes_fit_note(c.residual, given=j1 is not None))
+    notes.append(_axes_fit_note(c.residual, j1 is not None, settings.axes.max_hinge_residual_deg))
     messages = _issue(notes)
-    return TrackResult(
-        quat_rel=c.quat_rel,
-        joint_angle=c.joint_angle,
-        heading_offset=c.heading_offset,
-        rating=c.rating,
-        heading_std=np.sqrt(c.heading_variance),
-        residual=c.residual,
-        quat1=c.quat1,
-        quat2=c.quat2,
-        axis1=tracker.axis1,
-        axis2=tracker.axis2,
-        rate=rate,
-        method="kc",
-        causal=True,
+    return TrackResult.from_chunk(
+        c,
+        tracker.axis1,
+        tracker.axis2,
+        rate,
         warnings=messages,
         axes=tracker.axes if j1 is None else given_axes(j1, j2),
         reference_quat_rel=ref,
