@@ -26,3 +26,13 @@ def require_diodem() -> Path:
     if not (DIODEM / "omc.csv").is_file():
         pytest.skip(f"real recordings not found at {DIODEM} (../shared is absent)")
     return DIODEM
+
+
+NOISE_FREE = {
+    "gyr_noise_density": 0.0,
+    "gyr_bias_std": 0.0,
+    "gyr_bias_walk": 0.0,
+    "acc_noise_density": 0.0,
+    "mag_noise_density": 0.0,
+}
+"""``simulate_hinge`` settings of a sensor without noise or bias (the motion stays)."""

@@ -15,6 +15,7 @@ from magfree.io.results import read_metadata, read_result
 from magfree.io.table import read_table
 from magfree.simulate import simulate_hinge
 
+from .conftest import NOISE_FREE
 from .io.files import axis_args, recording, write_pair
 from .test_cli import run_cli
 
@@ -226,14 +227,7 @@ def test_floor_is_summarised_on_the_samples_with_an_estimate():
 
 @pytest.mark.parametrize("causal", [False, True])
 def test_rating_on_a_perfect_hinge_reaches_its_stated_best(causal):
-    rec = simulate_hinge(
-        duration=60.0,
-        seed=3,
-        gyr_noise_density=0.0,
-        gyr_bias_std=0.0,
-        gyr_bias_walk=0.0,
-        acc_noise_density=0.0,
-    )
+    rec = simulate_hinge(duration=60.0, seed=3, **NOISE_FREE)
     r = magfree.track(
         rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, causal=causal
     )

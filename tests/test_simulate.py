@@ -13,14 +13,10 @@ from scipy.spatial.transform import Rotation
 from magfree import quat
 from magfree.simulate import PHASE_NAMES, Recording, SimConfig, simulate_hinge
 
+from .conftest import NOISE_FREE
+
 # every error source off: the signals are the ideal ones
-CLEAN = {
-    "gyr_noise_density": 0.0,
-    "gyr_bias_std": 0.0,
-    "gyr_bias_walk": 0.0,
-    "acc_noise_density": 0.0,
-    "mag_noise_density": 0.0,
-}
+CLEAN = NOISE_FREE
 G_E = np.array([0.0, 0.0, 9.81])
 ALL_PHASES = (
     ("motion", 5.0),

@@ -79,24 +79,26 @@ def parse_axis(text: str) -> tuple[float, float, float]:
     return v  # type: ignore[return-value]
 
 
-def _positive_rate(text: str) -> float:
+def _number(text: str, cast, what: str, ok, must: str):
+    """``cast(text)`` for an option's value, or an ``argparse`` error: ``"'x' is not <what>"``
+    when it does not parse, ``"'x': <must>"`` when ``ok`` refuses it."""
     try:
-        r = float(text)
+        v = cast(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a rate in Hz") from None
-    if not math.isfinite(r) or r <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: the rate must be a positive number of Hz")
-    return r
+        raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
+    if not ok(v):
+        raise argparse.ArgumentTypeError(f"{text!r}: {must}")
+    return v
+
+
+def _positive_rate(text: str) -> float:
+    must = "the rate must be a positive number of Hz"
+    return _number(text, float, "a rate in Hz", lambda r: math.isfinite(r) and r > 0, must)
 
 
 def _jobs(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of worker processes") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: give at least 1 worker process")
-    return n
+    must = "give at least 1 worker process"
+    return _number(text, int, "a number of worker processes", lambda n: n >= 1, must)
 
 
 def _add_input_options(
@@ -161,13 +163,7 @@ def _parse_quat(text: str) -> tuple[float, float, float, float]:
 
 
 def _seconds(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a time in s") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"{text!r}: the time must be finite")
-    return v
+    return _number(text, float, "a time in s", math.isfinite, "the time must be finite")
 
 
 def _add_zero_options(p: argparse.ArgumentParser) -> None:
