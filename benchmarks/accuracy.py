@@ -5,7 +5,8 @@ Usage: ``python benchmarks/accuracy.py [--shared PATH] [--qmt]``
 Prints, per DIODEM group (rigid / nonrigid IMUs) and hinge pair, mean / max error (deg) after
 the first 5 s (``shared/data/README.md``), the heading-oracle floor and KC's excess over it,
 against the time-aligned truth: the optical truth's time offset is estimated from the rigid
-IMUs' gyroscopes and the OMC segment orientations (:mod:`magfree.sync`, all five segments) and
+IMUs' gyroscopes and the OMC segment orientations (:mod:`magfree.evaluation.sync`, all five
+segments) and
 applied to both groups (the soft-tissue sensors share the rigid sensors' clock; estimated from
 them directly the foam's own delay biases it, so that figure is printed only for comparison).
 With ``--qmt`` (``pip install '.[bench]'``) the reference implementation's
@@ -28,9 +29,11 @@ from pathlib import Path
 import numpy as np
 
 import magfree
-from magfree import evaluate, joint, quat, sync
+from magfree import quat
+from magfree.evaluation import evaluate, sync
+from magfree.inputs.quality import MagfreeWarning
 from magfree.io.diodem import read_diodem
-from magfree.quality import MagfreeWarning
+from magfree.stages import joint
 
 PAIRS = (
     ("seg2", "seg3", (1.0, 0.0, 0.0)),

@@ -4,7 +4,7 @@ Usage: ``python benchmarks/axes.py [--shared PATH] [--no-qmt] [--seeds N]``
 
 Prints tables (angles in degrees):
 
-- simulated recordings (``magfree.simulate``): axis errors against the truth, the sign check
+- simulated recordings (``magfree.sim.simulate``): axis errors against the truth, the sign check
   (``q_S1_S2`` maps ``axis2`` onto ``axis1``), certainty and run time (one minute at 100 Hz and
   1000 Hz); the failure class of issue 13 (slow, robot-like motion with the hinge axis within a
   few degrees of horizontal, ``simulate.ROBOT_MOTION``, 125 Hz, 37 s): how many seeds get the
@@ -19,7 +19,8 @@ Prints tables (angles in degrees):
   offline VQF orientations) and magfree with Olsson's axes, and the time of convergence;
 - OpenAXES circle-200 (IMU files not from one hinge at one time): refused offline and online;
 - DIODEM trial1, rigid and soft-tissue IMUs, axes estimated: mean / max orientation error after
-  5 s against the time-aligned truth (offset estimated from the rigid IMUs, magfree.sync),
+  5 s against the time-aligned truth (offset estimated from the rigid IMUs,
+  magfree.evaluation.sync),
   offline and causal, the heading-oracle floor on the same offline orientations, qmt with
   Olsson's axes, RING (figures of ``shared/data/README.md``), the time of online convergence,
   and the axes against the nominal ones and against reference sensor axes derived from the
@@ -49,14 +50,12 @@ import numpy as np
 import vqf
 
 import magfree
-from magfree import evaluate, quat, simulate
-from magfree.axes import (
-    HingeAxes,
-    HingeAxisWarning,
-    estimate_hinge_axes,
-)
+from magfree import quat
+from magfree.evaluation import evaluate
 from magfree.io.diodem import read_diodem
-from magfree.simulate import simulate_hinge
+from magfree.sim import simulate
+from magfree.sim.simulate import simulate_hinge
+from magfree.stages.axes import HingeAxes, HingeAxisWarning, estimate_hinge_axes
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import accuracy  # the DIODEM helpers of benchmarks/accuracy.py
@@ -231,7 +230,7 @@ def short(reason: str, width: int = 150) -> str:
 
 
 def simulated() -> dict[str, bool]:
-    print("## Simulated recordings (magfree.simulate), 60 s")
+    print("## Simulated recordings (magfree.sim.simulate), 60 s")
     print(
         "axis errors against the truth (deg), sign check mean((q_rel·axis2)·axis1), certainty, "
         "run time: total (with 6D fusion) / with the orientations given\n"
@@ -465,7 +464,8 @@ def openaxes(root: Path, use_qmt: bool) -> dict[str, bool]:
 
 
 def diodem(root: Path, use_qmt: bool) -> dict[str, bool]:
-    # the truth's time offset, estimated from the rigid IMUs (magfree.sync), as in accuracy.py
+    # the truth's time offset, estimated from the rigid IMUs (magfree.evaluation.sync),
+    # as in accuracy.py
     lag = accuracy.aligned_offset(root)
     print(f"## DIODEM trial1: axes estimated, truth read at t + {lag * 1000:.1f} ms (estimated)")
     omc = read_diodem(root / "omc.csv")

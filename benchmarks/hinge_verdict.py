@@ -2,7 +2,7 @@
 
 Usage: ``python benchmarks/hinge_verdict.py [--seeds N] [--limits 8,12] [--shared PATH]``
 
-A hinge whose sensors wobble on soft tissue (thigh, shank: ``magfree.simulate`` with
+A hinge whose sensors wobble on soft tissue (thigh, shank: ``magfree.sim.simulate`` with
 ``wobble_rms``, RMS rotation of each sensor on its segment) is still a hinge; refusing it is as
 bad as a wrong answer. Pairs that are no hinge must stay refused. Prints, per residual limit
 (``AxisSettings.max_hinge_residual_deg``, deg):
@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from magfree import simulate
-from magfree.axes import AxisSettings, estimate_hinge_axes
+from magfree.sim import simulate
+from magfree.stages.axes import AxisSettings, estimate_hinge_axes
 
 WOBBLE_DEG = (0.0, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0)
 

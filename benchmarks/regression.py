@@ -11,7 +11,8 @@ Paths run on each input (``case/path/field`` keys in the file): offline ``track(
 1, 7, 16, 250, mixed sizes and the whole recording, the axes estimated offline
 (``estimate_hinge_axes`` offline and causal, ``track()`` without axes, offline and causal) and
 online (``HingeTracker`` without axes, per sample and in chunks), the 6D and 9D baselines
-(offline and causal), a ``reference_quat_rel`` zero, and ``magfree.evaluate`` figures (mean /
+(offline and causal), a ``reference_quat_rel`` zero, and ``magfree.evaluation.evaluate`` figures
+(mean /
 max error against the truth, the heading-oracle floor) of each. Every field of each result
 object is found by introspection (dataclass fields, public properties, public attributes of a
 tracker after each sample), so a field a version adds or drops shows up as new / missing. A
@@ -235,10 +236,10 @@ def paths(rec: dict, full: bool) -> Iterator[tuple[str, Callable[[], object]]]:
 
 
 def figures(out: dict[str, np.ndarray], truth: np.ndarray | None, rate: float) -> dict:
-    """``magfree.evaluate`` figures of a path's q_S1_S2 against the truth (and its floor)."""
+    """``magfree.evaluation.evaluate`` figures of a path's q_S1_S2 against the truth and floor."""
     if truth is None:
         return {}
-    ev = magfree.evaluate
+    ev = magfree.evaluation.evaluate
     res = {}
     q = out.get("quat_rel", out.get("returned_quat"))
     if q is None or q.shape != truth.shape:
@@ -258,7 +259,7 @@ def oracle(out: dict[str, np.ndarray], truth: np.ndarray) -> np.ndarray | None:
     q2 = out.get("quat2", out.get("last_chunk.quat2"))
     if q1 is None or q2 is None or q1.shape != truth.shape:
         return None
-    return magfree.evaluate.oracle_quat_rel(q1, q2, truth)
+    return magfree.evaluation.evaluate.oracle_quat_rel(q1, q2, truth)
 
 
 def run_case(name: str, rec: dict, full: bool) -> dict[str, np.ndarray]:
@@ -290,7 +291,7 @@ def run_case(name: str, rec: dict, full: bool) -> dict[str, np.ndarray]:
 
 def simulated(quick: bool) -> Iterator[tuple[str, dict, bool]]:
     """(name, recording, full) of the simulated inputs; ``quick``: one tiny one."""
-    from magfree.simulate import simulate_hinge
+    from magfree.sim.simulate import simulate_hinge
 
     def pack(r, **extra) -> dict:
         d = {k: getattr(r, k) for k in ("gyr1", "acc1", "gyr2", "acc2", "rate", "axis1", "axis2")}
@@ -331,7 +332,7 @@ def shared(data: Path) -> Iterator[tuple[str, dict, bool]]:
             segs = [f"seg{k}" for k in range(1, 6)]
 
             def offset(f=f, segs=segs):  # the truth's time offset, as `evaluate --sync auto`
-                return magfree.sync.estimate_truth_offset(
+                return magfree.evaluation.sync.estimate_truth_offset(
                     [f.vector(s, "gyr") for s in segs],
                     [omc.quat(s) for s in segs],
                     f.rate,

@@ -44,7 +44,7 @@ def _tile(arrays, n):
 def load_input(source: str, minutes: float, shared: Path):
     """(gyr1, acc1, gyr2, acc2, rate, axis1, axis2) of ``minutes`` of ``source`` motion."""
     if source.startswith("sim"):
-        from magfree.simulate import simulate_hinge
+        from magfree.sim.simulate import simulate_hinge
 
         rate = float(source[3:])
         base = simulate_hinge(duration=min(600.0, minutes * 60), rate=rate, seed=3)
@@ -77,7 +77,7 @@ def run_case(what: str, source: str, minutes: float, shared: str) -> dict:
     import vqf
 
     import magfree
-    from magfree import heading, joint
+    from magfree.stages import heading, joint
 
     warnings.simplefilter("ignore")
     g1, a1, g2, a2, rate, ax1, ax2 = load_input(source, minutes, Path(shared))
@@ -220,7 +220,7 @@ def main(argv: list[str] | None = None) -> int:
     print("\n## streaming (HingeTracker), simulated 100 Hz")
     sys.path.insert(0, str(HERE))
     import streaming
-    from magfree.simulate import simulate_hinge
+    from magfree.sim.simulate import simulate_hinge
 
     rec = simulate_hinge(duration=600.0, rate=100.0, seed=3)
     amort, p999, worst = streaming.per_sample_speed(rec, 60_000)

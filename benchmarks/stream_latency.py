@@ -35,7 +35,7 @@ NAMES = ["t"] + [f"imu{i}_{k}_{c}" for i in (1, 2) for k in ("gyr", "acc") for c
 
 
 def _recording(rate: float, seconds: float):
-    from magfree.simulate import simulate_hinge
+    from magfree.sim.simulate import simulate_hinge
 
     return simulate_hinge(duration=seconds, rate=rate, seed=3)
 
@@ -65,13 +65,13 @@ def lsl_latency(rec, csv: Path, axes: bool) -> tuple[np.ndarray, np.ndarray]:
     """Per sample: arrival → output push, and source push → output push (ms)."""
     import pylsl
 
-    from magfree.cli import build_parser
+    from magfree.app.cli import build_parser
+    from magfree.app.livecmd import Sinks, lsl_source
     from magfree.io import lsl
-    from magfree.livecmd import Sinks, lsl_source
 
     name = f"bench-{uuid.uuid4().hex[:8]}"
     replay = subprocess.Popen(
-        [sys.executable, "-m", "magfree.cli", "lsl-replay", str(csv), "--name", name,
+        [sys.executable, "-m", "magfree.app.cli", "lsl-replay", str(csv), "--name", name,
          "--wait", "30"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
@@ -83,7 +83,7 @@ def lsl_latency(rec, csv: Path, axes: bool) -> tuple[np.ndarray, np.ndarray]:
         ]
     args = build_parser().parse_args(argv)
     quiet = lambda s: None  # noqa: E731
-    import magfree.livecmd as cmd
+    import magfree.app.livecmd as cmd
 
     cmd._notify = quiet  # the benchmark's output is its figures
     live, samples = lsl_source(args)
@@ -114,10 +114,10 @@ def stdin_processing(rec, axes: bool) -> np.ndarray:
     ``magfree stream`` runs on standard input (no pipes)."""
     import warnings
 
+    from magfree.app.live import LiveTracker, UnitJudge
     from magfree.io.imu import Units
     from magfree.io.stream import format_row, parse_header, read_line
-    from magfree.live import LiveTracker, UnitJudge
-    from magfree.streaming import HingeTracker
+    from magfree.tracking.online import HingeTracker
 
     fmt = parse_header(",".join(NAMES), Units())
     tracker = HingeTracker(rec.rate, *((rec.axis1, rec.axis2) if axes else ()))
@@ -146,7 +146,7 @@ def _fields(line):
 
 def stdin_latency(rec, axes: bool) -> np.ndarray:
     """Per line: written → its output line read back (ms), lines paced at the rate."""
-    cmd = [sys.executable, "-m", "magfree.cli", "stream", "--rate", f"{rec.rate:g}"]
+    cmd = [sys.executable, "-m", "magfree.app.cli", "stream", "--rate", f"{rec.rate:g}"]
     if axes:
         cmd += ["--axis1", ",".join(map(str, rec.axis1)), "--axis2", ",".join(map(str, rec.axis2))]
     proc = subprocess.Popen(

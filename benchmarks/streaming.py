@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 
 import magfree
-from magfree import evaluate
-from magfree.quality import MagfreeWarning
-from magfree.simulate import simulate_hinge
+from magfree.evaluation import evaluate
+from magfree.inputs.quality import MagfreeWarning
+from magfree.sim.simulate import simulate_hinge
 
 HERE = Path(__file__).resolve().parent
 

@@ -14,8 +14,8 @@ from magfree import quat
 from magfree.io.results import read_metadata, read_result
 from magfree.io.table import write_table
 
+from .app.test_cli import assert_one_line_error, run_cli
 from .io.files import IMU_DECIMALS, IMU_NAMES, axis_args, imu_table, recording, write_pair
-from .test_cli import assert_one_line_error, run_cli
 
 GYR, ACC = slice(1, 4), slice(4, 7)  # columns of imu_table
 FIRST_LINE = 2  # the header is line 1
@@ -212,7 +212,7 @@ def clean(tmp_path_factory):
     folder = tmp_path_factory.mktemp("clean")
     a, b, _ = write_pair(folder)
     out = folder / "out.csv"
-    from magfree.cli import main
+    from magfree.app.cli import main
 
     assert main(["track", str(a), str(b), *axis_args(), "-o", str(out)]) == 0
     return read_result(out)

@@ -9,15 +9,15 @@ import numpy as np
 import pytest
 
 import magfree
-from magfree import report
-from magfree.demo import EXPORT_AXES, export_demo
+from magfree.app import report
+from magfree.app.demo import EXPORT_AXES, export_demo
 from magfree.io.results import read_metadata, read_result
 from magfree.io.table import read_table
-from magfree.simulate import simulate_hinge
+from magfree.sim.simulate import simulate_hinge
 
+from .app.test_cli import run_cli
 from .conftest import NOISE_FREE
 from .io.files import axis_args, recording, write_pair
-from .test_cli import run_cli
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +56,7 @@ def test_zero_quat_counts_from_the_given_pose(pair, tmp_path, capsys):
         capsys,
     )
     assert code == 0, err
-    expected = np.degrees(magfree.joint.joint_angle(rec.quat_rel, rec.axis1, rec.axis2, q0))
+    expected = np.degrees(magfree.stages.joint.joint_angle(rec.quat_rel, rec.axis1, rec.axis2, q0))
     assert np.median(np.abs(read_result(out)["joint_angle_deg"] - expected)) < 2.0
     code, _, err = run_cli(["track", a, b, *axis_args(), "-o", out, "--zero-at", "999"], capsys)
     assert code == 1 and "outside the recording" in err
@@ -219,10 +219,10 @@ def test_floor_is_summarised_on_the_samples_with_an_estimate():
     q = r.quat_rel.copy()
     q[: len(q) // 2] = np.nan
     got = report.figures(replace(r, quat_rel=q), rec.t, rec.quat_rel)
-    q_floor = magfree.evaluate.oracle_quat_rel(r.quat1, r.quat2, rec.quat_rel)
-    fe = magfree.evaluate.orientation_error_deg(rec.quat_rel, q_floor)
+    q_floor = magfree.evaluation.evaluate.oracle_quat_rel(r.quat1, r.quat2, rec.quat_rel)
+    fe = magfree.evaluation.evaluate.orientation_error_deg(rec.quat_rel, q_floor)
     fe[: len(q) // 2] = np.nan
-    assert got.floor.mean == pytest.approx(magfree.evaluate.summarize(fe, rec.rate).mean)
+    assert got.floor.mean == pytest.approx(magfree.evaluation.evaluate.summarize(fe, rec.rate).mean)
 
 
 @pytest.mark.parametrize("causal", [False, True])

@@ -16,8 +16,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 
 # these judge accuracy; the warnings the recordings cause (phases with the hinge axis vertical)
-# are the tests of magfree.quality's business
-@pytest.mark.filterwarnings("ignore::magfree.quality.MagfreeWarning")
+# are the tests of magfree.inputs.quality's business
+@pytest.mark.filterwarnings("ignore::magfree.inputs.quality.MagfreeWarning")
 @pytest.mark.parametrize("kind", ["rigid", "nonrigid"])
 def test_kc_beats_qmt_and_stays_near_the_floor(kind):
     root = require_diodem()

@@ -9,15 +9,17 @@ heading offset between the two sensors' 6D reference frames.
 >>> r.quat_rel, r.joint_angle, r.heading_offset, r.rating  # doctest: +SKIP
 """
 
-from . import evaluate, joint, quat, sync
-from .axes import HingeAxes, estimate_hinge_axes
-from .axis_settings import AxisSettings
-from .fusion import FusionSettings
-from .quality import MagfreeWarning
+from . import quat
+from .evaluation import evaluate, sync
+from .evaluation.sync import TruthOffset, estimate_truth_offset
+from .inputs.quality import MagfreeWarning
 from .settings import Settings
-from .streaming import HingeTracker, StreamChunk
-from .sync import TruthOffset, estimate_truth_offset
-from .tracker import TrackResult, track
+from .stages import joint
+from .stages.axes import HingeAxes, estimate_hinge_axes
+from .stages.axis_settings import AxisSettings
+from .stages.fusion import FusionSettings
+from .tracking.online import HingeTracker, StreamChunk
+from .tracking.track import TrackResult, track
 
 __version__ = "0.1.0"
 

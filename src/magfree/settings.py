@@ -7,9 +7,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .axis_settings import AxisSettings
-from .fusion import FusionSettings
-from .heading import HeadingParams
+from .stages.axis_settings import AxisSettings
+from .stages.fusion import FusionSettings
+from .stages.heading import HeadingParams
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ class Settings:
         overconfident. δ is held through a rest and its rating falls slowly.
     max_bridge_gap : float
         Longest dropout (samples with NaN) that is bridged, s (default 0.1); longer gaps give
-        no output and tracking starts anew after them (``magfree.dropouts``).
+        no output and tracking starts anew after them (``magfree.inputs.dropouts``).
     axis_refresh : float
         When the axes are estimated while tracking causally: every this many seconds the
         online estimate is refreshed (default 2 s) while it has not converged; tracking starts
@@ -69,13 +69,15 @@ class Settings:
     fusion : FusionSettings
         Parameters of the VQF orientation filter of each sensor.
     axes : AxisSettings
-        Parameters of the hinge-axis estimation (:mod:`magfree.axes`), used when ``track()`` or
+        Parameters of the hinge-axis estimation (:mod:`magfree.stages.axes`), used when
+        ``track()`` or
         :class:`HingeTracker` estimate the axes (offline and online) and for the limit above
         which given axes are warned not to fit the motion (``max_hinge_residual_deg``). The
         online estimate skips ``max(axes.settle_time, axis_settle)`` s at the start.
     check_units : bool
         Judge whether the gyroscopes and accelerometers are plausibly rad/s and m/s²
-        (default True; :mod:`magfree.plausibility`): a contradiction is warned about, isolated
+        (default True; :mod:`magfree.inputs.plausibility`): a contradiction is warned about,
+        isolated
         gyroscope samples beyond 35 rad/s are glitches (dropouts). False leaves this out, e.g.
         for machines that really turn faster; the full-scale bound and the dead-sensor check
         always apply.

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from magfree.io.table import write_table
-from magfree.simulate import Recording, simulate_hinge
+from magfree.sim.simulate import Recording, simulate_hinge
 
 IMU_NAMES = ["t", *(f"{q}_{c}" for q in ("gyr", "acc", "mag") for c in "xyz")]
 IMU_DECIMALS = [6, *([9] * 6), *([7] * 3)]

@@ -8,9 +8,9 @@ import warnings
 import numpy as np
 import pytest
 
+from magfree.inputs.quality import MagfreeWarning
 from magfree.io.imu import Units, read_imu_csv
 from magfree.io.table import read_table
-from magfree.quality import MagfreeWarning
 
 from .files import recording
 

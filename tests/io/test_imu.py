@@ -7,11 +7,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from magfree.inputs.quality import MagfreeWarning
 from magfree.io import columns
 from magfree.io.checks import DataWarning
 from magfree.io.imu import Units, read_imu_csv, read_imu_pair_csv
 from magfree.io.recording import RecordingSpec, load, load_truth
-from magfree.quality import MagfreeWarning
 
 from .files import imu_table, recording, write_csv, write_pair
 

@@ -30,10 +30,10 @@ os.environ["LSLAPICFG"] = str(_CFG)  # before liblsl reads its configuration
 pylsl = pytest.importorskip("pylsl")
 
 import magfree  # noqa: E402
-from magfree.cli import main  # noqa: E402
+from magfree.app.cli import main  # noqa: E402
+from magfree.inputs.quality import MagfreeWarning  # noqa: E402
 from magfree.io import lsl  # noqa: E402
 from magfree.io.imu import Units  # noqa: E402
-from magfree.quality import MagfreeWarning  # noqa: E402
 
 from .files import recording  # noqa: E402
 
@@ -262,7 +262,7 @@ def test_replay_lost_stream_reconnects_as_a_dropout_and_ctrl_c_ends_cleanly(tmp_
         ",".join(names) + "\n" + "\n".join(",".join(map(repr, r)) for r in rows.tolist())
     )
     name = _name("replay")
-    cmd = [sys.executable, "-m", "magfree.cli"]
+    cmd = [sys.executable, "-m", "magfree.app.cli"]
     stream = subprocess.Popen(
         [*cmd, "stream", "--lsl-in", name, *_axes(rec)],
         stdout=subprocess.PIPE,

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 import magfree
-from magfree.cli import main
+from magfree.app.cli import main
+from magfree.inputs.quality import MagfreeWarning
 from magfree.io.imu import Units
 from magfree.io.results import read_result
 from magfree.io.stream import parse_header, rate_from_lines, read_line, read_lines
-from magfree.quality import MagfreeWarning
-from magfree.simulate import simulate_hinge
+from magfree.sim.simulate import simulate_hinge
 
 from .files import recording
 
@@ -232,13 +232,13 @@ def test_without_axes_stderr_says_what_the_tracker_does(monkeypatch, capsys):
 def test_magfree_stream_command_pipes_and_ends_cleanly():
     rec = recording(duration=6.0, rate=50.0)
     text = "\n".join(_text(_rows(rec))) + "\n"
-    args = [sys.executable, "-m", "magfree.cli", "stream", "--rate", "50", *_axes(rec)]
+    args = [sys.executable, "-m", "magfree.app.cli", "stream", "--rate", "50", *_axes(rec)]
     done = subprocess.run(args, input=text, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     out = done.stdout.strip().splitlines()
     assert len(out) == len(rec.t) + 1 and out[0].startswith("t,joint_angle_deg")
     head = subprocess.run(
-        " ".join([*args[:2], "magfree.cli", *args[3:]]) + " | head -3",
+        " ".join([*args[:2], "magfree.app.cli", *args[3:]]) + " | head -3",
         input=text,
         capture_output=True,
         text=True,

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from magfree.inputs.quality import MagfreeWarning
 from magfree.io.csvformat import format_rows
 from magfree.io.table import read_table, write_table
-from magfree.quality import MagfreeWarning
 
 
 def _python_format(data, decimals):

@@ -1,6 +1,6 @@
 """Checks of data read from files: units, full scale, dead sensors and missing samples.
 
-The rule on units, full scale and dead sensors is :mod:`magfree.plausibility` (the same for
+The rule on units, full scale and dead sensors is :mod:`magfree.inputs.plausibility` (the same for
 the library and every command); read from a file, a unit contradiction **stops** with a
 one-line error that names the file, the columns, the likely unit and the option to give, and
 samples beyond full scale or isolated glitches become NaN rows (dropouts), reported by line.
@@ -16,8 +16,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import plausibility
-from ..quality import MagfreeWarning
+from ..inputs import plausibility
+from ..inputs.quality import MagfreeWarning
 
 FloatArray = NDArray[np.float64]
 
@@ -43,7 +43,7 @@ def screen_imu(
     where: Callable[[NDArray[np.intp]], str],
     from_header: tuple[bool, bool] = (False, False),
 ) -> NDArray[np.bool_]:
-    """Apply :mod:`magfree.plausibility` to one sensor read from a file.
+    """Apply :mod:`magfree.inputs.plausibility` to one sensor read from a file.
 
     Parameters
     ----------

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..plausibility import ACC_UNITS, GYR_UNITS
+from ..inputs.plausibility import ACC_UNITS, GYR_UNITS
 from . import checks, columns, exports
 from .table import Table, read_table
 

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..live import SensorColumns
+from ..app.live import SensorColumns
 from .columns import canonical_unit
 from .imu import ColumnMap, Units, column_map
 from .table import Table

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..plausibility import ACC_UNITS, GYR_UNITS, as_dropouts
+from ..inputs.plausibility import ACC_UNITS, GYR_UNITS, as_dropouts
 from . import checks
 from .imu import ImuData, Units
 from .table import Table, read_table

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..plausibility import as_dropouts, check_gyro_scale
-from ..sync import SyncedTruth
+from ..evaluation.sync import SyncedTruth
+from ..inputs.plausibility import as_dropouts, check_gyro_scale
 from . import checks, opensense
 from .diodem import read_diodem
 from .imu import ImuData, Units, has_sensor_prefixes, imu_from_table, read_imu_csv

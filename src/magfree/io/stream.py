@@ -4,7 +4,7 @@ Input: a header line with the generic column names prefixed ``imu1_`` / ``imu2_`
 single-file format of :mod:`magfree.io.imu`, e.g. ``t,imu1_gyr_x,...,imu2_acc_z``), then one line
 per sample. Output: ``t, joint_angle_deg, heading_offset_deg, rating, q_w, q_x, q_y, q_z`` per
 sample, written and flushed at once, so a sensor bridge can pipe into it. What is checked and
-done with the samples is :class:`magfree.live.LiveTracker`'s.
+done with the samples is :class:`magfree.app.live.LiveTracker`'s.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..live import LiveTracker, Row, SensorColumns
+from ..app.live import LiveTracker, Row, SensorColumns
 from .checks import warn
 from .imu import ColumnMap, Units, column_map
 from .table import Table

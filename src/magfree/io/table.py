@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..quality import MagfreeWarning
+from ..inputs.quality import MagfreeWarning
 from . import exports
 from .csvformat import format_rows
 

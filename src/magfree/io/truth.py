@@ -9,7 +9,8 @@ Two sources:
 
 Quaternions are interpolated by slerp; samples without truth (occlusions, outside the truth's time
 span) are NaN. The truth's clock may be offset against the IMUs' (optical motion capture): the
-offset is estimated, given or left off (:mod:`magfree.sync`) and applied to the times at which the
+offset is estimated, given or left off (:mod:`magfree.evaluation.sync`) and applied to the times at
+which the
 truth is read, before the slerp. A truth time column whose median interval gives less than 5 Hz
 or more than 20 kHz (e.g. ms or µs read as s), or that has no time in common with the recording,
 is refused, naming the unit it would fit in; a truth with no value on the recording's times is
@@ -24,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..sync import SyncedTruth, sync_truth
+from ..evaluation.sync import SyncedTruth, sync_truth
 from . import columns
 from .checks import warn
 from .diodem import read_diodem

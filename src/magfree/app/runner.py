@@ -1,0 +1,444 @@
+"""One recording from files to files: load, track, write, report; and the method comparison.
+
+Shared by ``magfree track``, ``magfree evaluate`` and ``magfree batch``.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..evaluation import evaluate
+from ..evaluation.sync import SyncedTruth
+from ..inputs.quality import MagfreeWarning
+from ..io.recording import RecordingSpec, load, load_synced_truth
+from ..io.results import output_metadata, write_result
+from ..io.timebase import Aligned
+from ..stages import joint
+from ..tracking.track import TrackResult, track
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Job:
+    """What to do with one recording.
+
+    Attributes
+    ----------
+    spec : RecordingSpec
+        The input files and how to read them.
+    axis1, axis2 : (3,) tuple of float
+        Hinge axis in S1 and S2 (any non-zero length).
+    causal : bool
+        Causal (online) instead of offline tracking.
+    output : Path, optional
+        Output file (.csv or .parquet).
+    report : Path, optional
+        Report figure (.png or .pdf).
+    truth : Path, optional
+        Truth file (CSV of q_w..q_z, or a DIODEM OMC file with ``spec.segments``).
+    zero_at : float, optional
+        Count the joint angle from the estimated pose at this time, s on the output's time
+        axis (the mean pose over ±:data:`ZERO_WINDOW` s).
+    zero_quat : (4,) tuple of float, optional
+        Count the joint angle from this pose ``q_S1_S2`` (w, x, y, z).
+    title : str, optional
+        First line of the report's title (default: the input files, :func:`title_of`).
+    sync : "auto", "off" or float
+        The truth's time offset: estimated (default, as ``evaluate``), none, or this one (s);
+        see :mod:`magfree.evaluation.sync`.
+    """
+
+    spec: RecordingSpec
+    axis1: tuple[float, float, float]
+    axis2: tuple[float, float, float]
+    causal: bool = False
+    output: Path | None = None
+    report: Path | None = None
+    truth: Path | None = None
+    zero_at: float | None = None
+    zero_quat: tuple[float, float, float, float] | None = None
+    title: str | None = None
+    sync: str | float = "auto"
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What :func:`run` produced.
+
+    Attributes
+    ----------
+    aligned : Aligned
+        The recording on one time base.
+    result : TrackResult
+        The tracking result (joint angle counted from the zero asked for).
+    truth : (N, 4) array or None
+        True ``q_S1_S2`` on ``aligned.t``.
+    zero : str
+        The joint angle's zero in words (for metadata and messages).
+    metadata : dict
+        What the output files record (:func:`magfree.io.results.output_metadata`).
+    synced : SyncedTruth or None
+        The truth with its time offset (:mod:`magfree.evaluation.sync`), when a truth was given.
+    """
+
+    aligned: Aligned
+    result: TrackResult
+    truth: FloatArray | None
+    zero: str = ""
+    metadata: dict | None = None
+    synced: SyncedTruth | None = None
+
+
+ZERO_WINDOW = 0.1
+"""Half width of the window (s) over which ``--zero-at`` averages the estimated pose."""
+
+ZERO_QUAT_MAX_RESIDUAL = 20.0
+"""A ``--zero-quat`` pose farther than this (deg) from any rotation about the hinge is warned of."""
+
+DEFAULT_ZERO = (
+    "default: 0 where the hinge frames coincide (each sensor frame turned by the smallest "
+    "rotation taking its x axis onto its hinge axis); with axis1 == axis2, where q_S1_S2 = 1"
+)
+
+
+def pose_at(t: FloatArray, quat_rel: FloatArray, time: float) -> FloatArray:
+    """The mean pose ``q_S1_S2`` ``(4,)`` over ``|t - time| <= ZERO_WINDOW`` (finite samples).
+
+    Raises
+    ------
+    ValueError
+        When ``time`` is outside the recording or there is no estimate near it.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    if not (t[0] - ZERO_WINDOW <= time <= t[-1] + ZERO_WINDOW):
+        raise ValueError(f"--zero-at {time:g}: outside the recording ({t[0]:.3f} … {t[-1]:.3f} s)")
+    near = np.abs(t - time) <= ZERO_WINDOW
+    if not near.any():
+        near[int(np.argmin(np.abs(t - time)))] = True
+    q = quat_rel[near]
+    q = q[np.isfinite(q).all(axis=1)]
+    if not len(q):
+        ok = np.flatnonzero(np.isfinite(quat_rel).all(axis=1))
+        when = f"estimates from {t[ok[0]]:.2f} s to {t[ok[-1]]:.2f} s" if ok.size else "no estimate"
+        raise ValueError(
+            f"--zero-at {time:g}: no estimate within {ZERO_WINDOW:g} s of that time (a dropout, "
+            f"or the axes not yet converged; {when}): choose another time"
+        )
+    q = q * np.sign(q @ q[0])[:, None]  # one hemisphere, then the normalised mean
+    m = q.mean(axis=0)
+    return m / np.linalg.norm(m)
+
+
+def _apply_zero(job: Job, aligned: Aligned, result: TrackResult) -> tuple[TrackResult, str]:
+    """The result with its joint angle counted from the zero ``job`` asks for, and its words."""
+    if job.zero_at is not None:
+        ref = pose_at(aligned.t, result.quat_rel, job.zero_at)
+        angle = joint.joint_angle(result.quat_rel, result.axis1, result.axis2, ref)
+        words = (
+            f"pose at t = {job.zero_at:g} s (mean over ±{ZERO_WINDOW:g} s): q_S1_S2 = "
+            + ",".join(f"{c:.6f}" for c in ref)
+        )
+        return replace(result, joint_angle=angle, reference_quat_rel=ref), words
+    if job.zero_quat is not None:
+        ref = result.reference_quat_rel
+        off = float(np.degrees(joint.residual(ref[None, :], result.axis1, result.axis2)[0]))
+        if off > ZERO_QUAT_MAX_RESIDUAL:
+            warnings.warn(
+                f"--zero-quat {','.join(f'{c:g}' for c in job.zero_quat)}: that pose is "
+                f"{off:.0f}° from any rotation about the hinge axes, so it is not a pose of this "
+                "joint (is it q_S1_S2 — segment 2 in segment 1 — scalar first?); the angle is "
+                "counted from its rotation about the hinge",
+                MagfreeWarning,
+                stacklevel=2,
+            )
+        return result, "given pose q_S1_S2 = " + ",".join(f"{c:.6f}" for c in ref)
+    return result, DEFAULT_ZERO
+
+
+def _warn_wraps(t: FloatArray, angle: FloatArray) -> None:
+    """Warn when the joint angle jumps between +180° and -180° (its range is (-180°, 180°]):
+    the zero is then far from the poses of the joint, and a plot of the column shows jumps."""
+    a = np.asarray(angle)
+    jumps = np.flatnonzero(np.abs(np.diff(a)) > np.pi)  # NaN compares False
+    if jumps.size:
+        warnings.warn(
+            f"the joint angle wraps between +180° and -180° {jumps.size} time(s), first at "
+            f"t = {t[jumps[0] + 1]:.2f} s: its zero is far from the joint's poses; count it "
+            "from a pose of the joint with --zero-at SECONDS (or --zero-quat)",
+            MagfreeWarning,
+            stacklevel=3,
+        )
+
+
+def _track(aligned: Aligned, axis1, axis2, **kwargs) -> TrackResult:
+    try:
+        return track(
+            aligned.gyr1,
+            aligned.acc1,
+            aligned.gyr2,
+            aligned.acc2,
+            aligned.rate,
+            axis1,
+            axis2,
+            **kwargs,
+        )
+    except ValueError as exc:
+        raise ValueError(f"tracking {aligned.source1} + {aligned.source2}: {exc}") from None
+
+
+def title_of(spec: RecordingSpec) -> str:
+    """The inputs as one short line for titles: the files with their folder."""
+    paths = spec.inputs
+    seg = f" [{spec.segments[0]}, {spec.segments[1]}]" if spec.segments else ""
+    if len(paths) == 2 and paths[0].parent == paths[1].parent and paths[0].parent.name:
+        return f"{paths[0].parent.name}/{paths[0].name} + {paths[1].name}" + seg
+    return " + ".join(f"{p.parent.name}/{p.name}" if p.parent.name else p.name for p in paths) + seg
+
+
+@contextmanager
+def _noted() -> Iterator[list[str]]:
+    """Collect the messages of the MagfreeWarnings issued inside, and issue them on."""
+    notes: list[str] = []
+    caught: list[warnings.WarningMessage] = []
+    try:
+        with warnings.catch_warnings(record=True) as record:
+            warnings.simplefilter("always")
+            try:
+                yield notes
+            finally:
+                caught = list(record)
+    finally:  # also when reading fails: its warnings still come before the error
+        for w in caught:
+            if issubclass(w.category, MagfreeWarning):
+                notes.append(str(w.message))
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+
+
+def run(job: Job) -> Outcome:
+    """Load, track and write one recording as ``job`` says.
+
+    Raises
+    ------
+    ValueError
+        For any problem with the inputs, one line naming the file, column or option.
+    """
+    with _noted() as notes:  # the readers' warnings: shown as they come, and kept
+        aligned = load(job.spec)
+        synced = (
+            load_synced_truth(job.truth, job.spec, aligned, job.sync)
+            if job.truth is not None
+            else None
+        )
+    truth = synced.quat_rel if synced is not None else None
+    result = _track(
+        aligned, job.axis1, job.axis2, causal=job.causal, reference_quat_rel=job.zero_quat
+    )
+    result, zero = _apply_zero(job, aligned, result)
+    with _noted() as late:  # in the output's metadata too
+        _warn_wraps(aligned.t, result.joint_angle)
+    notes = [*notes, *late]
+    metadata = output_metadata(
+        result,
+        inputs=[str(p) for p in job.spec.inputs],
+        zero=zero,
+        options=job_options(job),
+        truth=None if job.truth is None else str(job.truth),
+        truth_time_offset=synced.offset_s if synced is not None else None,
+        notes=notes,
+    )
+    if job.output is not None:
+        write_result(job.output, aligned.t, result, metadata)
+    if job.report is not None:
+        from . import report
+
+        fig = report.plot_report(
+            result,
+            aligned.t,
+            truth,
+            title=job.title or title_of(job.spec),
+            zero=zero,
+            truth_offset_s=synced.offset_s if synced is not None else None,
+        )
+        report.save(fig, job.report)
+    return Outcome(
+        aligned=aligned, result=result, truth=truth, zero=zero, metadata=metadata, synced=synced
+    )
+
+
+def job_options(job: Job) -> dict[str, object]:
+    """The options of ``job`` that differ from the defaults, by their command-line names."""
+    spec = job.spec
+    out: dict[str, object] = {}
+    if job.causal:
+        out["causal"] = True
+    if spec.format != "auto":
+        out["format"] = spec.format
+    if spec.segments:
+        out["segments"] = ",".join(spec.segments)
+    if spec.rate is not None:
+        out["rate_hz"] = spec.rate
+    if not spec.use_time:
+        out["no_time"] = True
+    for key, value in (
+        ("gyr_unit", spec.units.gyr),
+        ("acc_unit", spec.units.acc),
+        ("time_unit", spec.units.time),
+    ):
+        if value is not None:
+            out[key] = value
+    if not spec.units.check:
+        out["no_unit_check"] = True
+    if job.zero_at is not None:
+        out["zero_at_s"] = job.zero_at
+    if job.zero_quat is not None:
+        out["zero_quat"] = list(job.zero_quat)
+    if job.truth is not None and job.sync == "off":
+        out["sync"] = "off"
+    elif job.truth is not None and job.sync != "auto":
+        out["sync_ms"] = 1e3 * float(job.sync)
+    return out
+
+
+METHODS = ("floor", "KC", "KC causal", "floor causal", "6D + initial pose", "9D")
+
+
+def compare(aligned: Aligned, truth: FloatArray, axis1, axis2, name: str) -> list[evaluate.Row]:
+    """Table-1-style rows for one recording: KC offline and causal, 6D with the initial pose
+    from the truth, 9D when both sensors have magnetometers, and the heading-oracle floors.
+
+    The 6D baseline starts at the first sample with truth (earlier samples count as no
+    estimate). Errors are mean / max (deg) after the first 5 s, samples without truth ignored.
+    """
+    rows: list[evaluate.Row] = []
+
+    def add(method: str, q: FloatArray) -> None:
+        err = evaluate.orientation_error_deg(truth, q)
+        rows.append(evaluate.Row(name, method, evaluate.summarize(err, aligned.rate)))
+
+    finite = np.isfinite(truth).all(axis=1)
+    if not finite.any():
+        raise ValueError(f"{name}: the truth has no sample with a value on this time base")
+    kc = _track(aligned, axis1, axis2)
+    add("floor", evaluate.oracle_quat_rel(kc.quat1, kc.quat2, truth))
+    add("KC", kc.quat_rel)
+    kcc = _track(aligned, axis1, axis2, causal=True)
+    add("KC causal", kcc.quat_rel)
+    add("floor causal", evaluate.oracle_quat_rel(kcc.quat1, kcc.quat2, truth))
+    first = int(np.argmax(finite))
+    part = Aligned(
+        t=aligned.t[first:],
+        rate=aligned.rate,
+        gyr1=aligned.gyr1[first:],
+        acc1=aligned.acc1[first:],
+        gyr2=aligned.gyr2[first:],
+        acc2=aligned.acc2[first:],
+        mag1=None,
+        mag2=None,
+        source1=aligned.source1,
+        source2=aligned.source2,
+        times1=aligned.times1,
+    )
+    six = _track(part, axis1, axis2, method="6d", initial_quat_rel=truth[first])
+    add("6D + initial pose", np.concatenate((np.full((first, 4), np.nan), six.quat_rel)))
+    if aligned.mag1 is not None and aligned.mag2 is not None:
+        nine = _track(aligned, axis1, axis2, method="9d", mag1=aligned.mag1, mag2=aligned.mag2)
+        add("9D", nine.quat_rel)
+    return rows
+
+
+def excess_lines(rows: list[evaluate.Row]) -> list[str]:
+    """``"<recording>: KC exceeds the floor by x° (offline), y° (causal)"`` per recording."""
+    by = {(r.recording, r.method): r.summary.mean for r in rows}
+    out = []
+    for rec in dict.fromkeys(r.recording for r in rows):
+        off = by.get((rec, "KC"), np.nan) - by.get((rec, "floor"), np.nan)
+        cau = by.get((rec, "KC causal"), np.nan) - by.get((rec, "floor causal"), np.nan)
+        out.append(f"{rec}: KC exceeds the floor by {off:.2f}° (offline), {cau:.2f}° (causal)")
+    return out
+
+
+def _excess(rows: list[evaluate.Row]) -> list[float]:
+    """Each row's mean minus its floor's mean (KC causal: the causal floor); NaN for floors."""
+    by = {(r.recording, r.method): r.summary.mean for r in rows}
+    out = []
+    for r in rows:
+        floor = "floor causal" if r.method == "KC causal" else "floor"
+        out.append(
+            np.nan if r.method.startswith("floor") else r.summary.mean - by[(r.recording, floor)]
+        )
+    return out
+
+
+def rows_csv(rows: list[evaluate.Row]) -> str:
+    """Rows as CSV text: ``recording,method,mean_deg,max_deg,samples,excess_deg``."""
+    lines = ["recording,method,mean_deg,max_deg,samples,excess_deg"]
+    for r, excess in zip(rows, _excess(rows), strict=True):
+        name = '"' + r.recording.replace('"', "'") + '"' if "," in r.recording else r.recording
+        lines.append(
+            f"{name},{r.method},{r.summary.mean:.4f},{r.summary.max:.4f},{r.summary.samples},"
+            f"{excess:.4f}"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def rows_json(rows: list[evaluate.Row], synced: SyncedTruth) -> str:
+    """Every figure of the table and the truth's time offset as JSON text (NaN → null).
+
+    Keys: ``truth_offset_s`` (applied), ``sync`` (``auto``/``given``/``off``), ``sync_estimate``
+    (with ``auto``: ``offset_s``, ``per_segment_s``, ``halves_s``, ``correlation``,
+    ``motion_rad_s``, ``samples``, ``from``: ``segments`` or ``relative rate``), ``rows``
+    (``recording``, ``method``, ``mean_deg``, ``max_deg``, ``samples``, ``excess_deg``), degrees
+    after the first 5 s.
+    """
+    import json
+
+    def num(x: float) -> float | None:
+        return float(x) if np.isfinite(x) else None
+
+    est = synced.estimate
+    doc = {
+        "truth_offset_s": num(synced.offset_s),
+        "sync": synced.mode,
+        "sync_estimate": None
+        if est is None
+        else {
+            "offset_s": num(est.offset_s),
+            "per_segment_s": [num(x) for x in est.per_segment_s],
+            "halves_s": [num(x) for x in est.halves_s],
+            "correlation": num(est.correlation),
+            "motion_rad_s": num(est.motion),
+            "samples": est.samples,
+            "from": "relative rate" if est.relative else "segments",
+        },
+        "skip_s": evaluate.SKIP_SECONDS,
+        "rows": [
+            {
+                "recording": r.recording,
+                "method": r.method,
+                "mean_deg": num(r.summary.mean),
+                "max_deg": num(r.summary.max),
+                "samples": r.summary.samples,
+                "excess_deg": num(excess),
+            }
+            for r, excess in zip(rows, _excess(rows), strict=True)
+        ],
+    }
+    return json.dumps(doc, indent=2) + "\n"
+
+
+def sync_line(synced: SyncedTruth) -> str:
+    """One line saying which time offset the truth was read with, and how it was found."""
+    ms = 1e3 * synced.offset_s
+    if synced.mode == "off":
+        return "truth time offset: none (--sync off)"
+    if synced.mode == "given":
+        return f"truth time offset: {ms:+.1f} ms (given)"
+    return f"truth time offset: {synced.estimate} (estimated; truth read at IMU time + offset)"

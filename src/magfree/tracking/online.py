@@ -1,0 +1,646 @@
+"""``HingeTracker``: the causal flow sample by sample, for live sensors.
+
+One state machine serves both entry points: :meth:`HingeTracker.update` runs it for one sample
+in plain Python (10–20 µs), :meth:`HingeTracker.update_batch` runs it for a chunk with the loop
+vectorised, and :func:`magfree.track` with ``causal=True`` is ``update_batch`` on the whole
+recording. The output at sample k depends only on samples up to k; memory is bounded by one
+heading window, whatever the length of the stream.
+
+Samples with a NaN or infinite value (dropouts) are accepted: the orientation filters skip
+them, the heading filter counts them as windows without information, and the outputs of that
+sample are NaN (``heading_offset`` and ``rating`` stay defined: δ is held).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .. import quat
+from ..app.stream_watch import StreamWatch
+from ..inputs import dropouts, plausibility, quality, validate
+from ..settings import Settings
+from ..stages import constraint, fusion
+from ..stages.axes import HingeAxes, HingeAxisEstimator
+from ..stages.heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
+from ._steps import Steps, drain
+
+FloatArray = NDArray[np.float64]
+
+_NAN4 = np.full(4, np.nan)
+_NAN3 = np.full(3, np.nan)
+_GYR_FULL_SCALE = plausibility.FULL_SCALE["gyr"]
+_ACC_FULL_SCALE = plausibility.FULL_SCALE["acc"]
+_FEW_SAMPLES = 16  # below this many samples update_batch loops over update (measured faster)
+
+
+@dataclass(frozen=True)
+class StreamChunk:
+    """Outputs of one :meth:`HingeTracker.update_batch` call, ``n`` samples.
+
+    Attributes
+    ----------
+    quat_rel : (n, 4) array
+        ``q_S1_S2`` (NaN at dropouts).
+    joint_angle, heading_offset, rating, residual : (n,) arrays
+        rad, rad, 0..1, rad (see :class:`magfree.TrackResult`).
+    heading_variance : (n,) array
+        Variance of δ, rad² (its square root is :attr:`heading_std`, as in
+        :class:`magfree.TrackResult`; :meth:`magfree.TrackResult.from_chunk` makes one of it).
+    quat1, quat2 : (n, 4) arrays
+        Online 6D orientations ``q_E1_S1``, ``q_E2_S2`` (NaN at dropouts).
+    observability : (n,) array
+        Product of the horizontal projections of the two joint axes, 0..1.
+    rest : (n,) bool array
+        Both sensors at rest (VQF's rest detection).
+    """
+
+    quat_rel: FloatArray
+    joint_angle: FloatArray
+    heading_offset: FloatArray
+    rating: FloatArray
+    residual: FloatArray
+    heading_variance: FloatArray
+    quat1: FloatArray
+    quat2: FloatArray
+    observability: FloatArray
+    rest: NDArray[np.bool_]
+
+    @property
+    def heading_std(self) -> FloatArray:
+        """Standard deviation of δ, rad, ``(n,)``: ``sqrt(heading_variance)``."""
+        return np.sqrt(self.heading_variance)
+
+
+class HingeTracker:
+    """Real-time magnetometer-free hinge tracking, one sample (or chunk) at a time.
+
+    Parameters
+    ----------
+    rate : float
+        Sampling rate, Hz.
+    axis1, axis2 : (3,) array-like or None
+        Hinge axis in S1 and in S2 (normalised here; signs must agree). Both None: the axes
+        are estimated online from the motion (:class:`magfree.stages.axes.HingeAxisEstimator`),
+        re-estimated every ``Settings.axis_refresh`` seconds (less often once converged, see
+        ``Settings.axis_refresh_max``); outputs are NaN until the
+        estimate has converged (:attr:`axes_converged`).
+    settings : Settings, optional
+        Estimator parameters; defaults when omitted.
+    reference_quat_rel : (4,) array-like, optional
+        ``q_S1_S2`` that defines joint angle 0. Without it, 0 is where the hinge frames
+        coincide (with ``axis1 == axis2``: where ``q_S1_S2`` is the identity); see
+        :func:`magfree.track` and ``docs/conventions.md``.
+
+    Attributes
+    ----------
+    quat_rel : (4,) array
+        ``q_S1_S2`` of the latest sample.
+    joint_angle, heading_offset, rating, residual : float
+        Of the latest sample: rad, rad (δ), 0..1, rad.
+    heading_variance, observability : float
+        Of the latest sample: variance of δ (rad²; :attr:`heading_std` is its square root), and
+        the product of the horizontal projections of the two joint axes (0..1; NaN while the
+        axes are unknown).
+    quat1, quat2 : (4,) arrays
+        Online 6D orientations ``q_E1_S1``, ``q_E2_S2`` of the latest sample.
+    rest : bool
+        Both sensors at rest at the latest sample.
+    axis1, axis2 : (3,) arrays
+        The axes in use (NaN while they are being estimated and have not converged).
+    axes : HingeAxes or None
+        The latest online axis estimate (None with given axes).
+    last_chunk : StreamChunk
+        Every per-sample output (joint angle, δ, rating, ...) of the latest
+        :meth:`update_batch` call.
+    n : int
+        Samples processed so far.
+    screen : magfree.app.stream_watch.StreamWatch
+        The input rule: samples beyond any real IMU's full scale are dropouts; the units
+        (deg/s, g, mg) are judged once on the first 10 s and a contradiction is warned about
+        (``MagfreeWarning``), a dead sensor raises ``ValueError``. Replace it to judge
+        otherwise (e.g. ``StreamWatch(rate, strict=True, flags=True)`` to stop instead).
+
+    Examples
+    --------
+    >>> tr = HingeTracker(100.0, axis1=(1, 0, 0), axis2=(1, 0, 0))
+    >>> q = tr.update(gyr1, acc1, gyr2, acc2)  # doctest: +SKIP
+    """
+
+    def __init__(
+        self,
+        rate: float,
+        axis1: ArrayLike | None = None,
+        axis2: ArrayLike | None = None,
+        settings: Settings | None = None,
+        *,
+        reference_quat_rel: ArrayLike | None = None,
+    ) -> None:
+        self.rate = validate.rate(rate)
+        self.settings = settings or Settings()
+        if (axis1 is None) != (axis2 is None):
+            raise ValueError("axis1/axis2: give both axes, or neither to estimate them")
+        self.reference_quat_rel = (
+            None
+            if reference_quat_rel is None
+            else validate.quaternion(reference_quat_rel, "reference_quat_rel")
+        )
+        self._fusion1 = fusion.OnlineFusion(self.rate, self.settings.fusion)
+        self._fusion2 = fusion.OnlineFusion(self.rate, self.settings.fusion)
+        self._heading_params = self.settings.heading_params(self.rate)
+        self._heading: CausalHeading | None = None
+        self._gaps1 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
+        self._gaps2 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
+        # units and dead sensors judged on the first 10 s; beyond full scale: a dropout
+        self.screen = StreamWatch(self.rate, check=self.settings.check_units)
+        self._last = (1.0, 0.0, 0.0, 0.0)  # last finite output, for a continuous sign
+        self._started = False
+        self.n = 0
+        self.axes: HingeAxes | None = None
+        self._estimator: HingeAxisEstimator | None = None
+        self._pending: Steps[HingeAxes] | None = None  # axis estimate in progress (update)
+        self._due: tuple[HingeAxes, int] | None = None  # its result and takeover sample (batch)
+        self.axis1 = self.axis2 = np.full(3, np.nan)
+        if axis1 is None:
+            self._estimator = HingeAxisEstimator(
+                self.rate,
+                # the online filters have just started: their inclination is least accurate
+                replace(
+                    self.settings.axes,
+                    settle_time=max(self.settings.axes.settle_time, self.settings.axis_settle),
+                ),
+                fusion_settings=self.settings.fusion,
+            )
+            self._refresh = max(1, round(self.settings.axis_refresh * self.rate))
+            self._refresh_max = max(
+                self._refresh, round(self.settings.axis_refresh_max * self.rate)
+            )
+            self._interval = self._refresh  # samples between refresh instants
+            self._next_refresh = self._refresh  # sample count of the next refresh instant
+            self._samples_seen = 0  # estimator samples behind the last estimate started
+            self._said_not_hinge = False
+        else:
+            self._use_axes(
+                constraint.unit_axis(axis1, "axis1"), constraint.unit_axis(axis2, "axis2")
+            )
+        self.quat_rel: FloatArray = _NAN4.copy()
+        self.quat1: FloatArray = _NAN4.copy()
+        self.quat2: FloatArray = _NAN4.copy()
+        self.joint_angle = math.nan
+        self.heading_offset = 0.0 if self._heading else math.nan
+        self.heading_variance = INITIAL_VARIANCE
+        self.rating = 0.0 if self._heading else math.nan
+        self.residual = math.nan
+        self.observability = math.nan
+        self.rest = False
+
+    @property
+    def heading_std(self) -> float:
+        """Standard deviation of δ at the latest sample, rad: ``sqrt(heading_variance)``."""
+        return math.sqrt(self.heading_variance)
+
+    @property
+    def axes_converged(self) -> bool:
+        """Whether axes are in use: given, or estimated and converged."""
+        return self._heading is not None
+
+    def axes_status(self) -> str:
+        """One line: where the online axis estimate stands (why it has not converged)."""
+        if self._estimator is None:
+            return "axes given"
+        if self.axes_converged:
+            return f"converged ({self.axes.method})" if self.axes is not None else "converged"
+        secs = self.n / self.rate
+        if self.axes is None:
+            return (
+                f"no estimate after {secs:.1f} s of input (the first needs "
+                f"{self._estimator.settings.chunk_duration / 2:g} s of valid samples)"
+            )
+        if not self.axes.identifiable:
+            return f"after {secs:.1f} s: {self.axes.message}"
+        std = float(np.max(self.axes.axis_std_deg))
+        return (
+            f"after {secs:.1f} s: axis std {std:.1f}° > "
+            f"{self._estimator.settings.converged_std_deg:g}° needed to converge"
+        )
+
+    def _use_axes(self, j1: FloatArray, j2: FloatArray) -> None:
+        """Track with the hinge axes ``j1`` (S1), ``j2`` (S2) from now on."""
+        if self._heading is not None and float(j1 @ self.axis1) < 0:
+            j1, j2 = -j1, -j2  # the same hinge: keep the direction already in use
+        self.axis1, self.axis2 = j1, j2
+        if self._heading is None:
+            self._heading = CausalHeading(self._heading_params, j1, j2)
+        else:
+            self._heading.set_axes(j1, j2)
+        self._hinge = self._heading.hinge  # the one hinge model, shared with the heading filter
+        self._alpha_ref = self._hinge.reference_angle(self.reference_quat_rel)
+
+    # --- online axes: an estimate at refresh instants, spread over the samples after ---------
+    #
+    # Refresh instants come every axis_refresh seconds; after each converged estimate the
+    # interval doubles, up to axis_refresh_max, and an estimate that has not converged sets it
+    # back to axis_refresh. At a refresh instant (when the estimator has new
+    # chunks) an estimate starts on the data so far. update() advances it one step per sample
+    # (a pass over the stored chunks, a few ms at most), so no call stalls for the whole
+    # estimate; when it ends, its axes are taken over from the next sample, about 30 samples
+    # after the instant (as many as it has steps). update_batch() runs it at once and schedules
+    # the takeover at the sample where the steps would have ended, so both paths switch axes at
+    # the same sample. An estimate still running at the next refresh instant is finished and
+    # taken over there. An estimate that fails (an exception, Ctrl-C) is dropped; the next
+    # refresh instant starts another.
+
+    def _axes_after_sample(self, stepwise: bool) -> None:
+        """After sample ``self.n``: advance or take over the estimate in progress; start one."""
+        if self._pending is not None:
+            self._step_pending()
+        elif self._due is not None and self._due[1] == self.n:
+            self._take_axes(self._due[0])
+            self._due = None
+        if self.n == self._next_refresh:
+            self._next_refresh += self._interval
+            self._start_estimate(stepwise)
+
+    def _start_estimate(self, stepwise: bool) -> None:
+        est = self._estimator
+        # a new estimate once there is at least half a chunk of new data
+        if est is None or est.samples_used - self._samples_seen < est.min_new_samples:
+            return
+        self._samples_seen = est.samples_used
+        self._finish_estimate()
+        steps = est.estimate_steps()
+        if stepwise:
+            self._pending = steps
+            self._step_pending()  # its first step at the sample that started it
+            return
+        result, calls = drain(steps)
+        if calls == 1:
+            self._take_axes(result)
+        else:  # stepwise, its last step would come calls - 1 samples later
+            self._due = (result, self.n + calls - 1)
+
+    def _step_pending(self) -> None:
+        """One step of the estimate in progress; taken over when it ends."""
+        assert self._pending is not None
+        try:
+            next(self._pending)
+        except StopIteration as stop:
+            self._pending = None
+            self._take_axes(stop.value)
+        except BaseException:
+            self._pending = None  # dropped: the next refresh instant starts another
+            raise
+
+    def _finish_estimate(self) -> None:
+        """Take over an estimate in progress now (finishing its steps at once)."""
+        if self._pending is not None:
+            pending, self._pending = self._pending, None
+            self._take_axes(drain(pending)[0])
+        elif self._due is not None:
+            self._take_axes(self._due[0])
+            self._due = None
+
+    def _schedule_pending(self) -> None:
+        """Before a batch: run the estimate in progress to the end, due where update() would
+        have taken it over (one step per sample from the next one)."""
+        if self._pending is not None:
+            pending, self._pending = self._pending, None
+            result, calls = drain(pending)
+            self._due = (result, self.n + calls)
+
+    def _take_axes(self, result: HingeAxes) -> None:
+        assert self._estimator is not None
+        self.axes = result
+        if self._estimator.is_converged(result):
+            self._use_axes(result.axis1, result.axis2)
+            self._interval = min(2 * self._interval, self._refresh_max)
+        else:  # not (or no longer) converged: refresh at the base interval again
+            self._interval = self._refresh
+            if not result.hinge_pair and not self._said_not_hinge:
+                # a first-class answer: say it once, while the output stays NaN
+                self._said_not_hinge = True
+                quality.warn(
+                    f"hinge axes (online, after {self.n / self.rate:.1f} s): {result.message}"
+                )
+
+    # --- one sample ---------------------------------------------------------------------------
+
+    def update(
+        self, gyr1: ArrayLike, acc1: ArrayLike, gyr2: ArrayLike, acc2: ArrayLike
+    ) -> FloatArray:
+        """Process one sample of each sensor; return ``q_S1_S2`` ``(4,)`` for it.
+
+        Parameters
+        ----------
+        gyr1, acc1, gyr2, acc2 : (3,) array-like
+            rad/s and m/s² in the sensor frames. A NaN value marks a dropout.
+        """
+        f64 = np.float64
+        g1 = np.asarray(gyr1, f64)
+        a1 = np.asarray(acc1, f64)
+        g2 = np.asarray(gyr2, f64)
+        a2 = np.asarray(acc2, f64)
+        if not (g1.shape == a1.shape == g2.shape == a2.shape == (3,)):
+            _refuse_shapes(g1, a1, g2, a2)
+        if not self.screen.done:
+            self.screen.add(g1, a1, g2, a2)
+        return self._step(g1, a1, g2, a2)
+
+    def _step(self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray) -> FloatArray:
+        """One sample of checked ``(3,)`` float arrays: the flow, then the axis estimate."""
+        self.n += 1
+        q = self._update_one(g1, a1, g2, a2)
+        if self._estimator is not None:
+            self._axes_after_sample(stepwise=True)
+        return q
+
+    def _update_one(
+        self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
+    ) -> FloatArray:
+        h = self._heading
+        # one sum of a sensor's 6 values is finite only if all are (NaN and ±inf propagate)
+        l1, m1, l2, m2 = g1.tolist(), a1.tolist(), g2.tolist(), a2.tolist()
+        ok1 = math.isfinite(sum(l1) + sum(m1))
+        ok2 = math.isfinite(sum(l2) + sum(m2))
+        if not (ok1 and ok2):
+            _refuse_infinite(g1, a1, g2, a2)
+        if ok1 and (max(map(abs, l1)) > _GYR_FULL_SCALE or max(map(abs, m1)) > _ACC_FULL_SCALE):
+            ok1 = not self.screen.beyond_full_scale(g1[None], a1[None])[0]  # a dropout
+        if ok2 and (max(map(abs, l2)) > _GYR_FULL_SCALE or max(map(abs, m2)) > _ACC_FULL_SCALE):
+            ok2 = not self.screen.beyond_full_scale(g2[None], a2[None])[0]
+        g1, a1, skip1, reset1 = self._gaps1.process_one(g1, a1, ok1)
+        g2, a2, skip2, reset2 = self._gaps2.process_one(g2, a2, ok2)
+        if reset1 or reset2:
+            if reset1:
+                self._fusion1.restart()
+            if reset2:
+                self._fusion2.restart()
+            if h is not None:
+                h.reset()
+        if skip1 or skip2:
+            self.quat1 = self.quat2 = _NAN4
+            if not skip1:
+                self.quat1 = self._fusion1.step(g1, a1)
+            if not skip2:
+                self.quat2 = self._fusion2.step(g2, a2)
+            if self._estimator is not None:
+                self._estimator.update(_NAN3, _NAN3, _NAN3, _NAN3, _NAN4, _NAN4)
+            self.rest = False
+            self.observability = math.nan
+            if h is not None:
+                h.push_one(0.0, 0.0, _NAN4, _NAN4)
+                self._set_heading(h.x if h.ref is not None else math.nan, h.P)
+                self.observability = 0.0
+            self.quat_rel = _NAN4
+            self.joint_angle = self.residual = math.nan
+            return self.quat_rel
+        q1 = self._fusion1.step(g1, a1)
+        q2 = self._fusion2.step(g2, a2)
+        self.quat1, self.quat2 = q1, q2
+        if self._estimator is not None:
+            self._estimator.update(g1, a1, g2, a2, q1, q2)
+        rest = self._fusion1.rest and self._fusion2.rest
+        self.rest = rest
+        if h is None:  # axes not known yet
+            self.quat_rel = _NAN4
+            self.joint_angle = self.residual = self.observability = math.nan
+            self.heading_offset = self.rating = math.nan
+            return self.quat_rel
+        hinge = self._hinge
+        t1, t2 = q1.tolist(), q2.tolist()
+        zr, zi = hinge.measurement_1(t1, t2)  # the heading measurement z = a_h · conj(b_h)
+        self.observability = math.hypot(zr, zi)
+        h.push_one(zr, zi, q1, q2, rest)
+        delta = self._set_heading(h.x, h.P)
+        if h.ref is None:  # no heading window has ended yet: no estimate
+            self.heading_offset = math.nan
+            self.quat_rel = _NAN4
+            self.joint_angle = self.residual = math.nan
+            return self.quat_rel
+        q = hinge.relative_orientation_1(t1, t2, delta)  # eq. (1)
+        lw, lx, ly, lz = self._last
+        if self._started and q[0] * lw + q[1] * lx + q[2] * ly + q[3] * lz < 0:
+            q = (-q[0], -q[1], -q[2], -q[3])
+        elif not self._started and q[0] < 0:
+            q = (-q[0], -q[1], -q[2], -q[3])
+        self._started = True
+        self._last = q
+        alpha, self.residual = hinge.angle_and_residual_1(q)
+        if self._alpha_ref:
+            alpha -= self._alpha_ref
+            alpha = math.atan2(math.sin(alpha), math.cos(alpha))
+        self.joint_angle = alpha
+        self.quat_rel = np.array(q)
+        return self.quat_rel
+
+    def _set_heading(self, x: float, P: float) -> float:
+        delta = math.atan2(math.sin(x), math.cos(x))
+        self.heading_offset = delta
+        self.heading_variance = P
+        self.rating = rating_from_variance(P, self._heading_params)  # a float here
+        return delta
+
+    # --- a chunk of samples -------------------------------------------------------------------
+
+    def update_batch(
+        self, gyr1: ArrayLike, acc1: ArrayLike, gyr2: ArrayLike, acc2: ArrayLike
+    ) -> FloatArray:
+        """Process ``n`` samples of each sensor; return ``q_S1_S2`` ``(n, 4)``.
+
+        The same numbers as ``n`` calls of :meth:`update` (up to rounding and quaternion
+        sign). Only the quaternions are returned; **every per-sample output of the chunk** —
+        joint angle, heading offset, rating, residual, δ variance, the 6D orientations — is
+        in :attr:`last_chunk` (a :class:`StreamChunk` of ``(n,)`` / ``(n, 4)`` arrays), read
+        it right after the call (the next call replaces it)::
+
+            q = tracker.update_batch(g1, a1, g2, a2)
+            angles = tracker.last_chunk.joint_angle  # (n,) rad, one per sample of the chunk
+            rating = tracker.last_chunk.rating       # (n,) 0..1
+
+        The scalar attributes (``joint_angle``, ``rating``, ...) hold the chunk's last sample.
+
+        Parameters
+        ----------
+        gyr1, acc1, gyr2, acc2 : (n, 3) array-like
+            rad/s and m/s² in the sensor frames; rows with a NaN value are dropouts.
+        """
+        arrays = {
+            "gyr1": validate.vectors(gyr1, "gyr1", "rad/s", allow_nan=True, allow_all_nan=True),
+            "acc1": validate.vectors(acc1, "acc1", "m/s²", allow_nan=True, allow_all_nan=True),
+            "gyr2": validate.vectors(gyr2, "gyr2", "rad/s", allow_nan=True, allow_all_nan=True),
+            "acc2": validate.vectors(acc2, "acc2", "m/s²", allow_nan=True, allow_all_nan=True),
+        }
+        n = validate.same_length(arrays)
+        g1, a1, g2, a2 = arrays.values()
+        if not self.screen.done:
+            self.screen.add(g1, a1, g2, a2)
+        g1, a1 = _drop_beyond_full_scale(self.screen, g1, a1)
+        g2, a2 = _drop_beyond_full_scale(self.screen, g2, a2)
+        if n < _FEW_SAMPLES:  # the vectorised flow's set-up costs more than a loop of updates
+            return self._batch_by_samples(g1, a1, g2, a2)
+        pieces = []
+        if self._estimator is None:
+            pieces.append(self._process(g1, a1, g2, a2))
+            self.n += n
+        else:  # pieces that end where update() would start or take over an axis estimate
+            self._schedule_pending()
+            a = 0
+            while a < n:
+                b = a + self._next_refresh - self.n
+                if self._due is not None:
+                    b = min(b, a + self._due[1] - self.n)
+                b = min(b, n)
+                pieces.append(self._process(g1[a:b], a1[a:b], g2[a:b], a2[a:b]))
+                self.n += b - a
+                a = b
+                self._axes_after_sample(stepwise=False)
+        if len(pieces) == 1:
+            chunk = pieces[0]
+        else:
+            chunk = StreamChunk(
+                **{
+                    f.name: np.concatenate([getattr(p, f.name) for p in pieces])
+                    for f in fields(StreamChunk)
+                }
+            )
+        self.last_chunk = chunk
+        if n:
+            self.quat_rel = chunk.quat_rel[-1]
+            self.quat1, self.quat2 = chunk.quat1[-1], chunk.quat2[-1]
+            self.joint_angle = float(chunk.joint_angle[-1])
+            self.residual = float(chunk.residual[-1])
+            self.heading_offset = float(chunk.heading_offset[-1])
+            self.heading_variance = float(chunk.heading_variance[-1])
+            self.rating = float(chunk.rating[-1])
+        return chunk.quat_rel
+
+    def _batch_by_samples(
+        self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
+    ) -> FloatArray:
+        """:meth:`update_batch` for a few samples, as that many :meth:`update` calls."""
+        names = [f.name for f in fields(StreamChunk)]
+        rows = []
+        for k in range(len(g1)):
+            self._step(g1[k], a1[k], g2[k], a2[k])
+            rows.append([getattr(self, name) for name in names])
+        columns = zip(*rows, strict=True)
+        chunk = StreamChunk(**{k: np.array(c) for k, c in zip(names, columns, strict=True)})
+        self.last_chunk = chunk
+        return chunk.quat_rel
+
+    def _process(
+        self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
+    ) -> StreamChunk:
+        """The batch flow for samples that all use the same axes."""
+        n = len(g1)
+        g1, a1, skip1, reset1 = self._gaps1.process(g1, a1)
+        g2, a2, skip2, reset2 = self._gaps2.process(g2, a2)
+        q1, rest1 = self._fusion1.run(g1, a1, skip1, reset1)
+        q2, rest2 = self._fusion2.run(g2, a2, skip2, reset2)
+        rest = rest1 & rest2
+        finite = ~(skip1 | skip2)
+        if self._estimator is not None:
+            bad = ~finite
+            self._estimator.update_batch(
+                *(np.where(bad[:, None], np.nan, x) for x in (g1, a1, g2, a2)),
+                quat1=np.where(bad[:, None], np.nan, q1),
+                quat2=np.where(bad[:, None], np.nan, q2),
+            )
+        h = self._heading
+        if h is None:  # axes not known yet: no output
+            nan = np.full(n, np.nan)
+            return StreamChunk(
+                np.full((n, 4), np.nan),
+                nan,
+                nan,
+                nan,
+                nan,
+                np.full(n, INITIAL_VARIANCE),
+                q1,
+                q2,
+                nan,
+                rest,
+            )
+        # the heading estimate starts anew where either sensor's filter did
+        cuts = [0, *np.flatnonzero(reset1 | reset2).tolist(), n]
+        C1, C2 = self._hinge.axis_pairs(q1, q2)  # eq. (1) and z from the same pairs
+        z = self._hinge.measurements_of_pairs(C1, C2)
+        xs, Ps, counts, obs = [], [], [], []
+        for a, b in itertools.pairwise(cuts):  # one step per reset: usually one
+            if b == a:
+                continue
+            if a > 0 or reset1[0] or reset2[0]:
+                h.reset()
+            x_part, P_part, c_part = h.push_steps(q1[a:b], q2[a:b], rest[a:b], z[a:b])
+            xs.append(x_part)
+            Ps.append(P_part)
+            counts.append(c_part)
+            obs.append(h.last_observability)
+        # δ is constant between window ends: what depends on it is computed once per step
+        x, P, k = np.concatenate(xs), np.concatenate(Ps), np.concatenate(counts)
+        half = 0.5 * x  # from the unwrapped δ: R_z(δ) keeps its sign where δ wraps
+        q_rel, alpha, res = self._hinge.outputs(C1, C2, np.repeat(np.exp(1j * half), k))
+        if self._alpha_ref:
+            alpha = np.arctan2(np.sin(alpha - self._alpha_ref), np.cos(alpha - self._alpha_ref))
+        q_rel = self._continuous(q_rel)
+        return StreamChunk(
+            quat_rel=q_rel,
+            joint_angle=alpha,
+            heading_offset=np.repeat(np.arctan2(np.sin(x), np.cos(x)), k),
+            rating=np.repeat(rating_from_variance(P, self._heading_params), k),
+            residual=res,
+            heading_variance=np.repeat(P, k),
+            quat1=q1,
+            quat2=q2,
+            observability=np.concatenate(obs),
+            rest=rest,
+        )
+
+    def dropout_notes(self) -> list[str]:
+        """What was done with dropouts so far, one sentence per sensor that had any."""
+        return [self._gaps1.describe("sensor 1"), self._gaps2.describe("sensor 2")]
+
+    def _continuous(self, q_rel: FloatArray) -> FloatArray:
+        """Signs that continue the last output (the first output with w ≥ 0), in place.
+
+        Rows that are not finite (dropouts, no estimate yet) are passed over: each run of
+        finite rows continues the run before it.
+        """
+        finite = np.isfinite(q_rel[:, 0])
+        if finite.all():
+            runs: list[tuple[int, int]] = [(0, len(q_rel))]
+        else:
+            starts, stops = dropouts.runs(finite)
+            runs = list(zip(starts.tolist(), stops.tolist(), strict=True))
+        for a, b in runs:  # one step per run of finite rows: usually one
+            part = q_rel[a:b]
+            anchor = np.array(self._last) if self._started else quat.positive_w(part[0])
+            flip = quat.sign_flips(part, anchor)
+            if flip is not None:
+                part[flip] = -part[flip]  # q_rel is this call's own array
+            self._started = True
+            self._last = tuple(q_rel[b - 1].tolist())
+        return q_rel
+
+
+def _drop_beyond_full_scale(
+    screen: StreamWatch, gyr: FloatArray, acc: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """One sensor's chunk ``(n, 3)`` with the samples beyond full scale NaN (dropouts)."""
+    return plausibility.as_dropouts(gyr, acc, screen.beyond_full_scale(gyr, acc))
+
+
+def _refuse_infinite(*samples: FloatArray) -> None:
+    for name, x in zip(("gyr1", "acc1", "gyr2", "acc2"), samples, strict=True):
+        if np.isinf(x).any():
+            raise ValueError(f"{name}: infinite value {x.tolist()}; mark missing samples with NaN")
+
+
+def _refuse_shapes(*samples: FloatArray) -> None:
+    for name, x in zip(("gyr1", "acc1", "gyr2", "acc2"), samples, strict=True):
+        if x.shape != (3,):
+            raise ValueError(f"{name}: one sample must be 3 numbers, got shape {x.shape}")

@@ -1,0 +1,552 @@
+"""``track``: the whole flow on whole arrays, and its result.
+
+raw samples → 6D fusion of each sensor (``fusion``) → heading offset δ(t) from the hinge
+constraint (``heading``) → relative orientation by eq. (1) and joint angle (``joint``).
+"""
+
+from __future__ import annotations
+
+import itertools
+import warnings
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .. import quat
+from ..inputs import dropouts, plausibility, quality, validate
+from ..settings import Settings
+from ..stages import constraint, fusion, heading, joint
+from ..stages.axes import HingeAxes, estimate_hinge_axes, given_axes
+from ..stages.heading import estimate_heading
+from ..stages.hinge import Hinge
+from .online import HingeTracker, StreamChunk
+
+FloatArray = NDArray[np.float64]
+Method = Literal["kc", "6d", "9d"]
+
+
+@dataclass(frozen=True)
+class TrackResult:
+    """Result of :func:`track`. Arrays are sample-major, float64.
+
+    Attributes
+    ----------
+    quat_rel : (N, 4) array
+        ``q_S1_S2``: orientation of segment 2 relative to segment 1 (eq. 1).
+    joint_angle : (N,) array
+        Rotation of segment 2 relative to segment 1 about the hinge axis, rad in (-π, π],
+        positive counter-clockwise about ``axis1`` (right-hand rule). Its zero: see
+        ``reference_quat_rel`` and :func:`track` ("The joint angle's zero").
+    heading_offset : (N,) array
+        δ(t), rad in (-π, π]: ``q_E1_E2 = R_z(δ)``.
+    rating : (N,) array
+        Certainty 0..1 of δ at each sample (NaN for the baselines, which estimate no δ).
+    heading_std : (N,) array
+        Standard deviation of δ, rad (NaN for the baselines); its square is
+        :attr:`heading_variance`, as in :class:`magfree.StreamChunk`.
+    residual : (N,) array
+        Constraint residual: angle between ``q_S1_S2 · axis2`` and ``axis1``, rad; 0 for a
+        perfect hinge.
+    quat1, quat2 : (N, 4) arrays
+        The orientations used: ``q_E1_S1``, ``q_E2_S2`` (6D; 9D for ``method="9d"``).
+    axis1, axis2 : (3,) arrays
+        Unit hinge axis in S1 and in S2.
+    rate : float
+        Sampling rate, Hz.
+    method : str
+        ``"kc"``, ``"6d"`` or ``"9d"``.
+    causal : bool
+        Whether only past samples were used at each sample.
+    axes : HingeAxes or None
+        The hinge axes used and how far to trust them. Estimated (``track`` called without
+        axes): the estimate with its certainty (``axis1``/``axis2`` above are then
+        ``axes.axis1``/``axes.axis2``; causally, the last online estimate). Given: an echo of
+        them, ``axes.method == "given"``, certainty 1.
+    reference_quat_rel : (4,) array or None
+        The pose ``q_S1_S2`` at which the joint angle is 0, when one was given.
+    warnings : tuple of str
+        What the tracker found and did that the user should know (dropouts bridged or not,
+        saturation, phases where δ was not observable); each was also issued as a
+        :class:`magfree.inputs.quality.MagfreeWarning`.
+    """
+
+    quat_rel: FloatArray
+    joint_angle: FloatArray
+    heading_offset: FloatArray
+    rating: FloatArray
+    heading_std: FloatArray
+    residual: FloatArray
+    quat1: FloatArray
+    quat2: FloatArray
+    axis1: FloatArray
+    axis2: FloatArray
+    rate: float
+    method: str
+    causal: bool
+    warnings: tuple[str, ...] = ()
+    axes: HingeAxes | None = None
+    reference_quat_rel: FloatArray | None = None
+
+    @classmethod
+    def from_chunk(
+        cls,
+        chunk: StreamChunk,
+        axis1: ArrayLike,
+        axis2: ArrayLike,
+        rate: float,
+        *,
+        warnings: tuple[str, ...] = (),
+        axes: HingeAxes | None = None,
+        reference_quat_rel: FloatArray | None = None,
+    ) -> TrackResult:
+        """The result of causal tracking (``method="kc"``) from the outputs of
+        :meth:`HingeTracker.update_batch`, ``chunk``, with the axes ``(3,)`` in S1 and S2 that
+        the tracker used and the sampling rate ``rate`` (Hz). The arrays are shared, not copied.
+        """
+        return cls(
+            quat_rel=chunk.quat_rel,
+            joint_angle=chunk.joint_angle,
+            heading_offset=chunk.heading_offset,
+            rating=chunk.rating,
+            heading_std=chunk.heading_std,
+            residual=chunk.residual,
+            quat1=chunk.quat1,
+            quat2=chunk.quat2,
+            axis1=np.asarray(axis1, dtype=float),
+            axis2=np.asarray(axis2, dtype=float),
+            rate=float(rate),
+            method="kc",
+            causal=True,
+            warnings=tuple(warnings),
+            axes=axes,
+            reference_quat_rel=reference_quat_rel,
+        )
+
+    @property
+    def heading_variance(self) -> FloatArray:
+        """Variance of δ, rad², ``(N,)``: ``heading_std**2`` (the name of
+        :class:`magfree.StreamChunk` and :class:`magfree.HingeTracker`)."""
+        return self.heading_std**2
+
+    @property
+    def n(self) -> int:
+        """Number of samples."""
+        return len(self.quat_rel)
+
+    @property
+    def t(self) -> FloatArray:
+        """Time of each sample, s, from 0."""
+        return np.arange(self.n) / self.rate
+
+    @property
+    def quat_rel_hinge(self) -> FloatArray:
+        """``q_S1_S2`` ``(N, 4)`` projected onto the hinge about ``axis1``/``axis2``.
+
+        :func:`magfree.stages.joint.project_onto_hinge` of ``quat_rel``: the relative orientation a
+        perfect hinge with these axes would have, the sensors' motion beyond the hinge removed.
+        For sensors on soft tissue (whose segments form the hinge) it is the better estimate of
+        the segments' relative orientation; for rigid mounts on a joint with play, or with axes
+        that are off the real hinge, ``quat_rel`` is (README, "Accuracy on real recordings").
+        """
+        return joint.project_onto_hinge(self.quat_rel, self.axis1, self.axis2)
+
+
+def track(
+    gyr1: ArrayLike,
+    acc1: ArrayLike,
+    gyr2: ArrayLike,
+    acc2: ArrayLike,
+    rate: float,
+    axis1: ArrayLike | None = None,
+    axis2: ArrayLike | None = None,
+    causal: bool = False,
+    *,
+    method: Method = "kc",
+    settings: Settings | None = None,
+    initial_quat_rel: ArrayLike | None = None,
+    mag1: ArrayLike | None = None,
+    mag2: ArrayLike | None = None,
+    reference_quat_rel: ArrayLike | None = None,
+) -> TrackResult:
+    """Track a hinge joint from two IMUs without magnetometers.
+
+    Parameters
+    ----------
+    gyr1, acc1 : (N, 3) arrays
+        Gyroscope (rad/s) and accelerometer (m/s²) of sensor 1, in its frame S1.
+    gyr2, acc2 : (N, 3) arrays
+        The same for sensor 2, in S2; sampled at the same instants as sensor 1.
+    rate : float
+        Sampling rate, Hz (any positive value).
+    axis1, axis2 : (3,) array-like, or None
+        Hinge axis in S1 and in S2 (normalised here). Their signs must agree: ``q_S1_S2``
+        maps ``axis2`` onto ``axis1``. Both None (the default): estimated from the motion
+        (:func:`magfree.estimate_hinge_axes`), reported in ``TrackResult.axes``; causally,
+        online, with no output until the estimate has converged. When the motion does not
+        identify them (or the two sensors are not a hinge pair) ``ValueError`` says why.
+    causal : bool
+        Use only past samples at each sample (online VQF, Kalman filter of δ) instead of
+        the whole recording (offline VQF, smoothed δ).
+    method : {"kc", "6d", "9d"}
+        ``"kc"``: the paper's kinematic-constraint method. ``"6d"``: 6D fusion with the heading
+        offset fixed by a known initial relative orientation ``initial_quat_rel``. ``"9d"``: VQF
+        9D fusion of each sensor with ``mag1``, ``mag2``.
+    settings : Settings, optional
+        Estimator parameters; defaults when omitted.
+    initial_quat_rel : (4,) array-like, optional
+        ``q_S1_S2`` at sample 0, for ``method="6d"``.
+    mag1, mag2 : (N, 3) arrays, optional
+        Magnetometers (any unit), for ``method="9d"``.
+    reference_quat_rel : (4,) array-like, optional
+        A relative orientation ``q_S1_S2`` (w, x, y, z) that defines joint angle 0, e.g. the
+        estimate at an instant when the joint was straight (``r.quat_rel[k]``).
+
+    Returns
+    -------
+    TrackResult
+
+    Raises
+    ------
+    ValueError
+        For input that cannot be tracked; the message names the argument and the problem
+        (``axis1/axis2: hinge axes not identifiable from the motion (...)`` for axes the motion
+        does not show, or a pair of sensors that does not move like the two sides of a hinge;
+        a dead sensor: :mod:`magfree.inputs.plausibility`).
+
+    Warns
+    -----
+    MagfreeWarning
+        For what the user should know while tracking went on: input that looks like deg/s,
+        g or mg, samples beyond full scale or isolated glitches taken as dropouts
+        (:mod:`magfree.inputs.plausibility`), dropouts bridged or not, saturated sensors, phases
+        where δ was not observable. Each message is also in ``TrackResult.warnings``. To
+        silence them:
+        ``warnings.simplefilter("ignore", magfree.MagfreeWarning)``; to make them errors:
+        ``"error"``.
+
+    Notes
+    -----
+    The joint angle's zero. The angle is the first angle α of ``q_H1_H2 = R_x(α) ⊗ R_y(β) ⊗
+    R_z(γ)``, where the hinge frames H1, H2 are S1 and S2 each turned by the smallest rotation
+    that takes its x axis onto ``axis1`` (resp. ``axis2``). Without ``reference_quat_rel``,
+    α = 0 in the pose where these two hinge frames coincide; when ``axis1 == axis2`` that is
+    the pose in which the two sensor frames are parallel (``q_S1_S2`` = identity). This zero
+    depends on how the sensors sit on the segments, so it is rarely "joint straight": to count
+    the angle from a pose of your choice, pass that pose as ``reference_quat_rel`` (the angle
+    is then ``α − α_ref``, wrapped to (-π, π]). The CLI does this with ``--zero-at SECONDS``
+    (the estimated pose at that time) or ``--zero-quat w,x,y,z``. Conventions in
+    ``docs/conventions.md``.
+
+    Examples
+    --------
+    >>> import magfree
+    >>> from magfree.sim.simulate import simulate_hinge
+    >>> rec = simulate_hinge(duration=20.0, seed=1)
+    >>> r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate,
+    ...                   axis1=rec.axis1, axis2=rec.axis2)
+    >>> r.quat_rel.shape, r.joint_angle.shape
+    ((2000, 4), (2000,))
+    >>> r.axes.method  # given axes are echoed
+    'given'
+
+    Axes estimated from the motion, and the angle counted from the pose at 5 s:
+
+    >>> r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate)  # doctest: +SKIP
+    >>> r.axes.axis1, r.axes.certainty  # doctest: +SKIP
+    >>> k = int(5.0 * rec.rate)
+    >>> r0 = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1,
+    ...                    rec.axis2, reference_quat_rel=r.quat_rel[k])
+    >>> abs(float(r0.joint_angle[k])) < 1e-9
+    True
+    """
+    settings = settings or Settings()
+    if method not in ("kc", "6d", "9d"):
+        raise ValueError(f"method: must be 'kc', '6d' or '9d', got {method!r}")
+    rate = validate.rate(rate)
+    arrays = {
+        "gyr1": validate.vectors(gyr1, "gyr1", "rad/s", allow_nan=True),
+        "acc1": validate.vectors(acc1, "acc1", "m/s²", allow_nan=True),
+        "gyr2": validate.vectors(gyr2, "gyr2", "rad/s", allow_nan=True),
+        "acc2": validate.vectors(acc2, "acc2", "m/s²", allow_nan=True),
+    }
+    if method == "9d":
+        if mag1 is None or mag2 is None:
+            raise ValueError("method='9d': needs mag1 and mag2")
+        arrays["mag1"] = validate.vectors(mag1, "mag1", allow_nan=True)
+        arrays["mag2"] = validate.vectors(mag2, "mag2", allow_nan=True)
+    validate.same_length(arrays)
+    if (axis1 is None) != (axis2 is None):
+        raise ValueError("axis1/axis2: give both axes, or neither to estimate them")
+    j1 = j2 = None
+    if axis1 is not None:
+        j1 = constraint.unit_axis(axis1, "axis1")
+        j2 = constraint.unit_axis(axis2, "axis2")
+
+    ref = (
+        None
+        if reference_quat_rel is None
+        else validate.quaternion(reference_quat_rel, "reference_quat_rel")
+    )
+    q0 = None
+    if method == "6d":
+        if initial_quat_rel is None:
+            raise ValueError("method='6d': needs initial_quat_rel, q_S1_S2 at sample 0")
+        q0 = validate.quaternion(initial_quat_rel, "initial_quat_rel")
+    screened = _screen(arrays, rate, settings)
+    if method == "kc" and causal:
+        # the causal flow is the streaming tracker run on the whole recording
+        return _track_causal(arrays, rate, j1, j2, settings, ref, screened)
+
+    n = len(arrays["gyr1"])
+    notes = screened + _input_notes(arrays, rate)
+    kinds = ("gyr", "acc", "mag") if method == "9d" else ("gyr", "acc")
+    plans = {
+        i: dropouts.plan_offline([arrays[f"{k}{i}"] for k in kinds], rate, settings.max_bridge_gap)
+        for i in (1, 2)
+    }
+    notes += [dropouts.describe(f"sensor {i}", plans[i].gaps, rate, causal=False) for i in (1, 2)]
+    fused = {
+        i: _fuse_segments(arrays, i, plans[i], rate, causal, settings, method == "9d")
+        for i in (1, 2)
+    }
+    (q1, rest1), (q2, rest2) = fused[1], fused[2]
+    if j1 is None:
+        axes = _estimate_axes(arrays, q1, q2, rate, settings)
+        j1, j2 = axes.axis1, axes.axis2
+    else:
+        axes = given_axes(j1, j2)
+    rest = rest1 & rest2
+    hinge = Hinge(j1, j2)  # the constraint of these axes, for δ and the outputs
+    delta = np.full(n, np.nan)
+    var = np.full(n, np.nan)
+    observability = np.full(n, np.nan)
+    params = settings.heading_params(rate)
+    for a, b in _joint_segments(q1, q2, plans):
+        if method == "9d":
+            delta[a:b] = 0.0
+        elif method == "6d":
+            if a == 0 and q0 is not None:  # the known pose holds until the fusion starts anew
+                delta[a:b] = fusion.initial_heading_offset(q1[0], q2[0], q0)
+        else:
+            est = estimate_heading(q1[a:b], q2[a:b], j1, j2, params, rest[a:b], hinge=hinge)
+            delta[a:b] = est.delta
+            var[a:b] = est.variance
+            observability[a:b] = est.observability
+    q_rel = joint.relative_orientation(q1, q2, np.nan_to_num(delta))
+    q_rel[np.isnan(delta)] = np.nan
+    q_rel = quat.make_continuous(q_rel)
+    first = int(np.argmax(np.isfinite(q_rel[:, 0])))
+    if q_rel[first, 0] < 0:
+        q_rel = -q_rel
+    rating = heading.rating_from_variance(var, params) if method == "kc" else np.full(n, np.nan)
+    if method == "kc":
+        notes.append(
+            quality.describe_phases(quality.unobservable_phases(rating, observability, rest, rate))
+        )
+    limit = settings.axes.max_hinge_residual_deg
+    return _result(
+        q_rel, delta, rating, var, q1, q2, hinge, rate, method, causal, ref, notes, axes, limit
+    )
+
+
+def _screen(arrays: dict[str, FloatArray], rate: float, settings: Settings) -> list[str]:
+    """Apply :mod:`magfree.inputs.plausibility` to both sensors (in ``arrays``, in place: untrusted
+    samples become NaN); its warnings, returned as notes for ``TrackResult.warnings``.
+
+    Raises
+    ------
+    ValueError
+        For a dead sensor.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", quality.MagfreeWarning)
+        for i in (1, 2):
+            arrays[f"gyr{i}"], arrays[f"acc{i}"] = plausibility.screen_sensor(
+                arrays[f"gyr{i}"], arrays[f"acc{i}"], i, rate, settings.check_units
+            )
+    for w in caught:  # anything else than the rule's notes goes on as it came
+        if not issubclass(w.category, quality.MagfreeWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return [str(w.message) for w in caught if issubclass(w.category, quality.MagfreeWarning)]
+
+
+def _input_notes(arrays: dict[str, FloatArray], rate: float) -> list[str]:
+    """Warnings about the raw signals (saturation)."""
+    return [quality.saturation(name, x, rate) for name, x in arrays.items()]
+
+
+def _fuse_segments(
+    arrays: dict[str, FloatArray],
+    i: int,
+    plan: dropouts.GapPlan,
+    rate: float,
+    causal: bool,
+    settings: Settings,
+    nine_d: bool,
+) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Orientation and rest flags of sensor ``i``, fused segment by segment between long gaps."""
+    gyr = dropouts.interpolate(arrays[f"gyr{i}"], plan)
+    acc = dropouts.interpolate(arrays[f"acc{i}"], plan)
+    mag = dropouts.interpolate(arrays[f"mag{i}"], plan) if nine_d else None
+    f = fusion.fuse(gyr, acc, rate, causal, settings.fusion, mag, segments=plan.segments)
+    return f.quat, f.rest
+
+
+def _joint_segments(
+    q1: FloatArray, q2: FloatArray, plans: dict[int, dropouts.GapPlan]
+) -> list[tuple[int, int]]:
+    """Runs where both orientations exist, split where either sensor's fusion starts anew."""
+    valid = np.isfinite(q1[:, 0]) & np.isfinite(q2[:, 0])
+    cuts = sorted({a for p in plans.values() for a, _ in p.segments})
+    starts, stops = dropouts.runs(valid)
+    out = []
+    for a, b in zip(starts.tolist(), stops.tolist(), strict=True):
+        inner = [c for c in cuts if a < c < b]
+        edges = [a, *inner, b]
+        out += list(itertools.pairwise(edges))
+    return out
+
+
+def _result(
+    q_rel: FloatArray,
+    delta: FloatArray,
+    rating: FloatArray,
+    var: FloatArray,
+    q1: FloatArray,
+    q2: FloatArray,
+    hinge: Hinge,
+    rate: float,
+    method: str,
+    causal: bool,
+    ref: FloatArray | None,
+    notes: list[str],
+    axes: HingeAxes | None,
+    fit_limit: float,
+) -> TrackResult:
+    alpha, res = hinge.angle_and_residual(q_rel, ref)
+    given = method == "kc" and axes is not None and axes.method == "given"
+    messages = _issue([*notes, _axes_fit_note(res, given, fit_limit)])
+    return TrackResult(
+        quat_rel=q_rel,
+        joint_angle=alpha,
+        heading_offset=delta,
+        rating=rating,
+        heading_std=np.sqrt(var),
+        residual=res,
+        quat1=q1,
+        quat2=q2,
+        axis1=hinge.axis1,
+        axis2=hinge.axis2,
+        rate=rate,
+        method=method,
+        causal=bool(causal),
+        warnings=messages,
+        axes=axes,
+        reference_quat_rel=ref,
+    )
+
+
+def _axes_fit_note(residual: FloatArray, given: bool, limit: float) -> str:
+    """A note when the axes the user gave do not fit the motion ('' when they do, or were
+    estimated): a median constraint residual above the limit at which estimated axes are "not
+    a hinge pair" (``limit``, deg: ``Settings.axes.max_hinge_residual_deg``). Correct axes stay
+    well below it (0.5–4.5° on the DIODEM hinges, rigid and soft tissue); a sensor upside down
+    or an axis given in the other sensor's frame gives tens of degrees, and a joint angle nobody
+    can trust while every other check passes."""
+    res = residual[np.isfinite(residual)]
+    if not given or not res.size:
+        return ""
+    median = float(np.degrees(np.median(res)))
+    if median <= limit:
+        return ""
+    return (
+        f"the given hinge axes do not fit the motion: median constraint residual {median:.1f}° "
+        f"(above {limit:g}°, correct axes stay well below): the joint angle is not to be "
+        "trusted; check axis1/axis2 against the sensors' frames (a sensor upside down, an axis "
+        "in the other sensor's frame), or leave them out to estimate them"
+    )
+
+
+def _issue(notes: list[str]) -> tuple[str, ...]:
+    """The non-empty notes, each issued as a :class:`quality.MagfreeWarning`."""
+    messages = tuple(m for m in notes if m)
+    for m in messages:
+        quality.warn(m)
+    return messages
+
+
+def _estimate_axes(
+    arrays: dict[str, FloatArray],
+    q1: FloatArray,
+    q2: FloatArray,
+    rate: float,
+    settings: Settings,
+) -> HingeAxes:
+    """The hinge axes from the recording and its orientations (``axes.py``); ValueError with
+    the reason when the motion does not identify them."""
+    axes = estimate_hinge_axes(
+        arrays["gyr1"],
+        arrays["acc1"],
+        arrays["gyr2"],
+        arrays["acc2"],
+        rate,
+        quat1=q1,
+        quat2=q2,
+        settings=settings.axes,
+        fusion_settings=settings.fusion,
+        warn=False,
+    )
+    if not (axes.identifiable and np.isfinite(axes.axis1).all() and np.isfinite(axes.axis2).all()):
+        # an estimate the motion does not support would give a joint angle nobody can trust
+        raise ValueError(
+            f"axis1/axis2: hinge axes not identifiable from the motion ({axes.message}): no "
+            "joint angle; give the axes if you know them"
+        )
+    return axes
+
+
+def _track_causal(
+    arrays: dict[str, FloatArray],
+    rate: float,
+    j1: FloatArray | None,
+    j2: FloatArray | None,
+    settings: Settings,
+    ref: FloatArray | None,
+    screened: list[str],
+) -> TrackResult:
+    tracker = HingeTracker(rate, j1, j2, settings, reference_quat_rel=ref)
+    tracker.screen.done = True  # track() applied magfree.inputs.plausibility to the arrays
+    tracker.update_batch(arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"])
+    c = tracker.last_chunk
+    notes = screened + _input_notes(arrays, rate)
+    notes += tracker.dropout_notes()
+    if j1 is None:
+        if not tracker.axes_converged:
+            raise ValueError(
+                f"axis1/axis2: hinge axes not identifiable from the motion (online: "
+                f"{tracker.axes_status()}): no joint angle; give the axes if you know them"
+            )
+        else:
+            first = int(np.argmax(np.isfinite(c.quat_rel[:, 0])))
+            notes.append(
+                f"hinge axes estimated online; output from {first / rate:.1f} s, when they "
+                f"had converged ({tracker.axes.method}); NaN before"
+            )
+    notes.append(
+        quality.describe_phases(
+            quality.unobservable_phases(c.rating, c.observability, c.rest, rate)
+        )
+    )
+    notes.append(_axes_fit_note(c.residual, j1 is not None, settings.axes.max_hinge_residual_deg))
+    messages = _issue(notes)
+    return TrackResult.from_chunk(
+        c,
+        tracker.axis1,
+        tracker.axis2,
+        rate,
+        warnings=messages,
+        axes=tracker.axes if j1 is None else given_axes(j1, j2),
+        reference_quat_rel=ref,
+    )

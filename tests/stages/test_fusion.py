@@ -1,0 +1,74 @@
+import numpy as np
+import vqf
+
+from magfree.sim.simulate import simulate_hinge
+from magfree.stages import fusion
+
+
+def test_fuse_is_vqf_offline_and_online():
+    rec = simulate_hinge(duration=20.0, rate=50.0, seed=1, magnetometer=True)
+    Ts = 1 / rec.rate
+    off = fusion.fuse(rec.gyr1, rec.acc1, rec.rate)
+    ref = vqf.offlineVQF(rec.gyr1, rec.acc1, None, Ts)
+    assert np.array_equal(off.quat, ref["quat6D"])
+    assert np.array_equal(off.rest, ref["restDetected"].astype(bool))
+    on = fusion.fuse(rec.gyr1, rec.acc1, rec.rate, causal=True)
+    assert np.array_equal(on.quat, vqf.VQF(Ts).updateBatch(rec.gyr1, rec.acc1)["quat6D"])
+    nine = fusion.fuse(rec.gyr1, rec.acc1, rec.rate, mag=rec.mag1)
+    assert np.array_equal(nine.quat, vqf.offlineVQF(rec.gyr1, rec.acc1, rec.mag1, Ts)["quat9D"])
+    tuned = fusion.fuse(rec.gyr1, rec.acc1, rec.rate, settings=fusion.FusionSettings(tau_acc=1.0))
+    assert not np.array_equal(tuned.quat, off.quat)
+
+
+def test_rest_is_detected():
+    rec = simulate_hinge(rate=100.0, seed=2, phases=(("motion", 20.0), ("rest", 20.0)))
+    f = fusion.fuse(rec.gyr1, rec.acc1, rec.rate)
+    assert f.rest[rec.t > 25].mean() > 0.9 and f.rest[rec.t < 19].mean() < 0.1
+
+
+def test_online_fusion_per_sample_and_chunks_agree_with_one_causal_run():
+    rec = simulate_hinge(duration=10.0, rate=50.0, seed=3)
+    whole = fusion.fuse(rec.gyr1, rec.acc1, rec.rate, causal=True)
+    one = fusion.OnlineFusion(rec.rate)
+    per_sample = np.array([one.step(g, a) for g, a in zip(rec.gyr1, rec.acc1, strict=True)])
+    chunked = fusion.OnlineFusion(rec.rate)
+    parts = [chunked.run(rec.gyr1[a : a + 37], rec.acc1[a : a + 37]) for a in range(0, 500, 37)]
+    np.testing.assert_allclose(per_sample, whole.quat, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.concatenate([q for q, _ in parts]), whole.quat, 0, 1e-12)
+    assert np.array_equal(np.concatenate([r for _, r in parts]), whole.rest)
+    assert one.rest == bool(whole.rest[-1])
+
+
+def test_online_fusion_skips_and_restarts_keeping_the_bias():
+    rec = simulate_hinge(duration=10.0, rate=50.0, seed=4)
+    n = len(rec.gyr1)
+    skipped = np.zeros(n, bool)
+    skipped[200:260] = True
+    reset = np.zeros(n, bool)
+    reset[260] = True
+    f = fusion.OnlineFusion(rec.rate)
+    q, rest = f.run(rec.gyr1, rec.acc1, skipped, reset)
+    assert np.isnan(q[200:260]).all() and not rest[200:260].any()
+    ref = fusion.OnlineFusion(rec.rate)
+    np.testing.assert_array_equal(ref.run(rec.gyr1[:200], rec.acc1[:200])[0], q[:200])
+    bias = ref.bias
+    ref.restart()
+    assert np.array_equal(ref.bias, bias) and bias.any()  # the bias survives a restart
+    np.testing.assert_array_equal(ref.run(rec.gyr1[260:], rec.acc1[260:])[0], q[260:])
+    # after the restart the heading starts anew: not the continuation of one run
+    assert not np.allclose(q[260:], fusion.fuse(rec.gyr1, rec.acc1, rec.rate, True).quat[260:])
+
+
+def test_fuse_by_segments_and_fuse_finite():
+    rec = simulate_hinge(duration=10.0, rate=50.0, seed=5)
+    seg = fusion.fuse(rec.gyr1, rec.acc1, rec.rate, segments=[(0, 100), (150, 500)])
+    assert np.isnan(seg.quat[100:150]).all()
+    np.testing.assert_array_equal(
+        seg.quat[150:], fusion.fuse(rec.gyr1[150:], rec.acc1[150:], rec.rate).quat
+    )
+    gyr = rec.gyr1.copy()
+    gyr[100:150] = np.nan
+    q = fusion.fuse_finite(gyr, rec.acc1, rec.rate)
+    ok = np.isfinite(gyr).all(axis=1)
+    assert np.isnan(q[~ok]).all()
+    np.testing.assert_array_equal(q[ok], fusion.fuse(gyr[ok], rec.acc1[ok], rec.rate).quat)
