@@ -10,7 +10,8 @@ Prints
   orientations, in the same run; and each run's peak memory (its own process);
 - a scaling table at 100 Hz: 1 min, 10 min, 1 h, 10 h — time and peak memory;
 - streaming: µs per sample through ``HingeTracker.update()`` and samples/s through
-  ``update_batch()``.
+  ``update_batch()``;
+- the simulator: seconds for ``simulate_hinge()`` of 10 min at 100 Hz.
 
 Every case runs in a fresh Python process, so the peak resident memory (``ru_maxrss``) is its own;
 times are the best of 3 runs (1 for qmt and for the 10 h case).
@@ -222,7 +223,9 @@ def main(argv: list[str] | None = None) -> int:
     import streaming
     from magfree.sim.simulate import simulate_hinge
 
+    t0 = time.perf_counter()
     rec = simulate_hinge(duration=600.0, rate=100.0, seed=3)
+    sim_s = time.perf_counter() - t0
     amort, p999, worst = streaming.per_sample_speed(rec, 60_000)
     print(
         f"update(): {amort:.1f} µs/sample amortised, 99.9th percentile {p999:.1f} µs, "
@@ -234,6 +237,10 @@ def main(argv: list[str] | None = None) -> int:
             f"update_batch() in chunks of {chunk}: {rate / 1e6:.2f} M samples/s "
             f"(the two VQF filters alone: {filters / 1e6:.2f} M/s)"
         )
+    print(
+        f"\n## simulator\nsimulate_hinge(): 10 min at 100 Hz in {sim_s:.2f} s "
+        "(vectorised; the test data of every test come from it)"
+    )
     return 0
 
 

@@ -63,17 +63,25 @@ def test_single_sample_twins_match_vectorised(q, v):
     assert np.allclose(quat.rotate_1(*q, *v), quat.rotate(q, v), atol=1e-9)
 
 
-def test_from_rotvec_and_heading(rng):
-    rv = rng.normal(size=(20, 3))
-    assert np.allclose(
-        np.abs(
-            np.sum(quat.from_rotvec(rv) * Rotation.from_rotvec(rv).as_quat(scalar_first=True), 1)
-        ),
-        1,
-    )
+def test_heading_of_rot_z_and_the_zero_rotation(rng):
     assert np.allclose(quat.from_rotvec(np.zeros(3)), quat.IDENTITY)
     d = rng.uniform(-3, 3, 20)
     assert np.allclose(quat.heading(quat.rot_z(d)), d)
+
+
+def test_to_rotvec_inverts_from_rotvec_and_matches_scipy():
+    # the log map the simulator builds its gyroscopes on, down to the tiniest angles
+    gen = np.random.default_rng(0)
+    axes = gen.normal(size=(1000, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    angles = np.concatenate((gen.uniform(0.0, np.pi - 1e-6, 990), 10.0 ** -np.arange(4, 14)))
+    rotvec = axes * angles[:, None]
+    q = quat.from_rotvec(rotvec)
+    np.testing.assert_allclose(quat.to_rotvec(q), rotvec, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(quat.to_rotvec(-q), rotvec, rtol=1e-12, atol=1e-15)
+    expected = Rotation.from_quat(q, scalar_first=True).as_rotvec()
+    np.testing.assert_allclose(quat.to_rotvec(q), expected, atol=1e-12)
+    assert np.array_equal(quat.to_rotvec(quat.IDENTITY), np.zeros(3))
 
 
 def test_shortest_arc_including_antiparallel(rng):
@@ -143,3 +151,26 @@ def test_multiply_broadcasts(rng):
     assert quat.multiply(p, q).shape == (7, 4)
     assert np.allclose(quat.multiply(p, q)[3], quat.multiply(p, q[3]))
     assert quat.multiply(np.zeros((2, 3, 4)), np.zeros(4)).shape == (2, 3, 4)
+
+
+def test_to_matrix_matches_rotate(rng):
+    q = random_quats(rng, 20)
+    v = rng.normal(size=(20, 3))
+    np.testing.assert_allclose(
+        np.einsum("nij,nj->ni", quat.to_matrix(q), v), quat.rotate(q, v), atol=1e-12
+    )
+    np.testing.assert_allclose(quat.to_matrix(-q), quat.to_matrix(q), atol=1e-15)
+
+
+def test_mean_blocks_of_nearby_quaternions(rng):
+    base = random_quats(rng, 1)[0]
+    rv = 1e-3 * rng.normal(size=(12, 3))
+    q = quat.multiply(base, quat.from_rotvec(rv))
+    q[1::2] *= -1.0  # signs must not matter
+    m = quat.mean_blocks(q, 4)
+    assert m.shape == (3, 4)
+    # near one rotation the mean is that of the rotation vectors, to second order (1e-6 rad)
+    expected = quat.multiply(base, quat.from_rotvec(rv.reshape(3, 4, 3).mean(axis=1)))
+    assert np.all(quat.relative_angle(expected, m) < 1e-5)
+    assert np.all(quat.relative_angle(base, m) > 1e-5)  # … and not just the base
+    np.testing.assert_allclose(np.linalg.norm(m, axis=1), 1.0)

@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
-import time
 
 import numpy as np
 import pytest
 import vqf
-from scipy.spatial.transform import Rotation
 
 from magfree import quat
 from magfree.sim.simulate import PHASE_NAMES, Recording, SimConfig, simulate_hinge
@@ -163,21 +161,6 @@ def test_error_sources_are_independent_streams(
 
 
 # --- gyroscope ----------------------------------------------------------------------------------
-
-
-def test_to_rotvec_inverts_from_rotvec() -> None:
-    # quat.to_rotvec (the log map the gyroscope is built on); belongs in test_quat.py in time
-    gen = np.random.default_rng(0)
-    axes = gen.normal(size=(1000, 3))
-    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
-    angles = np.concatenate((gen.uniform(0.0, np.pi - 1e-6, 990), 10.0 ** -np.arange(4, 14)))
-    rotvec = axes * angles[:, None]
-    q = quat.from_rotvec(rotvec)
-    np.testing.assert_allclose(quat.to_rotvec(q), rotvec, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(quat.to_rotvec(-q), rotvec, rtol=1e-12, atol=1e-15)
-    expected = Rotation.from_quat(q, scalar_first=True).as_rotvec()
-    np.testing.assert_allclose(quat.to_rotvec(q), expected, atol=1e-12)
-    assert np.array_equal(quat.to_rotvec(quat.IDENTITY), np.zeros(3))
 
 
 @pytest.mark.parametrize("wobble", [0.0, 0.05])
@@ -513,16 +496,6 @@ def test_vqf_recovers_inclination(rec_default: Recording) -> None:
     # the check can fail: gyroscope given in E instead of the sensor frame
     wrong = vqf.offlineVQF(quat.rotate(r.quat1, r.gyr1), r.acc1, None, 1.0 / r.rate)["quat6D"]
     assert _inclination_error_deg(r.quat1, wrong)[settled].mean() > 5.0
-
-
-# --- speed ----------------------------------------------------------------------------------------
-
-
-def test_ten_minutes_at_100hz_is_fast() -> None:
-    simulate_hinge(duration=1.0)
-    start = time.perf_counter()
-    simulate_hinge(duration=600.0, rate=100.0)
-    assert time.perf_counter() - start < 2.0  # vectorised: about 0.3 s on a laptop core
 
 
 def test_axis_tilt_amplitude_bounds_the_inclination_of_the_hinge_axis() -> None:

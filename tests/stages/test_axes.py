@@ -307,29 +307,6 @@ def test_bad_input_names_the_argument():
         AxisSettings(max_chunks=0)
 
 
-# --- quaternion helpers added for this module -----------------------------------------------------
-
-
-def test_to_matrix_matches_rotate(rng):
-    q = random_quats(rng, 20)
-    v = rng.normal(size=(20, 3))
-    np.testing.assert_allclose(
-        np.einsum("nij,nj->ni", quat.to_matrix(q), v), quat.rotate(q, v), atol=1e-12
-    )
-    np.testing.assert_allclose(quat.to_matrix(-q), quat.to_matrix(q), atol=1e-15)
-
-
-def test_mean_blocks_of_nearby_quaternions(rng):
-    base = random_quats(rng, 1)[0]
-    small = quat.from_rotvec(1e-3 * rng.normal(size=(12, 3)))
-    q = quat.multiply(base, small)
-    q[1::2] *= -1.0  # signs must not matter
-    m = quat.mean_blocks(q, 4)
-    assert m.shape == (3, 4)
-    assert np.all(np.degrees(quat.relative_angle(base, m)) < 0.5)
-    np.testing.assert_allclose(np.linalg.norm(m, axis=1), 1.0)
-
-
 # --- real recordings (skipped without ../shared) ------------------------------------------------
 
 
