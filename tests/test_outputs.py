@@ -194,7 +194,7 @@ def test_report_draws_what_it_says(tmp_path):
     assert "δ uncertain (rating < 0.3)" in labels
     spans = [p for p in ax0.patches if p.get_label() == "δ uncertain (rating < 0.3)"]
     assert len(spans) == 1  # one span: 3000–3500 only (the missing span is not also orange)
-    title = fig._suptitle.get_text()
+    title = "\n".join(t.get_text() for t in fig.texts)  # the suptitle is one of them
     assert "axes: axis1" in title and "given" in title and "joint angle zero" in title
     zoom = fig.axes[1]
     assert zoom.get_xlim()[1] - zoom.get_xlim()[0] == pytest.approx(report.ZOOM_SECONDS)

@@ -17,10 +17,8 @@ from magfree.stages.axes import (
     AxisSettings,
     HingeAxes,
     HingeAxisEstimator,
-    _Problem,
     estimate_hinge_axes,
 )
-from magfree.stages.axes_sign import gyro_evidence, t_statistic
 
 
 def estimate(g1, a1, g2, a2, rate, **kw) -> HingeAxes:
@@ -93,11 +91,14 @@ def test_gyroscope_identity_separates_the_pairings():
     est = HingeAxisEstimator(rec.rate)
     q2 = quat.multiply(quat.rot_z(0.7), rec.quat2)  # any heading offset
     est.update_batch(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, quat1=rec.quat1, quat2=q2)
-    prob = _Problem(sorted(est._store, key=lambda c: c.seq), est._rate_d)
-    right = gyro_evidence(prob, rec.axis1, rec.axis2)
-    flipped = gyro_evidence(prob, rec.axis1, -rec.axis2)
-    assert t_statistic(right) > 3.0
-    assert np.allclose(flipped, -right)
+    ax = est.estimate()
+    # the axis stays horizontal and the motion is slow: the other two sources are silent, so
+    # the gyroscopes alone pick the pairing — the right one, decisively
+    assert ax.sign_source == "gyroscope" and ax.identifiable
+    assert ax.sign_evidence["gyroscope"] > 3.0
+    assert ax.sign_evidence["inclination"] == 0.0
+    assert math.isnan(ax.sign_evidence["acceleration"])
+    assert pairing(rec, ax) > 0.999
 
 
 def test_accelerometers_silent_in_slow_motion():

@@ -1,4 +1,5 @@
 import itertools
+import tracemalloc
 
 import numpy as np
 import pytest
@@ -6,6 +7,7 @@ import pytest
 import magfree
 from magfree.evaluation import evaluate
 from magfree.sim.simulate import simulate_hinge
+from magfree.stages.axes import HingeAxisEstimator
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +40,7 @@ def test_update_gives_the_numbers_of_track_causal(rec, settings):
         rating.append(tr.rating)
     assert _same_up_to_sign(np.array(q), r.quat_rel) <= 1e-9
     # no estimate before the first heading window has ended: NaN in both
-    first = r.quat_rel[: tr._heading.params.block + 1]
+    first = r.quat_rel[: settings.heading_params(rec.rate).block + 1]
     assert np.isnan(first[0]).all() and np.isfinite(first[-1]).all()
     assert np.array_equal(np.isnan(np.array(angle)), np.isnan(r.joint_angle))
     assert np.nanmax(np.abs(np.array(angle) - r.joint_angle)) <= 1e-9
@@ -84,7 +86,7 @@ def test_dropouts_bridge_then_nan_then_restart(rec):
     assert np.isfinite(q[10 : 1000 + k]).all()  # the first max_bridge_gap s are held
     assert np.isnan(q[1000 + k : 1100]).all()  # then no output
     assert np.isnan(q[1100]).all()  # the restarted heading has no window yet
-    assert np.isfinite(q[1100 + tr._heading.params.block :]).all()
+    assert np.isfinite(q[1100 + tr.settings.heading_params(rec.rate).block :]).all()
     assert np.isfinite(tr.last_chunk.heading_offset[10:1100]).all()  # held through the gap
     err = evaluate.orientation_error_deg(rec.quat_rel, q)
     assert np.nanmean(err[1200:]) < 1.5  # converged again after the restart
@@ -115,13 +117,24 @@ def test_infinite_values_are_refused():
         tr.update([0, 0, 0], [0, 0, 9.8], [np.inf, 0, 0], [0, 0, 9.8])
 
 
-def test_memory_is_bounded_by_one_window(rec):
+def test_memory_does_not_grow_with_the_samples(rec):
+    # per sample, Gauss-Newton windows (the path that holds a window's orientations): what the
+    # tracker holds stays one window, so 20 s more of samples allocate (almost) nothing more;
+    # a buffer that kept every sample would hold about 250 bytes per sample (500 kB here)
     tr = magfree.HingeTracker(
         rec.rate, rec.axis1, rec.axis2, magfree.Settings(gauss_newton_steps=1)
     )
-    for k in range(len(rec.t)):
-        tr.update(rec.gyr1[k], rec.acc1[k], rec.gyr2[k], rec.acc2[k])
-        assert len(tr._heading._buf1) < tr._heading.params.block
+    held = {}
+    tracemalloc.start()
+    try:
+        for k in range(len(rec.t)):
+            tr.update(rec.gyr1[k], rec.acc1[k], rec.gyr2[k], rec.acc2[k])
+            if k in (1999, len(rec.t) - 1):
+                held[k] = tracemalloc.get_traced_memory()[0]
+    finally:
+        tracemalloc.stop()
+    assert held[len(rec.t) - 1] - held[1999] < 20_000  # bytes, over 2000 samples
+    assert np.isfinite(tr.quat_rel).all()
 
 
 def test_reference_pose_sets_zero_angle(rec):
@@ -206,18 +219,19 @@ def test_refreshes_of_converged_axes_back_off_to_the_longest_interval():
         magfree.Settings(axis_refresh=5.0, axis_refresh_max=2.0)
 
 
-def test_a_failing_axis_estimate_is_dropped_and_the_next_refresh_starts_another():
+def test_a_failing_axis_estimate_is_dropped_and_the_next_refresh_starts_another(
+    monkeypatch,
+):
     sim = simulate_hinge(duration=30.0, rate=50.0, seed=11)
     samples = [tuple(x[k] for x in (sim.gyr1, sim.acc1, sim.gyr2, sim.acc2)) for k in range(750)]
     tr = magfree.HingeTracker(sim.rate)
-    est = tr._estimator
-    real = est.estimate_steps
+    real = HingeAxisEstimator.estimate_steps
     calls = []
 
-    def failing_once():
+    def failing_once(self):
         calls.append(tr.n)
         if len(calls) > 1:
-            return real()
+            return real(self)
 
         def steps():
             yield
@@ -225,7 +239,7 @@ def test_a_failing_axis_estimate_is_dropped_and_the_next_refresh_starts_another(
 
         return steps()
 
-    est.estimate_steps = failing_once
+    monkeypatch.setattr(HingeAxisEstimator, "estimate_steps", failing_once)
     failed = 0
     for s in samples:
         try:
