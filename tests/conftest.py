@@ -1,4 +1,5 @@
-"""Shared fixtures: random unit quaternions and the location of the real recordings."""
+"""Shared fixtures: random unit quaternions, an inclination error and the location of the real
+recordings."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from magfree import quat
+
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 DIODEM = SHARED / "data" / "diodem" / "trial1"
 
@@ -14,6 +17,15 @@ DIODEM = SHARED / "data" / "diodem" / "trial1"
 def random_quats(rng: np.random.Generator, n: int) -> np.ndarray:
     q = rng.normal(size=(n, 4))
     return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def inclination_error_deg(q_true: np.ndarray, q_est: np.ndarray) -> np.ndarray:
+    """Angle between the true and the estimated vertical ``(N,)``, seen in the sensor frame, deg
+    (of orientations ``q_E_S`` ``(N, 4)`` whose frames E share the vertical; heading free)."""
+    up = np.array([0.0, 0.0, 1.0])
+    a = quat.rotate(quat.conj(q_true), up)
+    b = quat.rotate(quat.conj(q_est), up)
+    return np.degrees(np.arccos(np.clip(np.sum(a * b, axis=1), -1.0, 1.0)))
 
 
 @pytest.fixture

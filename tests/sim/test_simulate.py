@@ -11,7 +11,7 @@ import vqf
 from magfree import quat
 from magfree.sim.simulate import PHASE_NAMES, Recording, SimConfig, simulate_hinge
 
-from ..conftest import NOISE_FREE
+from ..conftest import NOISE_FREE, inclination_error_deg
 
 # every error source off: the signals are the ideal ones
 CLEAN = NOISE_FREE
@@ -65,14 +65,6 @@ def _strapdown(q0: np.ndarray, gyr: np.ndarray, rate: float) -> np.ndarray:
 def _angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Angle (rad) between rows of unit vectors."""
     return np.arccos(np.clip(np.sum(a * b, axis=-1), -1.0, 1.0))
-
-
-def _inclination_error_deg(q_true: np.ndarray, q_est: np.ndarray) -> np.ndarray:
-    """Angle between the true and estimated vertical, seen in the sensor frame, degrees."""
-    z = np.array([0.0, 0.0, 1.0])
-    return np.degrees(
-        _angle_between(quat.rotate(quat.conj(q_true), z), quat.rotate(quat.conj(q_est), z))
-    )
 
 
 # --- shapes, types, reproducibility -------------------------------------------------------------
@@ -490,12 +482,12 @@ def test_vqf_recovers_inclination(rec_default: Recording) -> None:
         (r.gyr2, r.acc2, r.quat2, 3.0),
     ):
         est = vqf.offlineVQF(gyr, acc, None, 1.0 / r.rate)["quat6D"]
-        err = _inclination_error_deg(q_true, est)[settled]
+        err = inclination_error_deg(q_true, est)[settled]
         assert err.mean() < 1.0
         assert err.max() < max_deg
     # the check can fail: gyroscope given in E instead of the sensor frame
     wrong = vqf.offlineVQF(quat.rotate(r.quat1, r.gyr1), r.acc1, None, 1.0 / r.rate)["quat6D"]
-    assert _inclination_error_deg(r.quat1, wrong)[settled].mean() > 5.0
+    assert inclination_error_deg(r.quat1, wrong)[settled].mean() > 5.0
 
 
 def test_axis_tilt_amplitude_bounds_the_inclination_of_the_hinge_axis() -> None:

@@ -1,8 +1,12 @@
 import numpy as np
+import pytest
 import vqf
 
+from magfree import quat
 from magfree.sim.simulate import simulate_hinge
 from magfree.stages import fusion
+
+from ..conftest import inclination_error_deg
 
 
 def test_fuse_is_vqf_offline_and_online():
@@ -16,8 +20,59 @@ def test_fuse_is_vqf_offline_and_online():
     assert np.array_equal(on.quat, vqf.VQF(Ts).updateBatch(rec.gyr1, rec.acc1)["quat6D"])
     nine = fusion.fuse(rec.gyr1, rec.acc1, rec.rate, mag=rec.mag1)
     assert np.array_equal(nine.quat, vqf.offlineVQF(rec.gyr1, rec.acc1, rec.mag1, Ts)["quat9D"])
-    tuned = fusion.fuse(rec.gyr1, rec.acc1, rec.rate, settings=fusion.FusionSettings(tau_acc=1.0))
-    assert not np.array_equal(tuned.quat, off.quat)
+    # the settings reach VQF, offline and online: the same as VQF given those parameters
+    tuned = fusion.FusionSettings(tau_acc=1.0, rest_bias_estimation=False)
+    params = {"tauAcc": 1.0, "restBiasEstEnabled": False, "motionBiasEstEnabled": True}
+    assert tuned.vqf_params() == params
+    got = fusion.fuse(rec.gyr1, rec.acc1, rec.rate, settings=tuned).quat
+    assert np.array_equal(got, vqf.offlineVQF(rec.gyr1, rec.acc1, None, Ts, params)["quat6D"])
+    got = fusion.fuse(rec.gyr1, rec.acc1, rec.rate, causal=True, settings=tuned).quat
+    assert np.array_equal(got, vqf.VQF(Ts, **params).updateBatch(rec.gyr1, rec.acc1)["quat6D"])
+    assert not np.array_equal(got, on.quat)  # (and they are not VQF's defaults)
+
+
+@pytest.fixture(scope="module")
+def clean_field():
+    """60 s at 100 Hz, default sensor noise and bias, magnetometers in the earth field alone."""
+    return simulate_hinge(
+        duration=60.0,
+        rate=100.0,
+        seed=1,
+        magnetometer=True,
+        mag_dipoles=0,
+        mag_drift_amplitude=0.0,
+    )
+
+
+@pytest.mark.parametrize(("causal", "mean_deg", "max_deg"), [(False, 0.5, 1.5), (True, 1.5, 4.0)])
+def test_6d_orientation_has_the_true_inclination(clean_field, causal, mean_deg, max_deg):
+    rec = clean_field
+    settled = rec.t > 5.0
+    for q_true, gyr, acc in ((rec.quat1, rec.gyr1, rec.acc1), (rec.quat2, rec.gyr2, rec.acc2)):
+        q = fusion.fuse(gyr, acc, rec.rate, causal=causal).quat
+        err = inclination_error_deg(q_true, q)[settled]
+        assert err.mean() < mean_deg and err.max() < max_deg
+        # … while its heading is its own: the 6D frame E is not the lab frame
+        off = quat.heading(quat.multiply(q_true, quat.conj(q)))
+        assert np.ptp(np.degrees(np.unwrap(off[settled]))) > 5.0
+
+
+def test_9d_heading_is_magnetic_north_in_an_undisturbed_field(clean_field):
+    # the simulator's lab frame has x to magnetic north; VQF's 9D frame is east-north-up,
+    # i.e. the lab frame turned by +90° about the vertical
+    rec = clean_field
+    settled = rec.t > 5.0
+    enu_from_lab = quat.rot_z(np.pi / 2)
+    for q_true, gyr, acc, mag in (
+        (rec.quat1, rec.gyr1, rec.acc1, rec.mag1),
+        (rec.quat2, rec.gyr2, rec.acc2, rec.mag2),
+    ):
+        nine = fusion.fuse(gyr, acc, rec.rate, mag=mag).quat
+        err = np.degrees(quat.relative_angle(quat.multiply(enu_from_lab, q_true), nine))
+        assert err[settled].mean() < 1.5 and err[settled].max() < 5.0
+        six = fusion.fuse(gyr, acc, rec.rate).quat  # the same without the magnetometer: lost
+        err6 = np.degrees(quat.relative_angle(quat.multiply(enu_from_lab, q_true), six))
+        assert err6[settled].mean() > 5.0
 
 
 def test_rest_is_detected():
@@ -57,6 +112,8 @@ def test_online_fusion_skips_and_restarts_keeping_the_bias():
     np.testing.assert_array_equal(ref.run(rec.gyr1[260:], rec.acc1[260:])[0], q[260:])
     # after the restart the heading starts anew: not the continuation of one run
     assert not np.allclose(q[260:], fusion.fuse(rec.gyr1, rec.acc1, rec.rate, True).quat[260:])
+    # … and the fresh filter finds the vertical again within a second
+    assert inclination_error_deg(rec.quat1[310:], q[310:]).mean() < 1.5
 
 
 def test_fuse_by_segments_and_fuse_finite():
