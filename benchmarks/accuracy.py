@@ -30,27 +30,10 @@ import numpy as np
 
 import magfree
 from magfree import quat
-from magfree.evaluation import evaluate, sync
+from magfree.evaluation import evaluate
 from magfree.inputs.quality import MagfreeWarning
-from magfree.io.diodem import read_diodem
+from magfree.io.diodem import HINGE_PAIRS, read_diodem, truth_offset
 from magfree.stages import joint
-
-PAIRS = (
-    ("seg2", "seg3", (1.0, 0.0, 0.0)),
-    ("seg3", "seg4", (0.0, 1.0, 0.0)),
-    ("seg4", "seg5", (0.0, 0.0, 1.0)),
-)
-SEGMENTS = tuple(f"seg{k}" for k in range(1, 6))
-
-
-def truth_offset(imu, omc) -> sync.TruthOffset:
-    """The OMC truth's time offset against ``imu`` from all five segments."""
-    return sync.estimate_truth_offset(
-        [imu.vector(s, "gyr") for s in SEGMENTS],
-        [omc.quat(s) for s in SEGMENTS],
-        imu.rate,
-        t_truth=np.arange(omc.n) / omc.rate,
-    )
 
 
 def truth_on_imu_timebase(
@@ -106,7 +89,7 @@ def run_group(root: Path, kind: str, use_qmt: bool, offset_s: float | None = Non
     if offset_s is None:
         offset_s = aligned_offset(root)
     rows = []
-    for a, b, axis in PAIRS:
+    for a, b, axis in HINGE_PAIRS:
         g1, a1, m1 = (imu.vector(a, k) for k in ("gyr", "acc", "mag"))
         g2, a2, m2 = (imu.vector(b, k) for k in ("gyr", "acc", "mag"))
         qt = truth_on_imu_timebase(omc, a, b, imu.rate, imu.n, offset_s)

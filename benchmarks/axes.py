@@ -52,7 +52,7 @@ import vqf
 import magfree
 from magfree import quat
 from magfree.evaluation import evaluate
-from magfree.io.diodem import read_diodem
+from magfree.io.diodem import HINGE_PAIRS, read_diodem
 from magfree.sim import simulate
 from magfree.sim.simulate import simulate_hinge
 from magfree.stages.axes import HingeAxes, HingeAxisWarning, estimate_hinge_axes
@@ -487,7 +487,7 @@ def diodem(root: Path, use_qmt: bool) -> dict[str, bool]:
             head += f"{'qmt+Olsson':>12}"
         print(head)
         excess, worse = [], []
-        for (a, b, axis), ring in zip(accuracy.PAIRS, RING[kind], strict=True):
+        for (a, b, axis), ring in zip(HINGE_PAIRS, RING[kind], strict=True):
             axis = np.asarray(axis, float)
             g1, a1 = imu.vector(a, "gyr"), imu.vector(a, "acc")
             g2, a2 = imu.vector(b, "gyr"), imu.vector(b, "acc")

@@ -23,6 +23,7 @@ import numpy as np
 import magfree
 from magfree.evaluation import evaluate
 from magfree.inputs.quality import MagfreeWarning
+from magfree.io.diodem import HINGE_PAIRS
 from magfree.sim.simulate import simulate_hinge
 
 HERE = Path(__file__).resolve().parent
@@ -145,7 +146,7 @@ def diodem_convergence(shared: Path) -> list[tuple[str, str, float, float]]:
     omc = read_diodem(root / "omc.csv")
     for kind in ("rigid", "nonrigid"):
         imu = read_diodem(root / f"imu_{kind}.csv")
-        for a, b, axis in accuracy.PAIRS:
+        for a, b, axis in HINGE_PAIRS:
             g1, a1 = imu.vector(a, "gyr"), imu.vector(a, "acc")
             g2, a2 = imu.vector(b, "gyr"), imu.vector(b, "acc")
             qt = accuracy.truth_on_imu_timebase(omc, a, b, imu.rate, imu.n)

@@ -1,18 +1,39 @@
 """Accuracy on the real DIODEM recordings (skipped when ../shared is absent).
 
-These guard the figures in the README against regressions; the full table is printed by
-``benchmarks/accuracy.py``.
+These guard the README's figures against regressions through the package's own evaluation (the
+rows of ``magfree evaluate``: KC offline and causal, their heading-oracle floors, 6D with the
+initial pose, 9D), against the time-aligned truth; the full table, with qmt beside it, is printed
+by ``benchmarks/accuracy.py``.
 """
-
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+import magfree
+from magfree import quat
+from magfree.app.runner import compare
+from magfree.io import diodem
+from magfree.io.recording import RecordingSpec, load
+from magfree.io.truth import read_truth_diodem_file
+
 from .conftest import require_diodem
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
+def _qmt_1d_corr(aligned, kc, axis) -> np.ndarray:
+    """qmt's headingCorrection (1d_corr) on the offline orientations KC uses: ``q_S1_S2``."""
+    import qmt
+
+    out = qmt.headingCorrection(
+        aligned.gyr1,
+        aligned.gyr2,
+        kc.quat1,
+        kc.quat2,
+        aligned.t,
+        np.asarray(axis),
+        None,
+        estSettings={"constraint": "1d_corr"},
+    )
+    return quat.multiply(quat.conj(kc.quat1), out[0])
 
 
 # these judge accuracy; the warnings the recordings cause (phases with the hinge axis vertical)
@@ -21,9 +42,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 @pytest.mark.parametrize("kind", ["rigid", "nonrigid"])
 def test_kc_beats_qmt_and_stays_near_the_floor(kind):
     root = require_diodem()
-    import accuracy  # benchmarks/accuracy.py
-
-    offset = accuracy.aligned_offset(root)
+    omc = root / "omc.csv"
+    offset = diodem.truth_offset(
+        diodem.read_diodem(root / "imu_rigid.csv"), diodem.read_diodem(omc)
+    ).checked()
     assert abs(offset - 0.0286) < 0.5e-3  # the optical truth runs 28.6 ms late
     try:
         import qmt  # noqa: F401
@@ -31,13 +53,23 @@ def test_kc_beats_qmt_and_stays_near_the_floor(kind):
         has_qmt = False
     else:
         has_qmt = True
-    rows = accuracy.run_group(root, kind, use_qmt=has_qmt, offset_s=offset)
-    excess = [r["kc"].mean - r["floor"].mean for r in rows]
-    excess_causal = [r["kc_causal"].mean - r["floor_causal"].mean for r in rows]
+    excess, excess_causal, qmt_vs_kc = [], [], []
+    for a, b, axis in diodem.HINGE_PAIRS:
+        aligned = load(RecordingSpec(inputs=(root / f"imu_{kind}.csv",), segments=(a, b)))
+        truth = read_truth_diodem_file(omc, (a, b)).synced(aligned, offset).quat_rel
+        rows = {r.method: r.summary.mean for r in compare(aligned, truth, axis, axis, a + b)}
+        excess.append(rows["KC"] - rows["floor"])
+        excess_causal.append(rows["KC causal"] - rows["floor causal"])
+        # the baselines are far worse, as in the paper's Table 1
+        assert rows["6D + initial pose"] > rows["KC"] + 2 and rows["9D"] > rows["KC"]
+        if has_qmt:
+            kc = magfree.track(
+                aligned.gyr1, aligned.acc1, aligned.gyr2, aligned.acc2, aligned.rate, axis, axis
+            )
+            err = magfree.evaluate.orientation_error_deg(truth, _qmt_1d_corr(aligned, kc, axis))
+            qmt_vs_kc.append(magfree.evaluate.summarize(err, aligned.rate).mean - rows["KC"])
     assert np.mean(excess) < 0.8
     assert np.mean(excess_causal) < 1.3
     if has_qmt:  # qmt in the same run: within 0.1° of it or below on every pair
-        assert all(r["kc"].mean < r["qmt"].mean + 0.1 for r in rows)
-        assert rows[2]["kc"].mean < rows[2]["qmt"].mean - 2.0
-    # the baselines are far worse, as in the paper's Table 1
-    assert all(r["6d"].mean > r["kc"].mean + 2 for r in rows)
+        assert min(qmt_vs_kc) > -0.1
+        assert qmt_vs_kc[2] > 2.0

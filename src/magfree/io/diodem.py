@@ -3,7 +3,9 @@
 Layout (``../shared/data/README.md``): line 1 ``# sampling frequency: <Hz>``, line 2 a comment on
 units, line 3 a header with columns ``seg{k}_{acc,gyr,mag}_{x,y,z}`` (IMU files, m/s², rad/s, a.u.)
 or ``seg{k}_quat_{w,x,y,z}`` and marker positions (OMC file; ``q_Lab_Seg``, NaN rows while markers
-are occluded). Sample 0 of the IMU and OMC files is the same instant.
+are occluded). Sample 0 of the IMU and OMC files is the same instant, but the optical clock runs
+late (28.6 ms in trial1, other recordings differ): :func:`truth_offset` estimates it per
+recording. The arm's hinge pairs and their axes: :data:`HINGE_PAIRS`.
 """
 
 from __future__ import annotations
@@ -15,7 +17,17 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from ..evaluation.sync import TruthOffset, estimate_truth_offset
+
 FloatArray = NDArray[np.float64]
+
+HINGE_PAIRS: tuple[tuple[str, str, tuple[float, float, float]], ...] = (
+    ("seg2", "seg3", (1.0, 0.0, 0.0)),
+    ("seg3", "seg4", (0.0, 1.0, 0.0)),
+    ("seg4", "seg5", (0.0, 0.0, 1.0)),
+)
+"""The DIODEM arm's hinge joints: ``(segment 1, segment 2, axis)``, the axis the same vector in
+both sensor frames (the IMU axes are aligned with the segment frames)."""
 
 _RATE_RE = re.compile(r"#\s*sampling frequency\s*:\s*([0-9.eE+-]+)")
 
@@ -107,3 +119,24 @@ def read_diodem(path: str | Path) -> DiodemFile:
     if data.shape[1] != len(names):
         raise ValueError(f"{path}: {data.shape[1]} values per row but {len(names)} header names")
     return DiodemFile(path=path, rate=rate, columns={n: data[:, i] for i, n in enumerate(names)})
+
+
+def truth_offset(imu: DiodemFile, omc: DiodemFile) -> TruthOffset:
+    """The OMC truth's time offset against the IMU file, from every segment both files hold.
+
+    Each segment's gyroscope is compared with its OMC orientation
+    (:func:`magfree.evaluation.sync.estimate_truth_offset`); ``offset_s``: read the truth for IMU
+    time ``t`` at ``t + offset_s``. The soft-tissue IMUs share the rigid ones' clock, and their
+    own soft mounting delays their motion, so estimate from the rigid file.
+    """
+    segs = [s for s in imu.segments() if imu.has(s, "gyr") and omc.has(s, "quat")]
+    if not segs:
+        raise ValueError(
+            f"{imu.path}, {omc.path}: no segment with both gyroscope and OMC quaternion"
+        )
+    return estimate_truth_offset(
+        [imu.vector(s, "gyr") for s in segs],
+        [omc.quat(s) for s in segs],
+        imu.rate,
+        t_truth=np.arange(omc.n) / omc.rate,
+    )
