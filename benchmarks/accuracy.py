@@ -30,9 +30,12 @@ import numpy as np
 
 import magfree
 from magfree import quat
+from magfree.app.runner import compare
 from magfree.evaluation import evaluate
 from magfree.inputs.quality import MagfreeWarning
 from magfree.io.diodem import HINGE_PAIRS, read_diodem, truth_offset
+from magfree.io.recording import RecordingSpec, load
+from magfree.io.truth import read_truth_diodem_file
 from magfree.stages import joint
 
 
@@ -82,55 +85,54 @@ def aligned_offset(root: Path) -> float:
     ).checked()
 
 
+COMPARED = {
+    "floor": "floor",
+    "kc": "KC",
+    "kc_causal": "KC causal",
+    "floor_causal": "floor causal",
+    "6d": "6D + initial pose",
+    "9d": "9D",
+}
+"""Columns that are the rows of ``magfree evaluate`` (``magfree.app.runner.compare``)."""
+
+
+def pair_recording(root: Path, kind: str, a: str, b: str, offset_s: float):
+    """Segments ``a``, ``b`` of ``imu_{kind}.csv`` as ``magfree evaluate`` reads them
+    (``Aligned``), and their truth on its samples, read ``offset_s`` late."""
+    aligned = load(RecordingSpec(inputs=(root / f"imu_{kind}.csv",), segments=(a, b)))
+    truth = read_truth_diodem_file(root / "omc.csv", (a, b)).synced(aligned, offset_s).quat_rel
+    return aligned, truth
+
+
 def run_group(root: Path, kind: str, use_qmt: bool, offset_s: float | None = None) -> list[dict]:
     """Rows per hinge pair; ``offset_s``: the truth's time offset (default: estimated)."""
-    imu = read_diodem(root / f"imu_{kind}.csv")
-    omc = read_diodem(root / "omc.csv")
     if offset_s is None:
         offset_s = aligned_offset(root)
     rows = []
     for a, b, axis in HINGE_PAIRS:
-        g1, a1, m1 = (imu.vector(a, k) for k in ("gyr", "acc", "mag"))
-        g2, a2, m2 = (imu.vector(b, k) for k in ("gyr", "acc", "mag"))
-        qt = truth_on_imu_timebase(omc, a, b, imu.rate, imu.n, offset_s)
+        rec, qt = pair_recording(root, kind, a, b, offset_s)
         row = {"pair": f"{a}-{b}"}
+        table = {r.method: r.summary for r in compare(rec, qt, axis, axis, row["pair"])}
+        row.update({key: table[method] for key, method in COMPARED.items()})
 
-        def score(q_rel, qt=qt):
-            return evaluate.summarize(evaluate.orientation_error_deg(qt, q_rel), imu.rate)
+        def score(q_rel, qt=qt, rate=rec.rate):
+            return evaluate.summarize(evaluate.orientation_error_deg(qt, q_rel), rate)
 
+        g1, a1, g2, a2 = rec.gyr1, rec.acc1, rec.gyr2, rec.acc2
         t0 = time.perf_counter()
-        kc = magfree.track(g1, a1, g2, a2, imu.rate, axis, axis)
+        kc = magfree.track(g1, a1, g2, a2, rec.rate, axis, axis)
         row["time"] = time.perf_counter() - t0
-        row["kc"] = score(kc.quat_rel)
-        row["floor"] = score(evaluate.oracle_quat_rel(kc.quat1, kc.quat2, qt))
-        kcc = magfree.track(g1, a1, g2, a2, imu.rate, axis, axis, causal=True)
-        row["kc_causal"] = score(kcc.quat_rel)
+        kcc = magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, causal=True)
         row["hinge"] = score(kc.quat_rel_hinge)  # projected onto the hinge (soft tissue)
         row["hinge_causal"] = score(kcc.quat_rel_hinge)
-        row["floor_causal"] = score(evaluate.oracle_quat_rel(kcc.quat1, kcc.quat2, qt))
-        first = int(np.argmax(np.isfinite(qt).all(axis=1)))
-        six = magfree.track(
-            g1[first:],
-            a1[first:],
-            g2[first:],
-            a2[first:],
-            imu.rate,
-            axis,
-            axis,
-            method="6d",
-            initial_quat_rel=qt[first],
-        )
-        row["6d"] = score(np.concatenate((np.full((first, 4), np.nan), six.quat_rel)))
-        nine = magfree.track(g1, a1, g2, a2, imu.rate, axis, axis, method="9d", mag1=m1, mag2=m2)
-        row["9d"] = score(nine.quat_rel)
         if use_qmt:
-            q_qmt = qmt_1d_corr(g1, g2, kc.quat1, kc.quat2, imu.rate, axis)
+            q_qmt = qmt_1d_corr(g1, g2, kc.quat1, kc.quat2, rec.rate, axis)
             row["qmt"] = score(q_qmt) if q_qmt is not None else None
             # the same on the online (causal) orientations: the like-for-like causal comparison
-            q_qmt = qmt_1d_corr(g1, g2, kcc.quat1, kcc.quat2, imu.rate, axis)
+            q_qmt = qmt_1d_corr(g1, g2, kcc.quat1, kcc.quat2, rec.rate, axis)
             row["qmt_online"] = score(q_qmt) if q_qmt is not None else None
             # ... and with each estimate held until the next one (no look-ahead): causal
-            q_qmt = qmt_1d_corr(g1, g2, kcc.quat1, kcc.quat2, imu.rate, axis, hold=True)
+            q_qmt = qmt_1d_corr(g1, g2, kcc.quat1, kcc.quat2, rec.rate, axis, hold=True)
             row["qmt_causal"] = score(q_qmt) if q_qmt is not None else None
         rows.append(row)
     return rows
