@@ -1,22 +1,19 @@
-"""What the outputs say: the joint angle's zero, metadata, batch on DIODEM folders, reports."""
+"""What the outputs say: the joint angle's zero, metadata, batch on DIODEM folders (the report:
+tests/app/test_report.py)."""
 
 from __future__ import annotations
 
 import json
-from dataclasses import replace
 
 import numpy as np
 import pytest
 
 import magfree
-from magfree.app import report
 from magfree.app.demo import EXPORT_AXES, export_demo
 from magfree.io.results import read_metadata, read_result
 from magfree.io.table import read_table
-from magfree.sim.simulate import simulate_hinge
 
 from .app.test_cli import run_cli
-from .conftest import NOISE_FREE
 from .io.files import axis_args, recording, write_pair
 
 
@@ -177,63 +174,6 @@ def test_batch_on_a_diodem_folder(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     code, _, err = run_cli(["batch", tmp_path / "nothing*"], capsys)
     assert code == 1 and not (tmp_path / "magfree_out").exists()
-
-
-def test_report_draws_what_it_says(tmp_path):
-    rec = simulate_hinge(duration=90.0, rate=100.0, seed=2)
-    r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
-    q = r.quat_rel.copy()
-    q[1000:1200] = np.nan
-    rating = r.rating.copy()
-    rating[3000:3500] = 0.1
-    rating[1000:1200] = 0.1  # uncertain and missing at once: shaded only as missing
-    fig = report.plot_report(replace(r, quat_rel=q, rating=rating), rec.t, rec.quat_rel, "x")
-    ax0 = fig.axes[0]
-    labels = [h.get_label() for h in ax0.get_legend().legend_handles]
-    assert {"truth", "joint angle", "zoom below", "no estimate"} <= set(labels)
-    assert "δ uncertain (rating < 0.3)" in labels
-    spans = [p for p in ax0.patches if p.get_label() == "δ uncertain (rating < 0.3)"]
-    assert len(spans) == 1  # one span: 3000–3500 only (the missing span is not also orange)
-    title = "\n".join(t.get_text() for t in fig.texts)  # the suptitle is one of them
-    assert "axes: axis1" in title and "given" in title and "joint angle zero" in title
-    zoom = fig.axes[1]
-    assert zoom.get_xlim()[1] - zoom.get_xlim()[0] == pytest.approx(report.ZOOM_SECONDS)
-    err_ax = next(ax for ax in fig.axes if ax.get_ylabel().startswith("orientation"))
-    err_labels = [t.get_text() for t in err_ax.get_legend().get_texts()]
-    assert any(s.startswith("heading-oracle floor: mean") for s in err_labels)
-    floor_line = next(ln for ln in err_ax.lines if ln.get_label().startswith("heading-oracle"))
-    kc_line = next(ln for ln in err_ax.lines if ln.get_label().startswith("magfree"))
-    assert floor_line.get_zorder() > kc_line.get_zorder()  # the floor is drawn over the error
-    assert len(kc_line.get_xdata()) <= report.MAX_POINTS  # long traces are binned
-    # the floor's grey area reaches up to its line (the bins' mean), not to the bins' maxima
-    (area,) = [c for c in err_ax.collections if c.get_zorder() == 3]
-    top = max(path.vertices[:, 1].max() for path in area.get_paths())
-    assert top == pytest.approx(np.nanmax(floor_line.get_ydata()), rel=1e-6)
-    report.save(fig, tmp_path / "r.png")
-
-
-def test_floor_is_summarised_on_the_samples_with_an_estimate():
-    # e.g. causal tracking with axes estimated online: no output until they converged
-    rec = simulate_hinge(duration=40.0, rate=100.0, seed=2)
-    r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
-    q = r.quat_rel.copy()
-    q[: len(q) // 2] = np.nan
-    got = report.figures(replace(r, quat_rel=q), rec.t, rec.quat_rel)
-    q_floor = magfree.evaluation.evaluate.oracle_quat_rel(r.quat1, r.quat2, rec.quat_rel)
-    fe = magfree.evaluation.evaluate.orientation_error_deg(rec.quat_rel, q_floor)
-    fe[: len(q) // 2] = np.nan
-    assert got.floor.mean == pytest.approx(magfree.evaluation.evaluate.summarize(fe, rec.rate).mean)
-
-
-@pytest.mark.parametrize("causal", [False, True])
-def test_rating_on_a_perfect_hinge_reaches_its_stated_best(causal):
-    rec = simulate_hinge(duration=60.0, seed=3, **NOISE_FREE)
-    r = magfree.track(
-        rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, causal=causal
-    )
-    best = report.best_rating(rec.rate, causal)
-    assert 0.5 < best < 0.75  # documented: 0.71 offline, 0.57 causal
-    assert np.nanmax(r.rating) == pytest.approx(best, abs=0.03)
 
 
 def test_metadata_lists_settings_that_differ_from_the_defaults():
