@@ -4,9 +4,9 @@ import vqf
 
 from magfree import quat
 from magfree.sim.simulate import simulate_hinge
-from magfree.stages import fusion
+from magfree.stages import fusion, joint
 
-from ..conftest import inclination_error_deg
+from ..conftest import inclination_error_deg, random_quats
 
 
 def test_fuse_is_vqf_offline_and_online():
@@ -129,3 +129,29 @@ def test_fuse_by_segments_and_fuse_finite():
     ok = np.isfinite(gyr).all(axis=1)
     assert np.isnan(q[~ok]).all()
     np.testing.assert_array_equal(q[ok], fusion.fuse(gyr[ok], rec.acc1[ok], rec.rate).quat)
+
+
+def test_run_finite_leaves_out_the_rows_with_a_nan_without_restarting():
+    rec = simulate_hinge(duration=10.0, rate=50.0, seed=6)
+    gyr = rec.gyr1.copy()
+    gyr[100:140, 1] = np.nan
+    acc = rec.acc1.copy()
+    acc[300] = np.nan
+    ok = np.isfinite(gyr).all(axis=1) & np.isfinite(acc).all(axis=1)
+    f = fusion.OnlineFusion(rec.rate)
+    q = np.concatenate((f.run_finite(gyr[:120], acc[:120]), f.run_finite(gyr[120:], acc[120:])))
+    assert np.isnan(q[~ok]).all() and np.isfinite(q[ok]).all()
+    # the finite rows as one continuous causal run (no restart at the gap)
+    whole = fusion.fuse(gyr[ok], acc[ok], rec.rate, causal=True).quat
+    np.testing.assert_allclose(q[ok], whole, rtol=0, atol=1e-12)
+
+
+def test_initial_heading_offset_makes_the_given_pose_at_sample_0(rng):
+    a, b = random_quats(rng, 2)  # the sensors in a common frame: q_S1_S2 = inverse(a) ⊗ b
+    h1, h2 = 2.5, -1.9  # each 6D frame with its own heading
+    q1, q2 = quat.multiply(quat.rot_z(h1), a), quat.multiply(quat.rot_z(h2), b)
+    q_rel = quat.multiply(quat.conj(a), b)
+    delta = fusion.initial_heading_offset(q1, q2, q_rel)
+    assert np.isclose(np.exp(1j * delta), np.exp(1j * (h1 - h2)))
+    back = joint.relative_orientation(q1[None], q2[None], np.array([delta]))[0]
+    assert quat.relative_angle(back, q_rel) < 1e-12
