@@ -18,8 +18,9 @@ from .stages import joint
 from .stages.axes import HingeAxes, estimate_hinge_axes
 from .stages.axis_settings import AxisSettings
 from .stages.fusion import FusionSettings
-from .tracking.online import HingeTracker, StreamChunk
-from .tracking.track import TrackResult, track
+from .tracking.online import HingeTracker
+from .tracking.results import StreamChunk, TrackResult
+from .tracking.track import track
 
 __version__ = "0.1.0"
 

@@ -83,7 +83,7 @@ def test_per_sample_chunks_and_offline_forward_pass_agree(rng, gn):
     rest[500:700] = True
     hinge = Hinge(j1, j2)
     # per sample
-    one = heading.CausalHeading(p, j1, j2)
+    one = heading.CausalHeading(p, Hinge(j1, j2))
     x1, P1 = np.empty(n), np.empty(n)
     for k in range(n):
         zr, zi = hinge.measurement_1(tuple(q1[k].tolist()), tuple(q2[k].tolist()))
@@ -92,7 +92,7 @@ def test_per_sample_chunks_and_offline_forward_pass_agree(rng, gn):
         P1[k] = one.P
     # in chunks: 1, 7, many windows at once (scans), a few windows (loop), the rest
     edges = [0, 1, 8, 8 + 80 * p.block, 8 + 83 * p.block + 5, n]
-    ch = heading.CausalHeading(p, j1, j2)
+    ch = heading.CausalHeading(p, Hinge(j1, j2))
     out = [ch.push(q1[a:b], q2[a:b], rest[a:b]) for a, b in itertools.pairwise(edges)]
     x2 = np.concatenate([x for x, _ in out])
     P2 = np.concatenate([v for _, v in out])

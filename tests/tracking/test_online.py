@@ -6,6 +6,7 @@ import pytest
 import magfree
 from magfree.evaluation import evaluate
 from magfree.sim.simulate import simulate_hinge
+from magfree.stages._steps import Stepwise
 
 
 @pytest.fixture(scope="module")
@@ -219,11 +220,11 @@ def test_a_failing_axis_estimate_is_dropped_and_the_next_refresh_starts_another(
         if len(calls) > 1:
             return real()
 
-        def steps():
+        def steps(sw):
             yield
             raise RuntimeError("step failed")
 
-        return steps()
+        return Stepwise(steps)
 
     est.estimate_steps = failing_once
     failed = 0

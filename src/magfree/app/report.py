@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from ..evaluation import evaluate
 from ..settings import Settings
 from ..stages import joint
-from ..tracking.track import TrackResult
+from ..tracking.results import TrackResult
 from ._plotting import MAX_POINTS as MAX_POINTS  # re-exported: the report's limits
 from ._plotting import MISSING_STYLE, UNCERTAIN_STYLE, ZOOM_SECONDS, area, shade, trace
 

@@ -21,7 +21,8 @@ from ..io.recording import RecordingSpec, load, load_synced_truth
 from ..io.results import output_metadata, write_result
 from ..io.timebase import Aligned
 from ..stages import joint
-from ..tracking.track import TrackResult, track
+from ..tracking.results import TrackResult
+from ..tracking.track import track
 
 FloatArray = NDArray[np.float64]
 

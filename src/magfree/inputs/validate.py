@@ -99,3 +99,33 @@ def same_length(arrays: dict[str, FloatArray]) -> int:
 
 def _unit(unit: str) -> str:
     return f" in {unit}" if unit else ""
+
+
+SAMPLE_NAMES = ("gyr1", "acc1", "gyr2", "acc2")  # the four vectors of one sample of a pair
+
+
+def one_sample(*samples: FloatArray) -> None:
+    """Refuse one sample of a pair (``gyr1, acc1, gyr2, acc2``) unless each is 3 numbers.
+
+    Raises
+    ------
+    ValueError
+        Naming the vector and its shape.
+    """
+    for name, x in zip(SAMPLE_NAMES, samples, strict=True):
+        if x.shape != (3,):
+            raise ValueError(f"{name}: one sample must be 3 numbers, got shape {x.shape}")
+
+
+def no_infinite(*samples: FloatArray) -> None:
+    """Refuse one sample of a pair (``gyr1, acc1, gyr2, acc2``) with an infinite value (a
+    missing sample is NaN, not ±inf).
+
+    Raises
+    ------
+    ValueError
+        Naming the vector and its values.
+    """
+    for name, x in zip(SAMPLE_NAMES, samples, strict=True):
+        if np.isinf(x).any():
+            raise ValueError(f"{name}: infinite value {x.tolist()}; mark missing samples with NaN")

@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..settings import Settings
-from ..tracking.track import TrackResult
+from ..tracking.results import TrackResult
 from .table import read_table, write_table
 
 FloatArray = NDArray[np.float64]

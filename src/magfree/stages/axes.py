@@ -80,15 +80,17 @@ from __future__ import annotations
 import itertools
 import math
 import warnings
+from collections.abc import Generator
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import quat
 from ..inputs import validate
-from ..tracking._steps import Steps, drain, each_within
 from . import fusion
+from ._steps import Stepwise
 from ._threads import one_blas_thread
 from .axes_sign import angle_deg as _angle_deg
 from .axes_sign import decide_sign
@@ -99,6 +101,8 @@ from .fusion import FusionSettings
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
+T = TypeVar("T")
+Steps = Generator[None, None, T]  # yields None between steps, returns the result
 
 __all__ = [
     "AxisSettings",
@@ -384,23 +388,24 @@ class HingeAxisEstimator:
             No warning is issued here; :func:`estimate_hinge_axes` warns.
         """
         if self._cached is None:
-            self._cached = drain(self.estimate_steps())[0]
+            steps = self.estimate_steps()
+            steps.run()
+            self._cached = steps.result
         return self._cached
 
-    def estimate_steps(self) -> Steps[HingeAxes]:
-        """:meth:`estimate` from the samples so far, as a generator of bounded steps.
+    def estimate_steps(self) -> Stepwise[HingeAxes]:
+        """:meth:`estimate` from the samples so far, in bounded steps.
 
         It works on a copy of the chunks taken now, so samples fed while it is advanced do not
-        change its result; each ``next`` does one pass over the chunks' samples (a few ms for
-        a full store), the last one returns the estimate (``StopIteration.value``).
+        change its result; each :meth:`~magfree.stages._steps.Stepwise.step` does one pass over
+        the chunks' samples (a few ms for a full store), the last one sets ``result``.
         """
         self._flush()
         chunks = sorted(self._store, key=lambda c: c.seq)
         tail = self._tail_chunk()
         if tail is not None:
             chunks.append(tail)
-        steps = _solve_steps(chunks, self._rate_d, self._block, self.settings)
-        return each_within(steps, one_blas_thread)
+        return _solve_stepwise(chunks, self._rate_d, self._block, self.settings)
 
     def is_converged(self, est: HingeAxes) -> bool:
         """Whether ``est`` is identifiable with ``axis_std_deg`` ≤ the settings'."""
@@ -936,7 +941,20 @@ class _Linearization:
 
 def _solve(chunks: list[_Chunk], rate_d: float, block: int, s: AxisSettings) -> HingeAxes:
     """Estimate the axes from the chunks (the shared core of the batch and online forms)."""
-    return drain(each_within(_solve_steps(chunks, rate_d, block, s), one_blas_thread))[0]
+    steps = _solve_stepwise(chunks, rate_d, block, s)
+    steps.run()
+    return steps.result
+
+
+def _solve_stepwise(
+    chunks: list[_Chunk], rate_d: float, block: int, s: AxisSettings
+) -> Stepwise[HingeAxes]:
+    """:func:`_solve` in bounded steps, each with one BLAS thread."""
+
+    def pieces(sw: Stepwise[HingeAxes]) -> Steps[None]:
+        sw.finish((yield from _solve_steps(chunks, rate_d, block, s)))
+
+    return Stepwise(pieces, one_blas_thread)
 
 
 def _solve_steps(

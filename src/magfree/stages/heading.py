@@ -140,11 +140,9 @@ class CausalHeading:
     variance (rating 0).
     """
 
-    def __init__(self, params: HeadingParams, axis1: FloatArray, axis2: FloatArray) -> None:
+    def __init__(self, params: HeadingParams, hinge: Hinge) -> None:
         self.params = params
-        self.axis1 = np.asarray(axis1, dtype=np.float64)
-        self.axis2 = np.asarray(axis2, dtype=np.float64)
-        self.hinge = Hinge(self.axis1, self.axis2)
+        self.hinge = hinge  # the constraint whose measurement z the filter takes
         self.S = 0j  # forgetting complex sum behind the unwrapping reference
         self.ref: float | None = None  # unwrapped reference of the last window, rad
         self.x = 0.0  # δ after the last window, rad (unwrapped)
@@ -158,11 +156,10 @@ class CausalHeading:
 
     # --- vectorised -------------------------------------------------------------------------
 
-    def set_axes(self, axis1: FloatArray, axis2: FloatArray) -> None:
-        """Use refined hinge axes from the next sample on; δ and its variance carry over."""
-        self.axis1 = np.asarray(axis1, dtype=np.float64)
-        self.axis2 = np.asarray(axis2, dtype=np.float64)
-        self.hinge = Hinge(self.axis1, self.axis2)
+    def set_hinge(self, hinge: Hinge) -> None:
+        """Use a refined hinge (new axes) from the next sample on; δ and its variance carry
+        over."""
+        self.hinge = hinge
 
     def reset(self) -> None:
         """Forget δ (after a long dropout the sensors' headings start anew).

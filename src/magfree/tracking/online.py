@@ -1,7 +1,7 @@
 """``HingeTracker``: the causal flow sample by sample, for live sensors.
 
 One state machine serves both entry points: :meth:`HingeTracker.update` runs it for one sample
-in plain Python (10–20 µs), :meth:`HingeTracker.update_batch` runs it for a chunk with the loop
+in plain Python, :meth:`HingeTracker.update_batch` runs it for a chunk with the loop
 vectorised, and :func:`magfree.track` with ``causal=True`` is ``update_batch`` on the whole
 recording. The output at sample k depends only on samples up to k; memory is bounded by one
 heading window, whatever the length of the stream.
@@ -15,19 +15,21 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import fields
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import quat
 from ..app.stream_watch import StreamWatch
-from ..inputs import dropouts, plausibility, quality, validate
+from ..inputs import dropouts, plausibility, validate
 from ..settings import Settings
 from ..stages import constraint, fusion
 from ..stages.axes import HingeAxes, HingeAxisEstimator
 from ..stages.heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
-from ._steps import Steps, drain
+from ..stages.hinge import Hinge
+from .continuity import SignContinuity
+from .online_axes import OnlineAxes
+from .results import StreamChunk
 
 FloatArray = NDArray[np.float64]
 
@@ -36,44 +38,6 @@ _NAN3 = np.full(3, np.nan)
 _GYR_FULL_SCALE = plausibility.FULL_SCALE["gyr"]
 _ACC_FULL_SCALE = plausibility.FULL_SCALE["acc"]
 _FEW_SAMPLES = 16  # below this many samples update_batch loops over update (measured faster)
-
-
-@dataclass(frozen=True)
-class StreamChunk:
-    """Outputs of one :meth:`HingeTracker.update_batch` call, ``n`` samples.
-
-    Attributes
-    ----------
-    quat_rel : (n, 4) array
-        ``q_S1_S2`` (NaN at dropouts).
-    joint_angle, heading_offset, rating, residual : (n,) arrays
-        rad, rad, 0..1, rad (see :class:`magfree.TrackResult`).
-    heading_variance : (n,) array
-        Variance of δ, rad² (its square root is :attr:`heading_std`, as in
-        :class:`magfree.TrackResult`; :meth:`magfree.TrackResult.from_chunk` makes one of it).
-    quat1, quat2 : (n, 4) arrays
-        Online 6D orientations ``q_E1_S1``, ``q_E2_S2`` (NaN at dropouts).
-    observability : (n,) array
-        Product of the horizontal projections of the two joint axes, 0..1.
-    rest : (n,) bool array
-        Both sensors at rest (VQF's rest detection).
-    """
-
-    quat_rel: FloatArray
-    joint_angle: FloatArray
-    heading_offset: FloatArray
-    rating: FloatArray
-    residual: FloatArray
-    heading_variance: FloatArray
-    quat1: FloatArray
-    quat2: FloatArray
-    observability: FloatArray
-    rest: NDArray[np.bool_]
-
-    @property
-    def heading_std(self) -> FloatArray:
-        """Standard deviation of δ, rad, ``(n,)``: ``sqrt(heading_variance)``."""
-        return np.sqrt(self.heading_variance)
 
 
 class HingeTracker:
@@ -157,32 +121,15 @@ class HingeTracker:
         self._gaps2 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
         # units and dead sensors judged on the first 10 s; beyond full scale: a dropout
         self.screen = StreamWatch(self.rate, check=self.settings.check_units)
-        self._last = (1.0, 0.0, 0.0, 0.0)  # last finite output, for a continuous sign
-        self._started = False
+        self._sign = SignContinuity()  # q_rel continues the sign of the last output
         self.n = 0
         self.axes: HingeAxes | None = None
-        self._estimator: HingeAxisEstimator | None = None
-        self._pending: Steps[HingeAxes] | None = None  # axis estimate in progress (update)
-        self._due: tuple[HingeAxes, int] | None = None  # its result and takeover sample (batch)
         self.axis1 = self.axis2 = np.full(3, np.nan)
+        self._online: OnlineAxes | None = None  # the online axis estimate and its schedule
+        self._estimator: HingeAxisEstimator | None = None
         if axis1 is None:
-            self._estimator = HingeAxisEstimator(
-                self.rate,
-                # the online filters have just started: their inclination is least accurate
-                replace(
-                    self.settings.axes,
-                    settle_time=max(self.settings.axes.settle_time, self.settings.axis_settle),
-                ),
-                fusion_settings=self.settings.fusion,
-            )
-            self._refresh = max(1, round(self.settings.axis_refresh * self.rate))
-            self._refresh_max = max(
-                self._refresh, round(self.settings.axis_refresh_max * self.rate)
-            )
-            self._interval = self._refresh  # samples between refresh instants
-            self._next_refresh = self._refresh  # sample count of the next refresh instant
-            self._samples_seen = 0  # estimator samples behind the last estimate started
-            self._said_not_hinge = False
+            self._online = OnlineAxes(self.rate, self.settings, self._take_axes)
+            self._estimator = self._online.estimator
         else:
             self._use_axes(
                 constraint.unit_axis(axis1, "axis1"), constraint.unit_axis(axis2, "axis2")
@@ -210,122 +157,27 @@ class HingeTracker:
 
     def axes_status(self) -> str:
         """One line: where the online axis estimate stands (why it has not converged)."""
-        if self._estimator is None:
+        if self._online is None:
             return "axes given"
-        if self.axes_converged:
-            return f"converged ({self.axes.method})" if self.axes is not None else "converged"
-        secs = self.n / self.rate
-        if self.axes is None:
-            return (
-                f"no estimate after {secs:.1f} s of input (the first needs "
-                f"{self._estimator.settings.chunk_duration / 2:g} s of valid samples)"
-            )
-        if not self.axes.identifiable:
-            return f"after {secs:.1f} s: {self.axes.message}"
-        std = float(np.max(self.axes.axis_std_deg))
-        return (
-            f"after {secs:.1f} s: axis std {std:.1f}° > "
-            f"{self._estimator.settings.converged_std_deg:g}° needed to converge"
-        )
+        return self._online.status(self.n, self.axes_converged, self.axes)
 
     def _use_axes(self, j1: FloatArray, j2: FloatArray) -> None:
         """Track with the hinge axes ``j1`` (S1), ``j2`` (S2) from now on."""
         if self._heading is not None and float(j1 @ self.axis1) < 0:
             j1, j2 = -j1, -j2  # the same hinge: keep the direction already in use
         self.axis1, self.axis2 = j1, j2
+        self._hinge = Hinge(j1, j2)  # the one hinge model, shared with the heading filter
         if self._heading is None:
-            self._heading = CausalHeading(self._heading_params, j1, j2)
+            self._heading = CausalHeading(self._heading_params, self._hinge)
         else:
-            self._heading.set_axes(j1, j2)
-        self._hinge = self._heading.hinge  # the one hinge model, shared with the heading filter
+            self._heading.set_hinge(self._hinge)
         self._alpha_ref = self._hinge.reference_angle(self.reference_quat_rel)
 
-    # --- online axes: an estimate at refresh instants, spread over the samples after ---------
-    #
-    # Refresh instants come every axis_refresh seconds; after each converged estimate the
-    # interval doubles, up to axis_refresh_max, and an estimate that has not converged sets it
-    # back to axis_refresh. At a refresh instant (when the estimator has new
-    # chunks) an estimate starts on the data so far. update() advances it one step per sample
-    # (a pass over the stored chunks, a few ms at most), so no call stalls for the whole
-    # estimate; when it ends, its axes are taken over from the next sample, about 30 samples
-    # after the instant (as many as it has steps). update_batch() runs it at once and schedules
-    # the takeover at the sample where the steps would have ended, so both paths switch axes at
-    # the same sample. An estimate still running at the next refresh instant is finished and
-    # taken over there. An estimate that fails (an exception, Ctrl-C) is dropped; the next
-    # refresh instant starts another.
-
-    def _axes_after_sample(self, stepwise: bool) -> None:
-        """After sample ``self.n``: advance or take over the estimate in progress; start one."""
-        if self._pending is not None:
-            self._step_pending()
-        elif self._due is not None and self._due[1] == self.n:
-            self._take_axes(self._due[0])
-            self._due = None
-        if self.n == self._next_refresh:
-            self._next_refresh += self._interval
-            self._start_estimate(stepwise)
-
-    def _start_estimate(self, stepwise: bool) -> None:
-        est = self._estimator
-        # a new estimate once there is at least half a chunk of new data
-        if est is None or est.samples_used - self._samples_seen < est.min_new_samples:
-            return
-        self._samples_seen = est.samples_used
-        self._finish_estimate()
-        steps = est.estimate_steps()
-        if stepwise:
-            self._pending = steps
-            self._step_pending()  # its first step at the sample that started it
-            return
-        result, calls = drain(steps)
-        if calls == 1:
-            self._take_axes(result)
-        else:  # stepwise, its last step would come calls - 1 samples later
-            self._due = (result, self.n + calls - 1)
-
-    def _step_pending(self) -> None:
-        """One step of the estimate in progress; taken over when it ends."""
-        assert self._pending is not None
-        try:
-            next(self._pending)
-        except StopIteration as stop:
-            self._pending = None
-            self._take_axes(stop.value)
-        except BaseException:
-            self._pending = None  # dropped: the next refresh instant starts another
-            raise
-
-    def _finish_estimate(self) -> None:
-        """Take over an estimate in progress now (finishing its steps at once)."""
-        if self._pending is not None:
-            pending, self._pending = self._pending, None
-            self._take_axes(drain(pending)[0])
-        elif self._due is not None:
-            self._take_axes(self._due[0])
-            self._due = None
-
-    def _schedule_pending(self) -> None:
-        """Before a batch: run the estimate in progress to the end, due where update() would
-        have taken it over (one step per sample from the next one)."""
-        if self._pending is not None:
-            pending, self._pending = self._pending, None
-            result, calls = drain(pending)
-            self._due = (result, self.n + calls)
-
-    def _take_axes(self, result: HingeAxes) -> None:
-        assert self._estimator is not None
+    def _take_axes(self, result: HingeAxes, converged: bool) -> None:
+        """An online estimate taken over: tracked with from now on if it has converged."""
         self.axes = result
-        if self._estimator.is_converged(result):
+        if converged:
             self._use_axes(result.axis1, result.axis2)
-            self._interval = min(2 * self._interval, self._refresh_max)
-        else:  # not (or no longer) converged: refresh at the base interval again
-            self._interval = self._refresh
-            if not result.hinge_pair and not self._said_not_hinge:
-                # a first-class answer: say it once, while the output stays NaN
-                self._said_not_hinge = True
-                quality.warn(
-                    f"hinge axes (online, after {self.n / self.rate:.1f} s): {result.message}"
-                )
 
     # --- one sample ---------------------------------------------------------------------------
 
@@ -345,7 +197,7 @@ class HingeTracker:
         g2 = np.asarray(gyr2, f64)
         a2 = np.asarray(acc2, f64)
         if not (g1.shape == a1.shape == g2.shape == a2.shape == (3,)):
-            _refuse_shapes(g1, a1, g2, a2)
+            validate.one_sample(g1, a1, g2, a2)
         if not self.screen.done:
             self.screen.add(g1, a1, g2, a2)
         return self._step(g1, a1, g2, a2)
@@ -354,8 +206,8 @@ class HingeTracker:
         """One sample of checked ``(3,)`` float arrays: the flow, then the axis estimate."""
         self.n += 1
         q = self._update_one(g1, a1, g2, a2)
-        if self._estimator is not None:
-            self._axes_after_sample(stepwise=True)
+        if self._online is not None:
+            self._online.after_sample(self.n, stepwise=True)
         return q
 
     def _update_one(
@@ -367,7 +219,7 @@ class HingeTracker:
         ok1 = math.isfinite(sum(l1) + sum(m1))
         ok2 = math.isfinite(sum(l2) + sum(m2))
         if not (ok1 and ok2):
-            _refuse_infinite(g1, a1, g2, a2)
+            validate.no_infinite(g1, a1, g2, a2)
         if ok1 and (max(map(abs, l1)) > _GYR_FULL_SCALE or max(map(abs, m1)) > _ACC_FULL_SCALE):
             ok1 = not self.screen.beyond_full_scale(g1[None], a1[None])[0]  # a dropout
         if ok2 and (max(map(abs, l2)) > _GYR_FULL_SCALE or max(map(abs, m2)) > _ACC_FULL_SCALE):
@@ -422,13 +274,7 @@ class HingeTracker:
             self.joint_angle = self.residual = math.nan
             return self.quat_rel
         q = hinge.relative_orientation_1(t1, t2, delta)  # eq. (1)
-        lw, lx, ly, lz = self._last
-        if self._started and q[0] * lw + q[1] * lx + q[2] * ly + q[3] * lz < 0:
-            q = (-q[0], -q[1], -q[2], -q[3])
-        elif not self._started and q[0] < 0:
-            q = (-q[0], -q[1], -q[2], -q[3])
-        self._started = True
-        self._last = q
+        q = self._sign.one(q)
         alpha, self.residual = hinge.angle_and_residual_1(q)
         if self._alpha_ref:
             alpha -= self._alpha_ref
@@ -478,26 +324,25 @@ class HingeTracker:
         g1, a1, g2, a2 = arrays.values()
         if not self.screen.done:
             self.screen.add(g1, a1, g2, a2)
-        g1, a1 = _drop_beyond_full_scale(self.screen, g1, a1)
-        g2, a2 = _drop_beyond_full_scale(self.screen, g2, a2)
+        # samples beyond any real IMU's full scale: dropouts
+        g1, a1 = plausibility.as_dropouts(g1, a1, self.screen.beyond_full_scale(g1, a1))
+        g2, a2 = plausibility.as_dropouts(g2, a2, self.screen.beyond_full_scale(g2, a2))
         if n < _FEW_SAMPLES:  # the vectorised flow's set-up costs more than a loop of updates
             return self._batch_by_samples(g1, a1, g2, a2)
         pieces = []
-        if self._estimator is None:
+        online = self._online
+        if online is None:
             pieces.append(self._process(g1, a1, g2, a2))
             self.n += n
         else:  # pieces that end where update() would start or take over an axis estimate
-            self._schedule_pending()
+            online.schedule_pending(self.n)
             a = 0
             while a < n:
-                b = a + self._next_refresh - self.n
-                if self._due is not None:
-                    b = min(b, a + self._due[1] - self.n)
-                b = min(b, n)
+                b = online.piece_end(self.n, a, n)
                 pieces.append(self._process(g1[a:b], a1[a:b], g2[a:b], a2[a:b]))
                 self.n += b - a
                 a = b
-                self._axes_after_sample(stepwise=False)
+                online.after_sample(self.n, stepwise=False)
         if len(pieces) == 1:
             chunk = pieces[0]
         else:
@@ -554,16 +399,16 @@ class HingeTracker:
         if h is None:  # axes not known yet: no output
             nan = np.full(n, np.nan)
             return StreamChunk(
-                np.full((n, 4), np.nan),
-                nan,
-                nan,
-                nan,
-                nan,
-                np.full(n, INITIAL_VARIANCE),
-                q1,
-                q2,
-                nan,
-                rest,
+                quat_rel=np.full((n, 4), np.nan),
+                joint_angle=nan,
+                heading_offset=nan,
+                rating=nan,
+                residual=nan,
+                heading_variance=np.full(n, INITIAL_VARIANCE),
+                quat1=q1,
+                quat2=q2,
+                observability=nan,
+                rest=rest,
             )
         # the heading estimate starts anew where either sensor's filter did
         cuts = [0, *np.flatnonzero(reset1 | reset2).tolist(), n]
@@ -586,7 +431,7 @@ class HingeTracker:
         q_rel, alpha, res = self._hinge.outputs(C1, C2, np.repeat(np.exp(1j * half), k))
         if self._alpha_ref:
             alpha = np.arctan2(np.sin(alpha - self._alpha_ref), np.cos(alpha - self._alpha_ref))
-        q_rel = self._continuous(q_rel)
+        q_rel = self._sign.chunk(q_rel)
         return StreamChunk(
             quat_rel=q_rel,
             joint_angle=alpha,
@@ -603,44 +448,3 @@ class HingeTracker:
     def dropout_notes(self) -> list[str]:
         """What was done with dropouts so far, one sentence per sensor that had any."""
         return [self._gaps1.describe("sensor 1"), self._gaps2.describe("sensor 2")]
-
-    def _continuous(self, q_rel: FloatArray) -> FloatArray:
-        """Signs that continue the last output (the first output with w ≥ 0), in place.
-
-        Rows that are not finite (dropouts, no estimate yet) are passed over: each run of
-        finite rows continues the run before it.
-        """
-        finite = np.isfinite(q_rel[:, 0])
-        if finite.all():
-            runs: list[tuple[int, int]] = [(0, len(q_rel))]
-        else:
-            starts, stops = dropouts.runs(finite)
-            runs = list(zip(starts.tolist(), stops.tolist(), strict=True))
-        for a, b in runs:  # one step per run of finite rows: usually one
-            part = q_rel[a:b]
-            anchor = np.array(self._last) if self._started else quat.positive_w(part[0])
-            flip = quat.sign_flips(part, anchor)
-            if flip is not None:
-                part[flip] = -part[flip]  # q_rel is this call's own array
-            self._started = True
-            self._last = tuple(q_rel[b - 1].tolist())
-        return q_rel
-
-
-def _drop_beyond_full_scale(
-    screen: StreamWatch, gyr: FloatArray, acc: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    """One sensor's chunk ``(n, 3)`` with the samples beyond full scale NaN (dropouts)."""
-    return plausibility.as_dropouts(gyr, acc, screen.beyond_full_scale(gyr, acc))
-
-
-def _refuse_infinite(*samples: FloatArray) -> None:
-    for name, x in zip(("gyr1", "acc1", "gyr2", "acc2"), samples, strict=True):
-        if np.isinf(x).any():
-            raise ValueError(f"{name}: infinite value {x.tolist()}; mark missing samples with NaN")
-
-
-def _refuse_shapes(*samples: FloatArray) -> None:
-    for name, x in zip(("gyr1", "acc1", "gyr2", "acc2"), samples, strict=True):
-        if x.shape != (3,):
-            raise ValueError(f"{name}: one sample must be 3 numbers, got shape {x.shape}")

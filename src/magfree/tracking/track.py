@@ -1,4 +1,4 @@
-"""``track``: the whole flow on whole arrays, and its result.
+"""``track``: the whole flow on whole arrays (offline; causally by ``causal``).
 
 raw samples → 6D fusion of each sensor (``fusion``) → heading offset δ(t) from the hinge
 constraint (``heading``) → relative orientation by eq. (1) and joint angle (``joint``).
@@ -7,150 +7,26 @@ constraint (``heading``) → relative orientation by eq. (1) and joint angle (``
 from __future__ import annotations
 
 import itertools
-import warnings
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import quat
-from ..inputs import dropouts, plausibility, quality, validate
+from ..inputs import dropouts, quality, validate
 from ..settings import Settings
 from ..stages import constraint, fusion, heading, joint
 from ..stages.axes import HingeAxes, estimate_hinge_axes, given_axes
 from ..stages.heading import estimate_heading
 from ..stages.hinge import Hinge
-from .online import HingeTracker, StreamChunk
+from . import notes
+from .causal import track_causal
+from .results import TrackResult
+
+__all__ = ["Method", "TrackResult", "track"]
 
 FloatArray = NDArray[np.float64]
 Method = Literal["kc", "6d", "9d"]
-
-
-@dataclass(frozen=True)
-class TrackResult:
-    """Result of :func:`track`. Arrays are sample-major, float64.
-
-    Attributes
-    ----------
-    quat_rel : (N, 4) array
-        ``q_S1_S2``: orientation of segment 2 relative to segment 1 (eq. 1).
-    joint_angle : (N,) array
-        Rotation of segment 2 relative to segment 1 about the hinge axis, rad in (-π, π],
-        positive counter-clockwise about ``axis1`` (right-hand rule). Its zero: see
-        ``reference_quat_rel`` and :func:`track` ("The joint angle's zero").
-    heading_offset : (N,) array
-        δ(t), rad in (-π, π]: ``q_E1_E2 = R_z(δ)``.
-    rating : (N,) array
-        Certainty 0..1 of δ at each sample (NaN for the baselines, which estimate no δ).
-    heading_std : (N,) array
-        Standard deviation of δ, rad (NaN for the baselines); its square is
-        :attr:`heading_variance`, as in :class:`magfree.StreamChunk`.
-    residual : (N,) array
-        Constraint residual: angle between ``q_S1_S2 · axis2`` and ``axis1``, rad; 0 for a
-        perfect hinge.
-    quat1, quat2 : (N, 4) arrays
-        The orientations used: ``q_E1_S1``, ``q_E2_S2`` (6D; 9D for ``method="9d"``).
-    axis1, axis2 : (3,) arrays
-        Unit hinge axis in S1 and in S2.
-    rate : float
-        Sampling rate, Hz.
-    method : str
-        ``"kc"``, ``"6d"`` or ``"9d"``.
-    causal : bool
-        Whether only past samples were used at each sample.
-    axes : HingeAxes or None
-        The hinge axes used and how far to trust them. Estimated (``track`` called without
-        axes): the estimate with its certainty (``axis1``/``axis2`` above are then
-        ``axes.axis1``/``axes.axis2``; causally, the last online estimate). Given: an echo of
-        them, ``axes.method == "given"``, certainty 1.
-    reference_quat_rel : (4,) array or None
-        The pose ``q_S1_S2`` at which the joint angle is 0, when one was given.
-    warnings : tuple of str
-        What the tracker found and did that the user should know (dropouts bridged or not,
-        saturation, phases where δ was not observable); each was also issued as a
-        :class:`magfree.inputs.quality.MagfreeWarning`.
-    """
-
-    quat_rel: FloatArray
-    joint_angle: FloatArray
-    heading_offset: FloatArray
-    rating: FloatArray
-    heading_std: FloatArray
-    residual: FloatArray
-    quat1: FloatArray
-    quat2: FloatArray
-    axis1: FloatArray
-    axis2: FloatArray
-    rate: float
-    method: str
-    causal: bool
-    warnings: tuple[str, ...] = ()
-    axes: HingeAxes | None = None
-    reference_quat_rel: FloatArray | None = None
-
-    @classmethod
-    def from_chunk(
-        cls,
-        chunk: StreamChunk,
-        axis1: ArrayLike,
-        axis2: ArrayLike,
-        rate: float,
-        *,
-        warnings: tuple[str, ...] = (),
-        axes: HingeAxes | None = None,
-        reference_quat_rel: FloatArray | None = None,
-    ) -> TrackResult:
-        """The result of causal tracking (``method="kc"``) from the outputs of
-        :meth:`HingeTracker.update_batch`, ``chunk``, with the axes ``(3,)`` in S1 and S2 that
-        the tracker used and the sampling rate ``rate`` (Hz). The arrays are shared, not copied.
-        """
-        return cls(
-            quat_rel=chunk.quat_rel,
-            joint_angle=chunk.joint_angle,
-            heading_offset=chunk.heading_offset,
-            rating=chunk.rating,
-            heading_std=chunk.heading_std,
-            residual=chunk.residual,
-            quat1=chunk.quat1,
-            quat2=chunk.quat2,
-            axis1=np.asarray(axis1, dtype=float),
-            axis2=np.asarray(axis2, dtype=float),
-            rate=float(rate),
-            method="kc",
-            causal=True,
-            warnings=tuple(warnings),
-            axes=axes,
-            reference_quat_rel=reference_quat_rel,
-        )
-
-    @property
-    def heading_variance(self) -> FloatArray:
-        """Variance of δ, rad², ``(N,)``: ``heading_std**2`` (the name of
-        :class:`magfree.StreamChunk` and :class:`magfree.HingeTracker`)."""
-        return self.heading_std**2
-
-    @property
-    def n(self) -> int:
-        """Number of samples."""
-        return len(self.quat_rel)
-
-    @property
-    def t(self) -> FloatArray:
-        """Time of each sample, s, from 0."""
-        return np.arange(self.n) / self.rate
-
-    @property
-    def quat_rel_hinge(self) -> FloatArray:
-        """``q_S1_S2`` ``(N, 4)`` projected onto the hinge about ``axis1``/``axis2``.
-
-        :func:`magfree.stages.joint.project_onto_hinge` of ``quat_rel``: the relative orientation a
-        perfect hinge with these axes would have, the sensors' motion beyond the hinge removed.
-        For sensors on soft tissue (whose segments form the hinge) it is the better estimate of
-        the segments' relative orientation; for rigid mounts on a joint with play, or with axes
-        that are off the real hinge, ``quat_rel`` is (README, "Accuracy on real recordings").
-        """
-        return joint.project_onto_hinge(self.quat_rel, self.axis1, self.axis2)
 
 
 def track(
@@ -294,19 +170,19 @@ def track(
         if initial_quat_rel is None:
             raise ValueError("method='6d': needs initial_quat_rel, q_S1_S2 at sample 0")
         q0 = validate.quaternion(initial_quat_rel, "initial_quat_rel")
-    screened = _screen(arrays, rate, settings)
+    screened = notes.screen(arrays, rate, settings)
     if method == "kc" and causal:
         # the causal flow is the streaming tracker run on the whole recording
-        return _track_causal(arrays, rate, j1, j2, settings, ref, screened)
+        return track_causal(arrays, rate, j1, j2, settings, ref, screened)
 
     n = len(arrays["gyr1"])
-    notes = screened + _input_notes(arrays, rate)
+    found = screened + notes.input_notes(arrays, rate)
     kinds = ("gyr", "acc", "mag") if method == "9d" else ("gyr", "acc")
     plans = {
         i: dropouts.plan_offline([arrays[f"{k}{i}"] for k in kinds], rate, settings.max_bridge_gap)
         for i in (1, 2)
     }
-    notes += [dropouts.describe(f"sensor {i}", plans[i].gaps, rate, causal=False) for i in (1, 2)]
+    found += [dropouts.describe(f"sensor {i}", plans[i].gaps, rate, causal=False) for i in (1, 2)]
     fused = {
         i: _fuse_segments(arrays, i, plans[i], rate, causal, settings, method == "9d")
         for i in (1, 2)
@@ -342,39 +218,13 @@ def track(
         q_rel = -q_rel
     rating = heading.rating_from_variance(var, params) if method == "kc" else np.full(n, np.nan)
     if method == "kc":
-        notes.append(
+        found.append(
             quality.describe_phases(quality.unobservable_phases(rating, observability, rest, rate))
         )
     limit = settings.axes.max_hinge_residual_deg
     return _result(
-        q_rel, delta, rating, var, q1, q2, hinge, rate, method, causal, ref, notes, axes, limit
+        q_rel, delta, rating, var, q1, q2, hinge, rate, method, causal, ref, found, axes, limit
     )
-
-
-def _screen(arrays: dict[str, FloatArray], rate: float, settings: Settings) -> list[str]:
-    """Apply :mod:`magfree.inputs.plausibility` to both sensors (in ``arrays``, in place: untrusted
-    samples become NaN); its warnings, returned as notes for ``TrackResult.warnings``.
-
-    Raises
-    ------
-    ValueError
-        For a dead sensor.
-    """
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", quality.MagfreeWarning)
-        for i in (1, 2):
-            arrays[f"gyr{i}"], arrays[f"acc{i}"] = plausibility.screen_sensor(
-                arrays[f"gyr{i}"], arrays[f"acc{i}"], i, rate, settings.check_units
-            )
-    for w in caught:  # anything else than the rule's notes goes on as it came
-        if not issubclass(w.category, quality.MagfreeWarning):
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    return [str(w.message) for w in caught if issubclass(w.category, quality.MagfreeWarning)]
-
-
-def _input_notes(arrays: dict[str, FloatArray], rate: float) -> list[str]:
-    """Warnings about the raw signals (saturation)."""
-    return [quality.saturation(name, x, rate) for name, x in arrays.items()]
 
 
 def _fuse_segments(
@@ -421,13 +271,13 @@ def _result(
     method: str,
     causal: bool,
     ref: FloatArray | None,
-    notes: list[str],
+    found: list[str],
     axes: HingeAxes | None,
     fit_limit: float,
 ) -> TrackResult:
     alpha, res = hinge.angle_and_residual(q_rel, ref)
     given = method == "kc" and axes is not None and axes.method == "given"
-    messages = _issue([*notes, _axes_fit_note(res, given, fit_limit)])
+    messages = notes.issue([*found, notes.axes_fit(res, given, fit_limit)])
     return TrackResult(
         quat_rel=q_rel,
         joint_angle=alpha,
@@ -446,35 +296,6 @@ def _result(
         axes=axes,
         reference_quat_rel=ref,
     )
-
-
-def _axes_fit_note(residual: FloatArray, given: bool, limit: float) -> str:
-    """A note when the axes the user gave do not fit the motion ('' when they do, or were
-    estimated): a median constraint residual above the limit at which estimated axes are "not
-    a hinge pair" (``limit``, deg: ``Settings.axes.max_hinge_residual_deg``). Correct axes stay
-    well below it (0.5–4.5° on the DIODEM hinges, rigid and soft tissue); a sensor upside down
-    or an axis given in the other sensor's frame gives tens of degrees, and a joint angle nobody
-    can trust while every other check passes."""
-    res = residual[np.isfinite(residual)]
-    if not given or not res.size:
-        return ""
-    median = float(np.degrees(np.median(res)))
-    if median <= limit:
-        return ""
-    return (
-        f"the given hinge axes do not fit the motion: median constraint residual {median:.1f}° "
-        f"(above {limit:g}°, correct axes stay well below): the joint angle is not to be "
-        "trusted; check axis1/axis2 against the sensors' frames (a sensor upside down, an axis "
-        "in the other sensor's frame), or leave them out to estimate them"
-    )
-
-
-def _issue(notes: list[str]) -> tuple[str, ...]:
-    """The non-empty notes, each issued as a :class:`quality.MagfreeWarning`."""
-    messages = tuple(m for m in notes if m)
-    for m in messages:
-        quality.warn(m)
-    return messages
 
 
 def _estimate_axes(
@@ -505,48 +326,3 @@ def _estimate_axes(
             "joint angle; give the axes if you know them"
         )
     return axes
-
-
-def _track_causal(
-    arrays: dict[str, FloatArray],
-    rate: float,
-    j1: FloatArray | None,
-    j2: FloatArray | None,
-    settings: Settings,
-    ref: FloatArray | None,
-    screened: list[str],
-) -> TrackResult:
-    tracker = HingeTracker(rate, j1, j2, settings, reference_quat_rel=ref)
-    tracker.screen.done = True  # track() applied magfree.inputs.plausibility to the arrays
-    tracker.update_batch(arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"])
-    c = tracker.last_chunk
-    notes = screened + _input_notes(arrays, rate)
-    notes += tracker.dropout_notes()
-    if j1 is None:
-        if not tracker.axes_converged:
-            raise ValueError(
-                f"axis1/axis2: hinge axes not identifiable from the motion (online: "
-                f"{tracker.axes_status()}): no joint angle; give the axes if you know them"
-            )
-        else:
-            first = int(np.argmax(np.isfinite(c.quat_rel[:, 0])))
-            notes.append(
-                f"hinge axes estimated online; output from {first / rate:.1f} s, when they "
-                f"had converged ({tracker.axes.method}); NaN before"
-            )
-    notes.append(
-        quality.describe_phases(
-            quality.unobservable_phases(c.rating, c.observability, c.rest, rate)
-        )
-    )
-    notes.append(_axes_fit_note(c.residual, j1 is not None, settings.axes.max_hinge_residual_deg))
-    messages = _issue(notes)
-    return TrackResult.from_chunk(
-        c,
-        tracker.axis1,
-        tracker.axis2,
-        rate,
-        warnings=messages,
-        axes=tracker.axes if j1 is None else given_axes(j1, j2),
-        reference_quat_rel=ref,
-    )

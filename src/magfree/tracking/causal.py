@@ -1,0 +1,60 @@
+"""Causal tracking of a whole recording: the streaming tracker run on it at once."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..inputs import quality
+from ..settings import Settings
+from ..stages.axes import given_axes
+from . import notes
+from .online import HingeTracker
+from .results import TrackResult
+
+FloatArray = NDArray[np.float64]
+
+
+def track_causal(
+    arrays: dict[str, FloatArray],
+    rate: float,
+    j1: FloatArray | None,
+    j2: FloatArray | None,
+    settings: Settings,
+    ref: FloatArray | None,
+    screened: list[str],
+) -> TrackResult:
+    tracker = HingeTracker(rate, j1, j2, settings, reference_quat_rel=ref)
+    tracker.screen.done = True  # track() applied magfree.inputs.plausibility to the arrays
+    tracker.update_batch(arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"])
+    c = tracker.last_chunk
+    found = screened + notes.input_notes(arrays, rate)
+    found += tracker.dropout_notes()
+    if j1 is None:
+        if not tracker.axes_converged:
+            raise ValueError(
+                f"axis1/axis2: hinge axes not identifiable from the motion (online: "
+                f"{tracker.axes_status()}): no joint angle; give the axes if you know them"
+            )
+        else:
+            first = int(np.argmax(np.isfinite(c.quat_rel[:, 0])))
+            found.append(
+                f"hinge axes estimated online; output from {first / rate:.1f} s, when they "
+                f"had converged ({tracker.axes.method}); NaN before"
+            )
+    found.append(
+        quality.describe_phases(
+            quality.unobservable_phases(c.rating, c.observability, c.rest, rate)
+        )
+    )
+    found.append(notes.axes_fit(c.residual, j1 is not None, settings.axes.max_hinge_residual_deg))
+    messages = notes.issue(found)
+    return TrackResult.from_chunk(
+        c,
+        tracker.axis1,
+        tracker.axis2,
+        rate,
+        warnings=messages,
+        axes=tracker.axes if j1 is None else given_axes(j1, j2),
+        reference_quat_rel=ref,
+    )

@@ -1,0 +1,72 @@
+"""What tracking tells the user: the notes of a run, issued as warnings and kept in the result.
+
+Every note is issued as a :class:`magfree.MagfreeWarning` and returned for
+``TrackResult.warnings``, offline and causal alike.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..inputs import plausibility, quality
+from ..settings import Settings
+
+FloatArray = NDArray[np.float64]
+
+
+def screen(arrays: dict[str, FloatArray], rate: float, settings: Settings) -> list[str]:
+    """Apply :mod:`magfree.inputs.plausibility` to both sensors (in ``arrays``, in place: untrusted
+    samples become NaN); its warnings, returned as notes for ``TrackResult.warnings``.
+
+    Raises
+    ------
+    ValueError
+        For a dead sensor.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", quality.MagfreeWarning)
+        for i in (1, 2):
+            arrays[f"gyr{i}"], arrays[f"acc{i}"] = plausibility.screen_sensor(
+                arrays[f"gyr{i}"], arrays[f"acc{i}"], i, rate, settings.check_units
+            )
+    for w in caught:  # anything else than the rule's notes goes on as it came
+        if not issubclass(w.category, quality.MagfreeWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return [str(w.message) for w in caught if issubclass(w.category, quality.MagfreeWarning)]
+
+
+def input_notes(arrays: dict[str, FloatArray], rate: float) -> list[str]:
+    """Warnings about the raw signals (saturation)."""
+    return [quality.saturation(name, x, rate) for name, x in arrays.items()]
+
+
+def axes_fit(residual: FloatArray, given: bool, limit: float) -> str:
+    """A note when the axes the user gave do not fit the motion ('' when they do, or were
+    estimated): a median constraint residual above the limit at which estimated axes are "not
+    a hinge pair" (``limit``, deg: ``Settings.axes.max_hinge_residual_deg``). Correct axes stay
+    well below it (0.5–4.5° on the DIODEM hinges, rigid and soft tissue); a sensor upside down
+    or an axis given in the other sensor's frame gives tens of degrees, and a joint angle nobody
+    can trust while every other check passes."""
+    res = residual[np.isfinite(residual)]
+    if not given or not res.size:
+        return ""
+    median = float(np.degrees(np.median(res)))
+    if median <= limit:
+        return ""
+    return (
+        f"the given hinge axes do not fit the motion: median constraint residual {median:.1f}° "
+        f"(above {limit:g}°, correct axes stay well below): the joint angle is not to be "
+        "trusted; check axis1/axis2 against the sensors' frames (a sensor upside down, an axis "
+        "in the other sensor's frame), or leave them out to estimate them"
+    )
+
+
+def issue(notes: list[str]) -> tuple[str, ...]:
+    """The non-empty notes, each issued as a :class:`magfree.MagfreeWarning`."""
+    messages = tuple(m for m in notes if m)
+    for m in messages:
+        quality.warn(m)
+    return messages

@@ -1,0 +1,165 @@
+"""The online axis estimate of :class:`magfree.HingeTracker`: when to estimate, when to take
+an estimate over.
+
+Refresh instants come every ``Settings.axis_refresh`` seconds; after each converged estimate
+the interval doubles, up to ``Settings.axis_refresh_max``, and an estimate that has not
+converged sets it back to ``axis_refresh``. At a refresh instant (when the estimator has new
+chunks) an estimate starts on the data so far. ``update()`` advances it one step per sample
+(a pass over the stored chunks), so no call stalls for the whole estimate; when it ends, its
+axes are taken over from the next sample, about 30 samples after the instant (as many as it
+has steps). ``update_batch()`` runs it at once and schedules the takeover at the sample where
+the steps would have ended, so both paths switch axes at the same sample. An estimate still
+running at the next refresh instant is finished and taken over there. An estimate that fails
+(an exception, Ctrl-C) is dropped; the next refresh instant starts another.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+
+from ..inputs import quality
+from ..settings import Settings
+from ..stages._steps import Stepwise
+from ..stages.axes import HingeAxes, HingeAxisEstimator
+
+
+class OnlineAxes:
+    """The axis estimator of a tracker and its schedule.
+
+    Parameters
+    ----------
+    rate : float
+        Sampling rate, Hz.
+    settings : Settings
+        The tracker's settings (``axes``, ``fusion``, ``axis_refresh``, ``axis_refresh_max``,
+        ``axis_settle``).
+    take : callable
+        ``take(estimate, converged)``, called with each estimate when it is taken over.
+
+    Attributes
+    ----------
+    estimator : HingeAxisEstimator
+        Fed by the tracker with every sample and its orientations.
+    """
+
+    def __init__(
+        self, rate: float, settings: Settings, take: Callable[[HingeAxes, bool], None]
+    ) -> None:
+        self.rate = rate
+        self.estimator = HingeAxisEstimator(
+            rate,
+            # the online filters have just started: their inclination is least accurate
+            replace(
+                settings.axes, settle_time=max(settings.axes.settle_time, settings.axis_settle)
+            ),
+            fusion_settings=settings.fusion,
+        )
+        self._take_over = take
+        self._refresh = max(1, round(settings.axis_refresh * rate))
+        self._refresh_max = max(self._refresh, round(settings.axis_refresh_max * rate))
+        self._interval = self._refresh  # samples between refresh instants
+        self.next_refresh = self._refresh  # sample count of the next refresh instant
+        self._samples_seen = 0  # estimator samples behind the last estimate started
+        self._said_not_hinge = False
+        self._pending: Stepwise[HingeAxes] | None = None  # estimate in progress (update)
+        self.due: tuple[HingeAxes, int] | None = None  # its result and takeover sample (batch)
+
+    def after_sample(self, n: int, stepwise: bool) -> None:
+        """After sample ``n``: advance or take over the estimate in progress; start one."""
+        if self._pending is not None:
+            self._step_pending(n)
+        elif self.due is not None and self.due[1] == n:
+            self._take(self.due[0], n)
+            self.due = None
+        if n == self.next_refresh:
+            self.next_refresh += self._interval
+            self._start(n, stepwise)
+
+    def piece_end(self, n: int, a: int, stop: int) -> int:
+        """Where a batch piece that starts at chunk row ``a`` (sample count ``n``) ends: the
+        next refresh instant or takeover, at most ``stop``."""
+        b = a + self.next_refresh - n
+        if self.due is not None:
+            b = min(b, a + self.due[1] - n)
+        return min(b, stop)
+
+    def schedule_pending(self, n: int) -> None:
+        """Before a batch: run the estimate in progress to the end, due where update() would
+        have taken it over (one step per sample from the next one)."""
+        if self._pending is not None:
+            pending, self._pending = self._pending, None
+            calls = pending.run()
+            self.due = (pending.result, n + calls)
+
+    def status(self, n: int, converged: bool, latest: HingeAxes | None) -> str:
+        """One line: where the estimate stands after ``n`` samples (why it has not converged)."""
+        if converged:
+            return f"converged ({latest.method})" if latest is not None else "converged"
+        secs = n / self.rate
+        s = self.estimator.settings
+        if latest is None:
+            return (
+                f"no estimate after {secs:.1f} s of input (the first needs "
+                f"{s.chunk_duration / 2:g} s of valid samples)"
+            )
+        if not latest.identifiable:
+            return f"after {secs:.1f} s: {latest.message}"
+        std = float(np.max(latest.axis_std_deg))
+        return (
+            f"after {secs:.1f} s: axis std {std:.1f}° > {s.converged_std_deg:g}° needed to converge"
+        )
+
+    def _start(self, n: int, stepwise: bool) -> None:
+        est = self.estimator
+        # a new estimate once there is at least half a chunk of new data
+        if est.samples_used - self._samples_seen < est.min_new_samples:
+            return
+        self._samples_seen = est.samples_used
+        self._finish(n)
+        steps = est.estimate_steps()
+        if stepwise:
+            self._pending = steps
+            self._step_pending(n)  # its first step at the sample that started it
+            return
+        calls = steps.run()
+        if calls == 1:
+            self._take(steps.result, n)
+        else:  # stepwise, its last step would come calls - 1 samples later
+            self.due = (steps.result, n + calls - 1)
+
+    def _step_pending(self, n: int) -> None:
+        """One step of the estimate in progress; taken over when it ends."""
+        assert self._pending is not None
+        try:
+            done = self._pending.step()
+        except BaseException:
+            self._pending = None  # dropped: the next refresh instant starts another
+            raise
+        if done:
+            result, self._pending = self._pending.result, None
+            self._take(result, n)
+
+    def _finish(self, n: int) -> None:
+        """Take over an estimate in progress now (finishing its steps at once)."""
+        if self._pending is not None:
+            pending, self._pending = self._pending, None
+            pending.run()
+            self._take(pending.result, n)
+        elif self.due is not None:
+            self._take(self.due[0], n)
+            self.due = None
+
+    def _take(self, result: HingeAxes, n: int) -> None:
+        converged = self.estimator.is_converged(result)
+        self._take_over(result, converged)
+        if converged:
+            self._interval = min(2 * self._interval, self._refresh_max)
+        else:  # not (or no longer) converged: refresh at the base interval again
+            self._interval = self._refresh
+            if not result.hinge_pair and not self._said_not_hinge:
+                # a first-class answer: say it once, while the output stays NaN
+                self._said_not_hinge = True
+                quality.warn(f"hinge axes (online, after {n / self.rate:.1f} s): {result.message}")

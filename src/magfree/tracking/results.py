@@ -1,0 +1,187 @@
+"""The result types of tracking: one record of per-sample outputs for every path.
+
+:class:`JointOutputs` defines the outputs that offline tracking, causal tracking and the chunks
+of :class:`magfree.HingeTracker` share (relative orientation, joint angle, δ, rating, residual,
+the two orientations used); :class:`TrackResult` (a whole recording, :func:`magfree.track`) and
+:class:`StreamChunk` (one :meth:`magfree.HingeTracker.update_batch` call) add what only they
+have. All are constructed by keyword.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..stages import joint
+from ..stages.axes import HingeAxes
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, kw_only=True)
+class JointOutputs:
+    """The per-sample outputs of every tracking path, ``n`` samples, sample-major float64.
+
+    Attributes
+    ----------
+    quat_rel : (n, 4) array
+        ``q_S1_S2``: orientation of segment 2 relative to segment 1 (eq. 1); NaN where there is
+        no estimate (dropouts, axes not known yet).
+    joint_angle : (n,) array
+        Rotation of segment 2 relative to segment 1 about the hinge axis, rad in (-π, π],
+        positive counter-clockwise about ``axis1`` (right-hand rule). Its zero: see
+        ``reference_quat_rel`` and :func:`magfree.track` ("The joint angle's zero").
+    heading_offset : (n,) array
+        δ(t), rad in (-π, π]: ``q_E1_E2 = R_z(δ)``.
+    rating : (n,) array
+        Certainty 0..1 of δ at each sample (NaN for the baselines, which estimate no δ).
+    residual : (n,) array
+        Constraint residual: angle between ``q_S1_S2 · axis2`` and ``axis1``, rad; 0 for a
+        perfect hinge.
+    quat1, quat2 : (n, 4) arrays
+        The orientations used: ``q_E1_S1``, ``q_E2_S2`` (6D; 9D for ``method="9d"``; online 6D
+        in a chunk; NaN at dropouts).
+    """
+
+    quat_rel: FloatArray
+    joint_angle: FloatArray
+    heading_offset: FloatArray
+    rating: FloatArray
+    residual: FloatArray
+    quat1: FloatArray
+    quat2: FloatArray
+
+
+@dataclass(frozen=True, kw_only=True)
+class StreamChunk(JointOutputs):
+    """Outputs of one :meth:`magfree.HingeTracker.update_batch` call, ``n`` samples.
+
+    The fields of :class:`JointOutputs` (``quat_rel`` ... ``quat2``), and:
+
+    Attributes
+    ----------
+    heading_variance : (n,) array
+        Variance of δ, rad² (its square root is :attr:`heading_std`, as in
+        :class:`magfree.TrackResult`; :meth:`magfree.TrackResult.from_chunk` makes one of it).
+    observability : (n,) array
+        Product of the horizontal projections of the two joint axes, 0..1.
+    rest : (n,) bool array
+        Both sensors at rest (VQF's rest detection).
+    """
+
+    heading_variance: FloatArray
+    observability: FloatArray
+    rest: NDArray[np.bool_]
+
+    @property
+    def heading_std(self) -> FloatArray:
+        """Standard deviation of δ, rad, ``(n,)``: ``sqrt(heading_variance)``."""
+        return np.sqrt(self.heading_variance)
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrackResult(JointOutputs):
+    """Result of :func:`magfree.track`, ``N`` samples.
+
+    The fields of :class:`JointOutputs` (``quat_rel`` ... ``quat2``; ``quat1``, ``quat2`` are 6D,
+    9D for ``method="9d"``), and:
+
+    Attributes
+    ----------
+    heading_std : (N,) array
+        Standard deviation of δ, rad (NaN for the baselines); its square is
+        :attr:`heading_variance`, as in :class:`magfree.StreamChunk`.
+    axis1, axis2 : (3,) arrays
+        Unit hinge axis in S1 and in S2.
+    rate : float
+        Sampling rate, Hz.
+    method : str
+        ``"kc"``, ``"6d"`` or ``"9d"``.
+    causal : bool
+        Whether only past samples were used at each sample.
+    axes : HingeAxes or None
+        The hinge axes used and how far to trust them. Estimated (``track`` called without
+        axes): the estimate with its certainty (``axis1``/``axis2`` above are then
+        ``axes.axis1``/``axes.axis2``; causally, the last online estimate). Given: an echo of
+        them, ``axes.method == "given"``, certainty 1.
+    reference_quat_rel : (4,) array or None
+        The pose ``q_S1_S2`` at which the joint angle is 0, when one was given.
+    warnings : tuple of str
+        What the tracker found and did that the user should know (dropouts bridged or not,
+        saturation, phases where δ was not observable); each was also issued as a
+        :class:`magfree.inputs.quality.MagfreeWarning`.
+    """
+
+    heading_std: FloatArray
+    axis1: FloatArray
+    axis2: FloatArray
+    rate: float
+    method: str
+    causal: bool
+    warnings: tuple[str, ...] = ()
+    axes: HingeAxes | None = None
+    reference_quat_rel: FloatArray | None = None
+
+    @classmethod
+    def from_chunk(
+        cls,
+        chunk: StreamChunk,
+        axis1: ArrayLike,
+        axis2: ArrayLike,
+        rate: float,
+        *,
+        warnings: tuple[str, ...] = (),
+        axes: HingeAxes | None = None,
+        reference_quat_rel: FloatArray | None = None,
+    ) -> TrackResult:
+        """The result of causal tracking (``method="kc"``) from the outputs of
+        :meth:`magfree.HingeTracker.update_batch`, ``chunk``, with the axes ``(3,)`` in S1 and
+        S2 that the tracker used and the sampling rate ``rate`` (Hz). The arrays are shared, not
+        copied.
+        """
+        return cls(
+            **{name: getattr(chunk, name) for name in JOINT_OUTPUTS},
+            heading_std=chunk.heading_std,
+            axis1=np.asarray(axis1, dtype=float),
+            axis2=np.asarray(axis2, dtype=float),
+            rate=float(rate),
+            method="kc",
+            causal=True,
+            warnings=tuple(warnings),
+            axes=axes,
+            reference_quat_rel=reference_quat_rel,
+        )
+
+    @property
+    def heading_variance(self) -> FloatArray:
+        """Variance of δ, rad², ``(N,)``: ``heading_std**2`` (the name of
+        :class:`magfree.StreamChunk` and :class:`magfree.HingeTracker`)."""
+        return self.heading_std**2
+
+    @property
+    def n(self) -> int:
+        """Number of samples."""
+        return len(self.quat_rel)
+
+    @property
+    def t(self) -> FloatArray:
+        """Time of each sample, s, from 0."""
+        return np.arange(self.n) / self.rate
+
+    @property
+    def quat_rel_hinge(self) -> FloatArray:
+        """``q_S1_S2`` ``(N, 4)`` projected onto the hinge about ``axis1``/``axis2``.
+
+        :func:`magfree.stages.joint.project_onto_hinge` of ``quat_rel``: the relative orientation
+        a perfect hinge with these axes would have, the sensors' motion beyond the hinge
+        removed. For sensors on soft tissue (whose segments form the hinge) it is the better
+        estimate of the segments' relative orientation; for rigid mounts on a joint with play,
+        or with axes that are off the real hinge, ``quat_rel`` is (README, "Accuracy on real
+        recordings").
+        """
+        return joint.project_onto_hinge(self.quat_rel, self.axis1, self.axis2)
+
+
+JOINT_OUTPUTS = tuple(JointOutputs.__dataclass_fields__)  # the shared fields' names
