@@ -1,34 +1,54 @@
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 
 import pytest
 
 from magfree.stages._steps import Stepwise
 
 
-def _three_steps(sw):
-    yield
-    yield
-    sw.finish("done")
+class _Count(Stepwise[str]):
+    """Three steps: pause, pause, then a sub-computation of two steps whose result ends it."""
+
+    def __init__(self, context=None):
+        super().__init__(context or nullcontext)
+        self.log = []
+
+    def start(self):
+        self.log.append("a")
+        return self.pause(self._b)
+
+    def _b(self):
+        self.log.append("b")
+        return self.pause(self._c)
+
+    def _c(self):
+        return self.call(_Two(self.log), lambda r: self.finish(f"done after {r}"))
 
 
-def _one_step(sw):
-    sw.finish(7)
-    yield  # pragma: no cover - a computation that ends in its first step
+class _Two(Stepwise[str]):
+    def __init__(self, log):
+        super().__init__()
+        self.log = log
+
+    def start(self):
+        self.log.append("sub 1")  # runs in the step that called it
+        return self.pause(lambda: self.log.append("sub 2") or self.finish("sub"))
 
 
 def test_run_sets_the_result_and_returns_the_steps_it_took():
-    sw = Stepwise(_three_steps)
-    assert sw.run() == 3 and sw.done and sw.result == "done"
-    assert Stepwise(_one_step).run() == 1
+    sw = _Count()
+    assert sw.run() == 4 and sw.done and sw.result == "done after sub"
+    assert sw.log == ["a", "b", "sub 1", "sub 2"]
 
 
 def test_step_by_step_and_no_result_before_the_end():
-    sw = Stepwise(_three_steps)
+    sw = _Count()
     assert not sw.step()
     with pytest.raises(RuntimeError, match="has not ended"):
         _ = sw.result
     assert not sw.step()
-    assert sw.step() and sw.result == "done"
+    assert not sw.step() and sw.log[-1] == "sub 1"  # the sub-computation's first step
+    assert sw.step() and sw.result == "done after sub"
+    assert sw.step() and sw.log == ["a", "b", "sub 1", "sub 2"]  # nothing runs twice
 
 
 def test_each_step_runs_in_a_fresh_context():
@@ -39,5 +59,5 @@ def test_each_step_runs_in_a_fresh_context():
         entered.append(True)
         yield
 
-    assert Stepwise(_three_steps, context).run() == 3
-    assert len(entered) == 3
+    assert _Count(context).run() == 4
+    assert len(entered) == 4

@@ -220,11 +220,14 @@ def test_a_failing_axis_estimate_is_dropped_and_the_next_refresh_starts_another(
         if len(calls) > 1:
             return real()
 
-        def steps(sw):
-            yield
-            raise RuntimeError("step failed")
+        class Failing(Stepwise):
+            def start(self):
+                return self.pause(self.fail)
 
-        return Stepwise(steps)
+            def fail(self):
+                raise RuntimeError("step failed")
+
+        return Failing()
 
     est.estimate_steps = failing_once
     failed = 0

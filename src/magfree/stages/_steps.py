@@ -8,40 +8,68 @@ both paths take the result over at the same sample.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from contextlib import AbstractContextManager, nullcontext
 from typing import Generic, TypeVar
 
 T = TypeVar("T")
+U = TypeVar("U")
+
+Phase = Callable[[], bool]  # one piece of work; True: pause after it, False: the computation ended
 
 
 class Stepwise(Generic[T]):
     """A computation in bounded steps: :meth:`step` does the next one, :attr:`result` holds
     the outcome once :attr:`done`.
 
+    A subclass writes the computation as *phases*, methods without arguments that do one
+    bounded piece of work and end with one of
+
+    - ``return self.pause(phase)``: the step ends here, the next one starts with ``phase``;
+    - ``return phase()``: go on with ``phase`` in the same step;
+    - ``return self.call(sub, then)``: run the computation ``sub`` (a :class:`Stepwise`) as part
+      of this one, its steps being this one's; in the step in which ``sub`` ends,
+      ``then(sub.result)`` goes on;
+    - ``return self.finish(result)``: the computation ends with ``result``.
+
+    The first phase is :meth:`start`.
+
     Parameters
     ----------
-    pieces : iterator
-        The computation: each ``next`` does one step's work; the last step stores the outcome
-        with :meth:`finish` (and ends the iterator).
     context : callable, optional
-        Each step runs inside a fresh ``context()`` (left between steps).
+        Each :meth:`step` runs inside a fresh ``context()`` (left between steps).
     """
 
-    def __init__(
-        self,
-        pieces: Callable[[Stepwise[T]], Iterator[None]],
-        context: Callable[[], AbstractContextManager[object]] = nullcontext,
-    ) -> None:
-        self._pieces = pieces(self)
+    def __init__(self, context: Callable[[], AbstractContextManager[object]] = nullcontext) -> None:
         self._context = context
+        self._next: Phase = self.start
         self.done = False
         self._result: T | None = None
 
-    def finish(self, result: T) -> None:
-        """Store the outcome (the computation's last act)."""
+    def start(self) -> bool:
+        """The first phase."""
+        raise NotImplementedError
+
+    def pause(self, phase: Phase) -> bool:
+        """End this step; the next starts with ``phase``."""
+        self._next = phase
+        return True
+
+    def finish(self, result: T) -> bool:
+        """End the computation with ``result``."""
         self._result = result
         self.done = True
+        return False
+
+    def call(self, sub: Stepwise[U], then: Callable[[U], bool]) -> bool:
+        """Run ``sub`` to its end as part of this computation, then ``then(sub.result)``."""
+
+        def resume() -> bool:
+            if sub._next():
+                return self.pause(resume)
+            return then(sub.result)
+
+        return resume()
 
     @property
     def result(self) -> T:
@@ -51,9 +79,11 @@ class Stepwise(Generic[T]):
         return self._result  # type: ignore[return-value]
 
     def step(self) -> bool:
-        """Do the next step; True when the computation has ended with it."""
+        """Do the next step; True when the computation has ended (with it or before)."""
+        if self.done:
+            return True
         with self._context():
-            next(self._pieces, None)
+            self._next()
         return self.done
 
     def run(self) -> int:

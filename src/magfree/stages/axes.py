@@ -80,9 +80,7 @@ from __future__ import annotations
 import itertools
 import math
 import warnings
-from collections.abc import Generator
 from dataclasses import dataclass, field
-from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -92,8 +90,8 @@ from ..inputs import validate
 from . import fusion
 from ._steps import Stepwise
 from ._threads import one_blas_thread
+from .axes_sign import SignDecision, SignSteps
 from .axes_sign import angle_deg as _angle_deg
-from .axes_sign import decide_sign
 from .axes_verdict import MIN_RATE_RMS as _MIN_RATE_RMS
 from .axes_verdict import verdict
 from .axis_settings import AxisSettings
@@ -101,8 +99,6 @@ from .fusion import FusionSettings
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
-T = TypeVar("T")
-Steps = Generator[None, None, T]  # yields None between steps, returns the result
 
 __all__ = [
     "AxisSettings",
@@ -405,7 +401,7 @@ class HingeAxisEstimator:
         tail = self._tail_chunk()
         if tail is not None:
             chunks.append(tail)
-        return _solve_stepwise(chunks, self._rate_d, self._block, self.settings)
+        return _Solve(chunks, self._rate_d, self._block, self.settings)
 
     def is_converged(self, est: HingeAxes) -> bool:
         """Whether ``est`` is identifiable with ``axis_std_deg`` ≤ the settings'."""
@@ -807,42 +803,10 @@ class _Problem:
             b=b,
         )
 
-    def refine(
-        self, j1: FloatArray, j2: FloatArray, iterations: int
-    ) -> Steps[tuple[FloatArray, FloatArray, float]]:
-        """Levenberg-Marquardt on (A1) from ``(j1, j2)``; returns the axes and their cost.
-
-        A generator (:data:`Steps`): it yields after each pass over the samples.
-        """
-        j1 = j1 / np.linalg.norm(j1)
-        j2 = j2 / np.linalg.norm(j2)
-        lin = self.linearize(j1, j2)
-        yield
-        f = float(lin.costs.sum())
-        mu = 1e-4
-        for _ in range(iterations):
-            A = lin.S + mu * np.diag(np.diag(lin.S)) + 1e-12 * np.eye(4)
-            try:
-                u = -np.linalg.solve(A, lin.grad)
-            except np.linalg.LinAlgError:
-                break
-            n1 = _unit(j1 + lin.B1 @ u[:2])
-            n2 = _unit(j2 + lin.B2 @ u[2:])
-            f_new = self.cost(n1, n2)
-            yield
-            if f_new <= f:
-                small = f - f_new <= 1e-10 * max(f, 1e-12) or float(np.abs(u).max()) < 1e-9
-                j1, j2, f = n1, n2, f_new
-                if small:
-                    break
-                lin = self.linearize(j1, j2)
-                yield
-                mu = max(0.1 * mu, 1e-10)
-            else:
-                mu *= 10.0
-                if mu > 1e6:
-                    break
-        return j1, j2, f
+    def refine(self, j1: FloatArray, j2: FloatArray, iterations: int) -> _Refine:
+        """Levenberg-Marquardt on (A1) from ``(j1, j2)``, in steps of one pass over the samples;
+        its result: the axes and their cost."""
+        return _Refine(self, j1, j2, iterations)
 
     def joint_motion_deg(self, lin: _Linearization) -> float:
         """Circular standard deviation (deg) of the joint angle about ``lin``'s axes.
@@ -917,6 +881,64 @@ class _Problem:
         return out[0], out[1]
 
 
+class _Refine(Stepwise[tuple[FloatArray, FloatArray, float]]):
+    """:meth:`_Problem.refine`: Levenberg-Marquardt on (A1), one pass over the samples a step
+    (a linearization, or the cost of a trial step)."""
+
+    def __init__(self, prob: _Problem, j1: FloatArray, j2: FloatArray, iterations: int) -> None:
+        super().__init__()
+        self._prob = prob
+        self._j1 = j1 / np.linalg.norm(j1)
+        self._j2 = j2 / np.linalg.norm(j2)
+        self._iterations = iterations
+
+    def start(self) -> bool:
+        self._lin = self._prob.linearize(self._j1, self._j2)
+        return self.pause(self._first)
+
+    def _first(self) -> bool:
+        self._f = float(self._lin.costs.sum())
+        self._mu = 1e-4
+        self._done_iterations = 0
+        return self._trial()
+
+    def _trial(self) -> bool:
+        if self._done_iterations == self._iterations:
+            return self._end()
+        self._done_iterations += 1
+        lin = self._lin
+        A = lin.S + self._mu * np.diag(np.diag(lin.S)) + 1e-12 * np.eye(4)
+        try:
+            self._u = -np.linalg.solve(A, lin.grad)
+        except np.linalg.LinAlgError:
+            return self._end()
+        self._n1 = _unit(self._j1 + lin.B1 @ self._u[:2])
+        self._n2 = _unit(self._j2 + lin.B2 @ self._u[2:])
+        self._f_new = self._prob.cost(self._n1, self._n2)
+        return self.pause(self._judge)
+
+    def _judge(self) -> bool:
+        f, f_new, u = self._f, self._f_new, self._u
+        if f_new <= f:
+            small = f - f_new <= 1e-10 * max(f, 1e-12) or float(np.abs(u).max()) < 1e-9
+            self._j1, self._j2, self._f = self._n1, self._n2, f_new
+            if small:
+                return self._end()
+            self._lin = self._prob.linearize(self._j1, self._j2)
+            return self.pause(self._accepted)
+        self._mu *= 10.0
+        if self._mu > 1e6:
+            return self._end()
+        return self._trial()
+
+    def _accepted(self) -> bool:
+        self._mu = max(0.1 * self._mu, 1e-10)
+        return self._trial()
+
+    def _end(self) -> bool:
+        return self.finish((self._j1, self._j2, self._f))
+
+
 @dataclass(frozen=True)
 class _Linearization:
     """(A1) at the axes ``j1``, ``j2``: the slow residual (rad, RMS of 1-s means), chunk costs,
@@ -939,116 +961,158 @@ class _Linearization:
     b: FloatArray
 
 
-def _solve(chunks: list[_Chunk], rate_d: float, block: int, s: AxisSettings) -> HingeAxes:
-    """Estimate the axes from the chunks (the shared core of the batch and online forms)."""
-    steps = _solve_stepwise(chunks, rate_d, block, s)
-    steps.run()
-    return steps.result
+class _Solve(Stepwise[HingeAxes]):
+    """The axes from the chunks (the shared core of the batch and online forms), in steps of
+    one pass over the samples, each with one BLAS thread."""
 
+    def __init__(self, chunks: list[_Chunk], rate_d: float, block: int, s: AxisSettings) -> None:
+        super().__init__(one_blas_thread)
+        self._chunks, self._rate_d, self._block, self._s = chunks, rate_d, block, s
 
-def _solve_stepwise(
-    chunks: list[_Chunk], rate_d: float, block: int, s: AxisSettings
-) -> Stepwise[HingeAxes]:
-    """:func:`_solve` in bounded steps, each with one BLAS thread."""
+    def start(self) -> bool:
+        if not self._chunks:
+            return self.finish(_no_data("no usable samples yet (not even half a chunk)"))
+        self._prob = _Problem(self._chunks, self._rate_d)
+        return self.pause(self._lift)
 
-    def pieces(sw: Stepwise[HingeAxes]) -> Steps[None]:
-        sw.finish((yield from _solve_steps(chunks, rate_d, block, s)))
+    def _lift(self) -> bool:
+        # starting points: lifted gyroscope constraint and inclination null vectors, both pairings
+        self._lifted = _lifted_gyro(self._prob.gyr1, self._prob.gyr2)
+        return self.pause(self._inclined_start)
 
-    return Stepwise(pieces, one_blas_thread)
+    def _inclined_start(self) -> bool:
+        prob = self._prob
+        self._starts = [] if self._lifted is None else [self._lifted]
+        g1 = prob.R1[:, 2, :]  # vertical in S1
+        g2 = prob.R2[:, 2, :]
+        # g1·j1 − g2·j2 = 0: the right singular vector of [g1, −g2] of the least singular value
+        v = np.linalg.svd(np.concatenate((g1, -g2), axis=1), full_matrices=False)[2][-1]
+        if min(np.linalg.norm(v[:3]), np.linalg.norm(v[3:])) > 0.1:
+            self._starts.append((_unit(v[:3]), _unit(v[3:])))
+        return self.pause(self._horizontal_start)
 
+    def _horizontal_start(self) -> bool:
+        # axis horizontal throughout: the normals of the planes the verticals move in
+        self._normals = (
+            np.linalg.svd(self._prob.R1[:, 2, :], full_matrices=False)[2][-1],
+            np.linalg.svd(self._prob.R2[:, 2, :], full_matrices=False)[2][-1],
+        )
+        return self.pause(self._start_costs)
 
-def _solve_steps(
-    chunks: list[_Chunk], rate_d: float, block: int, s: AxisSettings
-) -> Steps[HingeAxes]:
-    """:func:`_solve` as :data:`Steps`: it yields after each pass over the samples."""
-    if not chunks:
-        return _no_data("no usable samples yet (not even half a chunk)")
-    prob = _Problem(chunks, rate_d)
-    yield
-    samples = prob.m * block
-    # starting points: lifted gyroscope constraint and inclination null vectors, both pairings
-    lifted = _lifted_gyro(prob.gyr1, prob.gyr2)
-    yield
-    starts = yield from _starting_points(prob, lifted)
-    costs = []
-    for j1, j2 in starts:
-        for sg in (1.0, -1.0):
-            costs.append((prob.cost(j1, sg * j2), j1, sg * j2))
-            yield
-    scored = sorted(costs, key=lambda t: t[0])
-    best: tuple[FloatArray, FloatArray, float] | None = None
-    refined: list[tuple[FloatArray, FloatArray]] = []
-    for _, j1, j2 in scored:
-        if len(refined) == 2:
-            break
-        # a start on the lines of one already tried (either pairing) adds nothing
-        if any(_same_lines((j1, j2), r, 3.0) for r in refined):
-            continue
-        refined.append((j1, j2))
-        cand = yield from prob.refine(j1, j2, s.max_iterations)
-        if best is None or cand[2] < best[2]:
-            best = cand
-    assert best is not None
-    j1, j2, _ = best
-    lin = prob.linearize(j1, j2)
-    yield
-    # --- sign pairing (axes_sign.py) ------------------------------------------------------------
-    sign = yield from decide_sign(prob, lin, s)
-    sign_source, margin, (j1, j2), flip_angle = (
-        sign.source,
-        sign.margin,
-        sign.axes,
-        sign.flip_axis_angle_deg,
-    )
-    if not np.allclose((j1, j2), best[:2]):
-        lin = prob.linearize(j1, j2)
-        yield
-    # --- uncertainty --------------------------------------------------------------------------
-    std, excitation, heading_std = _axis_std(lin, prob, s)
-    a, b = lin.a, lin.b
-    h_obs = float(np.mean(np.hypot(a[:, 0], a[:, 1]) * np.hypot(b[:, 0], b[:, 1])))
-    resid = math.degrees(math.sqrt(max(float(lin.costs.sum()), 0.0) / prob.m))
-    motion = prob.joint_motion_deg(lin)
-    yield
-    gyro = yield from _gyro_agreement(prob, lifted, j1, j2)
-    # --- verdict (axes_verdict.py) ---------------------------------------------------------------
-    fit = prob.hinge_fit(lin)
-    rate_rms = math.sqrt(float(np.mean(np.sum(prob.gyr1**2 + prob.gyr2**2, axis=1))))
-    v = verdict(
-        rate_rms=rate_rms,
-        motion_deg=motion,
-        axis_std_deg=std,
-        heading_observability=h_obs,
-        residual_deg=resid,
-        hinge_fit=fit,
-        sign=sign,
-        s=s,
-    )
-    if j1[int(np.argmax(np.abs(j1)))] < 0:
-        j1, j2 = -j1, -j2
-    return HingeAxes(
-        axis1=j1,
-        axis2=j2,
-        certainty=v.certainty,
-        identifiable=not v.reasons,
-        method=f"6d-chunks, sign by {sign_source}",
-        samples_used=int(samples),
-        chunks_used=prob.w,
-        axis_std_deg=std,
-        excitation=excitation,
-        heading_observability=h_obs,
-        joint_motion_deg=motion,
-        residual_rms_deg=resid,
-        sign_source=sign_source,
-        sign_margin=float(margin),
-        flip_axis_angle_deg=float(flip_angle),
-        gyro_agreement_deg=gyro,
-        message="; ".join(v.reasons),
-        sign_evidence=sign.evidence,
-        hinge_fit=fit,
-        hinge_pair=v.hinge_pair,
-        heading_std_deg=heading_std,
-    )
+    def _start_costs(self) -> bool:
+        self._starts.append(self._normals)
+        self._pairs = [(j1, sg * j2) for j1, j2 in self._starts for sg in (1.0, -1.0)]
+        self._costs: list[tuple[float, FloatArray, FloatArray]] = []
+        return self._next_cost()
+
+    def _next_cost(self) -> bool:
+        if len(self._costs) < len(self._pairs):
+            j1, j2 = self._pairs[len(self._costs)]
+            self._costs.append((self._prob.cost(j1, j2), j1, j2))
+            return self.pause(self._next_cost)
+        self._scored = sorted(self._costs, key=lambda t: t[0])
+        self._refined: list[tuple[FloatArray, FloatArray]] = []
+        self._best: tuple[FloatArray, FloatArray, float] | None = None
+        return self._next_refine()
+
+    def _next_refine(self) -> bool:
+        """Refine the best starts, two at most, on different lines."""
+        while self._scored and len(self._refined) < 2:
+            _, j1, j2 = self._scored.pop(0)
+            # a start on the lines of one already tried (either pairing) adds nothing
+            if any(_same_lines((j1, j2), r, 3.0) for r in self._refined):
+                continue
+            self._refined.append((j1, j2))
+            return self.call(self._prob.refine(j1, j2, self._s.max_iterations), self._refined_one)
+        assert self._best is not None
+        j1, j2, _ = self._best
+        self._lin = self._prob.linearize(j1, j2)
+        return self.pause(self._sign)
+
+    def _refined_one(self, cand: tuple[FloatArray, FloatArray, float]) -> bool:
+        if self._best is None or cand[2] < self._best[2]:
+            self._best = cand
+        return self._next_refine()
+
+    def _sign(self) -> bool:
+        # --- sign pairing (axes_sign.py) --------------------------------------------------------
+        return self.call(SignSteps(self._prob, self._lin, self._s), self._signed)
+
+    def _signed(self, sign: SignDecision) -> bool:
+        assert self._best is not None
+        self._sign_decision = sign
+        self._j1, self._j2 = sign.axes
+        if not np.allclose(sign.axes, self._best[:2]):
+            self._lin = self._prob.linearize(self._j1, self._j2)
+            return self.pause(self._uncertainty)
+        return self._uncertainty()
+
+    def _uncertainty(self) -> bool:
+        prob, lin = self._prob, self._lin
+        self._std, self._excitation, self._heading_std = _axis_std(lin, prob, self._s)
+        a, b = lin.a, lin.b
+        self._h_obs = float(np.mean(np.hypot(a[:, 0], a[:, 1]) * np.hypot(b[:, 0], b[:, 1])))
+        self._resid = math.degrees(math.sqrt(max(float(lin.costs.sum()), 0.0) / prob.m))
+        self._motion = prob.joint_motion_deg(lin)
+        return self.pause(self._gyro)
+
+    def _gyro(self) -> bool:
+        """The largest angle (deg, signs ignored) between the axes and the gyroscope-only fit
+        started from the lifted constraint (NaN without it)."""
+        if self._lifted is None:
+            return self._verdict(math.nan)
+        j1, j2 = self._j1, self._j2
+
+        def agreement(fit: tuple[FloatArray, FloatArray]) -> bool:
+            return self._verdict(
+                max(_angle_deg(j1, fit[0], signed=False), _angle_deg(j2, fit[1], signed=False))
+            )
+
+        return self.call(_SeelRefine(self._prob.gyr1, self._prob.gyr2, *self._lifted), agreement)
+
+    def _verdict(self, gyro: float) -> bool:
+        # --- verdict (axes_verdict.py) ----------------------------------------------------------
+        prob, lin, s, sign = self._prob, self._lin, self._s, self._sign_decision
+        j1, j2 = self._j1, self._j2
+        fit = prob.hinge_fit(lin)
+        rate_rms = math.sqrt(float(np.mean(np.sum(prob.gyr1**2 + prob.gyr2**2, axis=1))))
+        v = verdict(
+            rate_rms=rate_rms,
+            motion_deg=self._motion,
+            axis_std_deg=self._std,
+            heading_observability=self._h_obs,
+            residual_deg=self._resid,
+            hinge_fit=fit,
+            sign=sign,
+            s=s,
+        )
+        if j1[int(np.argmax(np.abs(j1)))] < 0:
+            j1, j2 = -j1, -j2
+        return self.finish(
+            HingeAxes(
+                axis1=j1,
+                axis2=j2,
+                certainty=v.certainty,
+                identifiable=not v.reasons,
+                method=f"6d-chunks, sign by {sign.source}",
+                samples_used=int(prob.m * self._block),
+                chunks_used=prob.w,
+                axis_std_deg=self._std,
+                excitation=self._excitation,
+                heading_observability=self._h_obs,
+                joint_motion_deg=self._motion,
+                residual_rms_deg=self._resid,
+                sign_source=sign.source,
+                sign_margin=float(sign.margin),
+                flip_axis_angle_deg=float(sign.flip_axis_angle_deg),
+                gyro_agreement_deg=gyro,
+                message="; ".join(v.reasons),
+                sign_evidence=sign.evidence,
+                hinge_fit=fit,
+                hinge_pair=v.hinge_pair,
+                heading_std_deg=self._heading_std,
+            )
+        )
 
 
 def given_axes(axis1: FloatArray, axis2: FloatArray) -> HingeAxes:
@@ -1101,29 +1165,6 @@ def _no_data(why: str) -> HingeAxes:
     )
 
 
-def _starting_points(
-    prob: _Problem, lifted: tuple[FloatArray, FloatArray] | None
-) -> Steps[list[tuple[FloatArray, FloatArray]]]:
-    """Closed-form starting axes: the lifted gyroscope constraint (``lifted``, from
-    :func:`_lifted_gyro`) and inclination null vectors. :data:`Steps`."""
-    out = []
-    if lifted is not None:
-        out.append(lifted)
-    g1 = prob.R1[:, 2, :]  # vertical in S1
-    g2 = prob.R2[:, 2, :]
-    # g1·j1 − g2·j2 = 0: the right singular vector of [g1, −g2] of the least singular value
-    v = np.linalg.svd(np.concatenate((g1, -g2), axis=1), full_matrices=False)[2][-1]
-    if min(np.linalg.norm(v[:3]), np.linalg.norm(v[3:])) > 0.1:
-        out.append((_unit(v[:3]), _unit(v[3:])))
-    yield
-    # axis horizontal throughout: the normals of the planes the verticals move in
-    n1 = np.linalg.svd(g1, full_matrices=False)[2][-1]
-    n2 = np.linalg.svd(g2, full_matrices=False)[2][-1]
-    yield
-    out.append((n1, n2))
-    return out
-
-
 def _lifted_gyro(gyr1: FloatArray, gyr2: FloatArray) -> tuple[FloatArray, FloatArray] | None:
     """Seel's constraint as linear least squares in ``J_k = j_k j_kᵀ`` (leading eigenvectors).
 
@@ -1159,57 +1200,68 @@ def _quad_features(w: FloatArray) -> FloatArray:
     return np.stack((x * x, y * y, z * z, 2 * x * y, 2 * x * z, 2 * y * z), axis=1)
 
 
-def _seel_refine(
-    gyr1: FloatArray, gyr2: FloatArray, j1: FloatArray, j2: FloatArray, iterations: int = 20
-) -> Steps[tuple[FloatArray, FloatArray]]:
-    """Gauss-Newton on the residual ``|ω1 × j1| − |ω2 × j2|`` (Seel et al. 2012, 2014).
+class _SeelRefine(Stepwise[tuple[FloatArray, FloatArray]]):
+    """Gauss-Newton on the residual ``|ω1 × j1| − |ω2 × j2|`` (Seel et al. 2012, 2014) from
+    ``(j1, j2)``, one iteration a step; its result: the axes."""
 
-    :data:`Steps`: it yields after each iteration.
-    """
+    def __init__(
+        self,
+        gyr1: FloatArray,
+        gyr2: FloatArray,
+        j1: FloatArray,
+        j2: FloatArray,
+        iterations: int = 20,
+    ) -> None:
+        super().__init__()
+        self._gyr1, self._gyr2 = gyr1, gyr2
+        self._j1, self._j2 = j1, j2
+        self._iterations = iterations
 
-    def residual(k1: FloatArray, k2: FloatArray):
-        c1, c2 = np.cross(gyr1, k1), np.cross(gyr2, k2)
+    def _residual(self, k1: FloatArray, k2: FloatArray) -> tuple[FloatArray, ...]:
+        c1, c2 = np.cross(self._gyr1, k1), np.cross(self._gyr2, k2)
         m1 = np.linalg.norm(c1, axis=1) + 1e-9
         m2 = np.linalg.norm(c2, axis=1) + 1e-9
         return m1 - m2, c1, c2, m1, m2
 
-    e, c1, c2, m1, m2 = residual(j1, j2)
-    f = float(e @ e)
-    mu = 1e-3
-    for _ in range(iterations):
+    def start(self) -> bool:
+        self._state = self._residual(self._j1, self._j2)
+        e = self._state[0]
+        self._f = float(e @ e)
+        self._mu = 1e-3
+        self._done_iterations = 0
+        return self._iterate()
+
+    def _iterate(self) -> bool:
+        if self._done_iterations == self._iterations:
+            return self.finish((self._j1, self._j2))
+        self._done_iterations += 1
+        e, c1, c2, m1, m2 = self._state
+        j1, j2, mu = self._j1, self._j2, self._mu
         B1, B2 = _tangent_basis(j1), _tangent_basis(j2)
         # ∂|ω × j|/∂j = ((ω × j) × ω) / |ω × j|
-        d1 = np.cross(c1, gyr1) / m1[:, None]
-        d2 = -np.cross(c2, gyr2) / m2[:, None]
+        d1 = np.cross(c1, self._gyr1) / m1[:, None]
+        d2 = -np.cross(c2, self._gyr2) / m2[:, None]
         J = np.concatenate((d1 @ B1, d2 @ B2), axis=1)
         H = J.T @ J
         u = -np.linalg.lstsq(H + mu * np.diag(np.diag(H)) + 1e-12 * np.eye(4), J.T @ e, None)[0]
-        k1, k2 = _unit(j1 + B1 @ u[:2]), _unit(j2 + B2 @ u[2:])
-        e_new, c1n, c2n, m1n, m2n = residual(k1, k2)
-        f_new = float(e_new @ e_new)
-        yield
+        self._k = _unit(j1 + B1 @ u[:2]), _unit(j2 + B2 @ u[2:])
+        self._trial = self._residual(*self._k)
+        return self.pause(self._judge)
+
+    def _judge(self) -> bool:
+        e_new = self._trial[0]
+        f, f_new = self._f, float(e_new @ e_new)
         if f_new <= f:
             done = f - f_new <= 1e-10 * max(f, 1e-12)
-            j1, j2, e, c1, c2, m1, m2, f = k1, k2, e_new, c1n, c2n, m1n, m2n, f_new
-            mu = max(0.1 * mu, 1e-10)
+            (self._j1, self._j2), self._state, self._f = self._k, self._trial, f_new
+            self._mu = max(0.1 * self._mu, 1e-10)
             if done:
-                break
+                return self.finish((self._j1, self._j2))
         else:
-            mu *= 10.0
-            if mu > 1e6:
-                break
-    return j1, j2
-
-
-def _gyro_agreement(
-    prob: _Problem, lifted: tuple[FloatArray, FloatArray] | None, j1: FloatArray, j2: FloatArray
-) -> Steps[float]:
-    """Largest angle (deg, signs ignored) between these axes and the gyroscope-only fit
-    started from ``lifted`` (:func:`_lifted_gyro`). :data:`Steps`."""
-    if lifted is None:
-        return float("nan")
-    fit = yield from _seel_refine(prob.gyr1, prob.gyr2, *lifted)
-    return max(_angle_deg(j1, fit[0], signed=False), _angle_deg(j2, fit[1], signed=False))
+            self._mu *= 10.0
+            if self._mu > 1e6:
+                return self.finish((self._j1, self._j2))
+        return self._iterate()
 
 
 def _axis_std(

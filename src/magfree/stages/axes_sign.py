@@ -39,18 +39,18 @@ identifiable: never a confident wrong pairing.
 from __future__ import annotations
 
 import math
-from collections.abc import Generator
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
+
+from ._steps import Stepwise
 
 if TYPE_CHECKING:
     from .axes import AxisSettings, _Linearization, _Problem
 
 FloatArray = NDArray[np.float64]
-Steps = Generator[None, None, Any]
 
 _MIN_UNITS = 3  # least chunks (or seconds) behind a t-statistic that decides
 _SAYS = {
@@ -62,7 +62,7 @@ _SAYS = {
 
 @dataclass(frozen=True)
 class SignDecision:
-    """Outcome of :func:`decide_sign`.
+    """Outcome of :class:`SignSteps`.
 
     Attributes
     ----------
@@ -91,42 +91,105 @@ class SignDecision:
     why: str = ""
 
 
-def decide_sign(prob: _Problem, lin: _Linearization, s: AxisSettings) -> Steps:
-    """The sign pairing at the best solution ``lin`` of (A1). :data:`Steps` → :class:`SignDecision`.
+class SignSteps(Stepwise[SignDecision]):
+    """The sign pairing at the best solution ``lin`` of (A1), in steps of one pass over the
+    samples; its result: a :class:`SignDecision`.
 
     ``lin.j1``, ``lin.j2`` is the pairing with the least cost (A1) (so its inclination evidence
     is never negative); the flipped solution is refined from ``(j1, −j2)`` when the inclination
     does not decide on its own, and the accelerometers compare the two.
     """
+
+    def __init__(self, prob: _Problem, lin: _Linearization, s: AxisSettings) -> None:
+        super().__init__()
+        self._prob, self._lin, self._s = prob, lin, s
+
+    def start(self) -> bool:
+        prob, lin, s = self._prob, self._lin, self._s
+        j1, j2 = lin.j1, lin.j2
+        # --- inclination: the cost (A1) of the flipped pairing --------------------------------
+        self._units = units = _unit_starts(prob)
+        d_inc = 4.0 * np.add.reduceat(lin.a[:, 2] * lin.b[:, 2], units)
+        inclination = math.degrees(
+            math.asin(min(1.0, math.sqrt(max(d_inc.sum(), 0.0) / (4.0 * prob.m))))
+        )
+        needed = max(s.sign_inclination_deg, 2.0 * math.degrees(lin.slow_residual))
+        self._t_inc = t_inc = t_statistic(d_inc)
+        self._inc_ok = inclination >= needed and decisive(d_inc, t_inc, s)
+        # --- gyroscopes: (S1) -----------------------------------------------------------------
+        self._d_gyr = gyro_evidence(prob, j1, j2)
+        self._t_gyr = t_statistic(self._d_gyr) if len(self._d_gyr) else math.nan
+        self._evidence = {
+            "inclination": t_inc if inclination >= needed else 0.0,
+            "gyroscope": self._t_gyr,
+        }
+        return self.pause(self._inclination_alone)
+
+    def _inclination_alone(self) -> bool:
+        j1, j2, s = self._lin.j1, self._lin.j2, self._s
+        if self._inc_ok and not _against(self._t_gyr, s):
+            src = "inclination+gyroscope" if _for(self._d_gyr, self._t_gyr, s) else "inclination"
+            return self.finish(SignDecision(src, self._t_inc, (j1, j2), math.nan, self._evidence))
+        # --- the flipped solution and the accelerometers: (A2) --------------------------------
+        return self.call(self._prob.refine(j1, -j2, s.max_iterations), self._flipped)
+
+    def _flipped(self, refined: tuple[FloatArray, FloatArray, float]) -> bool:
+        j1, j2 = self._lin.j1, self._lin.j2
+        k1, k2, _ = refined
+        if k1 @ j1 > 0.0 > k2 @ j2 or k1 @ j1 < 0.0 < k2 @ j2:
+            flip_angle = max(angle_deg(j1, k1, signed=False), angle_deg(j2, k2, signed=False))
+        else:
+            k1, k2, flip_angle = j1, -j2, math.nan
+        self._flip = k1, k2, flip_angle
+        self._e_best = np.add.reduceat(self._prob.joint_centre_residuals(j1, j2), self._units)
+        return self.pause(self._flip_residuals)
+
+    def _flip_residuals(self) -> bool:
+        k1, k2, _ = self._flip
+        self._e_flip = np.add.reduceat(self._prob.joint_centre_residuals(k1, k2), self._units)
+        return self.pause(self._decide)
+
+    def _decide(self) -> bool:
+        k1, k2, flip_angle = self._flip
+        return self.finish(
+            _weigh(
+                self._prob,
+                self._lin,
+                self._s,
+                self._units,
+                self._e_best,
+                self._e_flip,
+                (k1, k2),
+                flip_angle,
+                self._inc_ok,
+                self._t_inc,
+                self._d_gyr,
+                self._t_gyr,
+                self._evidence,
+            )
+        )
+
+
+def _weigh(
+    prob: _Problem,
+    lin: _Linearization,
+    s: AxisSettings,
+    units: NDArray[np.intp],
+    e_best: FloatArray,
+    e_flip: FloatArray,
+    flipped: tuple[FloatArray, FloatArray],
+    flip_angle: float,
+    inc_ok: bool,
+    t_inc: float,
+    d_gyr: FloatArray,
+    t_gyr: float,
+    evidence: dict[str, float],
+) -> SignDecision:
+    """The decision from every source's evidence (``e_best``, ``e_flip``: the joint-centre
+    residuals per unit of the best and the flipped solution ``flipped``)."""
     j1, j2 = lin.j1, lin.j2
-    # --- inclination: the cost (A1) of the flipped pairing ------------------------------------
-    units = _unit_starts(prob)
-    d_inc = 4.0 * np.add.reduceat(lin.a[:, 2] * lin.b[:, 2], units)
-    inclination = math.degrees(
-        math.asin(min(1.0, math.sqrt(max(d_inc.sum(), 0.0) / (4.0 * prob.m))))
-    )
-    needed = max(s.sign_inclination_deg, 2.0 * math.degrees(lin.slow_residual))
-    t_inc = t_statistic(d_inc)
-    inc_ok = inclination >= needed and decisive(d_inc, t_inc, s)
-    # --- gyroscopes: (S1) ---------------------------------------------------------------------
-    d_gyr = gyro_evidence(prob, j1, j2)
-    t_gyr = t_statistic(d_gyr) if len(d_gyr) else math.nan
-    yield
-    evidence = {"inclination": t_inc if inclination >= needed else 0.0, "gyroscope": t_gyr}
-    if inc_ok and not _against(t_gyr, s):
-        src = "inclination+gyroscope" if _for(d_gyr, t_gyr, s) else "inclination"
-        return SignDecision(src, t_inc, (j1, j2), math.nan, evidence)
-    # --- the flipped solution and the accelerometers: (A2) ------------------------------------
-    k1, k2, _ = yield from prob.refine(j1, -j2, s.max_iterations)
-    if k1 @ j1 > 0.0 > k2 @ j2 or k1 @ j1 < 0.0 < k2 @ j2:
-        flip_angle = max(angle_deg(j1, k1, signed=False), angle_deg(j2, k2, signed=False))
-    else:
-        k1, k2, flip_angle = j1, -j2, math.nan
+    k1, k2 = flipped
     lengths = np.diff(np.append(units, prob.m))
-    e_best = np.add.reduceat(prob.joint_centre_residuals(j1, j2), units)
-    yield
-    e_flip = np.add.reduceat(prob.joint_centre_residuals(k1, k2), units)
-    yield
     d_acc = (e_flip - e_best) / lengths  # positive: for (j1, j2)
     total = max(float(e_best.sum()), float(e_flip.sum()), 1e-12)
     reduction = abs(float((e_flip - e_best).sum())) / total
