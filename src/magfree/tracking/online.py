@@ -9,6 +9,9 @@ heading window, whatever the length of the stream.
 Samples with a NaN or infinite value (dropouts) are accepted: the orientation filters skip
 them, the heading filter counts them as windows without information, and the outputs of that
 sample are NaN (``heading_offset`` and ``rating`` stay defined: δ is held).
+
+Beside it: ``online_axes`` (the online axis estimate and when to take it over), ``continuity``
+(one quaternion sign across samples and calls), ``results`` (:class:`StreamChunk`).
 """
 
 from __future__ import annotations
