@@ -48,7 +48,8 @@ from numpy.typing import NDArray
 from ._steps import Stepwise
 
 if TYPE_CHECKING:
-    from .axes import AxisSettings, _Linearization, _Problem
+    from .axes_problem import _Linearization, _Problem
+    from .axis_settings import AxisSettings
 
 FloatArray = NDArray[np.float64]
 

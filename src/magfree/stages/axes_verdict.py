@@ -19,8 +19,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
-    from .axes import AxisSettings
     from .axes_sign import SignDecision
+    from .axis_settings import AxisSettings
 
 MIN_RATE_RMS = 0.1  # rad/s: below it (both gyroscopes together) the sensors are taken as still
 

@@ -151,9 +151,12 @@ def heading_measurement(a_E1: FloatArray, b_E2: FloatArray) -> ComplexArray:
     ``arg z`` is the heading offset that aligns the two axes at this sample and ``|z|`` its
     observability weight (product of the axes' horizontal projections, 0..1).
     """
-    a_h = a_E1[..., 0] + 1j * a_E1[..., 1]
-    b_h = b_E2[..., 0] - 1j * b_E2[..., 1]
-    return a_h * b_h
+    ax, ay, bx, by = a_E1[..., 0], a_E1[..., 1], b_E2[..., 0], b_E2[..., 1]
+    z = np.empty(ax.shape, dtype=np.complex128)
+    # in real arithmetic: a complex product may round differently (fused multiply-add)
+    z.real = ax * bx + ay * by
+    z.imag = ay * bx - ax * by
+    return z
 
 
 def heading_measurement_pairs(C1: ComplexArray, C2: ComplexArray) -> ComplexArray:

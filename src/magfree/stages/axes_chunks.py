@@ -1,0 +1,60 @@
+"""The samples the axis estimate keeps: decimated rows of both sensors, packed into chunks.
+
+A row holds ``q1 (4), q2 (4), gyr1, acc1, gyr2, acc2 (3 each)``: the two 6D orientations and
+the raw signals of one (decimated) sample.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import quat
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+_NCOL = 20  # q1(4) q2(4) gyr1 acc1 gyr2 acc2 (3 each)
+_RAW_BUFFER = 64  # raw samples update() buffers before passing them on (rounded to blocks)
+_NAN4 = np.full(4, np.nan)
+_Q1, _Q2 = slice(0, 4), slice(4, 8)
+_G1, _A1, _G2, _A2 = slice(8, 11), slice(11, 14), slice(14, 17), slice(17, 20)
+
+
+@dataclass(frozen=True)
+class _Chunk:
+    """Decimated samples ``data (L, 20)`` of one chunk, their indices, order and score."""
+
+    data: FloatArray
+    index: IntArray
+    seq: int
+    score: float
+
+    @classmethod
+    def make(cls, data: FloatArray, index: IntArray, seq: int) -> _Chunk:
+        data = data.copy()
+        # tilt variation: 1 − |mean vertical| in each sensor frame (0 when the tilt is constant)
+        score = 0.0
+        for q in (data[:, _Q1], data[:, _Q2]):
+            score += 1.0 - float(np.linalg.norm(_vertical(q).mean(axis=0)))
+        return cls(data, index.copy(), seq, score)
+
+
+def _decimate(rows: FloatArray, d: int) -> FloatArray:
+    """Block means of ``(m·d, 20)`` raw rows: ``(m, 20)``; a block with a NaN gives NaN."""
+    if d == 1:
+        return rows.copy()
+    m = len(rows) // d
+    blocks = rows[: m * d].reshape(m, d, _NCOL)
+    out = blocks.mean(axis=1)
+    for sl in (_Q1, _Q2):
+        out[:, sl] = quat.mean_blocks(rows[: m * d, sl], d)
+    return out
+
+
+def _vertical(q: FloatArray) -> FloatArray:
+    """The vertical (z of E) in the sensor frame for ``q = q_E_S``: third row of ``R_E_S``."""
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.stack((2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)), -1)

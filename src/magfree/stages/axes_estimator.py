@@ -1,0 +1,392 @@
+"""``HingeAxisEstimator``: the hinge-axis estimate fed sample by sample or in chunks, in bounded
+memory (:mod:`magfree.stages.axes` describes the method).
+
+It decimates the samples to about ``AxisSettings.decimated_rate``, packs them into chunks and
+keeps at most ``AxisSettings.max_chunks`` of them, preferring the chunks with the most tilt
+variation; without orientations given, it runs its own online 6D filters.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..inputs import validate
+from . import fusion
+from ._steps import Stepwise
+from .axes_chunks import (
+    _A1,
+    _A2,
+    _G1,
+    _G2,
+    _NAN4,
+    _NCOL,
+    _Q1,
+    _Q2,
+    _RAW_BUFFER,
+    _Chunk,
+    _decimate,
+)
+from .axes_result import HingeAxes
+from .axes_solve import _Solve
+from .axis_settings import AxisSettings
+from .fusion import FusionSettings
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+
+class HingeAxisEstimator:
+    """Online hinge-axis estimation with bounded memory.
+
+    Feed samples with :meth:`update_batch` (any number per call) or :meth:`update` (one, fast),
+    read the current estimate with :meth:`estimate`. Memory is bounded by ``max_chunks`` chunks
+    of decimated samples, whatever the length of the stream.
+
+    Parameters
+    ----------
+    rate : float
+        Sampling rate of the input, Hz.
+    settings : AxisSettings, optional
+        Estimation parameters; defaults when omitted.
+    fusion_settings : FusionSettings, optional
+        Parameters of the online VQF filters run here when :meth:`update_batch` gets no
+        orientations (the same filter as ``magfree.track(causal=True)``).
+
+    Attributes
+    ----------
+    rate : float
+        Input sampling rate, Hz.
+    n : int
+        Input samples received so far.
+    """
+
+    def __init__(
+        self,
+        rate: float,
+        settings: AxisSettings | None = None,
+        fusion_settings: FusionSettings | None = None,
+    ) -> None:
+        self.rate = validate.rate(rate)
+        self.settings = settings or AxisSettings()
+        self._fusion = fusion_settings or FusionSettings()
+        s = self.settings
+        self._block = max(1, round(self.rate / s.decimated_rate))
+        self._rate_d = self.rate / self._block
+        self._chunk_len = max(4, round(s.chunk_duration * self._rate_d))
+        # decimated samples before this index are skipped (settling at the start, after gaps)
+        self._skip_until = math.ceil(s.settle_time * self._rate_d)
+        self._gap_run = 0  # length of the current run of invalid decimated samples
+        self.n = 0
+        self._filters: tuple[fusion.OnlineFusion, fusion.OnlineFusion] | None = None
+        self._uses_quats: bool | None = None
+        # raw samples of the incomplete decimation block: columns q1(4) q2(4) g1 a1 g2 a2 (3 each)
+        self._pending = np.empty((self._block, _NCOL))
+        self._n_pending = 0
+        # rows given one at a time by update(), passed on together
+        self._raw = np.empty((max(1, _RAW_BUFFER // self._block) * self._block, _NCOL))
+        self._n_raw = 0
+        # decimated samples of the chunk being filled, and their decimated-sample indices
+        self._chunk = np.empty((self._chunk_len, _NCOL))
+        self._chunk_index = np.empty(self._chunk_len, dtype=np.int64)
+        self._n_chunk = 0
+        self._n_decimated = 0  # decimated samples seen (valid or not)
+        self._n_used = 0  # decimated samples appended to chunks
+        self._chunk_seq = 0
+        self._store: list[_Chunk] = []
+        self._cached: HingeAxes | None = None
+
+    # -- input ---------------------------------------------------------------------------------
+
+    def update_batch(
+        self,
+        gyr1: ArrayLike,
+        acc1: ArrayLike,
+        gyr2: ArrayLike,
+        acc2: ArrayLike,
+        quat1: ArrayLike | None = None,
+        quat2: ArrayLike | None = None,
+    ) -> None:
+        """Add samples.
+
+        Parameters
+        ----------
+        gyr1, acc1 : (n, 3) arrays
+            Gyroscope (rad/s) and accelerometer (m/s²) of sensor 1 in S1; ``(3,)`` for one
+            sample. Rows with NaN (dropouts) are skipped.
+        gyr2, acc2 : (n, 3) arrays
+            The same for sensor 2 in S2, at the same instants.
+        quat1, quat2 : (n, 4) arrays, optional
+            6D orientations ``q_E1_S1``, ``q_E2_S2`` of these samples (e.g. the tracker's own).
+            Either give them in every call or never: without them, online VQF filters run here.
+        """
+        g1 = _rows(gyr1, 3, "gyr1", "rad/s")
+        a1 = _rows(acc1, 3, "acc1", "m/s²")
+        g2 = _rows(gyr2, 3, "gyr2", "rad/s")
+        a2 = _rows(acc2, 3, "acc2", "m/s²")
+        validate.same_length({"gyr1": g1, "acc1": a1, "gyr2": g2, "acc2": a2})
+        if self._with_quats(quat1, quat2):
+            q1 = _rows(quat1, 4, "quat1")
+            q2 = _rows(quat2, 4, "quat2")
+            validate.same_length({"gyr1": g1, "quat1": q1, "quat2": q2})
+        else:
+            q1, q2 = self._fuse(g1, a1, g2, a2)
+        n = len(g1)
+        if n == 0:
+            return
+        rows = np.concatenate((q1, q2, g1, a1, g2, a2), axis=1)
+        self.n += n
+        self._cached = None
+        self._flush()
+        self._push_raw(rows)
+
+    def update(
+        self,
+        gyr1: ArrayLike,
+        acc1: ArrayLike,
+        gyr2: ArrayLike,
+        acc2: ArrayLike,
+        quat1: ArrayLike | None = None,
+        quat2: ArrayLike | None = None,
+    ) -> None:
+        """Add one sample: the fast path for live sensors (a few µs with orientations).
+
+        The same as :meth:`update_batch` with one row, with lighter checks: each argument is
+        three (``quat*``: four) numbers; a sample with a NaN or infinite value is a dropout.
+        Rows are buffered and passed on in groups of about 64 samples, exactly as one
+        :meth:`update_batch` call with them would (the estimate and the counts see them all).
+        """
+        if self._with_quats(quat1, quat2):
+            q1 = quat1
+            q2 = quat2
+        else:
+            q1, q2 = self._fuse_one(gyr1, acc1, gyr2, acc2)
+        # rows wait in a small buffer and go on together, as one update_batch would take them
+        row = self._raw[self._n_raw]
+        row[_Q1] = q1
+        row[_Q2] = q2
+        row[_G1] = gyr1
+        row[_A1] = acc1
+        row[_G2] = gyr2
+        row[_A2] = acc2
+        self.n += 1
+        self._cached = None
+        self._n_raw += 1
+        if self._n_raw == len(self._raw):
+            self._flush()
+
+    def _flush(self) -> None:
+        """Pass the rows buffered by :meth:`update` on (before anything reads the store)."""
+        if self._n_raw:
+            rows = self._raw[: self._n_raw]
+            self._n_raw = 0
+            self._push_raw(np.where(np.isinf(rows), np.nan, rows))
+
+    def _with_quats(self, quat1: ArrayLike | None, quat2: ArrayLike | None) -> bool:
+        """Whether orientations are given; the same in every call, and both or neither."""
+        with_quats = quat1 is not None or quat2 is not None
+        if self._uses_quats is None:
+            self._uses_quats = with_quats
+        elif self._uses_quats != with_quats:
+            raise ValueError("quat1/quat2: give the orientations in every update call or in none")
+        if with_quats and (quat1 is None or quat2 is None):
+            raise ValueError("quat1/quat2: give both orientations or neither")
+        return with_quats
+
+    def estimate(self) -> HingeAxes:
+        """The hinge axes from the samples so far (cached until more samples arrive).
+
+        Returns
+        -------
+        HingeAxes
+            With ``identifiable=False`` and a message when the data do not determine the axes.
+            No warning is issued here; :func:`estimate_hinge_axes` warns.
+        """
+        if self._cached is None:
+            steps = self.estimate_steps()
+            steps.run()
+            self._cached = steps.result
+        return self._cached
+
+    def estimate_steps(self) -> Stepwise[HingeAxes]:
+        """:meth:`estimate` from the samples so far, in bounded steps.
+
+        It works on a copy of the chunks taken now, so samples fed while it is advanced do not
+        change its result; each :meth:`~magfree.stages._steps.Stepwise.step` does one pass over
+        the chunks' samples (a few ms for a full store), the last one sets ``result``.
+        """
+        self._flush()
+        chunks = sorted(self._store, key=lambda c: c.seq)
+        tail = self._tail_chunk()
+        if tail is not None:
+            chunks.append(tail)
+        return _Solve(chunks, self._rate_d, self._block, self.settings)
+
+    def is_converged(self, est: HingeAxes) -> bool:
+        """Whether ``est`` is identifiable with ``axis_std_deg`` ≤ the settings'."""
+        return bool(
+            est.identifiable and np.max(est.axis_std_deg) <= self.settings.converged_std_deg
+        )
+
+    @property
+    def converged(self) -> bool:
+        """Whether the current estimate is identifiable with ``axis_std_deg`` ≤ the settings'."""
+        return self.is_converged(self.estimate())
+
+    @property
+    def min_new_samples(self) -> int:
+        """Decimated samples in half a chunk: the least new data worth a new estimate."""
+        return max(1, self._chunk_len // 2)
+
+    @property
+    def samples_used(self) -> int:
+        """Decimated samples that went into chunks so far (kept or not): the estimate can
+        change when this grows."""
+        self._flush()
+        return self._n_used
+
+    @property
+    def chunks_seen(self) -> int:
+        """Chunks completed so far (kept or not): the estimate can change when this grows."""
+        self._flush()
+        return self._chunk_seq
+
+    @property
+    def memory_samples(self) -> int:
+        """Decimated samples held (stored chunks plus the chunk being filled)."""
+        self._flush()
+        return sum(len(c.data) for c in self._store) + self._n_chunk
+
+    # -- internals -----------------------------------------------------------------------------
+
+    def _online_filters(self) -> tuple[fusion.OnlineFusion, fusion.OnlineFusion]:
+        """The two online filters used when no orientations are given (made once)."""
+        if self._filters is None:
+            self._filters = (
+                fusion.OnlineFusion(self.rate, self._fusion),
+                fusion.OnlineFusion(self.rate, self._fusion),
+            )
+        return self._filters
+
+    def _fuse(
+        self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """Online 6D orientations of these samples; NaN rows are skipped by the filters."""
+        f1, f2 = self._online_filters()
+        return f1.run_finite(g1, a1), f2.run_finite(g2, a2)
+
+    def _fuse_one(
+        self, g1: ArrayLike, a1: ArrayLike, g2: ArrayLike, a2: ArrayLike
+    ) -> tuple[FloatArray, FloatArray]:
+        """Online 6D orientations of one sample (NaN, filters untouched, for a dropout)."""
+        filters = self._online_filters()
+        out = []
+        for filt, g, a in ((filters[0], g1, a1), (filters[1], g2, a2)):
+            g = np.asarray(g, dtype=np.float64)
+            a = np.asarray(a, dtype=np.float64)
+            out.append(filt.step(g, a) if np.isfinite(g).all() and np.isfinite(a).all() else _NAN4)
+        return out[0], out[1]
+
+    def _push_raw(self, rows: FloatArray) -> None:
+        """Append raw rows; complete decimation blocks go on as decimated samples."""
+        d = self._block
+        if self._n_pending:
+            take = min(d - self._n_pending, len(rows))
+            self._pending[self._n_pending : self._n_pending + take] = rows[:take]
+            self._n_pending += take
+            rows = rows[take:]
+            if self._n_pending < d:
+                return
+            self._push_decimated(_decimate(self._pending, d))
+            self._n_pending = 0
+        m = len(rows) // d
+        if m:
+            self._push_decimated(_decimate(rows[: m * d], d))
+        rest = rows[m * d :]
+        self._pending[: len(rest)] = rest
+        self._n_pending = len(rest)
+
+    def _push_decimated(self, dec: FloatArray) -> None:
+        """Append decimated samples; a NaN sample ends the chunk and starts a settling time."""
+        index = self._n_decimated + np.arange(len(dec), dtype=np.int64)
+        self._n_decimated += len(dec)
+        ok = np.isfinite(dec).all(axis=1)
+        edges = np.flatnonzero(ok[1:] != ok[:-1]) + 1
+        bounds = np.concatenate(([0], edges, [len(dec)]))
+        s = self.settings
+        for lo, hi in itertools.pairwise(bounds):
+            if not ok[lo]:  # a run of dropouts (maybe continuing one from the last call)
+                self._gap_run += hi - lo
+                self._end_chunk()
+                gap = self._gap_run / self._rate_d
+                settle = min(s.gap_settle_factor * gap, s.gap_settle_max)
+                self._skip_until = max(
+                    self._skip_until, int(index[hi - 1]) + 1 + math.ceil(settle * self._rate_d)
+                )
+                continue
+            self._gap_run = 0
+            keep = index[lo:hi] >= self._skip_until
+            self._append(dec[lo:hi][keep], index[lo:hi][keep])
+
+    def _append(self, dec: FloatArray, index: IntArray) -> None:
+        """Append valid decimated samples to the chunk being filled; store full chunks."""
+        self._n_used += len(dec)
+        while len(dec):
+            take = min(self._chunk_len - self._n_chunk, len(dec))
+            self._chunk[self._n_chunk : self._n_chunk + take] = dec[:take]
+            self._chunk_index[self._n_chunk : self._n_chunk + take] = index[:take]
+            self._n_chunk += take
+            dec, index = dec[take:], index[take:]
+            if self._n_chunk == self._chunk_len:
+                self._end_chunk()
+
+    def _end_chunk(self) -> None:
+        """Close the chunk being filled: kept if long enough (see ``min_partial_chunk``)."""
+        chunk = self._tail_chunk()
+        if chunk is not None:
+            self._keep(chunk)
+            self._chunk_seq += 1
+        self._n_chunk = 0
+
+    def _keep(self, chunk: _Chunk) -> None:
+        """Store a completed chunk, replacing the least-excited one when the store is full."""
+        if len(self._store) < self.settings.max_chunks:
+            self._store.append(chunk)
+            return
+        worst = min(range(len(self._store)), key=lambda i: self._store[i].score)
+        if chunk.score > self._store[worst].score:
+            self._store[worst] = chunk
+
+    def _tail_chunk(self) -> _Chunk | None:
+        """The chunk being filled as a chunk, if it holds enough samples, else None."""
+        if self._n_chunk >= max(4, self.settings.min_partial_chunk * self._chunk_len):
+            return _Chunk.make(
+                self._chunk[: self._n_chunk], self._chunk_index[: self._n_chunk], self._chunk_seq
+            )
+        return None
+
+
+def _rows(value: ArrayLike, width: int, name: str, unit: str = "") -> FloatArray:
+    """``value`` as a float64 ``(n, width)`` array; one row may be given as ``(width,)``.
+
+    NaN marks a missing sample (kept, skipped later); an infinite value is refused.
+    """
+    in_unit = f" in {unit}" if unit else ""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be an (n, {width}) array of numbers{in_unit}") from None
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise ValueError(f"{name}: must have shape (n, {width}){in_unit}, got {arr.shape}")
+    inf = np.isinf(arr).any(axis=1)
+    if inf.any():
+        raise ValueError(
+            f"{name}: {int(inf.sum())} sample(s) are infinite (first at index "
+            f"{int(np.argmax(inf))}); mark missing samples with NaN"
+        )
+    return arr
