@@ -11,7 +11,6 @@ traceback; warnings are printed as ``magfree: warning: ...`` on standard error.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import time
@@ -19,271 +18,35 @@ import warnings
 from pathlib import Path
 
 from .. import __version__
+from .cli_options import (
+    FILES_HELP,
+    SYNC_HELP,
+    UNIT_RULE,
+    Parser,
+    UsageError,
+    add_axis_options,
+    add_input_options,
+    add_unit_options,
+    add_zero_options,
+    check_axes,
+    check_inputs,
+    jobs_option,
+    positive_rate,
+    recording_spec,
+    sync_option,
+)
 
 EXIT_ERROR = 1
 EXIT_USAGE = 2
 EXIT_INTERNAL = 3
-
-_AXIS_NAMES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
-
-UNIT_RULE = (
-    "Units: gyroscopes are read in rad/s and accelerometers in m/s² unless a flag or the header "
-    "(e.g. 'gyr_x [deg/s]') says otherwise. When the bulk of the numbers plainly contradicts the "
-    "unit — an accelerometer whose median norm is near 1 (g), a gyroscope with a median above "
-    "10 rad/s or many samples beyond 35 rad/s (2000 °/s) or turning 57 times faster than the "
-    "accelerometer's gravity direction (deg/s), time stamps giving a rate outside "
-    "1 Hz–20 kHz (e.g. ms read as s) — magfree stops and names the flag to give; it never "
-    "converts silently. A few isolated gyroscope samples beyond 35 rad/s, and any sample beyond "
-    "the full scale of any real IMU (1000 rad/s, 10000 m/s²), are no measurements: dropouts, "
-    "reported by line. A dead sensor (accelerometer near 0, or gyroscope and accelerometer both "
-    "constant) is refused. --no-unit-check turns the unit judgement off."
-)
-FILES_HELP = (
-    "Input: two CSV files, one per sensor, with a header row and columns gyr_x,gyr_y,gyr_z, "
-    "acc_x,acc_y,acc_z (case-insensitive; aliases like Gyr_X, gyro_x, accel_x, Acc_X, gx, ax), "
-    "optionally mag_x..mag_z and a time column t (aliases time, timestamp; seconds). Or one CSV "
-    "with both sensors, columns prefixed imu1_ and imu2_. Or a DIODEM file with --segments. "
-    "With time columns in both files sensor 2 is resampled onto sensor 1's time base over their "
-    "overlap (a warning says so); missing values stay NaN and are reported by line."
-)
-
-
-class UsageError(Exception):
-    """A mistake in the command line (argparse's errors end here)."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise UsageError(f"{message} (see '{self.prog} --help')")
-
-
-def parse_axis(text: str) -> tuple[float, float, float]:
-    """``"1,0,0"`` or ``"x"`` / ``"-y"`` → a non-zero 3-vector (not normalised here)."""
-    s = text.strip().lower()
-    sign = -1.0 if s.startswith("-") and s[1:] in _AXIS_NAMES else 1.0
-    if s.lstrip("+-") in _AXIS_NAMES:
-        return tuple(sign * c for c in _AXIS_NAMES[s.lstrip("+-")])  # type: ignore[return-value]
-    parts = [p for p in s.replace(";", ",").replace(" ", ",").split(",") if p]
-    try:
-        v = tuple(float(p) for p in parts)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not an axis: give three numbers X,Y,Z (e.g. 1,0,0) or x, y, z"
-        ) from None
-    if len(v) != 3 or not all(math.isfinite(c) for c in v):
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not an axis: give three finite numbers X,Y,Z (e.g. 0,1,0)"
-        )
-    if math.sqrt(sum(c * c for c in v)) < 1e-9:
-        raise argparse.ArgumentTypeError(f"{text!r}: the axis must not be zero")
-    return v  # type: ignore[return-value]
-
-
-def _number(text: str, cast, what: str, ok, must: str):
-    """``cast(text)`` for an option's value, or an ``argparse`` error: ``"'x' is not <what>"``
-    when it does not parse, ``"'x': <must>"`` when ``ok`` refuses it."""
-    try:
-        v = cast(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
-    if not ok(v):
-        raise argparse.ArgumentTypeError(f"{text!r}: {must}")
-    return v
-
-
-def _positive_rate(text: str) -> float:
-    must = "the rate must be a positive number of Hz"
-    return _number(text, float, "a rate in Hz", lambda r: math.isfinite(r) and r > 0, must)
-
-
-def _jobs(text: str) -> int:
-    must = "give at least 1 worker process"
-    return _number(text, int, "a number of worker processes", lambda n: n >= 1, must)
-
-
-def _add_input_options(
-    p: argparse.ArgumentParser, with_files: bool = True, with_axes: bool = True
-) -> None:
-    if with_files:
-        p.add_argument(
-            "inputs",
-            nargs="+",
-            metavar="FILE",
-            type=Path,
-            help="IMU1.csv IMU2.csv (one file per sensor), or one file with both sensors "
-            "(imu1_/imu2_ columns, or DIODEM with --segments)",
-        )
-    if with_axes:
-        _add_axis_options(p)
-    p.add_argument(
-        "--rate",
-        type=_positive_rate,
-        metavar="HZ",
-        help="sampling rate in Hz; needed when the files have no time column (optional with "
-        "one: it must agree within 1 %%)",
-    )
-    p.add_argument(
-        "--format",
-        choices=("auto", "csv", "diodem"),
-        default="auto",
-        help="input format (default auto: DIODEM if the file starts with '# sampling frequency' "
-        "and has seg<k>_ columns, else CSV)",
-    )
-    p.add_argument(
-        "--segments",
-        metavar="A,B",
-        help="DIODEM: the segments of sensor 1 and sensor 2, e.g. seg3,seg4; OpenSense .sto "
-        "pair: the IMU columns of sensor 1 and 2, e.g. femur_imu,tibia_imu",
-    )
-    _add_unit_options(p)
-    p.add_argument(
-        "--no-unit-check",
-        action="store_true",
-        help="do not judge the units from the values (e.g. for a gyroscope that really turns "
-        "beyond 35 rad/s); the full-scale bound and the dead-sensor check still apply",
-    )
-    p.add_argument(
-        "--no-time",
-        action="store_true",
-        help="ignore the time columns: both sensors sampled at the same instants at --rate Hz",
-    )
-
-
-def _parse_quat(text: str) -> tuple[float, float, float, float]:
-    parts = [p for p in text.replace(";", ",").replace(" ", ",").split(",") if p]
-    try:
-        q = tuple(float(p) for p in parts)
-    except ValueError:
-        q = ()
-    if len(q) != 4 or not all(math.isfinite(c) for c in q) or math.hypot(*q) < 1e-9:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not a quaternion: give four finite numbers w,x,y,z, not all zero"
-        )
-    return q  # type: ignore[return-value]
-
-
-def _seconds(text: str) -> float:
-    return _number(text, float, "a time in s", math.isfinite, "the time must be finite")
-
-
-def _add_zero_options(p: argparse.ArgumentParser) -> None:
-    zero = p.add_mutually_exclusive_group()
-    zero.add_argument(
-        "--zero-at",
-        type=_seconds,
-        metavar="SECONDS",
-        help="count the joint angle from the pose at this time (s, on the output's t axis; "
-        "the mean estimated pose over ±0.1 s), e.g. a moment the joint was straight",
-    )
-    zero.add_argument(
-        "--zero-quat",
-        type=_parse_quat,
-        metavar="W,X,Y,Z",
-        help="count the joint angle from this pose q_S1_S2 (scalar first; normalised). "
-        "Default zero (neither option): where the hinge frames coincide, see docs/conventions.md",
-    )
-
-
-def _add_unit_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--gyr-unit",
-        choices=("rad/s", "deg/s"),
-        help="unit of the gyroscope columns (default: the header's, else rad/s)",
-    )
-    p.add_argument(
-        "--acc-unit",
-        choices=("m/s^2", "g", "mg"),
-        help="unit of the accelerometer columns (default: the header's, else m/s^2)",
-    )
-    p.add_argument(
-        "--time-unit",
-        choices=("s", "ms", "us", "ns"),
-        help="unit of the time columns (default: the header's, else s)",
-    )
-
-
-def _add_axis_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--axis1",
-        type=parse_axis,
-        metavar="X,Y,Z",
-        help="hinge axis in sensor 1's frame S1 (unitless direction, normalised; or x, y, z). "
-        "Omit both axes to estimate them from the motion",
-    )
-    p.add_argument(
-        "--axis2",
-        type=parse_axis,
-        metavar="X,Y,Z",
-        help="hinge axis in sensor 2's frame S2; its sign must agree with --axis1",
-    )
-
-
-def _check_axes(args: argparse.Namespace) -> None:
-    if (args.axis1 is None) != (args.axis2 is None):
-        raise UsageError("give both --axis1 and --axis2, or neither to estimate them")
-
-
-def _spec(args: argparse.Namespace, inputs: list[Path] | None = None):
-    from ..io.imu import Units
-    from ..io.recording import RecordingSpec, parse_segments
-
-    return RecordingSpec(
-        inputs=tuple(inputs if inputs is not None else args.inputs),
-        format=args.format,
-        segments=parse_segments(args.segments),
-        units=Units(
-            gyr=args.gyr_unit,
-            acc=args.acc_unit,
-            time=args.time_unit,
-            check=not args.no_unit_check,
-        ),
-        rate=args.rate,
-        use_time=not args.no_time,
-    )
-
-
-def _sync(text: str) -> str | float:
-    """``--sync``: ``auto``, ``off`` or an offset in ms → ``"auto"``, ``"off"`` or s."""
-    from ..evaluation.sync import MAX_PLAUSIBLE_S
-
-    if text in ("auto", "off"):
-        return text
-    try:
-        ms = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r}: give auto, off or the truth's time offset in ms (e.g. 28.6)"
-        ) from None
-    if not math.isfinite(ms) or abs(ms) > 1e3 * MAX_PLAUSIBLE_S:
-        raise argparse.ArgumentTypeError(
-            f"{text!r}: implausibly large time offset (more than {1e3 * MAX_PLAUSIBLE_S:g} ms)"
-        )
-    return ms / 1e3
-
-
-SYNC_HELP = (
-    "time offset of the truth against the IMUs: auto (default) estimates it from the "
-    "gyroscopes and the truth's rotation (refusing when the motion does not identify it or it "
-    "exceeds 500 ms), off uses none, a number is the offset in ms (the truth for IMU time t is "
-    "read at t + offset; > 0: the truth runs late); applied before the truth is slerped onto "
-    "the IMU time base"
-)
-
-
-def _check_inputs(inputs: list[Path]) -> None:
-    if len(inputs) > 2:
-        raise UsageError(
-            f"give one or two input files, got {len(inputs)} (for many recordings use "
-            "'magfree batch')"
-        )
 
 
 def _cmd_track(args: argparse.Namespace) -> int:
     from . import report
     from .runner import Job, run
 
-    _check_axes(args)
-    _check_inputs(args.inputs)
+    check_axes(args)
+    check_inputs(args.inputs)
     if args.output is None and args.report is None:
         raise UsageError(
             "nothing to write: give -o OUT.csv (or -o - for standard output) "
@@ -292,7 +55,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
     to_stdout = args.output is not None and str(args.output) == "-"
     output = None if to_stdout else args.output
     job = Job(
-        spec=_spec(args),
+        spec=recording_spec(args),
         axis1=args.axis1,
         axis2=args.axis2,
         causal=args.causal,
@@ -341,15 +104,15 @@ def _vec(v) -> str:
 def _cmd_stream(args: argparse.Namespace) -> int:
     from .livecmd import run_stream
 
-    _check_axes(args)
+    check_axes(args)
     return run_stream(args)
 
 
 def _cmd_lsl_replay(args: argparse.Namespace) -> int:
     from .livecmd import run_replay
 
-    _check_inputs(args.inputs)
-    return run_replay(args, _spec(args))
+    check_inputs(args.inputs)
+    return run_replay(args, recording_spec(args))
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
@@ -357,9 +120,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from ..io.recording import load, load_synced_truth
     from .runner import compare, excess_lines, rows_csv, rows_json, sync_line
 
-    _check_axes(args)
-    _check_inputs(args.inputs)
-    spec = _spec(args)
+    check_axes(args)
+    check_inputs(args.inputs)
+    spec = recording_spec(args)
     aligned = load(spec)
     synced = load_synced_truth(args.truth, spec, aligned, args.sync)
     rows = compare(aligned, synced.quat_rel, args.axis1, args.axis2, args.name or spec.name)
@@ -391,7 +154,7 @@ def _write_text(path: Path, text: str) -> None:
 def _cmd_batch(args: argparse.Namespace) -> int:
     from .batch import BatchOptions, run_batch
 
-    _check_axes(args)
+    check_axes(args)
     options = BatchOptions(
         out_dir=args.out_dir,
         report=args.report,
@@ -403,7 +166,9 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         zero_quat=args.zero_quat,
         sync=args.sync,
     )
-    return run_batch(args.inputs, lambda files: _spec(args, files), args.axis1, args.axis2, options)
+    return run_batch(
+        args.inputs, lambda files: recording_spec(args, files), args.axis1, args.axis2, options
+    )
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -421,14 +186,14 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``magfree`` and its commands."""
-    parser = _Parser(
+    parser = Parser(
         prog="magfree",
         description="Magnetometer-free tracking of hinge joints with two IMUs (gyroscope + "
         "accelerometer each): the hinge constraint fixes the heading offset between the "
         "sensors, so the joint angle is drift-free without magnetometers.",
     )
     parser.add_argument("--version", action="version", version=f"magfree {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
 
     track = sub.add_parser(
         "track",
@@ -439,7 +204,7 @@ def build_parser() -> argparse.ArgumentParser:
         "Example: magfree track imu1.csv imu2.csv --axis1 0,1,0 --axis2 0,1,0 -o knee.csv "
         "--report knee.png",
     )
-    _add_input_options(track)
+    add_input_options(track)
     track.add_argument(
         "--causal",
         action="store_true",
@@ -468,8 +233,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="ground truth for the report: CSV with q_w,q_x,q_y,q_z (q_S1_S2, optional time "
         "column t in s, else one row per row of sensor 1), or a DIODEM omc.csv with --segments",
     )
-    track.add_argument("--sync", type=_sync, default="auto", metavar="auto|off|MS", help=SYNC_HELP)
-    _add_zero_options(track)
+    track.add_argument(
+        "--sync", type=sync_option, default="auto", metavar="auto|off|MS", help=SYNC_HELP
+    )
+    add_zero_options(track)
     track.set_defaults(func=_cmd_track)
 
     ev = sub.add_parser(
@@ -480,7 +247,7 @@ def build_parser() -> argparse.ArgumentParser:
         "initial pose taken from the truth, 9D fusion when both sensors have magnetometers, and "
         "the heading-oracle floors (δ taken from the truth). " + FILES_HELP + " " + UNIT_RULE,
     )
-    _add_input_options(ev)
+    add_input_options(ev)
     ev.add_argument(
         "--truth",
         type=Path,
@@ -491,7 +258,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--name", help="name of the recording in the table (default: the file's)")
     ev.add_argument("--csv", type=Path, metavar="FILE", help="also write the table as CSV")
     ev.add_argument("--markdown", type=Path, metavar="FILE", help="also write it as Markdown")
-    ev.add_argument("--sync", type=_sync, default="auto", metavar="auto|off|MS", help=SYNC_HELP)
+    ev.add_argument(
+        "--sync", type=sync_option, default="auto", metavar="auto|off|MS", help=SYNC_HELP
+    )
     ev.add_argument(
         "--json",
         type=Path,
@@ -515,7 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
     batch.add_argument(
         "inputs", nargs="+", metavar="DIR_OR_GLOB", help="folders, files or glob patterns"
     )
-    _add_input_options(batch, with_files=False)
+    add_input_options(batch, with_files=False)
     batch.add_argument("--causal", action="store_true", help="causal (online) tracking")
     batch.add_argument(
         "--out-dir",
@@ -528,14 +297,16 @@ def build_parser() -> argparse.ArgumentParser:
     batch.add_argument("--force", action="store_true", help="redo recordings already done")
     batch.add_argument(
         "--jobs",
-        type=_jobs,
+        type=jobs_option,
         default=os.cpu_count() or 1,
         metavar="N",
         help=f"worker processes (default: the number of cores, {os.cpu_count() or 1})",
     )
     batch.add_argument("--no-progress", action="store_true", help="no progress bar")
-    _add_zero_options(batch)
-    batch.add_argument("--sync", type=_sync, default="auto", metavar="auto|off|MS", help=SYNC_HELP)
+    add_zero_options(batch)
+    batch.add_argument(
+        "--sync", type=sync_option, default="auto", metavar="auto|off|MS", help=SYNC_HELP
+    )
     batch.set_defaults(func=_cmd_batch)
 
     from .livecmd import STREAM_HELP, add_replay_parser, add_stream_options
@@ -547,9 +318,9 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Examples: my_sensor_bridge | magfree stream --rate 100 --axis1 0,1,0 --axis2 "
         "0,1,0;  magfree stream --lsl-in imu --lsl-out knee --axis1 y --axis2 y",
     )
-    add_stream_options(stream, _positive_rate, _add_axis_options, _add_unit_options)
+    add_stream_options(stream, positive_rate, add_axis_options, add_unit_options)
     stream.set_defaults(func=_cmd_stream)
-    add_replay_parser(sub, _add_input_options)
+    add_replay_parser(sub, add_input_options)
     sub.choices["lsl-replay"].set_defaults(func=_cmd_lsl_replay)
 
     demo = sub.add_parser(
