@@ -8,9 +8,10 @@ Layer inlets) and :class:`~magfree.tracking.online.HingeTracker`. For every samp
   is refused (no output, a warning), the rate is checked against the first intervals; without
   timestamps sample ``k`` is at ``k / rate``;
 - judges the units by the rule of :mod:`magfree.io.checks` on the first seconds, and again on each
-  later block of samples (:class:`UnitJudge`);
-- says what the tracker does, one line per event (:class:`Events`): estimating the axes, axes
-  converged (with their certainty), long dropouts, phases where δ is not observable.
+  later block of samples (:class:`~magfree.app.live_units.UnitJudge`);
+- says what the tracker does, one line per event (:class:`~magfree.app.live_events.Events`):
+  estimating the axes, axes converged (with their certainty), long dropouts, phases where δ is
+  not observable.
 
 Outputs are rows ``(t, joint_angle, heading_offset, rating, q_w, q_x, q_y, q_z)`` (s, rad, rad,
 0..1, ``q_S1_S2``), the numbers of ``track(..., causal=True)`` on the same samples.
@@ -19,300 +20,30 @@ Outputs are rows ``(t, joint_angle, heading_offset, rating, q_w, q_x, q_y, q_z)`
 from __future__ import annotations
 
 import math
-import warnings
-from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from collections.abc import Iterable
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..inputs import plausibility
-from ..inputs.quality import describe_phases
 from ..io import checks
-from ..io.imu import ColumnMap
 from ..tracking.online import HingeTracker
+from .live_events import Events, Notify
+from .live_units import SensorColumns, UnitJudge, unit_rule
+
+__all__ = ["LiveTracker", "Row", "SensorColumns", "UnitJudge", "unit_rule"]
 
 FloatArray = NDArray[np.float64]
 Row = tuple[float, float, float, float, float, float, float, float]
-Notify = Callable[[str], None]
 
 GAP = 1.5  # an interval of this many sample intervals or more is a gap (as io.timebase)
 RATE_TOLERANCE = 0.01  # --rate against the timestamps (as io.timebase)
 RATE_INTERVALS = 10  # the rate of the timestamps is the median of this many first intervals
-JUDGE_FIRST = 2.0  # s: the units are judged on the first seconds ...
-JUDGE_BLOCK = 10.0  # s: ... and re-judged on each later block of this length
-LOW_RATING = 0.25  # δ not observable: rating below this (as quality.unobservable_phases) ...
-LOW_RATING_MIN = 2.0  # s: ... for at least this long
 _GYR2 = plausibility.PLAUSIBLE["gyr"] ** 2  # squared norms beyond the common full scale
 _ACC2 = plausibility.PLAUSIBLE["acc"] ** 2
 _FULL = plausibility.FULL_SCALE["gyr"]
 _ACC_PER_GYR = plausibility.FULL_SCALE["acc"] / plausibility.FULL_SCALE["gyr"]
 _BATCH = 16  # NaN samples of a gap from this many on go through update_batch
-
-
-@dataclass(frozen=True)
-class SensorColumns:
-    """Where one sensor's values are in a sample of 12, and what they are, for messages.
-
-    Attributes
-    ----------
-    source : str
-        The sensor's source (``"<stdin> (imu1_ columns)"``, an LSL stream).
-    gyr, acc : slice
-        Its gyroscope and accelerometer values in the 12 raw values of a sample.
-    gyr_unit, acc_unit : str
-        The units the values are in (e.g. ``"deg/s"``, ``"g"``).
-    gyr_names, acc_names : str
-        The columns or channels, e.g. ``"imu1_gyr_x..imu1_gyr_z"``.
-    """
-
-    source: str
-    gyr: slice
-    acc: slice
-    gyr_unit: str
-    acc_unit: str
-    gyr_names: str
-    acc_names: str
-
-    @classmethod
-    def of(cls, source: str, m: ColumnMap, names: list[str], k: int) -> SensorColumns:
-        """Sensor ``k + 1`` (``k`` = 0, 1: its place in a sample) found by ``m`` in ``names``."""
-        g, a = [names[i] for i in m.gyr], [names[i] for i in m.acc]
-        return cls(
-            source=source,
-            gyr=slice(6 * k, 6 * k + 3),
-            acc=slice(6 * k + 3, 6 * k + 6),
-            gyr_unit=m.gyr_unit,
-            acc_unit=m.acc_unit,
-            gyr_names=f"{g[0]}..{g[-1]}",
-            acc_names=f"{a[0]}..{a[-1]}",
-        )
-
-
-def unit_rule(raw: FloatArray, sensor: SensorColumns, rate: float, t0: float = 0.0) -> None:
-    """The input rule of :mod:`magfree.inputs.plausibility` on one sensor's raw values
-    ``(N, 12)`` at
-    ``rate`` Hz, the first at ``t0`` s.
-
-    The rule ``magfree track`` applies to a file (:func:`magfree.io.checks.screen_imu`: dead
-    sensors refused, the unit judged on the bulk of the values; then the gyroscope against the
-    accelerometer's gravity direction), strict as on the command line: a contradiction stops
-    the stream with the flag to add. Samples beyond full scale are the tracker's dropouts
-    (``HingeTracker.screen``), so the returned mask is not needed here (they are left out of
-    the gyroscope's scale check).
-
-    Raises
-    ------
-    ValueError
-        For a dead sensor, or values that plainly have another unit (naming the source, the
-        columns and the flag).
-    """
-    gyr, acc = raw[:, sensor.gyr], raw[:, sensor.acc]
-    bad = checks.screen_imu(
-        gyr,
-        acc,
-        (sensor.gyr_unit, sensor.acc_unit),
-        sensor.source,
-        (sensor.gyr_names, sensor.acc_names),
-        True,
-        lambda rows: f"t ≈ {t0 + rows[0] / rate:.3f} s ({rows.size} in all)",
-    )
-    gyr_si, acc_si = plausibility.as_dropouts(
-        gyr * plausibility.GYR_UNITS[sensor.gyr_unit],
-        acc * plausibility.ACC_UNITS[sensor.acc_unit],
-        bad,
-    )
-    plausibility.check_gyro_scale(  # step 4, as track: slow motion in deg/s looks like rad/s
-        gyr_si,
-        acc_si,
-        rate,
-        f"{sensor.source}: gyroscope columns {sensor.gyr_names}",
-        unit=sensor.gyr_unit,
-        strict=True,
-        flags=True,
-    )
-
-
-def _frozen(raw: FloatArray, sensor: SensorColumns) -> bool:
-    """Whether one sensor's values in ``raw`` ``(N, 12)`` are all the same (a sensor that starts
-    frozen is refused only if it stays so in the next block too)."""
-    x = raw[:, sensor.gyr.start : sensor.acc.stop]
-    x = x[np.isfinite(x).all(axis=1)]
-    return len(x) > 1 and bool((x == x[0]).all())
-
-
-class UnitJudge:
-    """The unit rule on a stream: judged on the first ``JUDGE_FIRST`` s, re-judged on every later
-    block of ``JUDGE_BLOCK`` s (a recording that starts at rest shows deg/s only once it moves).
-
-    Parameters
-    ----------
-    rate : float
-        Hz.
-    sensors : list of SensorColumns
-        Both sensors.
-    """
-
-    def __init__(self, rate: float, sensors: list[SensorColumns]) -> None:
-        self.sensors = sensors
-        self.rate = rate
-        self._first = max(2, round(JUDGE_FIRST * rate))
-        self._block = max(2, round(JUDGE_BLOCK * rate))
-        self._buf = np.empty((max(self._first, self._block), 12))
-        self._size = self._first
-        self._k = 0
-        self._t0 = math.nan
-        self._said: set[str] = set()
-
-    def add(self, t: float, raw: list[float]) -> None:
-        """Keep one sample's raw values ``(12,)`` at time ``t`` (s); judge when a block is full."""
-        if self._k == 0:
-            self._t0 = t
-        self._buf[self._k] = raw
-        self._k += 1
-        if self._k == self._size:
-            self._judge(t)
-            self._size = self._block
-            self._k = 0
-
-    def finish(self, t: float) -> None:
-        """Judge the samples kept since the last judgement (at the end of the stream)."""
-        if self._k:
-            self._judge(t, final=True)
-            self._k = 0
-
-    def _judge(self, t: float, final: bool = False) -> None:
-        raw = self._buf[: self._k]
-        first = self._size == self._first
-        with warnings.catch_warnings(record=True) as seen:
-            warnings.simplefilter("always")
-            try:
-                for s in self.sensors:
-                    if first and not final and _frozen(raw, s):
-                        continue  # as track, which judges the whole file: wait for the next
-                    unit_rule(raw, s, self.rate, self._t0)
-            except ValueError as exc:
-                raise ValueError(
-                    f"{exc} [judged on the samples of t = {self._t0:.3f}–{t:.3f} s]"
-                ) from None
-        for w in seen:  # each kind of warning once per stream, not once per block
-            key = str(w.message).split(" have ")[0]
-            if key not in self._said:
-                self._said.add(key)
-                checks.warn(str(w.message))
-
-
-class Events:
-    """What the tracker is doing, one line per event (to ``notify``), not one per sample."""
-
-    def __init__(self, tracker: HingeTracker, notify: Notify) -> None:
-        self.tr = tracker
-        self.notify = notify
-        self.estimating = tracker.axes_converged is False
-        self._axes = None
-        self._last_note = -math.inf
-        self._low_since: float | None = None
-        self._low_n = 0
-        self._low_rest = 0
-        self._low_obs = 0.0
-        self._low_said = False
-        self._drop: tuple[float, int] | None = None  # start time and samples of a dropout
-        self._drop_said = False  # it was warned about already (a gap in the timestamps)
-        self.bridged = 0  # dropouts short enough to be bridged
-        self.long_dropouts = 0
-        self.finite_outputs = 0
-        if self.estimating:
-            notify(
-                "estimating the hinge axes from the motion: the output is NaN until they "
-                "have converged (move the joint through its range)"
-            )
-
-    def sample(self, t: float, missing: bool, rate: float) -> None:
-        """After one sample at ``t`` s; ``missing``: its input had a NaN value."""
-        tr = self.tr
-        if tr.axes is not self._axes:
-            self._new_axes(t)
-        if missing:
-            self.missing(t, 1)
-        elif self._drop is not None:
-            self._end_dropout(t, rate)
-        if tr.quat_rel[0] == tr.quat_rel[0]:  # not NaN
-            self.finite_outputs += 1
-        rating = tr.rating
-        if rating < LOW_RATING:
-            if self._low_since is None:
-                self._low_since, self._low_n, self._low_rest, self._low_obs = t, 0, 0, 0.0
-            self._low_n += 1
-            self._low_rest += tr.rest
-            obs = tr.observability
-            self._low_obs += obs if obs == obs else 0.0
-            if not self._low_said and t - self._low_since >= LOW_RATING_MIN:
-                self._low_said = True
-                self.notify(
-                    f"t = {t:.2f} s: heading offset not observable since t = "
-                    f"{self._low_since:.2f} s ({self._reason()}): held, rating {rating:.2f}"
-                )
-        elif self._low_since is not None:  # rating fine again, or NaN (no axes, dropout)
-            if self._low_said and rating == rating:
-                self.notify(
-                    f"t = {t:.2f} s: heading offset observable again (rating {rating:.2f}); "
-                    + describe_phases([(self._low_since, t, self._reason())])
-                )
-            self._low_since, self._low_said = None, False
-
-    def missing(self, t: float, m: int, said: bool = False) -> None:
-        """``m`` samples from ``t`` s had no values (a dropout); ``said``: already warned."""
-        start, n = self._drop if self._drop is not None else (t, 0)
-        self._drop = (start, n + m)
-        self._drop_said |= said
-
-    def _reason(self) -> str:
-        if self._low_rest > 0.5 * self._low_n:
-            return "both sensors at rest"
-        if self._low_obs < 0.25 * self._low_n:
-            return "hinge axis near vertical"
-        return "little information about the heading"
-
-    def _new_axes(self, t: float) -> None:
-        tr, old = self.tr, self._axes
-        self._axes = ax = tr.axes
-        if ax is None:
-            return
-        converged = tr.axes_converged and np.allclose(tr.axis1, ax.axis1)
-        axes = f"axis1 {_vec(ax.axis1)} (S1), axis2 {_vec(ax.axis2)} (S2)"
-        if converged and self.estimating:
-            self.estimating = False
-            self.notify(
-                f"t = {t:.2f} s: hinge axes converged: {axes}, certainty {ax.certainty:.2f}; "
-                "tracking"
-            )
-        elif converged and old is not None and _angle_deg(old.axis1, ax.axis1) > 1.0:
-            self.notify(f"t = {t:.2f} s: hinge axes refined: {axes}, certainty {ax.certainty:.2f}")
-        elif self.estimating and t - self._last_note >= 20.0:
-            self._last_note = t
-            self.notify(f"t = {t:.2f} s: hinge axes not converged yet: {tr.axes_status()}")
-
-    def _end_dropout(self, t: float, rate: float) -> None:
-        assert self._drop is not None
-        start, n = self._drop
-        said, self._drop, self._drop_said = self._drop_said, None, False
-        if n <= self.tr.settings.max_bridge_gap * rate:
-            self.bridged += 1
-            return
-        self.long_dropouts += 1
-        if not said:
-            self.notify(
-                f"t = {t:.2f} s: dropout t = {start:.3f}–{t:.3f} s ({n} samples): no output "
-                "there; the fusion and the heading estimate started anew"
-            )
-
-
-def _vec(v) -> str:
-    return ",".join(f"{c:.4f}" for c in v)
-
-
-def _angle_deg(a, b) -> float:
-    return math.degrees(math.acos(min(1.0, abs(float(np.dot(a, b))))))
 
 
 class LiveTracker:

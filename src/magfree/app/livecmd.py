@@ -14,7 +14,8 @@ import sys
 import threading
 from collections.abc import Callable
 
-from .live import RATE_INTERVALS, LiveTracker, Row, UnitJudge
+from .live import RATE_INTERVALS, LiveTracker, Row
+from .live_units import UnitJudge
 
 STREAM_HELP = (
     "Reads samples as CSV lines on standard input — a header line first, with both sensors' "

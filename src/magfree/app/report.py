@@ -1,11 +1,12 @@
-"""Figures read at a glance: joint angle, heading offset and rating, residual, error."""
+"""Figures read at a glance: joint angle, heading offset and rating, residual, error.
+
+The summary figures printed beside them are :mod:`magfree.app.figures` (re-exported here).
+"""
 
 from __future__ import annotations
 
-import math
 import textwrap
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -18,11 +19,22 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from ..evaluation import evaluate
-from ..settings import Settings
 from ..stages import joint
 from ..tracking.results import TrackResult
 from ._plotting import MAX_POINTS as MAX_POINTS  # re-exported: the report's limits
 from ._plotting import MISSING_STYLE, UNCERTAIN_STYLE, ZOOM_SECONDS, area, shade, trace
+from .figures import UNCERTAIN_RATING, Figures, best_rating, figures
+
+__all__ = [
+    "MAX_POINTS",
+    "UNCERTAIN_RATING",
+    "Figures",
+    "best_rating",
+    "figures",
+    "plot_report",
+    "plot_tracking",
+    "save",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -148,153 +160,6 @@ def plot_tracking(
     for ax in axes:
         ax.grid(alpha=0.3)
     return fig
-
-
-UNCERTAIN_RATING = 0.3
-"""Rating below which the report marks δ as uncertain."""
-
-
-@dataclass(frozen=True)
-class Figures:
-    """The summary figures of one tracked recording (degrees at the edge).
-
-    Attributes
-    ----------
-    samples : int
-    duration : float
-        s.
-    rate : float
-        Hz.
-    angle_min_deg, angle_max_deg : float
-        Range of the joint angle.
-    certain_fraction : float
-        Fraction of samples with rating ≥ :data:`UNCERTAIN_RATING` (NaN for the baselines).
-    missing_fraction : float
-        Fraction of samples without an estimate (NaN output).
-    residual_median_deg : float
-        Median constraint residual.
-    error : evaluate.ErrorSummary or None
-        Error against the truth after the first 5 s (None without truth).
-    floor : evaluate.ErrorSummary or None
-        The heading-oracle floor's error, on the samples that have an estimate (so that the
-        excess ``error.mean - floor.mean`` compares the same samples).
-    truth_offset_s : float or None
-        Time offset applied to the truth, s (read at IMU time + offset); None without truth.
-    """
-
-    samples: int
-    duration: float
-    rate: float
-    angle_min_deg: float
-    angle_max_deg: float
-    certain_fraction: float
-    missing_fraction: float
-    residual_median_deg: float
-    error: evaluate.ErrorSummary | None = None
-    floor: evaluate.ErrorSummary | None = None
-    truth_offset_s: float | None = None
-
-    @property
-    def excess_deg(self) -> float:
-        """Mean error minus the floor's mean error (NaN without truth)."""
-        if self.error is None or self.floor is None:
-            return float("nan")
-        return self.error.mean - self.floor.mean
-
-    def lines(self) -> list[str]:
-        """The figures as short lines of text."""
-        out = [
-            f"{self.samples} samples at {self.rate:.6g} Hz ({self.duration:.1f} s); joint angle "
-            f"{self.angle_min_deg:.1f}° … {self.angle_max_deg:.1f}°",
-            f"heading offset certain (rating ≥ {UNCERTAIN_RATING:g}) "
-            f"{100 * self.certain_fraction:.0f} % of the time; median constraint residual "
-            f"{self.residual_median_deg:.2f}°"
-            + (
-                f"; no estimate {100 * self.missing_fraction:.1f} %"
-                if self.missing_fraction
-                else ""
-            ),
-        ]
-        if self.error is not None and self.floor is not None:
-            out.append(
-                f"error vs truth after 5 s: mean {self.error.mean:.2f}°, max {self.error.max:.1f}°"
-                f" (heading-oracle floor {self.floor.mean:.2f}°, excess {self.excess_deg:.2f}°)"
-                + (
-                    f"; truth time offset {1e3 * self.truth_offset_s:+.1f} ms"
-                    if self.truth_offset_s is not None
-                    else ""
-                )
-            )
-        return out
-
-
-def _nanrange(x: FloatArray) -> tuple[float, float]:
-    f = x[np.isfinite(x)]
-    return (float(f.min()), float(f.max())) if f.size else (float("nan"), float("nan"))
-
-
-def figures(
-    result: TrackResult,
-    t: FloatArray | None = None,
-    truth_quat_rel: FloatArray | None = None,
-    truth_offset_s: float | None = None,
-) -> Figures:
-    """The summary figures of ``result`` (and its error against ``truth_quat_rel`` ``(N, 4)``,
-    whose time offset ``truth_offset_s``, s, was applied).
-    """
-    t = result.t if t is None else np.asarray(t, dtype=np.float64)
-    angle = np.degrees(result.joint_angle)
-    lo, hi = _nanrange(angle)
-    ok = np.isfinite(result.quat_rel).all(axis=1)
-    rating = result.rating
-    certain = float(np.mean(rating >= UNCERTAIN_RATING)) if np.isfinite(rating).any() else np.nan
-    res = np.degrees(result.residual)
-    res = res[np.isfinite(res)]
-    err = floor = None
-    if truth_quat_rel is not None:
-        err = evaluate.summarize(
-            evaluate.orientation_error_deg(truth_quat_rel, result.quat_rel), result.rate
-        )
-        q_floor = evaluate.oracle_quat_rel(result.quat1, result.quat2, truth_quat_rel)
-        floor_err = evaluate.orientation_error_deg(truth_quat_rel, q_floor)
-        floor_err[~ok] = np.nan  # on the samples the estimate has: the excess compares like
-        floor = evaluate.summarize(floor_err, result.rate)
-    return Figures(
-        samples=result.n,
-        duration=float(t[-1] - t[0]) + 1.0 / result.rate if result.n else 0.0,
-        rate=result.rate,
-        angle_min_deg=lo,
-        angle_max_deg=hi,
-        certain_fraction=certain,
-        missing_fraction=float(1.0 - ok.mean()) if result.n else 0.0,
-        residual_median_deg=float(np.median(res)) if res.size else float("nan"),
-        error=err,
-        floor=floor,
-        truth_offset_s=truth_offset_s if truth_quat_rel is not None else None,
-    )
-
-
-def best_rating(rate: float, causal: bool, settings: Settings | None = None) -> float:
-    """The rating of a fully observed hinge (axis horizontal, no rest), in steady state.
-
-    The rating is ``1 / (1 + var(δ) / rating_sigma²)`` of the heading filter's own variance,
-    and that variance never reaches 0: δ is modelled as drifting (``Settings.heading_drift``)
-    between windows whose information is finite (``Settings.constraint_noise``). So even a
-    perfect hinge levels off below 1 — about 0.71 offline and 0.57 causal with the defaults,
-    at any rate. This is the scalar Kalman filter's steady state (causal) and that of its
-    Rauch–Tung–Striebel smoother (offline) for one window of full information each step.
-    """
-    p = (settings or Settings()).heading_params(rate)
-    r = 1.0 / (p.info_scale * p.block)  # measurement variance of one fully observed window
-    post = math.sqrt(p.q * r)
-    for _ in range(200):  # the Riccati recurrence converges in a few steps
-        post = 1.0 / (1.0 / (post + p.q) + 1.0 / r)
-    var = post
-    if not causal:
-        prior = post + p.q
-        gain = post / prior
-        var = (post - gain**2 * prior) / (1.0 - gain**2)
-    return 1.0 / (1.0 + var / p.rating_var)
 
 
 def _axes_line(result: TrackResult) -> str:

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..app.live import SensorColumns
+from ..app.live_units import SensorColumns
 from .columns import canonical_unit
 from .imu import ColumnMap, Units, column_map
 from .table import Table

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..app.live import LiveTracker, Row, SensorColumns
+from ..app.live import LiveTracker, Row
+from ..app.live_units import SensorColumns
 from .checks import warn
 from .imu import ColumnMap, Units, column_map
 from .table import Table
