@@ -44,13 +44,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import quality
 from .quality import warn
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 Where = Callable[[NDArray[np.intp]], str]
 
-GRAVITY = 9.80665  # m/s², the standard g used for the unit "g"
+GRAVITY = quality.GRAVITY  # m/s², the standard g used for the unit "g"
 GYR_UNITS = {"rad/s": 1.0, "deg/s": math.pi / 180.0}
 ACC_UNITS = {"m/s^2": 1.0, "g": GRAVITY, "mg": GRAVITY / 1000.0}
 UNITS = {"gyr": GYR_UNITS, "acc": ACC_UNITS}

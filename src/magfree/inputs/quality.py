@@ -12,7 +12,7 @@ from .dropouts import runs
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
-GRAVITY = 9.81  # m/s²
+GRAVITY = 9.80665  # m/s², standard gravity: the unit "g" and the saturation floor below
 # a flat top below these cannot be a saturated range of a real sensor
 MIN_SATURATION = {"gyr": 3.0, "acc": 1.5 * GRAVITY}  # rad/s, m/s²
 UNIT = {"gyr": "rad/s", "acc": "m/s²", "mag": ""}
@@ -22,9 +22,10 @@ class MagfreeWarning(UserWarning):
     """Something in the input that the user should know about; tracking went on."""
 
 
-def warn(message: str) -> None:
-    """Issue ``message`` as a :class:`MagfreeWarning` pointing at the caller of the library."""
-    warnings.warn(message, MagfreeWarning, stacklevel=3)
+def warn(message: str, category: type[MagfreeWarning] = MagfreeWarning) -> None:
+    """Issue ``message`` as a :class:`MagfreeWarning` (or the subclass ``category``) pointing at
+    the caller of the library."""
+    warnings.warn(message, category, stacklevel=3)
 
 
 def saturation(name: str, x: FloatArray, rate: float) -> str:

@@ -39,12 +39,7 @@ def vectors(
         raise ValueError(f"{name}: has no samples")
     if np.isfinite(arr.sum()):  # the usual case, checked by one sum (NaN and ±inf propagate)
         return np.ascontiguousarray(arr)
-    inf = np.isinf(arr).any(axis=1)
-    if inf.any():
-        raise ValueError(
-            f"{name}: {int(inf.sum())} sample(s) are infinite (first at index "
-            f"{int(np.argmax(inf))}); mark missing samples with NaN"
-        )
+    _refuse_infinite_rows(arr, name)
     nan = np.isnan(arr).any(axis=1)
     if nan.all() and not allow_all_nan:
         raise ValueError(f"{name}: every sample is NaN ({len(arr)} samples)")
@@ -54,6 +49,34 @@ def vectors(
                 f"{name}: {int(nan.sum())} sample(s) are NaN (first at index {int(np.argmax(nan))})"
             )
     return np.ascontiguousarray(arr)
+
+
+def rows(value: ArrayLike, width: int, name: str, unit: str = "") -> FloatArray:
+    """``value`` as a float64 ``(n, width)`` array; one row may be given as ``(width,)``.
+
+    NaN marks a missing sample (kept, skipped later); an infinite value is refused.
+    """
+    in_unit = f" in {unit}" if unit else ""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be an (n, {width}) array of numbers{in_unit}") from None
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise ValueError(f"{name}: must have shape (n, {width}){in_unit}, got {arr.shape}")
+    _refuse_infinite_rows(arr, name)
+    return arr
+
+
+def _refuse_infinite_rows(arr: FloatArray, name: str) -> None:
+    """An infinite value is never a measurement (a missing sample is NaN): refuse it."""
+    inf = np.isinf(arr).any(axis=1)
+    if inf.any():
+        raise ValueError(
+            f"{name}: {int(inf.sum())} sample(s) are infinite (first at index "
+            f"{int(np.argmax(inf))}); mark missing samples with NaN"
+        )
 
 
 def finite_rows_sum(arr: FloatArray) -> FloatArray:
@@ -75,6 +98,28 @@ def quaternion(value: ArrayLike, name: str) -> FloatArray:
     if n < 1e-9:
         raise ValueError(f"{name}: has zero norm")
     return q / n
+
+
+def unit_axis(axis: ArrayLike, name: str = "axis") -> FloatArray:
+    """``axis`` as a unit float64 vector ``(3,)``.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, when the axis is not three finite numbers or has zero length.
+    """
+    try:
+        v = np.asarray(axis, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be three numbers, got {axis!r}") from None
+    if v.shape != (3,):
+        raise ValueError(f"{name}: must be three numbers, got {v.size}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"{name}: must be finite, got {v.tolist()}")
+    n = float(np.linalg.norm(v))
+    if n < 1e-9:
+        raise ValueError(f"{name}: has zero length")
+    return v / n
 
 
 def rate(value: object, name: str = "rate") -> float:

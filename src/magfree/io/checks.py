@@ -10,27 +10,26 @@ fast machines); the full-scale bound and the dead-sensor check always apply.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..inputs import plausibility
+from ..inputs import plausibility, quality
+from ..inputs.dropouts import runs
 from ..inputs.quality import MagfreeWarning
 
 FloatArray = NDArray[np.float64]
-
-GRAVITY = plausibility.GRAVITY
 
 
 class DataWarning(MagfreeWarning):
     """Something in the data was handled in a way the user should know about."""
 
 
-def warn(message: str) -> None:
-    """Emit a :class:`DataWarning` (the CLI prints it as ``magfree: warning: ...``)."""
-    warnings.warn(message, DataWarning, stacklevel=3)
+# issue a DataWarning (the CLI prints it as ``magfree: warning: ...``), pointing at the caller's
+# caller as quality.warn does (a partial adds no frame)
+warn = partial(quality.warn, category=DataWarning)
 
 
 def screen_imu(
@@ -88,13 +87,6 @@ def screen_imu(
     return bad
 
 
-def runs(mask: NDArray[np.bool_]) -> NDArray[np.intp]:
-    """``(K, 2)`` start and end (exclusive) indices of the runs of True in ``mask`` ``(N,)``."""
-    m = np.concatenate(([False], np.asarray(mask, dtype=bool), [False]))
-    edges = np.flatnonzero(m[1:] != m[:-1])
-    return edges.reshape(-1, 2)
-
-
 def report_nan_rows(
     arrays: dict[str, FloatArray], source: str, where: Callable[[NDArray[np.intp]], str]
 ) -> NDArray[np.bool_]:
@@ -123,11 +115,11 @@ def report_nan_rows(
             cols.append(name)
             bad |= b
     if bad.any():
-        r = runs(bad)
-        longest = int((r[:, 1] - r[:, 0]).max())
+        starts, stops = runs(bad)
+        longest = int((stops - starts).max())
         rows = np.flatnonzero(bad)
         warn(
             f"{source}: {rows.size} sample(s) missing or NaN in {', '.join(cols)} "
-            f"({where(rows)}; {len(r)} gap(s), longest {longest} samples)"
+            f"({where(rows)}; {len(starts)} gap(s), longest {longest} samples)"
         )
     return bad

@@ -29,7 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .checks import runs, warn
+from ..inputs.dropouts import runs
+from .checks import warn
 from .imu import TIME_UNITS, ImuData
 
 FloatArray = NDArray[np.float64]
@@ -215,12 +216,12 @@ def _grid_of_sensor1(imu: ImuData, t1: FloatArray) -> _Grid:
         if n > len(t1):
             missing = np.ones(n, dtype=bool)
             missing[k] = False
-            r = runs(missing)
-            longest = int((r[:, 1] - r[:, 0]).max())
+            starts, stops = runs(missing)
+            longest = int((stops - starts).max())
             warn(
                 f"{imu.source}: {n - len(t1)} sample(s) missing in the time column "
-                f"({len(r)} gap(s), longest {longest * dt:.3g} s, first at "
-                f"t = {grid[r[0, 0]]:.6g} s): those rows are NaN in the output"
+                f"({len(starts)} gap(s), longest {longest * dt:.3g} s, first at "
+                f"t = {grid[starts[0]]:.6g} s): those rows are NaN in the output"
             )
         return _Grid(grid, dt, out)
     # the interval: mean of the intervals that are not gaps (their sum telescopes: precise)

@@ -84,7 +84,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..inputs import validate
 from . import fusion
-from .axes_estimator import HingeAxisEstimator, _rows
+from .axes_estimator import HingeAxisEstimator
 from .axes_problem import _Problem as _Problem  # the cost (A1), for tests
 from .axes_result import HingeAxes, HingeAxisWarning, given_axes
 from .axes_solve import _lifted_gyro as _lifted_gyro  # a starting point, for tests
@@ -152,7 +152,7 @@ def estimate_hinge_axes(
     """
     rate = validate.rate(rate)
     arrays = {
-        name: _rows(value, 3, name, unit)
+        name: validate.rows(value, 3, name, unit)
         for name, value, unit in (
             ("gyr1", gyr1, "rad/s"),
             ("acc1", acc1, "m/s²"),

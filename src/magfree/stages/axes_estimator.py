@@ -123,14 +123,14 @@ class HingeAxisEstimator:
             6D orientations ``q_E1_S1``, ``q_E2_S2`` of these samples (e.g. the tracker's own).
             Either give them in every call or never: without them, online VQF filters run here.
         """
-        g1 = _rows(gyr1, 3, "gyr1", "rad/s")
-        a1 = _rows(acc1, 3, "acc1", "m/s²")
-        g2 = _rows(gyr2, 3, "gyr2", "rad/s")
-        a2 = _rows(acc2, 3, "acc2", "m/s²")
+        g1 = validate.rows(gyr1, 3, "gyr1", "rad/s")
+        a1 = validate.rows(acc1, 3, "acc1", "m/s²")
+        g2 = validate.rows(gyr2, 3, "gyr2", "rad/s")
+        a2 = validate.rows(acc2, 3, "acc2", "m/s²")
         validate.same_length({"gyr1": g1, "acc1": a1, "gyr2": g2, "acc2": a2})
         if self._with_quats(quat1, quat2):
-            q1 = _rows(quat1, 4, "quat1")
-            q2 = _rows(quat2, 4, "quat2")
+            q1 = validate.rows(quat1, 4, "quat1")
+            q2 = validate.rows(quat2, 4, "quat2")
             validate.same_length({"gyr1": g1, "quat1": q1, "quat2": q2})
         else:
             q1, q2 = self._fuse(g1, a1, g2, a2)
@@ -367,26 +367,3 @@ class HingeAxisEstimator:
                 self._chunk[: self._n_chunk], self._chunk_index[: self._n_chunk], self._chunk_seq
             )
         return None
-
-
-def _rows(value: ArrayLike, width: int, name: str, unit: str = "") -> FloatArray:
-    """``value`` as a float64 ``(n, width)`` array; one row may be given as ``(width,)``.
-
-    NaN marks a missing sample (kept, skipped later); an infinite value is refused.
-    """
-    in_unit = f" in {unit}" if unit else ""
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be an (n, {width}) array of numbers{in_unit}") from None
-    if arr.ndim == 1:
-        arr = arr[None, :]
-    if arr.ndim != 2 or arr.shape[1] != width:
-        raise ValueError(f"{name}: must have shape (n, {width}){in_unit}, got {arr.shape}")
-    inf = np.isinf(arr).any(axis=1)
-    if inf.any():
-        raise ValueError(
-            f"{name}: {int(inf.sum())} sample(s) are infinite (first at index "
-            f"{int(np.argmax(inf))}); mark missing samples with NaN"
-        )
-    return arr

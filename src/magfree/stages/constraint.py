@@ -30,34 +30,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import quat
+from ..inputs.validate import unit_axis as unit_axis  # checked axes: the input rule's
 from . import _blocks
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 
 _EX = np.array([1.0, 0.0, 0.0])
-
-
-def unit_axis(axis: ArrayLike, name: str = "axis") -> FloatArray:
-    """``axis`` as a unit float64 vector ``(3,)``.
-
-    Raises
-    ------
-    ValueError
-        Naming ``name``, when the axis is not three finite numbers or has zero length.
-    """
-    try:
-        v = np.asarray(axis, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be three numbers, got {axis!r}") from None
-    if v.shape != (3,):
-        raise ValueError(f"{name}: must be three numbers, got {v.size}")
-    if not np.all(np.isfinite(v)):
-        raise ValueError(f"{name}: must be finite, got {v.tolist()}")
-    n = float(np.linalg.norm(v))
-    if n < 1e-9:
-        raise ValueError(f"{name}: has zero length")
-    return v / n
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..app.stream_watch import StreamWatch
 from ..inputs import dropouts, plausibility, validate
 from ..settings import Settings
-from ..stages import constraint, fusion
+from ..stages import fusion
 from ..stages.axes import HingeAxes, HingeAxisEstimator
 from ..stages.heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
 from ..stages.hinge import Hinge
@@ -135,7 +135,7 @@ class HingeTracker:
             self._estimator = self._online.estimator
         else:
             self._use_axes(
-                constraint.unit_axis(axis1, "axis1"), constraint.unit_axis(axis2, "axis2")
+                validate.unit_axis(axis1, "axis1"), validate.unit_axis(axis2, "axis2")
             )
         self.quat_rel: FloatArray = _NAN4.copy()
         self.quat1: FloatArray = _NAN4.copy()

@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from .. import quat
 from ..inputs import dropouts, quality, validate
 from ..settings import Settings
-from ..stages import constraint, fusion, heading, joint
+from ..stages import fusion, heading, joint
 from ..stages.axes import HingeAxes, estimate_hinge_axes, given_axes
 from ..stages.heading import estimate_heading
 from ..stages.hinge import Hinge
@@ -157,8 +157,8 @@ def track(
         raise ValueError("axis1/axis2: give both axes, or neither to estimate them")
     j1 = j2 = None
     if axis1 is not None:
-        j1 = constraint.unit_axis(axis1, "axis1")
-        j2 = constraint.unit_axis(axis2, "axis2")
+        j1 = validate.unit_axis(axis1, "axis1")
+        j2 = validate.unit_axis(axis2, "axis2")
 
     ref = (
         None
