@@ -20,12 +20,12 @@ from pathlib import Path
 from .. import __version__
 from .cli_options import (
     FILES_HELP,
-    SYNC_HELP,
     UNIT_RULE,
     Parser,
     UsageError,
     add_axis_options,
     add_input_options,
+    add_sync_option,
     add_unit_options,
     add_zero_options,
     check_axes,
@@ -33,7 +33,6 @@ from .cli_options import (
     jobs_option,
     positive_rate,
     recording_spec,
-    sync_option,
 )
 
 EXIT_ERROR = 1
@@ -233,9 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="ground truth for the report: CSV with q_w,q_x,q_y,q_z (q_S1_S2, optional time "
         "column t in s, else one row per row of sensor 1), or a DIODEM omc.csv with --segments",
     )
-    track.add_argument(
-        "--sync", type=sync_option, default="auto", metavar="auto|off|MS", help=SYNC_HELP
-    )
+    add_sync_option(track)
     add_zero_options(track)
     track.set_defaults(func=_cmd_track)
 
@@ -258,9 +255,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--name", help="name of the recording in the table (default: the file's)")
     ev.add_argument("--csv", type=Path, metavar="FILE", help="also write the table as CSV")
     ev.add_argument("--markdown", type=Path, metavar="FILE", help="also write it as Markdown")
-    ev.add_argument(
-        "--sync", type=sync_option, default="auto", metavar="auto|off|MS", help=SYNC_HELP
-    )
+    add_sync_option(ev)
     ev.add_argument(
         "--json",
         type=Path,
@@ -304,9 +299,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     batch.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_zero_options(batch)
-    batch.add_argument(
-        "--sync", type=sync_option, default="auto", metavar="auto|off|MS", help=SYNC_HELP
-    )
+    add_sync_option(batch)
     batch.set_defaults(func=_cmd_batch)
 
     from .livecmd import STREAM_HELP, add_replay_parser, add_stream_options

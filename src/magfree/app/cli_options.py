@@ -256,6 +256,12 @@ SYNC_HELP = (
 )
 
 
+def add_sync_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--sync", type=sync_option, default="auto", metavar="auto|off|MS", help=SYNC_HELP
+    )
+
+
 def check_inputs(inputs: list[Path]) -> None:
     if len(inputs) > 2:
         raise UsageError(
