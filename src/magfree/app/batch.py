@@ -34,6 +34,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..io.recording import RecordingSpec, is_diodem_omc
+from ..io.results import settings_changed
+from ..settings import Settings
 from .runner import Job, run, title_of
 
 SUMMARY_COLUMNS = (
@@ -79,6 +81,8 @@ class BatchOptions:
         The time offset of each recording's truth (``--sync``), as ``evaluate`` and ``track``:
         estimated per recording (default; a recording whose offset the motion does not
         identify fails with the reason), none, or this one (s).
+    settings : Settings, optional
+        The estimator settings of every recording (``--settings FILE``); defaults when None.
     """
 
     out_dir: Path = Path("magfree_out")
@@ -90,6 +94,7 @@ class BatchOptions:
     zero_at: float | None = None
     zero_quat: tuple[float, float, float, float] | None = None
     sync: str | float = "auto"
+    settings: Settings | None = None
 
 
 @dataclass(frozen=True)
@@ -201,7 +206,7 @@ def _unique_names(found: list[Found]) -> list[Found]:
 
 
 def _settings_key(job: Job) -> dict:
-    return {
+    key = {
         "axis1": None if job.axis1 is None else list(job.axis1),
         "axis2": None if job.axis2 is None else list(job.axis2),
         "causal": job.causal,
@@ -210,6 +215,10 @@ def _settings_key(job: Job) -> dict:
         "zero_quat": None if job.zero_quat is None else list(job.zero_quat),
         "sync": job.sync if job.truth is not None else None,
     }
+    changed = settings_changed(job.settings)
+    if changed:  # estimator settings from --settings FILE (none: the key of earlier versions)
+        key["estimator"] = changed
+    return key
 
 
 def _is_done(job: Job, summary_file: Path) -> bool:
@@ -423,6 +432,7 @@ def run_batch(
             zero_quat=options.zero_quat,
             title=f"{rec.name}: {title_of(spec)}",
             sync=options.sync,
+            settings=options.settings,
         )
         summary_file = out_dir / f"{rec.name}.json"
         if not options.force and _is_done(job, summary_file):

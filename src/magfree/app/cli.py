@@ -25,6 +25,7 @@ from .cli_options import (
     UsageError,
     add_axis_options,
     add_input_options,
+    add_settings_option,
     add_sync_option,
     add_unit_options,
     add_zero_options,
@@ -33,6 +34,7 @@ from .cli_options import (
     jobs_option,
     positive_rate,
     recording_spec,
+    settings_of,
 )
 
 EXIT_ERROR = 1
@@ -64,6 +66,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
         zero_at=args.zero_at,
         zero_quat=args.zero_quat,
         sync=args.sync,
+        settings=settings_of(args),
     )
     if args.report is not None and args.report.suffix.lower() not in (".png", ".pdf", ".svg"):
         raise UsageError(f"--report: {args.report} must end in .png, .pdf or .svg")
@@ -104,6 +107,7 @@ def _cmd_stream(args: argparse.Namespace) -> int:
     from .livecmd import run_stream
 
     check_axes(args)
+    args.loaded_settings = settings_of(args)  # refused before the stream starts
     return run_stream(args)
 
 
@@ -121,10 +125,12 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
     check_axes(args)
     check_inputs(args.inputs)
+    settings = settings_of(args)
     spec = recording_spec(args)
     aligned = load(spec)
     synced = load_synced_truth(args.truth, spec, aligned, args.sync)
-    rows = compare(aligned, synced.quat_rel, args.axis1, args.axis2, args.name or spec.name)
+    name = args.name or spec.name
+    rows = compare(aligned, synced.quat_rel, args.axis1, args.axis2, name, settings)
     print(format_table(rows))
     print()
     print("mean / max error of q_S1_S2 (deg) after the first 5 s; floor: δ from the truth")
@@ -164,6 +170,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         zero_at=args.zero_at,
         zero_quat=args.zero_quat,
         sync=args.sync,
+        settings=settings_of(args),
     )
     return run_batch(
         args.inputs, lambda files: recording_spec(args, files), args.axis1, args.axis2, options
@@ -233,6 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
         "column t in s, else one row per row of sensor 1), or a DIODEM omc.csv with --segments",
     )
     add_sync_option(track)
+    add_settings_option(track)
     add_zero_options(track)
     track.set_defaults(func=_cmd_track)
 
@@ -256,6 +264,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--csv", type=Path, metavar="FILE", help="also write the table as CSV")
     ev.add_argument("--markdown", type=Path, metavar="FILE", help="also write it as Markdown")
     add_sync_option(ev)
+    add_settings_option(ev)
     ev.add_argument(
         "--json",
         type=Path,
@@ -300,6 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
     batch.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_zero_options(batch)
     add_sync_option(batch)
+    add_settings_option(batch)
     batch.set_defaults(func=_cmd_batch)
 
     from .livecmd import STREAM_HELP, add_replay_parser, add_stream_options
@@ -312,6 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
         "0,1,0;  magfree stream --lsl-in imu --lsl-out knee --axis1 y --axis2 y",
     )
     add_stream_options(stream, positive_rate, add_axis_options, add_unit_options)
+    add_settings_option(stream)
     stream.set_defaults(func=_cmd_stream)
     add_replay_parser(sub, add_input_options)
     sub.choices["lsl-replay"].set_defaults(func=_cmd_lsl_replay)

@@ -262,6 +262,25 @@ def add_sync_option(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_settings_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--settings",
+        type=Path,
+        metavar="FILE",
+        help="estimator settings from a TOML file whose keys mirror magfree.Settings: "
+        "top-level keys for its fields, tables [fusion] and [axes] for Settings.fusion and "
+        "Settings.axes (e.g. '[axes]' then 'max_hinge_residual_deg = 10'); keys left out "
+        "keep their defaults, an unknown key is refused",
+    )
+
+
+def settings_of(args: argparse.Namespace):
+    """The :class:`magfree.Settings` of ``--settings FILE``, or None (the defaults)."""
+    from .settings_file import load_settings
+
+    return load_settings(args.settings) if args.settings is not None else None
+
+
 def check_inputs(inputs: list[Path]) -> None:
     if len(inputs) > 2:
         raise UsageError(

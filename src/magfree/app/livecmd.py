@@ -124,12 +124,16 @@ class Sinks:
 
 
 def _tracker(args: argparse.Namespace, rate: float):
+    from dataclasses import replace
+
     from ..settings import Settings
     from ..tracking.online import HingeTracker
 
+    # --settings FILE, read (and checked) by the command before the stream starts
+    settings = getattr(args, "loaded_settings", None) or Settings()
     # the units are judged by the stream's UnitJudge (strict, with the flags; off with
     # --no-unit-check): the tracker's own screen keeps the full-scale and dead-sensor steps only
-    return HingeTracker(rate, args.axis1, args.axis2, Settings(check_units=False))
+    return HingeTracker(rate, args.axis1, args.axis2, replace(settings, check_units=False))
 
 
 def _terminate_as_interrupt() -> None:

@@ -20,6 +20,7 @@ from ..inputs.quality import MagfreeWarning
 from ..io.recording import RecordingSpec, load, load_synced_truth
 from ..io.results import output_metadata, write_result
 from ..io.timebase import Aligned
+from ..settings import Settings
 from ..stages import joint
 from ..tracking.results import TrackResult
 from ..tracking.track import track
@@ -55,6 +56,8 @@ class Job:
     sync : "auto", "off" or float
         The truth's time offset: estimated (default, as ``evaluate``), none, or this one (s);
         see :mod:`magfree.evaluation.sync`.
+    settings : Settings, optional
+        The estimator settings (``--settings FILE``); defaults when None.
     """
 
     spec: RecordingSpec
@@ -68,6 +71,7 @@ class Job:
     zero_quat: tuple[float, float, float, float] | None = None
     title: str | None = None
     sync: str | float = "auto"
+    settings: Settings | None = None
 
 
 @dataclass(frozen=True)
@@ -240,7 +244,12 @@ def run(job: Job) -> Outcome:
         )
     truth = synced.quat_rel if synced is not None else None
     result = _track(
-        aligned, job.axis1, job.axis2, causal=job.causal, reference_quat_rel=job.zero_quat
+        aligned,
+        job.axis1,
+        job.axis2,
+        causal=job.causal,
+        reference_quat_rel=job.zero_quat,
+        settings=job.settings,
     )
     result, zero = _apply_zero(job, aligned, result)
     with _noted() as late:  # in the output's metadata too
@@ -254,6 +263,7 @@ def run(job: Job) -> Outcome:
         truth=None if job.truth is None else str(job.truth),
         truth_time_offset=synced.offset_s if synced is not None else None,
         notes=notes,
+        settings=job.settings,
     )
     if job.output is not None:
         write_result(job.output, aligned.t, result, metadata)
@@ -311,7 +321,14 @@ def job_options(job: Job) -> dict[str, object]:
 METHODS = ("floor", "KC", "KC causal", "floor causal", "6D + initial pose", "9D")
 
 
-def compare(aligned: Aligned, truth: FloatArray, axis1, axis2, name: str) -> list[evaluate.Row]:
+def compare(
+    aligned: Aligned,
+    truth: FloatArray,
+    axis1,
+    axis2,
+    name: str,
+    settings: Settings | None = None,
+) -> list[evaluate.Row]:
     """Table-1-style rows for one recording: KC offline and causal, 6D with the initial pose
     from the truth, 9D when both sensors have magnetometers, and the heading-oracle floors.
 
@@ -327,10 +344,10 @@ def compare(aligned: Aligned, truth: FloatArray, axis1, axis2, name: str) -> lis
     finite = np.isfinite(truth).all(axis=1)
     if not finite.any():
         raise ValueError(f"{name}: the truth has no sample with a value on this time base")
-    kc = _track(aligned, axis1, axis2)
+    kc = _track(aligned, axis1, axis2, settings=settings)
     add("floor", evaluate.oracle_quat_rel(kc.quat1, kc.quat2, truth))
     add("KC", kc.quat_rel)
-    kcc = _track(aligned, axis1, axis2, causal=True)
+    kcc = _track(aligned, axis1, axis2, causal=True, settings=settings)
     add("KC causal", kcc.quat_rel)
     add("floor causal", evaluate.oracle_quat_rel(kcc.quat1, kcc.quat2, truth))
     first = int(np.argmax(finite))
@@ -347,10 +364,18 @@ def compare(aligned: Aligned, truth: FloatArray, axis1, axis2, name: str) -> lis
         source2=aligned.source2,
         times1=aligned.times1,
     )
-    six = _track(part, axis1, axis2, method="6d", initial_quat_rel=truth[first])
+    six = _track(part, axis1, axis2, method="6d", initial_quat_rel=truth[first], settings=settings)
     add("6D + initial pose", np.concatenate((np.full((first, 4), np.nan), six.quat_rel)))
     if aligned.mag1 is not None and aligned.mag2 is not None:
-        nine = _track(aligned, axis1, axis2, method="9d", mag1=aligned.mag1, mag2=aligned.mag2)
+        nine = _track(
+            aligned,
+            axis1,
+            axis2,
+            method="9d",
+            mag1=aligned.mag1,
+            mag2=aligned.mag2,
+            settings=settings,
+        )
         add("9D", nine.quat_rel)
     return rows
 

@@ -110,7 +110,7 @@ def output_metadata(
         "default: 0 where the hinge frames coincide (docs/conventions.md)"
     )
     meta["options"] = dict(options or {}) or "defaults"
-    meta["settings"] = _settings_changed(settings) or "magfree.Settings defaults"
+    meta["settings"] = settings_changed(settings) or "magfree.Settings defaults"
     meta["units"] = dict(UNITS)
     meta["quaternion"] = "q_S1_S2: segment 2 relative to segment 1, w x y z (docs/conventions.md)"
     if truth is not None:
@@ -123,18 +123,20 @@ def output_metadata(
     return meta
 
 
-def _settings_changed(settings: Settings | None) -> dict[str, object]:
-    """The fields of ``settings`` (nested: ``fusion.<field>``) that differ from the defaults."""
+def settings_changed(settings: Settings | None) -> dict[str, object]:
+    """The fields of ``settings`` (nested: ``fusion.<field>``, ``axes.<field>``) that differ from
+    the defaults."""
     if settings is None:
         return {}
     out: dict[str, object] = {}
     for obj, default, prefix in (
         (settings, Settings(), ""),
         (settings.fusion, Settings().fusion, "fusion."),
+        (settings.axes, Settings().axes, "axes."),
     ):
         for f in fields(obj):
             value = getattr(obj, f.name)
-            if f.name != "fusion" and value != getattr(default, f.name):
+            if f.name not in ("fusion", "axes") and value != getattr(default, f.name):
                 out[prefix + f.name] = value
     return out
 
