@@ -354,8 +354,8 @@ def gyro_scale(gyr: FloatArray, acc: FloatArray, rate: float) -> tuple[float, fl
     h = max(1, round(SMOOTH * rate / 2))  # half the span of the central difference
     if len(acc) < 2 * h + 1:
         return math.nan, 0.0
-    # columns as 1-D arrays; a central difference over SMOOTH seconds averages out the
-    # accelerometer's noise (1 h at 100 Hz: a few ms)
+    # columns as 1-D arrays (vectorised over the samples); a central difference over SMOOTH
+    # seconds averages out the accelerometer's noise
     a = [acc[:, i] for i in range(3)]
     da = [(x[2 * h :] - x[: -2 * h]) * (0.5 * rate / h) for x in a]  # m/s³
     a = [x[h:-h] for x in a]

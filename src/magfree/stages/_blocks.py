@@ -2,8 +2,9 @@
 
 A numpy expression over a long recording allocates one temporary per operation. Above a few
 hundred kilobytes each temporary is fresh memory (page faults) and the operands no longer fit
-in the cache, so a stage over 60 000 samples costs two to three times what it costs in blocks
-of a few thousand (measured for eq. (1): 3.9 ms in one piece, 1.4 ms in blocks of 4096).
+in the cache, so a stage over a long recording can cost more than in blocks of a few thousand,
+and its peak memory grows with the recording (``benchmarks/tuning.py`` measures the time for
+eq. (1) on this machine).
 Stages that are independent from sample to sample therefore run block by block into
 preallocated outputs.
 """
@@ -12,7 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
-SIZE = 4096  # samples per block (fastest measured: 4096 to 8192)
+SIZE = 4096  # samples per block: its temporaries stay in the cache (benchmarks/tuning.py)
 
 
 def slices(n: int, size: int = SIZE) -> Iterator[slice]:

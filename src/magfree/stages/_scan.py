@@ -16,7 +16,9 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
-BLOCK = 128  # steps per block of the doubling scan (fastest measured: 64 to 128)
+# steps per block of the doubling scan: log2(BLOCK) passes inside the blocks against one carry
+# per block chained after; between the two costs (benchmarks/tuning.py)
+BLOCK = 128
 
 
 def _block_size(n: int) -> int:

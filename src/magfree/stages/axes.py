@@ -64,8 +64,9 @@ with gyroscope bias estimation).
 Use with the tracker
 --------------------
 Pass the tracker's own 6D orientations (``quat1``, ``quat2``) to avoid fusing twice; for the
-streaming tracker, :meth:`HingeAxisEstimator.update` takes one sample with its orientations in a
-few µs, and :attr:`HingeAxisEstimator.converged` tells when the axes can be trusted.
+streaming tracker, :meth:`HingeAxisEstimator.update` takes one sample with its orientations
+(buffered, cheap enough for every sample), and :attr:`HingeAxisEstimator.converged` tells when
+the axes can be trusted.
 
 Bounded memory
 --------------

@@ -152,7 +152,7 @@ class HingeAxisEstimator:
         quat1: ArrayLike | None = None,
         quat2: ArrayLike | None = None,
     ) -> None:
-        """Add one sample: the fast path for live sensors (a few µs with orientations).
+        """Add one sample: the fast path for live sensors (buffered, no estimate here).
 
         The same as :meth:`update_batch` with one row, with lighter checks: each argument is
         three (``quat*``: four) numbers; a sample with a NaN or infinite value is a dropout.
@@ -216,7 +216,7 @@ class HingeAxisEstimator:
 
         It works on a copy of the chunks taken now, so samples fed while it is advanced do not
         change its result; each :meth:`~magfree.stages._steps.Stepwise.step` does one pass over
-        the chunks' samples (a few ms for a full store), the last one sets ``result``.
+        the chunks' samples, the last one sets ``result``.
         """
         self._flush()
         chunks = sorted(self._store, key=lambda c: c.seq)

@@ -40,7 +40,9 @@ _NAN4 = np.full(4, np.nan)
 _NAN3 = np.full(3, np.nan)
 _GYR_FULL_SCALE = plausibility.FULL_SCALE["gyr"]
 _ACC_FULL_SCALE = plausibility.FULL_SCALE["acc"]
-_FEW_SAMPLES = 16  # below this many samples update_batch loops over update (measured faster)
+# below this many samples update_batch loops over update: the vectorised flow's set-up costs
+# more than the loop (benchmarks/tuning.py)
+_FEW_SAMPLES = 16
 
 
 class HingeTracker:
@@ -134,9 +136,7 @@ class HingeTracker:
             self._online = OnlineAxes(self.rate, self.settings, self._take_axes)
             self._estimator = self._online.estimator
         else:
-            self._use_axes(
-                validate.unit_axis(axis1, "axis1"), validate.unit_axis(axis2, "axis2")
-            )
+            self._use_axes(validate.unit_axis(axis1, "axis1"), validate.unit_axis(axis2, "axis2"))
         self.quat_rel: FloatArray = _NAN4.copy()
         self.quat1: FloatArray = _NAN4.copy()
         self.quat2: FloatArray = _NAN4.copy()
