@@ -7,6 +7,7 @@ import pytest
 import magfree
 from magfree.evaluation import evaluate
 from magfree.sim.simulate import simulate_hinge
+from magfree.stages._steps import Stepwise
 from magfree.stages.axes import HingeAxisEstimator
 
 
@@ -233,11 +234,14 @@ def test_a_failing_axis_estimate_is_dropped_and_the_next_refresh_starts_another(
         if len(calls) > 1:
             return real(self)
 
-        def steps():
-            yield
-            raise RuntimeError("step failed")
+        class Failing(Stepwise):
+            def start(self):
+                return self.pause(self.fail)
 
-        return steps()
+            def fail(self):
+                raise RuntimeError("step failed")
+
+        return Failing()
 
     monkeypatch.setattr(HingeAxisEstimator, "estimate_steps", failing_once)
     failed = 0
