@@ -70,6 +70,14 @@ TARGET_EXCESS = {"rigid": 0.3, "nonrigid": 1.0}
 TARGET_CONVERGE_S = 10.0
 TARGET_SIM_AXIS = 1.0
 TARGET_TIME = 0.5
+# the robot-like failure class of issue 13: simulate.ROBOT_MOTION with these overrides
+ROBOT_CASES: dict[str, dict] = {
+    "robot": {},
+    "axis within 0.6°": {"axis_tilt_amplitude": 0.01},
+    "base nearly still": {"heading_amplitude": 0.1, "axis_tilt_amplitude": 0.02},
+    "faster joint": {"joint_band": (0.05, 0.3), "translation_amplitude": 0.3},
+    "axis2 flipped": {"axis2": (0.48, -0.60, 0.64)},
+}
 
 
 # --- helpers --------------------------------------------------------------------------------------
@@ -309,13 +317,7 @@ def simulated() -> dict[str, bool]:
 def robot_class(seeds: int) -> dict[str, bool]:
     print("## Simulated robot-like motion (simulate.ROBOT_MOTION, 125 Hz, 37 s)")
     print("per case: seeds with the right pairing / refused as not identifiable / wrong\n")
-    cases = {
-        "robot": {},
-        "axis within 0.6°": {"axis_tilt_amplitude": 0.01},
-        "base nearly still": {"heading_amplitude": 0.1, "axis_tilt_amplitude": 0.02},
-        "faster joint": {"joint_band": (0.05, 0.3), "translation_amplitude": 0.3},
-        "axis2 flipped": {"axis2": (0.48, -0.60, 0.64)},
-    }
+    cases = ROBOT_CASES
     wrong_total = 0
     print(f"{'case':<20}{'right':>7}{'refused':>9}{'wrong':>7}  deciding evidence")
     for name, over in cases.items():

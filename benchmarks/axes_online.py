@@ -1,0 +1,201 @@
+"""The online axis estimate at each refresh: when it converges, how far off it is then (issue 13).
+
+Usage: ``python benchmarks/axes_online.py [--shared PATH] [--seeds N] [--log NAME]``
+
+``HingeTracker`` without axes is fed in pieces of 0.1 s; each new online estimate
+(``HingeTracker.axes``) is logged at the piece in which it is taken over (time resolution
+0.1 s) with its axis standard deviation, whether it has converged
+(``HingeAxisEstimator.is_converged``) and its error against reference axes (angles in degrees,
+the pair flipped together so that axis1 points along the reference; axis2 then shows a wrong
+sign pairing as an error near 180°):
+
+- DIODEM trial1, rigid and soft-tissue IMUs: reference sensor axes derived from the optical
+  truth (``benchmarks/axes.py``, ``reference_axes``);
+- OpenAXES circles: the offline estimate of the whole recording (no truth axes in the files;
+  certainty 0.68–0.75), so the figures are the online estimate's distance from the offline one;
+  circle-200 (not a hinge pair) must never converge;
+- simulated: the robot-like class of ``benchmarks/axes.py`` (``simulate.ROBOT_MOTION`` and its
+  variants, 125 Hz, 37 s, ``--seeds`` seeds each) and the default motion (60 s, 100 Hz), against
+  the simulator's axes.
+
+Per recording: the time of the first converged estimate (s) and the motion onset, the error of
+that estimate (largest of the two axes) and the largest error of any converged estimate after
+it; for the simulated classes the count of recordings whose online estimate converges with the
+wrong sign pairing at some refresh (a confident wrong answer online; ``benchmarks/axes.py``
+checks the offline estimate of the whole recording only). ``--log NAME`` prints every refresh
+of the recordings whose name contains NAME.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from magfree import HingeTracker, quat
+from magfree.io.diodem import HINGE_PAIRS, read_diodem
+from magfree.settings import Settings
+from magfree.sim import simulate
+from magfree.sim.simulate import simulate_hinge
+from magfree.stages.axes import HingeAxes, HingeAxisEstimator
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import accuracy  # the DIODEM helpers of benchmarks/accuracy.py
+import axes as bench_axes  # reference axes, OpenAXES loader, the robot-like cases
+
+SHARED = Path(__file__).resolve().parents[1].parent / "shared"
+PIECE_S = 0.1
+
+
+@dataclass
+class Refresh:
+    """One online estimate taken over: time (s), the estimate, converged, errors (deg)."""
+
+    t: float
+    est: HingeAxes
+    converged: bool
+    err: tuple[float, float]
+
+
+def pair_errors(est: HingeAxes, r1: np.ndarray | None, r2: np.ndarray | None):
+    """Angles (deg) of axis1, axis2 from the reference, the pair flipped together to match r1."""
+    if r1 is None or r2 is None or not np.all(np.isfinite(est.axis1)):
+        return math.nan, math.nan
+    s = 1.0 if est.axis1 @ r1 >= 0 else -1.0
+
+    def ang(u: np.ndarray, v: np.ndarray) -> float:
+        c = float(u @ v) / (np.linalg.norm(u) * np.linalg.norm(v))
+        return math.degrees(math.acos(min(1.0, max(-1.0, c))))
+
+    return ang(s * est.axis1, r1), ang(s * est.axis2, r2)
+
+
+def refreshes(g1, a1, g2, a2, rate: float, r1=None, r2=None) -> list[Refresh]:
+    """Every online estimate of ``HingeTracker`` without axes, in pieces of ``PIECE_S``."""
+    settings = Settings()
+    judge = HingeAxisEstimator(rate, settings.axes)
+    tracker = HingeTracker(rate, settings=settings)
+    step = max(1, round(PIECE_S * rate))
+    out: list[Refresh] = []
+    last = None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for i in range(0, len(g1), step):
+            sl = slice(i, i + step)
+            tracker.update_batch(g1[sl], a1[sl], g2[sl], a2[sl])
+            est = tracker.axes
+            if est is not None and est is not last:
+                last = est
+                err = pair_errors(est, r1, r2)
+                out.append(Refresh(tracker.n / rate, est, judge.is_converged(est), err))
+    return out
+
+
+def summary(name: str, log: list[Refresh], onset: float, show: bool) -> bool:
+    """Print one row (and the log when ``show``); True if a converged estimate had the wrong
+    sign pairing (axis2 error above 90°)."""
+    conv = [r for r in log if r.converged]
+    t_conv = conv[0].t if conv else math.nan
+    e_conv = max(conv[0].err) if conv else math.nan
+    e_after = max((max(r.err) for r in conv), default=math.nan)
+    wrong = any(r.err[1] > 90.0 for r in conv)
+    print(
+        f"{name:<26}{bench_axes.fmt(t_conv, 7, 1)}{bench_axes.fmt(onset, 7, 1)}"
+        f"{bench_axes.fmt(e_conv, 9, 1)}{bench_axes.fmt(e_after, 10, 1)}"
+        f"{'  WRONG PAIRING' if wrong else ''}"
+    )
+    if show:
+        for r in log:
+            std = r.est.axis_std_deg
+            print(
+                f"{'':4}{r.t:6.1f} s  {'C' if r.converged else ' '}  err {r.err[0]:6.1f} "
+                f"{r.err[1]:6.1f}  std {std[0]:6.1f} {std[1]:6.1f}  chunks {r.est.chunks_used:2d}"
+                f"  residual {r.est.residual_rms_deg:4.1f}  {r.est.message[:60]}"
+            )
+    return wrong
+
+
+HEAD = f"{'recording':<26}{'conv s':>7}{'onset':>7}{'err conv':>9}{'err after':>10}"
+
+
+def real(root: Path, show: str | None) -> None:
+    lag = accuracy.aligned_offset(root / "diodem" / "trial1")
+    omc = read_diodem(root / "diodem" / "trial1" / "omc.csv")
+    print("## DIODEM trial1: online estimate against the reference sensor axes\n")
+    print(HEAD)
+    for kind in ("rigid", "nonrigid"):
+        imu = read_diodem(root / "diodem" / "trial1" / f"imu_{kind}.csv")
+        t_imu = np.arange(imu.n) / imu.rate
+        t_omc = np.arange(omc.n) / omc.rate
+        for a, b, _axis in HINGE_PAIRS:
+            g1, a1 = imu.vector(a, "gyr"), imu.vector(a, "acc")
+            g2, a2 = imu.vector(b, "gyr"), imu.vector(b, "acc")
+            qa = quat.resample(t_omc, omc.quat(a), t_imu + lag)
+            qb = quat.resample(t_omc, omc.quat(b), t_imu + lag)
+            r1, r2 = bench_axes.reference_axes(g1, g2, qa, qb, imu.rate)
+            name = f"{kind} {a}-{b}"
+            log = refreshes(g1, a1, g2, a2, imu.rate, r1, r2)
+            onset = bench_axes.motion_onset_s(g1, g2, imu.rate)
+            summary(name, log, onset, show is not None and show in name)
+    print("\n## OpenAXES: online estimate against the offline one of the whole recording\n")
+    print(HEAD)
+    rate = bench_axes.OPENAXES_RATE
+    folders = [root / "openaxes" / n for n in bench_axes.OPENAXES]
+    folders.append(root / "openaxes-unsynced" / bench_axes.UNSYNCED)
+    for folder in folders:
+        d = bench_axes.load_openaxes(folder)
+        g1, a1, g2, a2 = d["gyr_carpus"], d["acc_carpus"], d["gyr_radius"], d["acc_radius"]
+        off = bench_axes.quiet_estimate(g1, a1, g2, a2, rate)
+        r1, r2 = (off.axis1, off.axis2) if off.identifiable else (None, None)
+        log = refreshes(g1, a1, g2, a2, rate, r1, r2)
+        onset = bench_axes.motion_onset_s(g1, g2, rate)
+        summary(folder.name, log, onset, show is not None and show in folder.name)
+    print()
+
+
+def simulated(seeds: int, show: str | None) -> None:
+    print(f"## Simulated: online estimate against the simulator's axes ({seeds} seeds per case)\n")
+    print(HEAD)
+    wrong: dict[str, int] = {}
+    for case, over in bench_axes.ROBOT_CASES.items():
+        wrong[case] = 0
+        for seed in range(seeds):
+            rec = simulate_hinge(
+                rate=125.0, duration=37.0, seed=seed, **{**simulate.ROBOT_MOTION, **over}
+            )
+            name = f"robot: {case} {seed}"
+            log = refreshes(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
+            wrong[case] += summary(name, log, 0.0, show is not None and show in name)
+    for seed in range(min(seeds, 4)):
+        rec = simulate_hinge(duration=60.0, rate=100.0, seed=seed)
+        name = f"default 60 s {seed}"
+        log = refreshes(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
+        summary(name, log, 0.0, show is not None and show in name)
+    print("\nrobot-like cases, recordings with a converged online estimate of the wrong pairing:")
+    for case, n in wrong.items():
+        print(f"  {case:<20}{n:>3} of {seeds}")
+    print()
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--shared", type=Path, default=SHARED, help="the shared folder (with data/)")
+    ap.add_argument("--seeds", type=int, default=10, help="seeds per simulated robot-like case")
+    ap.add_argument("--log", default=None, help="print every refresh of recordings matching")
+    args = ap.parse_args(argv)
+    root = args.shared / "data"
+    if (root / "diodem" / "trial1").is_dir() and (root / "openaxes").is_dir():
+        real(root, args.log)
+    else:
+        print(f"no recordings at {root}; real-data sections skipped\n")
+    simulated(args.seeds, args.log)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
