@@ -17,8 +17,6 @@ degrees of freedom would be a sibling class with the same methods.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -127,15 +125,7 @@ class Hinge:
         bx, by, _ = quat.rotate_1(*q2, *self._j2)
         return ax * bx + ay * by, ay * bx - ax * by
 
-    @staticmethod
-    def relative_orientation_1(q1: Quat1, q2: Quat1, delta: float) -> Quat1:
-        """Eq. (1) of one sample: ``q_S1_S2 = inverse(q1) ⊗ R_z(δ) ⊗ q2``, 4 floats."""
-        w1, x1, y1, z1 = q1
-        w2, x2, y2, z2 = q2
-        c, s = math.cos(0.5 * delta), math.sin(0.5 * delta)  # R_z(δ) ⊗ q2, then eq. (1)
-        return quat.multiply_1(
-            w1, -x1, -y1, -z1, c * w2 - s * z2, c * x2 - s * y2, c * y2 + s * x2, c * z2 + s * w2
-        )
+    relative_orientation_1 = staticmethod(joint.relative_orientation_1)
 
     def angle_and_residual_1(self, q_S1_S2: Quat1) -> tuple[float, float]:
         """:meth:`angle_and_residual` of one ``q_S1_S2`` (no reference pose), rad."""

@@ -220,6 +220,21 @@ def residual(q_S1_S2: FloatArray, axis1: FloatArray, axis2: FloatArray) -> Float
 # --- per-sample twin for the streaming tracker (plain floats; tested against the above) --------
 
 
+def relative_orientation_1(
+    q1: tuple[float, float, float, float], q2: tuple[float, float, float, float], delta: float
+) -> tuple[float, float, float, float]:
+    """Eq. (1) of one sample: ``q_S1_S2 = inverse(q1) ⊗ R_z(δ) ⊗ q2``, 4 floats.
+
+    Twin of :func:`relative_orientation` (any joint type: δ is the only joint-free input).
+    """
+    w1, x1, y1, z1 = q1
+    w2, x2, y2, z2 = q2
+    c, s = math.cos(0.5 * delta), math.sin(0.5 * delta)  # R_z(δ) ⊗ q2, then eq. (1)
+    return quat.multiply_1(
+        w1, -x1, -y1, -z1, c * w2 - s * z2, c * x2 - s * y2, c * y2 + s * x2, c * z2 + s * w2
+    )
+
+
 def angle_and_residual_1(
     q_rel: tuple[float, float, float, float], M: tuple[tuple[float, ...], ...]
 ) -> tuple[float, float]:

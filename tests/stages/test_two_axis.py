@@ -1,0 +1,123 @@
+"""The TwoAxisJoint object: model, window statistics, angles, and its per-sample twins."""
+
+import numpy as np
+import pytest
+
+from magfree import quat
+from magfree.stages import joint
+from magfree.stages.two_axis import TwoAxisJoint
+
+from ..conftest import random_quats
+
+J1 = np.array([0.3, -0.2, 0.9]) / np.linalg.norm([0.3, -0.2, 0.9])
+J2 = np.array([0.8, 0.5, -0.1]) / np.linalg.norm([0.8, 0.5, -0.1])
+
+
+def _universal_zero():
+    """A zero pose that puts J2 perpendicular to J1 (a universal joint)."""
+    target = np.cross(J1, [0.0, 0.0, 1.0])
+    return quat.shortest_arc(J2, target / np.linalg.norm(target))
+
+
+def _model(alpha, beta, j, gamma=None):
+    """``R(j1, α) ⊗ R(n, γ) ⊗ q_ref ⊗ R(j2, β)`` for arrays of angles."""
+    q_ref = quat.IDENTITY if j.reference_quat_rel is None else j.reference_quat_rel
+    q = quat.multiply(quat.from_axis_angle(j.axis1, alpha), q_ref)
+    q = quat.multiply(q, quat.from_axis_angle(j.axis2, beta))
+    if gamma is not None:
+        n = np.cross(j.axis2_zero, j.axis1)
+        n /= np.linalg.norm(n)
+        # the residual rotation about n sits between the two axis rotations
+        q = quat.multiply(
+            quat.multiply(quat.from_axis_angle(j.axis1, alpha), quat.from_axis_angle(n, gamma)),
+            quat.multiply(q_ref, quat.from_axis_angle(j.axis2, beta)),
+        )
+    return q
+
+
+@pytest.mark.parametrize("ref", [None, "universal"])
+def test_angles_recover_the_model_and_the_residual(rng, ref):
+    j = TwoAxisJoint(J1, J2, None if ref is None else _universal_zero())
+    if ref is not None:
+        assert abs(j.c0) < 1e-12
+    n = 5000
+    alpha = rng.uniform(-3.0, 3.0, n)
+    beta = rng.uniform(-1.55, 1.55, n)  # β near ±90°: no gimbal lock in this decomposition
+    beta[:10] = np.pi / 2
+    gamma = rng.uniform(-0.3, 0.3, n)
+    angles, res = j.angles_and_residual(_model(alpha, beta, j))
+    np.testing.assert_allclose(angles[:, 0], alpha, atol=1e-9)
+    np.testing.assert_allclose(angles[:, 1], beta, atol=1e-9)
+    np.testing.assert_allclose(res, 0.0, atol=1e-9)
+    angles, res = j.angles_and_residual(_model(alpha, beta, j, gamma))
+    np.testing.assert_allclose(angles, np.column_stack((alpha, beta)), atol=1e-9)
+    # γ changes the angle between the axes by |γ|
+    v = quat.rotate(_model(alpha, beta, j, gamma), j.axis2)
+    change = np.arccos(np.clip(v @ j.axis1, -1, 1)) - np.arccos(j.c0)
+    np.testing.assert_allclose(np.abs(res), np.abs(change), atol=1e-9)
+    mid = j.quat_middle(angles[:, 0])
+    np.testing.assert_allclose(
+        quat.relative_angle(mid, quat.from_axis_angle(j.axis1, alpha)), 0.0, atol=1e-7
+    )
+
+
+def test_parallel_axes_are_refused():
+    with pytest.raises(ValueError, match="hinge, track it with dof=1"):
+        TwoAxisJoint(J1, J1)
+    with pytest.raises(ValueError, match="from parallel"):
+        TwoAxisJoint([1, 0, 0], [-0.999, 0.04, 0.0] / np.linalg.norm([0.999, 0.04, 0]))
+
+
+def test_measurement_is_the_constraint_and_sums_give_the_cost(rng):
+    j = TwoAxisJoint(J1, J2, _universal_zero())
+    n, block = 600, 5
+    # orientations of a perfect joint with a known heading offset
+    alpha, beta = rng.uniform(-2, 2, n), rng.uniform(-1, 1, n)
+    q_rel = _model(alpha, beta, j)
+    q1 = random_quats(rng, n)
+    delta_true = 0.7
+    # q_E2_S2 = R_z(-δ) ⊗ q_E1_S1 ⊗ q_S1_S2 (eq. 1 solved for q2)
+    q2 = quat.multiply(quat.rot_z(-delta_true), quat.multiply(q1, q_rel))
+    w, d = j.measurements(q1, q2)
+    r = (np.exp(1j * delta_true) * w).real + d
+    np.testing.assert_allclose(r, 0.0, atol=1e-12)
+    np.testing.assert_allclose(
+        joint.relative_orientation(q1, q2, np.full(n, delta_true)) * np.sign(q_rel[:, :1]),
+        q_rel * np.sign(q_rel[:, :1]),
+        atol=1e-9,
+    )
+    # window sums: cost, gradient and curvature equal the direct sums at any δ
+    rest = rng.random(n) < 0.2
+    sums = j.window_sums(w, d, block, 0.1, rest)
+    assert len(sums) == n // block
+    om = np.where(rest, 0.1, 1.0).reshape(-1, block)
+    for delta in (-2.0, 0.1, delta_true, 3.0):
+        r = ((np.exp(1j * delta) * w).real + d).reshape(-1, block)
+        dr = (-(np.exp(1j * delta) * w).imag).reshape(-1, block)
+        np.testing.assert_allclose(j.cost(sums, delta), (om * r * r).sum(1), atol=1e-10)
+        g, h = j.gradient_curvature(sums, delta)
+        np.testing.assert_allclose(g, (om * r * dr).sum(1), atol=1e-10)
+        np.testing.assert_allclose(h, (om * dr * dr).sum(1), atol=1e-10)
+    np.testing.assert_allclose(j.cost(sums, delta_true), 0.0, atol=1e-10)
+    # not finite orientations measure nothing
+    q1[3] = np.nan
+    w, d = j.measurements(q1, q2)
+    assert w[3] == 0 and d[3] == 0 and np.isfinite(w).all()
+
+
+def test_per_sample_twins_match_the_vectorised_forms(rng):
+    j = TwoAxisJoint(J1, J2, _universal_zero())
+    n = 40
+    q1, q2 = random_quats(rng, n), random_quats(rng, n)
+    delta = rng.uniform(-np.pi, np.pi, n)
+    q_rel = j.relative_orientation(q1, q2, delta)
+    w, d = j.measurements(q1, q2)
+    angles, res = j.angles_and_residual(q_rel)
+    for k in range(n):
+        t1, t2 = tuple(q1[k].tolist()), tuple(q2[k].tolist())
+        wr, wi, dk = j.measurement_1(t1, t2)
+        assert abs(complex(wr, wi) - w[k]) < 1e-12 and abs(dk - d[k]) < 1e-12
+        q = j.relative_orientation_1(t1, t2, float(delta[k]))
+        np.testing.assert_allclose(q, q_rel[k], atol=1e-12)
+        a, b, g = j.angles_and_residual_1(q)
+        np.testing.assert_allclose([a, b, g], [*angles[k], res[k]], atol=1e-12)
