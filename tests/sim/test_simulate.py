@@ -533,3 +533,57 @@ def test_axis_tilt_amplitude_bounds_the_inclination_of_the_hinge_axis() -> None:
     default = simulate_hinge(duration=60.0, seed=3, tilt_amplitude=0.8)
     a = quat.rotate(default.quat1, default.axis1)
     assert np.max(np.abs(np.arcsin(a[:, 2]))) > 0.1
+
+
+# --- two-axis joints (dof=2) ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("middle", [(0.0, 0.0, 0.0), (0.05, 0.0, 0.25)], ids=["universal", "chain"])
+def test_two_axis_truth_and_signals_are_consistent(middle) -> None:
+    from magfree.stages.two_axis import TwoAxisJoint
+
+    rec = simulate_hinge(
+        duration=10.0, rate=1000.0, seed=6, dof=2, middle_length=middle, wobble_rms=0.02, **CLEAN
+    )
+    j1, j2, q0 = rec.axis1, rec.axis2, rec.quat_rel_zero
+    assert abs(j1 @ quat.rotate(q0, j2)) < 1e-12  # default zero pose: a universal joint
+    alpha, beta = rec.joint_angles.T
+    model = quat.multiply(
+        quat.multiply(quat.from_axis_angle(j1, alpha), q0), quat.from_axis_angle(j2, beta)
+    )
+    assert quat.relative_angle(model, rec.quat_rel).max() < 1e-9
+    assert quat.relative_angle(quat.multiply(quat.conj(rec.quat1), rec.quat2), model).max() < 1e-9
+    assert quat.relative_angle(rec.quat_middle, quat.from_axis_angle(j1, alpha)).max() < 1e-12
+    assert np.ptp(alpha) > 1.0 and np.ptp(beta) > 1.0  # both angles move
+    angles, res = TwoAxisJoint(j1, j2, q0).angles_and_residual(rec.quat_rel)
+    np.testing.assert_allclose(angles, rec.joint_angles, atol=1e-9)
+    assert np.abs(res).max() < 1e-9
+    # the gyroscopes integrate to the sensors, the accelerometers are p̈ + g
+    for gyr, q_sensor, pos, acc in (
+        (rec.gyr1, rec.sensor_quat1, rec.pos1, rec.acc1),
+        (rec.gyr2, rec.sensor_quat2, rec.pos2, rec.acc2),
+    ):
+        assert quat.relative_angle(q_sensor, _strapdown(q_sensor[0], gyr, rec.rate)).max() < 1e-9
+        p_dd = (pos[2:] - 2.0 * pos[1:-1] + pos[:-2]) * rec.rate**2
+        assert np.abs(p_dd - (quat.rotate(q_sensor[1:-1], acc[1:-1]) - G_E)).max() < 1e-3
+    # the second joint centre sits on the middle segment, middle_length from the first
+    centre1 = rec.pos1 - quat.rotate(rec.quat1, rec.config.lever1)
+    centre2 = rec.pos2 - quat.rotate(rec.quat2, rec.config.lever2)
+    q_mid = quat.multiply(rec.quat1, rec.quat_middle)
+    np.testing.assert_allclose(centre2 - centre1, quat.rotate(q_mid, middle), atol=1e-12)
+
+
+def test_two_axis_leaves_the_hinge_and_its_other_streams_alone() -> None:
+    hinge = simulate_hinge(duration=5.0, seed=2)
+    two = simulate_hinge(duration=5.0, seed=2, dof=2)
+    assert hinge.joint_angles is None and hinge.quat_middle is None
+    np.testing.assert_array_equal(hinge.gyr1, two.gyr1)  # segment 1 and its noise unchanged
+    np.testing.assert_array_equal(hinge.joint_angle, two.joint_angle)
+    with pytest.raises(ValueError, match="10° from parallel"):
+        simulate_hinge(
+            duration=5.0,
+            dof=2,
+            quat_rel_zero=tuple(quat.shortest_arc(SimConfig().axis2, SimConfig().axis1)),
+        )
+    with pytest.raises(ValueError, match="dof must be 1 or 2"):
+        SimConfig(dof=3)

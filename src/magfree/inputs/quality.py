@@ -64,6 +64,7 @@ def unobservable_phases(
     rate: float,
     threshold: float = 0.25,
     min_duration: float = 2.0,
+    vertical: str = "hinge axis near vertical",
 ) -> list[tuple[float, float, str]]:
     """Phases in which the heading offset was held for lack of information.
 
@@ -79,6 +80,8 @@ def unobservable_phases(
         Hz.
     threshold, min_duration : float
         A phase is at least ``min_duration`` s with the rating below ``threshold``.
+    vertical : str
+        The reason given when the axes were near vertical (the joint type's words).
 
     Returns
     -------
@@ -93,7 +96,7 @@ def unobservable_phases(
         if rest[a:b].mean() > 0.5:
             reason = "both sensors at rest"
         elif np.nanmean(observability[a:b]) < 0.25:  # axis within about 30° of vertical
-            reason = "hinge axis near vertical"
+            reason = vertical
         else:
             reason = "little information about the heading"
         out.append((a / rate, b / rate, reason))

@@ -98,6 +98,7 @@ _STREAMS = (
     "acc_noise",
     "mag_env",
     "mag_noise",
+    "joint2",
 )
 
 _JOINT_CENTRE_MEAN = np.array([0.0, 0.0, 1.0])
@@ -227,6 +228,20 @@ class SimConfig:
         Frequency band of the wobble, Hz. Default ``(0.5, 4.0)``.
     signal_components : int
         Number of sinusoids in each random signal (per axis). Default 5.
+    dof : int
+        Degrees of freedom of the joint: 1 (default) a hinge; 2 a two-axis joint
+        ``q_S1_S2 = R(axis1, α) ⊗ q_zero ⊗ R(axis2, β)`` (``axis2`` fixed in S2), a universal
+        joint with the default zero pose (``docs/conventions.md``). With 2, ``quat_rel_zero``
+        must keep ``axis1`` and ``q_zero axis2`` at least 10° from parallel; its default puts
+        them at 90° with the lever arms' parts perpendicular to ``axis1`` opposite.
+    joint2_offset, joint2_amplitude : float
+        Mean and peak deviation of the second angle β, rad (``dof=2``). Default 0.0 and 0.8.
+    joint2_band : tuple of 2 float
+        Frequency band of β, Hz. Default ``(0.1, 1.0)``.
+    middle_length : tuple of 3 float
+        ``dof=2``: from the first axis's joint centre to the second's, m, in the middle frame
+        (S1 turned by α about ``axis1``). Default ``(0, 0, 0)``: one joint centre (a universal
+        joint); otherwise two hinges in series whose middle segment carries no sensor.
     """
 
     axis1: tuple[float, float, float] = (0.36, 0.80, 0.48)
@@ -264,6 +279,11 @@ class SimConfig:
     wobble_rms: float = 0.0
     wobble_band: tuple[float, float] = (0.5, 4.0)
     signal_components: int = 5
+    dof: int = 1
+    joint2_offset: float = 0.0
+    joint2_amplitude: float = 0.8
+    joint2_band: tuple[float, float] = (0.1, 1.0)
+    middle_length: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         for name in ("axis1", "axis2", "lever1", "lever2"):
@@ -272,13 +292,19 @@ class SimConfig:
         for name in ("axis1", "axis2"):
             if np.linalg.norm(getattr(self, name)) < 1e-9:
                 raise ValueError(f"{name} must not be zero")
+        if self.dof not in (1, 2):
+            raise ValueError(f"dof must be 1 or 2, got {self.dof!r}")
+        if np.shape(self.middle_length) != (3,):
+            raise ValueError(f"middle_length must have 3 components, got {self.middle_length!r}")
         if self.quat_rel_zero is not None:
             q0 = np.asarray(self.quat_rel_zero, dtype=np.float64)
             if q0.shape != (4,) or abs(np.linalg.norm(q0) - 1.0) > 1e-6:
                 raise ValueError("quat_rel_zero must be a unit quaternion (w, x, y, z)")
             mapped = quat.rotate(q0, _unit(self.axis2))
-            if np.linalg.norm(mapped - _unit(self.axis1)) > 1e-6:
+            if self.dof == 1 and np.linalg.norm(mapped - _unit(self.axis1)) > 1e-6:
                 raise ValueError("quat_rel_zero must map axis2 onto axis1")
+            if self.dof == 2 and abs(mapped @ _unit(self.axis1)) > math.cos(math.radians(10)):
+                raise ValueError("quat_rel_zero must keep axis1 and axis2 10° from parallel")
         for name in (f.name for f in dataclasses.fields(self) if f.name.endswith("_band")):
             lo, hi = getattr(self, name)
             if not 0.0 < lo <= hi:
@@ -305,6 +331,7 @@ class SimConfig:
             "mag_drift_amplitude",
             "mag_noise_density",
             "wobble_rms",
+            "joint2_amplitude",
         )
         for name in non_negative:
             if getattr(self, name) < 0:
@@ -377,6 +404,12 @@ class Recording:
         The settings used.
     seed : int
         The seed used.
+    joint_angles : (N, 2) float or None
+        ``config.dof == 2``: the true angles (α about ``axis1``, β about ``axis2``), rad, with
+        ``quat_rel = R(axis1, α) ⊗ quat_rel_zero ⊗ R(axis2, β)``; ``joint_angle`` is α.
+    quat_middle : (N, 4) float or None
+        ``config.dof == 2``: ``q_S1_mid = R(axis1, α)``, the true orientation of the middle
+        frame (the sensorless middle segment of a hinge–hinge chain) relative to S1.
     """
 
     t: FloatArray
@@ -404,6 +437,8 @@ class Recording:
     gyr_bias2: FloatArray
     config: SimConfig = field(repr=False)
     seed: int = 0
+    joint_angles: FloatArray | None = None
+    quat_middle: FloatArray | None = None
 
     def phase_mask(self, name: str, settled: bool = True) -> NDArray[np.bool_]:
         """Boolean ``(N,)`` mask of the samples in the phases called ``name``.
@@ -484,10 +519,11 @@ def simulate_hinge(
     axis2 = _unit(cfg.axis2)
     lever1 = np.asarray(cfg.lever1, dtype=np.float64)
     lever2 = np.asarray(cfg.lever2, dtype=np.float64)
+    two = cfg.dof == 2
     q_rel_zero = (
         quat.normalize(cfg.quat_rel_zero)
         if cfg.quat_rel_zero is not None
-        else _straight_pose(axis1, axis2, lever1, lever2)
+        else _straight_pose(axis1, axis2, lever1, lever2, perpendicular=two)
     )
     k = cfg.signal_components
 
@@ -526,6 +562,13 @@ def simulate_hinge(
     # segment 2 continues the chain through the joint; angular rates/accelerations in E
     q2, w2, a2 = _chain([(axis1, th, th_d, th_dd), q_rel_zero], n + 1, start=(q1, w1, a1))
     q_rel = quat.multiply(quat.from_axis_angle(axis1, th), q_rel_zero)
+    if two:  # the middle frame turns with α only; segment 2 turns by β about axis2 after it
+        j2_sig = _SineSum.draw(rng("joint2"), 1, cfg.joint2_band, k, cfg.joint2_amplitude)
+        be, be_d, be_dd = (x[:, 0] for x in j2_sig.warped(joint_clock))
+        be = be + cfg.joint2_offset
+        qm, wm, am = _chain([(axis1, th, th_d, th_dd)], n + 1, start=(q1, w1, a1))
+        q2, w2, a2 = _chain([q_rel_zero, (axis2, be, be_d, be_dd)], n + 1, start=(qm, wm, am))
+        q_rel = quat.multiply(q_rel, quat.from_axis_angle(axis2, be))
 
     # --- joint centre and sensor positions / accelerations in E -------------------------------
     trans_sig = _SineSum.draw(rng("translation"), 3, cfg.translation_band, k, 1.0)
@@ -538,6 +581,10 @@ def simulate_hinge(
     # p̈ of a point fixed on a rotating body: p̈_J + α × ρ + ω × (ω × ρ)
     acc_e1 = acc_joint + _cross(a1, rho1) + _cross(w1, _cross(w1, rho1))
     acc_e2 = acc_joint + _cross(a2, rho2) + _cross(w2, _cross(w2, rho2))
+    if two and any(cfg.middle_length):  # the second joint centre sits on the middle segment
+        rho_m = quat.rotate(qm, np.asarray(cfg.middle_length, dtype=np.float64))
+        pos2 = pos2 + rho_m
+        acc_e2 = acc_e2 + _cross(am, rho_m) + _cross(wm, _cross(wm, rho_m))
 
     # --- sensor orientations: segment ⊗ wobble ---------------------------------------------------
     sq1 = _wobbling(q1, rng("wobble1"), cfg, body_clock)
@@ -598,6 +645,8 @@ def simulate_hinge(
         gyr_bias2=bias[1],
         config=cfg,
         seed=seed,
+        joint_angles=np.column_stack((th[1:], be[1:])) if two else None,
+        quat_middle=quat.from_axis_angle(axis1, th[1:]) if two else None,
     )
 
 
@@ -836,10 +885,24 @@ def _turn_about(axis: FloatArray, v_from: FloatArray, v_to: FloatArray) -> Float
 
 
 def _straight_pose(
-    axis1: FloatArray, axis2: FloatArray, lever1: FloatArray, lever2: FloatArray
+    axis1: FloatArray,
+    axis2: FloatArray,
+    lever1: FloatArray,
+    lever2: FloatArray,
+    perpendicular: bool = False,
 ) -> FloatArray:
-    """``q_S1_S2`` mapping ``axis2`` onto ``axis1`` with the lever arms' ⊥ parts opposite."""
-    q = quat.shortest_arc(axis2, axis1)
+    """``q_S1_S2`` mapping ``axis2`` onto ``axis1`` with the lever arms' ⊥ parts opposite.
+
+    ``perpendicular`` (a universal joint's zero pose): ``axis2`` onto the nearest direction
+    perpendicular to ``axis1`` instead.
+    """
+    target = axis1
+    if perpendicular:
+        target = axis2 - (axis2 @ axis1) * axis1
+        if np.linalg.norm(target) < 1e-6:  # parallel: any perpendicular direction
+            target = np.cross(axis1, [1.0, 0.0, 0.0] if abs(axis1[0]) < 0.9 else [0.0, 1.0, 0.0])
+        target = target / np.linalg.norm(target)
+    q = quat.shortest_arc(axis2, target)
     return quat.multiply(_turn_about(axis1, quat.rotate(q, lever2), -lever1), q)
 
 

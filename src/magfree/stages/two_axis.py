@@ -253,6 +253,17 @@ class TwoAxisJoint:
         bx, by, bz = quat.rotate_1(*q2, *self._j2)
         return bx * ax + by * ay, by * ax - bx * ay, az * bz - self.c0
 
+    @staticmethod
+    def gradient_curvature_1(
+        S1: float, S2: complex, T: complex, delta: float
+    ) -> tuple[float, float]:
+        """:meth:`gradient_curvature` of one window's sums at ``delta``, plain floats."""
+        c, s = math.cos(delta), math.sin(delta)
+        e2r, e2i = c * c - s * s, 2.0 * c * s
+        e2s_re = e2r * S2.real - e2i * S2.imag
+        e2s_im = e2r * S2.imag + e2i * S2.real
+        return -0.5 * e2s_im - (c * T.imag + s * T.real), 0.5 * (S1 - e2s_re)
+
     relative_orientation_1 = staticmethod(joint.relative_orientation_1)
 
     def angles_and_residual_1(self, q_S1_S2: Quat1) -> tuple[float, float, float]:

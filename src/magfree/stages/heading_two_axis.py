@@ -1,0 +1,434 @@
+"""The heading offset δ(t) of a two-axis joint: the hinge's filter with its own window solve.
+
+The flow is the hinge's (``heading.py``); only the window statistics and the window solve
+differ (:mod:`magfree.stages.two_axis`):
+
+1. **Samples**: ``w_k``, ``d_k`` with the constraint ``Re(e^{iδ} w_k) + d_k = 0``.
+2. **Windows**: the sums ``S1, S2, T, U`` of each window give its cost ``J(δ)``, gradient and
+   Gauss-Newton curvature in closed form. A window is a measurement of δ only about a
+   linearisation point ``δ_lin`` (the constraint has two roots per sample): the Gauss-Newton
+   step gives the pseudo-measurement ``y = δ_lin − ½J'/H`` with information ``H`` (per unit
+   constraint noise, ``info_scale / (1 − c0²)``: the residual as an angle), the window solve
+   :func:`solve_windows`.
+3. **Start**: a global search on the summed cost of a stretch of windows
+   (:func:`global_minimum`: ``J`` is a trigonometric polynomial of order 2, so it has at most
+   two local minima). The start is *ambiguous* when the rival minimum (or, with one minimum,
+   the maximum) is not clearly deeper: the stretch is lengthened, and when no stretch decides,
+   the outcome says so (:attr:`HeadingStart.ambiguous`) — the caller refuses to track.
+4. **Filter**: the same random walk, Kalman step, RTS smoother and rating as the hinge
+   (``heading_filter.py``: :func:`~magfree.stages.heading_filter.kalman_step`,
+   :func:`~magfree.stages.heading_filter.kalman_filter`,
+   :func:`~magfree.stages.heading_filter.rts_smoother`). Causal: an iterated extended Kalman
+   filter, each window linearised at the prediction and re-linearised ``IEKF_ITERATIONS``
+   times (:func:`iekf_step`). Offline: that forward pass, smoothed, then ``passes`` times
+   re-linearised about the smoothed track and filtered and smoothed again (Gauss-Newton on the
+   whole track), vectorised.
+5. **Samples again**: as for the hinge (offline interpolated between window centres; causal
+   the state after the last window that has ended).
+
+Where the two axes are near vertical (``|w|`` small) the windows carry no information: δ is
+held, its variance grows by the random walk and the rating falls, as for the hinge.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import heading_filter as hf
+from .heading import HeadingEstimate, _interpolate
+from .heading_filter import INITIAL_VARIANCE, HeadingParams, rating_from_variance
+from .two_axis import TwoAxisJoint, WindowSums
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.intp]
+
+MAX_STEP = 0.5  # rad: largest Gauss-Newton step of one window's pseudo-measurement
+IEKF_ITERATIONS = 2  # re-linearisations of each window in the causal filter
+GRID = 720  # points of the global search over δ (0.5°), refined by Newton steps after
+MIN_MARGIN = 25.0  # the rival must cost this much more, in units of the constraint noise
+MIN_RATIO = 2.0  # ... and at least this many times the best minimum's cost
+START_SECONDS = 2.0  # offline: the first stretch searched; doubled until it decides
+CHECK_SECONDS = 1.0  # causal: the start is searched every this many seconds until found
+
+
+@dataclass(frozen=True)
+class HeadingStart:
+    """The outcome of the global search for δ on a stretch of windows.
+
+    Attributes
+    ----------
+    delta : float
+        Global minimum of the stretch's cost, rad in (-π, π] (NaN: no stretch decided).
+    rival : float
+        The other local minimum, rad (NaN when the cost has one minimum).
+    margin : float
+        How much more the rival (or, with one minimum, the maximum) costs, in units of the
+        constraint noise (a χ²-like number).
+    ratio : float
+        Rival cost over best cost.
+    variance : float
+        ``1 / curvature`` of the stretch's cost at ``delta``, rad².
+    seconds : float
+        Length of the stretch, s.
+    ambiguous : bool
+        Whether the stretch leaves two headings (or none) about equally likely.
+    """
+
+    delta: float
+    rival: float
+    margin: float
+    ratio: float
+    variance: float
+    seconds: float
+    ambiguous: bool
+
+    def message(self) -> str:
+        """One line on an ambiguous outcome ('' otherwise)."""
+        if not self.ambiguous:
+            return ""
+        if math.isnan(self.rival):
+            what = "the motion does not fix it (the cost is nearly flat)"
+        else:
+            what = (
+                f"{math.degrees(self.delta):.0f}° and {math.degrees(self.rival):.0f}° fit the "
+                f"motion about equally well (margin {self.margin:.1f})"
+            )
+        return (
+            f"heading offset ambiguous over {self.seconds:.1f} s: {what}; the 2-DoF constraint "
+            "needs motion that turns both axes through varied directions"
+        )
+
+
+@dataclass(frozen=True)
+class TwoAxisHeadingEstimate(HeadingEstimate):
+    """:class:`~magfree.stages.heading.HeadingEstimate` of a two-axis joint, with its start.
+
+    ``observability`` is ``|w|`` (product of the horizontal projections of the two axes);
+    ``start`` the global search that started the filter (δ is NaN when it was ambiguous).
+    """
+
+    start: HeadingStart | None = None
+
+
+def information_scale(joint: TwoAxisJoint, params: HeadingParams) -> float:
+    """Information per unit Gauss-Newton curvature, 1/rad² (the residual ``r`` as an angle)."""
+    return params.info_scale / (joint.s0 * joint.s0)
+
+
+def global_minimum(
+    S1: float, S2: complex, T: complex, U: float, scale: float, seconds: float
+) -> HeadingStart:
+    """Global search over δ on the summed cost of a stretch (sums of its windows).
+
+    ``scale``: :func:`information_scale`; ``seconds``: the stretch's length (for messages).
+    """
+    grid = np.linspace(-math.pi, math.pi, GRID, endpoint=False)
+    sums = WindowSums(np.array([S1]), np.array([S2]), np.array([T]), np.array([U]))
+    J = TwoAxisJoint.cost(sums, grid)
+    local = np.flatnonzero((J < np.roll(J, 1)) & (J <= np.roll(J, -1)))
+    order = local[np.argsort(J[local])]
+    if len(order) == 0:  # a constant cost: nothing to go by
+        return HeadingStart(math.nan, math.nan, 0.0, 1.0, INITIAL_VARIANCE, seconds, True)
+    best = float(_refine(S1, S2, T, float(grid[order[0]])))
+    J_best = float(TwoAxisJoint.cost(sums, best)[0])
+    if len(order) > 1:
+        rival = float(_refine(S1, S2, T, float(grid[order[1]])))
+        J_rival = float(TwoAxisJoint.cost(sums, rival)[0])
+    else:
+        rival, J_rival = math.nan, float(J.max())
+    H = TwoAxisJoint.gradient_curvature_1(S1, S2, T, best)[1]
+    margin = (J_rival - J_best) * scale
+    ratio = J_rival / J_best if J_best > 0 else math.inf
+    ambiguous = not (margin >= MIN_MARGIN and ratio >= MIN_RATIO)
+    return HeadingStart(
+        delta=math.atan2(math.sin(best), math.cos(best)),
+        rival=rival if math.isnan(rival) else math.atan2(math.sin(rival), math.cos(rival)),
+        margin=margin,
+        ratio=ratio,
+        variance=1.0 / (H * scale) if H > 0 else INITIAL_VARIANCE,
+        seconds=seconds,
+        ambiguous=ambiguous,
+    )
+
+
+def _refine(S1: float, S2: complex, T: complex, delta: float) -> float:
+    """A few Newton steps on the cost from a grid point (the grid is 0.5° fine)."""
+    for _ in range(4):
+        g, H = TwoAxisJoint.gradient_curvature_1(S1, S2, T, delta)
+        if H <= 0:
+            break
+        delta -= max(-0.01, min(0.01, g / H))
+    return delta
+
+
+def find_start(sums: WindowSums, scale: float, params: HeadingParams) -> HeadingStart:
+    """The global search on stretches from the first window: 2 s, doubled until it decides.
+
+    Returns the first unambiguous outcome, or the whole recording's ambiguous one.
+    """
+    m = len(sums)
+    cum = [np.cumsum(x) for x in (sums.S1, sums.S2, sums.T, sums.U)]
+    k = max(1, round(START_SECONDS / params.dt_block))
+    while True:
+        k = min(k, m)
+        out = global_minimum(
+            float(cum[0][k - 1]),
+            complex(cum[1][k - 1]),
+            complex(cum[2][k - 1]),
+            float(cum[3][k - 1]),
+            scale,
+            k * params.dt_block,
+        )
+        if not out.ambiguous or k == m:
+            return out
+        k *= 2
+
+
+def solve_windows(
+    sums: WindowSums, delta_lin: FloatArray, scale: float
+) -> tuple[FloatArray, FloatArray]:
+    """Each window's pseudo-measurement about ``delta_lin`` ``(M,)``: ``y`` (rad) and information.
+
+    The Gauss-Newton step ``−½J'/H`` (at most ``MAX_STEP``); information ``H · scale``, 0 where
+    the window has none. The 2-DoF twin of the hinge's
+    :func:`~magfree.stages.heading_filter.solve_windows`.
+    """
+    g, H = TwoAxisJoint.gradient_curvature(sums, delta_lin)
+    ok = H > 1e-12
+    step = np.where(ok, np.clip(-g / np.where(ok, H, 1.0), -MAX_STEP, MAX_STEP), 0.0)
+    return delta_lin + step, np.where(ok, H * scale, 0.0)
+
+
+def iekf_step(
+    x: float, P: float, S1: float, S2: complex, T: complex, scale: float, q: float
+) -> tuple[float, float]:
+    """One window of the causal filter: predict, then update linearised at the estimate.
+
+    Each iteration takes the window's pseudo-measurement (:func:`solve_windows`, one window) at
+    the current estimate and updates the prediction with it by the hinge's
+    :func:`~magfree.stages.heading_filter.kalman_step`.
+    """
+    xi, Pn = x, P + q
+    for _ in range(IEKF_ITERATIONS):
+        g, H = TwoAxisJoint.gradient_curvature_1(S1, S2, T, xi)
+        if not H > 1e-12:
+            return x, P + q
+        y = xi - max(-MAX_STEP, min(MAX_STEP, g / H))
+        xi, Pn = hf.kalman_step(x, P, y, H * scale, q)
+    return xi, Pn
+
+
+def filter_windows(
+    sums: WindowSums, scale: float, q: float, x: float, P: float
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`iekf_step` over the windows from ``x``, ``P``: δ and variance after each ``(M,)``."""
+    m = len(sums)
+    xs, Ps = np.empty(m), np.empty(m)
+    S1, S2, T = sums.S1.tolist(), sums.S2.tolist(), sums.T.tolist()
+    for i in range(m):
+        x, P = iekf_step(x, P, S1[i], S2[i], T[i], scale, q)
+        xs[i], Ps[i] = x, P
+    return xs, Ps
+
+
+def estimate_heading_two_axis(
+    q_E1_S1: FloatArray,
+    q_E2_S2: FloatArray,
+    joint: TwoAxisJoint,
+    params: HeadingParams,
+    rest: BoolArray | None = None,
+    passes: int = 2,
+) -> TwoAxisHeadingEstimate:
+    """Offline heading offset δ(t) of two 6D orientations ``(N, 4)`` from the 2-DoF constraint.
+
+    Parameters
+    ----------
+    q_E1_S1, q_E2_S2 : (N, 4) arrays
+        6D orientations of the two sensors.
+    joint : TwoAxisJoint
+    params : HeadingParams
+        The hinge's heading parameters (``Settings.heading_params``).
+    rest : (N,) bool array, optional
+        Both sensors at rest (their samples count ``rest_information``).
+    passes : int
+        Re-linearisations of the whole smoothed track after the forward pass.
+
+    Returns
+    -------
+    TwoAxisHeadingEstimate
+        δ NaN (variance ``INITIAL_VARIANCE``) everywhere when the start was ambiguous
+        (``start.ambiguous``).
+    """
+    n = len(q_E1_S1)
+    w, d = joint.measurements(q_E1_S1, q_E2_S2)
+    sums = joint.window_sums(w, d, params.block, params.rest_information, rest)
+    scale = information_scale(joint, params)
+    if len(sums) == 0:
+        return _estimate(np.full(n, np.nan), np.full(n, INITIAL_VARIANCE), params, w, None)
+    start = find_start(sums, scale, params)
+    if start.ambiguous:
+        return _estimate(np.full(n, np.nan), np.full(n, INITIAL_VARIANCE), params, w, start)
+    x, P = filter_windows(sums, scale, params.q, start.delta, INITIAL_VARIANCE)
+    xs, Ps = hf.rts_smoother(x, P, params)
+    y = info = x
+    for _ in range(passes):  # Gauss-Newton on the whole track: linearise, filter, smooth
+        y, info = solve_windows(sums, xs, scale)
+        x, P = hf.kalman_filter(y, info, params, start.delta, INITIAL_VARIANCE)
+        xs, Ps = hf.rts_smoother(x, P, params)
+    delta, var = _interpolate(xs, Ps, n, params.block)
+    return _estimate(delta, var, params, w, start, y, info)
+
+
+def _estimate(
+    delta: FloatArray,
+    var: FloatArray,
+    params: HeadingParams,
+    w: ComplexArray,
+    start: HeadingStart | None,
+    y: FloatArray | None = None,
+    info: FloatArray | None = None,
+) -> TwoAxisHeadingEstimate:
+    return TwoAxisHeadingEstimate(
+        delta=np.angle(np.exp(1j * delta)),
+        variance=var,
+        rating=rating_from_variance(var, params),
+        window_delta=np.empty(0) if y is None else y,
+        window_info=np.empty(0) if info is None else info,
+        observability=np.abs(w),
+        start=start,
+    )
+
+
+class CausalTwoAxisHeading:
+    """The causal 2-DoF heading estimator as a state machine, one window at a time.
+
+    :meth:`push` takes a chunk of samples (window sums vectorised, one :func:`iekf_step` per
+    window); :meth:`push_one` is its per-sample twin in plain Python for the streaming
+    tracker; both run the same recurrences on the same state. Until the accumulated cost since
+    the start (or the last :meth:`reset`) has one clear minimum (:func:`global_minimum`, checked
+    every ``CHECK_SECONDS``), δ is NaN with the prior variance (rating 0); :attr:`start` is
+    the outcome of the last check.
+    """
+
+    def __init__(self, params: HeadingParams, joint: TwoAxisJoint) -> None:
+        self.params = params
+        self.joint = joint
+        self.scale = information_scale(joint, params)
+        self._check = max(1, round(CHECK_SECONDS / params.dt_block))
+        self.reset()
+
+    @property
+    def started(self) -> bool:
+        """Whether δ has been found (the filter runs)."""
+        return self.start is not None and not self.start.ambiguous
+
+    def reset(self) -> None:
+        """Forget δ and the partial window (after a long dropout)."""
+        self.x = math.nan
+        self.P = INITIAL_VARIANCE
+        self.start: HeadingStart | None = None
+        self._acc = [0.0, 0j, 0j, 0.0]  # summed windows before the start
+        self._acc_windows = 0
+        self._part = [0.0, 0j, 0j, 0.0]  # the partial window's sums
+        self._count = 0
+
+    def push_one(self, wr: float, wi: float, d: float, rest: bool = False) -> None:
+        """Feed one sample's ``w = wr + i·wi`` and ``d``; the state is in ``x``, ``P``."""
+        if not (math.isfinite(wr) and math.isfinite(wi) and math.isfinite(d)):
+            wr = wi = d = 0.0
+        om = self.params.rest_information if rest else 1.0
+        wc = complex(wr, wi)
+        p = self._part
+        p[0] += om * (wr * wr + wi * wi)
+        p[1] += om * wc * wc
+        p[2] += om * d * wc
+        p[3] += om * d * d
+        self._count += 1
+        if self._count == self.params.block:
+            self._end_window(p[0], p[1], p[2], p[3])
+            self._part = [0.0, 0j, 0j, 0.0]
+            self._count = 0
+
+    def _end_window(self, S1: float, S2: complex, T: complex, U: float) -> None:
+        if self.started:
+            self.x, self.P = iekf_step(self.x, self.P, S1, S2, T, self.scale, self.params.q)
+            return
+        a = self._acc
+        a[0] += S1
+        a[1] += S2
+        a[2] += T
+        a[3] += U
+        self._acc_windows += 1
+        if self._acc_windows % self._check:
+            return
+        st = global_minimum(
+            a[0], a[1], a[2], a[3], self.scale, self._acc_windows * self.params.dt_block
+        )
+        self.start = st
+        if not st.ambiguous:
+            self.x, self.P = st.delta, st.variance
+
+    def push(
+        self, w: ComplexArray, d: FloatArray, rest: BoolArray | None = None
+    ) -> tuple[FloatArray, FloatArray, IntArray]:
+        """Feed ``n`` samples' ``w``, ``d`` ``(n,)``: δ and variance as steps ``(s,)``.
+
+        Each step holds for ``counts[i]`` samples (the counts sum to n), as the hinge's
+        :meth:`~magfree.stages.heading.CausalHeading.push_steps`.
+        """
+        n = len(w)
+        B = self.params.block
+        if n == 0:
+            return np.empty(0), np.empty(0), np.empty(0, dtype=np.intp)
+        bad = ~(np.isfinite(w) & np.isfinite(d))
+        if bad.any():
+            w, d = np.where(bad, 0.0, w), np.where(bad, 0.0, d)
+        flags = np.zeros(n, dtype=bool) if rest is None else np.asarray(rest, dtype=bool)
+        before = (self.x, self.P)
+        head = min(n, B - self._count)  # the samples that complete the partial window
+        for k in range(head):
+            self.push_one(w[k].real, w[k].imag, d[k], bool(flags[k]))
+        if self._count != 0:  # no window ended in this chunk
+            return np.array([before[0]]), np.array([before[1]]), np.array([n])
+        xs, Ps = [self.x], [self.P]
+        sums = self.joint.window_sums(
+            w[head:], d[head:], B, self.params.rest_information, flags[head:]
+        )
+        S1, S2, T, U = (x.tolist() for x in (sums.S1, sums.S2, sums.T, sums.U))
+        for i in range(len(sums)):  # one IEKF step per window
+            self._end_window(S1[i], S2[i], T[i], U[i])
+            xs.append(self.x)
+            Ps.append(self.P)
+        tail = n - head - len(sums) * B  # samples of the new partial window
+        for k in range(n - tail, n):
+            self.push_one(w[k].real, w[k].imag, d[k], bool(flags[k]))
+        # window i ends at chunk sample head - 1 + i·B: the state before the chunk holds for
+        # head - 1 samples, each window's for B, the last one's to the end of the chunk
+        counts = np.full(len(xs) + 1, B)
+        counts[0] = head - 1
+        counts[-1] = tail + 1
+        return np.array([before[0], *xs]), np.array([before[1], *Ps]), counts
+
+
+def causal_heading_two_axis(
+    q_E1_S1: FloatArray,
+    q_E2_S2: FloatArray,
+    joint: TwoAxisJoint,
+    params: HeadingParams,
+    rest: BoolArray | None = None,
+) -> tuple[FloatArray, FloatArray, CausalTwoAxisHeading]:
+    """Causal δ (rad, unwrapped; NaN before the start) and variance ``(N,)`` of a recording.
+
+    :class:`CausalTwoAxisHeading` pushed the whole recording at once; returned with it (its
+    ``start`` says how the search ended).
+    """
+    h = CausalTwoAxisHeading(params, joint)
+    w, d = joint.measurements(q_E1_S1, q_E2_S2)
+    x, P, counts = h.push(w, d, rest)
+    return np.repeat(x, counts), np.repeat(P, counts), h
