@@ -55,6 +55,10 @@ def test_angles_recover_the_model_and_the_residual(rng, ref):
     v = quat.rotate(_model(alpha, beta, j, gamma), j.axis2)
     change = np.arccos(np.clip(v @ j.axis1, -1, 1)) - np.arccos(j.c0)
     np.testing.assert_allclose(np.abs(res), np.abs(change), atol=1e-9)
+    # the projection onto the model removes γ only
+    np.testing.assert_allclose(
+        quat.relative_angle(j.model_quat(angles), _model(alpha, beta, j)), 0.0, atol=1e-6
+    )
     mid = j.quat_middle(angles[:, 0])
     np.testing.assert_allclose(
         quat.relative_angle(mid, quat.from_axis_angle(j.axis1, alpha)), 0.0, atol=1e-7

@@ -18,11 +18,11 @@ differ (:mod:`magfree.stages.two_axis`):
 4. **Filter**: the same random walk, Kalman step, RTS smoother and rating as the hinge
    (``heading_filter.py``: :func:`~magfree.stages.heading_filter.kalman_step`,
    :func:`~magfree.stages.heading_filter.kalman_filter`,
-   :func:`~magfree.stages.heading_filter.rts_smoother`). Causal: an iterated extended Kalman
-   filter, each window linearised at the prediction and re-linearised ``IEKF_ITERATIONS``
-   times (:func:`iekf_step`). Offline: that forward pass, smoothed, then ``passes`` times
-   re-linearised about the smoothed track and filtered and smoothed again (Gauss-Newton on the
-   whole track), vectorised.
+   :func:`~magfree.stages.heading_filter.rts_smoother`). Causal: an extended Kalman filter,
+   each window linearised at the prediction (:func:`ekf_step`; re-linearising at the update
+   changed nothing measurable: δ moves little within a window). Offline: that forward pass,
+   smoothed, then ``passes`` times re-linearised about the smoothed track, filtered and
+   smoothed again (Gauss-Newton on the whole track), vectorised.
 5. **Samples again**: as for the hinge (offline interpolated between window centres; causal
    the state after the last window that has ended).
 
@@ -49,7 +49,6 @@ BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.intp]
 
 MAX_STEP = 0.5  # rad: largest Gauss-Newton step of one window's pseudo-measurement
-IEKF_ITERATIONS = 2  # re-linearisations of each window in the causal filter
 GRID = 720  # points of the global search over δ (0.5°), refined by Newton steps after
 MIN_MARGIN = 25.0  # the rival must cost this much more, in units of the constraint noise
 MIN_RATIO = 2.0  # ... and at least this many times the best minimum's cost
@@ -205,36 +204,40 @@ def solve_windows(
     return delta_lin + step, np.where(ok, H * scale, 0.0)
 
 
-def iekf_step(
+def ekf_step(
     x: float, P: float, S1: float, S2: complex, T: complex, scale: float, q: float
 ) -> tuple[float, float]:
-    """One window of the causal filter: predict, then update linearised at the estimate.
+    """One window of the causal filter: predict, then update linearised at the prediction.
 
-    Each iteration takes the window's pseudo-measurement (:func:`solve_windows`, one window) at
-    the current estimate and updates the prediction with it by the hinge's
-    :func:`~magfree.stages.heading_filter.kalman_step`.
+    The window's pseudo-measurement (:func:`solve_windows` for one window, in plain floats) at
+    the prediction ``x``, then the hinge's Kalman step
+    (:func:`~magfree.stages.heading_filter.kalman_step`). Without information in the window
+    only the prediction.
     """
-    xi, Pn = x, P + q
-    for _ in range(IEKF_ITERATIONS):
-        g, H = TwoAxisJoint.gradient_curvature_1(S1, S2, T, xi)
-        if not H > 1e-12:
-            return x, P + q
-        y = xi - max(-MAX_STEP, min(MAX_STEP, g / H))
-        xi, Pn = hf.kalman_step(x, P, y, H * scale, q)
-    return xi, Pn
+    c, s = math.cos(x), math.sin(x)
+    e2r, e2i = c * c - s * s, 2.0 * c * s
+    # ½J' and the Gauss-Newton curvature H at x (TwoAxisJoint.gradient_curvature_1)
+    g = -0.5 * (e2r * S2.imag + e2i * S2.real) - (c * T.imag + s * T.real)
+    H = 0.5 * (S1 - (e2r * S2.real - e2i * S2.imag))
+    if not H > 1e-12:
+        return x, P + q
+    step = -g / H
+    step = MAX_STEP if step > MAX_STEP else (-MAX_STEP if step < -MAX_STEP else step)
+    return hf.kalman_step(x, P, x + step, H * scale, q)
 
 
 def filter_windows(
     sums: WindowSums, scale: float, q: float, x: float, P: float
 ) -> tuple[FloatArray, FloatArray]:
-    """:func:`iekf_step` over the windows from ``x``, ``P``: δ and variance after each ``(M,)``."""
+    """:func:`ekf_step` over the windows from ``x``, ``P``: δ and variance after each ``(M,)``."""
     m = len(sums)
-    xs, Ps = np.empty(m), np.empty(m)
+    xs, Ps = [0.0] * m, [0.0] * m
     S1, S2, T = sums.S1.tolist(), sums.S2.tolist(), sums.T.tolist()
     for i in range(m):
-        x, P = iekf_step(x, P, S1[i], S2[i], T[i], scale, q)
-        xs[i], Ps[i] = x, P
-    return xs, Ps
+        x, P = ekf_step(x, P, S1[i], S2[i], T[i], scale, q)
+        xs[i] = x
+        Ps[i] = P
+    return np.array(xs), np.array(Ps)
 
 
 def estimate_heading_two_axis(
@@ -308,7 +311,7 @@ def _estimate(
 class CausalTwoAxisHeading:
     """The causal 2-DoF heading estimator as a state machine, one window at a time.
 
-    :meth:`push` takes a chunk of samples (window sums vectorised, one :func:`iekf_step` per
+    :meth:`push` takes a chunk of samples (window sums vectorised, one :func:`ekf_step` per
     window); :meth:`push_one` is its per-sample twin in plain Python for the streaming
     tracker; both run the same recurrences on the same state. Until the accumulated cost since
     the start (or the last :meth:`reset`) has one clear minimum (:func:`global_minimum`, checked
@@ -357,7 +360,7 @@ class CausalTwoAxisHeading:
 
     def _end_window(self, S1: float, S2: complex, T: complex, U: float) -> None:
         if self.started:
-            self.x, self.P = iekf_step(self.x, self.P, S1, S2, T, self.scale, self.params.q)
+            self.x, self.P = ekf_step(self.x, self.P, S1, S2, T, self.scale, self.params.q)
             return
         a = self._acc
         a[0] += S1

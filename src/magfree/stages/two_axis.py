@@ -238,6 +238,19 @@ class TwoAxisJoint:
             angles[sl, 1] = np.arctan2(2.0 * (w * z - x * y), 1.0 - 2.0 * (y * y + z * z))
         return angles, res
 
+    def model_quat(self, angles: FloatArray) -> FloatArray:
+        """``R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)`` ``(N, 4)`` of angles ``(N, 2)`` (rad).
+
+        Of :meth:`angles_and_residual`'s angles: ``q_S1_S2`` projected onto the model (the
+        residual γ removed), the 2-DoF twin of
+        :func:`magfree.stages.joint.project_onto_hinge`. NaN rows stay NaN.
+        """
+        angles = np.asarray(angles, dtype=np.float64)
+        q = quat.from_axis_angle(self.axis1, angles[:, 0])
+        if self.reference_quat_rel is not None:
+            q = quat.multiply(q, self.reference_quat_rel)
+        return quat.multiply(q, quat.from_axis_angle(self.axis2, angles[:, 1]))
+
     def quat_middle(self, alpha: FloatArray) -> FloatArray:
         """``R(axis1, α)`` ``(N, 4)``: the frame that turns with the first axis only, in S1.
 
