@@ -65,19 +65,22 @@ def truth_on_imu_timebase(
     return quat.multiply(quat.conj(qa), qb)
 
 
-def qmt_1d_corr(gyr1, gyr2, q1, q2, rate, axis, hold: bool = False) -> np.ndarray | None:
+def qmt_1d_corr(
+    gyr1, gyr2, q1, q2, rate, axis, hold: bool = False, constraint: str = "1d_corr"
+) -> np.ndarray | None:
     """qmt's headingCorrection (1d_corr) on the given orientations, or None without qmt.
 
     qmt estimates δ once per second on a backward window and interpolates linearly between the
     estimates, so each sample also uses the next estimate (up to 1 s ahead). ``hold``: instead
-    hold each estimate until the next one (strictly causal).
+    hold each estimate until the next one (strictly causal). ``axis`` ``(3,)`` for a hinge, or
+    ``(2, 3)`` (one axis per row) with ``constraint="euler"``, qmt's working 2D method.
     """
     try:
         import qmt
     except ImportError:
         return None
     t = np.arange(len(q1)) / rate
-    settings = {"constraint": "1d_corr"}
+    settings = {"constraint": constraint}
     axis = np.asarray(axis, float)
     if not hold:
         out = qmt.headingCorrection(gyr1, gyr2, q1, q2, t, axis, None, estSettings=settings)

@@ -323,6 +323,7 @@ class CausalTwoAxisHeading:
         self.params = params
         self.joint = joint
         self.scale = information_scale(joint, params)
+        self.last_observability = np.empty(0)  # |w| of the samples of the last push
         self._check = max(1, round(CHECK_SECONDS / params.dt_block))
         self.reset()
 
@@ -392,6 +393,7 @@ class CausalTwoAxisHeading:
         bad = ~(np.isfinite(w) & np.isfinite(d))
         if bad.any():
             w, d = np.where(bad, 0.0, w), np.where(bad, 0.0, d)
+        self.last_observability = np.abs(w)
         flags = np.zeros(n, dtype=bool) if rest is None else np.asarray(rest, dtype=bool)
         before = (self.x, self.P)
         head = min(n, B - self._count)  # the samples that complete the partial window

@@ -111,6 +111,20 @@ class Hinge:
             q_S1_S2, self.axis1, self.axis2, reference_quat_rel, self.hinge_map
         )
 
+    vertical_reason = "hinge axis near vertical"  # why δ is unobservable, in the warnings
+    axes_name = "hinge axes"
+
+    def track_outputs(
+        self, q_S1_S2: FloatArray, reference_quat_rel: FloatArray | None = None
+    ) -> dict[str, FloatArray]:
+        """The joint's fields of a tracking result: ``joint_angle``, ``residual`` ``(N,)``.
+
+        :meth:`angle_and_residual`; :meth:`TwoAxisJoint.track_outputs
+        <magfree.stages.two_axis.TwoAxisJoint.track_outputs>` gives its own.
+        """
+        alpha, res = self.angle_and_residual(q_S1_S2, reference_quat_rel)
+        return {"joint_angle": alpha, "residual": res}
+
     def reference_angle(self, reference_quat_rel: FloatArray | None) -> float:
         """Joint angle (rad) of the pose that counts as 0; 0.0 without one."""
         if reference_quat_rel is None:

@@ -251,6 +251,27 @@ class TwoAxisJoint:
             q = quat.multiply(q, self.reference_quat_rel)
         return quat.multiply(q, quat.from_axis_angle(self.axis2, angles[:, 1]))
 
+    vertical_reason = "both axes near vertical"  # why δ is unobservable, in the warnings
+    axes_name = "joint axes"
+
+    def track_outputs(
+        self, q_S1_S2: FloatArray, reference_quat_rel: FloatArray | None = None
+    ) -> dict[str, FloatArray | int]:
+        """The joint's fields of a tracking result from ``q_S1_S2`` ``(N, 4)``.
+
+        ``joint_angle`` (α), ``joint_angles`` ``(N, 2)``, ``residual`` (γ) and ``quat_middle``
+        ``(N, 4)``, with ``dof`` = 2; the zero pose is the joint's own
+        (``reference_quat_rel`` is not used: it is part of the model, given at construction).
+        """
+        angles, res = self.angles_and_residual(q_S1_S2)
+        return {
+            "joint_angle": angles[:, 0],
+            "joint_angles": angles,
+            "residual": res,
+            "quat_middle": self.quat_middle(angles[:, 0]),
+            "dof": 2,
+        }
+
     def quat_middle(self, alpha: FloatArray) -> FloatArray:
         """``R(axis1, α)`` ``(N, 4)``: the frame that turns with the first axis only, in S1.
 

@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from ..inputs import plausibility, quality
 from ..settings import Settings
+from ..stages.heading_two_axis import HeadingStart
 
 FloatArray = NDArray[np.float64]
 
@@ -43,13 +44,13 @@ def input_notes(arrays: dict[str, FloatArray], rate: float) -> list[str]:
     return [quality.saturation(name, x, rate) for name, x in arrays.items()]
 
 
-def axes_fit(residual: FloatArray, given: bool, limit: float) -> str:
+def axes_fit(residual: FloatArray, given: bool, limit: float, what: str = "hinge axes") -> str:
     """A note when the axes the user gave do not fit the motion ('' when they do, or were
     estimated): a median constraint residual above the limit at which estimated axes are "not
     a hinge pair" (``limit``, deg: ``Settings.axes.max_hinge_residual_deg``). Correct axes stay
     well below it (0.5–4.5° on the DIODEM hinges, rigid and soft tissue); a sensor upside down
     or an axis given in the other sensor's frame gives tens of degrees, and a joint angle nobody
-    can trust while every other check passes."""
+    can trust while every other check passes. ``what``: the axes' name in the message."""
     res = residual[np.isfinite(residual)]
     if not given or not res.size:
         return ""
@@ -57,11 +58,37 @@ def axes_fit(residual: FloatArray, given: bool, limit: float) -> str:
     if median <= limit:
         return ""
     return (
-        f"the given hinge axes do not fit the motion: median constraint residual {median:.1f}° "
+        f"the given {what} do not fit the motion: median constraint residual {median:.1f}° "
         f"(above {limit:g}°, correct axes stay well below): the joint angle is not to be "
         "trusted; check axis1/axis2 against the sensors' frames (a sensor upside down, an axis "
         "in the other sensor's frame), or leave them out to estimate them"
     )
+
+
+def heading_starts(
+    starts: list[HeadingStart], delta: FloatArray, rate: float, causal: bool
+) -> list[str]:
+    """Notes on the global search that starts the 2-DoF heading in each joint segment.
+
+    Raises
+    ------
+    ValueError
+        When no segment's search decided (the motion leaves δ ambiguous everywhere): no
+        output to give.
+    """
+    if not starts:
+        return []
+    if all(s.ambiguous for s in starts):
+        raise ValueError(f"heading offset: {starts[0].message()}: no output")
+    out = [f"{s.message()}; no output there" for s in starts if s.ambiguous]
+    found = np.isfinite(delta)
+    if causal and found.any():
+        first = int(np.argmax(found))
+        out.append(
+            f"heading offset found by the global search after {first / rate:.1f} s "
+            "(the 2-DoF constraint needs varied motion to decide); no output before"
+        )
+    return out
 
 
 def issue(notes: list[str]) -> tuple[str, ...]:

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..stages import joint
 from ..stages.axes import HingeAxes
+from ..stages.two_axis import TwoAxisJoint
 
 FloatArray = NDArray[np.float64]
 
@@ -112,6 +113,18 @@ class TrackResult(JointOutputs):
         What the tracker found and did that the user should know (dropouts bridged or not,
         saturation, phases where δ was not observable); each was also issued as a
         :class:`magfree.inputs.quality.MagfreeWarning`.
+    dof : int
+        1 for a hinge, 2 for a two-axis joint (``track(..., dof=2)``,
+        ``docs/conventions.md``). With 2, ``axis1``/``axis2`` are the first axis (in S1) and
+        the second (in S2), ``joint_angle`` is α, ``residual`` the signed residual γ (rad), and
+        ``reference_quat_rel`` the zero pose of the model (α = β = 0 there).
+    joint_angles : (N, 2) array or None
+        ``dof=2``: (α about ``axis1``, β about ``axis2``), rad in (-π, π], with
+        ``q_S1_S2 = R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)``; None for a hinge (``joint_angle``).
+    quat_middle : (N, 4) array or None
+        ``dof=2``: ``R(axis1, α)``, the orientation of the frame that turns with the first axis
+        only, relative to S1 (the sensorless middle segment of a hinge–hinge chain); None for
+        a hinge.
     """
 
     heading_std: FloatArray
@@ -123,6 +136,9 @@ class TrackResult(JointOutputs):
     warnings: tuple[str, ...] = ()
     axes: HingeAxes | None = None
     reference_quat_rel: FloatArray | None = None
+    dof: int = 1
+    joint_angles: FloatArray | None = None
+    quat_middle: FloatArray | None = None
 
     @classmethod
     def from_chunk(
@@ -182,6 +198,16 @@ class TrackResult(JointOutputs):
         recordings").
         """
         return joint.project_onto_hinge(self.quat_rel, self.axis1, self.axis2)
+
+    @property
+    def quat_rel_joint(self) -> FloatArray:
+        """``q_S1_S2`` ``(N, 4)`` projected onto the joint model: :attr:`quat_rel_hinge` for a
+        hinge; for ``dof=2`` ``R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)`` of :attr:`joint_angles`
+        (the residual γ removed, :meth:`magfree.stages.two_axis.TwoAxisJoint.model_quat`)."""
+        if self.dof == 1 or self.joint_angles is None:
+            return self.quat_rel_hinge
+        model = TwoAxisJoint(self.axis1, self.axis2, self.reference_quat_rel)
+        return model.model_quat(self.joint_angles)
 
 
 JOINT_OUTPUTS = tuple(JointOutputs.__dataclass_fields__)  # the shared fields' names

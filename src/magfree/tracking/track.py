@@ -17,8 +17,14 @@ from ..inputs import dropouts, quality, validate
 from ..settings import Settings
 from ..stages import constraint, fusion, heading, joint
 from ..stages.axes import HingeAxes, estimate_hinge_axes, given_axes
-from ..stages.heading import estimate_heading
+from ..stages.heading import HeadingParams, estimate_heading
+from ..stages.heading_two_axis import (
+    HeadingStart,
+    causal_heading_two_axis,
+    estimate_heading_two_axis,
+)
 from ..stages.hinge import Hinge
+from ..stages.two_axis import TwoAxisJoint
 from . import notes
 from .causal import track_causal
 from .results import TrackResult
@@ -45,8 +51,10 @@ def track(
     mag1: ArrayLike | None = None,
     mag2: ArrayLike | None = None,
     reference_quat_rel: ArrayLike | None = None,
+    dof: int = 1,
 ) -> TrackResult:
-    """Track a hinge joint from two IMUs without magnetometers.
+    """Track a hinge joint (or, with ``dof=2``, a two-axis joint) from two IMUs without
+    magnetometers.
 
     Parameters
     ----------
@@ -165,13 +173,14 @@ def track(
         if reference_quat_rel is None
         else validate.quaternion(reference_quat_rel, "reference_quat_rel")
     )
+    two = _two_axis_joint(dof, j1, j2, ref)  # refuses parallel axes before any work
     q0 = None
     if method == "6d":
         if initial_quat_rel is None:
             raise ValueError("method='6d': needs initial_quat_rel, q_S1_S2 at sample 0")
         q0 = validate.quaternion(initial_quat_rel, "initial_quat_rel")
     screened = notes.screen(arrays, rate, settings)
-    if method == "kc" and causal:
+    if method == "kc" and causal and two is None:
         # the causal flow is the streaming tracker run on the whole recording
         return track_causal(arrays, rate, j1, j2, settings, ref, screened)
 
@@ -194,7 +203,9 @@ def track(
     else:
         axes = given_axes(j1, j2)
     rest = rest1 & rest2
-    hinge = Hinge(j1, j2)  # the constraint of these axes, for δ and the outputs
+    # the constraint of these axes, for δ and the outputs
+    model: Hinge | TwoAxisJoint = Hinge(j1, j2) if two is None else two
+    starts: list[HeadingStart] = []
     delta = np.full(n, np.nan)
     var = np.full(n, np.nan)
     observability = np.full(n, np.nan)
@@ -206,10 +217,12 @@ def track(
             if a == 0 and q0 is not None:  # the known pose holds until the fusion starts anew
                 delta[a:b] = fusion.initial_heading_offset(q1[0], q2[0], q0)
         else:
-            est = estimate_heading(q1[a:b], q2[a:b], j1, j2, params, rest[a:b], hinge=hinge)
-            delta[a:b] = est.delta
-            var[a:b] = est.variance
-            observability[a:b] = est.observability
+            d, v, obs, start = _heading(model, q1[a:b], q2[a:b], params, rest[a:b], causal)
+            delta[a:b], var[a:b], observability[a:b] = d, v, obs
+            if start is not None:
+                starts.append(start)
+    if method == "kc" and two is not None:
+        found += notes.heading_starts(starts, delta, rate, causal)
     q_rel = joint.relative_orientation(q1, q2, np.nan_to_num(delta))
     q_rel[np.isnan(delta)] = np.nan
     q_rel = quat.make_continuous(q_rel)
@@ -219,12 +232,51 @@ def track(
     rating = heading.rating_from_variance(var, params) if method == "kc" else np.full(n, np.nan)
     if method == "kc":
         found.append(
-            quality.describe_phases(quality.unobservable_phases(rating, observability, rest, rate))
+            quality.describe_phases(
+                quality.unobservable_phases(
+                    rating, observability, rest, rate, vertical=model.vertical_reason
+                )
+            )
         )
     limit = settings.axes.max_hinge_residual_deg
     return _result(
-        q_rel, delta, rating, var, q1, q2, hinge, rate, method, causal, ref, found, axes, limit
+        q_rel, delta, rating, var, q1, q2, model, rate, method, causal, ref, found, axes, limit
     )
+
+
+def _two_axis_joint(
+    dof: int, j1: FloatArray | None, j2: FloatArray | None, ref: FloatArray | None
+) -> TwoAxisJoint | None:
+    """The two-axis joint for ``dof=2`` (None for a hinge); ValueError for what it cannot be."""
+    if dof not in (1, 2) or isinstance(dof, bool):
+        raise ValueError(f"dof: must be 1 (hinge) or 2 (two-axis joint), got {dof!r}")
+    if dof == 1:
+        return None
+    if j1 is None or j2 is None:
+        raise ValueError(
+            "axis1/axis2: dof=2 needs both axes (the axes of a two-axis joint are not "
+            "estimated from the motion)"
+        )
+    return TwoAxisJoint(j1, j2, ref)
+
+
+def _heading(
+    model: Hinge | TwoAxisJoint,
+    q1: FloatArray,
+    q2: FloatArray,
+    params: HeadingParams,
+    rest: NDArray[np.bool_],
+    causal: bool,
+) -> tuple[FloatArray, FloatArray, FloatArray, HeadingStart | None]:
+    """δ, its variance, the observability ``(n,)`` and the 2-DoF start of one joint segment."""
+    if isinstance(model, Hinge):
+        est = estimate_heading(q1, q2, model.axis1, model.axis2, params, rest, hinge=model)
+        return est.delta, est.variance, est.observability, None
+    if causal:
+        x, P, h = causal_heading_two_axis(q1, q2, model, params, rest)
+        return np.angle(np.exp(1j * x)), P, h.last_observability, h.start
+    est2 = estimate_heading_two_axis(q1, q2, model, params, rest)
+    return est2.delta, est2.variance, est2.observability, est2.start
 
 
 def _fuse_segments(
@@ -266,7 +318,7 @@ def _result(
     var: FloatArray,
     q1: FloatArray,
     q2: FloatArray,
-    hinge: Hinge,
+    model: Hinge | TwoAxisJoint,
     rate: float,
     method: str,
     causal: bool,
@@ -275,20 +327,20 @@ def _result(
     axes: HingeAxes | None,
     fit_limit: float,
 ) -> TrackResult:
-    alpha, res = hinge.angle_and_residual(q_rel, ref)
+    outputs = model.track_outputs(q_rel, ref)  # joint angle(s), residual (and the middle frame)
     given = method == "kc" and axes is not None and axes.method == "given"
-    messages = notes.issue([*found, notes.axes_fit(res, given, fit_limit)])
+    fit = notes.axes_fit(np.abs(outputs["residual"]), given, fit_limit, model.axes_name)
+    messages = notes.issue([*found, fit])
     return TrackResult(
         quat_rel=q_rel,
-        joint_angle=alpha,
         heading_offset=delta,
         rating=rating,
         heading_std=np.sqrt(var),
-        residual=res,
+        **outputs,
         quat1=q1,
         quat2=q2,
-        axis1=hinge.axis1,
-        axis2=hinge.axis2,
+        axis1=model.axis1,
+        axis2=model.axis2,
         rate=rate,
         method=method,
         causal=bool(causal),

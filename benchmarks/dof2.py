@@ -1,0 +1,184 @@
+"""Two-degree-of-freedom joints on DIODEM trial1: accuracy beside the floor and qmt, and speed.
+
+Usage: ``python benchmarks/dof2.py [--shared PATH] [--no-qmt] [--minutes M]``
+
+Leaving out the middle sensor of the arm seg2 –x– seg3 –y– seg4 –z– seg5 gives two universal
+joints (``shared/data/README.md``): seg2–seg4 (``j1 = x`` in seg2, ``j2 = y`` in seg4) and
+seg3–seg5 (``j1 = y`` in seg3, ``j2 = z`` in seg5), for the rigid and the soft-tissue (foam)
+sensors. Against the time-aligned truth (the rigid sensors' offset, :mod:`magfree.evaluation.sync`,
+used for both groups; the helpers of ``benchmarks/accuracy.py``), mean / max error (deg) after
+the first 5 s of
+
+- ``floor``: the heading-oracle floor of the same offline 6D orientations (``floor_c``: of the
+  online ones the causal tracker uses);
+- ``offline``, ``causal``: ``magfree.track(..., dof=2)`` (``quat_rel``), and ``off_proj``:
+  its ``quat_rel_joint`` (projected onto the 2-DoF model, the sensors' motion beyond it removed);
+- ``qmt``: qmt's ``headingCorrection`` with the 2×3 joint and its working 2D method ``euler``
+  on the same offline orientations; ``qmt_c``: on the online ones with each estimate held until
+  the next (no look-ahead: the like-for-like causal comparison);
+- ``middle``: the middle segment, seg3 (resp. seg4) truth relative to S1 against magfree's
+  ``quat_middle``; ``mid_floor``: ``R(j1, α)`` with α taken from the truth itself (how far the
+  real middle segment is from a rotation about the nominal axis).
+
+RING is not installable here; its figures in the summary are quoted from issue 15.
+Speed: ``track`` with ``dof=2`` against the hinge tracker (``dof=1``) on the same arrays (the
+rigid seg2/seg4 signals tiled to ``--minutes``), offline and causal, best of 3.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+import magfree
+from magfree.evaluation import evaluate
+from magfree.inputs.quality import MagfreeWarning
+from magfree.io.diodem import read_diodem
+from magfree.stages.two_axis import TwoAxisJoint
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import accuracy  # the DIODEM helpers of benchmarks/accuracy.py
+
+CASES = (
+    ("seg2", "seg4", "seg3", (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
+    ("seg3", "seg5", "seg4", (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
+)
+GROUPS = (("rigid", "rigid"), ("nonrigid", "soft"))
+RING = {"rigid": (4.68, 3.78), "soft": (8.71, 5.58)}  # (quat_rel, middle) mean °, issue 15
+COLUMNS = (
+    "floor",
+    "offline",
+    "off_proj",
+    "qmt",
+    "floor_c",
+    "causal",
+    "qmt_c",
+    "middle",
+    "mid_floor",
+)
+
+
+def run_case(root: Path, imu, omc, offset_s: float, case, use_qmt: bool) -> dict:
+    a, b, mid, j1, j2 = case
+    g1, a1 = imu.vector(a, "gyr"), imu.vector(a, "acc")
+    g2, a2 = imu.vector(b, "gyr"), imu.vector(b, "acc")
+    qt = accuracy.truth_on_imu_timebase(omc, a, b, imu.rate, imu.n, offset_s)
+    q_mid = accuracy.truth_on_imu_timebase(omc, a, mid, imu.rate, imu.n, offset_s)
+
+    def score(q, truth=qt):
+        return evaluate.summarize(evaluate.orientation_error_deg(truth, q), imu.rate)
+
+    off = magfree.track(g1, a1, g2, a2, imu.rate, axis1=j1, axis2=j2, dof=2)
+    cau = magfree.track(g1, a1, g2, a2, imu.rate, axis1=j1, axis2=j2, dof=2, causal=True)
+    row = {
+        "case": f"{a}-{b}",
+        "floor": score(evaluate.oracle_quat_rel(off.quat1, off.quat2, qt)),
+        "offline": score(off.quat_rel),
+        "off_proj": score(off.quat_rel_joint),
+        "floor_c": score(evaluate.oracle_quat_rel(cau.quat1, cau.quat2, qt)),
+        "causal": score(cau.quat_rel),
+        "middle": score(off.quat_middle, q_mid),
+    }
+    joint = TwoAxisJoint(j1, j2)
+    alpha_true = joint.angles_and_residual(qt)[0][:, 0]
+    row["mid_floor"] = score(joint.quat_middle(alpha_true), q_mid)
+    if use_qmt:
+        axes = np.array([j1, j2])
+        q = accuracy.qmt_1d_corr(g1, g2, off.quat1, off.quat2, imu.rate, axes, constraint="euler")
+        row["qmt"] = score(q) if q is not None else None
+        q = accuracy.qmt_1d_corr(
+            g1, g2, cau.quat1, cau.quat2, imu.rate, axes, hold=True, constraint="euler"
+        )
+        row["qmt_c"] = score(q) if q is not None else None
+    return row
+
+
+def speed(imu, minutes: float) -> dict:
+    """Best-of-3 seconds of track() dof=2 and dof=1 on the same tiled arrays."""
+    n = int(minutes * 60 * imu.rate)
+    arrays = [
+        np.ascontiguousarray(np.resize(imu.vector(s, k), (n, 3)))
+        for s in ("seg2", "seg4")
+        for k in ("gyr", "acc")
+    ]
+    out = {}
+    for causal in (False, True):
+        for dof, axes in ((1, ((1.0, 0, 0), (1.0, 0, 0))), (2, ((1.0, 0, 0), (0, 1.0, 0)))):
+            best = np.inf
+            for _ in range(3):
+                t0 = time.perf_counter()
+                magfree.track(*arrays, imu.rate, *axes, causal=causal, dof=dof)
+                best = min(best, time.perf_counter() - t0)
+            out[(causal, dof)] = best
+    return out
+
+
+def _fmt(s) -> str:
+    return "—" if s is None else f"{s.mean:.2f} / {s.max:.1f}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    warnings.simplefilter("ignore", MagfreeWarning)  # the tables say what matters here
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--shared", type=Path, default=Path(__file__).resolve().parents[1].parent / "shared"
+    )
+    ap.add_argument("--no-qmt", action="store_true", help="leave out qmt's 2D euler")
+    ap.add_argument("--minutes", type=float, default=10.0, help="length of the speed input")
+    args = ap.parse_args(argv)
+    root = args.shared / "data" / "diodem" / "trial1"
+    if not (root / "omc.csv").is_file():
+        print(f"DIODEM trial1 not found at {root}", file=sys.stderr)
+        return 1
+    omc = read_diodem(root / "omc.csv")
+    offset = accuracy.aligned_offset(root)
+    print(f"truth offset (rigid IMUs): {1000 * offset:.1f} ms, used for both groups")
+    rows = {}
+    for kind, label in GROUPS:
+        imu = read_diodem(root / f"imu_{kind}.csv")
+        rows[label] = [run_case(root, imu, omc, offset, c, not args.no_qmt) for c in CASES]
+    head = f"| group | case | {' | '.join(COLUMNS)} |"
+    print("\nmean / max error, deg (after the first 5 s)\n")
+    print(head)
+    print("|" + "---|" * (len(COLUMNS) + 2))
+    for label, group in rows.items():
+        for r in group:
+            cells = " | ".join(_fmt(r.get(c)) for c in COLUMNS)
+            print(f"| {label} | {r['case']} | {cells} |")
+    print("\ngroup means (deg) and the targets of issue 15:")
+    for label, group in rows.items():
+
+        def mean(col, group=group):
+            vals = [r[col].mean for r in group if r.get(col) is not None]
+            return float(np.mean(vals)) if vals else float("nan")
+
+        ring, ring_mid = RING[label]
+        off_target = 1.0 if label == "rigid" else mean("floor") + 1.5
+        cau_target = mean("floor") + (0.9 if label == "rigid" else 2.0)
+        print(
+            f"  {label}: floor {mean('floor'):.2f}, offline {mean('offline'):.2f} "
+            f"(target ≤ {off_target:.2f}), projected {mean('off_proj'):.2f}, causal "
+            f"{mean('causal'):.2f} (target ≤ {cau_target:.2f}), qmt euler {mean('qmt'):.2f} "
+            f"(causal {mean('qmt_c'):.2f}), RING {ring:.2f} (from the issue); middle "
+            f"{mean('middle'):.2f} (its truth floor {mean('mid_floor'):.2f}; target rigid ≤ 2.7, "
+            f"RING {ring_mid:.2f} from the issue)"
+        )
+    imu = read_diodem(root / "imu_rigid.csv")
+    t = speed(imu, args.minutes)
+    print(f"\nspeed, {args.minutes:g} min at {imu.rate:g} Hz (best of 3):")
+    for causal in (False, True):
+        one, two = t[(causal, 1)], t[(causal, 2)]
+        print(
+            f"  {'causal ' if causal else 'offline'}: hinge {1000 * one:.0f} ms, 2-DoF "
+            f"{1000 * two:.0f} ms, ratio {two / one:.2f} (target ≤ 1.2)"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,108 @@
+"""``track(..., dof=2)``: two-axis joints through the library's entry point."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import magfree
+from magfree.evaluation import evaluate
+from magfree.sim.simulate import simulate_hinge
+
+
+def _track(rec, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)  # tested below, and in r.warnings
+        return _track_warned(rec, **kw)
+
+
+def _track_warned(rec, **kw):
+    return magfree.track(
+        rec.gyr1,
+        rec.acc1,
+        rec.gyr2,
+        rec.acc2,
+        rec.rate,
+        axis1=rec.axis1,
+        axis2=rec.axis2,
+        dof=2,
+        **kw,
+    )
+
+
+@pytest.fixture(scope="module")
+def chain():
+    """Two hinges in series, the middle segment without a sensor: 10 min at 40 Hz."""
+    return simulate_hinge(duration=600.0, rate=40.0, seed=21, dof=2, middle_length=(0, 0, 0.25))
+
+
+@pytest.mark.parametrize("causal", [False, True], ids=["offline", "causal"])
+def test_a_chain_over_ten_minutes_is_at_its_floor_with_the_right_angles(chain, causal):
+    rec = chain
+    r = _track(rec, causal=causal, reference_quat_rel=rec.quat_rel_zero)
+    assert r.dof == 2 and r.causal == causal
+    if causal:  # no output until the global search has decided, and the user is told
+        assert any("found by the global search after" in w for w in r.warnings)
+        assert np.isnan(r.quat_rel[0]).all()
+    assert r.joint_angles.shape == (rec.t.size, 2) and r.quat_middle.shape == (rec.t.size, 4)
+    err = evaluate.orientation_error_deg(rec.quat_rel, r.quat_rel)
+    floor = evaluate.orientation_error_deg(
+        rec.quat_rel, evaluate.oracle_quat_rel(r.quat1, r.quat2, rec.quat_rel)
+    )
+    skip = int(5 * rec.rate)
+    margin = 0.1 if not causal else 0.15
+    assert np.nanmean(err[skip:]) <= floor[skip:].mean() + margin
+    last = slice(-int(60 * rec.rate), None)  # no drift over 10 min
+    assert np.nanmean(err[last]) <= floor[last].mean() + margin
+    # α about axis1, β about axis2, with their signs, counted from the zero pose
+    wrapped = np.angle(np.exp(1j * (r.joint_angles - rec.joint_angles)))
+    assert np.degrees(np.nanmean(np.abs(wrapped[skip:]), axis=0)).max() < 1.0
+    np.testing.assert_array_equal(r.joint_angle, r.joint_angles[:, 0])
+    mid = evaluate.orientation_error_deg(rec.quat_middle, r.quat_middle)
+    assert np.nanmean(mid[skip:]) < 1.0
+    # the projection onto the model is within the residual of quat_rel
+    gap = evaluate.orientation_error_deg(r.quat_rel, r.quat_rel_joint)
+    np.testing.assert_allclose(gap[skip:], np.degrees(np.abs(r.residual[skip:])), atol=1e-6)
+
+
+def test_given_no_zero_pose_the_angles_count_from_the_identity():
+    rec = simulate_hinge(duration=30.0, rate=50.0, seed=2, dof=2)
+    r = _track(rec)
+    model = magfree.stages.two_axis.TwoAxisJoint(rec.axis1, rec.axis2)
+    np.testing.assert_allclose(r.joint_angles, model.angles_and_residual(r.quat_rel)[0])
+
+
+def test_refusals_name_the_problem():
+    rec = simulate_hinge(duration=10.0, rate=50.0, seed=1, dof=2)
+    g = (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate)
+    with pytest.raises(ValueError, match="dof=2 needs both axes"):
+        magfree.track(*g, dof=2)
+    with pytest.raises(ValueError, match="that joint is a hinge, track it with dof=1"):
+        magfree.track(*g, axis1=rec.axis1, axis2=rec.axis1, dof=2)
+    with pytest.raises(ValueError, match="dof: must be 1"):
+        magfree.track(*g, axis1=rec.axis1, axis2=rec.axis2, dof=3)
+    still = simulate_hinge(duration=20.0, rate=50.0, seed=1, dof=2, phases=(("rest", 20.0),))
+    for causal in (False, True):
+        with pytest.raises(ValueError, match="heading offset: heading offset ambiguous"):
+            _track(still, causal=causal)
+
+
+def test_both_axes_vertical_is_warned_with_its_time_span():
+    phases = (("motion", 20.0), ("vertical", 20.0), ("motion", 20.0))
+    rec = simulate_hinge(rate=50.0, seed=2, dof=2, phases=phases)
+    with pytest.warns(magfree.MagfreeWarning, match="both axes near vertical"):
+        r = _track_warned(rec)
+    (note,) = [w for w in r.warnings if "not observable" in w]
+    assert "2" in note and "both axes near vertical" in note
+    assert r.rating[rec.phase_mask("vertical")].min() < 0.25
+
+
+def test_the_hinge_path_is_unchanged():
+    rec = simulate_hinge(duration=20.0, rate=50.0, seed=3)
+    a = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
+    b = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, dof=1)
+    np.testing.assert_array_equal(a.quat_rel, b.quat_rel)
+    assert a.dof == 1 and a.joint_angles is None and a.quat_middle is None
+    np.testing.assert_array_equal(a.quat_rel_joint, a.quat_rel_hinge)
