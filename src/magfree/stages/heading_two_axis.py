@@ -405,11 +405,20 @@ class CausalTwoAxisHeading:
         sums = self.joint.window_sums(
             w[head:], d[head:], B, self.params.rest_information, flags[head:]
         )
-        S1, S2, T, U = (x.tolist() for x in (sums.S1, sums.S2, sums.T, sums.U))
-        for i in range(len(sums)):  # one IEKF step per window
-            self._end_window(S1[i], S2[i], T[i], U[i])
+        m = len(sums)
+        i = 0
+        S1, S2, T, U = sums.S1, sums.S2, sums.T, sums.U
+        while i < m and not self.started:  # the global search, window by window
+            self._end_window(float(S1[i]), complex(S2[i]), complex(T[i]), float(U[i]))
             xs.append(self.x)
             Ps.append(self.P)
+            i += 1
+        if i < m:  # then one EKF step per window, as _end_window does
+            rest_sums = WindowSums(S1[i:], S2[i:], T[i:], U[i:])
+            x, P = filter_windows(rest_sums, self.scale, self.params.q, self.x, self.P)
+            xs += x.tolist()
+            Ps += P.tolist()
+            self.x, self.P = float(x[-1]), float(P[-1])
         tail = n - head - len(sums) * B  # samples of the new partial window
         for k in range(n - tail, n):
             self.push_one(w[k].real, w[k].imag, d[k], bool(flags[k]))
