@@ -21,8 +21,8 @@ differ (:mod:`magfree.stages.two_axis`):
    :func:`~magfree.stages.heading_filter.rts_smoother`). Causal: an extended Kalman filter,
    each window linearised at the prediction (:func:`ekf_step`; re-linearising at the update
    changed nothing measurable: δ moves little within a window). Offline: that forward pass,
-   smoothed, then ``passes`` times re-linearised about the smoothed track, filtered and
-   smoothed again (Gauss-Newton on the whole track), vectorised.
+   smoothed, then re-linearised about the smoothed track, filtered and smoothed again
+   (Gauss-Newton on the whole track). Both are vectorised (:func:`filter_windows`).
 5. **Samples again**: as for the hinge (offline interpolated between window centres; causal
    the state after the last window that has ended).
 
@@ -52,6 +52,7 @@ MAX_STEP = 0.5  # rad: largest Gauss-Newton step of one window's pseudo-measurem
 GRID = 720  # points of the global search over δ (0.5°), refined by Newton steps after
 MIN_MARGIN = 25.0  # the rival must cost this much more, in units of the constraint noise
 MIN_RATIO = 2.0  # ... and at least this many times the best minimum's cost
+COARSE = 8  # windows per step of the causal filter's first, plain pass (filter_windows)
 START_SECONDS = 2.0  # offline: the first stretch searched; doubled until it decides
 CHECK_SECONDS = 1.0  # causal: the start is searched every this many seconds until found
 
@@ -227,17 +228,46 @@ def ekf_step(
 
 
 def filter_windows(
-    sums: WindowSums, scale: float, q: float, x: float, P: float
+    sums: WindowSums, scale: float, params: HeadingParams, x: float, P: float
 ) -> tuple[FloatArray, FloatArray]:
-    """:func:`ekf_step` over the windows from ``x``, ``P``: δ and variance after each ``(M,)``."""
+    """The causal filter over the windows from ``x``, ``P``: δ and variance after each ``(M,)``.
+
+    The vectorised twin of :func:`ekf_step` window by window (which it runs itself for a few
+    windows). Causal at every step: first the same steps on groups of ``COARSE`` windows (their
+    sums, the drift of ``COARSE`` windows), whose state before each group is the linearisation
+    point of its windows; then the hinge's :func:`~magfree.stages.heading_filter.kalman_filter`
+    over all windows, twice — the second time each window linearised at the first pass's state
+    after the window before it, the prediction as :func:`ekf_step` has it. The linearisation
+    points of the two forms differ by what δ moves within a group (a few hundredths of a
+    degree), the results by its square (tested: within 1e-6 rad).
+    """
     m = len(sums)
-    xs, Ps = [0.0] * m, [0.0] * m
-    S1, S2, T = sums.S1.tolist(), sums.S2.tolist(), sums.T.tolist()
-    for i in range(m):
-        x, P = ekf_step(x, P, S1[i], S2[i], T[i], scale, q)
-        xs[i] = x
-        Ps[i] = P
-    return np.array(xs), np.array(Ps)
+    S1, S2, T = sums.S1, sums.S2, sums.T
+    if m < 4 * COARSE:  # a few windows: the plain steps cost less than the set-up
+        xs, Ps = [0.0] * m, [0.0] * m
+        for i, (a, b, c) in enumerate(zip(S1.tolist(), S2.tolist(), T.tolist(), strict=True)):
+            x, P = ekf_step(x, P, a, b, c, scale, params.q)
+            xs[i], Ps[i] = x, P
+        return np.array(xs), np.array(Ps)
+    g = m // COARSE
+    cut = g * COARSE
+
+    def groups(v: NDArray) -> list:
+        return v[:cut].reshape(g, COARSE).sum(axis=1).tolist()
+
+    before = [0.0] * (g + 1)
+    xc, Pc = x, P
+    for i, (a, b, c) in enumerate(zip(groups(S1), groups(S2), groups(T), strict=True)):
+        before[i] = xc
+        xc, Pc = ekf_step(xc, Pc, a, b, c, scale, params.q * COARSE)
+    before[g] = xc  # the windows after the last whole group
+    lin = np.repeat(np.array(before), [COARSE] * g + [m - cut])
+    xs = Ps = lin
+    for _ in range(2):
+        y, info = solve_windows(sums, lin, scale)
+        xs, Ps = hf.kalman_filter(y, info, params, x, P)
+        lin = np.concatenate(([x], xs[:-1]))
+    return xs, Ps
 
 
 def estimate_heading_two_axis(
@@ -246,7 +276,7 @@ def estimate_heading_two_axis(
     joint: TwoAxisJoint,
     params: HeadingParams,
     rest: BoolArray | None = None,
-    passes: int = 2,
+    passes: int = 1,
 ) -> TwoAxisHeadingEstimate:
     """Offline heading offset δ(t) of two 6D orientations ``(N, 4)`` from the 2-DoF constraint.
 
@@ -260,7 +290,9 @@ def estimate_heading_two_axis(
     rest : (N,) bool array, optional
         Both sensors at rest (their samples count ``rest_information``).
     passes : int
-        Re-linearisations of the whole smoothed track after the forward pass.
+        Re-linearisations of the whole smoothed track after the forward pass (default 1: the
+        forward pass linearised at filtered, not smoothed, estimates; more changed the DIODEM
+        and simulated errors by less than 0.01°).
 
     Returns
     -------
@@ -277,7 +309,7 @@ def estimate_heading_two_axis(
     start = find_start(sums, scale, params)
     if start.ambiguous:
         return _estimate(np.full(n, np.nan), np.full(n, INITIAL_VARIANCE), params, w, start)
-    x, P = filter_windows(sums, scale, params.q, start.delta, INITIAL_VARIANCE)
+    x, P = filter_windows(sums, scale, params, start.delta, INITIAL_VARIANCE)
     xs, Ps = hf.rts_smoother(x, P, params)
     y = info = x
     for _ in range(passes):  # Gauss-Newton on the whole track: linearise, filter, smooth
@@ -415,7 +447,7 @@ class CausalTwoAxisHeading:
             i += 1
         if i < m:  # then one EKF step per window, as _end_window does
             rest_sums = WindowSums(S1[i:], S2[i:], T[i:], U[i:])
-            x, P = filter_windows(rest_sums, self.scale, self.params.q, self.x, self.P)
+            x, P = filter_windows(rest_sums, self.scale, self.params, self.x, self.P)
             xs += x.tolist()
             Ps += P.tolist()
             self.x, self.P = float(x[-1]), float(P[-1])
