@@ -23,8 +23,9 @@ def track_causal(
     settings: Settings,
     ref: FloatArray | None,
     screened: list[str],
+    dof: int = 1,
 ) -> TrackResult:
-    tracker = HingeTracker(rate, j1, j2, settings, reference_quat_rel=ref)
+    tracker = HingeTracker(rate, j1, j2, settings, reference_quat_rel=ref, dof=dof)
     tracker.screen.done = True  # track() applied magfree.inputs.plausibility to the arrays
     tracker.update_batch(arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"])
     c = tracker.last_chunk
@@ -42,12 +43,25 @@ def track_causal(
                 f"hinge axes estimated online; output from {first / rate:.1f} s, when they "
                 f"had converged ({tracker.axes.method}); NaN before"
             )
+    what = "hinge axes"
+    if dof == 2:
+        what = "joint axes"
+        start = tracker.heading_start
+        if start is None:
+            raise ValueError(
+                f"heading offset: the recording ({c.quat_rel.shape[0] / rate:.1f} s) is too "
+                "short for the global search of the 2-DoF heading: no output"
+            )
+        found += notes.heading_starts([start], c.heading_offset, rate, causal=True)
+    vertical = "both axes near vertical" if dof == 2 else "hinge axis near vertical"
     found.append(
         quality.describe_phases(
-            quality.unobservable_phases(c.rating, c.observability, c.rest, rate)
+            quality.unobservable_phases(c.rating, c.observability, c.rest, rate, vertical=vertical)
         )
     )
-    found.append(notes.axes_fit(c.residual, j1 is not None, settings.axes.max_hinge_residual_deg))
+    limit = settings.axes.max_hinge_residual_deg
+    residual = np.abs(c.residual)
+    found.append(notes.axes_fit(residual, j1 is not None, limit, what))
     messages = notes.issue(found)
     return TrackResult.from_chunk(
         c,

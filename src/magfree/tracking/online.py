@@ -29,7 +29,10 @@ from ..settings import Settings
 from ..stages import constraint, fusion
 from ..stages.axes import HingeAxes, HingeAxisEstimator
 from ..stages.heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
+from ..stages.heading_two_axis import CausalTwoAxisHeading, HeadingStart
 from ..stages.hinge import Hinge
+from ..stages.two_axis import TwoAxisJoint
+from . import online_two_axis
 from .continuity import SignContinuity
 from .online_axes import OnlineAxes
 from .results import StreamChunk
@@ -61,7 +64,15 @@ class HingeTracker:
     reference_quat_rel : (4,) array-like, optional
         ``q_S1_S2`` that defines joint angle 0. Without it, 0 is where the hinge frames
         coincide (with ``axis1 == axis2``: where ``q_S1_S2`` is the identity); see
-        :func:`magfree.track` and ``docs/conventions.md``.
+        :func:`magfree.track` and ``docs/conventions.md``. With ``dof=2``: the zero pose of
+        the model (α = β = 0).
+    dof : int
+        1 (default): a hinge. 2: a two-axis joint ``R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)`` (the
+        same state machine, :mod:`magfree.tracking.online_two_axis`); its axes must be given,
+        and the output is NaN until the global search for δ has decided
+        (:attr:`heading_start`). :attr:`joint_angles` ``(2,)`` and :attr:`quat_middle`
+        ``(4,)`` (None for a hinge) and ``last_chunk`` hold them as :class:`TrackResult`
+        does.
 
     Attributes
     ----------
@@ -106,11 +117,23 @@ class HingeTracker:
         settings: Settings | None = None,
         *,
         reference_quat_rel: ArrayLike | None = None,
+        dof: int = 1,
     ) -> None:
         self.rate = validate.rate(rate)
         self.settings = settings or Settings()
         if (axis1 is None) != (axis2 is None):
             raise ValueError("axis1/axis2: give both axes, or neither to estimate them")
+        if dof not in (1, 2) or isinstance(dof, bool):
+            raise ValueError(f"dof: must be 1 (hinge) or 2 (two-axis joint), got {dof!r}")
+        if dof == 2 and axis1 is None:
+            raise ValueError(
+                "axis1/axis2: dof=2 needs both axes (the axes of a two-axis joint are not "
+                "estimated from the motion)"
+            )
+        self.dof = dof
+        self._two: TwoAxisJoint | None = None
+        self.joint_angles: FloatArray | None = None if dof == 1 else np.full(2, np.nan)
+        self.quat_middle: FloatArray | None = None if dof == 1 else _NAN4.copy()
         self.reference_quat_rel = (
             None
             if reference_quat_rel is None
@@ -119,7 +142,7 @@ class HingeTracker:
         self._fusion1 = fusion.OnlineFusion(self.rate, self.settings.fusion)
         self._fusion2 = fusion.OnlineFusion(self.rate, self.settings.fusion)
         self._heading_params = self.settings.heading_params(self.rate)
-        self._heading: CausalHeading | None = None
+        self._heading: CausalHeading | CausalTwoAxisHeading | None = None
         self._gaps1 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
         self._gaps2 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
         # units and dead sensors judged on the first 10 s; beyond full scale: a dropout
@@ -164,8 +187,20 @@ class HingeTracker:
             return "axes given"
         return self._online.status(self.n, self.axes_converged, self.axes)
 
+    @property
+    def heading_start(self) -> HeadingStart | None:
+        """``dof=2``: the outcome of the last global search for δ (None before the first, and
+        for a hinge)."""
+        h = self._heading
+        return h.start if isinstance(h, CausalTwoAxisHeading) else None
+
     def _use_axes(self, j1: FloatArray, j2: FloatArray) -> None:
         """Track with the hinge axes ``j1`` (S1), ``j2`` (S2) from now on."""
+        if self.dof == 2:  # given axes only: built once
+            self.axis1, self.axis2 = j1, j2
+            self._two = TwoAxisJoint(j1, j2, self.reference_quat_rel)
+            self._heading = CausalTwoAxisHeading(self._heading_params, self._two)
+            return
         if self._heading is not None and float(j1 @ self.axis1) < 0:
             j1, j2 = -j1, -j2  # the same hinge: keep the direction already in use
         self.axis1, self.axis2 = j1, j2
@@ -246,7 +281,12 @@ class HingeTracker:
                 self._estimator.update(_NAN3, _NAN3, _NAN3, _NAN3, _NAN4, _NAN4)
             self.rest = False
             self.observability = math.nan
-            if h is not None:
+            if isinstance(h, CausalTwoAxisHeading):
+                h.push_one(0.0, 0.0, 0.0)
+                self._set_heading(h.x, h.P)
+                self.observability = 0.0
+                online_two_axis.no_output(self)
+            elif h is not None:
                 h.push_one(0.0, 0.0, _NAN4, _NAN4)
                 self._set_heading(h.x if h.ref is not None else math.nan, h.P)
                 self.observability = 0.0
@@ -265,6 +305,9 @@ class HingeTracker:
             self.joint_angle = self.residual = self.observability = math.nan
             self.heading_offset = self.rating = math.nan
             return self.quat_rel
+        if isinstance(h, CausalTwoAxisHeading):
+            assert self._two is not None
+            return online_two_axis.step_one(self, self._two, h, q1, q2, rest)
         hinge = self._hinge
         t1, t2 = q1.tolist(), q2.tolist()
         zr, zi = hinge.measurement_1(t1, t2)  # the heading measurement z = a_h · conj(b_h)
@@ -353,6 +396,7 @@ class HingeTracker:
                 **{
                     f.name: np.concatenate([getattr(p, f.name) for p in pieces])
                     for f in fields(StreamChunk)
+                    if getattr(pieces[0], f.name) is not None
                 }
             )
         self.last_chunk = chunk
@@ -364,13 +408,16 @@ class HingeTracker:
             self.heading_offset = float(chunk.heading_offset[-1])
             self.heading_variance = float(chunk.heading_variance[-1])
             self.rating = float(chunk.rating[-1])
+            if chunk.joint_angles is not None and chunk.quat_middle is not None:
+                self.joint_angles = chunk.joint_angles[-1]
+                self.quat_middle = chunk.quat_middle[-1]
         return chunk.quat_rel
 
     def _batch_by_samples(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
     ) -> FloatArray:
         """:meth:`update_batch` for a few samples, as that many :meth:`update` calls."""
-        names = [f.name for f in fields(StreamChunk)]
+        names = [f.name for f in fields(StreamChunk) if getattr(self, f.name, 0) is not None]
         rows = []
         for k in range(len(g1)):
             self._step(g1[k], a1[k], g2[k], a2[k])
@@ -413,6 +460,9 @@ class HingeTracker:
                 observability=nan,
                 rest=rest,
             )
+        if isinstance(h, CausalTwoAxisHeading):
+            assert self._two is not None
+            return online_two_axis.process(self, self._two, h, q1, q2, rest, reset1 | reset2)
         # the heading estimate starts anew where either sensor's filter did
         cuts = [0, *np.flatnonzero(reset1 | reset2).tolist(), n]
         C1, C2 = self._hinge.axis_pairs(q1, q2)  # eq. (1) and z from the same pairs

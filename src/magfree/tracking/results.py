@@ -70,11 +70,16 @@ class StreamChunk(JointOutputs):
         Product of the horizontal projections of the two joint axes, 0..1.
     rest : (n,) bool array
         Both sensors at rest (VQF's rest detection).
+    joint_angles, quat_middle : (n, 2), (n, 4) arrays or None
+        A two-axis joint's (α, β) and middle frame (``HingeTracker(..., dof=2)``, as
+        :class:`TrackResult`); None for a hinge.
     """
 
     heading_variance: FloatArray
     observability: FloatArray
     rest: NDArray[np.bool_]
+    joint_angles: FloatArray | None = None
+    quat_middle: FloatArray | None = None
 
     @property
     def heading_std(self) -> FloatArray:
@@ -168,6 +173,9 @@ class TrackResult(JointOutputs):
             warnings=tuple(warnings),
             axes=axes,
             reference_quat_rel=reference_quat_rel,
+            dof=1 if chunk.joint_angles is None else 2,
+            joint_angles=chunk.joint_angles,
+            quat_middle=chunk.quat_middle,
         )
 
     @property

@@ -18,11 +18,7 @@ from ..settings import Settings
 from ..stages import constraint, fusion, heading, joint
 from ..stages.axes import HingeAxes, estimate_hinge_axes, given_axes
 from ..stages.heading import HeadingParams, estimate_heading
-from ..stages.heading_two_axis import (
-    HeadingStart,
-    causal_heading_two_axis,
-    estimate_heading_two_axis,
-)
+from ..stages.heading_two_axis import HeadingStart, estimate_heading_two_axis
 from ..stages.hinge import Hinge
 from ..stages.two_axis import TwoAxisJoint
 from . import notes
@@ -180,9 +176,9 @@ def track(
             raise ValueError("method='6d': needs initial_quat_rel, q_S1_S2 at sample 0")
         q0 = validate.quaternion(initial_quat_rel, "initial_quat_rel")
     screened = notes.screen(arrays, rate, settings)
-    if method == "kc" and causal and two is None:
+    if method == "kc" and causal:
         # the causal flow is the streaming tracker run on the whole recording
-        return track_causal(arrays, rate, j1, j2, settings, ref, screened)
+        return track_causal(arrays, rate, j1, j2, settings, ref, screened, dof)
 
     n = len(arrays["gyr1"])
     found = screened + notes.input_notes(arrays, rate)
@@ -217,7 +213,7 @@ def track(
             if a == 0 and q0 is not None:  # the known pose holds until the fusion starts anew
                 delta[a:b] = fusion.initial_heading_offset(q1[0], q2[0], q0)
         else:
-            d, v, obs, start = _heading(model, q1[a:b], q2[a:b], params, rest[a:b], causal)
+            d, v, obs, start = _heading(model, q1[a:b], q2[a:b], params, rest[a:b])
             delta[a:b], var[a:b], observability[a:b] = d, v, obs
             if start is not None:
                 starts.append(start)
@@ -266,15 +262,12 @@ def _heading(
     q2: FloatArray,
     params: HeadingParams,
     rest: NDArray[np.bool_],
-    causal: bool,
 ) -> tuple[FloatArray, FloatArray, FloatArray, HeadingStart | None]:
-    """δ, its variance, the observability ``(n,)`` and the 2-DoF start of one joint segment."""
+    """Offline δ, its variance, the observability ``(n,)`` and the 2-DoF start of one joint
+    segment."""
     if isinstance(model, Hinge):
         est = estimate_heading(q1, q2, model.axis1, model.axis2, params, rest, hinge=model)
         return est.delta, est.variance, est.observability, None
-    if causal:
-        x, P, h = causal_heading_two_axis(q1, q2, model, params, rest)
-        return np.angle(np.exp(1j * x)), P, h.last_observability, h.start
     est2 = estimate_heading_two_axis(q1, q2, model, params, rest)
     return est2.delta, est2.variance, est2.observability, est2.start
 

@@ -1,0 +1,117 @@
+"""The two-axis joint's part of :class:`magfree.HingeTracker` (``dof=2``): one sample, one chunk.
+
+The tracker's state machine is the same for both joint types (fusion, dropouts, sign
+continuity, the attributes and :class:`StreamChunk`); what a two-axis joint does differently
+after the orientations — its measurement, its heading filter
+(:class:`~magfree.stages.heading_two_axis.CausalTwoAxisHeading`) and its outputs (α, β, the
+residual γ, the middle frame) — is here, per sample in plain floats and per chunk vectorised,
+side by side as the hinge's are in the tracker itself.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..stages.heading import rating_from_variance
+from ..stages.heading_two_axis import CausalTwoAxisHeading
+from ..stages.two_axis import TwoAxisJoint
+from .results import StreamChunk
+
+if TYPE_CHECKING:
+    from .online import HingeTracker
+
+FloatArray = NDArray[np.float64]
+_NAN2 = np.full(2, np.nan)
+_NAN4 = np.full(4, np.nan)
+
+
+def no_output(tr: HingeTracker) -> None:
+    """The 2-DoF outputs of a sample without an estimate."""
+    tr.joint_angles, tr.quat_middle = _NAN2, _NAN4
+
+
+def step_one(
+    tr: HingeTracker,
+    joint: TwoAxisJoint,
+    h: CausalTwoAxisHeading,
+    q1: FloatArray,
+    q2: FloatArray,
+    rest: bool,
+) -> FloatArray:
+    """One sample with both orientations ``(4,)``: measure, filter, eq. (1), angles.
+
+    Sets the tracker's per-sample attributes and returns its ``quat_rel``.
+    """
+    t1, t2 = q1.tolist(), q2.tolist()
+    wr, wi, d = joint.measurement_1(t1, t2)
+    tr.observability = math.hypot(wr, wi)
+    h.push_one(wr, wi, d, rest)
+    tr._set_heading(h.x, h.P)
+    if not h.started:  # the global search has not decided yet: no estimate
+        tr.heading_offset = math.nan
+        tr.quat_rel = _NAN4
+        tr.joint_angle = tr.residual = math.nan
+        no_output(tr)
+        return tr.quat_rel
+    q = tr._sign.one(joint.relative_orientation_1(t1, t2, h.x))  # eq. (1)
+    alpha, beta, tr.residual = joint.angles_and_residual_1(q)
+    tr.joint_angle = alpha
+    tr.joint_angles = np.array([alpha, beta])
+    s = math.sin(0.5 * alpha)
+    tr.quat_middle = np.array([math.cos(0.5 * alpha), *(s * joint.axis1)])
+    tr.quat_rel = np.array(q)
+    return tr.quat_rel
+
+
+def process(
+    tr: HingeTracker,
+    joint: TwoAxisJoint,
+    h: CausalTwoAxisHeading,
+    q1: FloatArray,
+    q2: FloatArray,
+    rest: NDArray[np.bool_],
+    resets: NDArray[np.bool_],
+) -> StreamChunk:
+    """A chunk of orientations ``(n, 4)`` (NaN at dropouts): the twin of :func:`step_one`.
+
+    ``resets`` ``(n,)``: where either sensor's filter started anew (the heading too).
+    """
+    n = len(q1)
+    w, d = joint.measurements(q1, q2)
+    cuts = [0, *np.flatnonzero(resets).tolist(), n]
+    xs, Ps, counts = [], [], []
+    for a, b in itertools.pairwise(cuts):  # one step per reset: usually one
+        if b == a:
+            continue
+        if a > 0 or resets[0]:
+            h.reset()
+        x, P, k = h.push(w[a:b], d[a:b], rest[a:b])
+        xs.append(x)
+        Ps.append(P)
+        counts.append(k)
+    x, P, k = np.concatenate(xs), np.concatenate(Ps), np.concatenate(counts)
+    delta = np.repeat(x, k)
+    known = np.isfinite(delta)
+    q_rel = joint.relative_orientation(q1, q2, np.where(known, delta, 0.0))
+    q_rel[~known] = np.nan
+    q_rel = tr._sign.chunk(q_rel)
+    angles, res = joint.angles_and_residual(q_rel)
+    return StreamChunk(
+        quat_rel=q_rel,
+        joint_angle=angles[:, 0],
+        heading_offset=np.arctan2(np.sin(delta), np.cos(delta)),
+        rating=np.repeat(rating_from_variance(P, tr._heading_params), k),
+        residual=res,
+        heading_variance=np.repeat(P, k),
+        quat1=q1,
+        quat2=q2,
+        observability=np.abs(w),
+        rest=rest,
+        joint_angles=angles,
+        quat_middle=joint.quat_middle(angles[:, 0]),
+    )

@@ -1,0 +1,84 @@
+"""``HingeTracker(..., dof=2)``: the one state machine for a two-axis joint, sample and chunk."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import magfree
+from magfree.sim.simulate import simulate_hinge
+
+
+@pytest.fixture(scope="module")
+def rec():
+    r = simulate_hinge(duration=30.0, rate=50.0, seed=8, dof=2, middle_length=(0, 0, 0.2))
+    gyr1 = r.gyr1.copy()
+    gyr1[600:610] = np.nan  # a short dropout, bridged
+    gyr1[900:1000] = np.nan  # a long one: the fusion and the heading start anew
+    return r, gyr1
+
+
+def test_samples_chunks_and_track_causal_are_one_state_machine(rec):
+    r, gyr1 = rec
+    args = (r.rate, r.axis1, r.axis2)
+    one = magfree.HingeTracker(*args, dof=2, reference_quat_rel=r.quat_rel_zero)
+    rows = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        for k in range(len(r.t)):
+            one.update(gyr1[k], r.acc1[k], r.gyr2[k], r.acc2[k])
+            rows.append((one.quat_rel, one.joint_angles, one.quat_middle, one.rating))
+        chunked = magfree.HingeTracker(*args, dof=2, reference_quat_rel=r.quat_rel_zero)
+        parts, a = [], 0
+        for size in (5, 300, 17, 2000):  # below and above the per-sample threshold
+            b = min(len(r.t), a + size)
+            chunked.update_batch(gyr1[a:b], r.acc1[a:b], r.gyr2[a:b], r.acc2[a:b])
+            parts.append(chunked.last_chunk)
+            a = b
+        res = magfree.track(
+            gyr1,
+            r.acc1,
+            r.gyr2,
+            r.acc2,
+            *args,
+            causal=True,
+            dof=2,
+            reference_quat_rel=r.quat_rel_zero,
+        )
+    q = np.array([x[0] for x in rows])
+    angles = np.array([x[1] for x in rows])
+    middle = np.array([x[2] for x in rows])
+    cq = np.concatenate([p.quat_rel for p in parts])
+    ca = np.concatenate([p.joint_angles for p in parts])
+    cm = np.concatenate([p.quat_middle for p in parts])
+    for x, y in ((q, cq), (angles, ca), (middle, cm), (q, res.quat_rel)):
+        np.testing.assert_allclose(x, y, atol=1e-6, equal_nan=True)
+    np.testing.assert_allclose(angles, res.joint_angles, atol=1e-6, equal_nan=True)
+    assert res.dof == 2 and res.causal
+    assert np.isnan(q[950]).all() and np.isfinite(q[-1]).all()  # anew after the long gap
+    # the outputs are the truth's (α, β) and middle frame once the heading is found
+    good = np.isfinite(angles[:, 0]) & (r.t > 5.0)
+    wrapped = np.angle(np.exp(1j * (angles[good] - r.joint_angles[good])))
+    assert np.degrees(np.abs(wrapped)).mean(axis=0).max() < 2.0
+    assert one.heading_start is not None and not one.heading_start.ambiguous
+
+
+def test_a_hinge_tracker_has_no_two_axis_outputs_and_dof2_needs_axes():
+    tr = magfree.HingeTracker(50.0, (1, 0, 0), (1, 0, 0))
+    assert tr.dof == 1 and tr.joint_angles is None and tr.heading_start is None
+    with pytest.raises(ValueError, match="dof=2 needs both axes"):
+        magfree.HingeTracker(50.0, dof=2)
+    with pytest.raises(ValueError, match="track it with dof=1"):
+        magfree.HingeTracker(50.0, (1, 0, 0), (1, 0, 0), dof=2)
+
+
+def test_track_causal_refuses_a_recording_too_short_to_find_the_heading():
+    r = simulate_hinge(duration=0.5, rate=50.0, seed=1, dof=2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        with pytest.raises(ValueError, match="too short for the global search"):
+            magfree.track(
+                r.gyr1, r.acc1, r.gyr2, r.acc2, r.rate, r.axis1, r.axis2, causal=True, dof=2
+            )
