@@ -22,7 +22,8 @@ the first 5 s of
 
 RING is not installable here; its figures in the summary are quoted from issue 15.
 Speed: ``track`` with ``dof=2`` against the hinge tracker (``dof=1``) on the same arrays (the
-rigid seg2/seg4 signals tiled to ``--minutes``), offline and causal, best of 3.
+rigid seg2/seg4 signals tiled to ``--minutes``), offline and causal, and ``HingeTracker.update``
+per sample (one minute), best of 3.
 """
 
 from __future__ import annotations
@@ -115,6 +116,17 @@ def speed(imu, minutes: float) -> dict:
                 magfree.track(*arrays, imu.rate, *axes, causal=causal, dof=dof)
                 best = min(best, time.perf_counter() - t0)
             out[(causal, dof)] = best
+    k = int(60 * imu.rate)  # per sample: one minute through HingeTracker.update()
+    for dof, axes in ((1, ((1.0, 0, 0), (1.0, 0, 0))), (2, ((1.0, 0, 0), (0, 1.0, 0)))):
+        best = np.inf
+        for _ in range(3):
+            tr = magfree.HingeTracker(imu.rate, *axes, dof=dof)
+            rows = [tuple(a[i] for a in arrays) for i in range(k)]
+            t0 = time.perf_counter()
+            for row in rows:
+                tr.update(*row)
+            best = min(best, time.perf_counter() - t0)
+        out[("update", dof)] = best / k
     return out
 
 
@@ -177,6 +189,11 @@ def main(argv: list[str] | None = None) -> int:
             f"  {'causal ' if causal else 'offline'}: hinge {1000 * one:.0f} ms, 2-DoF "
             f"{1000 * two:.0f} ms, ratio {two / one:.2f} (target ≤ 1.2)"
         )
+    one, two = t[("update", 1)], t[("update", 2)]
+    print(
+        f"  per sample (HingeTracker.update): hinge {1e6 * one:.1f} µs, 2-DoF {1e6 * two:.1f} µs, "
+        f"ratio {two / one:.2f} (target ≤ 1.2)"
+    )
     return 0
 
 
