@@ -284,6 +284,11 @@ def _cmd_track(args: argparse.Namespace) -> int:
 
     _check_axes(args)
     _check_inputs(args.inputs)
+    if args.dof == 2 and args.axis1 is None:
+        raise UsageError(
+            "--dof 2: give --axis1 and --axis2 (the axes of a two-axis joint are not estimated "
+            "from the motion)"
+        )
     if args.output is None and args.report is None:
         raise UsageError(
             "nothing to write: give -o OUT.csv (or -o - for standard output) "
@@ -302,18 +307,20 @@ def _cmd_track(args: argparse.Namespace) -> int:
         zero_at=args.zero_at,
         zero_quat=args.zero_quat,
         sync=args.sync,
+        dof=args.dof,
     )
     if args.report is not None and args.report.suffix.lower() not in (".png", ".pdf", ".svg"):
         raise UsageError(f"--report: {args.report} must end in .png, .pdf or .svg")
     out = run(job)
     if to_stdout:
         from ..io.csvformat import format_rows
-        from ..io.results import COLUMNS, DECIMALS, metadata_lines, result_table
+        from ..io.results import columns, metadata_lines, result_table
 
+        names, decimals = columns(out.result)
         sys.stdout.write("".join(f"# {line}\n" for line in metadata_lines(out.metadata or {})))
-        sys.stdout.write(",".join(COLUMNS) + "\n")
+        sys.stdout.write(",".join(names) + "\n")
         sys.stdout.flush()
-        sys.stdout.buffer.write(format_rows(result_table(out.aligned.t, out.result), DECIMALS))
+        sys.stdout.buffer.write(format_rows(result_table(out.aligned.t, out.result), decimals))
         sys.stdout.flush()
     info = sys.stderr if to_stdout else sys.stdout
     if out.result.axes is not None and out.result.axes.method != "given":
@@ -469,6 +476,16 @@ def build_parser() -> argparse.ArgumentParser:
         "column t in s, else one row per row of sensor 1), or a DIODEM omc.csv with --segments",
     )
     track.add_argument("--sync", type=_sync, default="auto", metavar="auto|off|MS", help=SYNC_HELP)
+    track.add_argument(
+        "--dof",
+        type=int,
+        choices=(1, 2),
+        default=1,
+        help="1 (default): a hinge; 2: a two-axis joint (wrist, ankle, two hinges in series) "
+        "q_S1_S2 = R(axis1, angle1) ⊗ R(axis2, angle2), --axis1 fixed in S1 and --axis2 in S2, "
+        "both needed; output columns angle1_deg, angle2_deg instead of joint_angle_deg; a zero "
+        "pose (--zero-at, --zero-quat) is where both angles are 0 (docs/conventions.md)",
+    )
     _add_zero_options(track)
     track.set_defaults(func=_cmd_track)
 

@@ -55,6 +55,9 @@ class Job:
     sync : "auto", "off" or float
         The truth's time offset: estimated (default, as ``evaluate``), none, or this one (s);
         see :mod:`magfree.evaluation.sync`.
+    dof : int
+        1: a hinge; 2: a two-axis joint (``track(..., dof=2)``), whose zero pose is part of
+        its model: ``zero_at`` tracks twice, the second time with the pose found the first.
     """
 
     spec: RecordingSpec
@@ -68,6 +71,7 @@ class Job:
     zero_quat: tuple[float, float, float, float] | None = None
     title: str | None = None
     sync: str | float = "auto"
+    dof: int = 1
 
 
 @dataclass(frozen=True)
@@ -138,15 +142,20 @@ def pose_at(t: FloatArray, quat_rel: FloatArray, time: float) -> FloatArray:
     return m / np.linalg.norm(m)
 
 
+def _pose_words(time: float | None, ref: FloatArray) -> str:
+    """The zero in words: the pose at ``time`` (s; None: a given pose) ``ref`` ``(4,)``."""
+    q = ",".join(f"{c:.6f}" for c in ref)
+    if time is None:
+        return "given pose q_S1_S2 = " + q
+    return f"pose at t = {time:g} s (mean over ±{ZERO_WINDOW:g} s): q_S1_S2 = " + q
+
+
 def _apply_zero(job: Job, aligned: Aligned, result: TrackResult) -> tuple[TrackResult, str]:
     """The result with its joint angle counted from the zero ``job`` asks for, and its words."""
     if job.zero_at is not None:
         ref = pose_at(aligned.t, result.quat_rel, job.zero_at)
         angle = joint.joint_angle(result.quat_rel, result.axis1, result.axis2, ref)
-        words = (
-            f"pose at t = {job.zero_at:g} s (mean over ±{ZERO_WINDOW:g} s): q_S1_S2 = "
-            + ",".join(f"{c:.6f}" for c in ref)
-        )
+        words = _pose_words(job.zero_at, ref)
         return replace(result, joint_angle=angle, reference_quat_rel=ref), words
     if job.zero_quat is not None:
         ref = result.reference_quat_rel
@@ -160,8 +169,25 @@ def _apply_zero(job: Job, aligned: Aligned, result: TrackResult) -> tuple[TrackR
                 MagfreeWarning,
                 stacklevel=2,
             )
-        return result, "given pose q_S1_S2 = " + ",".join(f"{c:.6f}" for c in ref)
+        return result, _pose_words(None, ref)
     return result, DEFAULT_ZERO
+
+
+def _two_axis_zero(
+    job: Job, aligned: Aligned, result: TrackResult, kw: dict
+) -> tuple[TrackResult, str]:
+    """A two-axis joint's result with the zero ``job`` asks for, and its words: the zero pose is
+    part of the model (it fixes the angle between the axes), so ``--zero-at`` tracks again
+    with the pose found at that time."""
+    if job.zero_at is not None:
+        ref = pose_at(aligned.t, result.quat_rel, job.zero_at)
+        result = _track(aligned, job.axis1, job.axis2, reference_quat_rel=ref, **kw)
+        words = _pose_words(job.zero_at, ref)
+        return result, words
+    if job.zero_quat is not None:
+        ref = result.reference_quat_rel
+        return result, _pose_words(None, ref)
+    return result, "default: angle1 = angle2 = 0 where q_S1_S2 = 1 (docs/conventions.md)"
 
 
 def _warn_wraps(t: FloatArray, angle: FloatArray) -> None:
@@ -239,10 +265,12 @@ def run(job: Job) -> Outcome:
             else None
         )
     truth = synced.quat_rel if synced is not None else None
-    result = _track(
-        aligned, job.axis1, job.axis2, causal=job.causal, reference_quat_rel=job.zero_quat
-    )
-    result, zero = _apply_zero(job, aligned, result)
+    kw = {"causal": job.causal, "dof": job.dof}
+    result = _track(aligned, job.axis1, job.axis2, reference_quat_rel=job.zero_quat, **kw)
+    if job.dof == 2:
+        result, zero = _two_axis_zero(job, aligned, result, kw)
+    else:
+        result, zero = _apply_zero(job, aligned, result)
     with _noted() as late:  # in the output's metadata too
         _warn_wraps(aligned.t, result.joint_angle)
     notes = [*notes, *late]
@@ -297,6 +325,8 @@ def job_options(job: Job) -> dict[str, object]:
             out[key] = value
     if not spec.units.check:
         out["no_unit_check"] = True
+    if job.dof != 1:
+        out["dof"] = job.dof
     if job.zero_at is not None:
         out["zero_at_s"] = job.zero_at
     if job.zero_quat is not None:

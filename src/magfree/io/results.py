@@ -2,8 +2,9 @@
 
 Columns: ``t`` (s), ``joint_angle_deg``, ``heading_offset_deg`` (δ), ``rating`` (0..1, certainty of
 δ; NaN for the baselines), ``q_w, q_x, q_y, q_z`` (``q_S1_S2``: segment 2 relative to segment 1,
-scalar first). CSV by default; Parquet (with pyarrow, a dependency) when the file name ends in
-``.parquet``.
+scalar first). A two-axis joint (``--dof 2``) has ``angle1_deg, angle2_deg`` (α about axis1, β
+about axis2) in place of ``joint_angle_deg``. CSV by default; Parquet (with pyarrow, a
+dependency) when the file name ends in ``.parquet``.
 
 Every file says how it was made (:func:`output_metadata`): in CSV as ``# key: value`` comment lines
 before the header — magfree's readers skip them, and so does ``pandas.read_csv(path,
@@ -39,6 +40,14 @@ UNITS = {
     "q_w..q_z": "1 (unit quaternion q_S1_S2, scalar first)",
 }
 METADATA_KEY = "magfree"
+COLUMNS_2DOF = ("t", "angle1_deg", "angle2_deg", *COLUMNS[2:])
+"""The columns for a two-axis joint (``--dof 2``): α about axis1 and β about axis2 for the angle."""
+DECIMALS_2DOF = (6, 6, *DECIMALS[1:])
+
+
+def columns(result: TrackResult) -> tuple[tuple[str, ...], tuple[int, ...]]:
+    """The output columns of ``result`` and their decimals (the two-axis joint's for dof 2)."""
+    return (COLUMNS_2DOF, DECIMALS_2DOF) if result.dof == 2 else (COLUMNS, DECIMALS)
 
 
 def _vector(v) -> list[float]:
@@ -106,12 +115,22 @@ def output_metadata(
     meta.update(axes_metadata(result))
     if result.reference_quat_rel is not None and not zero:
         zero = "given pose q_S1_S2 = " + ",".join(f"{c:.6f}" for c in result.reference_quat_rel)
+    if result.dof == 2:
+        meta["joint"] = (
+            "two-axis (dof=2): q_S1_S2 = R(axis1, angle1) ⊗ q_zero ⊗ R(axis2, angle2) "
+            "(docs/conventions.md)"
+        )
     meta["joint_angle_zero"] = zero or (
         "default: 0 where the hinge frames coincide (docs/conventions.md)"
+        if result.dof == 1
+        else "default: angle1 = angle2 = 0 where q_S1_S2 = 1 (docs/conventions.md)"
     )
     meta["options"] = dict(options or {}) or "defaults"
     meta["settings"] = _settings_changed(settings) or "magfree.Settings defaults"
     meta["units"] = dict(UNITS)
+    if result.dof == 2:
+        del meta["units"]["joint_angle_deg"]
+        meta["units"] = {"angle1_deg": "deg", "angle2_deg": "deg", **meta["units"]}
     meta["quaternion"] = "q_S1_S2: segment 2 relative to segment 1, w x y z (docs/conventions.md)"
     if truth is not None:
         meta["truth"] = truth
@@ -186,14 +205,18 @@ def read_metadata(path: str | Path) -> dict[str, object]:
 
 
 def result_table(t: FloatArray, result: TrackResult) -> FloatArray:
-    """The output columns ``(N, 8)`` of ``result`` at times ``t`` ``(N,)`` s, in degrees."""
+    """The output columns ``(N, 8)`` of ``result`` at times ``t`` ``(N,)`` s, in degrees.
+
+    ``(N, 9)`` for a two-axis joint: both angles (:data:`COLUMNS_2DOF`).
+    """
     t = np.asarray(t, dtype=np.float64)
     if len(t) != result.n:
         raise ValueError(f"result_table: {len(t)} times for {result.n} samples")
+    angles = result.joint_angle if result.joint_angles is None else result.joint_angles
     return np.column_stack(
         (
             t,
-            np.degrees(result.joint_angle),
+            np.degrees(angles),
             np.degrees(result.heading_offset),
             result.rating,
             result.quat_rel,
@@ -223,9 +246,10 @@ def write_result(
         raise ValueError(f"{path}: folder {path.parent} does not exist")
     data = result_table(t, result)
     meta = dict(metadata) if metadata is not None else output_metadata(result)
+    names, decimals = columns(result)
     if path.suffix.lower() == ".parquet":
-        return write_parquet(path, COLUMNS, data, meta)
-    return write_table(path, COLUMNS, data, DECIMALS, comments=metadata_lines(meta))
+        return write_parquet(path, names, data, meta)
+    return write_table(path, names, data, decimals, comments=metadata_lines(meta))
 
 
 def write_parquet(

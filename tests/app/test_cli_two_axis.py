@@ -1,0 +1,78 @@
+"""``magfree track --dof 2``: a two-axis joint on the command line."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import magfree
+from magfree.io.imu import read_imu_csv
+from magfree.io.results import COLUMNS_2DOF, read_metadata, read_result
+from magfree.sim.simulate import simulate_hinge
+
+from ..io.files import axis_args, write_pair
+from .test_cli import assert_one_line_error, run_cli
+
+
+@pytest.fixture(scope="module")
+def two(tmp_path_factory):
+    rec = simulate_hinge(duration=20.0, rate=50.0, seed=4, dof=2, magnetometer=True)
+    return rec, write_pair(tmp_path_factory.mktemp("two"), rec)
+
+
+@pytest.mark.parametrize("causal", [False, True])
+def test_dof2_writes_both_angles_as_the_library_has_them(two, tmp_path, capsys, causal):
+    rec, (a, b, _) = two
+    out = tmp_path / "out.csv"
+    args = ["track", a, b, *axis_args(rec), "--dof", "2", "-o", out]
+    code, _, err = run_cli(args + (["--causal"] if causal else []), capsys)
+    assert code == 0, err
+    got = read_result(out)
+    assert tuple(got) == COLUMNS_2DOF
+    imu1, imu2 = read_imu_csv(a), read_imu_csv(b)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        r = magfree.track(
+            imu1.gyr,
+            imu1.acc,
+            imu2.gyr,
+            imu2.acc,
+            50.0,
+            rec.axis1,
+            rec.axis2,
+            causal=causal,
+            dof=2,
+        )
+    for j, name in enumerate(("angle1_deg", "angle2_deg")):
+        np.testing.assert_allclose(
+            got[name], np.degrees(r.joint_angles[:, j]), atol=1e-6, equal_nan=True
+        )
+    q = np.column_stack([got[c] for c in ("q_w", "q_x", "q_y", "q_z")])
+    np.testing.assert_allclose(q, r.quat_rel, atol=1e-9, equal_nan=True)
+    meta = read_metadata(out)
+    assert "two-axis" in meta["joint"] and meta["options"]["dof"] == 2
+    assert "angle1_deg" in meta["units"] and "joint_angle_deg" not in meta["units"]
+
+
+def test_dof2_zero_at_counts_both_angles_from_that_pose(two, capsys):
+    rec, (a, b, _) = two
+    code, stdout, err = run_cli(
+        ["track", a, b, *axis_args(rec), "--dof", "2", "--zero-at", "10", "-o", "-"], capsys
+    )
+    assert code == 0, err
+    rows = [line for line in stdout.splitlines() if not line.startswith("#")]
+    assert rows[0] == ",".join(COLUMNS_2DOF)
+    data = np.array([[float(x) for x in line.split(",")] for line in rows[1:]])
+    k = int(np.argmin(np.abs(data[:, 0] - 10.0)))
+    assert np.abs(data[k, 1:3]).max() < 1.0  # both angles ~0 at the zero pose (mean over ±0.1 s)
+    assert "joint_angle_zero: pose at t = 10 s" in stdout
+
+
+def test_dof2_without_axes_is_a_one_line_error(two, capsys):
+    _, (a, b, _) = two
+    code, _, err = run_cli(["track", a, b, "--dof", "2", "-o", "-"], capsys)
+    assert_one_line_error(code, err, "--dof 2", "--axis1 and --axis2")
+    code, _, err = run_cli(["track", a, b, *axis_args(), "--dof", "3", "-o", "-"], capsys)
+    assert code != 0 and "invalid choice" in err
