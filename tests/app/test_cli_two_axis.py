@@ -76,3 +76,30 @@ def test_dof2_without_axes_is_a_one_line_error(two, capsys):
     assert_one_line_error(code, err, "--dof 2", "--axis1 and --axis2")
     code, _, err = run_cli(["track", a, b, *axis_args(), "--dof", "3", "-o", "-"], capsys)
     assert code != 0 and "invalid choice" in err
+
+
+def test_evaluate_dof2_compares_the_methods_on_a_two_axis_joint(two, capsys):
+    rec, (a, b, truth) = two
+    code, stdout, err = run_cli(
+        ["evaluate", a, b, *axis_args(rec), "--truth", truth, "--dof", "2", "--sync", "off"],
+        capsys,
+    )
+    assert code == 0, err
+    for method in ("floor", "KC", "KC causal", "6D + initial pose", "9D"):
+        assert method in stdout
+    (excess,) = [line for line in stdout.splitlines() if "KC exceeds the floor" in line]
+    offline = float(excess.split("by ")[1].split("°")[0])
+    assert offline < 0.2  # the two-axis joint's constraint, not the hinge's (which would fail)
+
+
+def test_batch_dof2_writes_both_angles(two, tmp_path, capsys):
+    rec, _ = two
+    data = tmp_path / "data"
+    write_pair(data / "one", rec)
+    out = tmp_path / "results"
+    args = ["batch", data, *axis_args(rec), "--dof", "2", "--out-dir", out, "--jobs", "1"]
+    code, _, err = run_cli(args + ["--no-progress"], capsys)
+    assert code == 0, err
+    assert tuple(read_result(out / "one.csv")) == COLUMNS_2DOF
+    code, _, err = run_cli(["batch", data, "--dof", "2", "--out-dir", out], capsys)
+    assert_one_line_error(code, err, "--dof 2")

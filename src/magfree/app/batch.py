@@ -79,6 +79,8 @@ class BatchOptions:
         The time offset of each recording's truth (``--sync``), as ``evaluate`` and ``track``:
         estimated per recording (default; a recording whose offset the motion does not
         identify fails with the reason), none, or this one (s).
+    dof : int
+        1: hinges; 2: two-axis joints (``--dof 2``, axes given).
     """
 
     out_dir: Path = Path("magfree_out")
@@ -90,6 +92,7 @@ class BatchOptions:
     zero_at: float | None = None
     zero_quat: tuple[float, float, float, float] | None = None
     sync: str | float = "auto"
+    dof: int = 1
 
 
 @dataclass(frozen=True)
@@ -423,6 +426,7 @@ def run_batch(
             zero_quat=options.zero_quat,
             title=f"{rec.name}: {title_of(spec)}",
             sync=options.sync,
+            dof=options.dof,
         )
         summary_file = out_dir / f"{rec.name}.json"
         if not options.force and _is_done(job, summary_file):

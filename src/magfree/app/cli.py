@@ -221,6 +221,24 @@ def _add_axis_options(p: argparse.ArgumentParser) -> None:
 def _check_axes(args: argparse.Namespace) -> None:
     if (args.axis1 is None) != (args.axis2 is None):
         raise UsageError("give both --axis1 and --axis2, or neither to estimate them")
+    if getattr(args, "dof", 1) == 2 and args.axis1 is None:
+        raise UsageError(
+            "--dof 2: give --axis1 and --axis2 (the axes of a two-axis joint are not estimated "
+            "from the motion)"
+        )
+
+
+def _add_dof_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--dof",
+        type=int,
+        choices=(1, 2),
+        default=1,
+        help="1 (default): a hinge; 2: a two-axis joint (wrist, ankle, two hinges in series) "
+        "q_S1_S2 = R(axis1, angle1) ⊗ R(axis2, angle2), --axis1 fixed in S1 and --axis2 in S2, "
+        "both needed; output columns angle1_deg, angle2_deg instead of joint_angle_deg; a zero "
+        "pose (--zero-at, --zero-quat) is where both angles are 0 (docs/conventions.md)",
+    )
 
 
 def _spec(args: argparse.Namespace, inputs: list[Path] | None = None):
@@ -284,11 +302,6 @@ def _cmd_track(args: argparse.Namespace) -> int:
 
     _check_axes(args)
     _check_inputs(args.inputs)
-    if args.dof == 2 and args.axis1 is None:
-        raise UsageError(
-            "--dof 2: give --axis1 and --axis2 (the axes of a two-axis joint are not estimated "
-            "from the motion)"
-        )
     if args.output is None and args.report is None:
         raise UsageError(
             "nothing to write: give -o OUT.csv (or -o - for standard output) "
@@ -369,7 +382,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     spec = _spec(args)
     aligned = load(spec)
     synced = load_synced_truth(args.truth, spec, aligned, args.sync)
-    rows = compare(aligned, synced.quat_rel, args.axis1, args.axis2, args.name or spec.name)
+    rows = compare(
+        aligned, synced.quat_rel, args.axis1, args.axis2, args.name or spec.name, args.dof
+    )
     print(format_table(rows))
     print()
     print("mean / max error of q_S1_S2 (deg) after the first 5 s; floor: δ from the truth")
@@ -409,6 +424,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         zero_at=args.zero_at,
         zero_quat=args.zero_quat,
         sync=args.sync,
+        dof=args.dof,
     )
     return run_batch(args.inputs, lambda files: _spec(args, files), args.axis1, args.axis2, options)
 
@@ -476,16 +492,7 @@ def build_parser() -> argparse.ArgumentParser:
         "column t in s, else one row per row of sensor 1), or a DIODEM omc.csv with --segments",
     )
     track.add_argument("--sync", type=_sync, default="auto", metavar="auto|off|MS", help=SYNC_HELP)
-    track.add_argument(
-        "--dof",
-        type=int,
-        choices=(1, 2),
-        default=1,
-        help="1 (default): a hinge; 2: a two-axis joint (wrist, ankle, two hinges in series) "
-        "q_S1_S2 = R(axis1, angle1) ⊗ R(axis2, angle2), --axis1 fixed in S1 and --axis2 in S2, "
-        "both needed; output columns angle1_deg, angle2_deg instead of joint_angle_deg; a zero "
-        "pose (--zero-at, --zero-quat) is where both angles are 0 (docs/conventions.md)",
-    )
+    _add_dof_option(track)
     _add_zero_options(track)
     track.set_defaults(func=_cmd_track)
 
@@ -516,6 +523,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="also write every figure of the table and the truth's time offset "
         "(truth_offset_s, s) as JSON",
     )
+    _add_dof_option(ev)
     ev.set_defaults(func=_cmd_evaluate)
 
     batch = sub.add_parser(
@@ -553,6 +561,7 @@ def build_parser() -> argparse.ArgumentParser:
     batch.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_zero_options(batch)
     batch.add_argument("--sync", type=_sync, default="auto", metavar="auto|off|MS", help=SYNC_HELP)
+    _add_dof_option(batch)
     batch.set_defaults(func=_cmd_batch)
 
     from .livecmd import STREAM_HELP, add_replay_parser, add_stream_options

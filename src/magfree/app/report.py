@@ -248,7 +248,7 @@ def figures(
     ok = np.isfinite(result.quat_rel).all(axis=1)
     rating = result.rating
     certain = float(np.mean(rating >= UNCERTAIN_RATING)) if np.isfinite(rating).any() else np.nan
-    res = np.degrees(result.residual)
+    res = np.degrees(np.abs(result.residual))  # a two-axis joint's γ is signed
     res = res[np.isfinite(res)]
     err = floor = None
     if truth_quat_rel is not None:

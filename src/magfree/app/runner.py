@@ -341,9 +341,12 @@ def job_options(job: Job) -> dict[str, object]:
 METHODS = ("floor", "KC", "KC causal", "floor causal", "6D + initial pose", "9D")
 
 
-def compare(aligned: Aligned, truth: FloatArray, axis1, axis2, name: str) -> list[evaluate.Row]:
+def compare(
+    aligned: Aligned, truth: FloatArray, axis1, axis2, name: str, dof: int = 1
+) -> list[evaluate.Row]:
     """Table-1-style rows for one recording: KC offline and causal, 6D with the initial pose
-    from the truth, 9D when both sensors have magnetometers, and the heading-oracle floors.
+    from the truth, 9D when both sensors have magnetometers, and the heading-oracle floors;
+    ``dof=2``: of a two-axis joint (``track(..., dof=2)``).
 
     The 6D baseline starts at the first sample with truth (earlier samples count as no
     estimate). Errors are mean / max (deg) after the first 5 s, samples without truth ignored.
@@ -357,10 +360,10 @@ def compare(aligned: Aligned, truth: FloatArray, axis1, axis2, name: str) -> lis
     finite = np.isfinite(truth).all(axis=1)
     if not finite.any():
         raise ValueError(f"{name}: the truth has no sample with a value on this time base")
-    kc = _track(aligned, axis1, axis2)
+    kc = _track(aligned, axis1, axis2, dof=dof)
     add("floor", evaluate.oracle_quat_rel(kc.quat1, kc.quat2, truth))
     add("KC", kc.quat_rel)
-    kcc = _track(aligned, axis1, axis2, causal=True)
+    kcc = _track(aligned, axis1, axis2, causal=True, dof=dof)
     add("KC causal", kcc.quat_rel)
     add("floor causal", evaluate.oracle_quat_rel(kcc.quat1, kcc.quat2, truth))
     first = int(np.argmax(finite))
@@ -377,10 +380,12 @@ def compare(aligned: Aligned, truth: FloatArray, axis1, axis2, name: str) -> lis
         source2=aligned.source2,
         times1=aligned.times1,
     )
-    six = _track(part, axis1, axis2, method="6d", initial_quat_rel=truth[first])
+    six = _track(part, axis1, axis2, method="6d", initial_quat_rel=truth[first], dof=dof)
     add("6D + initial pose", np.concatenate((np.full((first, 4), np.nan), six.quat_rel)))
     if aligned.mag1 is not None and aligned.mag2 is not None:
-        nine = _track(aligned, axis1, axis2, method="9d", mag1=aligned.mag1, mag2=aligned.mag2)
+        nine = _track(
+            aligned, axis1, axis2, method="9d", mag1=aligned.mag1, mag2=aligned.mag2, dof=dof
+        )
         add("9D", nine.quat_rel)
     return rows
 
