@@ -1,4 +1,4 @@
-"""Synthetic two-IMU recordings of a hinge joint, with ground truth.
+"""Synthetic two-IMU recordings of a hinge joint (or a two-axis joint), with ground truth.
 
 Model
 -----
@@ -21,6 +21,12 @@ built from sums of sinusoids with random frequencies (in a band), phases and wei
 - **translation**: the joint centre moves as ``p_J(t) = (0, 0, 1) m + d(t)``;
 - **sensors**: sensor k sits at ``p_J + R_E_Sk·lever_k``. Without wobble it is rigid on its
   segment; with wobble (soft tissue) it has a small smooth extra rotation ``q_Sk_Sk'(t)``.
+
+Two-axis joints (``dof=2``): ``q_S1_S2(t) = R(axis1, α(t)) ⊗ q_S1_S2_zero ⊗ R(axis2, β(t))``,
+``axis2`` fixed in S2, the zero pose by default putting ``axis2`` perpendicular to ``axis1`` (a
+universal joint). With ``middle_length`` the second axis's joint centre sits on a middle segment
+(S1 turned by α) that far from the first: two hinges in series, the middle one without a
+sensor; its orientation relative to S1 is the truth ``quat_middle = R(axis1, α)``.
 
 Signals
 -------

@@ -1,7 +1,9 @@
 """``track``: the whole flow on whole arrays (offline; causally by ``causal``).
 
 raw samples → 6D fusion of each sensor (``fusion``) → heading offset δ(t) from the hinge
-constraint (``heading``) → relative orientation by eq. (1) and joint angle (``joint``).
+constraint (``heading``) → relative orientation by eq. (1) and joint angle (``joint``). A
+two-axis joint (``dof=2``) takes the same flow with its own model
+(:class:`~magfree.stages.two_axis.TwoAxisJoint`, ``heading_two_axis``).
 """
 
 from __future__ import annotations
