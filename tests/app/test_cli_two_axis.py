@@ -103,3 +103,28 @@ def test_batch_dof2_writes_both_angles(two, tmp_path, capsys):
     assert tuple(read_result(out / "one.csv")) == COLUMNS_2DOF
     code, _, err = run_cli(["batch", data, "--dof", "2", "--out-dir", out], capsys)
     assert_one_line_error(code, err, "--dof 2")
+
+
+def test_report_dof2_draws_both_angles_against_the_truths(two, tmp_path, capsys):
+    from magfree.app import report
+
+    rec, (a, b, truth) = two
+    png = tmp_path / "r.png"
+    args = ["track", a, b, *axis_args(rec), "--dof", "2", "--report", png, "--truth", truth]
+    code, _, err = run_cli([*args, "--sync", "off"], capsys)
+    assert code == 0, err
+    assert png.stat().st_size > 10_000
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        r = magfree.track(
+            rec.gyr1,
+            rec.acc1,
+            rec.gyr2,
+            rec.acc2,
+            rec.rate,
+            rec.axis1,
+            rec.axis2,
+            dof=2,
+            reference_quat_rel=rec.quat_rel_zero,
+        )
+    np.testing.assert_allclose(report._true_angles(r, rec.quat_rel), rec.joint_angles, atol=1e-9)

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from ..evaluation import evaluate
 from ..settings import Settings
 from ..stages import joint
+from ..stages.two_axis import TwoAxisJoint
 from ..tracking.results import TrackResult
 from ._plotting import MAX_POINTS as MAX_POINTS  # re-exported: the report's limits
 from ._plotting import MISSING_STYLE, UNCERTAIN_STYLE, ZOOM_SECONDS, area, shade, trace
@@ -32,7 +33,21 @@ _COLORS = {
     "9d": "#2ca02c",
     "truth": "#222222",
     "floor": "#999999",
+    "angle2": "#9467bd",
 }
+
+
+def _true_angles(
+    result: TrackResult, truth_quat_rel: FloatArray, with_zero: bool = True
+) -> FloatArray:
+    """The truth's joint angle(s) ``(N, 1)`` (hinge) or ``(N, 2)`` (two-axis joint), rad, in
+    the result's convention (its zero pose with ``with_zero``; a two-axis joint's is always
+    its model's)."""
+    if result.dof == 2:
+        model = TwoAxisJoint(result.axis1, result.axis2, result.reference_quat_rel)
+        return model.angles_and_residual(truth_quat_rel)[0]
+    ref = result.reference_quat_rel if with_zero else None
+    return joint.joint_angle(truth_quat_rel, result.axis1, result.axis2, ref)[:, None]
 
 
 def _unwrapped_deg(angle: FloatArray) -> FloatArray:
@@ -84,7 +99,7 @@ def plot_tracking(
     # a long recording's joint angle is a solid block at full length: show a readable window
     zoom = len(t) > 1 and t[-1] - t[0] > 3 * ZOOM_SECONDS
     if truth_quat_rel is not None:
-        true_angle = joint.joint_angle(truth_quat_rel, result.axis1, result.axis2)
+        true_angle = _true_angles(result, truth_quat_rel, with_zero=False)[:, 0]
         ax_j.plot(
             t, np.degrees(true_angle), color=_COLORS["truth"], lw=2.2, alpha=0.5, label="truth"
         )
@@ -403,16 +418,20 @@ def plot_report(
         ax.grid(alpha=0.3)
 
     angle = np.degrees(result.joint_angle)
-    true_angle = None
+    true_angle = true_angles = None
     if has_truth:
-        true_angle = np.degrees(
-            joint.joint_angle(truth_quat_rel, result.axis1, result.axis2, result.reference_quat_rel)
-        )
+        true_angles = np.degrees(_true_angles(result, truth_quat_rel))
+        true_angle = true_angles[:, 0]
     ax = axes["angle"]
     if true_angle is not None:
         trace(ax, t, true_angle, _COLORS["truth"], 2.0, "truth", alpha=0.45)
-    trace(ax, t, angle, _COLORS["kc"], 1.0, "joint angle")
-    ax.set_ylabel("joint angle (deg)")
+    two = result.joint_angles is not None
+    trace(ax, t, angle, _COLORS["kc"], 1.0, "angle1 α" if two else "joint angle")
+    if result.joint_angles is not None:  # a two-axis joint: β beside α
+        if true_angles is not None:
+            trace(ax, t, true_angles[:, 1], _COLORS["truth"], 2.0, None, alpha=0.45)
+        trace(ax, t, np.degrees(result.joint_angles[:, 1]), _COLORS["angle2"], 1.0, "angle2 β")
+    ax.set_ylabel("joint angles (deg)" if two else "joint angle (deg)")
     if zoom:
         est = t[np.isfinite(angle)]  # the middle of what was estimated
         mid = float(est[len(est) // 2]) if est.size else t[0] + 0.5 * duration
@@ -424,6 +443,11 @@ def plot_report(
         if true_angle is not None:
             z.plot(t[part], true_angle[part], color=_COLORS["truth"], lw=2.0, alpha=0.45)
         z.plot(t[part], angle[part], color=_COLORS["kc"], lw=1.0)
+        if result.joint_angles is not None:
+            if true_angles is not None:
+                z.plot(t[part], true_angles[part, 1], color=_COLORS["truth"], lw=2.0, alpha=0.45)
+            beta = np.degrees(result.joint_angles[part, 1])
+            z.plot(t[part], beta, color=_COLORS["angle2"], lw=1.0)
         z.set_xlim(a, b)
         z.set_ylabel(f"joint angle (deg)\nzoom: {ZOOM_SECONDS:g} s")
         z.set_xlabel("time (s)", fontsize=8)
