@@ -215,15 +215,10 @@ def ekf_step(
     (:func:`~magfree.stages.heading_filter.kalman_step`). Without information in the window
     only the prediction.
     """
-    c, s = math.cos(x), math.sin(x)
-    e2r, e2i = c * c - s * s, 2.0 * c * s
-    # ½J' and the Gauss-Newton curvature H at x (TwoAxisJoint.gradient_curvature_1)
-    g = -0.5 * (e2r * S2.imag + e2i * S2.real) - (c * T.imag + s * T.real)
-    H = 0.5 * (S1 - (e2r * S2.real - e2i * S2.imag))
+    g, H = TwoAxisJoint.gradient_curvature_1(S1, S2, T, x)
     if not H > 1e-12:
         return x, P + q
-    step = -g / H
-    step = MAX_STEP if step > MAX_STEP else (-MAX_STEP if step < -MAX_STEP else step)
+    step = max(-MAX_STEP, min(MAX_STEP, -g / H))
     return hf.kalman_step(x, P, x + step, H * scale, q)
 
 
