@@ -83,7 +83,16 @@ def track(
         Magnetometers (any unit), for ``method="9d"``.
     reference_quat_rel : (4,) array-like, optional
         A relative orientation ``q_S1_S2`` (w, x, y, z) that defines joint angle 0, e.g. the
-        estimate at an instant when the joint was straight (``r.quat_rel[k]``).
+        estimate at an instant when the joint was straight (``r.quat_rel[k]``). With
+        ``dof=2``: the zero pose of the model, where α = β = 0 (it fixes the angle between
+        the axes, ``docs/conventions.md``).
+    dof : {1, 2}
+        1 (default): a hinge. 2: a two-axis joint ``q_S1_S2 = R(axis1, α) ⊗ q_ref ⊗
+        R(axis2, β)`` (``axis1`` fixed in S1, ``axis2`` in S2, both required): the same flow
+        with the 2-DoF constraint (:mod:`magfree.stages.two_axis`); the result adds
+        ``joint_angles`` ``(N, 2)``, ``quat_middle`` ``(N, 4)``, ``joint_angle`` is α and
+        ``residual`` the signed residual γ. Causally the output is NaN until the global
+        search for δ has decided (a warning says when).
 
     Returns
     -------
@@ -95,7 +104,9 @@ def track(
         For input that cannot be tracked; the message names the argument and the problem
         (``axis1/axis2: hinge axes not identifiable from the motion (...)`` for axes the motion
         does not show, or a pair of sensors that does not move like the two sides of a hinge;
-        a dead sensor: :mod:`magfree.inputs.plausibility`).
+        a dead sensor: :mod:`magfree.inputs.plausibility`). ``dof=2``: without axes, with
+        axes within 10° of parallel (a hinge), or when the motion leaves δ ambiguous
+        everywhere (``heading offset: heading offset ambiguous ...``).
 
     Warns
     -----
@@ -141,6 +152,16 @@ def track(
     >>> r0 = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1,
     ...                    rec.axis2, reference_quat_rel=r.quat_rel[k])
     >>> abs(float(r0.joint_angle[k])) < 1e-9
+    True
+
+    A two-axis joint (a simulated universal joint), its two angles and the middle frame:
+
+    >>> u = simulate_hinge(duration=20.0, seed=1, dof=2)
+    >>> r2 = magfree.track(u.gyr1, u.acc1, u.gyr2, u.acc2, u.rate, axis1=u.axis1,
+    ...                    axis2=u.axis2, dof=2, reference_quat_rel=u.quat_rel_zero)
+    >>> r2.joint_angles.shape, r2.quat_middle.shape
+    ((2000, 2), (2000, 4))
+    >>> bool(np.degrees(abs(r2.joint_angles - u.joint_angles)[500:]).mean() < 1.0)
     True
     """
     settings = settings or Settings()
