@@ -50,7 +50,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
 from .. import quat
-from . import _blocks, joint
+from . import _blocks, constraint, joint
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -150,6 +150,11 @@ class TwoAxisJoint:
         right = quat.multiply(quat.multiply(quat.conj(q_ref), q_S1_G), r_phi)
         self.angle_map = quat.left_matrix(quat.conj(q_S1_G)) @ quat.right_matrix(right)
         self._M = tuple(tuple(r) for r in self.angle_map.tolist())
+        # frames whose z axis is each joint axis: there the measurement and eq. (1) are a few
+        # complex products per sample, as for the hinge (constraint.axis_pairs)
+        frames = constraint.HingeFrames.from_axes(self.axis1, self.axis2)
+        self._F1, self._F2 = frames.pair_matrices
+        self._K = joint.pair_map(frames)
         self._j1 = tuple(self.axis1.tolist())
         self._j2 = tuple(self.axis2.tolist())
 
@@ -162,10 +167,35 @@ class TwoAxisJoint:
 
         Samples whose orientations are not finite measure nothing (``w = d = 0``).
         """
-        a = quat.rotate(q_E1_S1, self.axis1)
-        b = quat.rotate(q_E2_S2, self.axis2)
-        w = (b[:, 0] + 1j * b[:, 1]) * (a[:, 0] - 1j * a[:, 1])
-        d = a[:, 2] * b[:, 2] - self.c0
+        return self.measurements_of_pairs(*self.axis_pairs(q_E1_S1, q_E2_S2))
+
+    def axis_pairs(
+        self, q_E1_S1: FloatArray, q_E2_S2: FloatArray
+    ) -> tuple[ComplexArray, ComplexArray]:
+        """Both orientations ``(N, 4)`` in frames whose z axis is the joint axis, as complex
+        pairs ``(2, N)`` (:meth:`magfree.stages.hinge.Hinge.axis_pairs`): the input of
+        :meth:`measurements_of_pairs` and :meth:`relative_orientation_of_pairs`."""
+        return constraint.axis_pairs(q_E1_S1, self._F1), constraint.axis_pairs(q_E2_S2, self._F2)
+
+    def measurements_of_pairs(
+        self, C1: ComplexArray, C2: ComplexArray
+    ) -> tuple[ComplexArray, FloatArray]:
+        """:meth:`measurements` from :meth:`axis_pairs`.
+
+        With ``q = A + B i`` the joint axis (e_z of the axis frame) in E has the horizontal
+        part ``−2i A B`` and the vertical ``|A|² − |B|²``
+        (:func:`magfree.stages.constraint.heading_measurement_pairs`), so
+        ``w = 4 (A2 B2) conj(A1 B1)`` — the hinge's ``z`` conjugated.
+        """
+        A1, B1 = C1
+        A2, B2 = C2
+        w = np.conj(A1 * B1)
+        w *= A2 * B2
+        w *= 4.0
+        d = (A1.real**2 + A1.imag**2 - B1.real**2 - B1.imag**2) * (
+            A2.real**2 + A2.imag**2 - B2.real**2 - B2.imag**2
+        )
+        d -= self.c0
         if not np.isfinite(w.sum() + d.sum()):
             bad = ~(np.isfinite(w) & np.isfinite(d))
             w = np.where(bad, 0.0, w)
@@ -221,6 +251,13 @@ class TwoAxisJoint:
     ) -> FloatArray:
         """Eq. (1): ``q_S1_S2 = inverse(q_E1_S1) ⊗ R_z(δ) ⊗ q_E2_S2`` ``(N, 4)`` (the hinge's)."""
         return joint.relative_orientation(q_E1_S1, q_E2_S2, delta)
+
+    def relative_orientation_of_pairs(
+        self, C1: ComplexArray, C2: ComplexArray, e: ComplexArray
+    ) -> FloatArray:
+        """Eq. (1) ``(N, 4)`` from :meth:`axis_pairs` and ``e = exp(i δ/2)`` ``(N,)``
+        (:func:`magfree.stages.joint.hinge_outputs`, whose hinge angles are not used)."""
+        return joint.hinge_outputs(C1, C2, e, self._K)[0]
 
     def angles_and_residual(self, q_S1_S2: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Joint angles ``(N, 2)`` (α about ``axis1``, β about ``axis2``) and residual γ ``(N,)``.

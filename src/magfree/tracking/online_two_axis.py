@@ -82,7 +82,8 @@ def process(
     ``resets`` ``(n,)``: where either sensor's filter started anew (the heading too).
     """
     n = len(q1)
-    w, d = joint.measurements(q1, q2)
+    C1, C2 = joint.axis_pairs(q1, q2)  # the measurement and eq. (1) from the same pairs
+    w, d = joint.measurements_of_pairs(C1, C2)
     cuts = [0, *np.flatnonzero(resets).tolist(), n]
     xs, Ps, counts = [], [], []
     for a, b in itertools.pairwise(cuts):  # one step per reset: usually one
@@ -95,16 +96,15 @@ def process(
         Ps.append(P)
         counts.append(k)
     x, P, k = np.concatenate(xs), np.concatenate(Ps), np.concatenate(counts)
-    delta = np.repeat(x, k)
-    known = np.isfinite(delta)
-    q_rel = joint.relative_orientation(q1, q2, np.where(known, delta, 0.0))
-    q_rel[~known] = np.nan
+    # δ is constant between window ends: what depends on it alone is computed once per step;
+    # before the start it is NaN, and so is eq. (1)
+    q_rel = joint.relative_orientation_of_pairs(C1, C2, np.repeat(np.exp(0.5j * x), k))
     q_rel = tr._sign.chunk(q_rel)
     angles, res = joint.angles_and_residual(q_rel)
     return StreamChunk(
         quat_rel=q_rel,
         joint_angle=angles[:, 0],
-        heading_offset=np.arctan2(np.sin(delta), np.cos(delta)),
+        heading_offset=np.repeat(np.arctan2(np.sin(x), np.cos(x)), k),
         rating=np.repeat(rating_from_variance(P, tr._heading_params), k),
         residual=res,
         heading_variance=np.repeat(P, k),
