@@ -132,8 +132,10 @@ class HingeTracker:
             )
         self.dof = dof
         self._two: TwoAxisJoint | None = None
-        self.joint_angles: FloatArray | None = None if dof == 1 else np.full(2, np.nan)
-        self.quat_middle: FloatArray | None = None if dof == 1 else _NAN4.copy()
+        # a two-axis joint's (α, β) and middle frame of the latest sample, kept as numbers
+        # (arrays on reading: joint_angles, quat_middle); None for a hinge
+        self._angles: tuple[float, ...] | FloatArray | None = None if dof == 1 else (math.nan,) * 2
+        self._middle: tuple[float, ...] | FloatArray | None = None if dof == 1 else (math.nan,) * 4
         self.reference_quat_rel = (
             None
             if reference_quat_rel is None
@@ -186,6 +188,16 @@ class HingeTracker:
         if self._online is None:
             return "axes given"
         return self._online.status(self.n, self.axes_converged, self.axes)
+
+    @property
+    def joint_angles(self) -> FloatArray | None:
+        """``dof=2``: (α, β) of the latest sample, rad ``(2,)``; None for a hinge."""
+        return None if self._angles is None else np.array(self._angles, dtype=np.float64)
+
+    @property
+    def quat_middle(self) -> FloatArray | None:
+        """``dof=2``: ``R(axis1, α)`` of the latest sample ``(4,)``; None for a hinge."""
+        return None if self._middle is None else np.array(self._middle, dtype=np.float64)
 
     @property
     def heading_start(self) -> HeadingStart | None:
@@ -409,8 +421,8 @@ class HingeTracker:
             self.heading_variance = float(chunk.heading_variance[-1])
             self.rating = float(chunk.rating[-1])
             if chunk.joint_angles is not None and chunk.quat_middle is not None:
-                self.joint_angles = chunk.joint_angles[-1]
-                self.quat_middle = chunk.quat_middle[-1]
+                self._angles = chunk.joint_angles[-1]
+                self._middle = chunk.quat_middle[-1]
         return chunk.quat_rel
 
     def _batch_by_samples(

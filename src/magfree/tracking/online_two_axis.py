@@ -26,13 +26,14 @@ if TYPE_CHECKING:
     from .online import HingeTracker
 
 FloatArray = NDArray[np.float64]
-_NAN2 = np.full(2, np.nan)
+_NAN2 = (math.nan, math.nan)
 _NAN4 = np.full(4, np.nan)
+_NAN4_T = (math.nan,) * 4
 
 
 def no_output(tr: HingeTracker) -> None:
     """The 2-DoF outputs of a sample without an estimate."""
-    tr.joint_angles, tr.quat_middle = _NAN2, _NAN4
+    tr._angles, tr._middle = _NAN2, _NAN4_T
 
 
 def step_one(
@@ -61,9 +62,10 @@ def step_one(
     q = tr._sign.one(joint.relative_orientation_1(t1, t2, h.x))  # eq. (1)
     alpha, beta, tr.residual = joint.angles_and_residual_1(q)
     tr.joint_angle = alpha
-    tr.joint_angles = np.array([alpha, beta])
+    tr._angles = (alpha, beta)
     s = math.sin(0.5 * alpha)
-    tr.quat_middle = np.array([math.cos(0.5 * alpha), *(s * joint.axis1)])
+    j1x, j1y, j1z = joint._j1
+    tr._middle = (math.cos(0.5 * alpha), s * j1x, s * j1y, s * j1z)
     tr.quat_rel = np.array(q)
     return tr.quat_rel
 
