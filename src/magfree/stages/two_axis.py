@@ -51,6 +51,7 @@ from scipy.spatial.transform import Rotation
 
 from .. import quat
 from . import _blocks, constraint, joint
+from .heading import _row_sums
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -224,10 +225,10 @@ class TwoAxisJoint:
         ow = om * w
 
         def rows(x: NDArray) -> NDArray:
-            return x.reshape(m, block).sum(axis=1)
+            return _row_sums(x.reshape(m, block))  # the hinge's window sums (heading.py)
 
         return WindowSums(
-            rows((ow * np.conj(w)).real), rows(ow * w), rows(ow * d), rows(om * d * d)
+            rows(om * (w.real**2 + w.imag**2)), rows(ow * w), rows(ow * d), rows(om * d * d)
         )
 
     @staticmethod
