@@ -53,7 +53,7 @@ GRID = 720  # points of the global search over δ (0.5°), refined by Newton ste
 MIN_MARGIN = 25.0  # the rival must cost this much more, in units of the constraint noise
 MIN_RATIO = 2.0  # ... and at least this many times the best minimum's cost
 LINEAR_PASSES = 2  # vectorised passes of filter_windows (1: the twins agree to 1e-5 rad only)
-COARSE = 8  # windows per step of the causal filter's first, plain pass (filter_windows)
+COARSE = 16  # windows per step of the causal filter's first, plain pass (filter_windows)
 START_SECONDS = 2.0  # offline: the first stretch searched; doubled until it decides
 CHECK_SECONDS = 1.0  # causal: the start is searched every this many seconds until found
 
