@@ -73,9 +73,9 @@ def test_causal_is_near_its_floor_over_ten_minutes(ten_minutes):
     err, floor, _ = _errors(rec, q1, q2, x)
     skip = int(5 * rec.rate)
     assert np.isfinite(err[skip:]).all()
-    assert err[skip:].mean() <= floor[skip:].mean() + 0.15
+    assert err[skip:].mean() <= floor[skip:].mean() + 0.1
     last = slice(-int(60 * rec.rate), None)
-    assert err[last].mean() <= floor[last].mean() + 0.15
+    assert err[last].mean() <= floor[last].mean() + 0.1
 
 
 def test_hinge_hinge_chain_with_soft_tissue_gives_the_middle_segment():

@@ -52,7 +52,7 @@ def test_a_chain_over_ten_minutes_is_at_its_floor_with_the_right_angles(chain, c
         rec.quat_rel, evaluate.oracle_quat_rel(r.quat1, r.quat2, rec.quat_rel)
     )
     skip = int(5 * rec.rate)
-    margin = 0.1 if not causal else 0.15
+    margin = 0.1  # the issue: within 0.1° of the floor, offline and causal
     assert np.nanmean(err[skip:]) <= floor[skip:].mean() + margin
     last = slice(-int(60 * rec.rate), None)  # no drift over 10 min
     assert np.nanmean(err[last]) <= floor[last].mean() + margin
