@@ -16,6 +16,13 @@ from ..io.files import axis_args, write_pair
 from .test_cli import assert_one_line_error, run_cli
 
 
+def _library(gyr1, acc1, gyr2, acc2, rate, rec, **kw):
+    """``magfree.track(..., dof=2)`` with the recording's axes, its warnings not shown."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        return magfree.track(gyr1, acc1, gyr2, acc2, rate, rec.axis1, rec.axis2, dof=2, **kw)
+
+
 @pytest.fixture(scope="module")
 def two(tmp_path_factory):
     rec = simulate_hinge(duration=20.0, rate=50.0, seed=4, dof=2, magnetometer=True)
@@ -32,19 +39,7 @@ def test_dof2_writes_both_angles_as_the_library_has_them(two, tmp_path, capsys, 
     got = read_result(out)
     assert tuple(got) == COLUMNS_2DOF
     imu1, imu2 = read_imu_csv(a), read_imu_csv(b)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", magfree.MagfreeWarning)
-        r = magfree.track(
-            imu1.gyr,
-            imu1.acc,
-            imu2.gyr,
-            imu2.acc,
-            50.0,
-            rec.axis1,
-            rec.axis2,
-            causal=causal,
-            dof=2,
-        )
+    r = _library(imu1.gyr, imu1.acc, imu2.gyr, imu2.acc, 50.0, rec, causal=causal)
     for j, name in enumerate(("angle1_deg", "angle2_deg")):
         np.testing.assert_allclose(
             got[name], np.degrees(r.joint_angles[:, j]), atol=1e-6, equal_nan=True
@@ -114,17 +109,7 @@ def test_report_dof2_draws_both_angles_against_the_truths(two, tmp_path, capsys)
     code, _, err = run_cli([*args, "--sync", "off"], capsys)
     assert code == 0, err
     assert png.stat().st_size > 10_000
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", magfree.MagfreeWarning)
-        r = magfree.track(
-            rec.gyr1,
-            rec.acc1,
-            rec.gyr2,
-            rec.acc2,
-            rec.rate,
-            rec.axis1,
-            rec.axis2,
-            dof=2,
-            reference_quat_rel=rec.quat_rel_zero,
-        )
+    r = _library(
+        rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec, reference_quat_rel=rec.quat_rel_zero
+    )
     np.testing.assert_allclose(report._true_angles(r, rec.quat_rel), rec.joint_angles, atol=1e-9)
