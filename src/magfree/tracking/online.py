@@ -497,13 +497,14 @@ class HingeTracker:
         if self._alpha_ref:
             alpha = np.arctan2(np.sin(alpha - self._alpha_ref), np.cos(alpha - self._alpha_ref))
         q_rel = self._sign.chunk(q_rel)
-        return StreamChunk(
+        return StreamChunk.from_steps(
+            x,
+            P,
+            k,
+            self._heading_params,
             quat_rel=q_rel,
             joint_angle=alpha,
-            heading_offset=np.repeat(np.arctan2(np.sin(x), np.cos(x)), k),
-            rating=np.repeat(rating_from_variance(P, self._heading_params), k),
             residual=res,
-            heading_variance=np.repeat(P, k),
             quat1=q1,
             quat2=q2,
             observability=np.concatenate(obs),

@@ -17,7 +17,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from ..stages.heading import rating_from_variance
 from ..stages.heading_two_axis import CausalTwoAxisHeading
 from ..stages.two_axis import TwoAxisJoint
 from .results import StreamChunk
@@ -103,13 +102,14 @@ def process(
     q_rel = joint.relative_orientation_of_pairs(C1, C2, np.repeat(np.exp(0.5j * x), k))
     q_rel = tr._sign.chunk(q_rel)
     angles, res = joint.angles_and_residual(q_rel)
-    return StreamChunk(
+    return StreamChunk.from_steps(
+        x,
+        P,
+        k,
+        tr._heading_params,
         quat_rel=q_rel,
         joint_angle=angles[:, 0],
-        heading_offset=np.repeat(np.arctan2(np.sin(x), np.cos(x)), k),
-        rating=np.repeat(rating_from_variance(P, tr._heading_params), k),
         residual=res,
-        heading_variance=np.repeat(P, k),
         quat1=q1,
         quat2=q2,
         observability=np.abs(w),

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..stages import joint
 from ..stages.axes import HingeAxes
+from ..stages.heading import HeadingParams, rating_from_variance
 from ..stages.two_axis import TwoAxisJoint
 
 FloatArray = NDArray[np.float64]
@@ -85,6 +86,25 @@ class StreamChunk(JointOutputs):
     def heading_std(self) -> FloatArray:
         """Standard deviation of δ, rad, ``(n,)``: ``sqrt(heading_variance)``."""
         return np.sqrt(self.heading_variance)
+
+    @classmethod
+    def from_steps(
+        cls,
+        x: FloatArray,
+        P: FloatArray,
+        counts: NDArray[np.intp],
+        params: HeadingParams,
+        **outputs: object,
+    ) -> StreamChunk:
+        """A chunk whose δ is held in steps, as the causal heading filters give it: δ
+        (unwrapped, rad) and its variance ``(s,)``, each for ``counts[i]`` samples, and the
+        per-sample ``outputs`` (the other fields, by name)."""
+        return cls(
+            heading_offset=np.repeat(np.arctan2(np.sin(x), np.cos(x)), counts),
+            rating=np.repeat(rating_from_variance(P, params), counts),
+            heading_variance=np.repeat(P, counts),
+            **outputs,
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
