@@ -574,6 +574,7 @@ def build_parser() -> argparse.ArgumentParser:
         "0,1,0;  magfree stream --lsl-in imu --lsl-out knee --axis1 y --axis2 y",
     )
     add_stream_options(stream, _positive_rate, _add_axis_options, _add_unit_options)
+    _add_dof_option(stream)
     stream.set_defaults(func=_cmd_stream)
     add_replay_parser(sub, _add_input_options)
     sub.choices["lsl-replay"].set_defaults(func=_cmd_lsl_replay)

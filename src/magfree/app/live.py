@@ -13,7 +13,8 @@ Layer inlets) and :class:`~magfree.tracking.online.HingeTracker`. For every samp
   converged (with their certainty), long dropouts, phases where δ is not observable.
 
 Outputs are rows ``(t, joint_angle, heading_offset, rating, q_w, q_x, q_y, q_z)`` (s, rad, rad,
-0..1, ``q_S1_S2``), the numbers of ``track(..., causal=True)`` on the same samples.
+0..1, ``q_S1_S2``), the numbers of ``track(..., causal=True)`` on the same samples; for a
+two-axis joint (``HingeTracker(..., dof=2)``) both angles, ``(t, α, β, heading_offset, ...)``.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from ..io.imu import ColumnMap
 from ..tracking.online import HingeTracker
 
 FloatArray = NDArray[np.float64]
-Row = tuple[float, float, float, float, float, float, float, float]
+Row = tuple[float, ...]  # (t, angle(s) rad, δ rad, rating, q_w, q_x, q_y, q_z)
 Notify = Callable[[str], None]
 
 GAP = 1.5  # an interval of this many sample intervals or more is a gap (as io.timebase)
@@ -307,6 +308,12 @@ class Events:
             )
 
 
+def _angles(tr: HingeTracker) -> tuple[float, ...]:
+    """The joint angle of the latest sample, or a two-axis joint's (α, β), rad."""
+    angles = tr.joint_angles
+    return (tr.joint_angle,) if angles is None else (float(angles[0]), float(angles[1]))
+
+
 def _vec(v) -> str:
     return ",".join(f"{c:.4f}" for c in v)
 
@@ -400,7 +407,7 @@ class LiveTracker:
         self.k += 1
         tr = self.tr
         self.events.sample(t, missing, self.rate)
-        rows.append((t, tr.joint_angle, tr.heading_offset, tr.rating, q[0], q[1], q[2], q[3]))
+        rows.append((t, *_angles(tr), tr.heading_offset, tr.rating, q[0], q[1], q[2], q[3]))
         return rows
 
     def _glitch(self, si: FloatArray) -> bool:
@@ -486,10 +493,11 @@ class LiveTracker:
             q = tr.update_batch(nan, nan, nan, nan)
             c = tr.last_chunk
             for j in range(m):  # the rows of the gap: a user expects one each
+                angles = c.joint_angle[j : j + 1] if c.joint_angles is None else c.joint_angles[j]
                 rows.append(
                     (
                         float(times[j]),
-                        float(c.joint_angle[j]),
+                        *angles.tolist(),
                         float(c.heading_offset[j]),
                         float(c.rating[j]),
                         *q[j].tolist(),
@@ -502,7 +510,7 @@ class LiveTracker:
                 q = tr.update(nan3, nan3, nan3, nan3)
                 self.events.sample(float(times[j]), True, self.rate)
                 rows.append(
-                    (float(times[j]), tr.joint_angle, tr.heading_offset, tr.rating, *q.tolist())
+                    (float(times[j]), *_angles(tr), tr.heading_offset, tr.rating, *q.tolist())
                 )
         self.k += m
         return rows

@@ -100,15 +100,15 @@ def _notify(text: str) -> None:
 class Sinks:
     """Standard output and/or an LSL outlet."""
 
-    def __init__(self, stdout: bool, outlet=None) -> None:
-        from ..io.results import COLUMNS
+    def __init__(self, stdout: bool, outlet=None, dof: int = 1) -> None:
+        from ..io.results import COLUMNS, COLUMNS_2DOF
         from ..io.stream import format_row
 
         self._format = format_row
         self.out = sys.stdout if stdout else None
         self.outlet = outlet
         if self.out is not None:
-            self.out.write(",".join(COLUMNS) + "\n")
+            self.out.write(",".join(COLUMNS_2DOF if dof == 2 else COLUMNS) + "\n")
             self.out.flush()
 
     def write(self, rows: list[Row], stamp: Callable[[float], float] | None) -> None:
@@ -128,7 +128,8 @@ def _tracker(args: argparse.Namespace, rate: float):
 
     # the units are judged by the stream's UnitJudge (strict, with the flags; off with
     # --no-unit-check): the tracker's own screen keeps the full-scale and dead-sensor steps only
-    return HingeTracker(rate, args.axis1, args.axis2, Settings(check_units=False))
+    dof = getattr(args, "dof", 1)
+    return HingeTracker(rate, args.axis1, args.axis2, Settings(check_units=False), dof=dof)
 
 
 def _terminate_as_interrupt() -> None:
@@ -142,6 +143,12 @@ def run_stream(args: argparse.Namespace) -> int:
     _terminate_as_interrupt()
     if args.no_stdout and not args.lsl_out:
         raise ValueError("--no-stdout without --lsl-out leaves no output: give --lsl-out NAME")
+    dof = getattr(args, "dof", 1)
+    if dof == 2 and args.lsl_out:
+        raise ValueError(
+            "--lsl-out with --dof 2: the LSL output has the hinge's 7 channels; write the "
+            "two-axis joint's rows to standard output"
+        )
     outlet = None
     live = None
     try:
@@ -153,7 +160,7 @@ def run_stream(args: argparse.Namespace) -> int:
             from ..io import lsl
 
             outlet = lsl.Outlet(args.lsl_out, live.rate, live.source)
-        sinks = Sinks(not args.no_stdout, outlet)
+        sinks = Sinks(not args.no_stdout, outlet, dof)
         if args.lsl_in:  # the rate checked on the first timestamps before any is tracked
             first = list(itertools.islice(samples, RATE_INTERVALS + 1))
             live.check_rate(t for t, _ in first)

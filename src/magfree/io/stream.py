@@ -152,10 +152,10 @@ def rate_from_lines(first: list[Line], time_unit_hint: bool = True) -> float:
 
 def format_row(row: Row) -> str:
     """One output line (the columns of ``track``'s output, to its printed precision)."""
-    t, alpha, delta, rating, w, x, y, z = row
+    t, *angles, delta, rating, w, x, y, z = row  # one angle, or a two-axis joint's two
     return (
-        f"{t:.6f},{math.degrees(alpha):.4f},{math.degrees(delta):.4f},{rating:.4f},"
-        f"{w:.8f},{x:.8f},{y:.8f},{z:.8f}"
+        f"{t:.6f},{','.join(f'{math.degrees(a):.4f}' for a in angles)},"
+        f"{math.degrees(delta):.4f},{rating:.4f},{w:.8f},{x:.8f},{y:.8f},{z:.8f}"
     )
 
 

@@ -1,0 +1,68 @@
+"""``magfree stream --dof 2``: a two-axis joint's rows, the numbers of ``track --causal``."""
+
+from __future__ import annotations
+
+import io
+import sys
+import warnings
+
+import numpy as np
+
+import magfree
+from magfree.app.cli import main
+from magfree.io.results import COLUMNS_2DOF
+from magfree.sim.simulate import simulate_hinge
+
+from .test_stream import _axes, _rows, _text
+
+
+def test_dof2_lines_give_both_angles_of_track_causal(monkeypatch, capsys):
+    rec = simulate_hinge(duration=20.0, rate=50.0, seed=3, dof=2)
+    rows = _rows(rec)
+    rows[300:340, 1:4] = np.nan  # a dropout of sensor 1's gyroscope
+    lines = _text(rows)
+    monkeypatch.setattr(sys, "stdin", io.StringIO("\n".join(lines) + "\n"))
+    code = main(["stream", "--rate", "50", *_axes(rec), "--dof", "2"])
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    body = out.out.strip().splitlines()
+    assert body[0] == ",".join(COLUMNS_2DOF)
+    values = np.array([[float(v) for v in ln.split(",")] for ln in body[1:]])
+    assert values.shape == (len(rec.t), 9)
+    gyr1 = rec.gyr1.copy()
+    gyr1[300:340] = np.nan
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        r = magfree.track(
+            gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, causal=True, dof=2
+        )
+    np.testing.assert_allclose(
+        values[:, 1:3], np.degrees(r.joint_angles), atol=1e-3, equal_nan=True
+    )
+    sign = np.sign(np.nansum(values[:, 5:] * r.quat_rel, axis=1))[:, None]
+    np.testing.assert_allclose(values[:, 5:] * sign, r.quat_rel, atol=1e-6, equal_nan=True)
+
+
+def test_dof2_with_lsl_out_is_refused_in_one_line(monkeypatch, capsys):
+    rec = simulate_hinge(duration=2.0, rate=50.0, seed=3, dof=2)
+    monkeypatch.setattr(sys, "stdin", io.StringIO("\n".join(_text(_rows(rec))) + "\n"))
+    code = main(["stream", "--rate", "50", *_axes(rec), "--dof", "2", "--lsl-out", "x"])
+    err = capsys.readouterr().err
+    assert code != 0 and "--lsl-out with --dof 2" in err and "Traceback" not in err
+
+
+def test_dof2_time_gaps_give_nan_rows_of_nine_columns(monkeypatch, capsys):
+    rec = simulate_hinge(duration=20.0, rate=50.0, seed=3, dof=2)
+    lines = _text(_rows(rec))
+    lines = lines[:401] + lines[461:]  # 60 samples missing: a gap in the time column
+    lines = lines[:701] + lines[704:]  # 3 more: a short one
+    monkeypatch.setattr(sys, "stdin", io.StringIO("\n".join(lines) + "\n"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        code = main(["stream", *_axes(rec), "--dof", "2"])
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    values = np.array([[float(v) for v in ln.split(",")] for ln in out.out.splitlines()[1:]])
+    assert values.shape == (len(rec.t), 9)
+    # the first 0.1 s of a gap is bridged (held), then no output; it starts anew after
+    assert np.isnan(values[406:460, 1:3]).all() and np.isfinite(values[-1]).all()
