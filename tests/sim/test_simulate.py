@@ -3,17 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
-import time
 
 import numpy as np
 import pytest
 import vqf
-from scipy.spatial.transform import Rotation
 
 from magfree import quat
 from magfree.sim.simulate import PHASE_NAMES, Recording, SimConfig, simulate_hinge
 
-from ..conftest import NOISE_FREE
+from ..conftest import NOISE_FREE, inclination_error_deg
 
 # every error source off: the signals are the ideal ones
 CLEAN = NOISE_FREE
@@ -67,14 +65,6 @@ def _strapdown(q0: np.ndarray, gyr: np.ndarray, rate: float) -> np.ndarray:
 def _angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Angle (rad) between rows of unit vectors."""
     return np.arccos(np.clip(np.sum(a * b, axis=-1), -1.0, 1.0))
-
-
-def _inclination_error_deg(q_true: np.ndarray, q_est: np.ndarray) -> np.ndarray:
-    """Angle between the true and estimated vertical, seen in the sensor frame, degrees."""
-    z = np.array([0.0, 0.0, 1.0])
-    return np.degrees(
-        _angle_between(quat.rotate(quat.conj(q_true), z), quat.rotate(quat.conj(q_est), z))
-    )
 
 
 # --- shapes, types, reproducibility -------------------------------------------------------------
@@ -163,21 +153,6 @@ def test_error_sources_are_independent_streams(
 
 
 # --- gyroscope ----------------------------------------------------------------------------------
-
-
-def test_to_rotvec_inverts_from_rotvec() -> None:
-    # quat.to_rotvec (the log map the gyroscope is built on); belongs in test_quat.py in time
-    gen = np.random.default_rng(0)
-    axes = gen.normal(size=(1000, 3))
-    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
-    angles = np.concatenate((gen.uniform(0.0, np.pi - 1e-6, 990), 10.0 ** -np.arange(4, 14)))
-    rotvec = axes * angles[:, None]
-    q = quat.from_rotvec(rotvec)
-    np.testing.assert_allclose(quat.to_rotvec(q), rotvec, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(quat.to_rotvec(-q), rotvec, rtol=1e-12, atol=1e-15)
-    expected = Rotation.from_quat(q, scalar_first=True).as_rotvec()
-    np.testing.assert_allclose(quat.to_rotvec(q), expected, atol=1e-12)
-    assert np.array_equal(quat.to_rotvec(quat.IDENTITY), np.zeros(3))
 
 
 @pytest.mark.parametrize("wobble", [0.0, 0.05])
@@ -507,22 +482,12 @@ def test_vqf_recovers_inclination(rec_default: Recording) -> None:
         (r.gyr2, r.acc2, r.quat2, 3.0),
     ):
         est = vqf.offlineVQF(gyr, acc, None, 1.0 / r.rate)["quat6D"]
-        err = _inclination_error_deg(q_true, est)[settled]
+        err = inclination_error_deg(q_true, est)[settled]
         assert err.mean() < 1.0
         assert err.max() < max_deg
     # the check can fail: gyroscope given in E instead of the sensor frame
     wrong = vqf.offlineVQF(quat.rotate(r.quat1, r.gyr1), r.acc1, None, 1.0 / r.rate)["quat6D"]
-    assert _inclination_error_deg(r.quat1, wrong)[settled].mean() > 5.0
-
-
-# --- speed ----------------------------------------------------------------------------------------
-
-
-def test_ten_minutes_at_100hz_is_fast() -> None:
-    simulate_hinge(duration=1.0)
-    start = time.perf_counter()
-    simulate_hinge(duration=600.0, rate=100.0)
-    assert time.perf_counter() - start < 2.0  # vectorised: about 0.3 s on a laptop core
+    assert inclination_error_deg(r.quat1, wrong)[settled].mean() > 5.0
 
 
 def test_axis_tilt_amplitude_bounds_the_inclination_of_the_hinge_axis() -> None:

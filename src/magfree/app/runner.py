@@ -20,6 +20,7 @@ from ..inputs.quality import MagfreeWarning
 from ..io.recording import RecordingSpec, load, load_synced_truth
 from ..io.results import output_metadata, write_result
 from ..io.timebase import Aligned
+from ..settings import Settings
 from ..stages import joint
 from ..tracking.results import TrackResult
 from ..tracking.track import track
@@ -55,6 +56,8 @@ class Job:
     sync : "auto", "off" or float
         The truth's time offset: estimated (default, as ``evaluate``), none, or this one (s);
         see :mod:`magfree.evaluation.sync`.
+    settings : Settings, optional
+        The estimator settings (``--settings FILE``); defaults when None.
     dof : int
         1: a hinge; 2: a two-axis joint (``track(..., dof=2)``), whose zero pose is part of
         its model: ``zero_at`` tracks twice, the second time with the pose found the first.
@@ -71,6 +74,7 @@ class Job:
     zero_quat: tuple[float, float, float, float] | None = None
     title: str | None = None
     sync: str | float = "auto"
+    settings: Settings | None = None
     dof: int = 1
 
 
@@ -265,7 +269,7 @@ def run(job: Job) -> Outcome:
             else None
         )
     truth = synced.quat_rel if synced is not None else None
-    kw = {"causal": job.causal, "dof": job.dof}
+    kw = {"causal": job.causal, "dof": job.dof, "settings": job.settings}
     result = _track(aligned, job.axis1, job.axis2, reference_quat_rel=job.zero_quat, **kw)
     if job.dof == 2:
         result, zero = _two_axis_zero(job, aligned, result, kw)
@@ -282,6 +286,7 @@ def run(job: Job) -> Outcome:
         truth=None if job.truth is None else str(job.truth),
         truth_time_offset=synced.offset_s if synced is not None else None,
         notes=notes,
+        settings=job.settings,
     )
     if job.output is not None:
         write_result(job.output, aligned.t, result, metadata)
@@ -342,7 +347,13 @@ METHODS = ("floor", "KC", "KC causal", "floor causal", "6D + initial pose", "9D"
 
 
 def compare(
-    aligned: Aligned, truth: FloatArray, axis1, axis2, name: str, dof: int = 1
+    aligned: Aligned,
+    truth: FloatArray,
+    axis1,
+    axis2,
+    name: str,
+    settings: Settings | None = None,
+    dof: int = 1,
 ) -> list[evaluate.Row]:
     """Table-1-style rows for one recording: KC offline and causal, 6D with the initial pose
     from the truth, 9D when both sensors have magnetometers, and the heading-oracle floors;
@@ -360,10 +371,10 @@ def compare(
     finite = np.isfinite(truth).all(axis=1)
     if not finite.any():
         raise ValueError(f"{name}: the truth has no sample with a value on this time base")
-    kc = _track(aligned, axis1, axis2, dof=dof)
+    kc = _track(aligned, axis1, axis2, settings=settings, dof=dof)
     add("floor", evaluate.oracle_quat_rel(kc.quat1, kc.quat2, truth))
     add("KC", kc.quat_rel)
-    kcc = _track(aligned, axis1, axis2, causal=True, dof=dof)
+    kcc = _track(aligned, axis1, axis2, causal=True, settings=settings, dof=dof)
     add("KC causal", kcc.quat_rel)
     add("floor causal", evaluate.oracle_quat_rel(kcc.quat1, kcc.quat2, truth))
     first = int(np.argmax(finite))
@@ -380,11 +391,26 @@ def compare(
         source2=aligned.source2,
         times1=aligned.times1,
     )
-    six = _track(part, axis1, axis2, method="6d", initial_quat_rel=truth[first], dof=dof)
+    six = _track(
+        part,
+        axis1,
+        axis2,
+        method="6d",
+        initial_quat_rel=truth[first],
+        settings=settings,
+        dof=dof,
+    )
     add("6D + initial pose", np.concatenate((np.full((first, 4), np.nan), six.quat_rel)))
     if aligned.mag1 is not None and aligned.mag2 is not None:
         nine = _track(
-            aligned, axis1, axis2, method="9d", mag1=aligned.mag1, mag2=aligned.mag2, dof=dof
+            aligned,
+            axis1,
+            axis2,
+            method="9d",
+            mag1=aligned.mag1,
+            mag2=aligned.mag2,
+            settings=settings,
+            dof=dof,
         )
         add("9D", nine.quat_rel)
     return rows

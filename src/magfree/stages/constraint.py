@@ -30,34 +30,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import quat
+from ..inputs.validate import unit_axis as unit_axis  # checked axes: the input rule's
 from . import _blocks
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 
 _EX = np.array([1.0, 0.0, 0.0])
-
-
-def unit_axis(axis: ArrayLike, name: str = "axis") -> FloatArray:
-    """``axis`` as a unit float64 vector ``(3,)``.
-
-    Raises
-    ------
-    ValueError
-        Naming ``name``, when the axis is not three finite numbers or has zero length.
-    """
-    try:
-        v = np.asarray(axis, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be three numbers, got {axis!r}") from None
-    if v.shape != (3,):
-        raise ValueError(f"{name}: must be three numbers, got {v.size}")
-    if not np.all(np.isfinite(v)):
-        raise ValueError(f"{name}: must be finite, got {v.tolist()}")
-    n = float(np.linalg.norm(v))
-    if n < 1e-9:
-        raise ValueError(f"{name}: has zero length")
-    return v / n
 
 
 @dataclass(frozen=True)
@@ -151,9 +130,12 @@ def heading_measurement(a_E1: FloatArray, b_E2: FloatArray) -> ComplexArray:
     ``arg z`` is the heading offset that aligns the two axes at this sample and ``|z|`` its
     observability weight (product of the axes' horizontal projections, 0..1).
     """
-    a_h = a_E1[..., 0] + 1j * a_E1[..., 1]
-    b_h = b_E2[..., 0] - 1j * b_E2[..., 1]
-    return a_h * b_h
+    ax, ay, bx, by = a_E1[..., 0], a_E1[..., 1], b_E2[..., 0], b_E2[..., 1]
+    z = np.empty(ax.shape, dtype=np.complex128)
+    # in real arithmetic: a complex product may round differently (fused multiply-add)
+    z.real = ax * bx + ay * by
+    z.imag = ay * bx - ax * by
+    return z
 
 
 def heading_measurement_pairs(C1: ComplexArray, C2: ComplexArray) -> ComplexArray:
