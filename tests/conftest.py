@@ -33,6 +33,15 @@ def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
 
 
+def diodem_truth_offset(root: Path) -> float:
+    """The DIODEM truth's time offset (s) against the rigid IMUs of ``root``, from every segment
+    (both groups share the rigid sensors' clock)."""
+    from magfree.io import diodem
+
+    imu = diodem.read_diodem(root / "imu_rigid.csv")
+    return diodem.truth_offset(imu, diodem.read_diodem(root / "omc.csv")).checked()
+
+
 def require_diodem() -> Path:
     """The DIODEM trial1 folder, or skip the test with a message when ../shared is absent."""
     if not (DIODEM / "omc.csv").is_file():

@@ -11,11 +11,10 @@ import pytest
 import magfree
 from magfree import evaluate, quat
 from magfree.app.runner import compare
-from magfree.io import diodem
 from magfree.io.recording import RecordingSpec, load
 from magfree.io.truth import read_truth_diodem_file
 
-from .conftest import require_diodem
+from .conftest import diodem_truth_offset, require_diodem
 
 # the universal joints of the arm without its middle sensor: (S1, S2, axis1, axis2)
 CASES = (
@@ -29,12 +28,10 @@ CASES = (
 def test_two_axis_joints_beat_qmt_euler_offline(kind):
     root = require_diodem()
     omc = root / "omc.csv"
-    offset = diodem.truth_offset(
-        diodem.read_diodem(root / "imu_rigid.csv"), diodem.read_diodem(omc)
-    ).checked()
+    offset = diodem_truth_offset(root)
     try:
         import qmt
-    except ImportError:
+    except ImportError:  # then only against the floor
         qmt = None
     means = []
     for a, b, j1, j2 in CASES:
