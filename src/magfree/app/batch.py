@@ -83,6 +83,8 @@ class BatchOptions:
         identify fails with the reason), none, or this one (s).
     settings : Settings, optional
         The estimator settings of every recording (``--settings FILE``); defaults when None.
+    dof : int
+        1: hinges; 2: two-axis joints (``--dof 2``, axes given).
     """
 
     out_dir: Path = Path("magfree_out")
@@ -95,6 +97,7 @@ class BatchOptions:
     zero_quat: tuple[float, float, float, float] | None = None
     sync: str | float = "auto"
     settings: Settings | None = None
+    dof: int = 1
 
 
 @dataclass(frozen=True)
@@ -433,6 +436,7 @@ def run_batch(
             title=f"{rec.name}: {title_of(spec)}",
             sync=options.sync,
             settings=options.settings,
+            dof=options.dof,
         )
         summary_file = out_dir / f"{rec.name}.json"
         if not options.force and _is_done(job, summary_file):

@@ -24,6 +24,7 @@ from .cli_options import (
     Parser,
     UsageError,
     add_axis_options,
+    add_dof_option,
     add_input_options,
     add_settings_option,
     add_sync_option,
@@ -67,18 +68,20 @@ def _cmd_track(args: argparse.Namespace) -> int:
         zero_quat=args.zero_quat,
         sync=args.sync,
         settings=settings_of(args),
+        dof=args.dof,
     )
     if args.report is not None and args.report.suffix.lower() not in (".png", ".pdf", ".svg"):
         raise UsageError(f"--report: {args.report} must end in .png, .pdf or .svg")
     out = run(job)
     if to_stdout:
         from ..io.csvformat import format_rows
-        from ..io.results import COLUMNS, DECIMALS, metadata_lines, result_table
+        from ..io.results import columns, metadata_lines, result_table
 
+        names, decimals = columns(out.result)
         sys.stdout.write("".join(f"# {line}\n" for line in metadata_lines(out.metadata or {})))
-        sys.stdout.write(",".join(COLUMNS) + "\n")
+        sys.stdout.write(",".join(names) + "\n")
         sys.stdout.flush()
-        sys.stdout.buffer.write(format_rows(result_table(out.aligned.t, out.result), DECIMALS))
+        sys.stdout.buffer.write(format_rows(result_table(out.aligned.t, out.result), decimals))
         sys.stdout.flush()
     info = sys.stderr if to_stdout else sys.stdout
     if out.result.axes is not None and out.result.axes.method != "given":
@@ -130,7 +133,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     aligned = load(spec)
     synced = load_synced_truth(args.truth, spec, aligned, args.sync)
     name = args.name or spec.name
-    rows = compare(aligned, synced.quat_rel, args.axis1, args.axis2, name, settings)
+    rows = compare(aligned, synced.quat_rel, args.axis1, args.axis2, name, settings, dof=args.dof)
     print(format_table(rows))
     print()
     print("mean / max error of q_S1_S2 (deg) after the first 5 s; floor: δ from the truth")
@@ -171,6 +174,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         zero_quat=args.zero_quat,
         sync=args.sync,
         settings=settings_of(args),
+        dof=args.dof,
     )
     return run_batch(
         args.inputs, lambda files: recording_spec(args, files), args.axis1, args.axis2, options
@@ -241,6 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_sync_option(track)
     add_settings_option(track)
+    add_dof_option(track)
     add_zero_options(track)
     track.set_defaults(func=_cmd_track)
 
@@ -272,6 +277,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="also write every figure of the table and the truth's time offset "
         "(truth_offset_s, s) as JSON",
     )
+    add_dof_option(ev)
     ev.set_defaults(func=_cmd_evaluate)
 
     batch = sub.add_parser(
@@ -310,6 +316,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_zero_options(batch)
     add_sync_option(batch)
     add_settings_option(batch)
+    add_dof_option(batch)
     batch.set_defaults(func=_cmd_batch)
 
     from .livecmd import STREAM_HELP, add_replay_parser, add_stream_options
@@ -323,6 +330,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_stream_options(stream, positive_rate, add_axis_options, add_unit_options)
     add_settings_option(stream)
+    add_dof_option(stream)
     stream.set_defaults(func=_cmd_stream)
     add_replay_parser(sub, add_input_options)
     sub.choices["lsl-replay"].set_defaults(func=_cmd_lsl_replay)

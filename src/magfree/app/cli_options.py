@@ -207,6 +207,24 @@ def add_axis_options(p: argparse.ArgumentParser) -> None:
 def check_axes(args: argparse.Namespace) -> None:
     if (args.axis1 is None) != (args.axis2 is None):
         raise UsageError("give both --axis1 and --axis2, or neither to estimate them")
+    if getattr(args, "dof", 1) == 2 and args.axis1 is None:
+        raise UsageError(
+            "--dof 2: give --axis1 and --axis2 (the axes of a two-axis joint are not estimated "
+            "from the motion)"
+        )
+
+
+def add_dof_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--dof",
+        type=int,
+        choices=(1, 2),
+        default=1,
+        help="1 (default): a hinge; 2: a two-axis joint (wrist, ankle, two hinges in series) "
+        "q_S1_S2 = R(axis1, angle1) ⊗ R(axis2, angle2), --axis1 fixed in S1 and --axis2 in S2, "
+        "both needed; output columns angle1_deg, angle2_deg instead of joint_angle_deg; a zero "
+        "pose (--zero-at, --zero-quat) is where both angles are 0 (docs/conventions.md)",
+    )
 
 
 def recording_spec(args: argparse.Namespace, inputs: list[Path] | None = None):

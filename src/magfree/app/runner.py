@@ -58,6 +58,9 @@ class Job:
         see :mod:`magfree.evaluation.sync`.
     settings : Settings, optional
         The estimator settings (``--settings FILE``); defaults when None.
+    dof : int
+        1: a hinge; 2: a two-axis joint (``track(..., dof=2)``), whose zero pose is part of
+        its model: ``zero_at`` tracks twice, the second time with the pose found the first.
     """
 
     spec: RecordingSpec
@@ -72,6 +75,7 @@ class Job:
     title: str | None = None
     sync: str | float = "auto"
     settings: Settings | None = None
+    dof: int = 1
 
 
 @dataclass(frozen=True)
@@ -142,15 +146,20 @@ def pose_at(t: FloatArray, quat_rel: FloatArray, time: float) -> FloatArray:
     return m / np.linalg.norm(m)
 
 
+def _pose_words(time: float | None, ref: FloatArray) -> str:
+    """The zero in words: the pose at ``time`` (s; None: a given pose) ``ref`` ``(4,)``."""
+    q = ",".join(f"{c:.6f}" for c in ref)
+    if time is None:
+        return "given pose q_S1_S2 = " + q
+    return f"pose at t = {time:g} s (mean over ±{ZERO_WINDOW:g} s): q_S1_S2 = " + q
+
+
 def _apply_zero(job: Job, aligned: Aligned, result: TrackResult) -> tuple[TrackResult, str]:
     """The result with its joint angle counted from the zero ``job`` asks for, and its words."""
     if job.zero_at is not None:
         ref = pose_at(aligned.t, result.quat_rel, job.zero_at)
         angle = joint.joint_angle(result.quat_rel, result.axis1, result.axis2, ref)
-        words = (
-            f"pose at t = {job.zero_at:g} s (mean over ±{ZERO_WINDOW:g} s): q_S1_S2 = "
-            + ",".join(f"{c:.6f}" for c in ref)
-        )
+        words = _pose_words(job.zero_at, ref)
         return replace(result, joint_angle=angle, reference_quat_rel=ref), words
     if job.zero_quat is not None:
         ref = result.reference_quat_rel
@@ -164,8 +173,25 @@ def _apply_zero(job: Job, aligned: Aligned, result: TrackResult) -> tuple[TrackR
                 MagfreeWarning,
                 stacklevel=2,
             )
-        return result, "given pose q_S1_S2 = " + ",".join(f"{c:.6f}" for c in ref)
+        return result, _pose_words(None, ref)
     return result, DEFAULT_ZERO
+
+
+def _two_axis_zero(
+    job: Job, aligned: Aligned, result: TrackResult, kw: dict
+) -> tuple[TrackResult, str]:
+    """A two-axis joint's result with the zero ``job`` asks for, and its words: the zero pose is
+    part of the model (it fixes the angle between the axes), so ``--zero-at`` tracks again
+    with the pose found at that time."""
+    if job.zero_at is not None:
+        ref = pose_at(aligned.t, result.quat_rel, job.zero_at)
+        result = _track(aligned, job.axis1, job.axis2, reference_quat_rel=ref, **kw)
+        words = _pose_words(job.zero_at, ref)
+        return result, words
+    if job.zero_quat is not None:
+        ref = result.reference_quat_rel
+        return result, _pose_words(None, ref)
+    return result, "default: angle1 = angle2 = 0 where q_S1_S2 = 1 (docs/conventions.md)"
 
 
 def _warn_wraps(t: FloatArray, angle: FloatArray) -> None:
@@ -243,15 +269,12 @@ def run(job: Job) -> Outcome:
             else None
         )
     truth = synced.quat_rel if synced is not None else None
-    result = _track(
-        aligned,
-        job.axis1,
-        job.axis2,
-        causal=job.causal,
-        reference_quat_rel=job.zero_quat,
-        settings=job.settings,
-    )
-    result, zero = _apply_zero(job, aligned, result)
+    kw = {"causal": job.causal, "dof": job.dof, "settings": job.settings}
+    result = _track(aligned, job.axis1, job.axis2, reference_quat_rel=job.zero_quat, **kw)
+    if job.dof == 2:
+        result, zero = _two_axis_zero(job, aligned, result, kw)
+    else:
+        result, zero = _apply_zero(job, aligned, result)
     with _noted() as late:  # in the output's metadata too
         _warn_wraps(aligned.t, result.joint_angle)
     notes = [*notes, *late]
@@ -307,6 +330,8 @@ def job_options(job: Job) -> dict[str, object]:
             out[key] = value
     if not spec.units.check:
         out["no_unit_check"] = True
+    if job.dof != 1:
+        out["dof"] = job.dof
     if job.zero_at is not None:
         out["zero_at_s"] = job.zero_at
     if job.zero_quat is not None:
@@ -328,9 +353,11 @@ def compare(
     axis2,
     name: str,
     settings: Settings | None = None,
+    dof: int = 1,
 ) -> list[evaluate.Row]:
     """Table-1-style rows for one recording: KC offline and causal, 6D with the initial pose
-    from the truth, 9D when both sensors have magnetometers, and the heading-oracle floors.
+    from the truth, 9D when both sensors have magnetometers, and the heading-oracle floors;
+    ``dof=2``: of a two-axis joint (``track(..., dof=2)``).
 
     The 6D baseline starts at the first sample with truth (earlier samples count as no
     estimate). Errors are mean / max (deg) after the first 5 s, samples without truth ignored.
@@ -344,10 +371,10 @@ def compare(
     finite = np.isfinite(truth).all(axis=1)
     if not finite.any():
         raise ValueError(f"{name}: the truth has no sample with a value on this time base")
-    kc = _track(aligned, axis1, axis2, settings=settings)
+    kc = _track(aligned, axis1, axis2, settings=settings, dof=dof)
     add("floor", evaluate.oracle_quat_rel(kc.quat1, kc.quat2, truth))
     add("KC", kc.quat_rel)
-    kcc = _track(aligned, axis1, axis2, causal=True, settings=settings)
+    kcc = _track(aligned, axis1, axis2, causal=True, settings=settings, dof=dof)
     add("KC causal", kcc.quat_rel)
     add("floor causal", evaluate.oracle_quat_rel(kcc.quat1, kcc.quat2, truth))
     first = int(np.argmax(finite))
@@ -364,7 +391,15 @@ def compare(
         source2=aligned.source2,
         times1=aligned.times1,
     )
-    six = _track(part, axis1, axis2, method="6d", initial_quat_rel=truth[first], settings=settings)
+    six = _track(
+        part,
+        axis1,
+        axis2,
+        method="6d",
+        initial_quat_rel=truth[first],
+        settings=settings,
+        dof=dof,
+    )
     add("6D + initial pose", np.concatenate((np.full((first, 4), np.nan), six.quat_rel)))
     if aligned.mag1 is not None and aligned.mag2 is not None:
         nine = _track(
@@ -375,6 +410,7 @@ def compare(
             mag1=aligned.mag1,
             mag2=aligned.mag2,
             settings=settings,
+            dof=dof,
         )
         add("9D", nine.quat_rel)
     return rows

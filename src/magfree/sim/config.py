@@ -143,6 +143,20 @@ class SimConfig:
         Frequency band of the wobble, Hz. Default ``(0.5, 4.0)``.
     signal_components : int
         Number of sinusoids in each random signal (per axis). Default 5.
+    dof : int
+        Degrees of freedom of the joint: 1 (default) a hinge; 2 a two-axis joint
+        ``q_S1_S2 = R(axis1, α) ⊗ q_zero ⊗ R(axis2, β)`` (``axis2`` fixed in S2), a universal
+        joint with the default zero pose (``docs/conventions.md``). With 2, ``quat_rel_zero``
+        must keep ``axis1`` and ``q_zero axis2`` at least 10° from parallel; its default puts
+        them at 90° with the lever arms' parts perpendicular to ``axis1`` opposite.
+    joint2_offset, joint2_amplitude : float
+        Mean and peak deviation of the second angle β, rad (``dof=2``). Default 0.0 and 0.8.
+    joint2_band : tuple of 2 float
+        Frequency band of β, Hz. Default ``(0.1, 1.0)``.
+    middle_length : tuple of 3 float
+        ``dof=2``: from the first axis's joint centre to the second's, m, in the middle frame
+        (S1 turned by α about ``axis1``). Default ``(0, 0, 0)``: one joint centre (a universal
+        joint); otherwise two hinges in series whose middle segment carries no sensor.
     """
 
     axis1: tuple[float, float, float] = (0.36, 0.80, 0.48)
@@ -180,6 +194,11 @@ class SimConfig:
     wobble_rms: float = 0.0
     wobble_band: tuple[float, float] = (0.5, 4.0)
     signal_components: int = 5
+    dof: int = 1
+    joint2_offset: float = 0.0
+    joint2_amplitude: float = 0.8
+    joint2_band: tuple[float, float] = (0.1, 1.0)
+    middle_length: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         for name in ("axis1", "axis2", "lever1", "lever2"):
@@ -188,13 +207,19 @@ class SimConfig:
         for name in ("axis1", "axis2"):
             if np.linalg.norm(getattr(self, name)) < 1e-9:
                 raise ValueError(f"{name} must not be zero")
+        if self.dof not in (1, 2):
+            raise ValueError(f"dof must be 1 or 2, got {self.dof!r}")
+        if np.shape(self.middle_length) != (3,):
+            raise ValueError(f"middle_length must have 3 components, got {self.middle_length!r}")
         if self.quat_rel_zero is not None:
             q0 = np.asarray(self.quat_rel_zero, dtype=np.float64)
             if q0.shape != (4,) or abs(np.linalg.norm(q0) - 1.0) > 1e-6:
                 raise ValueError("quat_rel_zero must be a unit quaternion (w, x, y, z)")
             mapped = quat.rotate(q0, _unit(self.axis2))
-            if np.linalg.norm(mapped - _unit(self.axis1)) > 1e-6:
+            if self.dof == 1 and np.linalg.norm(mapped - _unit(self.axis1)) > 1e-6:
                 raise ValueError("quat_rel_zero must map axis2 onto axis1")
+            if self.dof == 2 and abs(mapped @ _unit(self.axis1)) > math.cos(math.radians(10)):
+                raise ValueError("quat_rel_zero must keep axis1 and axis2 10° from parallel")
         for name in (f.name for f in dataclasses.fields(self) if f.name.endswith("_band")):
             lo, hi = getattr(self, name)
             if not 0.0 < lo <= hi:
@@ -221,6 +246,7 @@ class SimConfig:
             "mag_drift_amplitude",
             "mag_noise_density",
             "wobble_rms",
+            "joint2_amplitude",
         )
         for name in non_negative:
             if getattr(self, name) < 0:

@@ -222,10 +222,24 @@ def _turn_about(axis: FloatArray, v_from: FloatArray, v_to: FloatArray) -> Float
 
 
 def _straight_pose(
-    axis1: FloatArray, axis2: FloatArray, lever1: FloatArray, lever2: FloatArray
+    axis1: FloatArray,
+    axis2: FloatArray,
+    lever1: FloatArray,
+    lever2: FloatArray,
+    perpendicular: bool = False,
 ) -> FloatArray:
-    """``q_S1_S2`` mapping ``axis2`` onto ``axis1`` with the lever arms' ⊥ parts opposite."""
-    q = quat.shortest_arc(axis2, axis1)
+    """``q_S1_S2`` mapping ``axis2`` onto ``axis1`` with the lever arms' ⊥ parts opposite.
+
+    ``perpendicular`` (a universal joint's zero pose): ``axis2`` onto the nearest direction
+    perpendicular to ``axis1`` instead.
+    """
+    target = axis1
+    if perpendicular:
+        target = axis2 - (axis2 @ axis1) * axis1
+        if np.linalg.norm(target) < 1e-6:  # parallel: any perpendicular direction
+            target = np.cross(axis1, [1.0, 0.0, 0.0] if abs(axis1[0]) < 0.9 else [0.0, 1.0, 0.0])
+        target = target / np.linalg.norm(target)
+    q = quat.shortest_arc(axis2, target)
     return quat.multiply(_turn_about(axis1, quat.rotate(q, lever2), -lever1), q)
 
 

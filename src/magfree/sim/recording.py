@@ -61,6 +61,12 @@ class Recording:
         The settings used.
     seed : int
         The seed used.
+    joint_angles : (N, 2) float or None
+        ``config.dof == 2``: the true angles (α about ``axis1``, β about ``axis2``), rad, with
+        ``quat_rel = R(axis1, α) ⊗ quat_rel_zero ⊗ R(axis2, β)``; ``joint_angle`` is α.
+    quat_middle : (N, 4) float or None
+        ``config.dof == 2``: ``q_S1_mid = R(axis1, α)``, the true orientation of the middle
+        frame (the sensorless middle segment of a hinge–hinge chain) relative to S1.
     """
 
     t: FloatArray
@@ -88,6 +94,8 @@ class Recording:
     gyr_bias2: FloatArray
     config: SimConfig = field(repr=False)
     seed: int = 0
+    joint_angles: FloatArray | None = None
+    quat_middle: FloatArray | None = None
 
     def phase_mask(self, name: str, settled: bool = True) -> NDArray[np.bool_]:
         """Boolean ``(N,)`` mask of the samples in the phases called ``name``.

@@ -1,4 +1,4 @@
-"""Synthetic two-IMU recordings of a hinge joint, with ground truth.
+"""Synthetic two-IMU recordings of a hinge joint (or a two-axis joint), with ground truth.
 
 Model
 -----
@@ -21,6 +21,12 @@ built from sums of sinusoids with random frequencies (in a band), phases and wei
 - **translation**: the joint centre moves as ``p_J(t) = (0, 0, 1) m + d(t)``;
 - **sensors**: sensor k sits at ``p_J + R_E_Sk·lever_k``. Without wobble it is rigid on its
   segment; with wobble (soft tissue) it has a small smooth extra rotation ``q_Sk_Sk'(t)``.
+
+Two-axis joints (``dof=2``): ``q_S1_S2(t) = R(axis1, α(t)) ⊗ q_S1_S2_zero ⊗ R(axis2, β(t))``,
+``axis2`` fixed in S2, the zero pose by default putting ``axis2`` perpendicular to ``axis1`` (a
+universal joint). With ``middle_length`` the second axis's joint centre sits on a middle segment
+(S1 turned by α) that far from the first: two hinges in series, the middle one without a
+sensor; its orientation relative to S1 is the truth ``quat_middle = R(axis1, α)``.
 
 Signals
 -------
@@ -105,6 +111,7 @@ _STREAMS = (
     "acc_noise",
     "mag_env",
     "mag_noise",
+    "joint2",
 )
 
 
@@ -168,10 +175,11 @@ def simulate_hinge(
     axis2 = _unit(cfg.axis2)
     lever1 = np.asarray(cfg.lever1, dtype=np.float64)
     lever2 = np.asarray(cfg.lever2, dtype=np.float64)
+    two = cfg.dof == 2
     q_rel_zero = (
         quat.normalize(cfg.quat_rel_zero)
         if cfg.quat_rel_zero is not None
-        else _straight_pose(axis1, axis2, lever1, lever2)
+        else _straight_pose(axis1, axis2, lever1, lever2, perpendicular=two)
     )
     k = cfg.signal_components
 
@@ -210,6 +218,13 @@ def simulate_hinge(
     # segment 2 continues the chain through the joint; angular rates/accelerations in E
     q2, w2, a2 = _chain([(axis1, th, th_d, th_dd), q_rel_zero], n + 1, start=(q1, w1, a1))
     q_rel = quat.multiply(quat.from_axis_angle(axis1, th), q_rel_zero)
+    if two:  # the middle frame turns with α only; segment 2 turns by β about axis2 after it
+        j2_sig = _SineSum.draw(rng("joint2"), 1, cfg.joint2_band, k, cfg.joint2_amplitude)
+        be, be_d, be_dd = (x[:, 0] for x in j2_sig.warped(joint_clock))
+        be = be + cfg.joint2_offset
+        qm, wm, am = _chain([(axis1, th, th_d, th_dd)], n + 1, start=(q1, w1, a1))
+        q2, w2, a2 = _chain([q_rel_zero, (axis2, be, be_d, be_dd)], n + 1, start=(qm, wm, am))
+        q_rel = quat.multiply(q_rel, quat.from_axis_angle(axis2, be))
 
     # --- joint centre and sensor positions / accelerations in E -------------------------------
     trans_sig = _SineSum.draw(rng("translation"), 3, cfg.translation_band, k, 1.0)
@@ -222,6 +237,10 @@ def simulate_hinge(
     # p̈ of a point fixed on a rotating body: p̈_J + α × ρ + ω × (ω × ρ)
     acc_e1 = acc_joint + _cross(a1, rho1) + _cross(w1, _cross(w1, rho1))
     acc_e2 = acc_joint + _cross(a2, rho2) + _cross(w2, _cross(w2, rho2))
+    if two and any(cfg.middle_length):  # the second joint centre sits on the middle segment
+        rho_m = quat.rotate(qm, np.asarray(cfg.middle_length, dtype=np.float64))
+        pos2 = pos2 + rho_m
+        acc_e2 = acc_e2 + _cross(am, rho_m) + _cross(wm, _cross(wm, rho_m))
 
     # --- sensor orientations: segment ⊗ wobble ---------------------------------------------------
     sq1 = _wobbling(q1, rng("wobble1"), cfg, body_clock)
@@ -282,4 +301,6 @@ def simulate_hinge(
         gyr_bias2=bias[1],
         config=cfg,
         seed=seed,
+        joint_angles=np.column_stack((th[1:], be[1:])) if two else None,
+        quat_middle=quat.from_axis_angle(axis1, th[1:]) if two else None,
     )

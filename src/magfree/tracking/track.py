@@ -1,7 +1,9 @@
 """``track``: the whole flow on whole arrays (offline; causally by ``causal``).
 
 raw samples → 6D fusion of each sensor (``fusion``) → heading offset δ(t) from the hinge
-constraint (``heading``) → relative orientation by eq. (1) and joint angle (``joint``).
+constraint (``heading``) → relative orientation by eq. (1) and joint angle (``joint``). A
+two-axis joint (``dof=2``) takes the same flow with its own model
+(:class:`~magfree.stages.two_axis.TwoAxisJoint`, ``heading_two_axis``).
 """
 
 from __future__ import annotations
@@ -17,8 +19,10 @@ from ..inputs import dropouts, quality, validate
 from ..settings import Settings
 from ..stages import fusion, heading, joint
 from ..stages.axes import HingeAxes, estimate_hinge_axes, given_axes
-from ..stages.heading import estimate_heading
+from ..stages.heading import HeadingParams, estimate_heading
+from ..stages.heading_two_axis import HeadingStart, estimate_heading_two_axis
 from ..stages.hinge import Hinge
+from ..stages.two_axis import TwoAxisJoint
 from . import notes
 from .causal import track_causal
 from .results import TrackResult
@@ -45,8 +49,10 @@ def track(
     mag1: ArrayLike | None = None,
     mag2: ArrayLike | None = None,
     reference_quat_rel: ArrayLike | None = None,
+    dof: int = 1,
 ) -> TrackResult:
-    """Track a hinge joint from two IMUs without magnetometers.
+    """Track a hinge joint (or, with ``dof=2``, a two-axis joint) from two IMUs without
+    magnetometers.
 
     Parameters
     ----------
@@ -77,7 +83,16 @@ def track(
         Magnetometers (any unit), for ``method="9d"``.
     reference_quat_rel : (4,) array-like, optional
         A relative orientation ``q_S1_S2`` (w, x, y, z) that defines joint angle 0, e.g. the
-        estimate at an instant when the joint was straight (``r.quat_rel[k]``).
+        estimate at an instant when the joint was straight (``r.quat_rel[k]``). With
+        ``dof=2``: the zero pose of the model, where α = β = 0 (it fixes the angle between
+        the axes, ``docs/conventions.md``).
+    dof : {1, 2}
+        1 (default): a hinge. 2: a two-axis joint ``q_S1_S2 = R(axis1, α) ⊗ q_ref ⊗
+        R(axis2, β)`` (``axis1`` fixed in S1, ``axis2`` in S2, both required): the same flow
+        with the 2-DoF constraint (:mod:`magfree.stages.two_axis`); the result adds
+        ``joint_angles`` ``(N, 2)``, ``quat_middle`` ``(N, 4)``, ``joint_angle`` is α and
+        ``residual`` the signed residual γ. Causally the output is NaN until the global
+        search for δ has decided (a warning says when).
 
     Returns
     -------
@@ -89,7 +104,9 @@ def track(
         For input that cannot be tracked; the message names the argument and the problem
         (``axis1/axis2: hinge axes not identifiable from the motion (...)`` for axes the motion
         does not show, or a pair of sensors that does not move like the two sides of a hinge;
-        a dead sensor: :mod:`magfree.inputs.plausibility`).
+        a dead sensor: :mod:`magfree.inputs.plausibility`). ``dof=2``: without axes, with
+        axes within 10° of parallel (a hinge), or when the motion leaves δ ambiguous
+        everywhere (``heading offset: heading offset ambiguous ...``).
 
     Warns
     -----
@@ -136,6 +153,16 @@ def track(
     ...                    rec.axis2, reference_quat_rel=r.quat_rel[k])
     >>> abs(float(r0.joint_angle[k])) < 1e-9
     True
+
+    A two-axis joint (a simulated universal joint), its two angles and the middle frame:
+
+    >>> u = simulate_hinge(duration=20.0, seed=1, dof=2)
+    >>> r2 = magfree.track(u.gyr1, u.acc1, u.gyr2, u.acc2, u.rate, axis1=u.axis1,
+    ...                    axis2=u.axis2, dof=2, reference_quat_rel=u.quat_rel_zero)
+    >>> r2.joint_angles.shape, r2.quat_middle.shape
+    ((2000, 2), (2000, 4))
+    >>> bool(np.degrees(abs(r2.joint_angles - u.joint_angles)[500:]).mean() < 1.0)
+    True
     """
     settings = settings or Settings()
     if method not in ("kc", "6d", "9d"):
@@ -165,6 +192,7 @@ def track(
         if reference_quat_rel is None
         else validate.quaternion(reference_quat_rel, "reference_quat_rel")
     )
+    two = _two_axis_joint(dof, j1, j2, ref)  # refuses parallel axes before any work
     q0 = None
     if method == "6d":
         if initial_quat_rel is None:
@@ -173,7 +201,7 @@ def track(
     screened = notes.screen(arrays, rate, settings)
     if method == "kc" and causal:
         # the causal flow is the streaming tracker run on the whole recording
-        return track_causal(arrays, rate, j1, j2, settings, ref, screened)
+        return track_causal(arrays, rate, j1, j2, settings, ref, screened, dof)
 
     n = len(arrays["gyr1"])
     found = screened + notes.input_notes(arrays, rate)
@@ -194,7 +222,9 @@ def track(
     else:
         axes = given_axes(j1, j2)
     rest = rest1 & rest2
-    hinge = Hinge(j1, j2)  # the constraint of these axes, for δ and the outputs
+    # the constraint of these axes, for δ and the outputs
+    model: Hinge | TwoAxisJoint = Hinge(j1, j2) if two is None else two
+    starts: list[HeadingStart] = []
     delta = np.full(n, np.nan)
     var = np.full(n, np.nan)
     observability = np.full(n, np.nan)
@@ -206,10 +236,12 @@ def track(
             if a == 0 and q0 is not None:  # the known pose holds until the fusion starts anew
                 delta[a:b] = fusion.initial_heading_offset(q1[0], q2[0], q0)
         else:
-            est = estimate_heading(q1[a:b], q2[a:b], j1, j2, params, rest[a:b], hinge=hinge)
-            delta[a:b] = est.delta
-            var[a:b] = est.variance
-            observability[a:b] = est.observability
+            d, v, obs, start = _heading(model, q1[a:b], q2[a:b], params, rest[a:b])
+            delta[a:b], var[a:b], observability[a:b] = d, v, obs
+            if start is not None:
+                starts.append(start)
+    if method == "kc" and two is not None:
+        found += notes.heading_starts(starts, delta, rate, causal)
     q_rel = joint.relative_orientation(q1, q2, np.nan_to_num(delta))
     q_rel[np.isnan(delta)] = np.nan
     q_rel = quat.make_continuous(q_rel)
@@ -219,12 +251,48 @@ def track(
     rating = heading.rating_from_variance(var, params) if method == "kc" else np.full(n, np.nan)
     if method == "kc":
         found.append(
-            quality.describe_phases(quality.unobservable_phases(rating, observability, rest, rate))
+            quality.describe_phases(
+                quality.unobservable_phases(
+                    rating, observability, rest, rate, vertical=model.vertical_reason
+                )
+            )
         )
     limit = settings.axes.max_hinge_residual_deg
     return _result(
-        q_rel, delta, rating, var, q1, q2, hinge, rate, method, causal, ref, found, axes, limit
+        q_rel, delta, rating, var, q1, q2, model, rate, method, causal, ref, found, axes, limit
     )
+
+
+def _two_axis_joint(
+    dof: int, j1: FloatArray | None, j2: FloatArray | None, ref: FloatArray | None
+) -> TwoAxisJoint | None:
+    """The two-axis joint for ``dof=2`` (None for a hinge); ValueError for what it cannot be."""
+    if dof not in (1, 2) or isinstance(dof, bool):
+        raise ValueError(f"dof: must be 1 (hinge) or 2 (two-axis joint), got {dof!r}")
+    if dof == 1:
+        return None
+    if j1 is None or j2 is None:
+        raise ValueError(
+            "axis1/axis2: dof=2 needs both axes (the axes of a two-axis joint are not "
+            "estimated from the motion)"
+        )
+    return TwoAxisJoint(j1, j2, ref)
+
+
+def _heading(
+    model: Hinge | TwoAxisJoint,
+    q1: FloatArray,
+    q2: FloatArray,
+    params: HeadingParams,
+    rest: NDArray[np.bool_],
+) -> tuple[FloatArray, FloatArray, FloatArray, HeadingStart | None]:
+    """Offline δ, its variance, the observability ``(n,)`` and the 2-DoF start of one joint
+    segment."""
+    if isinstance(model, Hinge):
+        est = estimate_heading(q1, q2, model.axis1, model.axis2, params, rest, hinge=model)
+        return est.delta, est.variance, est.observability, None
+    est2 = estimate_heading_two_axis(q1, q2, model, params, rest)
+    return est2.delta, est2.variance, est2.observability, est2.start
 
 
 def _fuse_segments(
@@ -266,7 +334,7 @@ def _result(
     var: FloatArray,
     q1: FloatArray,
     q2: FloatArray,
-    hinge: Hinge,
+    model: Hinge | TwoAxisJoint,
     rate: float,
     method: str,
     causal: bool,
@@ -275,20 +343,20 @@ def _result(
     axes: HingeAxes | None,
     fit_limit: float,
 ) -> TrackResult:
-    alpha, res = hinge.angle_and_residual(q_rel, ref)
+    outputs = model.track_outputs(q_rel, ref)  # joint angle(s), residual (and the middle frame)
     given = method == "kc" and axes is not None and axes.method == "given"
-    messages = notes.issue([*found, notes.axes_fit(res, given, fit_limit)])
+    fit = notes.axes_fit(np.abs(outputs["residual"]), given, fit_limit, model.axes_name)
+    messages = notes.issue([*found, fit])
     return TrackResult(
         quat_rel=q_rel,
-        joint_angle=alpha,
         heading_offset=delta,
         rating=rating,
         heading_std=np.sqrt(var),
-        residual=res,
+        **outputs,
         quat1=q1,
         quat2=q2,
-        axis1=hinge.axis1,
-        axis2=hinge.axis2,
+        axis1=model.axis1,
+        axis2=model.axis2,
         rate=rate,
         method=method,
         causal=bool(causal),
