@@ -53,6 +53,7 @@ GROUPS = (("rigid", "rigid"), ("nonrigid", "soft"))
 RING = {"rigid": (4.68, 3.78), "soft": (8.71, 5.58)}  # (quat_rel, middle) mean °, issue 15
 COLUMNS = (
     "floor",
+    "off_nominal",
     "offline",
     "off_proj",
     "qmt",
@@ -75,16 +76,20 @@ def run_case(root: Path, imu, omc, offset_s: float, case, use_qmt: bool) -> dict
         return evaluate.summarize(evaluate.orientation_error_deg(truth, q), imu.rate)
 
     off = magfree.track(g1, a1, g2, a2, imu.rate, axis1=j1, axis2=j2, dof=2)
+    nominal = magfree.Settings(axes_angle_estimate=False)
+    off_nom = magfree.track(g1, a1, g2, a2, imu.rate, j1, j2, dof=2, settings=nominal)
     cau = magfree.track(g1, a1, g2, a2, imu.rate, axis1=j1, axis2=j2, dof=2, causal=True)
     row = {
         "case": f"{a}-{b}",
         "floor": score(evaluate.oracle_quat_rel(off.quat1, off.quat2, qt)),
+        "off_nominal": score(off_nom.quat_rel),
         "offline": score(off.quat_rel),
         "off_proj": score(off.quat_rel_joint),
         "floor_c": score(evaluate.oracle_quat_rel(cau.quat1, cau.quat2, qt)),
         "causal": score(cau.quat_rel),
         "middle": score(off.quat_middle, q_mid),
     }
+    row["angle"] = off.axes_angle
     joint = TwoAxisJoint(j1, j2)
     alpha_true = joint.angles_and_residual(qt)[0][:, 0]
     row["mid_floor"] = score(joint.quat_middle(alpha_true), q_mid)
@@ -154,14 +159,16 @@ def main(argv: list[str] | None = None) -> int:
     for kind, label in GROUPS:
         imu = read_diodem(root / f"imu_{kind}.csv")
         rows[label] = [run_case(root, imu, omc, offset, c, not args.no_qmt) for c in CASES]
-    head = f"| group | case | {' | '.join(COLUMNS)} |"
+    head = f"| group | case | axes angle (deg) | {' | '.join(COLUMNS)} |"
     print("\nmean / max error, deg (after the first 5 s)\n")
     print(head)
-    print("|" + "---|" * (len(COLUMNS) + 2))
+    print("|" + "---|" * (len(COLUMNS) + 3))
     for label, group in rows.items():
         for r in group:
             cells = " | ".join(_fmt(r.get(c)) for c in COLUMNS)
-            print(f"| {label} | {r['case']} | {cells} |")
+            a = r["angle"]
+            angle = f"{a.estimate_deg:.2f} ± {a.std_deg:.2f} ({a.method})"
+            print(f"| {label} | {r['case']} | {angle} | {cells} |")
     print("\ngroup means (deg) and the targets of issue 15:")
     for label, group in rows.items():
 

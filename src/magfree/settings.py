@@ -66,6 +66,23 @@ class Settings:
         Time constant of the causal reference used to unwrap δ across ±π, s (default 2).
     rating_sigma : float
         Standard deviation of δ at which the rating is 0.5, rad (default 2° = 0.0349 rad).
+    axes_angle_estimate : bool
+        ``dof=2``, offline: estimate the angle between the two joint axes from the motion
+        (:mod:`magfree.stages.two_axis_angle`) and track with it when the motion identifies
+        it (default True); False keeps the angle of the given axes (and zero pose). The
+        causal tracker keeps the given angle.
+    axes_angle_deg : float or None
+        ``dof=2``: the angle between the two axes, deg, when it is known better than the given
+        axes say (e.g. measured); it replaces theirs, offline and causally, and is not
+        estimated. Default None.
+    axes_angle_max_std_deg : float
+        The estimated angle is used when its standard deviation is at most this, deg
+        (default 1; the std at the nominal ``constraint_noise``, scaled up by larger residuals:
+        simulated universal joints give 0.2–0.5° over 2–10 min of varied motion, 1.6–2.1° over
+        20–40 s, 2.4–5° with a quarter to half the motion).
+    axes_angle_max_change_deg : float
+        ... and when it is within this of the given angle, deg (default 10): a larger
+        difference points to wrong axes rather than to imprecise ones.
     fusion : FusionSettings
         Parameters of the VQF orientation filter of each sensor.
     axes : AxisSettings
@@ -95,6 +112,10 @@ class Settings:
     axis_settle: float = 1.0
     reference_tau: float = 2.0
     rating_sigma: float = math.radians(2.0)
+    axes_angle_estimate: bool = True
+    axes_angle_deg: float | None = None
+    axes_angle_max_std_deg: float = 1.0
+    axes_angle_max_change_deg: float = 10.0
     fusion: FusionSettings = field(default_factory=FusionSettings)
     axes: AxisSettings = field(default_factory=AxisSettings)
     check_units: bool = True
@@ -114,11 +135,20 @@ class Settings:
             "rating_sigma",
             "axis_refresh",
             "axis_refresh_max",
+            "axes_angle_max_std_deg",
+            "axes_angle_max_change_deg",
         )
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"Settings.{name}: must be a positive number, got {value!r}")
+        if self.axes_angle_deg is not None and not (
+            isinstance(self.axes_angle_deg, (int, float)) and 10.0 <= self.axes_angle_deg <= 170.0
+        ):
+            raise ValueError(
+                f"Settings.axes_angle_deg: must be an angle in [10, 170] deg (or None), got "
+                f"{self.axes_angle_deg!r}"
+            )
         for name in ("rest_information", "max_bridge_gap", "axis_settle"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):

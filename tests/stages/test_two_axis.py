@@ -125,3 +125,33 @@ def test_per_sample_twins_match_the_vectorised_forms(rng):
         np.testing.assert_allclose(q, q_rel[k], atol=1e-12)
         a, b, g = j.angles_and_residual_1(q)
         np.testing.assert_allclose([a, b, g], [*angles[k], res[k]], atol=1e-12)
+
+
+def test_with_angle_sets_the_angle_and_keeps_both_angles(rng):
+    j = TwoAxisJoint(J1, J2, _universal_zero())
+    k = j.with_angle(np.radians(84.0))
+    assert np.degrees(np.arccos(k.c0)) == pytest.approx(84.0, abs=1e-9)
+    np.testing.assert_allclose(k.axis1, j.axis1)
+    np.testing.assert_allclose(k.axis2, j.axis2)
+    alpha, beta = rng.uniform(-1.5, 1.5, (2, 50))
+    q = _model(alpha, beta, j, gamma=np.zeros(50))
+    (a_j, r_j), (a_k, r_k) = j.angles_and_residual(q), k.angles_and_residual(q)
+    np.testing.assert_allclose(a_k, a_j, atol=1e-9)  # α, β as before
+    # γ by the difference: the pose has its axes 6° further apart than the new model
+    np.testing.assert_allclose(r_k, r_j - np.radians(6.0), atol=1e-9)
+    # a pose of the new model has no residual in it
+    np.testing.assert_allclose(k.angles_and_residual(k.model_quat(a_k))[1], 0.0, atol=1e-9)
+
+
+def test_angle_sums_give_the_window_sums_at_any_angle(rng):
+    j = TwoAxisJoint(J1, J2, _universal_zero())
+    q1, q2 = random_quats(rng, 60), random_quats(rng, 60)
+    q1[7] = np.nan  # a dropout measures nothing
+    rest = rng.random(60) < 0.3
+    for c in (j.c0, 0.2, -0.1):
+        k = j.with_angle(np.arccos(c))
+        w, d = k.measurements(q1, q2)
+        want = TwoAxisJoint.window_sums(w, d, 6, 0.1, rest)
+        got = j.angle_sums(*j.measurements(q1, q2), 6, 0.1, rest).at(k.c0)
+        for name in ("S1", "S2", "T", "U"):
+            np.testing.assert_allclose(getattr(got, name), getattr(want, name), atol=1e-12)

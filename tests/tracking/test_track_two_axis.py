@@ -106,3 +106,65 @@ def test_the_hinge_path_is_unchanged():
     np.testing.assert_array_equal(a.quat_rel, b.quat_rel)
     assert a.dof == 1 and a.joint_angles is None and a.quat_middle is None
     np.testing.assert_array_equal(a.quat_rel_joint, a.quat_rel_hinge)
+
+
+def test_the_angle_between_the_axes_is_estimated_offline_and_can_be_given_or_kept():
+    from magfree.stages.two_axis import TwoAxisJoint
+
+    # the real axes 86° apart, given as the simulator's default 90° zero pose
+    rec0 = simulate_hinge(duration=90.0, rate=40.0, seed=5, dof=2)
+    given = TwoAxisJoint(rec0.axis1, rec0.axis2, rec0.quat_rel_zero)
+    truth = given.with_angle(np.radians(86.0))
+    rec = simulate_hinge(
+        duration=90.0, rate=40.0, seed=5, dof=2, quat_rel_zero=tuple(truth.reference_quat_rel)
+    )
+    skip = int(5 * rec.rate)
+
+    def error(r):
+        return np.nanmean(evaluate.orientation_error_deg(rec.quat_rel, r.quat_rel)[skip:])
+
+    r = _track(rec, reference_quat_rel=rec0.quat_rel_zero)
+    a = r.axes_angle
+    assert a.estimated and a.given_deg == pytest.approx(90.0) and abs(a.angle_deg - 86.0) < 0.3
+    assert any("estimated from the motion" in w for w in r.warnings)  # 4° off: the user is told
+    floor = evaluate.orientation_error_deg(
+        rec.quat_rel, evaluate.oracle_quat_rel(r.quat1, r.quat2, rec.quat_rel)
+    )[skip:].mean()
+    assert error(r) <= floor + 0.1
+    # the model the outputs use is the estimated one: α, β and the projection follow it
+    wrapped = np.angle(np.exp(1j * (r.joint_angles - rec.joint_angles)))
+    assert np.degrees(np.nanmean(np.abs(wrapped[skip:]), axis=0)).max() < 1.0
+    gap = evaluate.orientation_error_deg(r.quat_rel, r.quat_rel_joint)
+    np.testing.assert_allclose(gap[skip:], np.degrees(np.abs(r.residual[skip:])), atol=1e-6)
+    # switched off: the given angle, and the 4° read as heading
+    off = _track(
+        rec,
+        reference_quat_rel=rec0.quat_rel_zero,
+        settings=magfree.Settings(axes_angle_estimate=False),
+    )
+    assert not off.axes_angle.estimated and off.axes_angle.angle_deg == pytest.approx(90.0)
+    assert error(off) > floor + 2.0
+    # given by the user: used offline and causally, not estimated
+    for causal in (False, True):
+        mine = _track(
+            rec,
+            causal=causal,
+            reference_quat_rel=rec0.quat_rel_zero,
+            settings=magfree.Settings(axes_angle_deg=86.0),
+        )
+        assert mine.axes_angle.method == "given" and mine.axes_angle.angle_deg == 86.0
+        assert np.isnan(mine.axes_angle.estimate_deg)
+        assert error(mine) <= floor + (0.3 if causal else 0.1)
+    # causal without it: the given angle (the causal tracker does not estimate it)
+    cau = _track(rec, causal=True, reference_quat_rel=rec0.quat_rel_zero)
+    assert cau.axes_angle.method == "given" and cau.axes_angle.angle_deg == pytest.approx(90.0)
+
+
+def test_settings_of_the_angle_are_checked():
+    with pytest.raises(ValueError, match=r"Settings\.axes_angle_deg"):
+        magfree.Settings(axes_angle_deg=5.0)
+    with pytest.raises(ValueError, match=r"Settings\.axes_angle_max_std_deg"):
+        magfree.Settings(axes_angle_max_std_deg=0.0)
+    rec = simulate_hinge(duration=10.0, rate=50.0, seed=3)
+    r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
+    assert r.axes_angle is None  # a hinge has none

@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 from . import heading_filter as hf
 from .heading import HeadingEstimate, _interpolate
 from .heading_filter import INITIAL_VARIANCE, HeadingParams, rating_from_variance
-from .two_axis import TwoAxisJoint, WindowSums
+from .two_axis import AngleSums, TwoAxisJoint, WindowSums
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -266,6 +266,68 @@ def filter_windows(
     return xs, Ps
 
 
+def smoothed_track(
+    sums: WindowSums, scale: float, params: HeadingParams, start: float, passes: int = 1
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The offline δ track of the windows ``sums`` from the start δ ``start`` (rad).
+
+    The forward pass (:func:`filter_windows`), smoothed, then ``passes`` re-linearisations
+    about the smoothed track, each filtered and smoothed (Gauss-Newton on the whole track).
+    Returns the smoothed δ and variance per window and the last pass's pseudo-measurements
+    ``y`` and their information ``(M,)``.
+    """
+    x, P = filter_windows(sums, scale, params, start, INITIAL_VARIANCE)
+    xs, Ps = hf.rts_smoother(x, P, params)
+    y = info = x
+    for _ in range(passes):  # Gauss-Newton on the whole track: linearise, filter, smooth
+        y, info = solve_windows(sums, xs, scale)
+        x, P = hf.kalman_filter(y, info, params, start, INITIAL_VARIANCE)
+        xs, Ps = hf.rts_smoother(x, P, params)
+    return xs, Ps, y, info
+
+
+@dataclass(frozen=True)
+class MeasuredSegment:
+    """The measurements of one joint segment, for any angle between the axes.
+
+    Attributes
+    ----------
+    n : int
+        Samples.
+    observability : (n,) array
+        ``|w|`` per sample.
+    sums : AngleSums
+        The window statistics (:meth:`~magfree.stages.two_axis.TwoAxisJoint.angle_sums`).
+    c0 : float
+        The ``c0`` of the joint the start was searched with.
+    start : HeadingStart or None
+        The global search at ``c0`` (None: not one complete window).
+    """
+
+    n: int
+    observability: FloatArray
+    sums: AngleSums
+    c0: float
+    start: HeadingStart | None
+
+
+def measure_segment(
+    q_E1_S1: FloatArray,
+    q_E2_S2: FloatArray,
+    joint: TwoAxisJoint,
+    params: HeadingParams,
+    rest: BoolArray | None = None,
+) -> MeasuredSegment:
+    """The measurements of two 6D orientations ``(N, 4)`` and the start of their δ at the
+    joint's angle (the first half of :func:`estimate_heading_two_axis`)."""
+    w, d = joint.measurements(q_E1_S1, q_E2_S2)
+    sums = joint.angle_sums(w, d, params.block, params.rest_information, rest)
+    start = None
+    if len(sums):
+        start = find_start(sums.at(joint.c0), information_scale(joint, params), params)
+    return MeasuredSegment(len(q_E1_S1), np.abs(w), sums, joint.c0, start)
+
+
 def estimate_heading_two_axis(
     q_E1_S1: FloatArray,
     q_E2_S2: FloatArray,
@@ -296,31 +358,35 @@ def estimate_heading_two_axis(
         δ NaN (variance ``INITIAL_VARIANCE``) everywhere when the start was ambiguous
         (``start.ambiguous``).
     """
-    n = len(q_E1_S1)
-    w, d = joint.measurements(q_E1_S1, q_E2_S2)
-    sums = joint.window_sums(w, d, params.block, params.rest_information, rest)
+    seg = measure_segment(q_E1_S1, q_E2_S2, joint, params, rest)
+    return track_segment(seg, joint, params, passes)
+
+
+def track_segment(
+    seg: MeasuredSegment, joint: TwoAxisJoint, params: HeadingParams, passes: int = 1
+) -> TwoAxisHeadingEstimate:
+    """The offline δ of a :class:`MeasuredSegment` with ``joint`` (its angle between the axes
+    may differ from the one the segment was measured with: the start is then searched anew);
+    the second half of :func:`estimate_heading_two_axis`."""
+    n, obs, start = seg.n, seg.observability, seg.start
+    if start is None:
+        return _estimate(np.full(n, np.nan), np.full(n, INITIAL_VARIANCE), params, obs, None)
+    sums = seg.sums.at(joint.c0)
     scale = information_scale(joint, params)
-    if len(sums) == 0:
-        return _estimate(np.full(n, np.nan), np.full(n, INITIAL_VARIANCE), params, w, None)
-    start = find_start(sums, scale, params)
+    if joint.c0 != seg.c0:
+        start = find_start(sums, scale, params)
     if start.ambiguous:
-        return _estimate(np.full(n, np.nan), np.full(n, INITIAL_VARIANCE), params, w, start)
-    x, P = filter_windows(sums, scale, params, start.delta, INITIAL_VARIANCE)
-    xs, Ps = hf.rts_smoother(x, P, params)
-    y = info = x
-    for _ in range(passes):  # Gauss-Newton on the whole track: linearise, filter, smooth
-        y, info = solve_windows(sums, xs, scale)
-        x, P = hf.kalman_filter(y, info, params, start.delta, INITIAL_VARIANCE)
-        xs, Ps = hf.rts_smoother(x, P, params)
+        return _estimate(np.full(n, np.nan), np.full(n, INITIAL_VARIANCE), params, obs, start)
+    xs, Ps, y, info = smoothed_track(sums, scale, params, start.delta, passes)
     delta, var = _interpolate(xs, Ps, n, params.block)
-    return _estimate(delta, var, params, w, start, y, info)
+    return _estimate(delta, var, params, obs, start, y, info)
 
 
 def _estimate(
     delta: FloatArray,
     var: FloatArray,
     params: HeadingParams,
-    w: ComplexArray,
+    observability: FloatArray,
     start: HeadingStart | None,
     y: FloatArray | None = None,
     info: FloatArray | None = None,
@@ -331,7 +397,7 @@ def _estimate(
         rating=rating_from_variance(var, params),
         window_delta=np.empty(0) if y is None else y,
         window_info=np.empty(0) if info is None else info,
-        observability=np.abs(w),
+        observability=observability,
         start=start,
     )
 

@@ -94,6 +94,55 @@ class WindowSums:
         )
 
 
+@dataclass(frozen=True)
+class AngleSums:
+    """Window statistics from which :class:`WindowSums` follow at any ``c`` (arrays ``(M,)``).
+
+    With ``p = a_z b_z`` (so ``d = p − c``): ``T(c) = Tp − c·Tw`` and
+    ``U(c) = Upp − 2c·Up + c²·Uo``; ``S1``, ``S2`` do not depend on ``c``. One pass over the
+    samples serves every candidate angle between the axes (:mod:`magfree.stages.two_axis_angle`).
+
+    Attributes
+    ----------
+    S1, S2 : (M,) float, complex arrays
+        As in :class:`WindowSums`.
+    Tp, Tw : (M,) complex arrays
+        ``Σ ω p w``, ``Σ ω w``.
+    Upp, Up, Uo : (M,) float arrays
+        ``Σ ω p²``, ``Σ ω p``, ``Σ ω`` (over samples that measure).
+    """
+
+    S1: FloatArray
+    S2: ComplexArray
+    Tp: ComplexArray
+    Tw: ComplexArray
+    Upp: FloatArray
+    Up: FloatArray
+    Uo: FloatArray
+
+    def __len__(self) -> int:
+        return len(self.S1)
+
+    def at(self, c: float) -> WindowSums:
+        """The :class:`WindowSums` of the constraint with ``c0 = c``."""
+        return WindowSums(
+            self.S1, self.S2, self.Tp - c * self.Tw, self.Upp - 2.0 * c * self.Up + c * c * self.Uo
+        )
+
+    def window_range(self, a: int, b: int) -> AngleSums:
+        """The windows ``a:b``."""
+        return AngleSums(*(getattr(self, f)[a:b] for f in self.__dataclass_fields__))
+
+    def grouped(self, g: int) -> AngleSums:
+        """The sums of ``g`` consecutive windows each (a trailing partial group left out)."""
+        m = len(self) // g
+
+        def rows(x: NDArray) -> NDArray:
+            return _row_sums(x[: m * g].reshape(m, g))
+
+        return AngleSums(*(rows(getattr(self, f)) for f in self.__dataclass_fields__))
+
+
 class TwoAxisJoint:
     """A two-axis joint, ``q_S1_S2 = R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)``.
 
@@ -158,6 +207,18 @@ class TwoAxisJoint:
         self._K = joint.pair_map(frames)
         self._j1 = tuple(self.axis1.tolist())
         self._j2 = tuple(self.axis2.tolist())
+
+    def with_angle(self, angle: float) -> TwoAxisJoint:
+        """This joint with the angle between ``axis1`` and ``j2'`` set to ``angle`` (rad).
+
+        The axes stay; the zero pose turns about ``n = j2' × j1`` (the joint frame's y axis),
+        ``q_ref' = R(n, θ − angle) ⊗ q_ref``, so that ``j2'`` turns in the plane of the two
+        axes: α and β of a given ``q_S1_S2`` stay, the residual γ changes by the difference.
+        """
+        n = np.cross(self.axis2_zero, self.axis1)
+        turn = quat.from_axis_angle(n / np.linalg.norm(n), math.acos(self.c0) - angle)
+        q_ref = quat.IDENTITY if self.reference_quat_rel is None else self.reference_quat_rel
+        return TwoAxisJoint(self.axis1, self.axis2, quat.multiply(turn, q_ref))
 
     # --- measurement and window statistics (vectorised) ----------------------------------------
 
@@ -229,6 +290,40 @@ class TwoAxisJoint:
 
         return WindowSums(
             rows(om * (w.real**2 + w.imag**2)), rows(ow * w), rows(ow * d), rows(om * d * d)
+        )
+
+    def angle_sums(
+        self,
+        w: ComplexArray,
+        d: FloatArray,
+        block: int,
+        rest_information: float = 1.0,
+        rest: BoolArray | None = None,
+    ) -> AngleSums:
+        """:class:`AngleSums` of the complete windows of :meth:`measurements` ``w``, ``d``
+        ``(N,)`` (weights as :meth:`window_sums`; samples that measure nothing, ``w = 0``,
+        count in no sum)."""
+        m = len(w) // block
+        w = w[: m * block]
+        valid = (w != 0).astype(np.float64)
+        p = (d[: m * block] + self.c0) * valid
+        om = valid
+        if rest is not None and rest[: m * block].any():
+            om = valid * np.where(rest[: m * block], rest_information, 1.0)
+        ow = om * w
+        op = om * p
+
+        def rows(x: NDArray) -> NDArray:
+            return _row_sums(x.reshape(m, block))
+
+        return AngleSums(
+            rows(om * (w.real**2 + w.imag**2)),
+            rows(ow * w),
+            rows(ow * p),
+            rows(ow),
+            rows(op * p),
+            rows(op),
+            rows(om),
         )
 
     @staticmethod

@@ -211,6 +211,8 @@ class HingeTracker:
         if self.dof == 2:  # given axes only: built once
             self.axis1, self.axis2 = j1, j2
             self._two = TwoAxisJoint(j1, j2, self.reference_quat_rel)
+            if self.settings.axes_angle_deg is not None:  # the user's angle between the axes
+                self._two = self._two.with_angle(math.radians(self.settings.axes_angle_deg))
             self._heading = CausalTwoAxisHeading(self._heading_params, self._two)
             return
         if self._heading is not None and float(j1 @ self.axis1) < 0:

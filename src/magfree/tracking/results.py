@@ -18,6 +18,7 @@ from ..stages import joint
 from ..stages.axes import HingeAxes
 from ..stages.heading import HeadingParams, rating_from_variance
 from ..stages.two_axis import TwoAxisJoint
+from ..stages.two_axis_angle import AxesAngle
 
 FloatArray = NDArray[np.float64]
 
@@ -150,6 +151,11 @@ class TrackResult(JointOutputs):
         ``dof=2``: ``R(axis1, α)``, the orientation of the frame that turns with the first axis
         only, relative to S1 (the sensorless middle segment of a hinge–hinge chain); None for
         a hinge.
+    axes_angle : AxesAngle or None
+        ``dof=2``: the angle between the two axes the constraint used (``angle_deg``), the
+        given one (``given_deg``), the estimate from the motion with its standard deviation
+        (``estimate_deg``, ``std_deg``; offline only) and whether it was used (``estimated``,
+        ``method``; ``reason`` says why not). None for a hinge.
     """
 
     heading_std: FloatArray
@@ -164,6 +170,7 @@ class TrackResult(JointOutputs):
     dof: int = 1
     joint_angles: FloatArray | None = None
     quat_middle: FloatArray | None = None
+    axes_angle: AxesAngle | None = None
 
     @classmethod
     def from_chunk(
@@ -176,6 +183,7 @@ class TrackResult(JointOutputs):
         warnings: tuple[str, ...] = (),
         axes: HingeAxes | None = None,
         reference_quat_rel: FloatArray | None = None,
+        axes_angle: AxesAngle | None = None,
     ) -> TrackResult:
         """The result of causal tracking (``method="kc"``) from the outputs of
         :meth:`magfree.HingeTracker.update_batch`, ``chunk``, with the axes ``(3,)`` in S1 and
@@ -196,6 +204,7 @@ class TrackResult(JointOutputs):
             dof=1 if chunk.joint_angles is None else 2,
             joint_angles=chunk.joint_angles,
             quat_middle=chunk.quat_middle,
+            axes_angle=axes_angle,
         )
 
     @property
@@ -235,6 +244,8 @@ class TrackResult(JointOutputs):
         if self.dof == 1 or self.joint_angles is None:
             return self.quat_rel_hinge
         model = TwoAxisJoint(self.axis1, self.axis2, self.reference_quat_rel)
+        if self.axes_angle is not None and self.axes_angle.angle_deg != self.axes_angle.given_deg:
+            model = model.with_angle(np.radians(self.axes_angle.angle_deg))
         return model.model_quat(self.joint_angles)
 
 

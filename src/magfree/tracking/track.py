@@ -8,7 +8,9 @@ two-axis joint (``dof=2``) takes the same flow with its own model
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
+import math
 from typing import Literal
 
 import numpy as np
@@ -18,11 +20,13 @@ from .. import quat
 from ..inputs import dropouts, quality, validate
 from ..settings import Settings
 from ..stages import fusion, heading, joint
+from ..stages import heading_two_axis as h2
 from ..stages.axes import HingeAxes, estimate_hinge_axes, given_axes
 from ..stages.heading import HeadingParams, estimate_heading
-from ..stages.heading_two_axis import HeadingStart, estimate_heading_two_axis
+from ..stages.heading_two_axis import HeadingStart
 from ..stages.hinge import Hinge
 from ..stages.two_axis import TwoAxisJoint
+from ..stages.two_axis_angle import AxesAngle, estimate_axes_angle, given_angle
 from . import notes
 from .causal import track_causal
 from .results import TrackResult
@@ -229,14 +233,26 @@ def track(
     var = np.full(n, np.nan)
     observability = np.full(n, np.nan)
     params = settings.heading_params(rate)
-    for a, b in _joint_segments(q1, q2, plans):
+    segments = _joint_segments(q1, q2, plans)
+    measured: list[h2.MeasuredSegment] = []
+    angle = None
+    if two is not None:
+        if method == "kc":
+            measured = [
+                h2.measure_segment(q1[a:b], q2[a:b], two, params, rest[a:b]) for a, b in segments
+            ]
+        two, angle = _axes_angle(two, measured, params, settings)
+        model = two
+        found.append(angle.message())
+    for i, (a, b) in enumerate(segments):
         if method == "9d":
             delta[a:b] = 0.0
         elif method == "6d":
             if a == 0 and q0 is not None:  # the known pose holds until the fusion starts anew
                 delta[a:b] = fusion.initial_heading_offset(q1[0], q2[0], q0)
         else:
-            d, v, obs, start = _heading(model, q1[a:b], q2[a:b], params, rest[a:b])
+            seg = measured[i] if measured else None
+            d, v, obs, start = _heading(model, q1[a:b], q2[a:b], params, rest[a:b], seg)
             delta[a:b], var[a:b], observability[a:b] = d, v, obs
             if start is not None:
                 starts.append(start)
@@ -258,9 +274,36 @@ def track(
             )
         )
     limit = settings.axes.max_hinge_residual_deg
-    return _result(
+    result = _result(
         q_rel, delta, rating, var, q1, q2, model, rate, method, causal, ref, found, axes, limit
     )
+    return result if angle is None else dataclasses.replace(result, axes_angle=angle)
+
+
+def _axes_angle(
+    joint: TwoAxisJoint,
+    measured: list[h2.MeasuredSegment],
+    params: HeadingParams,
+    settings: Settings,
+) -> tuple[TwoAxisJoint, AxesAngle]:
+    """The joint with the angle between its axes to track with, and how it was chosen
+    (``Settings.axes_angle_*``; estimated from ``measured`` when it is non-empty)."""
+    if settings.axes_angle_deg is not None:  # the user's angle
+        given = given_angle(joint)
+        chosen = joint.with_angle(math.radians(settings.axes_angle_deg))
+        return chosen, dataclasses.replace(given, angle_deg=float(settings.axes_angle_deg))
+    if not (settings.axes_angle_estimate and measured):
+        return joint, given_angle(joint)
+    angle = estimate_axes_angle(
+        joint,
+        measured,
+        params,
+        settings.axes_angle_max_std_deg,
+        settings.axes_angle_max_change_deg,
+    )
+    if not angle.estimated:
+        return joint, angle
+    return joint.with_angle(math.radians(angle.angle_deg)), angle
 
 
 def _two_axis_joint(
@@ -285,13 +328,16 @@ def _heading(
     q2: FloatArray,
     params: HeadingParams,
     rest: NDArray[np.bool_],
+    measured: h2.MeasuredSegment | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray, HeadingStart | None]:
     """Offline δ, its variance, the observability ``(n,)`` and the 2-DoF start of one joint
-    segment."""
+    segment (``measured``: its 2-DoF measurements, when made already)."""
     if isinstance(model, Hinge):
         est = estimate_heading(q1, q2, model.axis1, model.axis2, params, rest, hinge=model)
         return est.delta, est.variance, est.observability, None
-    est2 = estimate_heading_two_axis(q1, q2, model, params, rest)
+    if measured is None:
+        measured = h2.measure_segment(q1, q2, model, params, rest)
+    est2 = h2.track_segment(measured, model, params)
     return est2.delta, est2.variance, est2.observability, est2.start
 
 

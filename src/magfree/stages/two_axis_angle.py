@@ -1,0 +1,252 @@
+"""The angle between the two axes of a two-axis joint, estimated from the motion (offline).
+
+The 2-DoF constraint ``a · R_z(δ) b = c0`` (:mod:`magfree.stages.two_axis`) depends on the
+given axes through one number only: ``c0 = cos θ``, θ the angle between ``j1`` and
+``j2' = q_ref j2``. Axes taken from CAD, a strap or anatomical conventions are rarely exact
+(the DIODEM arm's "perpendicular" axes are 87.7° apart), and the constraint reads a wrong θ as
+heading: δ turns to make the wrong angle fit, and the relative orientation is off by about the
+misfit. θ is estimated here as a profile likelihood:
+
+- with the per-sample ``p = a_z b_z`` and ``w`` (``d = p − c``), the window sums of the cost at
+  any ``c`` are linear in ``c`` and ``c²`` (:class:`_Sums`), so one pass over the samples serves
+  every candidate;
+- for a candidate θ, the offline heading estimate (forward filter, RTS smoother, one
+  Gauss-Newton re-linearisation: :func:`magfree.stages.heading_two_axis.smoothed_track`) gives
+  the δ track, and the objective of that track, ``Φ(θ) = ½ Σ info·J_k(δ_k) + ½ Σ (Δδ)² / q``
+  (the negative log-posterior of the track with the random walk as prior), is δ profiled out;
+- ``Φ`` is minimised by Brent's method within ``MAX_SEARCH_DEG`` of the given angle
+  (:func:`scipy.optimize.minimize_scalar`), its curvature at the minimum (a three-point
+  parabola) gives the standard deviation ``1 / √Φ''``.
+
+The estimate is used only when the motion identifies it (std at most
+``Settings.axes_angle_max_std_deg``: both axes must tilt out of the horizontal in varied ways;
+planar motion leaves θ and δ confounded) and when it is within
+``Settings.axes_angle_max_change_deg`` of the given angle; otherwise the given angle is kept
+and :attr:`AxesAngle.reason` says why.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import heading_two_axis as h2
+from .heading_filter import INITIAL_VARIANCE, HeadingParams
+from .two_axis import AngleSums, TwoAxisJoint, WindowSums
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+MAX_SEARCH_DEG = 15.0  # the search interval about the given angle, deg (each side)
+FIRST_STEP_DEG = 2.0  # half-width of the first three-point parabola, deg
+CURVATURE_STEP_DEG = 0.25  # half-width of the later ones (the curvature at the minimum), deg
+TOLERANCE_DEG = 0.01  # the Newton iterations stop at a step below this, deg
+MAX_ITERATIONS = 4
+PARTS = 4  # the motion is cut into this many parts to see whether they agree
+GROUP_SECONDS = 1.0  # the profile is evaluated on windows summed to this length, s
+
+
+@dataclass(frozen=True)
+class AxesAngle:
+    """The angle between the two axes of a two-axis joint: given, and estimated from the motion.
+
+    Attributes
+    ----------
+    angle_deg : float
+        The angle the tracker used, deg (the estimate when :attr:`estimated`, else the given).
+    given_deg : float
+        The angle of the given axes (and zero pose), ``acos(axis1 · q_ref axis2)``, deg.
+    estimate_deg, std_deg : float
+        The estimate from the motion and its standard deviation, deg (NaN when not estimated:
+        switched off, a given angle, or no segment whose heading could start).
+    estimated : bool
+        Whether :attr:`angle_deg` is the estimate.
+    reason : str
+        Why the given angle was kept ('' when the estimate is used, or when the user gave it).
+    """
+
+    angle_deg: float
+    given_deg: float
+    estimate_deg: float = math.nan
+    std_deg: float = math.nan
+    estimated: bool = False
+    reason: str = ""
+
+    @property
+    def method(self) -> str:
+        """``"estimated"`` or ``"given"``."""
+        return "estimated" if self.estimated else "given"
+
+    def message(self) -> str:
+        """One line for the result's warnings when the estimate was computed but not used, or
+        when it was used and differs from the given angle by more than its own uncertainty."""
+        if self.reason:
+            return (
+                f"angle between the joint axes: the given {self.given_deg:.1f}° kept "
+                f"({self.reason})"
+            )
+        if self.estimated and abs(self.angle_deg - self.given_deg) > max(0.5, 3 * self.std_deg):
+            return (
+                f"angle between the joint axes estimated from the motion: {self.angle_deg:.2f}° "
+                f"± {self.std_deg:.2f}° (given {self.given_deg:.1f}°); tracked with the estimate"
+            )
+        return ""
+
+
+def given_angle(joint: TwoAxisJoint, reason: str = "") -> AxesAngle:
+    """The given angle, not estimated (``reason`` why, '' when the user chose so)."""
+    deg = math.degrees(math.acos(joint.c0))
+    return AxesAngle(angle_deg=deg, given_deg=deg, reason=reason)
+
+
+def profile_cost(
+    sums: WindowSums, start: float, scale: float, params: HeadingParams
+) -> tuple[float, float]:
+    """``Φ``, the negative log-posterior of the smoothed δ track of ``sums`` (module
+    docstring), and its data part ``½ Σ info·J_k``."""
+    xs = h2.smoothed_track(sums, scale, params, start)[0]
+    data = 0.5 * scale * float(TwoAxisJoint.cost(sums, xs).sum())
+    step = np.diff(xs)
+    prior = 0.5 * float(step @ step) / params.q + 0.5 * (xs[0] - start) ** 2 / INITIAL_VARIANCE
+    return data + prior, data
+
+
+def _fit(
+    pieces: list[tuple[AngleSums, float]],
+    theta: float,
+    bounds: tuple[float, float],
+    scale: float,
+    params: HeadingParams,
+    iterations: int = MAX_ITERATIONS,
+) -> tuple[float, float]:
+    """The minimum of the profile ``Φ`` of ``pieces`` from ``theta`` within ``bounds`` (rad)
+    by at most ``iterations`` Newton steps, and its standard deviation (deg; inf without
+    curvature)."""
+
+    def phi(theta: float) -> float:
+        c = math.cos(theta)
+        return sum(profile_cost(s.at(c), start, scale, params)[0] for s, start in pieces)
+
+    span = bounds[1] - bounds[0]
+    h = math.radians(FIRST_STEP_DEG if iterations > 1 else CURVATURE_STEP_DEG)
+    curvature = 0.0
+    for _ in range(iterations):  # Newton on Φ by three-point parabolas
+        f0, fp, fm = phi(theta), phi(theta + h), phi(theta - h)
+        curvature = (fp + fm - 2.0 * f0) / (h * h)
+        if not curvature > 0:
+            break
+        step = -0.5 * (fp - fm) / h / curvature
+        theta = min(bounds[1], max(bounds[0], theta + max(-span, min(span, step))))
+        h = math.radians(CURVATURE_STEP_DEG)
+        if abs(step) < math.radians(TOLERANCE_DEG):
+            break
+    if not curvature > 0:
+        return theta, math.inf
+    # the curvature's std is for residuals of the nominal constraint noise (measured on real
+    # recordings, errors correlated over seconds); larger residuals than that scale it up
+    c = math.cos(theta)
+    data = sum(profile_cost(s.at(c), start, scale, params)[1] for s, start in pieces)
+    samples = sum(float(s.Uo.sum()) for s, _ in pieces)
+    spread = max(1.0, math.sqrt(2.0 * data / samples)) if samples else 1.0
+    return theta, math.degrees(spread / math.sqrt(curvature))
+
+
+def _parts(
+    pieces: list[tuple[AngleSums, float]],
+    k: int,
+    theta: float,
+    scale: float,
+    params: HeadingParams,
+) -> list[list[tuple[AngleSums, float]]]:
+    """``pieces`` cut into ``k`` parts of about equal numbers of windows, each piece of a part
+    started at the smoothed δ at ``theta`` where it begins (parts of fewer than 2 windows
+    left out)."""
+    total = sum(len(s) for s, _ in pieces)
+    edges = [round(i * total / k) for i in range(k + 1)]
+    parts: list[list[tuple[AngleSums, float]]] = [[] for _ in range(k)]
+    done = 0
+    for s, start in pieces:
+        xs = h2.smoothed_track(s.at(math.cos(theta)), scale, params, start)[0]
+        for i in range(k):
+            a, b = max(edges[i] - done, 0), min(edges[i + 1] - done, len(s))
+            if b - a >= 2:
+                parts[i].append((s.window_range(a, b), start if a == 0 else float(xs[a])))
+        done += len(s)
+    return [p for p in parts if p]
+
+
+def estimate_axes_angle(
+    joint: TwoAxisJoint,
+    segments: list[h2.MeasuredSegment],
+    params: HeadingParams,
+    max_std_deg: float,
+    max_change_deg: float,
+) -> AxesAngle:
+    """The angle between the axes from the motion of the joint segments ``segments``.
+
+    Parameters
+    ----------
+    joint : TwoAxisJoint
+        The given joint (its ``c0`` is the given angle).
+    segments : list of MeasuredSegment
+        The joint segments (:func:`magfree.stages.heading_two_axis.measure_segment` with
+        ``joint``); those whose heading start is ambiguous are left out.
+    params : HeadingParams
+    max_std_deg, max_change_deg : float
+        The estimate is used when its standard deviation is at most ``max_std_deg`` and it
+        is within ``max_change_deg`` of the given angle (deg).
+
+    Returns
+    -------
+    AxesAngle
+    """
+    scale = h2.information_scale(joint, params)
+    g = max(1, round(GROUP_SECONDS / params.dt_block))
+    coarse = replace(params, q=params.q * g, dt_block=params.dt_block * g)
+    pieces = [
+        (s.sums.grouped(g), s.start.delta)
+        for s in segments
+        if s.start is not None and not s.start.ambiguous and len(s.sums) >= 2 * g
+    ]
+    if not pieces:
+        return given_angle(joint, "no stretch of motion whose heading could be found")
+    theta0 = math.acos(joint.c0)
+    span = math.radians(MAX_SEARCH_DEG)
+    lo, hi = max(theta0 - span, 0.01), min(theta0 + span, math.pi - 0.01)
+    theta, std = _fit(pieces, theta0, (lo, hi), scale, coarse)
+    # the parts of the motion, each fitted alone: their scatter shows what the constraint's
+    # own residuals do not (a model error that depends on the poses)
+    fits = [
+        _fit(p, theta, (lo, hi), scale, coarse, iterations=1)[0]
+        for p in _parts(pieces, PARTS, theta, scale, coarse)
+    ]
+    scatter = 0.0
+    if len(fits) > 1:
+        scatter = math.degrees(float(np.std(fits, ddof=1))) / math.sqrt(len(fits))
+    formal, std = std, math.hypot(std, scatter)
+    est, given = math.degrees(theta), math.degrees(theta0)
+    out = {"given_deg": given, "estimate_deg": est, "std_deg": std}
+    if not std <= max_std_deg:
+        if scatter > formal:
+            why = (
+                f"the {len(fits)} parts of the recording give {math.degrees(min(fits)):.1f}° to "
+                f"{math.degrees(max(fits)):.1f}°: the joint does not fit a fixed angle (axes "
+                "off the real ones?)"
+            )
+        else:
+            why = "the axes need to tilt in varied ways for it"
+        reason = (
+            f"the motion does not identify the angle: estimate {est:.1f}° ± {std:.1f}°, more "
+            f"than the {max_std_deg:g}° accepted; {why}"
+        )
+        return AxesAngle(angle_deg=given, reason=reason, **out)
+    if abs(est - given) > max_change_deg or theta in (lo, hi):
+        reason = (
+            f"the estimate from the motion, {est:.1f}° ± {std:.2f}°, is more than "
+            f"{max_change_deg:g}° from it: check the axes"
+        )
+        return AxesAngle(angle_deg=given, reason=reason, **out)
+    return AxesAngle(angle_deg=est, estimated=True, **out)
