@@ -155,3 +155,18 @@ def test_angle_sums_give_the_window_sums_at_any_angle(rng):
         got = j.angle_sums(*j.measurements(q1, q2), 6, 0.1, rest).at(k.c0)
         for name in ("S1", "S2", "T", "U"):
             np.testing.assert_allclose(getattr(got, name), getattr(want, name), atol=1e-12)
+
+
+def test_outputs_of_pairs_are_the_outputs_one_by_one(rng):
+    j = TwoAxisJoint(J1, J2, _universal_zero())
+    q1, q2 = random_quats(rng, 300), random_quats(rng, 300)
+    e = np.exp(0.5j * rng.uniform(-3, 3, 300))
+    e[5] = np.nan  # no heading yet: no output
+    C1, C2 = j.axis_pairs(q1, q2)
+    q_rel, angles, res, middle = j.outputs_of_pairs(C1, C2, e)
+    np.testing.assert_allclose(q_rel, j.relative_orientation_of_pairs(C1, C2, e), atol=1e-12)
+    want_angles, want_res = j.angles_and_residual(q_rel)
+    np.testing.assert_allclose(angles, want_angles, atol=1e-9)
+    np.testing.assert_allclose(res, want_res, atol=1e-9)
+    np.testing.assert_allclose(middle, j.quat_middle(want_angles[:, 0]), atol=1e-9)
+    assert np.isnan(q_rel[5]).all() and np.isnan(angles[5]).all() and np.isnan(middle[5]).all()

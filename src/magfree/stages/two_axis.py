@@ -280,14 +280,14 @@ class TwoAxisJoint:
         m = len(w) // block
         w = w[: m * block]
         d = d[: m * block]
-        om = np.ones(m * block)
-        if rest is not None and rest[: m * block].any():
-            om = np.where(rest[: m * block], rest_information, 1.0)
-        ow = om * w
 
         def rows(x: NDArray) -> NDArray:
             return _row_sums(x.reshape(m, block))  # the hinge's window sums (heading.py)
 
+        if rest is None or not rest[: m * block].any():  # all weights 1
+            return WindowSums(rows(w.real**2 + w.imag**2), rows(w * w), rows(d * w), rows(d * d))
+        om = np.where(rest[: m * block], rest_information, 1.0)
+        ow = om * w
         return WindowSums(
             rows(om * (w.real**2 + w.imag**2)), rows(ow * w), rows(ow * d), rows(om * d * d)
         )
@@ -354,6 +354,48 @@ class TwoAxisJoint:
         """Eq. (1) ``(N, 4)`` from :meth:`axis_pairs` and ``e = exp(i δ/2)`` ``(N,)``
         (:func:`magfree.stages.joint.hinge_outputs`, whose hinge angles are not used)."""
         return joint.hinge_outputs(C1, C2, e, self._K)[0]
+
+    def outputs_of_pairs(
+        self, C1: ComplexArray, C2: ComplexArray, e: ComplexArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Eq. (1), the angles, the residual and the middle frame from :meth:`axis_pairs` and
+        ``e = exp(i δ/2)`` ``(N,)`` in one pass of blocks: :meth:`relative_orientation_of_pairs`,
+        :meth:`angles_and_residual` and :meth:`quat_middle` at once.
+
+        The decomposition's quaternion ``q_G ⊗ R_y(φ) = M q_S1_S2`` is ``(M K)(P, Q)`` of the
+        same pairs as ``q_S1_S2 = K (P, Q)`` (:func:`magfree.stages.joint.hinge_outputs`); the
+        angles do not depend on the sign of ``q_S1_S2``.
+
+        Returns
+        -------
+        q_S1_S2 : (N, 4) array
+        angles : (N, 2) array
+            (α, β), rad.
+        residual : (N,) array
+            γ, rad.
+        quat_middle : (N, 4) array
+        """
+        n = len(e)
+        q_rel = np.empty((n, 4))
+        qg = np.empty((n, 4))
+        angles = np.empty((n, 2))
+        res = np.empty(n)
+        KP, KQ = joint._split(self._K)
+        GP, GQ = joint._split(self.angle_map @ self._K)
+        for sl in _blocks.slices(n):
+            P, Q = joint._eq1_pairs(C1[0, sl], C1[1, sl], C2[0, sl], C2[1, sl], e[sl])
+            joint._to_quat(P, Q, KP, KQ, q_rel[sl])
+            joint._to_quat(P, Q, GP, GQ, qg[sl])
+            w, x, y, z = qg[sl].T
+            angles[sl, 0] = np.arctan2(2.0 * (w * x - y * z), 1.0 - 2.0 * (x * x + y * y))
+            res[sl] = np.arcsin(np.clip(2.0 * (x * z + w * y), -1.0, 1.0))
+            angles[sl, 1] = np.arctan2(2.0 * (w * z - x * y), 1.0 - 2.0 * (y * y + z * z))
+        res -= self.phi
+        middle = qg  # reused: the middle frame R(axis1, α)
+        half = 0.5 * angles[:, 0]
+        np.cos(half, out=middle[:, 0])
+        np.multiply.outer(np.sin(half), self.axis1, out=middle[:, 1:])
+        return q_rel, angles, res, middle
 
     def angles_and_residual(self, q_S1_S2: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Joint angles ``(N, 2)`` (α about ``axis1``, β about ``axis2``) and residual γ ``(N,)``.

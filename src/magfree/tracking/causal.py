@@ -2,16 +2,12 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 from numpy.typing import NDArray
 
 from ..inputs import quality
 from ..settings import Settings
 from ..stages.axes import given_axes
-from ..stages.two_axis import TwoAxisJoint
-from ..stages.two_axis_angle import given_angle
 from . import notes
 from .online import HingeTracker
 from .results import TrackResult
@@ -66,11 +62,6 @@ def track_causal(
     limit = settings.axes.max_hinge_residual_deg
     residual = np.abs(c.residual)
     found.append(notes.axes_fit(residual, j1 is not None, limit, what))
-    angle = None
-    if dof == 2 and j1 is not None:  # the causal tracker does not estimate the angle
-        angle = given_angle(TwoAxisJoint(j1, j2, ref))
-        if settings.axes_angle_deg is not None:
-            angle = dataclasses.replace(angle, angle_deg=float(settings.axes_angle_deg))
     messages = notes.issue(found)
     return TrackResult.from_chunk(
         c,
@@ -80,5 +71,5 @@ def track_causal(
         warnings=messages,
         axes=tracker.axes if j1 is None else given_axes(j1, j2),
         reference_quat_rel=ref,
-        axes_angle=angle,
+        axes_angle=tracker.axes_angle,
     )

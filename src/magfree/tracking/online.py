@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import fields
+from dataclasses import fields, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -32,6 +32,7 @@ from ..stages.heading import INITIAL_VARIANCE, CausalHeading, rating_from_varian
 from ..stages.heading_two_axis import CausalTwoAxisHeading, HeadingStart
 from ..stages.hinge import Hinge
 from ..stages.two_axis import TwoAxisJoint
+from ..stages.two_axis_angle import AxesAngle, given_angle
 from . import online_two_axis
 from .continuity import SignContinuity
 from .online_axes import OnlineAxes
@@ -80,6 +81,9 @@ class HingeTracker:
     ----------
     quat_rel : (4,) array
         ``q_S1_S2`` of the latest sample.
+    axes_angle : AxesAngle or None
+        ``dof=2``: the angle between the two axes in use (given, or
+        ``Settings.axes_angle_deg``; not estimated causally); None for a hinge.
     joint_angle, heading_offset, rating, residual : float
         Of the latest sample: rad, rad (δ), 0..1, rad.
     heading_variance, observability : float
@@ -134,6 +138,7 @@ class HingeTracker:
             )
         self.dof = dof
         self._two: TwoAxisJoint | None = None
+        self.axes_angle: AxesAngle | None = None
         # a two-axis joint's (α, β) and middle frame of the latest sample, kept as numbers
         # (arrays on reading: joint_angles, quat_middle); None for a hinge
         self._angles: tuple[float, ...] | FloatArray | None = None if dof == 1 else (math.nan,) * 2
@@ -211,8 +216,10 @@ class HingeTracker:
         if self.dof == 2:  # given axes only: built once
             self.axis1, self.axis2 = j1, j2
             self._two = TwoAxisJoint(j1, j2, self.reference_quat_rel)
+            self.axes_angle = given_angle(self._two)  # not estimated causally
             if self.settings.axes_angle_deg is not None:  # the user's angle between the axes
                 self._two = self._two.with_angle(math.radians(self.settings.axes_angle_deg))
+                self.axes_angle = replace(self.axes_angle, angle_deg=self.settings.axes_angle_deg)
             self._heading = CausalTwoAxisHeading(self._heading_params, self._two)
             return
         if self._heading is not None and float(j1 @ self.axis1) < 0:

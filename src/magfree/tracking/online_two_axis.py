@@ -99,9 +99,8 @@ def process(
     x, P, k = np.concatenate(xs), np.concatenate(Ps), np.concatenate(counts)
     # δ is constant between window ends: what depends on it alone is computed once per step;
     # before the start it is NaN, and so is eq. (1)
-    q_rel = joint.relative_orientation_of_pairs(C1, C2, np.repeat(np.exp(0.5j * x), k))
+    q_rel, angles, res, middle = joint.outputs_of_pairs(C1, C2, np.repeat(np.exp(0.5j * x), k))
     q_rel = tr._sign.chunk(q_rel)
-    angles, res = joint.angles_and_residual(q_rel)
     return StreamChunk.from_steps(
         x,
         P,
@@ -115,5 +114,5 @@ def process(
         observability=np.abs(w),
         rest=rest,
         joint_angles=angles,
-        quat_middle=joint.quat_middle(angles[:, 0]),
+        quat_middle=middle,
     )
