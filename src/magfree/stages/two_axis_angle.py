@@ -8,21 +8,31 @@ heading: δ turns to make the wrong angle fit, and the relative orientation is o
 misfit. θ is estimated here as a profile likelihood:
 
 - with the per-sample ``p = a_z b_z`` and ``w`` (``d = p − c``), the window sums of the cost at
-  any ``c`` are linear in ``c`` and ``c²`` (:class:`_Sums`), so one pass over the samples serves
-  every candidate;
-- for a candidate θ, the offline heading estimate (forward filter, RTS smoother, one
-  Gauss-Newton re-linearisation: :func:`magfree.stages.heading_two_axis.smoothed_track`) gives
-  the δ track, and the objective of that track, ``Φ(θ) = ½ Σ info·J_k(δ_k) + ½ Σ (Δδ)² / q``
-  (the negative log-posterior of the track with the random walk as prior), is δ profiled out;
-- ``Φ`` is minimised by Brent's method within ``MAX_SEARCH_DEG`` of the given angle
-  (:func:`scipy.optimize.minimize_scalar`), its curvature at the minimum (a three-point
-  parabola) gives the standard deviation ``1 / √Φ''``.
+  any ``c`` are linear in ``c`` and ``c²`` (:class:`~magfree.stages.two_axis.AngleSums`), so one
+  pass over the samples serves every candidate; the windows are summed to ``GROUP_SECONDS``
+  (δ held within a group);
+- for a candidate θ, the δ track of the offline estimate (Gauss-Newton passes on the whole
+  track, each window linearised, filtered and smoothed, as
+  :func:`magfree.stages.heading_two_axis.smoothed_track` re-linearises; started from the track
+  at the previous candidate) profiles δ out of ``Φ(θ) = ½ Σ info·J_k(δ_k) + ½ Σ (Δδ)² / q``,
+  the negative log-posterior of the track with the random walk as prior;
+- Newton steps on three-point parabolas of ``Φ`` from the given angle (within
+  ``MAX_SEARCH_DEG``) find its minimum; the curvature there gives the standard deviation
+  ``1 / √Φ''`` for the nominal constraint noise, scaled up when the residuals are larger;
+- the four quarters of the recording, each fitted alone from the estimate, show what the
+  residuals do not: a joint that fits no fixed angle (axes off the real ones, not only their
+  angle) gives quarters that disagree; their scatter (the standard error of their mean) is
+  added to the standard deviation. Simulated joints whose first axis is 2–6° off (the angle
+  estimate then absorbs most of the misfit: error 4.5° → 0.25°) give a scatter well below the
+  curvature's std; DIODEM's seg2–seg4 (real hinges several degrees off nominal) quarters of
+  77–89°.
 
 The estimate is used only when the motion identifies it (std at most
 ``Settings.axes_angle_max_std_deg``: both axes must tilt out of the horizontal in varied ways;
 planar motion leaves θ and δ confounded) and when it is within
 ``Settings.axes_angle_max_change_deg`` of the given angle; otherwise the given angle is kept
-and :attr:`AxesAngle.reason` says why.
+and :attr:`AxesAngle.reason` says why. About 10 ms for 10 min of motion (18 evaluations of
+``Φ`` on 600 groups).
 """
 
 from __future__ import annotations
@@ -33,6 +43,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from . import heading_filter as hf
 from . import heading_two_axis as h2
 from .heading_filter import INITIAL_VARIANCE, HeadingParams
 from .two_axis import AngleSums, TwoAxisJoint, WindowSums
@@ -43,8 +54,9 @@ BoolArray = NDArray[np.bool_]
 MAX_SEARCH_DEG = 15.0  # the search interval about the given angle, deg (each side)
 FIRST_STEP_DEG = 2.0  # half-width of the first three-point parabola, deg
 CURVATURE_STEP_DEG = 0.25  # half-width of the later ones (the curvature at the minimum), deg
-TOLERANCE_DEG = 0.01  # the Newton iterations stop at a step below this, deg
-MAX_ITERATIONS = 4
+TOLERANCE_DEG = 0.05  # the Newton iterations stop after a step below this, deg
+MAX_ITERATIONS = 5
+PROFILE_PASSES = 2  # Gauss-Newton passes on the δ track per evaluation of the profile
 PARTS = 4  # the motion is cut into this many parts to see whether they agree
 GROUP_SECONDS = 1.0  # the profile is evaluated on windows summed to this length, s
 
@@ -102,78 +114,83 @@ def given_angle(joint: TwoAxisJoint, reason: str = "") -> AxesAngle:
     return AxesAngle(angle_deg=deg, given_deg=deg, reason=reason)
 
 
+Piece = tuple[AngleSums, FloatArray]  # a joint segment's summed windows and a δ track on them
+
+
 def profile_cost(
-    sums: WindowSums, start: float, scale: float, params: HeadingParams
-) -> tuple[float, float]:
-    """``Φ``, the negative log-posterior of the smoothed δ track of ``sums`` (module
-    docstring), and its data part ``½ Σ info·J_k``."""
-    xs = h2.smoothed_track(sums, scale, params, start)[0]
+    sums: WindowSums, lin: FloatArray, scale: float, params: HeadingParams
+) -> tuple[float, float, FloatArray]:
+    """``Φ`` (module docstring) of ``sums``, its data part ``½ Σ info·J_k`` and the δ track.
+
+    The track: ``PROFILE_PASSES`` Gauss-Newton passes on the whole track from ``lin`` (each
+    window linearised there, filtered and smoothed from ``lin[0]``, as
+    :func:`~magfree.stages.heading_two_axis.smoothed_track` re-linearises).
+    """
+    xs = lin
+    for _ in range(PROFILE_PASSES):
+        y, info = h2.solve_windows(sums, xs, scale)
+        x, P = hf.kalman_filter(y, info, params, float(lin[0]), INITIAL_VARIANCE)
+        xs = hf.rts_smoother(x, P, params)[0]
     data = 0.5 * scale * float(TwoAxisJoint.cost(sums, xs).sum())
     step = np.diff(xs)
-    prior = 0.5 * float(step @ step) / params.q + 0.5 * (xs[0] - start) ** 2 / INITIAL_VARIANCE
-    return data + prior, data
+    prior = 0.5 * float(step @ step) / params.q + 0.5 * (xs[0] - lin[0]) ** 2 / INITIAL_VARIANCE
+    return data + prior, data, xs
 
 
 def _fit(
-    pieces: list[tuple[AngleSums, float]],
+    pieces: list[Piece],
     theta: float,
     bounds: tuple[float, float],
     scale: float,
     params: HeadingParams,
     iterations: int = MAX_ITERATIONS,
-) -> tuple[float, float]:
+) -> tuple[float, float, list[Piece]]:
     """The minimum of the profile ``Φ`` of ``pieces`` from ``theta`` within ``bounds`` (rad)
-    by at most ``iterations`` Newton steps, and its standard deviation (deg; inf without
-    curvature)."""
+    by at most ``iterations`` Newton steps (three-point parabolas; the tracks at their centre
+    start the other two), its standard deviation (deg; inf without curvature) and the pieces
+    with their tracks at the last centre."""
 
-    def phi(theta: float) -> float:
+    def phi(theta: float, pieces: list[Piece]) -> tuple[float, float, list[Piece]]:
         c = math.cos(theta)
-        return sum(profile_cost(s.at(c), start, scale, params)[0] for s, start in pieces)
+        out = [profile_cost(s.at(c), lin, scale, params) for s, lin in pieces]
+        tracks = [(s, o[2]) for (s, _), o in zip(pieces, out, strict=True)]
+        return sum(o[0] for o in out), sum(o[1] for o in out), tracks
 
     span = bounds[1] - bounds[0]
     h = math.radians(FIRST_STEP_DEG if iterations > 1 else CURVATURE_STEP_DEG)
-    curvature = 0.0
-    for _ in range(iterations):  # Newton on Φ by three-point parabolas
-        f0, fp, fm = phi(theta), phi(theta + h), phi(theta - h)
+    curvature = data = 0.0
+    for _ in range(iterations):  # Newton on Φ
+        f0, data, pieces = phi(theta, pieces)
+        fp, fm = phi(theta + h, pieces)[0], phi(theta - h, pieces)[0]
         curvature = (fp + fm - 2.0 * f0) / (h * h)
         if not curvature > 0:
             break
-        step = -0.5 * (fp - fm) / h / curvature
+        step = -0.5 * (fp - fm) / h / curvature  # to the parabola's vertex
         theta = min(bounds[1], max(bounds[0], theta + max(-span, min(span, step))))
-        h = math.radians(CURVATURE_STEP_DEG)
         if abs(step) < math.radians(TOLERANCE_DEG):
             break
+        h = math.radians(CURVATURE_STEP_DEG)
     if not curvature > 0:
-        return theta, math.inf
+        return theta, math.inf, pieces
     # the curvature's std is for residuals of the nominal constraint noise (measured on real
     # recordings, errors correlated over seconds); larger residuals than that scale it up
-    c = math.cos(theta)
-    data = sum(profile_cost(s.at(c), start, scale, params)[1] for s, start in pieces)
     samples = sum(float(s.Uo.sum()) for s, _ in pieces)
     spread = max(1.0, math.sqrt(2.0 * data / samples)) if samples else 1.0
-    return theta, math.degrees(spread / math.sqrt(curvature))
+    return theta, math.degrees(spread / math.sqrt(curvature)), pieces
 
 
-def _parts(
-    pieces: list[tuple[AngleSums, float]],
-    k: int,
-    theta: float,
-    scale: float,
-    params: HeadingParams,
-) -> list[list[tuple[AngleSums, float]]]:
-    """``pieces`` cut into ``k`` parts of about equal numbers of windows, each piece of a part
-    started at the smoothed δ at ``theta`` where it begins (parts of fewer than 2 windows
-    left out)."""
+def _parts(pieces: list[Piece], k: int) -> list[list[Piece]]:
+    """``pieces`` cut into ``k`` parts of about equal numbers of windows, each with its slice
+    of the track (parts of fewer than 2 windows left out)."""
     total = sum(len(s) for s, _ in pieces)
     edges = [round(i * total / k) for i in range(k + 1)]
-    parts: list[list[tuple[AngleSums, float]]] = [[] for _ in range(k)]
+    parts: list[list[Piece]] = [[] for _ in range(k)]
     done = 0
-    for s, start in pieces:
-        xs = h2.smoothed_track(s.at(math.cos(theta)), scale, params, start)[0]
+    for s, lin in pieces:
         for i in range(k):
             a, b = max(edges[i] - done, 0), min(edges[i + 1] - done, len(s))
             if b - a >= 2:
-                parts[i].append((s.window_range(a, b), start if a == 0 else float(xs[a])))
+                parts[i].append((s.window_range(a, b), lin[a:b]))
         done += len(s)
     return [p for p in parts if p]
 
@@ -206,22 +223,24 @@ def estimate_axes_angle(
     scale = h2.information_scale(joint, params)
     g = max(1, round(GROUP_SECONDS / params.dt_block))
     coarse = replace(params, q=params.q * g, dt_block=params.dt_block * g)
-    pieces = [
-        (s.sums.grouped(g), s.start.delta)
-        for s in segments
-        if s.start is not None and not s.start.ambiguous and len(s.sums) >= 2 * g
-    ]
+    theta0 = math.acos(joint.c0)
+    pieces = []
+    for seg in segments:
+        if seg.start is None or seg.start.ambiguous or len(seg.sums) < 2 * g:
+            continue
+        sums = seg.sums.grouped(g)
+        track = h2.smoothed_track(sums.at(joint.c0), scale, coarse, seg.start.delta)[0]
+        pieces.append((sums, track))
     if not pieces:
         return given_angle(joint, "no stretch of motion whose heading could be found")
-    theta0 = math.acos(joint.c0)
     span = math.radians(MAX_SEARCH_DEG)
     lo, hi = max(theta0 - span, 0.01), min(theta0 + span, math.pi - 0.01)
-    theta, std = _fit(pieces, theta0, (lo, hi), scale, coarse)
+    theta, std, pieces = _fit(pieces, theta0, (lo, hi), scale, coarse)
     # the parts of the motion, each fitted alone: their scatter shows what the constraint's
     # own residuals do not (a model error that depends on the poses)
     fits = [
-        _fit(p, theta, (lo, hi), scale, coarse, iterations=1)[0]
-        for p in _parts(pieces, PARTS, theta, scale, coarse)
+        _fit(part, theta, (lo, hi), scale, coarse, iterations=1)[0]
+        for part in _parts(pieces, PARTS)
     ]
     scatter = 0.0
     if len(fits) > 1:
