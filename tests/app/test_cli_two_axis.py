@@ -9,7 +9,7 @@ import pytest
 
 import magfree
 from magfree.io.imu import read_imu_csv
-from magfree.io.results import COLUMNS_2DOF, read_metadata, read_result
+from magfree.io.results import FILE_COLUMNS_2DOF, read_metadata, read_result
 from magfree.sim.simulate import simulate_hinge
 
 from ..io.files import axis_args, write_pair
@@ -37,7 +37,7 @@ def test_dof2_writes_both_angles_as_the_library_has_them(two, tmp_path, capsys, 
     code, _, err = run_cli(args + (["--causal"] if causal else []), capsys)
     assert code == 0, err
     got = read_result(out)
-    assert tuple(got) == COLUMNS_2DOF
+    assert tuple(got) == FILE_COLUMNS_2DOF
     imu1, imu2 = read_imu_csv(a), read_imu_csv(b)
     r = _library(imu1.gyr, imu1.acc, imu2.gyr, imu2.acc, 50.0, rec, causal=causal)
     for j, name in enumerate(("angle1_deg", "angle2_deg")):
@@ -46,7 +46,12 @@ def test_dof2_writes_both_angles_as_the_library_has_them(two, tmp_path, capsys, 
         )
     q = np.column_stack([got[c] for c in ("q_w", "q_x", "q_y", "q_z")])
     np.testing.assert_allclose(q, r.quat_rel, atol=1e-9, equal_nan=True)
+    mid = np.column_stack([got[c] for c in ("qmid_w", "qmid_x", "qmid_y", "qmid_z")])
+    np.testing.assert_allclose(mid, r.quat_middle, atol=1e-9, equal_nan=True)
     meta = read_metadata(out)
+    assert meta["axes_angle_deg"] == pytest.approx(r.axes_angle.angle_deg, abs=1e-3)
+    assert ("estimated" in meta["axes_angle_source"]) == r.axes_angle.estimated
+    assert "qmid_w..qmid_z" in meta["units"]
     assert "two-axis" in meta["joint"] and meta["options"]["dof"] == 2
     assert "angle1_deg" in meta["units"] and "joint_angle_deg" not in meta["units"]
 
@@ -58,7 +63,7 @@ def test_dof2_zero_at_counts_both_angles_from_that_pose(two, capsys):
     )
     assert code == 0, err
     rows = [line for line in stdout.splitlines() if not line.startswith("#")]
-    assert rows[0] == ",".join(COLUMNS_2DOF)
+    assert rows[0] == ",".join(FILE_COLUMNS_2DOF)
     data = np.array([[float(x) for x in line.split(",")] for line in rows[1:]])
     k = int(np.argmin(np.abs(data[:, 0] - 10.0)))
     assert np.abs(data[k, 1:3]).max() < 1.0  # both angles ~0 at the zero pose (mean over ±0.1 s)
@@ -95,7 +100,7 @@ def test_batch_dof2_writes_both_angles(two, tmp_path, capsys):
     args = ["batch", data, *axis_args(rec), "--dof", "2", "--out-dir", out, "--jobs", "1"]
     code, _, err = run_cli(args + ["--no-progress"], capsys)
     assert code == 0, err
-    assert tuple(read_result(out / "one.csv")) == COLUMNS_2DOF
+    assert tuple(read_result(out / "one.csv")) == FILE_COLUMNS_2DOF
     code, _, err = run_cli(["batch", data, "--dof", "2", "--out-dir", out], capsys)
     assert_one_line_error(code, err, "--dof 2")
 

@@ -43,14 +43,6 @@ def test_dof2_lines_give_both_angles_of_track_causal(monkeypatch, capsys):
     np.testing.assert_allclose(values[:, 5:] * sign, r.quat_rel, atol=1e-6, equal_nan=True)
 
 
-def test_dof2_with_lsl_out_is_refused_in_one_line(monkeypatch, capsys):
-    rec = simulate_hinge(duration=2.0, rate=50.0, seed=3, dof=2)
-    monkeypatch.setattr(sys, "stdin", io.StringIO("\n".join(_text(_rows(rec))) + "\n"))
-    code = main(["stream", "--rate", "50", *_axes(rec), "--dof", "2", "--lsl-out", "x"])
-    err = capsys.readouterr().err
-    assert code != 0 and "--lsl-out with --dof 2" in err and "Traceback" not in err
-
-
 def test_dof2_time_gaps_give_nan_rows_of_nine_columns(monkeypatch, capsys):
     rec = simulate_hinge(duration=20.0, rate=50.0, seed=3, dof=2)
     lines = _text(_rows(rec))

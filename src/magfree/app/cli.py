@@ -91,6 +91,13 @@ def _cmd_track(args: argparse.Namespace) -> int:
             f"axis2 {_vec(out.result.axis2)} (S2), certainty {ax.certainty:.2f}",
             file=info,
         )
+    angle = out.result.axes_angle
+    if angle is not None and angle.estimated:
+        print(
+            f"angle between the joint axes estimated from the motion: {angle.angle_deg:.2f}° "
+            f"± {angle.std_deg:.2f}° (given {angle.given_deg:.1f}°)",
+            file=info,
+        )
     if args.zero_at is not None or args.zero_quat is not None:
         print(f"joint angle zero: {out.zero}", file=info)
     offset = out.synced.offset_s if out.synced is not None else None

@@ -222,8 +222,10 @@ def add_dof_option(p: argparse.ArgumentParser) -> None:
         default=1,
         help="1 (default): a hinge; 2: a two-axis joint (wrist, ankle, two hinges in series) "
         "q_S1_S2 = R(axis1, angle1) ⊗ R(axis2, angle2), --axis1 fixed in S1 and --axis2 in S2, "
-        "both needed; output columns angle1_deg, angle2_deg instead of joint_angle_deg; a zero "
-        "pose (--zero-at, --zero-quat) is where both angles are 0 (docs/conventions.md)",
+        "both needed; output columns angle1_deg, angle2_deg instead of joint_angle_deg (files "
+        "also qmid_w..qmid_z, the middle frame R(axis1, angle1)); offline the angle between "
+        "the axes is estimated from the motion (settings axes_angle_*); a zero pose "
+        "(--zero-at, --zero-quat) is where both angles are 0 (docs/conventions.md)",
     )
 
 

@@ -70,8 +70,8 @@ def add_stream_options(p: argparse.ArgumentParser, rate_type, add_axes, add_unit
         "--lsl-out",
         metavar="NAME",
         help="also publish the output as the LSL stream NAME: 7 channels joint_angle_deg, "
-        "heading_offset_deg, rating, q_w, q_x, q_y, q_z, each sample stamped with its input "
-        "sample's timestamp",
+        "heading_offset_deg, rating, q_w, q_x, q_y, q_z (with --dof 2: 8, angle1_deg, "
+        "angle2_deg for the angle), each sample stamped with its input sample's timestamp",
     )
     lsl.add_argument(
         "--lsl-timeout",
@@ -149,11 +149,6 @@ def run_stream(args: argparse.Namespace) -> int:
     if args.no_stdout and not args.lsl_out:
         raise ValueError("--no-stdout without --lsl-out leaves no output: give --lsl-out NAME")
     dof = getattr(args, "dof", 1)
-    if dof == 2 and args.lsl_out:
-        raise ValueError(
-            "--lsl-out with --dof 2: the LSL output has the hinge's 7 channels; write the "
-            "two-axis joint's rows to standard output"
-        )
     outlet = None
     live = None
     try:
@@ -164,7 +159,7 @@ def run_stream(args: argparse.Namespace) -> int:
         if args.lsl_out:
             from ..io import lsl
 
-            outlet = lsl.Outlet(args.lsl_out, live.rate, live.source)
+            outlet = lsl.Outlet(args.lsl_out, live.rate, live.source, dof)
         sinks = Sinks(not args.no_stdout, outlet, dof)
         if args.lsl_in:  # the rate checked on the first timestamps before any is tracked
             first = list(itertools.islice(samples, RATE_INTERVALS + 1))

@@ -41,6 +41,12 @@ OUT_CHANNELS = (
     ("q_y", "1", "OrientationY"),
     ("q_z", "1", "OrientationZ"),
 )
+OUT_CHANNELS_2DOF = (
+    ("angle1_deg", "degrees", "JointAngle"),
+    ("angle2_deg", "degrees", "JointAngle"),
+    *OUT_CHANNELS[1:],
+)
+"""A two-axis joint's channels (``--dof 2``): α about axis1 and β about axis2 for the angle."""
 IN_LABELS = tuple(f"{q}_{c}" for q in ("gyr", "acc") for c in "xyz")
 LOST_AFTER = 1.0  # s without a sample: the stream is reported lost
 JITTER_GAP = 2.5  # intervals: a longer one is a gap when resampling (as io.timebase)
@@ -274,7 +280,8 @@ def resample(samples: Iterator[Sample], rate: float) -> Iterator[Sample]:
 
 
 class Outlet:
-    """The output as an LSL stream of 7 labelled channels (see :data:`OUT_CHANNELS`).
+    """The output as an LSL stream of 7 labelled channels (see :data:`OUT_CHANNELS`; 8 for a
+    two-axis joint, :data:`OUT_CHANNELS_2DOF`).
 
     Parameters
     ----------
@@ -284,18 +291,19 @@ class Outlet:
         Nominal rate, Hz (the input's).
     source : str
         The input, written into the description.
+    dof : int
+        1: a hinge; 2: a two-axis joint (both angles).
     """
 
-    def __init__(self, name: str, rate: float, source: str) -> None:
+    def __init__(self, name: str, rate: float, source: str, dof: int = 1) -> None:
         lsl = pylsl()
         from .. import __version__
 
-        info = lsl.StreamInfo(
-            name, "MoCap", len(OUT_CHANNELS), rate, lsl.cf_double64, f"magfree:{name}"
-        )
+        labels = OUT_CHANNELS_2DOF if dof == 2 else OUT_CHANNELS
+        info = lsl.StreamInfo(name, "MoCap", len(labels), rate, lsl.cf_double64, f"magfree:{name}")
         desc = info.desc()
         channels = desc.append_child("channels")
-        for label, unit, kind in OUT_CHANNELS:
+        for label, unit, kind in labels:
             ch = channels.append_child("channel")
             ch.append_child_value("label", label)
             ch.append_child_value("unit", unit)
@@ -308,9 +316,10 @@ class Outlet:
         self._push = self._outlet.push_sample
 
     def push(self, row, stamp: float) -> None:
-        """One output row ``(t, α rad, δ rad, rating, q_w, q_x, q_y, q_z)`` stamped ``stamp``."""
-        _, alpha, delta, rating, w, x, y, z = row
-        self._push([math.degrees(alpha), math.degrees(delta), rating, w, x, y, z], stamp)
+        """One output row ``(t, α rad, δ rad, rating, q_w, q_x, q_y, q_z)`` stamped ``stamp``
+        (a two-axis joint's: ``(t, α, β, δ, ...)``)."""
+        _, *angles, delta, rating, w, x, y, z = row
+        self._push([*map(math.degrees, angles), math.degrees(delta), rating, w, x, y, z], stamp)
 
     def have_consumers(self) -> bool:
         """Whether an inlet is subscribed."""

@@ -3,8 +3,10 @@
 Columns: ``t`` (s), ``joint_angle_deg``, ``heading_offset_deg`` (δ), ``rating`` (0..1, certainty of
 δ; NaN for the baselines), ``q_w, q_x, q_y, q_z`` (``q_S1_S2``: segment 2 relative to segment 1,
 scalar first). A two-axis joint (``--dof 2``) has ``angle1_deg, angle2_deg`` (α about axis1, β
-about axis2) in place of ``joint_angle_deg``. CSV by default; Parquet (with pyarrow, a
-dependency) when the file name ends in ``.parquet``.
+about axis2) in place of ``joint_angle_deg`` and, after the quaternion, the middle frame
+``qmid_w, qmid_x, qmid_y, qmid_z`` (``q_S1_mid = R(axis1, α)``: the frame that turns with the
+first axis only, the sensorless middle segment of a hinge–hinge chain, relative to segment 1).
+CSV by default; Parquet (with pyarrow, a dependency) when the file name ends in ``.parquet``.
 
 Every file says how it was made (:func:`output_metadata`): in CSV as ``# key: value`` comment lines
 before the header — magfree's readers skip them, and so does ``pandas.read_csv(path,
@@ -25,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..settings import Settings
+from ..stages.two_axis_angle import AxesAngle
 from ..tracking.results import TrackResult
 from .table import read_table, write_table
 
@@ -41,13 +44,20 @@ UNITS = {
 }
 METADATA_KEY = "magfree"
 COLUMNS_2DOF = ("t", "angle1_deg", "angle2_deg", *COLUMNS[2:])
-"""The columns for a two-axis joint (``--dof 2``): α about axis1 and β about axis2 for the angle."""
+"""The columns of a two-axis joint's stream (``magfree stream --dof 2``): α about axis1 and β
+about axis2 for the angle."""
 DECIMALS_2DOF = (6, 6, *DECIMALS[1:])
+MIDDLE_COLUMNS = ("qmid_w", "qmid_x", "qmid_y", "qmid_z")
+"""The middle frame ``q_S1_mid = R(axis1, α)`` (``TrackResult.quat_middle``), scalar first."""
+FILE_COLUMNS_2DOF = (*COLUMNS_2DOF, *MIDDLE_COLUMNS)
+"""The columns of a two-axis joint's output file (``magfree track --dof 2``)."""
+FILE_DECIMALS_2DOF = (*DECIMALS_2DOF, 9, 9, 9, 9)
 
 
 def columns(result: TrackResult) -> tuple[tuple[str, ...], tuple[int, ...]]:
-    """The output columns of ``result`` and their decimals (the two-axis joint's for dof 2)."""
-    return (COLUMNS_2DOF, DECIMALS_2DOF) if result.dof == 2 else (COLUMNS, DECIMALS)
+    """The output file's columns of ``result`` and their decimals (the two-axis joint's, with
+    the middle frame, for dof 2)."""
+    return (FILE_COLUMNS_2DOF, FILE_DECIMALS_2DOF) if result.dof == 2 else (COLUMNS, DECIMALS)
 
 
 def _vector(v) -> list[float]:
@@ -67,6 +77,22 @@ def axes_metadata(result: TrackResult) -> dict[str, object]:
     out["axes_std_deg"] = [round(float(x), 3) for x in ax.axis_std_deg]
     if ax.message:
         out["axes_note"] = ax.message
+    return out
+
+
+def axes_angle_metadata(angle: AxesAngle) -> dict[str, object]:
+    """A two-axis joint's angle between the axes: the one used, where it came from."""
+    out: dict[str, object] = {"axes_angle_deg": round(angle.angle_deg, 3)}
+    if angle.estimated:
+        out["axes_angle_source"] = (
+            f"estimated from the motion, ± {angle.std_deg:.2f}° (given {angle.given_deg:.2f}°)"
+        )
+    elif angle.angle_deg != angle.given_deg:
+        out["axes_angle_source"] = f"Settings.axes_angle_deg (the axes give {angle.given_deg:.2f}°)"
+    else:
+        out["axes_angle_source"] = "given (the axes and zero pose)"
+        if angle.reason:
+            out["axes_angle_note"] = angle.reason
     return out
 
 
@@ -120,6 +146,8 @@ def output_metadata(
             "two-axis (dof=2): q_S1_S2 = R(axis1, angle1) ⊗ q_zero ⊗ R(axis2, angle2) "
             "(docs/conventions.md)"
         )
+        if result.axes_angle is not None:
+            meta.update(axes_angle_metadata(result.axes_angle))
     meta["joint_angle_zero"] = zero or (
         "default: 0 where the hinge frames coincide (docs/conventions.md)"
         if result.dof == 1
@@ -131,6 +159,7 @@ def output_metadata(
     if result.dof == 2:
         del meta["units"]["joint_angle_deg"]
         meta["units"] = {"angle1_deg": "deg", "angle2_deg": "deg", **meta["units"]}
+        meta["units"]["qmid_w..qmid_z"] = "1 (unit quaternion q_S1_mid = R(axis1, angle1))"
     meta["quaternion"] = "q_S1_S2: segment 2 relative to segment 1, w x y z (docs/conventions.md)"
     if truth is not None:
         meta["truth"] = truth
@@ -209,21 +238,18 @@ def read_metadata(path: str | Path) -> dict[str, object]:
 def result_table(t: FloatArray, result: TrackResult) -> FloatArray:
     """The output columns ``(N, 8)`` of ``result`` at times ``t`` ``(N,)`` s, in degrees.
 
-    ``(N, 9)`` for a two-axis joint: both angles (:data:`COLUMNS_2DOF`).
+    ``(N, 13)`` for a two-axis joint: both angles and the middle frame
+    (:data:`FILE_COLUMNS_2DOF`).
     """
     t = np.asarray(t, dtype=np.float64)
     if len(t) != result.n:
         raise ValueError(f"result_table: {len(t)} times for {result.n} samples")
     angles = result.joint_angle if result.joint_angles is None else result.joint_angles
-    return np.column_stack(
-        (
-            t,
-            np.degrees(angles),
-            np.degrees(result.heading_offset),
-            result.rating,
-            result.quat_rel,
-        )
-    )
+    parts = [t, np.degrees(angles), np.degrees(result.heading_offset), result.rating]
+    parts.append(result.quat_rel)
+    if result.dof == 2 and result.quat_middle is not None:
+        parts.append(result.quat_middle)
+    return np.column_stack(parts)
 
 
 def write_result(
