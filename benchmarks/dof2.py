@@ -21,9 +21,14 @@ the first 5 s of
   real middle segment is from a rotation about the nominal axis).
 
 RING is not installable here; its figures in the summary are quoted from issue 15.
-Speed: ``track`` with ``dof=2`` against the hinge tracker (``dof=1``) on the same arrays (the
-rigid seg2/seg4 signals tiled to ``--minutes``), offline and causal, and ``HingeTracker.update``
-per sample (one minute), best of 3.
+Speed: ``track`` with ``dof=2`` (offline also without the angle estimate) against the hinge
+tracker (``dof=1``) on the same arrays (the rigid seg2/seg4 signals tiled to ``--minutes`` at
+40 Hz, and a simulated universal joint of that length at 100 Hz), offline and causal, best of 5
+interleaved, and ``HingeTracker.update`` per sample (one minute), best of 3.
+
+The table's ``axes angle`` is the angle between the axes estimated from the motion (± its
+std, and whether it was used, ``magfree.stages.two_axis_angle``); ``off_nominal`` is the
+offline error with the given (nominal) angle, ``Settings(axes_angle_estimate=False)``.
 """
 
 from __future__ import annotations
@@ -40,6 +45,7 @@ import magfree
 from magfree.evaluation import evaluate
 from magfree.inputs.quality import MagfreeWarning
 from magfree.io.diodem import read_diodem
+from magfree.sim.simulate import simulate_hinge
 from magfree.stages.two_axis import TwoAxisJoint
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -104,34 +110,52 @@ def run_case(root: Path, imu, omc, offset_s: float, case, use_qmt: bool) -> dict
     return row
 
 
-def speed(imu, minutes: float) -> dict:
-    """Best-of-3 seconds of track() dof=2 and dof=1 on the same tiled arrays."""
+def _speed_inputs(imu, minutes: float):
+    """The speed inputs: DIODEM's rigid seg2/seg4 signals tiled to ``minutes`` (40 Hz) and a
+    simulated universal joint of that length at 100 Hz; each with its axes."""
     n = int(minutes * 60 * imu.rate)
-    arrays = [
+    tiled = [
         np.ascontiguousarray(np.resize(imu.vector(s, k), (n, 3)))
         for s in ("seg2", "seg4")
         for k in ("gyr", "acc")
     ]
-    out = {}
-    for causal in (False, True):
-        for dof, axes in ((1, ((1.0, 0, 0), (1.0, 0, 0))), (2, ((1.0, 0, 0), (0, 1.0, 0)))):
-            best = np.inf
-            for _ in range(3):
+    yield f"DIODEM tiled, {imu.rate:g} Hz", tiled, imu.rate, (1.0, 0, 0), (0, 1.0, 0)
+    rec = simulate_hinge(duration=60.0 * minutes, rate=100.0, seed=3, dof=2)
+    arrays = [rec.gyr1, rec.acc1, rec.gyr2, rec.acc2]
+    yield "simulated, 100 Hz", arrays, rec.rate, tuple(rec.axis1), tuple(rec.axis2)
+
+
+def speed(imu, minutes: float) -> list[tuple[str, dict]]:
+    """Best-of-5 seconds (the runs interleaved) of track() dof=2 (also without the angle
+    estimate) and dof=1 on the same arrays, offline and causal, and of HingeTracker.update."""
+    out = []
+    no_angle = magfree.Settings(axes_angle_estimate=False)
+    for name, arrays, rate, j1, j2 in _speed_inputs(imu, minutes):
+        runs = {
+            (False, 1): dict(axis1=j1, axis2=j1),
+            (False, 2): dict(axis1=j1, axis2=j2, dof=2),
+            (False, "2-"): dict(axis1=j1, axis2=j2, dof=2, settings=no_angle),
+            (True, 1): dict(axis1=j1, axis2=j1, causal=True),
+            (True, 2): dict(axis1=j1, axis2=j2, dof=2, causal=True),
+        }
+        best = dict.fromkeys(runs, np.inf)
+        for _ in range(5):
+            for key, kw in runs.items():
                 t0 = time.perf_counter()
-                magfree.track(*arrays, imu.rate, *axes, causal=causal, dof=dof)
-                best = min(best, time.perf_counter() - t0)
-            out[(causal, dof)] = best
-    k = int(60 * imu.rate)  # per sample: one minute through HingeTracker.update()
-    for dof, axes in ((1, ((1.0, 0, 0), (1.0, 0, 0))), (2, ((1.0, 0, 0), (0, 1.0, 0)))):
-        best = np.inf
-        for _ in range(3):
-            tr = magfree.HingeTracker(imu.rate, *axes, dof=dof)
-            rows = [tuple(a[i] for a in arrays) for i in range(k)]
-            t0 = time.perf_counter()
-            for row in rows:
-                tr.update(*row)
-            best = min(best, time.perf_counter() - t0)
-        out[("update", dof)] = best / k
+                magfree.track(*arrays, rate, **kw)
+                best[key] = min(best[key], time.perf_counter() - t0)
+        k = int(60 * rate)  # per sample: one minute through HingeTracker.update()
+        rows = [tuple(a[i] for a in arrays) for i in range(k)]
+        for dof, axes in ((1, (j1, j1)), (2, (j1, j2))):
+            b = np.inf
+            for _ in range(3):
+                tr = magfree.HingeTracker(rate, *axes, dof=dof)
+                t0 = time.perf_counter()
+                for row in rows:
+                    tr.update(*row)
+                b = min(b, time.perf_counter() - t0)
+            best[("update", dof)] = b / k
+        out.append((name, best))
     return out
 
 
@@ -188,19 +212,23 @@ def main(argv: list[str] | None = None) -> int:
             f"RING {ring_mid:.2f} from the issue)"
         )
     imu = read_diodem(root / "imu_rigid.csv")
-    t = speed(imu, args.minutes)
-    print(f"\nspeed, {args.minutes:g} min at {imu.rate:g} Hz (best of 3):")
-    for causal in (False, True):
-        one, two = t[(causal, 1)], t[(causal, 2)]
+    for name, t in speed(imu, args.minutes):
+        print(f"\nspeed, {args.minutes:g} min, {name} (best of 5):")
+        for causal in (False, True):
+            one, two = t[(causal, 1)], t[(causal, 2)]
+            extra = ""
+            if not causal:
+                bare = t[(False, "2-")]
+                extra = f"; without the angle estimate {1000 * bare:.0f} ms, {bare / one:.2f}"
+            print(
+                f"  {'causal ' if causal else 'offline'}: hinge {1000 * one:.0f} ms, 2-DoF "
+                f"{1000 * two:.0f} ms, ratio {two / one:.2f} (target ≤ 1.2){extra}"
+            )
+        one, two = t[("update", 1)], t[("update", 2)]
         print(
-            f"  {'causal ' if causal else 'offline'}: hinge {1000 * one:.0f} ms, 2-DoF "
-            f"{1000 * two:.0f} ms, ratio {two / one:.2f} (target ≤ 1.2)"
+            f"  per sample (HingeTracker.update): hinge {1e6 * one:.1f} µs, 2-DoF "
+            f"{1e6 * two:.1f} µs, ratio {two / one:.2f} (target ≤ 1.2)"
         )
-    one, two = t[("update", 1)], t[("update", 2)]
-    print(
-        f"  per sample (HingeTracker.update): hinge {1e6 * one:.1f} µs, 2-DoF {1e6 * two:.1f} µs, "
-        f"ratio {two / one:.2f} (target ≤ 1.2)"
-    )
     return 0
 
 
