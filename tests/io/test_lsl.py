@@ -94,8 +94,12 @@ def _collect(inlet, n, timeout=15.0, channels=7):
     return np.array(values).reshape(-1, channels), np.array(stamps)
 
 
+def _signals(rec):
+    return rec.gyr1, rec.acc1, rec.gyr2, rec.acc2
+
+
 def _reference(rec, missing1=(), missing2=()):
-    arrays = [x.copy() for x in (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)]
+    arrays = [x.copy() for x in _signals(rec)]
     for k in missing1:
         arrays[0][k] = arrays[1][k] = np.nan
     for k in missing2:
@@ -305,10 +309,11 @@ def test_replay_lost_stream_reconnects_as_a_dropout_and_ctrl_c_ends_cleanly(tmp_
     assert np.isfinite(got[-1, 4])  # and tracking again
 
 
-def test_stdin_to_lsl_out_alongside_stdout(monkeypatch, capsys):
+def _stdin_to_lsl(monkeypatch, rec, extra=(), channels=7):
+    """``magfree stream --lsl-out`` on ``rec``'s rows from standard input: the values, stamps and
+    stream info the test's inlet received, and the command's exit code."""
     import io
 
-    rec = recording(duration=6.0, rate=50.0)
     names = ["t"] + [f"imu{k}_{q}" for k in (1, 2) for q in LABELS]
     rows = np.column_stack((rec.t, rec.gyr1, rec.acc1, rec.gyr2, rec.acc2))
     text = ",".join(names) + "\n" + "\n".join(",".join(map(repr, r)) for r in rows.tolist())
@@ -322,79 +327,51 @@ def test_stdin_to_lsl_out_alongside_stdout(monkeypatch, capsys):
             collected.wait(20.0)
 
     monkeypatch.setattr(sys, "stdin", Lines(text + "\n"))
-    runner = _Stream(["--rate", "50", "--lsl-out", name_out, *_axes(rec)])
+    runner = _Stream(["--rate", "50", "--lsl-out", name_out, *_axes(rec), *extra])
     runner.start()
     inlet = _subscribe(name_out)
     gate.set()
-    values, stamps = _collect(inlet, len(rec.t))
+    values, stamps = _collect(inlet, len(rec.t), channels=channels)
     info = inlet.info()
     _unsubscribe(inlet)
     collected.set()
     runner.join(timeout=20.0)
-    out = capsys.readouterr()
-    assert runner.code == 0, out.err
-    assert len(out.out.strip().splitlines()) == len(rec.t) + 1  # stdout as well
-    _assert_equal_to_track(values, _reference(rec))
-    assert np.all(np.diff(stamps) >= 0)  # stamped with the lines' arrival
+    return values, stamps, info, runner.code
+
+
+def _labels(info):
     desc = info.desc().child("channels").child("channel")
     labels = []
     while not desc.empty():
         labels.append(desc.child_value("label"))
         desc = desc.next_sibling()
-    assert labels == [c for c, _, _ in lsl.OUT_CHANNELS]
+    return labels
+
+
+def test_stdin_to_lsl_out_alongside_stdout(monkeypatch, capsys):
+    rec = recording(duration=6.0, rate=50.0)
+    values, stamps, info, code = _stdin_to_lsl(monkeypatch, rec)
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    assert len(out.out.strip().splitlines()) == len(rec.t) + 1  # stdout as well
+    _assert_equal_to_track(values, _reference(rec))
+    assert np.all(np.diff(stamps) >= 0)  # stamped with the lines' arrival
+    assert _labels(info) == [c for c, _, _ in lsl.OUT_CHANNELS]
 
 
 def test_dof2_stdin_to_lsl_out_has_both_angles(monkeypatch, capsys):
-    import io
-
     from magfree.sim.simulate import simulate_hinge
 
     rec = simulate_hinge(duration=20.0, rate=50.0, seed=3, dof=2)
-    names = ["t"] + [f"imu{k}_{q}" for k in (1, 2) for q in LABELS]
-    rows = np.column_stack((rec.t, rec.gyr1, rec.acc1, rec.gyr2, rec.acc2))
-    text = ",".join(names) + "\n" + "\n".join(",".join(map(repr, r)) for r in rows.tolist())
-    name_out = _name("out2")
-    gate, collected = threading.Event(), threading.Event()
-
-    class Lines(io.StringIO):  # as in test_stdin_to_lsl_out_alongside_stdout
-        def __iter__(self):
-            gate.wait(20.0)
-            yield from iter(self.readline, "")
-            collected.wait(20.0)
-
-    monkeypatch.setattr(sys, "stdin", Lines(text + "\n"))
-    runner = _Stream(["--rate", "50", "--lsl-out", name_out, *_axes(rec), "--dof", "2"])
-    runner.start()
-    inlet = _subscribe(name_out)
-    gate.set()
-    values, _ = _collect(inlet, len(rec.t), channels=8)
-    info = inlet.info()
-    _unsubscribe(inlet)
-    collected.set()
-    runner.join(timeout=20.0)
+    values, _, info, code = _stdin_to_lsl(monkeypatch, rec, ("--dof", "2"), channels=8)
     out = capsys.readouterr()
-    assert runner.code == 0, out.err
+    assert code == 0, out.err
     assert values.shape == (len(rec.t), 8)
-    with pytest.warns(MagfreeWarning):
-        r = magfree.track(
-            rec.gyr1,
-            rec.acc1,
-            rec.gyr2,
-            rec.acc2,
-            rec.rate,
-            rec.axis1,
-            rec.axis2,
-            causal=True,
-            dof=2,
-        )
+    with pytest.warns(MagfreeWarning, match="found by the global search"):
+        r = magfree.track(*_signals(rec), rec.rate, rec.axis1, rec.axis2, causal=True, dof=2)
     ok = np.isfinite(r.joint_angles[:, 0])
     assert ok[-100:].all()
     np.testing.assert_allclose(values[ok, :2], np.degrees(r.joint_angles[ok]), atol=1e-6)
     # per sample (the stream) and per chunk (track) the 2-DoF filters are twins to 1e-6 rad
     np.testing.assert_allclose(values[:, 3], r.rating, atol=1e-5, equal_nan=True)
-    desc = info.desc().child("channels").child("channel")
-    labels = []
-    while not desc.empty():
-        labels.append(desc.child_value("label"))
-        desc = desc.next_sibling()
-    assert labels == [c for c, _, _ in lsl.OUT_CHANNELS_2DOF]
+    assert _labels(info) == [c for c, _, _ in lsl.OUT_CHANNELS_2DOF]
