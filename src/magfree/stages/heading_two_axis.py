@@ -495,7 +495,7 @@ class CausalTwoAxisHeading:
             self.push_one(w[k].real, w[k].imag, d[k], bool(flags[k]))
         if self._count != 0:  # no window ended in this chunk
             return np.array([before[0]]), np.array([before[1]]), np.array([n])
-        xs, Ps = [self.x], [self.P]
+        xs, Ps = [before[0], self.x], [before[1], self.P]
         sums = self.joint.window_sums(
             w[head:], d[head:], B, self.params.rest_information, flags[head:]
         )
@@ -507,21 +507,21 @@ class CausalTwoAxisHeading:
             xs.append(self.x)
             Ps.append(self.P)
             i += 1
+        x_all, P_all = np.array(xs), np.array(Ps)
         if i < m:  # then one EKF step per window, as _end_window does
             rest_sums = WindowSums(S1[i:], S2[i:], T[i:], U[i:])
             x, P = filter_windows(rest_sums, self.scale, self.params, self.x, self.P)
-            xs += x.tolist()
-            Ps += P.tolist()
+            x_all, P_all = np.concatenate((x_all, x)), np.concatenate((P_all, P))
             self.x, self.P = float(x[-1]), float(P[-1])
         tail = n - head - len(sums) * B  # samples of the new partial window
         for k in range(n - tail, n):
             self.push_one(w[k].real, w[k].imag, d[k], bool(flags[k]))
         # window i ends at chunk sample head - 1 + i·B: the state before the chunk holds for
         # head - 1 samples, each window's for B, the last one's to the end of the chunk
-        counts = np.full(len(xs) + 1, B)
+        counts = np.full(len(x_all), B)
         counts[0] = head - 1
         counts[-1] = tail + 1
-        return np.array([before[0], *xs]), np.array([before[1], *Ps]), counts
+        return x_all, P_all, counts
 
 
 def causal_heading_two_axis(
