@@ -77,9 +77,10 @@ class Settings:
         estimated. Default None.
     axes_angle_max_std_deg : float
         The estimated angle is used when its standard deviation is at most this, deg
-        (default 1; the std at the nominal ``constraint_noise``, scaled up by larger residuals:
-        simulated universal joints give 0.2–0.5° over 2–10 min of varied motion, 1.6–2.1° over
-        20–40 s, 2.4–5° with a quarter to half the motion).
+        (default 1; the std at the nominal ``constraint_noise``, scaled up by larger residuals,
+        with the scatter of the recording's quarters added: simulated universal joints give
+        0.2–0.5° over 2–10 min of varied motion, 1.3–1.8° over 20–40 s, 4.2° with a fifth of
+        the motion).
     axes_angle_max_change_deg : float
         ... and when it is within this of the given angle, deg (default 10): a larger
         difference points to wrong axes rather than to imprecise ones.

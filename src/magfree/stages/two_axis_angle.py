@@ -19,20 +19,21 @@ misfit. θ is estimated here as a profile likelihood:
 - Newton steps on three-point parabolas of ``Φ`` from the given angle (within
   ``MAX_SEARCH_DEG``) find its minimum; the curvature there gives the standard deviation
   ``1 / √Φ''`` for the nominal constraint noise, scaled up when the residuals are larger;
-- the four quarters of the recording, each fitted alone from the estimate, show what the
-  residuals do not: a joint that fits no fixed angle (axes off the real ones, not only their
-  angle) gives quarters that disagree; their scatter (the standard error of their mean) is
-  added to the standard deviation. Simulated joints whose first axis is 2–6° off (the angle
-  estimate then absorbs most of the misfit: error 4.5° → 0.25°) give a scatter well below the
-  curvature's std; DIODEM's seg2–seg4 (real hinges several degrees off nominal) quarters of
-  77–89°.
+- the four quarters of the recording show what the residuals do not: a joint that fits no
+  fixed angle (axes off the real ones, not only their angle) gives quarters that disagree. A
+  quarter's profile is its windows' share of ``Φ`` along the whole recording's tracks (the
+  random walk couples the quarters only near their borders), so the last parabola gives their
+  minima too; their scatter (the standard error of their mean) is added to the standard
+  deviation. Simulated joints whose first axis is 2–6° off (the angle estimate then absorbs
+  most of the misfit: error 4.5° → 0.25°) give a scatter well below the curvature's std;
+  DIODEM's seg2–seg4 (real hinges several degrees off nominal) quarters of 76–89°.
 
 The estimate is used only when the motion identifies it (std at most
 ``Settings.axes_angle_max_std_deg``: both axes must tilt out of the horizontal in varied ways;
 planar motion leaves θ and δ confounded) and when it is within
 ``Settings.axes_angle_max_change_deg`` of the given angle; otherwise the given angle is kept
-and :attr:`AxesAngle.reason` says why. About 10 ms for 10 min of motion (18 evaluations of
-``Φ`` on 600 groups).
+and :attr:`AxesAngle.reason` says why. About 6 ms for 10 min of motion (typically six
+evaluations of ``Φ`` on 600 groups).
 """
 
 from __future__ import annotations
@@ -57,7 +58,7 @@ CURVATURE_STEP_DEG = 0.25  # half-width of the later ones (the curvature at the 
 TOLERANCE_DEG = 0.05  # the Newton iterations stop after a step below this, deg
 MAX_ITERATIONS = 5
 PROFILE_PASSES = 2  # Gauss-Newton passes on the δ track per evaluation of the profile
-PARTS = 4  # the motion is cut into this many parts to see whether they agree
+PARTS = 4  # the windows are cut into this many parts to see whether they agree
 GROUP_SECONDS = 1.0  # the profile is evaluated on windows summed to this length, s
 
 
@@ -119,21 +120,24 @@ Piece = tuple[AngleSums, FloatArray]  # a joint segment's summed windows and a �
 
 def profile_cost(
     sums: WindowSums, lin: FloatArray, scale: float, params: HeadingParams
-) -> tuple[float, float, FloatArray]:
-    """``Φ`` (module docstring) of ``sums``, its data part ``½ Σ info·J_k`` and the δ track.
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``Φ`` (module docstring) of ``sums`` window by window, its data part ``½ info·J_k`` and
+    the δ track, arrays ``(M,)`` (``Φ`` is the sum of the first).
 
     The track: ``PROFILE_PASSES`` Gauss-Newton passes on the whole track from ``lin`` (each
     window linearised there, filtered and smoothed from ``lin[0]``, as
-    :func:`~magfree.stages.heading_two_axis.smoothed_track` re-linearises).
+    :func:`~magfree.stages.heading_two_axis.smoothed_track` re-linearises). Each window's
+    share of the prior is its step from the window before (the first: from ``lin[0]``).
     """
     xs = lin
     for _ in range(PROFILE_PASSES):
         y, info = h2.solve_windows(sums, xs, scale)
         x, P = hf.kalman_filter(y, info, params, float(lin[0]), INITIAL_VARIANCE)
         xs = hf.rts_smoother(x, P, params)[0]
-    data = 0.5 * scale * float(TwoAxisJoint.cost(sums, xs).sum())
-    step = np.diff(xs)
-    prior = 0.5 * float(step @ step) / params.q + 0.5 * (xs[0] - lin[0]) ** 2 / INITIAL_VARIANCE
+    data = 0.5 * scale * TwoAxisJoint.cost(sums, xs)
+    step = np.diff(xs, prepend=xs[0])
+    prior = 0.5 * step * step / params.q
+    prior[0] = 0.5 * (xs[0] - lin[0]) ** 2 / INITIAL_VARIANCE
     return data + prior, data, xs
 
 
@@ -143,56 +147,53 @@ def _fit(
     bounds: tuple[float, float],
     scale: float,
     params: HeadingParams,
-    iterations: int = MAX_ITERATIONS,
-) -> tuple[float, float, list[Piece]]:
-    """The minimum of the profile ``Φ`` of ``pieces`` from ``theta`` within ``bounds`` (rad)
-    by at most ``iterations`` Newton steps (three-point parabolas; the tracks at their centre
-    start the other two), its standard deviation (deg; inf without curvature) and the pieces
-    with their tracks at the last centre."""
+) -> tuple[float, float, list[float]]:
+    """The minimum of the profile ``Φ`` of ``pieces`` from ``theta`` within ``bounds`` (rad),
+    its standard deviation (deg; inf without curvature), and the minima of the ``PARTS``
+    quarters of the windows (rad).
 
-    def phi(theta: float, pieces: list[Piece]) -> tuple[float, float, list[Piece]]:
+    Newton steps on three-point parabolas, the δ tracks at each centre starting the other two.
+    A quarter's profile is its windows' share of ``Φ`` along the whole recording's tracks (the
+    random walk couples the quarters only near their borders), its minimum the vertex of its
+    share of the last parabola.
+    """
+
+    def phi(theta: float, pieces: list[Piece]):
         c = math.cos(theta)
         out = [profile_cost(s.at(c), lin, scale, params) for s, lin in pieces]
         tracks = [(s, o[2]) for (s, _), o in zip(pieces, out, strict=True)]
-        return sum(o[0] for o in out), sum(o[1] for o in out), tracks
+        per_window = np.concatenate([o[0] for o in out])
+        return per_window, sum(float(o[1].sum()) for o in out), tracks
 
     span = bounds[1] - bounds[0]
-    h = math.radians(FIRST_STEP_DEG if iterations > 1 else CURVATURE_STEP_DEG)
+    h = math.radians(FIRST_STEP_DEG)
     curvature = data = 0.0
-    for _ in range(iterations):  # Newton on Φ
+    centre, parabola = theta, None
+    for _ in range(MAX_ITERATIONS):  # Newton on Φ
         f0, data, pieces = phi(theta, pieces)
         fp, fm = phi(theta + h, pieces)[0], phi(theta - h, pieces)[0]
-        curvature = (fp + fm - 2.0 * f0) / (h * h)
+        curvature = (fp.sum() + fm.sum() - 2.0 * f0.sum()) / (h * h)
         if not curvature > 0:
             break
-        step = -0.5 * (fp - fm) / h / curvature  # to the parabola's vertex
+        step = -0.5 * (fp.sum() - fm.sum()) / h / curvature  # to the parabola's vertex
+        centre, parabola = theta, (f0, fp, fm, h)
         theta = min(bounds[1], max(bounds[0], theta + max(-span, min(span, step))))
         if abs(step) < math.radians(TOLERANCE_DEG):
             break
         h = math.radians(CURVATURE_STEP_DEG)
-    if not curvature > 0:
-        return theta, math.inf, pieces
+    if not curvature > 0 or parabola is None:
+        return theta, math.inf, []
     # the curvature's std is for residuals of the nominal constraint noise (measured on real
     # recordings, errors correlated over seconds); larger residuals than that scale it up
     samples = sum(float(s.Uo.sum()) for s, _ in pieces)
     spread = max(1.0, math.sqrt(2.0 * data / samples)) if samples else 1.0
-    return theta, math.degrees(spread / math.sqrt(curvature)), pieces
-
-
-def _parts(pieces: list[Piece], k: int) -> list[list[Piece]]:
-    """``pieces`` cut into ``k`` parts of about equal numbers of windows, each with its slice
-    of the track (parts of fewer than 2 windows left out)."""
-    total = sum(len(s) for s, _ in pieces)
-    edges = [round(i * total / k) for i in range(k + 1)]
-    parts: list[list[Piece]] = [[] for _ in range(k)]
-    done = 0
-    for s, lin in pieces:
-        for i in range(k):
-            a, b = max(edges[i] - done, 0), min(edges[i + 1] - done, len(s))
-            if b - a >= 2:
-                parts[i].append((s.window_range(a, b), lin[a:b]))
-        done += len(s)
-    return [p for p in parts if p]
+    f0, fp, fm, h = parabola
+    quarters = []
+    for part in np.array_split(np.arange(len(f0)), PARTS):
+        c = (fp[part].sum() + fm[part].sum() - 2.0 * f0[part].sum()) / (h * h)
+        if c > 0:
+            quarters.append(centre - 0.5 * (fp[part].sum() - fm[part].sum()) / h / c)
+    return theta, math.degrees(spread / math.sqrt(curvature)), quarters
 
 
 def estimate_axes_angle(
@@ -235,13 +236,9 @@ def estimate_axes_angle(
         return given_angle(joint, "no stretch of motion whose heading could be found")
     span = math.radians(MAX_SEARCH_DEG)
     lo, hi = max(theta0 - span, 0.01), min(theta0 + span, math.pi - 0.01)
-    theta, std, pieces = _fit(pieces, theta0, (lo, hi), scale, coarse)
-    # the parts of the motion, each fitted alone: their scatter shows what the constraint's
-    # own residuals do not (a model error that depends on the poses)
-    fits = [
-        _fit(part, theta, (lo, hi), scale, coarse, iterations=1)[0]
-        for part in _parts(pieces, PARTS)
-    ]
+    theta, std, fits = _fit(pieces, theta0, (lo, hi), scale, coarse)
+    # the quarters of the motion: their scatter shows what the constraint's own residuals do
+    # not (a model error that depends on the poses)
     scatter = 0.0
     if len(fits) > 1:
         scatter = math.degrees(float(np.std(fits, ddof=1))) / math.sqrt(len(fits))
