@@ -119,18 +119,22 @@ Piece = tuple[AngleSums, FloatArray]  # a joint segment's summed windows and a �
 
 
 def profile_cost(
-    sums: WindowSums, lin: FloatArray, scale: float, params: HeadingParams
+    sums: WindowSums,
+    lin: FloatArray,
+    scale: float,
+    params: HeadingParams,
+    passes: int = PROFILE_PASSES,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``Φ`` (module docstring) of ``sums`` window by window, its data part ``½ info·J_k`` and
     the δ track, arrays ``(M,)`` (``Φ`` is the sum of the first).
 
-    The track: ``PROFILE_PASSES`` Gauss-Newton passes on the whole track from ``lin`` (each
+    The track: ``passes`` Gauss-Newton passes on the whole track from ``lin`` (each
     window linearised there, filtered and smoothed from ``lin[0]``, as
     :func:`~magfree.stages.heading_two_axis.smoothed_track` re-linearises). Each window's
     share of the prior is its step from the window before (the first: from ``lin[0]``).
     """
     xs = lin
-    for _ in range(PROFILE_PASSES):
+    for _ in range(passes):
         y, info = h2.solve_windows(sums, xs, scale)
         x, P = hf.kalman_filter(y, info, params, float(lin[0]), INITIAL_VARIANCE)
         xs = hf.rts_smoother(x, P, params)[0]
@@ -158,9 +162,9 @@ def _fit(
     share of the last parabola.
     """
 
-    def phi(theta: float, pieces: list[Piece]):
+    def phi(theta: float, pieces: list[Piece], passes: int = PROFILE_PASSES):
         c = math.cos(theta)
-        out = [profile_cost(s.at(c), lin, scale, params) for s, lin in pieces]
+        out = [profile_cost(s.at(c), lin, scale, params, passes) for s, lin in pieces]
         tracks = [(s, o[2]) for (s, _), o in zip(pieces, out, strict=True)]
         per_window = np.concatenate([o[0] for o in out])
         return per_window, sum(float(o[1].sum()) for o in out), tracks
@@ -171,7 +175,9 @@ def _fit(
     centre, parabola = theta, None
     for _ in range(MAX_ITERATIONS):  # Newton on Φ
         f0, data, pieces = phi(theta, pieces)
-        fp, fm = phi(theta + h, pieces)[0], phi(theta - h, pieces)[0]
+        # the tracks ±h from the centre's: one pass (their difference is of second order)
+        near = 1 if h <= math.radians(CURVATURE_STEP_DEG) else PROFILE_PASSES
+        fp, fm = phi(theta + h, pieces, near)[0], phi(theta - h, pieces, near)[0]
         curvature = (fp.sum() + fm.sum() - 2.0 * f0.sum()) / (h * h)
         if not curvature > 0:
             break
