@@ -46,8 +46,15 @@ def test_keys_mirror_the_settings_tree(tmp_path):
         ("axes = 3\n", ["'axes' must be a table"]),
         ("heading_drift = 'fast'\n", ["'heading_drift' must be a number"]),
         ("[axes]\nmax_iterations = 2.5\n", ["'axes.max_iterations' must be an integer"]),
-        ("check_units = 1\n", ["'check_units' must be true or false"]),
-        ("heading_drift = -1\n", ["Settings.heading_drift", "positive"]),
+        ("[fusion]\nrest_bias_estimation = 1\n", ["'fusion.rest_bias_estimation' must be true"]),
+        ("check_units = false\n", ["'check_units' is not a settings-file key", "--no-unit-check"]),
+        ("heading_drift = -1\n", ["'heading_drift' must be a positive number, got -1"]),
+        ("heading_drift = nan\n", ["'heading_drift' must be a positive number, got nan"]),
+        ("axis_refresh_max = 1\n", ["'axis_refresh_max' must be at least axis_refresh"]),
+        ("[fusion]\ntau_acc = -2\n", ["'fusion.tau_acc' must be a positive number"]),
+        ("[axes]\nmax_chunks = 0\n", ["'axes.max_chunks' must be an integer ≥ 1, got 0"]),
+        ("[axes]\nmax_hinge_residual_deg = -3\n", ["'axes.max_hinge_residual_deg' must be"]),
+        ("[axes]\nconverged_std_deg = nan\n", ["'axes.converged_std_deg' must be a finite"]),
         ("heading_drift = \n", ["not a valid TOML"]),
     ],
 )
@@ -64,6 +71,20 @@ def test_a_bad_file_is_one_line_naming_the_file_and_the_key(tmp_path, text, frag
 def test_a_missing_file_is_refused(tmp_path):
     with pytest.raises(ValueError, match="cannot read the settings file"):
         load_settings(tmp_path / "nowhere.toml")
+
+
+def test_a_binary_file_is_one_line_naming_the_file(tmp_path):
+    path = tmp_path / "settings.toml"
+    path.write_bytes(b"heading_drift = 0.05\n\xd0\x00\xff\n")
+    with pytest.raises(ValueError, match="not UTF-8 text") as info:
+        load_settings(path)
+    assert str(info.value).startswith(str(path))
+
+
+def test_whole_numbers_for_float_fields_are_floats(tmp_path):
+    s = load_settings(_toml(tmp_path, "heading_drift = 1\n[axes]\nmax_hinge_residual_deg = 10\n"))
+    assert type(s.heading_drift) is float and type(s.axes.max_hinge_residual_deg) is float
+    assert type(s.axes.max_chunks) is int
 
 
 @pytest.fixture(scope="module")

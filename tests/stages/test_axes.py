@@ -307,6 +307,25 @@ def test_bad_input_names_the_argument():
         AxisSettings(max_chunks=0)
 
 
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"max_hinge_residual_deg": -3.0},
+        {"converged_std_deg": float("nan")},
+        {"max_std_deg": 0.0},
+        {"sign_min_t": -1.0},
+        {"min_heading_observability": 1.5},
+        {"decimated_rate": float("inf")},
+        {"max_iterations": 2.5},
+        {"max_chunks": True},
+    ],
+)
+def test_axis_settings_refuse_values_out_of_range(bad):
+    (name,) = bad
+    with pytest.raises(ValueError, match=f"AxisSettings.{name}: must be"):
+        AxisSettings(**bad)
+
+
 # --- real recordings (skipped without ../shared) ------------------------------------------------
 
 

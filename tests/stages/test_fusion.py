@@ -31,6 +31,17 @@ def test_fuse_is_vqf_offline_and_online():
     assert not np.array_equal(got, on.quat)  # (and they are not VQF's defaults)
 
 
+@pytest.mark.parametrize(
+    "bad",
+    [{"tau_acc": -2.0}, {"tau_acc": 0}, {"tau_acc": float("nan")}, {"rest_bias_estimation": 1}],
+)
+def test_fusion_settings_refuse_what_vqf_would_abort_on(bad):
+    # VQF asserts tau > 0 in C++ (the process aborts): refused before it is reached
+    (name,) = bad
+    with pytest.raises(ValueError, match=f"FusionSettings.{name}: must be"):
+        fusion.FusionSettings(**bad)
+
+
 @pytest.fixture(scope="module")
 def clean_field():
     """60 s at 100 Hz, default sensor noise and bias, magnetometers in the earth field alone."""

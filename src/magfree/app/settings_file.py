@@ -9,21 +9,32 @@ and ``[axes]`` those of ``Settings.fusion`` (:class:`magfree.FusionSettings`) an
     [axes]
     max_hinge_residual_deg = 10
 
-Keys left out keep their defaults. An unknown key, a value of the wrong type or one the
-settings refuse ends in one line naming the file and the key.
+Keys left out keep their defaults; a whole number given for a field in floating point (``10``
+for ``10.0``) is taken as that number. An unknown key, a value of the wrong type or one the
+settings refuse ends in one line naming the file and the key. ``check_units`` is not a key of the
+file: on the command line the unit check is ``--no-unit-check``, which the readers obey too.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import re
+import sys
 from pathlib import Path
 from typing import Any
 
-import tomllib
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # Python 3.10: the same parser, as the package tomli (a dependency there)
+    import tomli as tomllib
 
 from ..settings import Settings
 
 _TABLES = ("fusion", "axes")  # the nested settings, as TOML tables
+# fields the command line sets by an option of its own, which the file readers obey as well
+_OPTIONS = {"check_units": "--no-unit-check"}
+# the settings' own refusals, "Settings.heading_drift: must be ...": field and reason
+_REFUSAL = re.compile(r"^(?:\w+\.)?(\w+): (.*)$", re.S)
 
 
 def load_settings(path: Path) -> Settings:
@@ -42,6 +53,8 @@ def load_settings(path: Path) -> Settings:
         raise ValueError(f"{path}: cannot read the settings file ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: not a valid TOML settings file ({exc})") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not a valid TOML settings file (not UTF-8 text)") from None
     default = Settings()
     nested = {}
     for table in _TABLES:
@@ -56,20 +69,30 @@ def load_settings(path: Path) -> Settings:
 def _build(default: Any, values: dict, prefix: str, path: Path, nested: dict | None = None) -> Any:
     """``default`` (a settings dataclass) with ``values`` (keys with ``prefix`` in messages)."""
     fields = {f.name: f for f in dataclasses.fields(default) if f.name not in _TABLES}
+    given = {}
     for key, value in values.items():
+        if not prefix and key in _OPTIONS:
+            raise ValueError(
+                f"{path}: '{key}' is not a settings-file key: give {_OPTIONS[key]} on the "
+                "command line"
+            )
         if key not in fields:
-            known = ", ".join(prefix + name for name in fields)
+            known = ", ".join(prefix + name for name in fields if prefix or name not in _OPTIONS)
             hint = f"; tables: {', '.join(f'[{t}]' for t in _TABLES)}" if not prefix else ""
             raise ValueError(f"{path}: unknown key '{prefix}{key}' (known: {known}{hint})")
-        _check_type(fields[key], value, prefix + key, path)
+        given[key] = _checked(fields[key], value, prefix + key, path)
     try:
-        return dataclasses.replace(default, **values, **(nested or {}))
+        return dataclasses.replace(default, **given, **(nested or {}))
     except (ValueError, TypeError) as exc:
+        m = _REFUSAL.match(str(exc))
+        if m is not None and m.group(1) in fields:  # the key as the file spells it
+            raise ValueError(f"{path}: '{prefix}{m.group(1)}' {m.group(2)}") from None
         raise ValueError(f"{path}: {exc}") from None
 
 
-def _check_type(field: dataclasses.Field, value: object, key: str, path: Path) -> None:
-    """Refuse a value whose type does not fit the field (``bool`` is not a number here)."""
+def _checked(field: dataclasses.Field, value: object, key: str, path: Path) -> object:
+    """``value`` for ``field``, refused when its type does not fit (``bool`` is not a number
+    here); a whole number for a float field becomes that float."""
     kind = field.type if isinstance(field.type, str) else getattr(field.type, "__name__", "")
     ok = {
         "bool": isinstance(value, bool),
@@ -79,3 +102,4 @@ def _check_type(field: dataclasses.Field, value: object, key: str, path: Path) -
     if not ok:
         what = {"bool": "true or false", "int": "an integer", "float": "a number"}[kind]
         raise ValueError(f"{path}: '{key}' must be {what}, got {value!r}")
+    return float(value) if kind == "float" else value

@@ -3,6 +3,7 @@ that :class:`magfree.settings.Settings` can hold them without importing the solv
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 __all__ = ["AxisSettings"]
@@ -103,16 +104,46 @@ class AxisSettings:
     max_iterations: int = 50
 
     def __post_init__(self) -> None:
-        positive = ("decimated_rate", "chunk_duration", "model_error_deg", "certainty_std_deg")
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name}: must be > 0, got {getattr(self, name)!r}")
-        if self.max_chunks < 1:
-            raise ValueError(f"max_chunks: must be >= 1, got {self.max_chunks!r}")
-        if not 0.0 < self.min_partial_chunk <= 1.0:
-            raise ValueError(f"min_partial_chunk: must be in (0, 1], got {self.min_partial_chunk}")
-        for name in ("settle_time", "gap_settle_factor", "gap_settle_max"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
-        if self.max_iterations < 1:
-            raise ValueError(f"max_iterations: must be >= 1, got {self.max_iterations!r}")
+        # every field checked, so that a value out of range is refused here in one line (naming
+        # the field) and not met later as a confusing verdict ("limit -3°") or a crash
+        ranges = {
+            "> 0": (
+                "decimated_rate",
+                "chunk_duration",
+                "model_error_deg",
+                "certainty_std_deg",
+                "max_std_deg",
+                "max_hinge_residual_deg",
+                "converged_std_deg",
+            ),
+            "≥ 0": (
+                "settle_time",
+                "gap_settle_factor",
+                "gap_settle_max",
+                "min_joint_motion_deg",
+                "sign_inclination_deg",
+                "sign_min_t",
+                "sign_conflict_t",
+                "sign_acc_min_ratio",
+            ),
+            "in [0, 1]": ("min_heading_observability", "sign_min_reduction"),
+            "in (0, 1]": ("min_partial_chunk",),
+        }
+        inside = {
+            "> 0": lambda v: v > 0,
+            "≥ 0": lambda v: v >= 0,
+            "in [0, 1]": lambda v: 0 <= v <= 1,
+            "in (0, 1]": lambda v: 0 < v <= 1,
+        }
+        for rule, names in ranges.items():
+            for name in names:
+                value = getattr(self, name)
+                number = isinstance(value, (int, float)) and not isinstance(value, bool)
+                if not (number and math.isfinite(value) and inside[rule](value)):
+                    raise ValueError(
+                        f"AxisSettings.{name}: must be a finite number {rule}, got {value!r}"
+                    )
+        for name in ("max_chunks", "max_iterations"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+                raise ValueError(f"AxisSettings.{name}: must be an integer ≥ 1, got {value!r}")

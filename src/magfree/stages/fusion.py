@@ -21,6 +21,7 @@ This module is the only one that drives VQF:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,6 +51,22 @@ class FusionSettings:
     tau_acc: float = 3.0
     rest_bias_estimation: bool = True
     motion_bias_estimation: bool = True
+
+    def __post_init__(self) -> None:
+        # VQF asserts tau > 0 in C++: a bad value would abort the process, not raise
+        tau = self.tau_acc
+        if not (
+            isinstance(tau, (int, float))
+            and not isinstance(tau, bool)
+            and math.isfinite(tau)
+            and tau > 0
+        ):
+            raise ValueError(f"FusionSettings.tau_acc: must be a positive number (s), got {tau!r}")
+        for name in ("rest_bias_estimation", "motion_bias_estimation"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ValueError(
+                    f"FusionSettings.{name}: must be True or False, got {getattr(self, name)!r}"
+                )
 
     def vqf_params(self) -> dict[str, object]:
         """The parameters as the keyword dictionary that VQF takes."""
