@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 import magfree
@@ -103,6 +105,22 @@ def test_track_uses_the_settings_and_records_them(pair, tmp_path, capsys):
     code, _, err = run_cli(["track", a, b, *axis_args(), "-o", out], capsys)
     assert code == 0 and "do not fit" not in err
     assert read_metadata(out)["settings"] == "magfree.Settings defaults"
+
+
+def test_evaluate_records_the_settings_in_its_json(pair, tmp_path, capsys):
+    a, b, truth = pair
+    tuned = _toml(tmp_path, "[fusion]\ntau_acc = 2\n")
+    out = tmp_path / "ev.json"
+    code, _, err = run_cli(
+        ["evaluate", a, b, *axis_args(), "--truth", truth, "--settings", tuned, "--json", out],
+        capsys,
+    )
+    assert code == 0, err
+    assert json.loads(out.read_text())["settings"] == {"fusion.tau_acc": 2.0}
+    plain = ["evaluate", a, b, *axis_args(), "--truth", truth, "--json", out]
+    code, _, err = run_cli(plain, capsys)
+    assert code == 0, err
+    assert json.loads(out.read_text())["settings"] == "magfree.Settings defaults"
 
 
 @pytest.mark.parametrize("command", ["track", "evaluate", "batch", "stream"])

@@ -138,7 +138,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     for line in excess_lines(rows):
         print(line)
     if args.json is not None:
-        _write_text(args.json, rows_json(rows, synced))
+        _write_text(args.json, rows_json(rows, synced, settings))
         print(f"wrote {args.json}")
     if args.csv is not None:
         _write_text(args.csv, rows_csv(rows))

@@ -18,7 +18,7 @@ from ..evaluation import evaluate
 from ..evaluation.sync import SyncedTruth
 from ..inputs.quality import MagfreeWarning
 from ..io.recording import RecordingSpec, load, load_synced_truth
-from ..io.results import output_metadata, write_result
+from ..io.results import output_metadata, settings_changed, write_result
 from ..io.timebase import Aligned
 from ..settings import Settings
 from ..stages import joint
@@ -415,14 +415,17 @@ def rows_csv(rows: list[evaluate.Row]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def rows_json(rows: list[evaluate.Row], synced: SyncedTruth) -> str:
+def rows_json(
+    rows: list[evaluate.Row], synced: SyncedTruth, settings: Settings | None = None
+) -> str:
     """Every figure of the table and the truth's time offset as JSON text (NaN → null).
 
     Keys: ``truth_offset_s`` (applied), ``sync`` (``auto``/``given``/``off``), ``sync_estimate``
     (with ``auto``: ``offset_s``, ``per_segment_s``, ``halves_s``, ``correlation``,
-    ``motion_rad_s``, ``samples``, ``from``: ``segments`` or ``relative rate``), ``rows``
-    (``recording``, ``method``, ``mean_deg``, ``max_deg``, ``samples``, ``excess_deg``), degrees
-    after the first 5 s.
+    ``motion_rad_s``, ``samples``, ``from``: ``segments`` or ``relative rate``), ``settings``
+    (the estimator settings that differ from the defaults, as in ``magfree track``'s metadata),
+    ``rows`` (``recording``, ``method``, ``mean_deg``, ``max_deg``, ``samples``, ``excess_deg``),
+    degrees after the first 5 s.
     """
     import json
 
@@ -445,6 +448,7 @@ def rows_json(rows: list[evaluate.Row], synced: SyncedTruth) -> str:
             "from": "relative rate" if est.relative else "segments",
         },
         "skip_s": evaluate.SKIP_SECONDS,
+        "settings": settings_changed(settings) or "magfree.Settings defaults",
         "rows": [
             {
                 "recording": r.recording,
