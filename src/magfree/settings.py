@@ -1,4 +1,6 @@
-"""Settings of the tracker: one frozen dataclass, every field with its unit and default."""
+"""The one settings tree: :class:`Settings` (heading filter, dropouts, online axes, units) holding
+:class:`~magfree.FusionSettings` (``fusion``) and :class:`~magfree.AxisSettings` (``axes``); frozen
+dataclasses, every field with its unit and default."""
 
 from __future__ import annotations
 

@@ -7,8 +7,8 @@ Layer inlets) and :class:`~magfree.tracking.online.HingeTracker`. For every samp
   (a dropout, one output row each, as ``track`` makes NaN rows), a time that does not increase
   is refused (no output, a warning), the rate is checked against the first intervals; without
   timestamps sample ``k`` is at ``k / rate``;
-- judges the units by the rule of :mod:`magfree.io.checks` on the first seconds, and again on each
-  later block of samples (:class:`~magfree.app.live_units.UnitJudge`);
+- judges the units by the rule of :mod:`magfree.inputs.plausibility` on the first seconds, and
+  again on each later block of samples (:class:`~magfree.app.live_units.UnitJudge`);
 - says what the tracker does, one line per event (:class:`~magfree.app.live_events.Events`):
   estimating the axes, axes converged (with their certainty), long dropouts, phases where δ is
   not observable.

@@ -1,4 +1,5 @@
-"""Checks of a recording's quality, reported as warnings: saturation, unobservable phases."""
+"""Warnings: :class:`MagfreeWarning` and :func:`warn`, which issues every warning of magfree;
+and the quality checks they report: saturation, unobservable phases."""
 
 from __future__ import annotations
 

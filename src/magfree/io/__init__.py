@@ -10,5 +10,8 @@
   with ``imu1_``/``imu2_`` columns, or DIODEM), loaded and aligned;
 - :mod:`~magfree.io.truth`: ground truth ``q_S1_S2`` on the recording's time base;
 - :mod:`~magfree.io.results`: the output file of ``magfree track``;
-- :mod:`~magfree.io.diodem`: the DIODEM CSV format.
+- :mod:`~magfree.io.diodem`: the DIODEM CSV format; :mod:`~magfree.io.exports` and
+  :mod:`~magfree.io.opensense`: vendor exports and OpenSense files;
+- :mod:`~magfree.io.stream`: CSV lines of a live stream; :mod:`~magfree.io.lsl` and
+  :mod:`~magfree.io.lslpair`: Lab Streaming Layer in and out.
 """

@@ -1,12 +1,13 @@
 """First-order recurrences with time-varying coefficients, solved without a per-step loop.
 
-The heading filter (``heading.py``) is a scalar Kalman filter whose gains vary from step to step.
-Its covariance follows a Möbius (linear-fractional) recurrence and its state an affine one; both
-compose associatively, so the whole sequence is a prefix "product". The sequence is cut into
-blocks of ``BLOCK`` steps; a doubling scan (Hillis–Steele) composes the steps inside all blocks
-at once in ``log2(BLOCK)`` vectorised passes, and the block-to-block carries (one per block)
-are chained after. The work is linear in the length. The per-step twins used by the streaming
-tracker are plain Python and give the same numbers up to rounding.
+The heading filter (``heading_filter.py``: ``kalman_filter``, ``rts_smoother``) is a scalar
+Kalman filter whose gains vary from step to step. Its covariance follows a Möbius
+(linear-fractional) recurrence and its state an affine one; both compose associatively, so the
+whole sequence is a prefix "product". The sequence is cut into blocks of ``BLOCK`` steps; a
+doubling scan (Hillis–Steele) composes the steps inside all blocks at once in ``log2(BLOCK)``
+vectorised passes, and the block-to-block carries (one per block) are chained after. The work
+is linear in the length. The per-step twins used by the streaming tracker are plain Python and
+give the same numbers up to rounding.
 """
 
 from __future__ import annotations
