@@ -96,7 +96,7 @@ def lsl_latency(rec, csv: Path, axes: bool) -> tuple[np.ndarray, np.ndarray]:
             arrival, source, done = [], [], []
             for t, raw in samples:
                 a = clock()
-                sinks.write(live.push(t, raw), None)
+                sinks.write(live.update(t, raw), None)
                 d = clock()
                 arrival.append(a)
                 source.append(t)
@@ -133,7 +133,7 @@ def stdin_processing(rec, axes: bool) -> np.ndarray:
         for k, text in enumerate(lines):
             t0 = clock()
             out = "".join(
-                format_row(r) + "\n" for r in live.push(*_fields(read_line(fmt, text, k)))
+                format_row(r) + "\n" for r in live.update(*_fields(read_line(fmt, text, k)))
             )
             ms[k] = clock() - t0
     assert out

@@ -98,7 +98,7 @@ class LiveTracker:
         self.gaps = 0
         self.glitches = 0  # samples taken as glitches (dropouts)
 
-    def push(self, t: float | None, raw: list[float], where: str = "") -> list[Row]:
+    def update(self, t: float | None, raw: list[float], where: str = "") -> list[Row]:
         """One input sample: its time (s; None or NaN: unknown) and its 12 raw values.
 
         Returns the output rows it gives: one, none (its time was refused), or more (a gap

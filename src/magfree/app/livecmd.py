@@ -12,10 +12,14 @@ import itertools
 import signal
 import sys
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
+from typing import TYPE_CHECKING
 
 from .live import RATE_INTERVALS, LiveTracker, Row
 from .live_units import UnitJudge
+
+if TYPE_CHECKING:
+    from ..io.stream import Line
 
 STREAM_HELP = (
     "Reads samples as CSV lines on standard input — a header line first, with both sensors' "
@@ -169,7 +173,7 @@ def run_stream(args: argparse.Namespace) -> int:
             lines = itertools.chain(first, lines)
         if args.lsl_in:
             for t, raw in samples:
-                sinks.write(live.push(t, raw), None)
+                sinks.write(live.update(t, raw), None)
         else:
             _run_lines(live, lines, sinks)
     except BrokenPipeError:  # the reader went away: a clean end
@@ -291,13 +295,34 @@ def _stdin_source(args: argparse.Namespace):
     return live, lines
 
 
-def _run_lines(live: LiveTracker, lines, sinks: Sinks) -> None:
-    from ..io.stream import track_lines
+def _track_lines(lines: Iterable[Line], live: LiveTracker) -> Iterator[list[Row]]:
+    """For each input line, the output rows it gives (:meth:`LiveTracker.update`).
 
+    The first garbled line is warned about with its number, later ones are counted and warned
+    about at the end.
+    """
+    from ..io.checks import warn
+    from ..io.stream import SOURCE
+
+    garbled = 0
+    for ln in lines:
+        if ln.garbled:
+            garbled += 1
+            if garbled == 1:
+                warn(
+                    f"{SOURCE} line {ln.number} is malformed: taken as a dropout (NaN values, "
+                    "its own time kept when readable); later ones are counted"
+                )
+        yield live.update(ln.t, ln.raw, f" line {ln.number}")
+    if garbled > 1:
+        warn(f"{SOURCE}: {garbled} malformed line(s) taken as dropouts")
+
+
+def _run_lines(live: LiveTracker, lines, sinks: Sinks) -> None:
     clock = None
     if sinks.outlet is not None:
         from pylsl import local_clock as clock
-    for rows in track_lines(lines, live):
+    for rows in _track_lines(lines, live):
         if clock is None:
             sinks.write(rows, None)
         else:  # stamped with the arrival of the line (rows of a gap before it: earlier)

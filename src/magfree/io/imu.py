@@ -211,6 +211,45 @@ class ColumnMap:
     acc_unit: str
 
 
+@dataclass(frozen=True)
+class SensorColumns:
+    """Where one sensor's values are in a sample of 12, and what they are, for messages.
+
+    Attributes
+    ----------
+    source : str
+        The sensor's source (``"<stdin> (imu1_ columns)"``, an LSL stream).
+    gyr, acc : slice
+        Its gyroscope and accelerometer values in the 12 raw values of a sample.
+    gyr_unit, acc_unit : str
+        The units the values are in (e.g. ``"deg/s"``, ``"g"``).
+    gyr_names, acc_names : str
+        The columns or channels, e.g. ``"imu1_gyr_x..imu1_gyr_z"``.
+    """
+
+    source: str
+    gyr: slice
+    acc: slice
+    gyr_unit: str
+    acc_unit: str
+    gyr_names: str
+    acc_names: str
+
+    @classmethod
+    def of(cls, source: str, m: ColumnMap, names: list[str], k: int) -> SensorColumns:
+        """Sensor ``k + 1`` (``k`` = 0, 1: its place in a sample) found by ``m`` in ``names``."""
+        g, a = [names[i] for i in m.gyr], [names[i] for i in m.acc]
+        return cls(
+            source=source,
+            gyr=slice(6 * k, 6 * k + 3),
+            acc=slice(6 * k + 3, 6 * k + 6),
+            gyr_unit=m.gyr_unit,
+            acc_unit=m.acc_unit,
+            gyr_names=f"{g[0]}..{g[-1]}",
+            acc_names=f"{a[0]}..{a[-1]}",
+        )
+
+
 def column_map(table: Table, units: Units, sensor: int | None = None) -> ColumnMap:
     """Find one sensor's columns in ``table`` (only its header is needed) and their units.
 

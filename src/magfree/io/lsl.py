@@ -24,9 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..app.live_units import SensorColumns
 from .columns import canonical_unit
-from .imu import ColumnMap, Units, column_map
+from .imu import ColumnMap, SensorColumns, Units, column_map
 from .table import Table
 
 Notify = Callable[[str], None]

@@ -4,22 +4,20 @@ Input: a header line with the generic column names prefixed ``imu1_`` / ``imu2_`
 single-file format of :mod:`magfree.io.imu`, e.g. ``t,imu1_gyr_x,...,imu2_acc_z``), then one line
 per sample. Output: ``t, joint_angle_deg, heading_offset_deg, rating, q_w, q_x, q_y, q_z`` per
 sample, written and flushed at once, so a sensor bridge can pipe into it. What is checked and
-done with the samples is :class:`magfree.app.live.LiveTracker`'s.
+done with the samples is :class:`magfree.app.live.LiveTracker`'s (driven by
+:mod:`magfree.app.livecmd`).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..app.live import LiveTracker, Row
-from ..app.live_units import SensorColumns
-from .checks import warn
-from .imu import ColumnMap, Units, column_map
+from .imu import ColumnMap, SensorColumns, Units, column_map
 from .table import Table
 
 _SEPARATORS = (",", ";", "\t")
@@ -151,30 +149,10 @@ def rate_from_lines(first: list[Line], time_unit_hint: bool = True) -> float:
     return rate
 
 
-def format_row(row: Row) -> str:
+def format_row(row: Sequence[float]) -> str:
     """One output line (the columns of ``track``'s output, to its printed precision)."""
     t, alpha, delta, rating, w, x, y, z = row
     return (
         f"{t:.6f},{math.degrees(alpha):.4f},{math.degrees(delta):.4f},{rating:.4f},"
         f"{w:.8f},{x:.8f},{y:.8f},{z:.8f}"
     )
-
-
-def track_lines(lines: Iterable[Line], live: LiveTracker) -> Iterator[list[Row]]:
-    """For each input line, the output rows it gives (:meth:`LiveTracker.push`).
-
-    The first garbled line is warned about with its number, later ones are counted
-    (``live.garbled``).
-    """
-    garbled = 0
-    for ln in lines:
-        if ln.garbled:
-            garbled += 1
-            if garbled == 1:
-                warn(
-                    f"{SOURCE} line {ln.number} is malformed: taken as a dropout (NaN values, "
-                    "its own time kept when readable); later ones are counted"
-                )
-        yield live.push(ln.t, ln.raw, f" line {ln.number}")
-    if garbled > 1:
-        warn(f"{SOURCE}: {garbled} malformed line(s) taken as dropouts")
