@@ -86,18 +86,32 @@ def finite_rows_sum(arr: FloatArray) -> FloatArray:
     return arr @ np.ones(arr.shape[1])
 
 
-def quaternion(value: ArrayLike, name: str) -> FloatArray:
-    """``value`` as a unit float64 quaternion ``(4,)`` (w, x, y, z)."""
+def _unit_vector(value: ArrayLike, size: int, what: str, name: str, norm: str) -> FloatArray:
+    """``value`` as ``size`` finite float64 numbers scaled to unit norm (messages name ``name``,
+    ``what`` it must be and the word for its ``norm``)."""
     try:
-        q = np.asarray(value, dtype=np.float64).reshape(-1)
+        v = np.asarray(value, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a quaternion (w, x, y, z)") from None
-    if q.shape != (4,) or not np.all(np.isfinite(q)):
-        raise ValueError(f"{name}: must be four finite numbers (w, x, y, z), got {q.tolist()}")
-    n = float(np.linalg.norm(q))
+        raise ValueError(f"{name}: must be {what}, got {value!r}") from None
+    if v.shape != (size,):
+        raise ValueError(f"{name}: must be {what}, got {v.size}: {v.tolist()}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"{name}: must be finite, got {v.tolist()}")
+    n = float(np.linalg.norm(v))
     if n < 1e-9:
-        raise ValueError(f"{name}: has zero norm")
-    return q / n
+        raise ValueError(f"{name}: has zero {norm}")
+    return v / n
+
+
+def quaternion(value: ArrayLike, name: str) -> FloatArray:
+    """``value`` as a unit float64 quaternion ``(4,)`` (w, x, y, z).
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, when the value is not four finite numbers or has zero norm.
+    """
+    return _unit_vector(value, 4, "a quaternion of four numbers (w, x, y, z)", name, "norm")
 
 
 def unit_axis(axis: ArrayLike, name: str = "axis") -> FloatArray:
@@ -108,18 +122,7 @@ def unit_axis(axis: ArrayLike, name: str = "axis") -> FloatArray:
     ValueError
         Naming ``name``, when the axis is not three finite numbers or has zero length.
     """
-    try:
-        v = np.asarray(axis, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be three numbers, got {axis!r}") from None
-    if v.shape != (3,):
-        raise ValueError(f"{name}: must be three numbers, got {v.size}")
-    if not np.all(np.isfinite(v)):
-        raise ValueError(f"{name}: must be finite, got {v.tolist()}")
-    n = float(np.linalg.norm(v))
-    if n < 1e-9:
-        raise ValueError(f"{name}: has zero length")
-    return v / n
+    return _unit_vector(axis, 3, "three numbers", name, "length")
 
 
 def rate(value: object, name: str = "rate") -> float:

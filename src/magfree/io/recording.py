@@ -83,16 +83,21 @@ def parse_segments(text: str | None) -> tuple[str, str] | None:
     return parts[0], parts[1]
 
 
-def is_diodem(path: Path) -> bool:
-    """Whether ``path`` looks like a DIODEM CSV file (cheap: reads three lines)."""
+def _diodem_head(path: Path) -> list[str] | None:
+    """The first three lines of ``path`` if the first is DIODEM's (``# sampling frequency``),
+    else None (cheap: reads three lines; an unreadable file is None)."""
     try:
         with path.open("r", encoding="utf-8", errors="replace") as fh:
             head = [fh.readline() for _ in range(3)]
     except OSError:
-        return False
-    if not _DIODEM_FIRST.match(head[0].strip()):
-        return False
-    return any(_SEGMENT.match(n.strip()) for n in head[2].split(","))
+        return None
+    return head if _DIODEM_FIRST.match(head[0].strip()) else None
+
+
+def is_diodem(path: Path) -> bool:
+    """Whether ``path`` looks like a DIODEM IMU file (``seg<k>_acc``/``_gyr`` columns)."""
+    head = _diodem_head(path)
+    return head is not None and any(_SEGMENT.match(n.strip()) for n in head[2].split(","))
 
 
 def _format_of(spec: RecordingSpec) -> str:
@@ -251,9 +256,5 @@ def load_truth(path: str | Path, spec: RecordingSpec, aligned: Aligned) -> Float
 
 def is_diodem_omc(path: Path) -> bool:
     """Whether ``path`` looks like a DIODEM OMC file (``# sampling frequency``, ``seg<k>_quat``)."""
-    try:
-        with path.open("r", encoding="utf-8", errors="replace") as fh:
-            head = [fh.readline() for _ in range(3)]
-    except OSError:
-        return False
-    return bool(_DIODEM_FIRST.match(head[0].strip())) and "_quat_w" in head[2]
+    head = _diodem_head(path)
+    return head is not None and "_quat_w" in head[2]

@@ -339,24 +339,22 @@ def read_table(path: str | Path) -> Table:
     data = None
     if pre.vendor == "opensim-sto" and delimiter == "\t":
         data, names = _read_sto(path, raw, size, body_start, names, notes)
-    usecols = range(len(names))
+    # numpy's reader, on the file and (missing values normalised) on its decoded text
+    numbers = {
+        "delimiter": delimiter,
+        "ndmin": 2,
+        "dtype": np.float64,
+        "comments": "#",
+        "quotechar": '"',
+        "usecols": range(len(names)),
+    }
     if data is None:
         data = _read_with_pyarrow(path, len(names), delimiter, line_no)
     try:
         data = (
             data
             if data is not None
-            else _loadtxt(
-                path,
-                delimiter=delimiter,
-                skiprows=line_no,
-                ndmin=2,
-                dtype=np.float64,
-                comments="#",
-                quotechar='"',
-                usecols=usecols,
-                encoding="utf-8-sig",
-            )
+            else _loadtxt(path, skiprows=line_no, encoding="utf-8-sig", **numbers)
         )
     except (ValueError, UnicodeDecodeError):
         data = None
@@ -367,15 +365,7 @@ def read_table(path: str | Path) -> Table:
             raw = _read_bytes(path)
         body = _decode(raw[body_start:])
         try:
-            data = _loadtxt(
-                io.StringIO(_normalise_missing(body, delimiter)),
-                delimiter=delimiter,
-                ndmin=2,
-                dtype=np.float64,
-                comments="#",
-                quotechar='"',
-                usecols=usecols,
-            )
+            data = _loadtxt(io.StringIO(_normalise_missing(body, delimiter)), **numbers)
         except ValueError:
             raise ValueError(
                 _diagnose(path, body.splitlines(), line_no + 1, names, delimiter)
