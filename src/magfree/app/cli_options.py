@@ -270,7 +270,8 @@ def add_settings_option(p: argparse.ArgumentParser) -> None:
         help="estimator settings from a TOML file whose keys mirror magfree.Settings: "
         "top-level keys for its fields, tables [fusion] and [axes] for Settings.fusion and "
         "Settings.axes (e.g. '[axes]' then 'max_hinge_residual_deg = 10'); keys left out "
-        "keep their defaults, an unknown key is refused",
+        "keep their defaults, an unknown key or a value out of range is refused (the unit "
+        "check is --no-unit-check, not a key); the changed ones are recorded in the output",
     )
 
 
