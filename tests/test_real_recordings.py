@@ -6,12 +6,15 @@ initial pose, 9D), against the time-aligned truth; the full table, with qmt besi
 by ``benchmarks/accuracy.py``.
 """
 
+import warnings
+
 import numpy as np
 import pytest
 
 import magfree
 from magfree import quat
 from magfree.app.runner import compare
+from magfree.inputs.quality import MagfreeWarning
 from magfree.io import diodem
 from magfree.io.recording import RecordingSpec, load
 from magfree.io.truth import read_truth_diodem_file
@@ -38,38 +41,47 @@ def _qmt_1d_corr(aligned, kc, axis) -> np.ndarray:
 
 # these judge accuracy; the warnings the recordings cause (phases with the hinge axis vertical)
 # are the tests of magfree.inputs.quality's business
-@pytest.mark.filterwarnings("ignore::magfree.inputs.quality.MagfreeWarning")
-@pytest.mark.parametrize("kind", ["rigid", "nonrigid"])
-def test_kc_beats_qmt_and_stays_near_the_floor(kind):
+@pytest.fixture(scope="module", params=["rigid", "nonrigid"])
+def pairs(request):
+    """Per DIODEM hinge pair of one mounting: the recording, its aligned truth, the axis and
+    the rows of ``magfree evaluate`` (mean errors)."""
     root = require_diodem()
     omc = root / "omc.csv"
     offset = diodem.truth_offset(
         diodem.read_diodem(root / "imu_rigid.csv"), diodem.read_diodem(omc)
     ).checked()
     assert abs(offset - 0.0286) < 0.5e-3  # the optical truth runs 28.6 ms late
-    try:
-        import qmt  # noqa: F401
-    except ImportError:
-        has_qmt = False
-    else:
-        has_qmt = True
-    excess, excess_causal, qmt_vs_kc = [], [], []
-    for a, b, axis in diodem.HINGE_PAIRS:
-        aligned = load(RecordingSpec(inputs=(root / f"imu_{kind}.csv",), segments=(a, b)))
-        truth = read_truth_diodem_file(omc, (a, b)).synced(aligned, offset).quat_rel
-        rows = {r.method: r.summary.mean for r in compare(aligned, truth, axis, axis, a + b)}
-        excess.append(rows["KC"] - rows["floor"])
-        excess_causal.append(rows["KC causal"] - rows["floor causal"])
-        # the baselines are far worse, as in the paper's Table 1
+    out = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MagfreeWarning)
+        for a, b, axis in diodem.HINGE_PAIRS:
+            spec = RecordingSpec(inputs=(root / f"imu_{request.param}.csv",), segments=(a, b))
+            aligned = load(spec)
+            truth = read_truth_diodem_file(omc, (a, b)).synced(aligned, offset).quat_rel
+            rows = {r.method: r.summary.mean for r in compare(aligned, truth, axis, axis, a + b)}
+            out.append((aligned, truth, axis, rows))
+    return out
+
+
+def test_kc_stays_near_the_floor_and_beats_the_baselines(pairs):
+    excess = [rows["KC"] - rows["floor"] for *_, rows in pairs]
+    excess_causal = [rows["KC causal"] - rows["floor causal"] for *_, rows in pairs]
+    for *_, rows in pairs:  # the baselines are far worse, as in the paper's Table 1
         assert rows["6D + initial pose"] > rows["KC"] + 2 and rows["9D"] > rows["KC"]
-        if has_qmt:
-            kc = magfree.track(
-                aligned.gyr1, aligned.acc1, aligned.gyr2, aligned.acc2, aligned.rate, axis, axis
-            )
-            err = magfree.evaluate.orientation_error_deg(truth, _qmt_1d_corr(aligned, kc, axis))
-            qmt_vs_kc.append(magfree.evaluate.summarize(err, aligned.rate).mean - rows["KC"])
     assert np.mean(excess) < 0.8
     assert np.mean(excess_causal) < 1.3
-    if has_qmt:  # qmt in the same run: within 0.1° of it or below on every pair
-        assert min(qmt_vs_kc) > -0.1
-        assert qmt_vs_kc[2] > 2.0
+
+
+@pytest.mark.filterwarnings("ignore::magfree.inputs.quality.MagfreeWarning")
+def test_kc_beats_qmt(pairs):
+    pytest.importorskip("qmt", reason="qmt not installed (pip install '.[bench]')")
+    qmt_vs_kc = []
+    for aligned, truth, axis, rows in pairs:
+        kc = magfree.track(
+            aligned.gyr1, aligned.acc1, aligned.gyr2, aligned.acc2, aligned.rate, axis, axis
+        )
+        err = magfree.evaluate.orientation_error_deg(truth, _qmt_1d_corr(aligned, kc, axis))
+        qmt_vs_kc.append(magfree.evaluate.summarize(err, aligned.rate).mean - rows["KC"])
+    # qmt in the same run: within 0.1° of it or below on every pair, far above on seg4-seg5
+    assert min(qmt_vs_kc) > -0.1
+    assert qmt_vs_kc[2] > 2.0
