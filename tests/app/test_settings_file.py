@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 import magfree
@@ -46,8 +48,15 @@ def test_keys_mirror_the_settings_tree(tmp_path):
         ("axes = 3\n", ["'axes' must be a table"]),
         ("heading_drift = 'fast'\n", ["'heading_drift' must be a number"]),
         ("[axes]\nmax_iterations = 2.5\n", ["'axes.max_iterations' must be an integer"]),
-        ("check_units = 1\n", ["'check_units' must be true or false"]),
-        ("heading_drift = -1\n", ["Settings.heading_drift", "positive"]),
+        ("[fusion]\nrest_bias_estimation = 1\n", ["'fusion.rest_bias_estimation' must be true"]),
+        ("check_units = false\n", ["'check_units' is not a settings-file key", "--no-unit-check"]),
+        ("heading_drift = -1\n", ["'heading_drift' must be a positive number, got -1"]),
+        ("heading_drift = nan\n", ["'heading_drift' must be a positive number, got nan"]),
+        ("axis_refresh_max = 1\n", ["'axis_refresh_max' must be at least axis_refresh"]),
+        ("[fusion]\ntau_acc = -2\n", ["'fusion.tau_acc' must be a positive number"]),
+        ("[axes]\nmax_chunks = 0\n", ["'axes.max_chunks' must be an integer ≥ 1, got 0"]),
+        ("[axes]\nmax_hinge_residual_deg = -3\n", ["'axes.max_hinge_residual_deg' must be"]),
+        ("[axes]\nconverged_std_deg = nan\n", ["'axes.converged_std_deg' must be a finite"]),
         ("heading_drift = \n", ["not a valid TOML"]),
     ],
 )
@@ -66,6 +75,20 @@ def test_a_missing_file_is_refused(tmp_path):
         load_settings(tmp_path / "nowhere.toml")
 
 
+def test_a_binary_file_is_one_line_naming_the_file(tmp_path):
+    path = tmp_path / "settings.toml"
+    path.write_bytes(b"heading_drift = 0.05\n\xd0\x00\xff\n")
+    with pytest.raises(ValueError, match="not UTF-8 text") as info:
+        load_settings(path)
+    assert str(info.value).startswith(str(path))
+
+
+def test_whole_numbers_for_float_fields_are_floats(tmp_path):
+    s = load_settings(_toml(tmp_path, "heading_drift = 1\n[axes]\nmax_hinge_residual_deg = 10\n"))
+    assert type(s.heading_drift) is float and type(s.axes.max_hinge_residual_deg) is float
+    assert type(s.axes.max_chunks) is int
+
+
 @pytest.fixture(scope="module")
 def pair(tmp_path_factory):
     return write_pair(tmp_path_factory.mktemp("pair"))
@@ -82,6 +105,22 @@ def test_track_uses_the_settings_and_records_them(pair, tmp_path, capsys):
     code, _, err = run_cli(["track", a, b, *axis_args(), "-o", out], capsys)
     assert code == 0 and "do not fit" not in err
     assert read_metadata(out)["settings"] == "magfree.Settings defaults"
+
+
+def test_evaluate_records_the_settings_in_its_json(pair, tmp_path, capsys):
+    a, b, truth = pair
+    tuned = _toml(tmp_path, "[fusion]\ntau_acc = 2\n")
+    out = tmp_path / "ev.json"
+    code, _, err = run_cli(
+        ["evaluate", a, b, *axis_args(), "--truth", truth, "--settings", tuned, "--json", out],
+        capsys,
+    )
+    assert code == 0, err
+    assert json.loads(out.read_text())["settings"] == {"fusion.tau_acc": 2.0}
+    plain = ["evaluate", a, b, *axis_args(), "--truth", truth, "--json", out]
+    code, _, err = run_cli(plain, capsys)
+    assert code == 0, err
+    assert json.loads(out.read_text())["settings"] == "magfree.Settings defaults"
 
 
 @pytest.mark.parametrize("command", ["track", "evaluate", "batch", "stream"])
