@@ -3,7 +3,7 @@
 The same rule serves :func:`magfree.track`, :class:`magfree.HingeTracker`, the file readers
 behind ``magfree track``/``batch``/``evaluate`` and ``magfree stream``; only the consequence of a
 unit contradiction differs (the CLI stops and names the flag, the library warns). For a stream
-of samples, :class:`magfree.app.stream_watch.StreamWatch` applies it.
+of samples, :class:`magfree.inputs.stream_watch.StreamWatch` applies it.
 
 The rule, for one ``(N, 3)`` signal in its declared unit (judged in SI: rad/s, m/s²):
 

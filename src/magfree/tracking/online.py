@@ -23,8 +23,8 @@ from dataclasses import fields
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..app.stream_watch import StreamWatch
 from ..inputs import dropouts, plausibility, validate
+from ..inputs.stream_watch import StreamWatch
 from ..settings import Settings
 from ..stages import fusion
 from ..stages.axes import HingeAxes, HingeAxisEstimator
@@ -99,7 +99,7 @@ class HingeTracker:
         :meth:`update_batch` call.
     n : int
         Samples processed so far.
-    screen : magfree.app.stream_watch.StreamWatch
+    screen : magfree.inputs.stream_watch.StreamWatch
         The input rule: samples beyond any real IMU's full scale are dropouts; the units
         (deg/s, g, mg) are judged once on the first 10 s and a contradiction is warned about
         (``MagfreeWarning``), a dead sensor raises ``ValueError``. Replace it to judge

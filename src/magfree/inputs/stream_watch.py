@@ -10,14 +10,14 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..inputs.plausibility import (
+from .plausibility import (
     FULL_SCALE,
     check_alive,
     check_gyro_scale,
     judge_unit,
     unit_message,
 )
-from ..inputs.quality import warn
+from .quality import warn
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from magfree.app.stream_watch import StreamWatch
 from magfree.inputs.quality import MagfreeWarning
+from magfree.inputs.stream_watch import StreamWatch
 from magfree.sim.simulate import simulate_hinge
 
 
