@@ -20,7 +20,8 @@ def test_vectorised_outputs_are_eq1_angle_and_residual(rng):
     delta = rng.uniform(-np.pi, np.pi, n)
     C1, C2 = h.axis_pairs(q1, q2)
     q_rel, alpha, res = h.outputs(C1, C2, np.exp(0.5j * delta))
-    expected = joint.relative_orientation(q1, q2, delta)
+    expected = h.relative_orientation(q1, q2, delta)  # eq. (1), as track() computes it
+    np.testing.assert_array_equal(expected, joint.relative_orientation(q1, q2, delta))
     np.testing.assert_allclose(q_rel, expected, atol=1e-12)
     a_ref, r_ref = joint.angle_and_residual(expected, h.axis1, h.axis2)
     np.testing.assert_allclose(np.angle(np.exp(1j * (alpha - a_ref))), 0.0, atol=1e-9)

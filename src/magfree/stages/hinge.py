@@ -89,6 +89,18 @@ class Hinge:
         """
         return constraint.hinge_quat_parts(q_E1_S1, q_E2_S2, self.frames)
 
+    @staticmethod
+    def relative_orientation(
+        q_E1_S1: FloatArray, q_E2_S2: FloatArray, delta: FloatArray
+    ) -> FloatArray:
+        """Eq. (1): ``q_S1_S2 = inverse(q_E1_S1) ⊗ R_z(δ) ⊗ q_E2_S2`` ``(N, 4)`` from the
+        orientations ``(N, 4)`` and δ ``(N,)``, rad.
+
+        :func:`magfree.stages.joint.relative_orientation`; :meth:`outputs` computes it with
+        the joint angle from :meth:`axis_pairs`.
+        """
+        return joint.relative_orientation(q_E1_S1, q_E2_S2, delta)
+
     def outputs(
         self, C1: ComplexArray, C2: ComplexArray, e: ComplexArray
     ) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -1,9 +1,15 @@
-"""``track``: the whole flow on whole arrays (offline; causally by ``causal``).
+"""``track``: the whole flow on whole arrays, offline (``causal=True``: ``causal`` runs the
+streaming tracker on them).
 
-raw samples → 6D fusion of each sensor (``fusion``) → heading offset δ(t) from the hinge
-constraint (``heading``) → relative orientation by eq. (1) and joint angle (``joint``). A
-two-axis joint (``dof=2``) takes the same flow with its own model
-(:class:`~magfree.stages.two_axis.TwoAxisJoint`, ``heading_two_axis``).
+checked input (``inputs.validate``; untrusted samples made dropouts, ``notes.screen``) →
+dropouts bridged or cut into segments (``inputs.dropouts``) → 6D fusion of each sensor,
+segment by segment (``stages.fusion``) → the axes, given or estimated from the motion
+(``stages.axes``) → the joint model built once from them: a :class:`~magfree.stages.hinge.Hinge`
+(``dof=1``) or a :class:`~magfree.stages.two_axis.TwoAxisJoint` (``dof=2``) → heading offset
+δ(t) from its constraint in each joint segment (``stages.heading``, ``stages.heading_two_axis``;
+fixed by a known pose or the magnetometers for the ``6d``/``9d`` baselines) → relative
+orientation by eq. (1), one quaternion sign → joint angle(s) and residual from the model →
+warnings (``notes``) → :class:`~magfree.tracking.results.TrackResult`.
 """
 
 from __future__ import annotations
@@ -17,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from .. import quat
 from ..inputs import dropouts, quality, validate
 from ..settings import Settings
-from ..stages import fusion, heading, joint
+from ..stages import fusion, heading
 from ..stages.axes import HingeAxes, estimate_hinge_axes, given_axes
 from ..stages.heading import HeadingParams, estimate_heading
 from ..stages.heading_two_axis import HeadingStart, estimate_heading_two_axis
@@ -242,8 +248,11 @@ def track(
                 starts.append(start)
     if method == "kc" and two is not None:
         found += notes.heading_starts(starts, delta, rate, causal)
-    q_rel = joint.relative_orientation(q1, q2, np.nan_to_num(delta))
+    q_rel = model.relative_orientation(q1, q2, np.nan_to_num(delta))  # eq. (1)
     q_rel[np.isnan(delta)] = np.nan
+    # one sign: continuous, the first finite row with w ≥ 0. Not SignContinuity.chunk (the
+    # trackers'): across a run of NaN rows make_continuous keeps the flip parity where that
+    # continues the last finite row; the offline sign after a long gap would change
     q_rel = quat.make_continuous(q_rel)
     first = int(np.argmax(np.isfinite(q_rel[:, 0])))
     if q_rel[first, 0] < 0:
