@@ -79,6 +79,7 @@ def run_case(what: str, source: str, minutes: float, shared: str) -> dict:
 
     import magfree
     from magfree.stages import heading, joint
+    from magfree.stages.hinge import Hinge
 
     warnings.simplefilter("ignore")
     g1, a1, g2, a2, rate, ax1, ax2 = load_input(source, minutes, Path(shared))
@@ -112,7 +113,7 @@ def run_case(what: str, source: str, minutes: float, shared: str) -> dict:
             params = magfree.Settings().heading_params(rate)
 
             def stage():
-                est = heading.estimate_heading(q1, q2, j1, j2, params)
+                est = heading.estimate_heading(q1, q2, Hinge(j1, j2), params)
                 joint.relative_orientation(q1, q2, est.delta)
 
             out["seconds"] = best_of(stage)

@@ -30,6 +30,7 @@ from magfree.sim.simulate import simulate_hinge
 from magfree.stages import _blocks, _scan, fusion, heading, joint
 from magfree.stages._threads import one_blas_thread
 from magfree.stages.axes import HingeAxisEstimator
+from magfree.stages.hinge import Hinge
 
 
 def best(fn, repeats: int = 5) -> float:
@@ -59,6 +60,7 @@ def block_sizes(rec) -> None:
 def scan_blocks(rec) -> None:
     q1, q2 = rec.quat1, rec.quat2
     params = magfree.Settings().heading_params(rec.rate)
+    hinge = Hinge(rec.axis1, rec.axis2)
     print("\n## offline heading filter, 1 h at 100 Hz, by scan block (stages._scan.BLOCK)")
     print("| block | ms |")
     print("|---:|---:|")
@@ -66,9 +68,7 @@ def scan_blocks(rec) -> None:
     try:
         for size in (32, 64, 128, 256, 512):
             _scan.BLOCK = size
-            ms = 1e3 * best(
-                lambda: heading.estimate_heading(q1, q2, rec.axis1, rec.axis2, params), 3
-            )
+            ms = 1e3 * best(lambda: heading.estimate_heading(q1, q2, hinge, params), 3)
             print(f"| {size} | {ms:.1f} |")
     finally:
         _scan.BLOCK = default

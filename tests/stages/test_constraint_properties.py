@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 import magfree
 from magfree import quat
 from magfree.stages import constraint, heading, joint
+from magfree.stages.hinge import Hinge
 
 from ..hinge_data import perfect_hinge
 
@@ -30,8 +31,9 @@ def _hinge(seed, axis1, axis2, delta, n=200):
 def test_turning_both_reference_frames_leaves_q_rel_unchanged(seed, a1, a2, delta, turn):
     j1, j2, q1, q2, _ = _hinge(seed, a1, a2, delta)
     r = quat.rot_z(turn)
-    est = heading.estimate_heading(q1, q2, j1, j2, PARAMS)
-    est_t = heading.estimate_heading(quat.multiply(r, q1), quat.multiply(r, q2), j1, j2, PARAMS)
+    hinge = Hinge(j1, j2)
+    est = heading.estimate_heading(q1, q2, hinge, PARAMS)
+    est_t = heading.estimate_heading(quat.multiply(r, q1), quat.multiply(r, q2), hinge, PARAMS)
     q_a = joint.relative_orientation(q1, q2, est.delta)
     q_b = joint.relative_orientation(quat.multiply(r, q1), quat.multiply(r, q2), est_t.delta)
     assert np.max(quat.relative_angle(q_a, q_b)) < 1e-6
@@ -41,8 +43,8 @@ def test_turning_both_reference_frames_leaves_q_rel_unchanged(seed, a1, a2, delt
 @given(seeds, axes, axes, angles)
 def test_swapping_the_sensors_inverts_q_rel(seed, a1, a2, delta):
     j1, j2, q1, q2, _ = _hinge(seed, a1, a2, delta)
-    fwd = heading.estimate_heading(q1, q2, j1, j2, PARAMS)
-    back = heading.estimate_heading(q2, q1, j2, j1, PARAMS)
+    fwd = heading.estimate_heading(q1, q2, Hinge(j1, j2), PARAMS)
+    back = heading.estimate_heading(q2, q1, Hinge(j2, j1), PARAMS)
     q_fwd = joint.relative_orientation(q1, q2, fwd.delta)
     q_back = joint.relative_orientation(q2, q1, back.delta)
     assert np.max(quat.relative_angle(quat.conj(q_fwd), q_back)) < 1e-6
@@ -52,7 +54,7 @@ def test_swapping_the_sensors_inverts_q_rel(seed, a1, a2, delta):
 @given(seeds, axes, axes, angles)
 def test_a_perfect_hinge_gives_zero_residual_and_the_true_q_rel(seed, a1, a2, delta):
     j1, j2, q1, q2, q_rel = _hinge(seed, a1, a2, delta)
-    est = heading.estimate_heading(q1, q2, j1, j2, PARAMS)
+    est = heading.estimate_heading(q1, q2, Hinge(j1, j2), PARAMS)
     q = joint.relative_orientation(q1, q2, est.delta)
     assert np.max(joint.residual(q, j1, j2)) < 1e-6
     assert np.max(quat.relative_angle(q_rel, q)) < 1e-6

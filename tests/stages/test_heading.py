@@ -57,7 +57,7 @@ def test_window_solution_is_the_global_minimum_of_eq3(rng):
     p = _params(gauss_newton_steps=3)
     for delta in (-3.0, -1.0, 0.5, 2.9):
         q1, q2, _, _ = perfect_hinge(rng, 20 * p.block, j1, j2, delta)
-        est = heading.estimate_heading(q1, q2, j1, j2, p)
+        est = heading.estimate_heading(q1, q2, Hinge(j1, j2), p)
         assert np.allclose(np.angle(np.exp(1j * (est.window_delta - delta))), 0, atol=1e-8)
         assert np.allclose(np.angle(np.exp(1j * (est.delta - delta))), 0, atol=1e-8)
         # and it is a minimum of the Euler cost: nudging δ raises it
@@ -80,7 +80,7 @@ def test_vertical_axis_carries_no_information_and_delta_is_held(rng):
     mid = slice(n // 4, 3 * n // 4)
     q1[mid] = yaw1[mid]
     q2[mid] = yaw2[mid]
-    est = heading.estimate_heading(q1, q2, j, j, p)
+    est = heading.estimate_heading(q1, q2, Hinge(j, j), p)
     assert np.allclose(est.observability[mid], 0, atol=1e-12)
     assert np.all(est.rating[mid][p.block * 5 : -p.block * 5] < est.rating[: n // 8].mean())
     assert np.allclose(np.angle(np.exp(1j * (est.delta - 1.0))), 0, atol=1e-6)  # no jump
@@ -93,8 +93,8 @@ def test_rest_counts_a_fraction_of_its_information(rng):
     q1, q2, _, _ = perfect_hinge(rng, n, j, j, 0.2)
     rest = np.zeros(n, bool)
     rest[n // 2 :] = True
-    est = heading.estimate_heading(q1, q2, j, j, p, rest)
-    moving = heading.estimate_heading(q1, q2, j, j, p)
+    est = heading.estimate_heading(q1, q2, Hinge(j, j), p, rest)
+    moving = heading.estimate_heading(q1, q2, Hinge(j, j), p)
     assert est.rating[-10 * p.block] < moving.rating[-10 * p.block]
     assert np.allclose(np.angle(np.exp(1j * (est.delta - 0.2))), 0, atol=1e-8)
 

@@ -342,12 +342,9 @@ def _stack(rows: list[FloatArray]) -> FloatArray:
 def estimate_heading(
     q_E1_S1: FloatArray,
     q_E2_S2: FloatArray,
-    axis1: FloatArray,
-    axis2: FloatArray,
+    hinge: Hinge,
     params: HeadingParams,
     rest: BoolArray | None = None,
-    *,
-    hinge: Hinge | None = None,
 ) -> HeadingEstimate:
     """Offline heading offset δ(t) of two 6D orientations from the hinge constraint.
 
@@ -358,22 +355,19 @@ def estimate_heading(
     ----------
     q_E1_S1, q_E2_S2 : (N, 4) arrays
         6D orientations of the two sensors.
-    axis1, axis2 : (3,) arrays
-        Unit hinge axis in S1 and in S2.
+    hinge : Hinge
+        The hinge constraint of the two axes (``Hinge(axis1, axis2)``, unit axes in S1 and S2).
     params : HeadingParams
     rest : (N,) bool array, optional
         Both sensors rest at the sample: at rest the measurement errors do not average out
         (the same inclination errors repeat), so such samples count ``rest_information`` of
         their information.
-    hinge : Hinge, optional
-        ``Hinge(axis1, axis2)`` when the caller holds it already (built here otherwise).
 
     Returns
     -------
     HeadingEstimate
     """
     n = len(q_E1_S1)
-    hinge = hinge or Hinge(axis1, axis2)
     z = sample_measurements(q_E1_S1, q_E2_S2, hinge)
     Z, W = window_sums(z, params, rest)
     m = len(Z)

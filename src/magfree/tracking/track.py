@@ -298,7 +298,7 @@ def _heading(
     """Offline δ, its variance, the observability ``(n,)`` and the 2-DoF start of one joint
     segment."""
     if isinstance(model, Hinge):
-        est = estimate_heading(q1, q2, model.axis1, model.axis2, params, rest, hinge=model)
+        est = estimate_heading(q1, q2, model, params, rest)
         return est.delta, est.variance, est.observability, None
     est2 = estimate_heading_two_axis(q1, q2, model, params, rest)
     return est2.delta, est2.variance, est2.observability, est2.start
