@@ -74,10 +74,10 @@ def sample_measurements(q_E1_S1: FloatArray, q_E2_S2: FloatArray, hinge: Hinge) 
 
     Samples whose orientation is not finite measure nothing (``z = 0``).
     """
-    return measured(hinge.measurements(q_E1_S1, q_E2_S2))
+    return zero_unmeasured(hinge.measurements(q_E1_S1, q_E2_S2))
 
 
-def measured(z: ComplexArray) -> ComplexArray:
+def zero_unmeasured(z: ComplexArray) -> ComplexArray:
     """``z`` with the samples that are not finite (no orientation) set to 0.
 
     ``z`` itself when all are finite (checked by one sum), else a new array.
@@ -209,7 +209,7 @@ class CausalHeading:
         if z is None:
             z = sample_measurements(q_E1_S1, q_E2_S2, self.hinge)
         else:
-            z = measured(z)
+            z = zero_unmeasured(z)
         head = min(n, B - self._count)  # samples that complete the partial window
         mag = np.abs(z)
         self.last_observability = mag
