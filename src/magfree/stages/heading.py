@@ -265,15 +265,15 @@ class CausalHeading:
         p = self.params
         B = p.block
         m = len(Z)
-        A = B_ = None
+        cos_part = sin_part = None  # of q_H1_H2 = cos(δ/2)·cos_part + sin(δ/2)·sin_part
         if p.gauss_newton_steps > 0:
             q1w = np.concatenate((_stack(self._buf1), q_E1_S1[head : head + (m - 1) * B]))
             q2w = np.concatenate((_stack(self._buf2), q_E2_S2[head : head + (m - 1) * B]))
-            A, B_ = self.hinge.quat_parts(q1w, q2w)
+            cos_part, sin_part = self.hinge.quat_parts(q1w, q2w)
         # causal unwrapping reference: S_k = Z_k + λ S_{k-1}, unwrapped against the last one
         first = self.ref is None
         S, ref = hf.reference(Z, p.ref_lambda, self.S, self.ref)
-        y, info = hf.solve_windows(Z, W, ref, A, B_, p)
+        y, info = hf.solve_windows(Z, W, ref, cos_part, sin_part, p)
         x0 = float(ref[0]) if first else self.x
         x, P = hf.kalman_filter(y, info, p, x0, self.P)
         self.S, self.ref = complex(S[-1]), float(ref[-1])
@@ -374,10 +374,11 @@ def estimate_heading(
     if m == 0:
         return _estimate(np.zeros(n), np.full(n, INITIAL_VARIANCE), params, z)
     ref = hf.reference(Z, params.ref_lambda)[1]
-    A = B_ = None
+    cos_part = sin_part = None  # of q_H1_H2 = cos(δ/2)·cos_part + sin(δ/2)·sin_part
     if params.gauss_newton_steps > 0:
-        A, B_ = hinge.quat_parts(q_E1_S1[: m * params.block], q_E2_S2[: m * params.block])
-    y, info = hf.solve_windows(Z, W, ref, A, B_, params)
+        k = m * params.block
+        cos_part, sin_part = hinge.quat_parts(q_E1_S1[:k], q_E2_S2[:k])
+    y, info = hf.solve_windows(Z, W, ref, cos_part, sin_part, params)
     x, P = hf.kalman_filter(y, info, params, float(ref[0]), INITIAL_VARIANCE)
     xs, Ps = hf.rts_smoother(x, P, params)
     delta, var = _interpolate(xs, Ps, n, params.block)

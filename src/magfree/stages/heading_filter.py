@@ -114,14 +114,16 @@ def solve_window(
 ) -> tuple[float, float]:
     """:func:`solve_windows` for one window: solution (rad, near ``ref``) and information.
 
-    ``parts``: ``A, B_`` of the window's samples for the Gauss-Newton steps (None: the closed
-    form only, in plain floats).
+    ``parts``: ``cos_part, sin_part`` of the window's samples for the Gauss-Newton steps (None:
+    the closed form only, in plain floats).
     """
     if parts is None:
         rot = Z * complex(math.cos(ref), -math.sin(ref))
         return ref + math.atan2(rot.imag, rot.real), W * params.info_scale
-    A, B_ = parts
-    ys, infos = solve_windows(np.array([Z]), np.array([W]), np.array([ref]), A, B_, params)
+    cos_part, sin_part = parts
+    ys, infos = solve_windows(
+        np.array([Z]), np.array([W]), np.array([ref]), cos_part, sin_part, params
+    )
     return float(ys[0]), float(infos[0])
 
 
@@ -129,8 +131,8 @@ def solve_windows(
     Z: ComplexArray,
     W: FloatArray,
     ref: FloatArray,
-    A: FloatArray | None,
-    B_: FloatArray | None,
+    cos_part: FloatArray | None,
+    sin_part: FloatArray | None,
     params: HeadingParams,
 ) -> tuple[FloatArray, FloatArray]:
     """Minimise eq. (3) in every window at once.
@@ -141,10 +143,10 @@ def solve_windows(
         Window sums from :func:`window_sums`.
     ref : (M,) array
         Unwrapped reference (rad); each solution is taken on the branch nearest to it.
-    A, B_ : (M·block, 4) arrays or None
-        :meth:`magfree.stages.hinge.Hinge.quat_parts` of the windows' samples, for the
-        Gauss-Newton steps
-        on the Euler residuals; None skips them.
+    cos_part, sin_part : (M·block, 4) arrays or None
+        The δ-free parts of ``q_H1_H2(δ) = cos(δ/2)·cos_part + sin(δ/2)·sin_part`` of the
+        windows' samples (:meth:`magfree.stages.hinge.Hinge.quat_parts`), for the Gauss-Newton
+        steps on the Euler residuals; None skips them.
     params : HeadingParams
 
     Returns
@@ -155,16 +157,16 @@ def solve_windows(
     # closed-form global minimum of the chord form of eq. (3)
     delta = ref + np.angle(Z * np.exp(-1j * ref))
     info = W * params.info_scale
-    if A is None or B_ is None or params.gauss_newton_steps <= 0 or len(Z) == 0:
+    if cos_part is None or sin_part is None or params.gauss_newton_steps <= 0 or len(Z) == 0:
         return delta, info
     m = len(Z)
-    # samples without orientation (dropouts) contribute nothing: A = B = 0 gives β = γ = 0
-    Ab = np.nan_to_num(A).reshape(m, params.block, 4)
-    Bb = np.nan_to_num(B_).reshape(m, params.block, 4)
+    # samples without orientation (dropouts) contribute nothing: both parts 0 give β = γ = 0
+    cos_w = np.nan_to_num(cos_part).reshape(m, params.block, 4)  # (M, block, 4): per window
+    sin_w = np.nan_to_num(sin_part).reshape(m, params.block, 4)
     H = np.zeros(m)
     for step in range(params.gauss_newton_steps + 1):
         # eq. (3): e(δ) = Σ β² + γ²; Gauss-Newton: δ ← δ − Σ(β β' + γ γ') / Σ(β'² + γ'²)
-        beta, gamma, dbeta, dgamma = constraint.residuals(Ab, Bb, delta[:, None])
+        beta, gamma, dbeta, dgamma = constraint.residuals(cos_w, sin_w, delta[:, None])
         H = np.sum(dbeta * dbeta + dgamma * dgamma, axis=1)
         if step == params.gauss_newton_steps:
             break
