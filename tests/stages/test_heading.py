@@ -99,13 +99,14 @@ def test_rest_counts_a_fraction_of_its_information(rng):
     assert np.allclose(np.angle(np.exp(1j * (est.delta - 0.2))), 0, atol=1e-8)
 
 
-def test_causal_push_in_pieces_equals_whole(rng):
+def test_causal_update_batch_in_pieces_equals_whole(rng):
     j = constraint.unit_axis([0.4, 0.4, 0.8])
     p = _params(rate=90.9, gauss_newton_steps=1)
     q1, q2, _, _ = perfect_hinge(rng, 777, j, j, -2.5)
-    whole = heading.CausalHeading(p, Hinge(j, j)).push(q1, q2)
+    whole = heading.CausalHeading(p, Hinge(j, j)).update_batch(q1, q2)
     parts = heading.CausalHeading(p, Hinge(j, j))
-    pieces = [parts.push(q1[a:b], q2[a:b]) for a, b in ((0, 1), (1, 7), (7, 300), (300, 777))]
+    cuts = ((0, 1), (1, 7), (7, 300), (300, 777))
+    pieces = [parts.update_batch(q1[a:b], q2[a:b]) for a, b in cuts]
     x_parts = np.concatenate([x for x, _ in pieces])
     assert np.allclose(x_parts, whole[0], atol=1e-12, equal_nan=True)
     assert np.allclose(np.concatenate([v for _, v in pieces]), whole[1], rtol=1e-12)
@@ -113,8 +114,8 @@ def test_causal_push_in_pieces_equals_whole(rng):
     assert np.isnan(whole[0][0]) and whole[1][0] == heading.INITIAL_VARIANCE
     assert np.isnan(whole[0][: p.block - 1]).all()  # the first window ends at sample block - 1
     assert np.isfinite(whole[0][p.block - 1 :]).all()
-    # the steps behind push: values held for counts that add up to the chunk
+    # the steps behind update_batch: values held for counts that add up to the chunk
     steps = heading.CausalHeading(p, Hinge(j, j))
-    x, P, counts = steps.push_steps(q1, q2)
+    x, P, counts = steps.update_batch_steps(q1, q2)
     assert counts.sum() == len(q1) and len(x) == len(P) == len(counts)
     assert np.allclose(np.repeat(x, counts), whole[0], atol=1e-12, equal_nan=True)

@@ -1,8 +1,8 @@
 """Every twin of the heading filter held to the others (the model: VQF's one comparison test).
 
 Pairs of ``heading_filter`` (one window in floats / all windows as arrays), then the whole flow
-of ``CausalHeading`` per sample (``push_one``), in chunks (``push_steps``: its per-window loop
-for short chunks, its scans for long ones) and the offline forward pass (``window_sums`` →
+of ``CausalHeading`` per sample (``update``), in chunks (``update_batch_steps``: its per-window
+loop for short chunks, its scans for long ones) and the offline forward pass (``window_sums`` →
 ``reference`` → ``solve_windows`` → ``kalman_filter``, as ``estimate_heading`` runs it before
 smoothing), with and without Gauss-Newton steps and rest phases.
 """
@@ -87,13 +87,13 @@ def test_per_sample_chunks_and_offline_forward_pass_agree(rng, gn):
     x1, P1 = np.empty(n), np.empty(n)
     for k in range(n):
         zr, zi = hinge.measurement_1(tuple(q1[k].tolist()), tuple(q2[k].tolist()))
-        one.push_one(zr, zi, q1[k], q2[k], bool(rest[k]))
+        one.update(zr, zi, q1[k], q2[k], bool(rest[k]))
         x1[k] = one.x if one.ref is not None else np.nan
         P1[k] = one.P
     # in chunks: 1, 7, many windows at once (scans), a few windows (loop), the rest
     edges = [0, 1, 8, 8 + 80 * p.block, 8 + 83 * p.block + 5, n]
     ch = heading.CausalHeading(p, Hinge(j1, j2))
-    out = [ch.push(q1[a:b], q2[a:b], rest[a:b]) for a, b in itertools.pairwise(edges)]
+    out = [ch.update_batch(q1[a:b], q2[a:b], rest[a:b]) for a, b in itertools.pairwise(edges)]
     x2 = np.concatenate([x for x, _ in out])
     P2 = np.concatenate([v for _, v in out])
     np.testing.assert_allclose(x2, x1, rtol=0, atol=1e-9, equal_nan=True)

@@ -39,7 +39,7 @@ BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.intp]
 ComplexArray = NDArray[np.complex128]
 
-_LOOP_WINDOWS = 64  # up to this many windows in a chunk, push_steps loops over them in Python
+_LOOP_WINDOWS = 64  # up to this many windows in a chunk, update_batch_steps loops in Python
 
 
 @dataclass(frozen=True)
@@ -129,11 +129,13 @@ def _weights(mag: FloatArray, params: HeadingParams, rest: BoolArray | None) -> 
 class CausalHeading:
     """The causal heading estimator as a state machine: one window at a time, bounded memory.
 
-    :meth:`push` takes any number of samples at once and is vectorised over them (windows,
-    reference, Kalman filter as scans); :meth:`push_one` is its per-sample twin in plain Python
-    for the streaming tracker. Both run the same recurrences on the same state, so pushing a
-    recording in one piece, in chunks, or sample by sample gives the same numbers up to
-    rounding. Memory is one window of samples (only when Gauss-Newton steps are on).
+    :meth:`update_batch` takes any number of samples at once and is vectorised over them
+    (windows, reference, Kalman filter as scans; :meth:`update_batch_steps` gives its output as
+    steps); :meth:`update` is its per-sample twin in plain Python. The verbs are those of
+    :class:`magfree.HingeTracker`, which calls :meth:`update` and :meth:`update_batch_steps`.
+    Both run the same recurrences on the same state, so feeding a recording in one piece, in
+    chunks, or sample by sample gives the same numbers up to rounding. Memory is one window of
+    samples (only when Gauss-Newton steps are on).
 
     Each sample's output is the filter state after the last window that ended at or before it;
     before the first window (after a start or a reset) has ended, δ is NaN with the prior
@@ -152,7 +154,7 @@ class CausalHeading:
         self._count = 0
         self._buf1: list[FloatArray] = []  # partial window's orientations (Gauss-Newton only)
         self._buf2: list[FloatArray] = []
-        self.last_observability = np.empty(0)  # |z| of the samples of the last push
+        self.last_observability = np.empty(0)  # |z| of the samples of the last update_batch
 
     # --- vectorised -------------------------------------------------------------------------
 
@@ -175,7 +177,7 @@ class CausalHeading:
         self._buf1 = [_NAN4] * len(self._buf1)
         self._buf2 = [_NAN4] * len(self._buf2)
 
-    def push(
+    def update_batch(
         self, q_E1_S1: FloatArray, q_E2_S2: FloatArray, rest: BoolArray | None = None
     ) -> tuple[FloatArray, FloatArray]:
         """Feed ``n`` samples ``(n, 4)``; δ (rad, unwrapped) and its variance at each, ``(n,)``.
@@ -183,17 +185,18 @@ class CausalHeading:
         ``rest`` ``(n,)``: both sensors rest at the sample (its information is scaled by
         ``rest_information``).
         """
-        x, P, counts = self.push_steps(q_E1_S1, q_E2_S2, rest)
+        x, P, counts = self.update_batch_steps(q_E1_S1, q_E2_S2, rest)
         return np.repeat(x, counts), np.repeat(P, counts)
 
-    def push_steps(
+    def update_batch_steps(
         self,
         q_E1_S1: FloatArray,
         q_E2_S2: FloatArray,
         rest: BoolArray | None = None,
         z: ComplexArray | None = None,
     ) -> tuple[FloatArray, FloatArray, IntArray]:
-        """:meth:`push` as steps: δ and variance ``(s,)``, each held for ``counts[i]`` samples.
+        """:meth:`update_batch` as steps: δ and variance ``(s,)``, each held for ``counts[i]``
+        samples.
 
         The output is constant between window ends, so callers can compute what depends on δ
         once per step and spread it with ``np.repeat(values, counts)``; the counts sum to n.
@@ -282,7 +285,7 @@ class CausalHeading:
 
     # --- per sample -------------------------------------------------------------------------
 
-    def push_one(
+    def update(
         self, zr: float, zi: float, q1: FloatArray, q2: FloatArray, rest: bool = False
     ) -> None:
         """Feed one sample's measurement ``z = zr + i·zi``; the state is in ``x``, ``P``.
@@ -316,7 +319,7 @@ class CausalHeading:
         self, Z: complex, W: float, parts: tuple[FloatArray, FloatArray] | None = None
     ) -> None:
         """Close one window of sums ``Z``, ``W`` in plain Python: reference, eq. (3), one
-        Kalman step; the twin of one step of :meth:`push_steps`' vectorised flow.
+        Kalman step; the twin of one step of :meth:`update_batch_steps`' vectorised flow.
 
         ``parts``: :meth:`Hinge.quat_parts` of the window's samples, for the
         Gauss-Newton steps (None: the closed form only).

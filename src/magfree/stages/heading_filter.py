@@ -2,7 +2,7 @@
 
 One window of samples, summed to ``Z = Σ w z`` and ``W = Σ w |z|`` (``heading.window_sums``),
 goes through three steps; each is written here twice, side by side — a scalar form in plain
-Python (one window at a time, for :meth:`CausalHeading.push_one` and short chunks) and a
+Python (one window at a time, for :meth:`CausalHeading.update` and short chunks) and a
 vectorised form over all windows at once (chunks of the causal filter, the offline estimate):
 
 ==========================  =======================  ===============================

@@ -412,7 +412,7 @@ class CausalTwoAxisHeading:
         """Feed ``n`` samples' ``w``, ``d`` ``(n,)``: δ and variance as steps ``(s,)``.
 
         Each step holds for ``counts[i]`` samples (the counts sum to n), as the hinge's
-        :meth:`~magfree.stages.heading.CausalHeading.push_steps`.
+        :meth:`~magfree.stages.heading.CausalHeading.update_batch_steps`.
         """
         n = len(w)
         B = self.params.block

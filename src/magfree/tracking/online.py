@@ -299,7 +299,7 @@ class HingeTracker:
                 self.observability = 0.0
                 online_two_axis.no_output(self)
             elif h is not None:
-                h.push_one(0.0, 0.0, _NAN4, _NAN4)
+                h.update(0.0, 0.0, _NAN4, _NAN4)
                 self._set_heading(h.x if h.ref is not None else math.nan, h.P)
                 self.observability = 0.0
             self.quat_rel = _NAN4
@@ -324,7 +324,7 @@ class HingeTracker:
         t1, t2 = q1.tolist(), q2.tolist()
         zr, zi = hinge.measurement_1(t1, t2)  # the heading measurement z = a_h · conj(b_h)
         self.observability = math.hypot(zr, zi)
-        h.push_one(zr, zi, q1, q2, rest)
+        h.update(zr, zi, q1, q2, rest)
         delta = self._set_heading(h.x, h.P)
         if h.ref is None:  # no heading window has ended yet: no estimate
             self.heading_offset = math.nan
@@ -485,7 +485,7 @@ class HingeTracker:
                 continue
             if a > 0 or reset1[0] or reset2[0]:
                 h.reset()
-            x_part, P_part, c_part = h.push_steps(q1[a:b], q2[a:b], rest[a:b], z[a:b])
+            x_part, P_part, c_part = h.update_batch_steps(q1[a:b], q2[a:b], rest[a:b], z[a:b])
             xs.append(x_part)
             Ps.append(P_part)
             counts.append(c_part)
