@@ -250,19 +250,22 @@ class HingeTracker:
             validate.one_sample(g1, a1, g2, a2)
         if not self.screen.done:
             self.screen.add(g1, a1, g2, a2)
-        return self._step(g1, a1, g2, a2)
+        return self._update_checked(g1, a1, g2, a2)
 
-    def _step(self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray) -> FloatArray:
-        """One sample of checked ``(3,)`` float arrays: the flow, then the axis estimate."""
+    def _update_checked(
+        self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
+    ) -> FloatArray:
+        """:meth:`update` of checked ``(3,)`` float arrays: the flow, then the axis estimate."""
         self.n += 1
-        q = self._update_one(g1, a1, g2, a2)
+        q = self._track_sample(g1, a1, g2, a2)
         if self._online is not None:
             self._online.after_sample(self.n, stepwise=True)
         return q
 
-    def _update_one(
+    def _track_sample(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
     ) -> FloatArray:
+        """The flow of one sample (dropouts, fusion, δ, eq. 1, outputs): sets the attributes."""
         h = self._heading
         # one sum of a sensor's 6 values is finite only if all are (NaN and ±inf propagate)
         l1, m1, l2, m2 = g1.tolist(), a1.tolist(), g2.tolist(), a2.tolist()
@@ -390,14 +393,14 @@ class HingeTracker:
         pieces = []
         online = self._online
         if online is None:
-            pieces.append(self._process(g1, a1, g2, a2))
+            pieces.append(self._track_piece(g1, a1, g2, a2))
             self.n += n
         else:  # pieces that end where update() would start or take over an axis estimate
             online.schedule_pending(self.n)
             a = 0
             while a < n:
                 b = online.piece_end(self.n, a, n)
-                pieces.append(self._process(g1[a:b], a1[a:b], g2[a:b], a2[a:b]))
+                pieces.append(self._track_piece(g1[a:b], a1[a:b], g2[a:b], a2[a:b]))
                 self.n += b - a
                 a = b
                 online.after_sample(self.n, stepwise=False)
@@ -432,14 +435,14 @@ class HingeTracker:
         names = [f.name for f in fields(StreamChunk) if getattr(self, f.name, 0) is not None]
         rows = []
         for k in range(len(g1)):
-            self._step(g1[k], a1[k], g2[k], a2[k])
+            self._update_checked(g1[k], a1[k], g2[k], a2[k])
             rows.append([getattr(self, name) for name in names])
         columns = zip(*rows, strict=True)
         chunk = StreamChunk(**{k: np.array(c) for k, c in zip(names, columns, strict=True)})
         self.last_chunk = chunk
         return chunk.quat_rel
 
-    def _process(
+    def _track_piece(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
     ) -> StreamChunk:
         """The batch flow for samples that all use the same axes."""
