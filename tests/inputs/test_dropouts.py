@@ -43,10 +43,10 @@ def test_causal_gaps_chunked_equals_per_sample(rng):
     for start, length in [(0, 4), (100, 3), (400, 40), (1000, 12), (2990, 10)]:
         g[start : start + length] = np.nan
     ref = dropouts.CausalGaps(100.0, 0.1)
-    one = [ref.process_one(g[i], a[i], bool(np.isfinite(g[i]).all())) for i in range(n)]
+    one = [ref.bridge_one(g[i], a[i], bool(np.isfinite(g[i]).all())) for i in range(n)]
     cuts = np.unique(np.concatenate(([0, 1, 2, 405, 1005, 2995], rng.choice(n, 40), [n])))
     chunked = dropouts.CausalGaps(100.0, 0.1)
-    parts = [chunked.process(g[s:e], a[s:e]) for s, e in itertools.pairwise(cuts)]
+    parts = [chunked.bridge(g[s:e], a[s:e]) for s, e in itertools.pairwise(cuts)]
     gf = np.concatenate([p[0] for p in parts])
     skip = np.concatenate([p[2] for p in parts])
     reset = np.concatenate([p[3] for p in parts])

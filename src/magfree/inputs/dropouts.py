@@ -127,7 +127,7 @@ class CausalGaps:
     The first ``k = floor(max_bridge_gap · rate)`` samples of a gap repeat the last finite
     sample (zero-order hold); later samples of the gap are skipped; the first finite sample
     after a skipped one asks for a reset of the sensor's filter and of the heading estimate.
-    :meth:`process` handles a chunk vectorised, :meth:`process_one` one sample; both keep the
+    :meth:`bridge` handles a chunk vectorised, :meth:`bridge_one` one sample; both keep the
     same state. Memory is bounded: gap statistics, not a list of gaps.
     """
 
@@ -143,7 +143,7 @@ class CausalGaps:
         self.first_long: list[tuple[int, int]] = []  # up to 5 (start, stop), absolute samples
         self._gap_start = 0
 
-    def process(
+    def bridge(
         self, gyr: FloatArray, acc: FloatArray
     ) -> tuple[FloatArray, FloatArray, BoolArray, BoolArray]:
         """One chunk ``(n, 3)``: filled signals, rows to skip, rows before which to reset."""
@@ -183,7 +183,7 @@ class CausalGaps:
         self.n += n
         return gyr_f, acc_f, skipped, reset
 
-    def process_one(
+    def bridge_one(
         self, gyr: FloatArray, acc: FloatArray, finite: bool
     ) -> tuple[FloatArray, FloatArray, bool, bool]:
         """One sample: (gyr, acc) to use, skip it, reset before it."""

@@ -277,8 +277,8 @@ class HingeTracker:
             ok1 = not self.screen.beyond_full_scale(g1[None], a1[None])[0]  # a dropout
         if ok2 and (max(map(abs, l2)) > _GYR_FULL_SCALE or max(map(abs, m2)) > _ACC_FULL_SCALE):
             ok2 = not self.screen.beyond_full_scale(g2[None], a2[None])[0]
-        g1, a1, skip1, reset1 = self._gaps1.process_one(g1, a1, ok1)
-        g2, a2, skip2, reset2 = self._gaps2.process_one(g2, a2, ok2)
+        g1, a1, skip1, reset1 = self._gaps1.bridge_one(g1, a1, ok1)
+        g2, a2, skip2, reset2 = self._gaps2.bridge_one(g2, a2, ok2)
         if reset1 or reset2:
             if reset1:
                 self._fusion1.restart()
@@ -447,8 +447,8 @@ class HingeTracker:
     ) -> StreamChunk:
         """The batch flow for samples that all use the same axes."""
         n = len(g1)
-        g1, a1, skip1, reset1 = self._gaps1.process(g1, a1)
-        g2, a2, skip2, reset2 = self._gaps2.process(g2, a2)
+        g1, a1, skip1, reset1 = self._gaps1.bridge(g1, a1)
+        g2, a2, skip2, reset2 = self._gaps2.bridge(g2, a2)
         q1, rest1 = self._fusion1.run(g1, a1, skip1, reset1)
         q2, rest2 = self._fusion2.run(g2, a2, skip2, reset2)
         rest = rest1 & rest2
