@@ -18,7 +18,7 @@ rating                      :func:`rating_from_variance` (floats or arrays)
 The drift model (δ a random walk with variance ``q`` per window) lives in :func:`kalman_step`,
 :func:`kalman_filter` and :func:`rts_smoother` and its numbers in :class:`HeadingParams`
 (``Settings.heading_params``); changing it means changing these and nothing else.
-``tests/test_heading_filter.py`` holds every pair of twins, and the per-sample, chunked and
+``tests/stages/test_heading_filter.py`` holds every pair of twins, and the per-sample, chunked and
 offline forward passes of the whole flow, to each other.
 """
 
