@@ -1,0 +1,4 @@
+"""The command line and what it runs: ``cli`` (commands, parser; ``cli_options``,
+``settings_file``) → ``runner`` (one recording: load, track, write) and ``batch`` → ``report``
+(plots, ``figures``); ``live``, ``livecmd`` (streams, LSL); ``demo``.
+"""
