@@ -1,4 +1,6 @@
-"""Settings of the tracker: one frozen dataclass, every field with its unit and default."""
+"""The one settings tree: :class:`Settings` (heading filter, dropouts, online axes, units) holding
+:class:`~magfree.FusionSettings` (``fusion``) and :class:`~magfree.AxisSettings` (``axes``); frozen
+dataclasses, every field with its unit and default."""
 
 from __future__ import annotations
 
@@ -143,6 +145,11 @@ class Settings:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"Settings.{name}: must be a positive number, got {value!r}")
+        if not isinstance(self.axes_angle_estimate, bool):
+            raise ValueError(
+                f"Settings.axes_angle_estimate: must be True or False, got "
+                f"{self.axes_angle_estimate!r}"
+            )
         if self.axes_angle_deg is not None and not (
             isinstance(self.axes_angle_deg, (int, float)) and 10.0 <= self.axes_angle_deg <= 170.0
         ):

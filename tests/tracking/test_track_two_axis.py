@@ -163,6 +163,8 @@ def test_the_angle_between_the_axes_is_estimated_offline_and_can_be_given_or_kep
 def test_settings_of_the_angle_are_checked():
     with pytest.raises(ValueError, match=r"Settings\.axes_angle_deg"):
         magfree.Settings(axes_angle_deg=5.0)
+    with pytest.raises(ValueError, match=r"Settings\.axes_angle_estimate"):
+        magfree.Settings(axes_angle_estimate="no")
     with pytest.raises(ValueError, match=r"Settings\.axes_angle_max_std_deg"):
         magfree.Settings(axes_angle_max_std_deg=0.0)
     rec = simulate_hinge(duration=10.0, rate=50.0, seed=3)

@@ -7,8 +7,8 @@ Layer inlets) and :class:`~magfree.tracking.online.HingeTracker`. For every samp
   (a dropout, one output row each, as ``track`` makes NaN rows), a time that does not increase
   is refused (no output, a warning), the rate is checked against the first intervals; without
   timestamps sample ``k`` is at ``k / rate``;
-- judges the units by the rule of :mod:`magfree.io.checks` on the first seconds, and again on each
-  later block of samples (:class:`~magfree.app.live_units.UnitJudge`);
+- judges the units by the rule of :mod:`magfree.inputs.plausibility` on the first seconds, and
+  again on each later block of samples (:class:`~magfree.app.live_units.UnitJudge`);
 - says what the tracker does, one line per event (:class:`~magfree.app.live_events.Events`):
   estimating the axes, axes converged (with their certainty), long dropouts, phases where δ is
   not observable.
@@ -105,7 +105,7 @@ class LiveTracker:
         self.gaps = 0
         self.glitches = 0  # samples taken as glitches (dropouts)
 
-    def push(self, t: float | None, raw: list[float], where: str = "") -> list[Row]:
+    def update(self, t: float | None, raw: list[float], where: str = "") -> list[Row]:
         """One input sample: its time (s; None or NaN: unknown) and its 12 raw values.
 
         Returns the output rows it gives: one, none (its time was refused), or more (a gap

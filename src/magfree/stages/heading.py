@@ -39,7 +39,7 @@ BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.intp]
 ComplexArray = NDArray[np.complex128]
 
-_LOOP_WINDOWS = 64  # up to this many windows in a chunk, push_steps loops over them in Python
+_LOOP_WINDOWS = 64  # up to this many windows in a chunk, update_batch_steps loops in Python
 
 
 @dataclass(frozen=True)
@@ -74,10 +74,10 @@ def sample_measurements(q_E1_S1: FloatArray, q_E2_S2: FloatArray, hinge: Hinge) 
 
     Samples whose orientation is not finite measure nothing (``z = 0``).
     """
-    return measured(hinge.measurements(q_E1_S1, q_E2_S2))
+    return zero_unmeasured(hinge.measurements(q_E1_S1, q_E2_S2))
 
 
-def measured(z: ComplexArray) -> ComplexArray:
+def zero_unmeasured(z: ComplexArray) -> ComplexArray:
     """``z`` with the samples that are not finite (no orientation) set to 0.
 
     ``z`` itself when all are finite (checked by one sum), else a new array.
@@ -129,11 +129,13 @@ def _weights(mag: FloatArray, params: HeadingParams, rest: BoolArray | None) -> 
 class CausalHeading:
     """The causal heading estimator as a state machine: one window at a time, bounded memory.
 
-    :meth:`push` takes any number of samples at once and is vectorised over them (windows,
-    reference, Kalman filter as scans); :meth:`push_one` is its per-sample twin in plain Python
-    for the streaming tracker. Both run the same recurrences on the same state, so pushing a
-    recording in one piece, in chunks, or sample by sample gives the same numbers up to
-    rounding. Memory is one window of samples (only when Gauss-Newton steps are on).
+    :meth:`update_batch` takes any number of samples at once and is vectorised over them
+    (windows, reference, Kalman filter as scans; :meth:`update_batch_steps` gives its output as
+    steps); :meth:`update` is its per-sample twin in plain Python. The verbs are those of
+    :class:`magfree.HingeTracker`, which calls :meth:`update` and :meth:`update_batch_steps`.
+    Both run the same recurrences on the same state, so feeding a recording in one piece, in
+    chunks, or sample by sample gives the same numbers up to rounding. Memory is one window of
+    samples (only when Gauss-Newton steps are on).
 
     Each sample's output is the filter state after the last window that ended at or before it;
     before the first window (after a start or a reset) has ended, δ is NaN with the prior
@@ -152,7 +154,7 @@ class CausalHeading:
         self._count = 0
         self._buf1: list[FloatArray] = []  # partial window's orientations (Gauss-Newton only)
         self._buf2: list[FloatArray] = []
-        self.last_observability = np.empty(0)  # |z| of the samples of the last push
+        self.last_observability = np.empty(0)  # |z| of the samples of the last update_batch
 
     # --- vectorised -------------------------------------------------------------------------
 
@@ -175,7 +177,7 @@ class CausalHeading:
         self._buf1 = [_NAN4] * len(self._buf1)
         self._buf2 = [_NAN4] * len(self._buf2)
 
-    def push(
+    def update_batch(
         self, q_E1_S1: FloatArray, q_E2_S2: FloatArray, rest: BoolArray | None = None
     ) -> tuple[FloatArray, FloatArray]:
         """Feed ``n`` samples ``(n, 4)``; δ (rad, unwrapped) and its variance at each, ``(n,)``.
@@ -183,17 +185,18 @@ class CausalHeading:
         ``rest`` ``(n,)``: both sensors rest at the sample (its information is scaled by
         ``rest_information``).
         """
-        x, P, counts = self.push_steps(q_E1_S1, q_E2_S2, rest)
+        x, P, counts = self.update_batch_steps(q_E1_S1, q_E2_S2, rest)
         return np.repeat(x, counts), np.repeat(P, counts)
 
-    def push_steps(
+    def update_batch_steps(
         self,
         q_E1_S1: FloatArray,
         q_E2_S2: FloatArray,
         rest: BoolArray | None = None,
         z: ComplexArray | None = None,
     ) -> tuple[FloatArray, FloatArray, IntArray]:
-        """:meth:`push` as steps: δ and variance ``(s,)``, each held for ``counts[i]`` samples.
+        """:meth:`update_batch` as steps: δ and variance ``(s,)``, each held for ``counts[i]``
+        samples.
 
         The output is constant between window ends, so callers can compute what depends on δ
         once per step and spread it with ``np.repeat(values, counts)``; the counts sum to n.
@@ -209,7 +212,7 @@ class CausalHeading:
         if z is None:
             z = sample_measurements(q_E1_S1, q_E2_S2, self.hinge)
         else:
-            z = measured(z)
+            z = zero_unmeasured(z)
         head = min(n, B - self._count)  # samples that complete the partial window
         mag = np.abs(z)
         self.last_observability = mag
@@ -265,15 +268,15 @@ class CausalHeading:
         p = self.params
         B = p.block
         m = len(Z)
-        A = B_ = None
+        cos_part = sin_part = None  # of q_H1_H2 = cos(δ/2)·cos_part + sin(δ/2)·sin_part
         if p.gauss_newton_steps > 0:
             q1w = np.concatenate((_stack(self._buf1), q_E1_S1[head : head + (m - 1) * B]))
             q2w = np.concatenate((_stack(self._buf2), q_E2_S2[head : head + (m - 1) * B]))
-            A, B_ = self.hinge.quat_parts(q1w, q2w)
+            cos_part, sin_part = self.hinge.quat_parts(q1w, q2w)
         # causal unwrapping reference: S_k = Z_k + λ S_{k-1}, unwrapped against the last one
         first = self.ref is None
         S, ref = hf.reference(Z, p.ref_lambda, self.S, self.ref)
-        y, info = hf.solve_windows(Z, W, ref, A, B_, p)
+        y, info = hf.solve_windows(Z, W, ref, cos_part, sin_part, p)
         x0 = float(ref[0]) if first else self.x
         x, P = hf.kalman_filter(y, info, p, x0, self.P)
         self.S, self.ref = complex(S[-1]), float(ref[-1])
@@ -282,7 +285,7 @@ class CausalHeading:
 
     # --- per sample -------------------------------------------------------------------------
 
-    def push_one(
+    def update(
         self, zr: float, zi: float, q1: FloatArray, q2: FloatArray, rest: bool = False
     ) -> None:
         """Feed one sample's measurement ``z = zr + i·zi``; the state is in ``x``, ``P``.
@@ -316,7 +319,7 @@ class CausalHeading:
         self, Z: complex, W: float, parts: tuple[FloatArray, FloatArray] | None = None
     ) -> None:
         """Close one window of sums ``Z``, ``W`` in plain Python: reference, eq. (3), one
-        Kalman step; the twin of one step of :meth:`push_steps`' vectorised flow.
+        Kalman step; the twin of one step of :meth:`update_batch_steps`' vectorised flow.
 
         ``parts``: :meth:`Hinge.quat_parts` of the window's samples, for the
         Gauss-Newton steps (None: the closed form only).
@@ -342,12 +345,9 @@ def _stack(rows: list[FloatArray]) -> FloatArray:
 def estimate_heading(
     q_E1_S1: FloatArray,
     q_E2_S2: FloatArray,
-    axis1: FloatArray,
-    axis2: FloatArray,
+    hinge: Hinge,
     params: HeadingParams,
     rest: BoolArray | None = None,
-    *,
-    hinge: Hinge | None = None,
 ) -> HeadingEstimate:
     """Offline heading offset δ(t) of two 6D orientations from the hinge constraint.
 
@@ -358,32 +358,30 @@ def estimate_heading(
     ----------
     q_E1_S1, q_E2_S2 : (N, 4) arrays
         6D orientations of the two sensors.
-    axis1, axis2 : (3,) arrays
-        Unit hinge axis in S1 and in S2.
+    hinge : Hinge
+        The hinge constraint of the two axes (``Hinge(axis1, axis2)``, unit axes in S1 and S2).
     params : HeadingParams
     rest : (N,) bool array, optional
         Both sensors rest at the sample: at rest the measurement errors do not average out
         (the same inclination errors repeat), so such samples count ``rest_information`` of
         their information.
-    hinge : Hinge, optional
-        ``Hinge(axis1, axis2)`` when the caller holds it already (built here otherwise).
 
     Returns
     -------
     HeadingEstimate
     """
     n = len(q_E1_S1)
-    hinge = hinge or Hinge(axis1, axis2)
     z = sample_measurements(q_E1_S1, q_E2_S2, hinge)
     Z, W = window_sums(z, params, rest)
     m = len(Z)
     if m == 0:
         return _estimate(np.zeros(n), np.full(n, INITIAL_VARIANCE), params, z)
     ref = hf.reference(Z, params.ref_lambda)[1]
-    A = B_ = None
+    cos_part = sin_part = None  # of q_H1_H2 = cos(δ/2)·cos_part + sin(δ/2)·sin_part
     if params.gauss_newton_steps > 0:
-        A, B_ = hinge.quat_parts(q_E1_S1[: m * params.block], q_E2_S2[: m * params.block])
-    y, info = hf.solve_windows(Z, W, ref, A, B_, params)
+        k = m * params.block
+        cos_part, sin_part = hinge.quat_parts(q_E1_S1[:k], q_E2_S2[:k])
+    y, info = hf.solve_windows(Z, W, ref, cos_part, sin_part, params)
     x, P = hf.kalman_filter(y, info, params, float(ref[0]), INITIAL_VARIANCE)
     xs, Ps = hf.rts_smoother(x, P, params)
     delta, var = _interpolate(xs, Ps, n, params.block)

@@ -23,8 +23,8 @@ from dataclasses import fields, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..app.stream_watch import StreamWatch
 from ..inputs import dropouts, plausibility, validate
+from ..inputs.stream_watch import StreamWatch
 from ..settings import Settings
 from ..stages import fusion
 from ..stages.axes import HingeAxes, HingeAxisEstimator
@@ -103,7 +103,7 @@ class HingeTracker:
         :meth:`update_batch` call.
     n : int
         Samples processed so far.
-    screen : magfree.app.stream_watch.StreamWatch
+    screen : magfree.inputs.stream_watch.StreamWatch
         The input rule: samples beyond any real IMU's full scale are dropouts; the units
         (deg/s, g, mg) are judged once on the first 10 s and a contradiction is warned about
         (``MagfreeWarning``), a dead sensor raises ``ValueError``. Replace it to judge
@@ -219,7 +219,8 @@ class HingeTracker:
             self.axes_angle = given_angle(self._two)  # not estimated causally
             if self.settings.axes_angle_deg is not None:  # the user's angle between the axes
                 self._two = self._two.with_angle(math.radians(self.settings.axes_angle_deg))
-                self.axes_angle = replace(self.axes_angle, angle_deg=self.settings.axes_angle_deg)
+                deg = float(self.settings.axes_angle_deg)
+                self.axes_angle = replace(self.axes_angle, angle_deg=deg)
             self._heading = CausalTwoAxisHeading(self._heading_params, self._two)
             return
         if self._heading is not None and float(j1 @ self.axis1) < 0:
@@ -259,19 +260,22 @@ class HingeTracker:
             validate.one_sample(g1, a1, g2, a2)
         if not self.screen.done:
             self.screen.add(g1, a1, g2, a2)
-        return self._step(g1, a1, g2, a2)
+        return self._update_checked(g1, a1, g2, a2)
 
-    def _step(self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray) -> FloatArray:
-        """One sample of checked ``(3,)`` float arrays: the flow, then the axis estimate."""
+    def _update_checked(
+        self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
+    ) -> FloatArray:
+        """:meth:`update` of checked ``(3,)`` float arrays: the flow, then the axis estimate."""
         self.n += 1
-        q = self._update_one(g1, a1, g2, a2)
+        q = self._track_sample(g1, a1, g2, a2)
         if self._online is not None:
             self._online.after_sample(self.n, stepwise=True)
         return q
 
-    def _update_one(
+    def _track_sample(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
     ) -> FloatArray:
+        """The flow of one sample (dropouts, fusion, δ, eq. 1, outputs): sets the attributes."""
         h = self._heading
         # one sum of a sensor's 6 values is finite only if all are (NaN and ±inf propagate)
         l1, m1, l2, m2 = g1.tolist(), a1.tolist(), g2.tolist(), a2.tolist()
@@ -283,8 +287,8 @@ class HingeTracker:
             ok1 = not self.screen.beyond_full_scale(g1[None], a1[None])[0]  # a dropout
         if ok2 and (max(map(abs, l2)) > _GYR_FULL_SCALE or max(map(abs, m2)) > _ACC_FULL_SCALE):
             ok2 = not self.screen.beyond_full_scale(g2[None], a2[None])[0]
-        g1, a1, skip1, reset1 = self._gaps1.process_one(g1, a1, ok1)
-        g2, a2, skip2, reset2 = self._gaps2.process_one(g2, a2, ok2)
+        g1, a1, skip1, reset1 = self._gaps1.bridge_one(g1, a1, ok1)
+        g2, a2, skip2, reset2 = self._gaps2.bridge_one(g2, a2, ok2)
         if reset1 or reset2:
             if reset1:
                 self._fusion1.restart()
@@ -308,7 +312,7 @@ class HingeTracker:
                 self.observability = 0.0
                 online_two_axis.no_output(self)
             elif h is not None:
-                h.push_one(0.0, 0.0, _NAN4, _NAN4)
+                h.update(0.0, 0.0, _NAN4, _NAN4)
                 self._set_heading(h.x if h.ref is not None else math.nan, h.P)
                 self.observability = 0.0
             self.quat_rel = _NAN4
@@ -333,7 +337,7 @@ class HingeTracker:
         t1, t2 = q1.tolist(), q2.tolist()
         zr, zi = hinge.measurement_1(t1, t2)  # the heading measurement z = a_h · conj(b_h)
         self.observability = math.hypot(zr, zi)
-        h.push_one(zr, zi, q1, q2, rest)
+        h.update(zr, zi, q1, q2, rest)
         delta = self._set_heading(h.x, h.P)
         if h.ref is None:  # no heading window has ended yet: no estimate
             self.heading_offset = math.nan
@@ -399,14 +403,14 @@ class HingeTracker:
         pieces = []
         online = self._online
         if online is None:
-            pieces.append(self._process(g1, a1, g2, a2))
+            pieces.append(self._track_piece(g1, a1, g2, a2))
             self.n += n
         else:  # pieces that end where update() would start or take over an axis estimate
             online.schedule_pending(self.n)
             a = 0
             while a < n:
                 b = online.piece_end(self.n, a, n)
-                pieces.append(self._process(g1[a:b], a1[a:b], g2[a:b], a2[a:b]))
+                pieces.append(self._track_piece(g1[a:b], a1[a:b], g2[a:b], a2[a:b]))
                 self.n += b - a
                 a = b
                 online.after_sample(self.n, stepwise=False)
@@ -441,20 +445,20 @@ class HingeTracker:
         names = [f.name for f in fields(StreamChunk) if getattr(self, f.name, 0) is not None]
         rows = []
         for k in range(len(g1)):
-            self._step(g1[k], a1[k], g2[k], a2[k])
+            self._update_checked(g1[k], a1[k], g2[k], a2[k])
             rows.append([getattr(self, name) for name in names])
         columns = zip(*rows, strict=True)
         chunk = StreamChunk(**{k: np.array(c) for k, c in zip(names, columns, strict=True)})
         self.last_chunk = chunk
         return chunk.quat_rel
 
-    def _process(
+    def _track_piece(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
     ) -> StreamChunk:
         """The batch flow for samples that all use the same axes."""
         n = len(g1)
-        g1, a1, skip1, reset1 = self._gaps1.process(g1, a1)
-        g2, a2, skip2, reset2 = self._gaps2.process(g2, a2)
+        g1, a1, skip1, reset1 = self._gaps1.bridge(g1, a1)
+        g2, a2, skip2, reset2 = self._gaps2.bridge(g2, a2)
         q1, rest1 = self._fusion1.run(g1, a1, skip1, reset1)
         q2, rest2 = self._fusion2.run(g2, a2, skip2, reset2)
         rest = rest1 & rest2
@@ -494,7 +498,7 @@ class HingeTracker:
                 continue
             if a > 0 or reset1[0] or reset2[0]:
                 h.reset()
-            x_part, P_part, c_part = h.push_steps(q1[a:b], q2[a:b], rest[a:b], z[a:b])
+            x_part, P_part, c_part = h.update_batch_steps(q1[a:b], q2[a:b], rest[a:b], z[a:b])
             xs.append(x_part)
             Ps.append(P_part)
             counts.append(c_part)
