@@ -22,7 +22,9 @@ Per recording: the time of the first converged estimate (s) and the motion onset
 that estimate (largest of the two axes) and the largest error of any converged estimate after
 it; for the simulated classes the count of recordings whose online estimate converges with the
 wrong sign pairing at some refresh (a confident wrong answer online; ``benchmarks/axes.py``
-checks the offline estimate of the whole recording only). ``--log NAME`` prints every refresh
+checks the offline estimate of the whole recording only), with the time and the deciding sign
+source of the first wrong one, and the count of converged refreshes per deciding source, right
+and wrong. ``--log NAME`` prints every refresh
 of the recordings whose name contains NAME.
 """
 
@@ -96,19 +98,36 @@ def refreshes(g1, a1, g2, a2, rate: float, r1=None, r2=None) -> list[Refresh]:
     return out
 
 
-def summary(name: str, log: list[Refresh], onset: float, show: bool) -> bool:
+def summary(
+    name: str,
+    log: list[Refresh],
+    onset: float,
+    show: bool,
+    sources: dict[str, list[int]] | None = None,
+) -> bool:
     """Print one row (and the log when ``show``); True if a converged estimate had the wrong
-    sign pairing (axis2 error above 90°)."""
+    sign pairing (axis2 error above 90°). ``sources``: per deciding sign source, the counts of
+    converged refreshes with the right and the wrong pairing, added to."""
     conv = [r for r in log if r.converged]
     t_conv = conv[0].t if conv else math.nan
     e_conv = max(conv[0].err) if conv else math.nan
     e_after = max((max(r.err) for r in conv), default=math.nan)
-    wrong = any(r.err[1] > 90.0 for r in conv)
+    wrong_at = [r for r in conv if r.err[1] > 90.0]
+    wrong = bool(wrong_at)
+    first = wrong_at[0].est if wrong else None
+    note = (
+        f"  WRONG PAIRING at {wrong_at[0].t:.1f} s (by {first.sign_source}, t "
+        f"{first.sign_margin:.1f})"
+        if first is not None
+        else ""
+    )
     print(
         f"{name:<26}{bench_axes.fmt(t_conv, 7, 1)}{bench_axes.fmt(onset, 7, 1)}"
-        f"{bench_axes.fmt(e_conv, 9, 1)}{bench_axes.fmt(e_after, 10, 1)}"
-        f"{'  WRONG PAIRING' if wrong else ''}"
+        f"{bench_axes.fmt(e_conv, 9, 1)}{bench_axes.fmt(e_after, 10, 1)}{note}"
     )
+    if sources is not None:
+        for r in conv:
+            sources.setdefault(r.est.sign_source, [0, 0])[r.err[1] > 90.0] += 1
     if show:
         for r in log:
             std = r.est.axis_std_deg
@@ -162,6 +181,7 @@ def simulated(seeds: int, show: str | None) -> None:
     print(f"## Simulated: online estimate against the simulator's axes ({seeds} seeds per case)\n")
     print(HEAD)
     wrong: dict[str, int] = {}
+    sources: dict[str, list[int]] = {}
     for case, over in bench_axes.ROBOT_CASES.items():
         wrong[case] = 0
         for seed in range(seeds):
@@ -170,7 +190,7 @@ def simulated(seeds: int, show: str | None) -> None:
             )
             name = f"robot: {case} {seed}"
             log = refreshes(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
-            wrong[case] += summary(name, log, 0.0, show is not None and show in name)
+            wrong[case] += summary(name, log, 0.0, show is not None and show in name, sources)
     for seed in range(min(seeds, 4)):
         rec = simulate_hinge(duration=60.0, rate=100.0, seed=seed)
         name = f"default 60 s {seed}"
@@ -179,6 +199,9 @@ def simulated(seeds: int, show: str | None) -> None:
     print("\nrobot-like cases, recordings with a converged online estimate of the wrong pairing:")
     for case, n in wrong.items():
         print(f"  {case:<20}{n:>3} of {seeds}")
+    print("\nrobot-like cases, converged refreshes by the evidence that decided the pairing:")
+    for src, (right, bad) in sorted(sources.items()):
+        print(f"  {src:<24}{right:>5} right{bad:>5} wrong")
     print()
 
 
