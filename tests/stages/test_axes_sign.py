@@ -142,6 +142,34 @@ def test_conflicting_sources_leave_the_pairing_undecided():
         assert (not ax.identifiable) or pairing(rec, ax) > 0.99
 
 
+# online (causal VQF) orientations: while the filters' gyroscope bias estimates settle, their
+# inclination is ~1° off for tens of seconds, more than the axis leaves the horizontal. These
+# (overrides, seed, seconds) gave a confidently wrong pairing online before the evidence was
+# weighed against what that error can fake through the axes (issue 13; 12 of the 100 recordings
+# of benchmarks/axes_online.py then, by inclination, accelerometers and gyroscopes alike)
+ONLINE_WRONG_BEFORE = [
+    ({"axis_tilt_amplitude": 0.01}, 11, 8.5),  # accelerometers, t 9.0
+    ({"axis_tilt_amplitude": 0.01}, 1, 16.4),  # inclination, t 6.3
+    ({"axis_tilt_amplitude": 0.01}, 7, 14.4),  # inclination, t 5.5
+    ({"axis_tilt_amplitude": 0.01}, 15, 24.3),  # accelerometers, t 4.9
+    ({"joint_band": (0.05, 0.3), "translation_amplitude": 0.3}, 3, 6.4),  # inclination
+]
+
+
+@pytest.mark.parametrize(("overrides", "seed", "seconds"), ONLINE_WRONG_BEFORE)
+def test_online_robot_like_motion_right_signs_or_not_identifiable(overrides, seed, seconds):
+    rec = robot(seed, **overrides)
+    n = round(seconds * rec.rate)
+    # as HingeTracker estimates online: its own online filters, the first second left out
+    est = HingeAxisEstimator(rec.rate, AxisSettings(settle_time=1.0))
+    est.update_batch(rec.gyr1[:n], rec.acc1[:n], rec.gyr2[:n], rec.acc2[:n])
+    ax = est.estimate()
+    if ax.identifiable:
+        assert pairing(rec, ax) > 0.99, (ax.sign_source, ax.sign_evidence)
+    else:
+        assert ax.message
+
+
 # --- not a hinge pair ---------------------------------------------------------------------------
 
 

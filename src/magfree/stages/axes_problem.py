@@ -130,6 +130,25 @@ class _Problem:
             b=b,
         )
 
+    def axis_covariance(
+        self, lin: _Linearization, eps: float, sandwich: bool = True
+    ) -> FloatArray | None:
+        """Covariance ``(4, 4)`` of the axes' tangent coordinates (``lin.B1``, ``lin.B2``), rad²;
+        None when the information matrix ``S`` is singular.
+
+        The chunk-clustered sandwich ``S⁻¹ (Σ_c g_c g_cᵀ) S⁻¹`` (left out with
+        ``sandwich=False``) plus the floor ``(ε² L / 3) S⁻¹`` of a systematic error ``eps`` (rad)
+        per sample, correlated over a chunk of L samples (``_axis_std`` in ``axes_solve.py``).
+        """
+        ev, V = np.linalg.eigh(lin.S)
+        if not ev[0] > 1e-12 * max(ev[-1], 1e-300):
+            return None
+        S_inv = (V / ev) @ V.T
+        floor = (eps**2 * (self.m / self.w) / 3.0) * S_inv
+        if not sandwich:
+            return floor
+        return S_inv @ (lin.chunk_grad.T @ lin.chunk_grad) @ S_inv + floor
+
     def refine(self, j1: FloatArray, j2: FloatArray, iterations: int) -> _Refine:
         """Levenberg-Marquardt on (A1) from ``(j1, j2)``, in steps of one pass over the samples;
         its result: the axes and their cost."""

@@ -76,7 +76,8 @@ class HingeAxes:
         Empty when identifiable, else why not.
     sign_evidence : dict of str to float
         t-statistic of each source of sign evidence for the pairing given (positive: for it;
-        NaN where a source could not be evaluated).
+        NaN where a source could not be evaluated); the gyroscopes' at most their evidence over
+        what the orientations' tilt error can fake through the axes (``axes_sign.py``).
     hinge_fit : float
         How well the gyroscopes fit a hinge about these axes, 0..1: the share of the relative
         angular velocity (ω2 in S1 minus ω1, mean-square) that lies along ``axis1``: near 1 for

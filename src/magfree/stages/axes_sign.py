@@ -26,7 +26,27 @@ orientations alone. Three pieces of evidence are weighed here, each per chunk or
   accelerations; an inclination error ε of the orientations adds ``g·ε`` to them. In slow motion
   (robots) that error dominates and (A2) is confidently wrong as often as right, so it counts
   only where the RMS horizontal specific force is at least ``sign_acc_min_ratio`` times
-  ``g·ε`` (ε: the slow residual of (A1)).
+  ``g·ε`` (ε: the slow residual of (A1) or the tilt error below, the larger).
+
+The inclination and the gyroscopes judge the pairing through the estimated axes, and where the
+axis barely leaves the horizontal an axis error of a degree fakes as much evidence as the
+motion gives. Online (causal VQF) orientations are ~1° off in inclination for tens of seconds
+while the filters' gyroscope bias estimates settle (offline ~0.1°), and the axes fitted to them
+inherit that error: evidence summed over seconds is then consistent, with a large t-statistic,
+and wrong (issue 13: 12 of 100 simulated robot-like recordings converged online with the wrong
+pairing, at t up to 15). So each of the two is also weighed against what the uncertainty of the
+axes could fake (first order in the axes' tangent coordinates):
+
+- the inclination evidence ``mean(a_z b_z)`` against the full covariance of the axes
+  (as for ``axis_std_deg``), which must leave it ``sign_min_t`` standard deviations from zero;
+- the gyroscope t-statistic is at most ``Σ p1 p2`` over the standard deviation that an axis
+  error caused by the tilt error (the floor part of that covariance with ε = the tilt error)
+  gives it;
+- the accelerometers' gate uses the tilt error too.
+
+The *tilt error* is measured, not assumed: per sensor the RMS of the ~1 s means of
+``acc/|acc| − v`` (along the axis where the axes are concerned), the orientations' slow
+disagreement with the accelerometers, which in slow motion is their inclination error.
 
 A source is *decisive* when its evidence is consistent over the chunks (t-statistic at least
 ``sign_min_t``, at least three units). The pairing is decided only when some source is decisive
@@ -116,10 +136,20 @@ class SignSteps(Stepwise[SignDecision]):
         )
         needed = max(s.sign_inclination_deg, 2.0 * math.degrees(lin.slow_residual))
         self._t_inc = t_inc = t_statistic(d_inc)
-        self._inc_ok = inclination >= needed and decisive(d_inc, t_inc, s)
+        # … and beyond what the uncertainty of the axes could fake
+        self._inc_ok = (
+            inclination >= needed
+            and decisive(d_inc, t_inc, s)
+            and inclination_z(prob, lin, s) >= s.sign_min_t
+        )
         # --- gyroscopes: (S1) -----------------------------------------------------------------
         self._d_gyr = gyro_evidence(prob, j1, j2)
         self._t_gyr = t_statistic(self._d_gyr) if len(self._d_gyr) else math.nan
+        # the t over seconds, at most the evidence over what the orientations' slow tilt error
+        # can fake through the axes: that error lasts for tens of seconds online
+        z_gyr = gyro_z(prob, lin, tilt_error(prob, (j1, j2)))
+        if math.isfinite(self._t_gyr) and abs(z_gyr) < abs(self._t_gyr):
+            self._t_gyr = math.copysign(abs(z_gyr), self._t_gyr)
         self._evidence = {
             "inclination": t_inc if inclination >= needed else 0.0,
             "gyroscope": self._t_gyr,
@@ -263,16 +293,79 @@ def _weigh(
     return SignDecision(src, max(v[1] for v in votes), axes, flip_angle, chosen)
 
 
+def inclination_z(prob: _Problem, lin: _Linearization, s: AxisSettings) -> float:
+    """The inclination evidence ``mean(a_z b_z)`` over the standard deviation that the
+    uncertainty of the axes gives it (covariance as for ``axis_std_deg``); 0 when singular.
+
+    ``a_z b_z`` changes to first order with the axes: ``∂a_z/∂u1 = v1ᵀ B1``,
+    ``∂b_z/∂u2 = v2ᵀ B2`` (``v_k``: the vertical in S_k). Where the axis stays (near) horizontal,
+    the inclination an axis error of this size gives is as large as the evidence.
+    """
+    cov = prob.axis_covariance(lin, max(math.radians(s.model_error_deg), lin.slow_residual))
+    if cov is None:
+        return 0.0
+    az, bz = lin.a[:, 2], lin.b[:, 2]
+    grad = np.concatenate((bz @ (prob.R1[:, 2, :] @ lin.B1), az @ (prob.R2[:, 2, :] @ lin.B2)))
+    grad /= prob.m
+    return float(np.mean(az * bz)) / math.sqrt(max(float(grad @ cov @ grad), 1e-300))
+
+
 def acceleration_power(prob: _Problem, lin: _Linearization, s: AxisSettings) -> tuple[float, float]:
     """``(horizontal, fake)``, m/s²: RMS of the horizontal specific force in E (what tells the
     pairings apart in (A2)) and ``g`` times the orientations' inclination error (the slow
-    residual of (A1), at least ``model_error_deg``), which fakes it."""
+    residual of (A1) or :func:`tilt_error`, the larger, at least ``model_error_deg``), which
+    fakes it."""
     h1 = np.einsum("mij,mj->mi", prob.R1[:, :2, :], prob.acc1)
     h2 = np.einsum("mij,mj->mi", prob.R2[:, :2, :], prob.acc2)
     horizontal = math.sqrt(float(np.mean(np.sum(h1 * h1 + h2 * h2, axis=1))) / 2.0)
     g = float(np.median(np.linalg.norm(prob.acc1, axis=1)))
-    fake = g * max(lin.slow_residual, math.radians(s.model_error_deg))
+    fake = g * max(lin.slow_residual, math.radians(s.model_error_deg), tilt_error(prob))
     return horizontal, fake
+
+
+def tilt_error(prob: _Problem, axes: tuple[FloatArray, FloatArray] | None = None) -> float:
+    """How far the orientations' vertical strays from the accelerometers' slowly, rad.
+
+    Per sensor the RMS over the ~1 s sub-blocks of the block mean of ``acc/|acc| − v_k`` (or,
+    with ``axes``, of its component along ``j_k``); the larger of the two. In slow motion that
+    is the inclination error of the orientations (online filters: ~1° while their gyroscope bias
+    estimate settles, against ~0.1° offline); accelerations of the sensors add to it.
+    """
+    counts = np.diff(np.append(prob.sub_starts, prob.m))[:, None]
+    out = 0.0
+    for k, (R, acc) in enumerate(((prob.R1, prob.acc1), (prob.R2, prob.acc2))):
+        d = acc / np.linalg.norm(acc, axis=1, keepdims=True) - R[:, 2, :]
+        slow = np.add.reduceat(d, prob.sub_starts, axis=0) / counts
+        if axes is not None:
+            slow = slow @ axes[k][:, None]
+        out = max(out, math.sqrt(float(np.mean(np.sum(slow * slow, axis=1)))))
+    return out
+
+
+def gyro_z(prob: _Problem, lin: _Linearization, tilt: float) -> float:
+    """The gyroscope evidence ``Σ p1 p2`` of (S1) over the standard deviation that an axis
+    error caused by an inclination error ``tilt`` (rad, correlated over a chunk) gives it; 0
+    when the information matrix is singular.
+
+    ``p_k = (ω_k × v_k) · j_k`` (less its chunk mean) changes with the axes by
+    ``(ω_k × v_k)ᵀ B_k``; the axis error is the floor part of the covariance of the axes with
+    ``ε = tilt``. Where the axis barely leaves the horizontal, an axis error of a degree moves
+    ``p_k`` as much as the motion does.
+    """
+    cov = prob.axis_covariance(lin, tilt, sandwich=False)
+    if cov is None:
+        return 0.0
+    lengths = np.diff(np.append(prob.starts, prob.m))
+
+    def centred(x: FloatArray) -> FloatArray:
+        mean = prob.chunk_sum(x) / (lengths[:, None] if x.ndim == 2 else lengths)
+        return x - np.repeat(mean, lengths, axis=0)
+
+    c1 = np.cross(prob.gyr1, prob.R1[:, 2, :])
+    c2 = np.cross(prob.gyr2, prob.R2[:, 2, :])
+    p1, p2 = centred(c1 @ lin.j1), centred(c2 @ lin.j2)
+    grad = np.concatenate((p2 @ centred(c1 @ lin.B1), p1 @ centred(c2 @ lin.B2)))
+    return float(p1 @ p2) / math.sqrt(max(float(grad @ cov @ grad), 1e-300))
 
 
 def gyro_evidence(prob: _Problem, j1: FloatArray, j2: FloatArray) -> FloatArray:

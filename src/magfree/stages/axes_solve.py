@@ -297,14 +297,12 @@ def _axis_std(
     deviation is ``√(Σ_c L_c h_c C h_cᵀ / Σ_c L_c)`` with ``h_c = ∂δ_c/∂u`` and ``C`` the
     covariance above.
     """
-    ev, V = np.linalg.eigh(lin.S)
+    ev, _ = np.linalg.eigh(lin.S)
     excitation = float(max(ev[0], 0.0) / prob.m)
     if not ev[0] > 1e-12 * max(ev[-1], 1e-300):
         return np.full(2, np.inf), excitation, math.inf
-    S_inv = (V / ev) @ V.T
-    eps = max(math.radians(s.model_error_deg), lin.slow_residual)
-    mean_len = prob.m / prob.w
-    cov = S_inv @ (lin.chunk_grad.T @ lin.chunk_grad) @ S_inv + (eps**2 * mean_len / 3.0) * S_inv
+    cov = prob.axis_covariance(lin, max(math.radians(s.model_error_deg), lin.slow_residual))
+    assert cov is not None  # S is regular here
     std = np.array(
         [
             math.degrees(math.sqrt(max(np.linalg.eigvalsh(cov[k : k + 2, k : k + 2])[-1], 0.0)))

@@ -55,7 +55,9 @@ class AxisSettings:
         pairing (and at least twice the slow residual). Default 1.
     sign_min_t : float
         Least t-statistic over chunks of a sign decision (or the chunks against it carry at
-        most 5 % of the evidence). Default 3.
+        most 5 % of the evidence); the inclination and gyroscope evidence must also stand this
+        many standard deviations above what the uncertainty of the axes could fake
+        (``axes_sign.py``). Default 3.
     sign_min_reduction : float
         Least relative reduction of the joint-centre residual (A2) for the accelerometers to
         decide the sign pairing. Default 0.2.
