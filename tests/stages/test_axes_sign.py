@@ -170,6 +170,19 @@ def test_online_robot_like_motion_right_signs_or_not_identifiable(overrides, see
         assert ax.message
 
 
+def test_online_inclination_within_the_axis_uncertainty_says_so():
+    # the axis within 0.6° of horizontal: online, the axes fitted to the filters' ~1° error show
+    # a 1.4° inclination with t 6 over the chunks — refused, naming why
+    rec = robot(1, axis_tilt_amplitude=0.01)
+    n = round(16.4 * rec.rate)
+    est = HingeAxisEstimator(rec.rate, AxisSettings(settle_time=1.0))
+    est.update_batch(rec.gyr1[:n], rec.acc1[:n], rec.gyr2[:n], rec.acc2[:n])
+    ax = est.estimate()
+    assert ax.sign_evidence["inclination"] > 3.0
+    assert not ax.identifiable and ax.sign_source == "undecided"
+    assert "within what the uncertainty of the axes can fake" in ax.message
+
+
 # --- not a hinge pair ---------------------------------------------------------------------------
 
 

@@ -137,11 +137,16 @@ class SignSteps(Stepwise[SignDecision]):
         needed = max(s.sign_inclination_deg, 2.0 * math.degrees(lin.slow_residual))
         self._t_inc = t_inc = t_statistic(d_inc)
         # … and beyond what the uncertainty of the axes could fake
-        self._inc_ok = (
-            inclination >= needed
-            and decisive(d_inc, t_inc, s)
-            and inclination_z(prob, lin, s) >= s.sign_min_t
-        )
+        self._inc_ok = inclination >= needed and decisive(d_inc, t_inc, s)
+        self._inc_note = "the axis stays (near) horizontal"
+        if self._inc_ok:
+            z_inc = inclination_z(prob, lin, s)
+            if z_inc < s.sign_min_t:
+                self._inc_ok = False
+                self._inc_note = (
+                    f"the axis inclination found ({inclination:.1f}°) is within what the "
+                    f"uncertainty of the axes can fake (z {z_inc:.1f}, {s.sign_min_t:g} needed)"
+                )
         # --- gyroscopes: (S1) -----------------------------------------------------------------
         self._d_gyr = gyro_evidence(prob, j1, j2)
         self._t_gyr = t_statistic(self._d_gyr) if len(self._d_gyr) else math.nan
@@ -192,7 +197,7 @@ class SignSteps(Stepwise[SignDecision]):
                 self._e_flip,
                 (k1, k2),
                 flip_angle,
-                self._inc_ok,
+                (self._inc_ok, self._inc_note),
                 self._t_inc,
                 self._d_gyr,
                 self._t_gyr,
@@ -210,14 +215,15 @@ def _weigh(
     e_flip: FloatArray,
     flipped: tuple[FloatArray, FloatArray],
     flip_angle: float,
-    inc_ok: bool,
+    inclination: tuple[bool, str],
     t_inc: float,
     d_gyr: FloatArray,
     t_gyr: float,
     evidence: dict[str, float],
 ) -> SignDecision:
     """The decision from every source's evidence (``e_best``, ``e_flip``: the joint-centre
-    residuals per unit of the best and the flipped solution ``flipped``)."""
+    residuals per unit of the best and the flipped solution ``flipped``; ``inclination``:
+    whether the inclination decides, and what to say about it when nothing does)."""
     j1, j2 = lin.j1, lin.j2
     k1, k2 = flipped
     lengths = np.diff(np.append(units, prob.m))
@@ -242,7 +248,7 @@ def _weigh(
     gyr_side = 0.0 if not math.isfinite(t_gyr) else math.copysign(1.0, t_gyr)
     gyr_ok = _for(gyr_side * d_gyr, abs(t_gyr), s)
     votes = []  # (side, t, name) of the decisive sources: +1 for (j1, j2), −1 for the flip
-    if inc_ok:
+    if inclination[0]:
         votes.append((1.0, t_inc, "inclination"))
     if gyr_ok:
         votes.append((gyr_side, abs(t_gyr), "gyroscope"))
@@ -263,7 +269,7 @@ def _weigh(
             "inclination error"
         )
         why = (
-            "the relative sign of the axes is undecided: the axis stays (near) horizontal and "
+            f"the relative sign of the axes is undecided: {inclination[1]} and "
             f"neither the gyroscopes (t {_fmt(t_gyr)}, {s.sign_min_t:g} needed) nor the "
             f"accelerometers ({acc_note}) tell the mirrored solution apart"
         )
