@@ -92,7 +92,8 @@ class Settings:
         Parameters of the hinge-axis estimation (:mod:`magfree.stages.axes`), used when
         ``track()`` or
         :class:`HingeTracker` estimate the axes (offline and online) and for the limit above
-        which given axes are warned not to fit the motion (``max_hinge_residual_deg``). The
+        which given axes are warned not to fit the motion (``max_hinge_residual_deg``; for
+        ``dof=2`` at most 4°, ``tracking.notes.TWO_AXIS_FIT_LIMIT_DEG``). The
         online estimate skips ``max(axes.settle_time, axis_settle)`` s at the start.
     check_units : bool
         Judge whether the gyroscopes and accelerometers are plausibly rad/s and m/s²

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -87,6 +88,24 @@ def test_refusals_name_the_problem():
     for causal in (False, True):
         with pytest.raises(ValueError, match="heading offset: heading offset ambiguous"):
             _track(still, causal=causal)
+
+
+@pytest.mark.parametrize("causal", [False, True])
+def test_swapped_axes_are_said_not_to_fit(causal):
+    # axis1 and axis2 swapped (both unit, 90° apart, so every other check passes): the
+    # relative orientation is several degrees off and α, β are tens of degrees off; correct
+    # axes on the same recording are not warned about
+    rec = simulate_hinge(duration=60.0, rate=50.0, seed=1, dof=2)
+    right = _track(rec, causal=causal)
+    assert not any("do not fit" in w for w in right.warnings)
+    swapped = dataclasses.replace(rec, axis1=rec.axis2, axis2=rec.axis1)
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always", magfree.MagfreeWarning)
+        r = _track_warned(swapped, causal=causal)
+    (note,) = [w for w in r.warnings if "do not fit" in w]
+    assert note.startswith("the given joint axes do not fit the motion: median")
+    assert any(str(w.message) == note for w in said)  # issued as a warning too
+    assert "the two axes swapped" in note and "leave them out" not in note
 
 
 def test_both_axes_vertical_is_warned_with_its_time_span():

@@ -59,7 +59,7 @@ def track_causal(
             quality.unobservable_phases(c.rating, c.observability, c.rest, rate, vertical=vertical)
         )
     )
-    limit = settings.axes.max_hinge_residual_deg
+    limit = notes.fit_limit(settings, dof)
     residual = np.abs(c.residual)
     found.append(notes.axes_fit(residual, j1 is not None, limit, what))
     messages = notes.issue(found)

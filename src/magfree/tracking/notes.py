@@ -44,24 +44,49 @@ def input_notes(arrays: dict[str, FloatArray], rate: float) -> list[str]:
     return [quality.saturation(name, x, rate) for name, x in arrays.items()]
 
 
+# The 2-DoF joint's own limit (deg): its one residual angle γ absorbs less of wrong axes than
+# the hinge's two. Measured median |γ|: correct axes 0.3–2.5° on the DIODEM universal joints
+# (rigid and soft tissue, offline and causal), 3.4° on a simulated one with 6° RMS wobble;
+# axis1 and axis2 swapped 4.4–6.8° on DIODEM, 6–7.7° simulated; an axis in the wrong frame 6–7°.
+TWO_AXIS_FIT_LIMIT_DEG = 4.0
+
+
+def fit_limit(settings: Settings, dof: int) -> float:
+    """The median residual (deg) above which given axes are said not to fit: the hinge's
+    ``Settings.axes.max_hinge_residual_deg``; for ``dof=2`` at most
+    :data:`TWO_AXIS_FIT_LIMIT_DEG`."""
+    limit = settings.axes.max_hinge_residual_deg
+    return limit if dof == 1 else min(limit, TWO_AXIS_FIT_LIMIT_DEG)
+
+
 def axes_fit(residual: FloatArray, given: bool, limit: float, what: str = "hinge axes") -> str:
     """A note when the axes the user gave do not fit the motion ('' when they do, or were
     estimated): a median constraint residual above the limit at which estimated axes are "not
-    a hinge pair" (``limit``, deg: ``Settings.axes.max_hinge_residual_deg``). Correct axes stay
-    well below it (0.5–4.5° on the DIODEM hinges, rigid and soft tissue); a sensor upside down
-    or an axis given in the other sensor's frame gives tens of degrees, and a joint angle nobody
-    can trust while every other check passes. ``what``: the axes' name in the message."""
+    a hinge pair" (``limit``, deg: :func:`fit_limit`). Correct hinge axes stay well below it
+    (0.5–4.5° on the DIODEM hinges, rigid and soft tissue); a sensor upside down or an axis
+    given in the other sensor's frame gives tens of degrees, and a joint angle nobody can trust
+    while every other check passes. ``what``: the axes' name in the message ("joint axes": a
+    two-axis joint, whose axes are not estimated)."""
     res = residual[np.isfinite(residual)]
     if not given or not res.size:
         return ""
     median = float(np.degrees(np.median(res)))
     if median <= limit:
         return ""
+    if what == "joint axes":
+        check = (
+            "check axis1 (in sensor 1's frame) and axis2 (in sensor 2's) against the sensors' "
+            "frames (the two axes swapped, an axis in the other sensor's frame) and the zero pose"
+        )
+    else:
+        check = (
+            "check axis1/axis2 against the sensors' frames (a sensor upside down, an axis in "
+            "the other sensor's frame), or leave them out to estimate them"
+        )
     return (
         f"the given {what} do not fit the motion: median constraint residual {median:.1f}° "
         f"(above {limit:g}°, correct axes stay well below): the joint angle is not to be "
-        "trusted; check axis1/axis2 against the sensors' frames (a sensor upside down, an axis "
-        "in the other sensor's frame), or leave them out to estimate them"
+        f"trusted; {check}"
     )
 
 

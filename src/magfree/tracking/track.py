@@ -282,7 +282,7 @@ def track(
                 )
             )
         )
-    limit = settings.axes.max_hinge_residual_deg
+    limit = notes.fit_limit(settings, dof)
     result = _result(
         q_rel, delta, rating, var, q1, q2, model, rate, method, causal, ref, found, axes, limit
     )
