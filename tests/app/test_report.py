@@ -213,3 +213,21 @@ def test_rating_on_a_perfect_hinge_reaches_its_stated_best(causal):
     best = report.best_rating(rec.rate, causal)
     assert 0.5 < best < 0.75  # documented: 0.71 offline, 0.57 causal
     assert np.nanmax(r.rating) == pytest.approx(best, abs=0.03)
+
+
+def test_report_of_a_two_axis_joint_names_both_angles_and_draws_the_signed_residual(tracked):
+    rec = simulate_hinge(duration=30.0, rate=50.0, seed=1, dof=2)
+    r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, dof=2)
+    beta = np.degrees(r.joint_angles[:, 1])
+    f = report.figures(r, rec.t)
+    assert f.angle2_range_deg == (np.nanmin(beta), np.nanmax(beta))
+    assert f"angle2 β {np.nanmin(beta):.1f}° … {np.nanmax(beta):.1f}°" in f.lines()[0]
+    assert report.figures(tracked[1]).angle2_range_deg is None  # a hinge: its one angle
+    fig = report.plot_report(r, rec.t, rec.quat_rel, "x")
+    labels = [h.get_label() for h in fig.axes[0].get_legend().legend_handles]
+    assert {"angle1 α (about axis1)", "angle2 β (about axis2)"} <= set(labels)
+    ax = _panel(fig, "residual γ")
+    gamma = np.degrees(r.residual)
+    assert gamma.min() < 0 < gamma.max()  # γ takes both signs here, and both are shown
+    assert ax.get_ylim()[0] < gamma.min() and ax.get_ylim()[1] > gamma.max()
+    plt.close(fig)

@@ -32,7 +32,7 @@ class Figures:
     rate : float
         Hz.
     angle_min_deg, angle_max_deg : float
-        Range of the joint angle.
+        Range of the joint angle (of α, the first angle, for a two-axis joint).
     certain_fraction : float
         Fraction of samples with rating ≥ :data:`UNCERTAIN_RATING` (NaN for the baselines).
     missing_fraction : float
@@ -46,6 +46,8 @@ class Figures:
         excess ``error.mean - floor.mean`` compares the same samples).
     truth_offset_s : float or None
         Time offset applied to the truth, s (read at IMU time + offset); None without truth.
+    angle2_range_deg : (float, float) or None
+        Range of β, the second angle of a two-axis joint (None for a hinge).
     """
 
     samples: int
@@ -59,6 +61,7 @@ class Figures:
     error: evaluate.ErrorSummary | None = None
     floor: evaluate.ErrorSummary | None = None
     truth_offset_s: float | None = None
+    angle2_range_deg: tuple[float, float] | None = None
 
     @property
     def excess_deg(self) -> float:
@@ -69,9 +72,15 @@ class Figures:
 
     def lines(self) -> list[str]:
         """The figures as short lines of text."""
+        angles = f"joint angle {self.angle_min_deg:.1f}° … {self.angle_max_deg:.1f}°"
+        if self.angle2_range_deg is not None:
+            lo, hi = self.angle2_range_deg
+            angles = (
+                f"angle1 α {self.angle_min_deg:.1f}° … {self.angle_max_deg:.1f}°, "
+                f"angle2 β {lo:.1f}° … {hi:.1f}°"
+            )
         out = [
-            f"{self.samples} samples at {self.rate:.6g} Hz ({self.duration:.1f} s); joint angle "
-            f"{self.angle_min_deg:.1f}° … {self.angle_max_deg:.1f}°",
+            f"{self.samples} samples at {self.rate:.6g} Hz ({self.duration:.1f} s); {angles}",
             f"heading offset certain (rating ≥ {UNCERTAIN_RATING:g}) "
             f"{100 * self.certain_fraction:.0f} % of the time; median constraint residual "
             f"{self.residual_median_deg:.2f}°"
@@ -137,6 +146,11 @@ def figures(
         error=err,
         floor=floor,
         truth_offset_s=truth_offset_s if truth_quat_rel is not None else None,
+        angle2_range_deg=(
+            None
+            if result.joint_angles is None
+            else _nanrange(np.degrees(result.joint_angles[:, 1]))
+        ),
     )
 
 

@@ -142,8 +142,7 @@ def plot_tracking(
     ax_rating.tick_params(axis="y", colors="#d62728")
 
     trace(ax_r, t, np.degrees(result.residual), "#9467bd", 0.8)
-    ax_r.set_ylabel("constraint\nresidual (deg)")
-    ax_r.set_ylim(bottom=0)
+    _residual_axis(ax_r, result)
 
     if truth_quat_rel is not None:
         # the baselines first, magfree over them, so that it is not hidden where they are close
@@ -291,11 +290,12 @@ def plot_report(
     if true_angle is not None:
         trace(ax, t, true_angle, _COLORS["truth"], 2.0, "truth", alpha=0.45)
     two = result.joint_angles is not None
-    trace(ax, t, angle, _COLORS["kc"], 1.0, "angle1 α" if two else "joint angle")
+    trace(ax, t, angle, _COLORS["kc"], 1.0, "angle1 α (about axis1)" if two else "joint angle")
     if result.joint_angles is not None:  # a two-axis joint: β beside α
         if true_angles is not None:
             trace(ax, t, true_angles[:, 1], _COLORS["truth"], 2.0, None, alpha=0.45)
-        trace(ax, t, np.degrees(result.joint_angles[:, 1]), _COLORS["angle2"], 1.0, "angle2 β")
+        beta = np.degrees(result.joint_angles[:, 1])
+        trace(ax, t, beta, _COLORS["angle2"], 1.0, "angle2 β (about axis2)")
     ax.set_ylabel("joint angles (deg)" if two else "joint angle (deg)")
     if zoom:
         est = t[np.isfinite(angle)]  # the middle of what was estimated
@@ -328,7 +328,8 @@ def plot_report(
     ax_r.axhline(best, color="#d62728", lw=0.7, ls="--")
     ax_r.axhline(UNCERTAIN_RATING, color="#d62728", lw=0.7, ls=":")
     ax_r.annotate(
-        f"best possible {best:.2f} (fully observed hinge); < {UNCERTAIN_RATING:g}: uncertain",
+        f"best possible {best:.2f} (fully observed {'joint' if two else 'hinge'}); "
+        f"< {UNCERTAIN_RATING:g}: uncertain",
         (0.995, best),
         xycoords=("axes fraction", "data"),
         ha="right",
@@ -342,8 +343,7 @@ def plot_report(
 
     ax = axes["residual"]
     trace(ax, t, np.degrees(result.residual), "#9467bd", 0.7)
-    ax.set_ylabel("constraint\nresidual (deg)")
-    ax.set_ylim(bottom=0)
+    _residual_axis(ax, result)
 
     if has_truth:
         _error_panel(axes["error"], result, t, truth_quat_rel, summary)
@@ -354,6 +354,17 @@ def plot_report(
             ax.tick_params(labelbottom=False)
     axes["angle"].set_xlim(t[0], t[-1])
     return fig
+
+
+def _residual_axis(ax, result: TrackResult) -> None:
+    """Label the residual panel: a hinge's residual is ≥ 0; a two-axis joint's γ is signed
+    (its rotation about the common normal of the axes), so both sides are drawn."""
+    if result.joint_angles is None:
+        ax.set_ylabel("constraint\nresidual (deg)")
+        ax.set_ylim(bottom=0)
+    else:
+        ax.set_ylabel("residual γ\n(deg, signed)")
+        ax.axhline(0.0, color="0.5", lw=0.6)
 
 
 def _error_panel(ax, result: TrackResult, t, truth_quat_rel, summary: Figures) -> None:
