@@ -88,6 +88,13 @@ def test_refusals_name_the_problem():
     for causal in (False, True):
         with pytest.raises(ValueError, match="heading offset: heading offset ambiguous"):
             _track(still, causal=causal)
+    # a wrong zero pose (90° about x: the axes 51° apart instead of 90°): also ambiguous, and
+    # the refusal names the axes and the zero pose beside the motion
+    moving = simulate_hinge(duration=30.0, rate=50.0, seed=1, dof=2)
+    tilted = (np.sqrt(0.5), np.sqrt(0.5), 0.0, 0.0)
+    for causal in (False, True):
+        with pytest.raises(ValueError, match="or axis1/axis2 or the zero pose do not fit"):
+            _track(moving, causal=causal, reference_quat_rel=tilted)
 
 
 @pytest.mark.parametrize("causal", [False, True])

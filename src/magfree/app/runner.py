@@ -139,7 +139,7 @@ def pose_at(t: FloatArray, quat_rel: FloatArray, time: float) -> FloatArray:
         when = f"estimates from {t[ok[0]]:.2f} s to {t[ok[-1]]:.2f} s" if ok.size else "no estimate"
         raise ValueError(
             f"--zero-at {time:g}: no estimate within {ZERO_WINDOW:g} s of that time (a dropout, "
-            f"or the axes not yet converged; {when}): choose another time"
+            f"or the axes or the 2-DoF heading not yet found; {when}): choose another time"
         )
     q = q * np.sign(q @ q[0])[:, None]  # one hemisphere, then the normalised mean
     m = q.mean(axis=0)

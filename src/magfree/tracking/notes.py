@@ -104,7 +104,10 @@ def heading_starts(
     if not starts:
         return []
     if all(s.ambiguous for s in starts):
-        raise ValueError(f"heading offset: {starts[0].message()}: no output")
+        raise ValueError(
+            f"heading offset: {starts[0].message()} (or axis1/axis2 or the zero pose do not "
+            "fit the joint, which can leave δ ambiguous too): no output"
+        )
     out = [f"{s.message()}; no output there" for s in starts if s.ambiguous]
     found = np.isfinite(delta)
     if causal and found.any():
