@@ -58,3 +58,13 @@ def test_dof2_time_gaps_give_nan_rows_of_nine_columns(monkeypatch, capsys):
     assert values.shape == (len(rec.t), 9)
     # the first 0.1 s of a gap is bridged (held), then no output; it starts anew after
     assert np.isnan(values[406:460, 1:3]).all() and np.isfinite(values[-1]).all()
+
+
+def test_dof2_events_name_both_axes_near_vertical(monkeypatch, capsys):
+    phases = (("motion", 10.0), ("vertical", 15.0), ("motion", 10.0))
+    rec = simulate_hinge(rate=50.0, seed=2, dof=2, phases=phases)
+    monkeypatch.setattr(sys, "stdin", io.StringIO("\n".join(_text(_rows(rec))) + "\n"))
+    code = main(["stream", "--rate", "50", *_axes(rec), "--dof", "2"])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert "(both axes near vertical): held" in err and "hinge axis" not in err

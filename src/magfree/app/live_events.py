@@ -86,7 +86,7 @@ class Events:
         if self._low_rest > 0.5 * self._low_n:
             return "both sensors at rest"
         if self._low_obs < 0.25 * self._low_n:
-            return "hinge axis near vertical"
+            return "both axes near vertical" if self.tr.dof == 2 else "hinge axis near vertical"
         return "little information about the heading"
 
     def _new_axes(self, t: float) -> None:
