@@ -97,10 +97,19 @@ def test_batch_dof2_writes_both_angles(two, tmp_path, capsys):
     data = tmp_path / "data"
     write_pair(data / "one", rec)
     out = tmp_path / "results"
-    args = ["batch", data, *axis_args(rec), "--dof", "2", "--out-dir", out, "--jobs", "1"]
-    code, _, err = run_cli(args + ["--no-progress"], capsys)
+    hinge = ["batch", data, *axis_args(rec), "--out-dir", out, "--jobs", "1", "--no-progress"]
+    code, _, err = run_cli(hinge, capsys)  # a hinge run first, into the same folder
     assert code == 0, err
+    assert "joint_angle_deg" in read_result(out / "one.csv")
+    args = ["batch", data, *axis_args(rec), "--dof", "2", "--out-dir", out, "--jobs", "1"]
+    code, stdout, err = run_cli(args + ["--no-progress"], capsys)
+    assert code == 0, err
+    assert "skipped" not in stdout  # the hinge's outputs are not those of --dof 2
     assert tuple(read_result(out / "one.csv")) == FILE_COLUMNS_2DOF
+    summary = (out / "summary.csv").read_text(encoding="utf-8")
+    assert "# joint: two-axis (dof=2)" in summary and "angle1 = angle2 = 0" in summary
+    code, stdout, err = run_cli(args + ["--no-progress"], capsys)
+    assert code == 0 and "skipped (done)" in stdout, err  # the same run again is done
     code, _, err = run_cli(["batch", data, "--dof", "2", "--out-dir", out], capsys)
     assert_one_line_error(code, err, "--dof 2")
 

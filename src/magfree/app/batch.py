@@ -218,6 +218,8 @@ def _settings_key(job: Job) -> dict:
         "zero_quat": None if job.zero_quat is None else list(job.zero_quat),
         "sync": job.sync if job.truth is not None else None,
     }
+    if job.dof != 1:  # a two-axis joint's outputs are not a hinge's (none: earlier keys)
+        key["dof"] = job.dof
     changed = settings_changed(job.settings)
     if changed:  # estimator settings from --settings FILE (none: the key of earlier versions)
         key["estimator"] = changed
@@ -365,6 +367,8 @@ def _summary_comments(axis1, axis2, options: BatchOptions) -> list[str]:
     else:
         axes = f"given: axis1 {list(axis1)} (S1), axis2 {list(axis2)} (S2)"
     zero = "default (hinge frames coincide; docs/conventions.md)"
+    if options.dof == 2:
+        zero = "default: angle1 = angle2 = 0 where q_S1_S2 = 1 (docs/conventions.md)"
     if options.zero_at is not None:
         zero = f"pose at t = {options.zero_at:g} s of each recording"
     elif options.zero_quat is not None:
@@ -373,6 +377,11 @@ def _summary_comments(axis1, axis2, options: BatchOptions) -> list[str]:
         f"magfree {__version__} batch summary",
         f"axes: {axes}",
         f"mode: {'causal' if options.causal else 'offline'}",
+        *(
+            ["joint: two-axis (dof=2); angle_min_deg, angle_max_deg: of angle1 (α)"]
+            if options.dof == 2
+            else []
+        ),
         f"joint_angle_zero: {zero}",
         f"truth_time_offset: {_sync_words(options.sync)}",
         "units: duration s; angles, residual and errors deg; certain_pct % of samples with "
