@@ -127,3 +127,16 @@ def test_report_dof2_draws_both_angles_against_the_truths(two, tmp_path, capsys)
         rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec, reference_quat_rel=rec.quat_rel_zero
     )
     np.testing.assert_allclose(report._true_angles(r, rec.quat_rel), rec.joint_angles, atol=1e-9)
+
+
+@pytest.mark.parametrize("command", ["track", "batch", "evaluate", "stream"])
+def test_dof_help_names_only_options_the_command_has(command, capsys):
+    from magfree.app.cli import main
+
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    dof = text[text.index("--dof {1,2} 1 (default)") :]
+    dof = dof[: dof.index("conventions.md)")]
+    assert ("--zero-at" in dof) == (command in ("track", "batch")) == ("--zero-at" in text)
+    assert ("not estimated causally" in dof) == (command == "stream")

@@ -284,7 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="also write every figure of the table and the truth's time offset "
         "(truth_offset_s, s) as JSON",
     )
-    add_dof_option(ev)
+    add_dof_option(ev, zero=False)
     ev.set_defaults(func=_cmd_evaluate)
 
     batch = sub.add_parser(
@@ -337,7 +337,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_stream_options(stream, positive_rate, add_axis_options, add_unit_options)
     add_settings_option(stream)
-    add_dof_option(stream)
+    add_dof_option(stream, live=True)
     stream.set_defaults(func=_cmd_stream)
     add_replay_parser(sub, add_input_options)
     sub.choices["lsl-replay"].set_defaults(func=_cmd_lsl_replay)

@@ -214,7 +214,27 @@ def check_axes(args: argparse.Namespace) -> None:
         )
 
 
-def add_dof_option(p: argparse.ArgumentParser) -> None:
+def add_dof_option(p: argparse.ArgumentParser, live: bool = False, zero: bool = True) -> None:
+    """``--dof``; ``live``: for ``stream`` (rows on standard output, no zero options, the
+    angle between the axes not estimated); ``zero``: the command has the zero options."""
+    if live:
+        rest = (
+            "rows with angle1_deg, angle2_deg instead of joint_angle_deg; the angle between "
+            "the axes is the given axes' (or the settings' axes_angle_deg), not estimated "
+            "causally (docs/conventions.md)"
+        )
+    else:
+        rest = (
+            "output columns angle1_deg, angle2_deg instead of joint_angle_deg (files also "
+            "qmid_w..qmid_z, the middle frame R(axis1, angle1)); offline the angle between "
+            "the axes is estimated from the motion (settings axes_angle_*)"
+        )
+        rest += (
+            "; a zero pose (--zero-at, --zero-quat) is where both angles are 0 "
+            "(docs/conventions.md)"
+            if zero
+            else " (docs/conventions.md)"
+        )
     p.add_argument(
         "--dof",
         type=int,
@@ -222,10 +242,7 @@ def add_dof_option(p: argparse.ArgumentParser) -> None:
         default=1,
         help="1 (default): a hinge; 2: a two-axis joint (wrist, ankle, two hinges in series) "
         "q_S1_S2 = R(axis1, angle1) ⊗ R(axis2, angle2), --axis1 fixed in S1 and --axis2 in S2, "
-        "both needed; output columns angle1_deg, angle2_deg instead of joint_angle_deg (files "
-        "also qmid_w..qmid_z, the middle frame R(axis1, angle1)); offline the angle between "
-        "the axes is estimated from the motion (settings axes_angle_*); a zero pose "
-        "(--zero-at, --zero-quat) is where both angles are 0 (docs/conventions.md)",
+        "both needed; " + rest,
     )
 
 
