@@ -125,6 +125,21 @@ def test_both_axes_vertical_is_warned_with_its_time_span():
     assert r.rating[rec.phase_mask("vertical")].min() < 0.25
 
 
+def test_a_start_with_both_axes_vertical_waits_for_motion_that_fixes_the_heading():
+    # with both axes near vertical the cost has one minimum, but a flat one (δ ± 20–35°):
+    # the causal start waits for the motion (it started there, tens of degrees off), and
+    # a recording that never leaves that pose is refused offline with the reason
+    rec = simulate_hinge(rate=50.0, seed=3, dof=2, phases=(("vertical", 30.0), ("motion", 30.0)))
+    r = _track(rec, causal=True, reference_quat_rel=rec.quat_rel_zero)
+    (note,) = [w for w in r.warnings if "found by the global search" in w]
+    assert float(note.split("after ")[1].split(" s")[0]) >= 30.0
+    err = evaluate.orientation_error_deg(rec.quat_rel, r.quat_rel)
+    assert np.nanmean(err[rec.phase_mask("motion")]) < 1.5
+    still = simulate_hinge(rate=50.0, seed=3, dof=2, phases=(("vertical", 60.0),))
+    with pytest.raises(ValueError, match=r"known only to ± \d+° \(both axes near vertical"):
+        _track(still, reference_quat_rel=still.quat_rel_zero)
+
+
 def test_the_hinge_path_is_unchanged():
     rec = simulate_hinge(duration=20.0, rate=50.0, seed=3)
     a = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)

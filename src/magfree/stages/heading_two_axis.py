@@ -52,6 +52,11 @@ MAX_STEP = 0.5  # rad: largest Gauss-Newton step of one window's pseudo-measurem
 GRID = 720  # points of the global search over δ (0.5°), refined by Newton steps after
 MIN_MARGIN = 25.0  # the rival must cost this much more, in units of the constraint noise
 MIN_RATIO = 2.0  # ... and at least this many times the best minimum's cost
+# ... and the best minimum must be sharp: std of δ from its curvature at most this (rad). A
+# start on a stretch with both axes near vertical is one clear minimum of a nearly flat cost
+# (std 20–35° on simulated ones, against ~1° with varied motion), and a causal filter started
+# there stays tens of degrees off while nothing observes δ
+MAX_START_STD = math.radians(10.0)
 LINEAR_PASSES = 2  # vectorised passes of filter_windows (1: the twins agree to 1e-5 rad only)
 COARSE = 16  # windows per step of the causal filter's first, plain pass (filter_windows)
 START_SECONDS = 2.0  # offline: the first stretch searched; doubled until it decides
@@ -78,7 +83,8 @@ class HeadingStart:
     seconds : float
         Length of the stretch, s.
     ambiguous : bool
-        Whether the stretch leaves two headings (or none) about equally likely.
+        Whether the stretch leaves two headings (or none) about equally likely, or its best
+        one known only to more than ``MAX_START_STD``.
     """
 
     delta: float
@@ -93,7 +99,13 @@ class HeadingStart:
         """One line on an ambiguous outcome ('' otherwise)."""
         if not self.ambiguous:
             return ""
-        if math.isnan(self.rival):
+        std = math.sqrt(self.variance)
+        if self.margin >= MIN_MARGIN and self.ratio >= MIN_RATIO and std > MAX_START_STD:
+            what = (
+                f"the best fit, {math.degrees(self.delta):.0f}°, is known only to "
+                f"± {math.degrees(std):.0f}° (both axes near vertical, or too little motion)"
+            )
+        elif math.isnan(self.rival):
             what = "the motion does not fix it (the cost is nearly flat)"
         else:
             what = (
@@ -146,13 +158,15 @@ def global_minimum(
     H = TwoAxisJoint.gradient_curvature_1(S1, S2, T, best)[1]
     margin = (J_rival - J_best) * scale
     ratio = J_rival / J_best if J_best > 0 else math.inf
-    ambiguous = not (margin >= MIN_MARGIN and ratio >= MIN_RATIO)
+    variance = 1.0 / (H * scale) if H > 0 else INITIAL_VARIANCE
+    sharp = variance <= MAX_START_STD * MAX_START_STD
+    ambiguous = not (margin >= MIN_MARGIN and ratio >= MIN_RATIO and sharp)
     return HeadingStart(
         delta=math.atan2(math.sin(best), math.cos(best)),
         rival=rival if math.isnan(rival) else math.atan2(math.sin(rival), math.cos(rival)),
         margin=margin,
         ratio=ratio,
-        variance=1.0 / (H * scale) if H > 0 else INITIAL_VARIANCE,
+        variance=variance,
         seconds=seconds,
         ambiguous=ambiguous,
     )
