@@ -9,25 +9,33 @@ differ (:mod:`magfree.stages.two_axis`):
    linearisation point ``δ_lin`` (the constraint has two roots per sample): the Gauss-Newton
    step gives the pseudo-measurement ``y = δ_lin − ½J'/H`` with information ``H`` (per unit
    constraint noise, ``info_scale / (1 − c0²)``: the residual as an angle), the window solve
-   :func:`solve_windows`.
+   :func:`~magfree.stages.heading_two_axis_filter.solve_windows` (``heading_two_axis_filter.py``).
 3. **Start**: a global search on the summed cost of a stretch of windows
-   (:func:`global_minimum`: ``J`` is a trigonometric polynomial of order 2, so it has at most
-   two local minima). The start is *ambiguous* when the rival minimum (or, with one minimum,
-   the maximum) is not clearly deeper: the stretch is lengthened, and when no stretch decides,
-   the outcome says so (:attr:`HeadingStart.ambiguous`) — the caller refuses to track.
+   (``heading_two_axis_start.py``,
+   :func:`~magfree.stages.heading_two_axis_start.global_minimum`: ``J`` is a trigonometric
+   polynomial of order 2, so it has at most two local minima). The start is *ambiguous* when
+   the rival minimum (or, with one minimum, the maximum) is not clearly deeper: the stretch is
+   lengthened, and when no stretch decides, the outcome says so
+   (:attr:`HeadingStart.ambiguous`) — the caller refuses to track.
 4. **Filter**: the same random walk, Kalman step, RTS smoother and rating as the hinge
    (``heading_filter.py``: :func:`~magfree.stages.heading_filter.kalman_step`,
    :func:`~magfree.stages.heading_filter.kalman_filter`,
    :func:`~magfree.stages.heading_filter.rts_smoother`). Causal: an extended Kalman filter,
-   each window linearised at the prediction (:func:`ekf_step`; re-linearising at the update
+   each window linearised at the prediction
+   (:func:`~magfree.stages.heading_two_axis_filter.ekf_step`; re-linearising at the update
    changed nothing measurable: δ moves little within a window). Offline: that forward pass,
    smoothed, then re-linearised about the smoothed track, filtered and smoothed again
-   (Gauss-Newton on the whole track). Both are vectorised (:func:`filter_windows`).
+   (Gauss-Newton on the whole track). Both are vectorised
+   (:func:`~magfree.stages.heading_two_axis_filter.filter_windows`), in
+   ``heading_two_axis_filter.py``.
 5. **Samples again**: as for the hinge (offline interpolated between window centres; causal
    the state after the last window that has ended).
 
 Where the two axes are near vertical (``|w|`` small) the windows carry no information: δ is
 held, its variance grows by the random walk and the rating falls, as for the hinge.
+
+This module runs the flow, offline (:func:`estimate_heading_two_axis`) and causally
+(:class:`CausalTwoAxisHeading`); the names of the two modules it draws on are re-exported here.
 """
 
 from __future__ import annotations
@@ -38,84 +46,63 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from . import heading_filter as hf
 from .heading import HeadingEstimate, _interpolate
 from .heading_filter import INITIAL_VARIANCE, HeadingParams, rating_from_variance
+from .heading_two_axis_filter import (
+    COARSE,
+    LINEAR_PASSES,
+    MAX_STEP,
+    ekf_step,
+    filter_windows,
+    information_scale,
+    smoothed_track,
+    solve_windows,
+)
+from .heading_two_axis_start import (
+    GRID,
+    MAX_START_STD,
+    MIN_MARGIN,
+    MIN_RATIO,
+    START_SECONDS,
+    HeadingStart,
+    find_start,
+    global_minimum,
+)
 from .two_axis import AngleSums, TwoAxisJoint, WindowSums
+
+__all__ = [
+    "CHECK_SECONDS",
+    "COARSE",
+    "GRID",
+    "LINEAR_PASSES",
+    "MAX_START_STD",
+    "MAX_STEP",
+    "MIN_MARGIN",
+    "MIN_RATIO",
+    "START_SECONDS",
+    "CausalTwoAxisHeading",
+    "HeadingStart",
+    "MeasuredSegment",
+    "TwoAxisHeadingEstimate",
+    "causal_heading_two_axis",
+    "ekf_step",
+    "estimate_heading_two_axis",
+    "filter_windows",
+    "find_start",
+    "global_minimum",
+    "information_scale",
+    "measure_segment",
+    "smoothed_track",
+    "solve_windows",
+    "track_segment",
+]
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.intp]
 
-MAX_STEP = 0.5  # rad: largest Gauss-Newton step of one window's pseudo-measurement
-GRID = 720  # points of the global search over δ (0.5°), refined by Newton steps after
-MIN_MARGIN = 25.0  # the rival must cost this much more, in units of the constraint noise
-MIN_RATIO = 2.0  # ... and at least this many times the best minimum's cost
-# ... and the best minimum must be sharp: std of δ from its curvature at most this (rad). A
-# start on a stretch with both axes near vertical is one clear minimum of a nearly flat cost
-# (std 20–35° on simulated ones, against ~1° with varied motion), and a causal filter started
-# there stays tens of degrees off while nothing observes δ
-MAX_START_STD = math.radians(10.0)
-LINEAR_PASSES = 2  # vectorised passes of filter_windows (1: the twins agree to 1e-5 rad only)
-COARSE = 16  # windows per step of the causal filter's first, plain pass (filter_windows)
-START_SECONDS = 2.0  # offline: the first stretch searched; doubled until it decides
 CHECK_SECONDS = 1.0  # causal: the start is searched every this many seconds until found
-
-
-@dataclass(frozen=True)
-class HeadingStart:
-    """The outcome of the global search for δ on a stretch of windows.
-
-    Attributes
-    ----------
-    delta : float
-        Global minimum of the stretch's cost, rad in (-π, π] (NaN: no stretch decided).
-    rival : float
-        The other local minimum, rad (NaN when the cost has one minimum).
-    margin : float
-        How much more the rival (or, with one minimum, the maximum) costs, in units of the
-        constraint noise (a χ²-like number).
-    ratio : float
-        Rival cost over best cost.
-    variance : float
-        ``1 / curvature`` of the stretch's cost at ``delta``, rad².
-    seconds : float
-        Length of the stretch, s.
-    ambiguous : bool
-        Whether the stretch leaves two headings (or none) about equally likely, or its best
-        one known only to more than ``MAX_START_STD``.
-    """
-
-    delta: float
-    rival: float
-    margin: float
-    ratio: float
-    variance: float
-    seconds: float
-    ambiguous: bool
-
-    def message(self) -> str:
-        """One line on an ambiguous outcome ('' otherwise)."""
-        if not self.ambiguous:
-            return ""
-        std = math.sqrt(self.variance)
-        if self.margin >= MIN_MARGIN and self.ratio >= MIN_RATIO and std > MAX_START_STD:
-            what = (
-                f"the best fit, {math.degrees(self.delta):.0f}°, is known only to "
-                f"± {math.degrees(std):.0f}° (both axes near vertical, or too little motion)"
-            )
-        elif math.isnan(self.rival):
-            what = "the motion does not fix it (the cost is nearly flat)"
-        else:
-            what = (
-                f"{math.degrees(self.delta):.0f}° and {math.degrees(self.rival):.0f}° fit the "
-                f"motion about equally well (margin {self.margin:.1f})"
-            )
-        return (
-            f"heading offset ambiguous over {self.seconds:.1f} s: {what}; the 2-DoF constraint "
-            "needs motion that turns both axes through varied directions"
-        )
 
 
 @dataclass(frozen=True)
@@ -127,177 +114,6 @@ class TwoAxisHeadingEstimate(HeadingEstimate):
     """
 
     start: HeadingStart | None = None
-
-
-def information_scale(joint: TwoAxisJoint, params: HeadingParams) -> float:
-    """Information per unit Gauss-Newton curvature, 1/rad² (the residual ``r`` as an angle)."""
-    return params.info_scale / (joint.s0 * joint.s0)
-
-
-def global_minimum(
-    S1: float, S2: complex, T: complex, U: float, scale: float, seconds: float
-) -> HeadingStart:
-    """Global search over δ on the summed cost of a stretch (sums of its windows).
-
-    ``scale``: :func:`information_scale`; ``seconds``: the stretch's length (for messages).
-    """
-    grid = np.linspace(-math.pi, math.pi, GRID, endpoint=False)
-    sums = WindowSums(np.array([S1]), np.array([S2]), np.array([T]), np.array([U]))
-    J = TwoAxisJoint.cost(sums, grid)
-    local = np.flatnonzero((J < np.roll(J, 1)) & (J <= np.roll(J, -1)))
-    order = local[np.argsort(J[local])]
-    if len(order) == 0:  # a constant cost: nothing to go by
-        return HeadingStart(math.nan, math.nan, 0.0, 1.0, INITIAL_VARIANCE, seconds, True)
-    best = float(_refine(S1, S2, T, float(grid[order[0]])))
-    J_best = float(TwoAxisJoint.cost(sums, best)[0])
-    if len(order) > 1:
-        rival = float(_refine(S1, S2, T, float(grid[order[1]])))
-        J_rival = float(TwoAxisJoint.cost(sums, rival)[0])
-    else:
-        rival, J_rival = math.nan, float(J.max())
-    H = TwoAxisJoint.gradient_curvature_1(S1, S2, T, best)[1]
-    margin = (J_rival - J_best) * scale
-    ratio = J_rival / J_best if J_best > 0 else math.inf
-    variance = 1.0 / (H * scale) if H > 0 else INITIAL_VARIANCE
-    sharp = variance <= MAX_START_STD * MAX_START_STD
-    ambiguous = not (margin >= MIN_MARGIN and ratio >= MIN_RATIO and sharp)
-    return HeadingStart(
-        delta=math.atan2(math.sin(best), math.cos(best)),
-        rival=rival if math.isnan(rival) else math.atan2(math.sin(rival), math.cos(rival)),
-        margin=margin,
-        ratio=ratio,
-        variance=variance,
-        seconds=seconds,
-        ambiguous=ambiguous,
-    )
-
-
-def _refine(S1: float, S2: complex, T: complex, delta: float) -> float:
-    """A few Newton steps on the cost from a grid point (the grid is 0.5° fine)."""
-    for _ in range(4):
-        g, H = TwoAxisJoint.gradient_curvature_1(S1, S2, T, delta)
-        if H <= 0:
-            break
-        delta -= max(-0.01, min(0.01, g / H))
-    return delta
-
-
-def find_start(sums: WindowSums, scale: float, params: HeadingParams) -> HeadingStart:
-    """The global search on stretches from the first window: 2 s, doubled until it decides.
-
-    Returns the first unambiguous outcome, or the whole recording's ambiguous one.
-    """
-    m = len(sums)
-    cum = [np.cumsum(x) for x in (sums.S1, sums.S2, sums.T, sums.U)]
-    k = max(1, round(START_SECONDS / params.dt_block))
-    while True:
-        k = min(k, m)
-        out = global_minimum(
-            float(cum[0][k - 1]),
-            complex(cum[1][k - 1]),
-            complex(cum[2][k - 1]),
-            float(cum[3][k - 1]),
-            scale,
-            k * params.dt_block,
-        )
-        if not out.ambiguous or k == m:
-            return out
-        k *= 2
-
-
-def solve_windows(
-    sums: WindowSums, delta_lin: FloatArray, scale: float
-) -> tuple[FloatArray, FloatArray]:
-    """Each window's pseudo-measurement about ``delta_lin`` ``(M,)``: ``y`` (rad) and information.
-
-    The Gauss-Newton step ``−½J'/H`` (at most ``MAX_STEP``); information ``H · scale``, 0 where
-    the window has none. The 2-DoF twin of the hinge's
-    :func:`~magfree.stages.heading_filter.solve_windows`.
-    """
-    g, H = TwoAxisJoint.gradient_curvature(sums, delta_lin)
-    ok = H > 1e-12
-    step = np.where(ok, np.clip(-g / np.where(ok, H, 1.0), -MAX_STEP, MAX_STEP), 0.0)
-    return delta_lin + step, np.where(ok, H * scale, 0.0)
-
-
-def ekf_step(
-    x: float, P: float, S1: float, S2: complex, T: complex, scale: float, q: float
-) -> tuple[float, float]:
-    """One window of the causal filter: predict, then update linearised at the prediction.
-
-    The window's pseudo-measurement (:func:`solve_windows` for one window, in plain floats) at
-    the prediction ``x``, then the hinge's Kalman step
-    (:func:`~magfree.stages.heading_filter.kalman_step`). Without information in the window
-    only the prediction.
-    """
-    g, H = TwoAxisJoint.gradient_curvature_1(S1, S2, T, x)
-    if not H > 1e-12:
-        return x, P + q
-    step = max(-MAX_STEP, min(MAX_STEP, -g / H))
-    return hf.kalman_step(x, P, x + step, H * scale, q)
-
-
-def filter_windows(
-    sums: WindowSums, scale: float, params: HeadingParams, x: float, P: float
-) -> tuple[FloatArray, FloatArray]:
-    """The causal filter over the windows from ``x``, ``P``: δ and variance after each ``(M,)``.
-
-    The vectorised twin of :func:`ekf_step` window by window (which it runs itself for a few
-    windows). Causal at every step: first the same steps on groups of ``COARSE`` windows (their
-    sums, the drift of ``COARSE`` windows), whose state before each group is the linearisation
-    point of its windows; then the hinge's :func:`~magfree.stages.heading_filter.kalman_filter`
-    over all windows, twice — the second time each window linearised at the first pass's state
-    after the window before it, the prediction as :func:`ekf_step` has it. The linearisation
-    points of the two forms differ by what δ moves within a group (a few hundredths of a
-    degree), the results by its square (tested: within 1e-6 rad).
-    """
-    m = len(sums)
-    S1, S2, T = sums.S1, sums.S2, sums.T
-    if m < 4 * COARSE:  # a few windows: the plain steps cost less than the set-up
-        xs, Ps = [0.0] * m, [0.0] * m
-        for i, (a, b, c) in enumerate(zip(S1.tolist(), S2.tolist(), T.tolist(), strict=True)):
-            x, P = ekf_step(x, P, a, b, c, scale, params.q)
-            xs[i], Ps[i] = x, P
-        return np.array(xs), np.array(Ps)
-    g = m // COARSE
-    cut = g * COARSE
-
-    def groups(v: NDArray) -> list:
-        return v[:cut].reshape(g, COARSE).sum(axis=1).tolist()
-
-    before = [0.0] * (g + 1)
-    xc, Pc = x, P
-    for i, (a, b, c) in enumerate(zip(groups(S1), groups(S2), groups(T), strict=True)):
-        before[i] = xc
-        xc, Pc = ekf_step(xc, Pc, a, b, c, scale, params.q * COARSE)
-    before[g] = xc  # the windows after the last whole group
-    lin = np.repeat(np.array(before), [COARSE] * g + [m - cut])
-    xs = Ps = lin
-    for _ in range(LINEAR_PASSES):
-        y, info = solve_windows(sums, lin, scale)
-        xs, Ps = hf.kalman_filter(y, info, params, x, P)
-        lin = np.concatenate(([x], xs[:-1]))
-    return xs, Ps
-
-
-def smoothed_track(
-    sums: WindowSums, scale: float, params: HeadingParams, start: float, passes: int = 1
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """The offline δ track of the windows ``sums`` from the start δ ``start`` (rad).
-
-    The forward pass (:func:`filter_windows`), smoothed, then ``passes`` re-linearisations
-    about the smoothed track, each filtered and smoothed (Gauss-Newton on the whole track).
-    Returns the smoothed δ and variance per window and the last pass's pseudo-measurements
-    ``y`` and their information ``(M,)``.
-    """
-    x, P = filter_windows(sums, scale, params, start, INITIAL_VARIANCE)
-    xs, Ps = hf.rts_smoother(x, P, params)
-    y = info = x
-    for _ in range(passes):  # Gauss-Newton on the whole track: linearise, filter, smooth
-        y, info = solve_windows(sums, xs, scale)
-        x, P = hf.kalman_filter(y, info, params, start, INITIAL_VARIANCE)
-        xs, Ps = hf.rts_smoother(x, P, params)
-    return xs, Ps, y, info
 
 
 @dataclass(frozen=True)
