@@ -10,13 +10,14 @@ Samples with a NaN or infinite value (dropouts) are accepted: the orientation fi
 them, the heading filter counts them as windows without information, and the outputs of that
 sample are NaN (``heading_offset`` and ``rating`` stay defined: δ is held).
 
+What a hinge and a two-axis joint each do after the orientations (measurement, heading filter,
+outputs; per sample and per chunk) is in ``online_hinge`` and ``online_two_axis``.
 Beside it: ``online_axes`` (the online axis estimate and when to take it over), ``continuity``
 (one quaternion sign across samples and calls), ``results`` (:class:`StreamChunk`).
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import fields, replace
 
@@ -33,7 +34,7 @@ from ..stages.heading_two_axis import CausalTwoAxisHeading, HeadingStart
 from ..stages.hinge import Hinge
 from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle, given_angle
-from . import online_two_axis
+from . import online_hinge, online_two_axis
 from .continuity import SignContinuity
 from .online_axes import OnlineAxes
 from .results import StreamChunk
@@ -333,26 +334,7 @@ class HingeTracker:
         if isinstance(h, CausalTwoAxisHeading):
             assert self._two is not None
             return online_two_axis.step_one(self, self._two, h, q1, q2, rest)
-        hinge = self._hinge
-        t1, t2 = q1.tolist(), q2.tolist()
-        zr, zi = hinge.measurement_1(t1, t2)  # the heading measurement z = a_h · conj(b_h)
-        self.observability = math.hypot(zr, zi)
-        h.update(zr, zi, q1, q2, rest)
-        delta = self._set_heading(h.x, h.P)
-        if h.ref is None:  # no heading window has ended yet: no estimate
-            self.heading_offset = math.nan
-            self.quat_rel = _NAN4
-            self.joint_angle = self.residual = math.nan
-            return self.quat_rel
-        q = hinge.relative_orientation_1(t1, t2, delta)  # eq. (1)
-        q = self._sign.one(q)
-        alpha, self.residual = hinge.angle_and_residual_1(q)
-        if self._alpha_ref:
-            alpha -= self._alpha_ref
-            alpha = math.atan2(math.sin(alpha), math.cos(alpha))
-        self.joint_angle = alpha
-        self.quat_rel = np.array(q)
-        return self.quat_rel
+        return online_hinge.step_one(self, self._hinge, h, q1, q2, rest)
 
     def _set_heading(self, x: float, P: float) -> float:
         delta = math.atan2(math.sin(x), math.cos(x))
@@ -488,41 +470,7 @@ class HingeTracker:
         if isinstance(h, CausalTwoAxisHeading):
             assert self._two is not None
             return online_two_axis.process(self, self._two, h, q1, q2, rest, reset1 | reset2)
-        # the heading estimate starts anew where either sensor's filter did
-        cuts = [0, *np.flatnonzero(reset1 | reset2).tolist(), n]
-        C1, C2 = self._hinge.axis_pairs(q1, q2)  # eq. (1) and z from the same pairs
-        z = self._hinge.measurements_of_pairs(C1, C2)
-        xs, Ps, counts, obs = [], [], [], []
-        for a, b in itertools.pairwise(cuts):  # one step per reset: usually one
-            if b == a:
-                continue
-            if a > 0 or reset1[0] or reset2[0]:
-                h.reset()
-            x_part, P_part, c_part = h.update_batch_steps(q1[a:b], q2[a:b], rest[a:b], z[a:b])
-            xs.append(x_part)
-            Ps.append(P_part)
-            counts.append(c_part)
-            obs.append(h.last_observability)
-        # δ is constant between window ends: what depends on it is computed once per step
-        x, P, k = np.concatenate(xs), np.concatenate(Ps), np.concatenate(counts)
-        half = 0.5 * x  # from the unwrapped δ: R_z(δ) keeps its sign where δ wraps
-        q_rel, alpha, res = self._hinge.outputs(C1, C2, np.repeat(np.exp(1j * half), k))
-        if self._alpha_ref:
-            alpha = np.arctan2(np.sin(alpha - self._alpha_ref), np.cos(alpha - self._alpha_ref))
-        q_rel = self._sign.chunk(q_rel)
-        return StreamChunk.from_steps(
-            x,
-            P,
-            k,
-            self._heading_params,
-            quat_rel=q_rel,
-            joint_angle=alpha,
-            residual=res,
-            quat1=q1,
-            quat2=q2,
-            observability=np.concatenate(obs),
-            rest=rest,
-        )
+        return online_hinge.process(self, self._hinge, h, q1, q2, rest, reset1 | reset2)
 
     def dropout_notes(self) -> list[str]:
         """What was done with dropouts so far, one sentence per sensor that had any."""

@@ -5,7 +5,7 @@ continuity, the attributes and :class:`StreamChunk`); what a two-axis joint does
 after the orientations — its measurement, its heading filter
 (:class:`~magfree.stages.heading_two_axis.CausalTwoAxisHeading`) and its outputs (α, β, the
 residual γ, the middle frame) — is here, per sample in plain floats and per chunk vectorised,
-side by side as the hinge's are in the tracker itself.
+side by side as the hinge's are in :mod:`magfree.tracking.online_hinge`.
 """
 
 from __future__ import annotations
