@@ -131,7 +131,7 @@ def _cmd_lsl_replay(args: argparse.Namespace) -> int:
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from ..evaluation.evaluate import format_table
     from ..io.recording import load, load_synced_truth
-    from .runner import compare, excess_lines, rows_csv, rows_json, sync_line
+    from .comparison import compare, excess_lines, rows_csv, rows_json, sync_line
 
     check_axes(args)
     check_inputs(args.inputs)

@@ -1,6 +1,8 @@
-"""One recording from files to files: load, track, write, report; and the method comparison.
+"""One recording from files to files: load, track, write, report.
 
-Shared by ``magfree track``, ``magfree evaluate`` and ``magfree batch``.
+Shared by ``magfree track``, ``magfree evaluate`` and ``magfree batch``. The method comparison
+of ``magfree evaluate`` (:func:`compare` and its tables) is in :mod:`magfree.app.comparison`;
+its names are re-exported here.
 """
 
 from __future__ import annotations
@@ -14,16 +16,41 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..evaluation import evaluate
 from ..evaluation.sync import SyncedTruth
 from ..inputs.quality import MagfreeWarning
 from ..io.recording import RecordingSpec, load, load_synced_truth
-from ..io.results import output_metadata, settings_changed, write_result
+from ..io.results import output_metadata, write_result
 from ..io.timebase import Aligned
 from ..settings import Settings
 from ..stages import joint
 from ..tracking.results import TrackResult
 from ..tracking.track import track
+from .comparison import (  # re-exported: the method comparison of magfree evaluate
+    METHODS,
+    compare,
+    excess_lines,
+    rows_csv,
+    rows_json,
+    sync_line,
+)
+
+__all__ = [
+    "DEFAULT_ZERO",
+    "METHODS",
+    "ZERO_QUAT_MAX_RESIDUAL",
+    "ZERO_WINDOW",
+    "Job",
+    "Outcome",
+    "compare",
+    "excess_lines",
+    "job_options",
+    "pose_at",
+    "rows_csv",
+    "rows_json",
+    "run",
+    "sync_line",
+    "title_of",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -341,170 +368,3 @@ def job_options(job: Job) -> dict[str, object]:
     elif job.truth is not None and job.sync != "auto":
         out["sync_ms"] = 1e3 * float(job.sync)
     return out
-
-
-METHODS = ("floor", "KC", "KC causal", "floor causal", "6D + initial pose", "9D")
-
-
-def compare(
-    aligned: Aligned,
-    truth: FloatArray,
-    axis1,
-    axis2,
-    name: str,
-    settings: Settings | None = None,
-    dof: int = 1,
-) -> list[evaluate.Row]:
-    """Table-1-style rows for one recording: KC offline and causal, 6D with the initial pose
-    from the truth, 9D when both sensors have magnetometers, and the heading-oracle floors;
-    ``dof=2``: of a two-axis joint (``track(..., dof=2)``).
-
-    The 6D baseline starts at the first sample with truth (earlier samples count as no
-    estimate). Errors are mean / max (deg) after the first 5 s, samples without truth ignored.
-    """
-    rows: list[evaluate.Row] = []
-
-    def add(method: str, q: FloatArray) -> None:
-        err = evaluate.orientation_error_deg(truth, q)
-        rows.append(evaluate.Row(name, method, evaluate.summarize(err, aligned.rate)))
-
-    finite = np.isfinite(truth).all(axis=1)
-    if not finite.any():
-        raise ValueError(f"{name}: the truth has no sample with a value on this time base")
-    kc = _track(aligned, axis1, axis2, settings=settings, dof=dof)
-    add("floor", evaluate.oracle_quat_rel(kc.quat1, kc.quat2, truth))
-    add("KC", kc.quat_rel)
-    kcc = _track(aligned, axis1, axis2, causal=True, settings=settings, dof=dof)
-    add("KC causal", kcc.quat_rel)
-    add("floor causal", evaluate.oracle_quat_rel(kcc.quat1, kcc.quat2, truth))
-    first = int(np.argmax(finite))
-    part = Aligned(
-        t=aligned.t[first:],
-        rate=aligned.rate,
-        gyr1=aligned.gyr1[first:],
-        acc1=aligned.acc1[first:],
-        gyr2=aligned.gyr2[first:],
-        acc2=aligned.acc2[first:],
-        mag1=None,
-        mag2=None,
-        source1=aligned.source1,
-        source2=aligned.source2,
-        times1=aligned.times1,
-    )
-    six = _track(
-        part,
-        axis1,
-        axis2,
-        method="6d",
-        initial_quat_rel=truth[first],
-        settings=settings,
-        dof=dof,
-    )
-    add("6D + initial pose", np.concatenate((np.full((first, 4), np.nan), six.quat_rel)))
-    if aligned.mag1 is not None and aligned.mag2 is not None:
-        nine = _track(
-            aligned,
-            axis1,
-            axis2,
-            method="9d",
-            mag1=aligned.mag1,
-            mag2=aligned.mag2,
-            settings=settings,
-            dof=dof,
-        )
-        add("9D", nine.quat_rel)
-    return rows
-
-
-def excess_lines(rows: list[evaluate.Row]) -> list[str]:
-    """``"<recording>: KC exceeds the floor by x° (offline), y° (causal)"`` per recording."""
-    by = {(r.recording, r.method): r.summary.mean for r in rows}
-    out = []
-    for rec in dict.fromkeys(r.recording for r in rows):
-        off = by.get((rec, "KC"), np.nan) - by.get((rec, "floor"), np.nan)
-        cau = by.get((rec, "KC causal"), np.nan) - by.get((rec, "floor causal"), np.nan)
-        out.append(f"{rec}: KC exceeds the floor by {off:.2f}° (offline), {cau:.2f}° (causal)")
-    return out
-
-
-def _excess(rows: list[evaluate.Row]) -> list[float]:
-    """Each row's mean minus its floor's mean (KC causal: the causal floor); NaN for floors."""
-    by = {(r.recording, r.method): r.summary.mean for r in rows}
-    out = []
-    for r in rows:
-        floor = "floor causal" if r.method == "KC causal" else "floor"
-        out.append(
-            np.nan if r.method.startswith("floor") else r.summary.mean - by[(r.recording, floor)]
-        )
-    return out
-
-
-def rows_csv(rows: list[evaluate.Row]) -> str:
-    """Rows as CSV text: ``recording,method,mean_deg,max_deg,samples,excess_deg``."""
-    lines = ["recording,method,mean_deg,max_deg,samples,excess_deg"]
-    for r, excess in zip(rows, _excess(rows), strict=True):
-        name = '"' + r.recording.replace('"', "'") + '"' if "," in r.recording else r.recording
-        lines.append(
-            f"{name},{r.method},{r.summary.mean:.4f},{r.summary.max:.4f},{r.summary.samples},"
-            f"{excess:.4f}"
-        )
-    return "\n".join(lines) + "\n"
-
-
-def rows_json(
-    rows: list[evaluate.Row], synced: SyncedTruth, settings: Settings | None = None
-) -> str:
-    """Every figure of the table and the truth's time offset as JSON text (NaN → null).
-
-    Keys: ``truth_offset_s`` (applied), ``sync`` (``auto``/``given``/``off``), ``sync_estimate``
-    (with ``auto``: ``offset_s``, ``per_segment_s``, ``halves_s``, ``correlation``,
-    ``motion_rad_s``, ``samples``, ``from``: ``segments`` or ``relative rate``), ``settings``
-    (the estimator settings that differ from the defaults, as in ``magfree track``'s metadata),
-    ``rows`` (``recording``, ``method``, ``mean_deg``, ``max_deg``, ``samples``, ``excess_deg``),
-    degrees after the first 5 s.
-    """
-    import json
-
-    def num(x: float) -> float | None:
-        return float(x) if np.isfinite(x) else None
-
-    est = synced.estimate
-    doc = {
-        "truth_offset_s": num(synced.offset_s),
-        "sync": synced.mode,
-        "sync_estimate": None
-        if est is None
-        else {
-            "offset_s": num(est.offset_s),
-            "per_segment_s": [num(x) for x in est.per_segment_s],
-            "halves_s": [num(x) for x in est.halves_s],
-            "correlation": num(est.correlation),
-            "motion_rad_s": num(est.motion),
-            "samples": est.samples,
-            "from": "relative rate" if est.relative else "segments",
-        },
-        "skip_s": evaluate.SKIP_SECONDS,
-        "settings": settings_changed(settings) or "magfree.Settings defaults",
-        "rows": [
-            {
-                "recording": r.recording,
-                "method": r.method,
-                "mean_deg": num(r.summary.mean),
-                "max_deg": num(r.summary.max),
-                "samples": r.summary.samples,
-                "excess_deg": num(excess),
-            }
-            for r, excess in zip(rows, _excess(rows), strict=True)
-        ],
-    }
-    return json.dumps(doc, indent=2) + "\n"
-
-
-def sync_line(synced: SyncedTruth) -> str:
-    """One line saying which time offset the truth was read with, and how it was found."""
-    ms = 1e3 * synced.offset_s
-    if synced.mode == "off":
-        return "truth time offset: none (--sync off)"
-    if synced.mode == "given":
-        return f"truth time offset: {ms:+.1f} ms (given)"
-    return f"truth time offset: {synced.estimate} (estimated; truth read at IMU time + offset)"
