@@ -2,10 +2,14 @@
 
 ``q`` and ``-q`` are the same rotation; a tracker's output continues the sign of its last finite
 output (the first output with ``w ≥ 0``), sample by sample and chunk by chunk alike, so that
-the quaternion components can be plotted and filtered.
+the quaternion components can be plotted and filtered. Where a sensor's filter starts anew
+(after a long dropout) the heading does too: :func:`stretches` cuts a chunk there.
 """
 
 from __future__ import annotations
+
+import itertools
+from collections.abc import Iterator
 
 import numpy as np
 from numpy.typing import NDArray
@@ -56,3 +60,13 @@ class SignContinuity:
             self._started = True
             self._last = tuple(q_rel[b - 1].tolist())
         return q_rel
+
+
+def stretches(resets: NDArray[np.bool_]) -> Iterator[tuple[int, int, bool]]:
+    """The stretches ``[a, b)`` of a chunk between the samples where either sensor's filter
+    started anew (``resets`` ``(n,)``; usually one stretch), each with whether the heading
+    starts anew at ``a``."""
+    cuts = [0, *np.flatnonzero(resets).tolist(), len(resets)]
+    for a, b in itertools.pairwise(cuts):
+        if b > a:
+            yield a, b, bool(a > 0 or resets[0])

@@ -10,7 +10,6 @@ side by side; the two-axis joint's twin is :mod:`magfree.tracking.online_two_axi
 
 from __future__ import annotations
 
-import itertools
 import math
 from typing import TYPE_CHECKING
 
@@ -19,6 +18,7 @@ from numpy.typing import NDArray
 
 from ..stages.heading import CausalHeading
 from ..stages.hinge import Hinge
+from .continuity import stretches
 from .results import StreamChunk
 
 if TYPE_CHECKING:
@@ -70,20 +70,16 @@ def process(
     rest: NDArray[np.bool_],
     resets: NDArray[np.bool_],
 ) -> StreamChunk:
-    """A chunk of orientations ``(n, 4)`` (NaN at dropouts): the twin of :func:`step_one`.
+    """A chunk of orientations ``(n, 4)`` (NaN at dropouts): z, δ, eq. (1), the joint angle.
 
-    ``resets`` ``(n,)``: where either sensor's filter started anew (the heading too).
+    The twin of :func:`step_one`; ``resets`` ``(n,)``: where either sensor's filter started
+    anew (the heading too, :func:`~magfree.tracking.continuity.stretches`).
     """
-    n = len(q1)
-    # the heading estimate starts anew where either sensor's filter did
-    cuts = [0, *np.flatnonzero(resets).tolist(), n]
     C1, C2 = hinge.axis_pairs(q1, q2)  # eq. (1) and z from the same pairs
     z = hinge.measurements_of_pairs(C1, C2)
     xs, Ps, counts, obs = [], [], [], []
-    for a, b in itertools.pairwise(cuts):  # one step per reset: usually one
-        if b == a:
-            continue
-        if a > 0 or resets[0]:
+    for a, b, restart in stretches(resets):
+        if restart:
             h.reset()
         x_part, P_part, c_part = h.update_batch_steps(q1[a:b], q2[a:b], rest[a:b], z[a:b])
         xs.append(x_part)

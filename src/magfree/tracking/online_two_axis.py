@@ -10,7 +10,6 @@ side by side as the hinge's are in :mod:`magfree.tracking.online_hinge`.
 
 from __future__ import annotations
 
-import itertools
 import math
 from typing import TYPE_CHECKING
 
@@ -19,6 +18,7 @@ from numpy.typing import NDArray
 
 from ..stages.heading_two_axis import CausalTwoAxisHeading
 from ..stages.two_axis import TwoAxisJoint
+from .continuity import stretches
 from .results import StreamChunk
 
 if TYPE_CHECKING:
@@ -78,19 +78,16 @@ def process(
     rest: NDArray[np.bool_],
     resets: NDArray[np.bool_],
 ) -> StreamChunk:
-    """A chunk of orientations ``(n, 4)`` (NaN at dropouts): the twin of :func:`step_one`.
+    """A chunk of orientations ``(n, 4)`` (NaN at dropouts): w, d, δ, eq. (1), α and β.
 
-    ``resets`` ``(n,)``: where either sensor's filter started anew (the heading too).
+    The twin of :func:`step_one`; ``resets`` ``(n,)``: where either sensor's filter started
+    anew (the heading too, :func:`~magfree.tracking.continuity.stretches`).
     """
-    n = len(q1)
     C1, C2 = joint.axis_pairs(q1, q2)  # the measurement and eq. (1) from the same pairs
     w, d = joint.measurements_of_pairs(C1, C2)
-    cuts = [0, *np.flatnonzero(resets).tolist(), n]
     xs, Ps, counts = [], [], []
-    for a, b in itertools.pairwise(cuts):  # one step per reset: usually one
-        if b == a:
-            continue
-        if a > 0 or resets[0]:
+    for a, b, restart in stretches(resets):
+        if restart:
             h.reset()
         x, P, k = h.push(w[a:b], d[a:b], rest[a:b])
         xs.append(x)
