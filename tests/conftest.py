@@ -57,3 +57,24 @@ NOISE_FREE = {
     "mag_noise_density": 0.0,
 }
 """``simulate_hinge`` settings of a sensor without noise or bias (the motion stays)."""
+
+
+def qmt_quat_rel(aligned, kc, joint, constraint: str) -> np.ndarray:
+    """qmt's headingCorrection on the offline orientations ``kc`` used: ``q_S1_S2`` ``(N, 4)``.
+
+    ``joint``: the axis ``(3,)`` (``constraint="1d_corr"``) or the two axes ``(2, 3)``
+    (``"euler"``); qmt must be installed (the tests importorskip it).
+    """
+    import qmt
+
+    out = qmt.headingCorrection(
+        aligned.gyr1,
+        aligned.gyr2,
+        kc.quat1,
+        kc.quat2,
+        aligned.t,
+        np.asarray(joint, dtype=float),
+        None,
+        estSettings={"constraint": constraint},
+    )
+    return quat.multiply(quat.conj(kc.quat1), out[0])

@@ -12,31 +12,13 @@ import numpy as np
 import pytest
 
 import magfree
-from magfree import quat
 from magfree.app.runner import compare
 from magfree.inputs.quality import MagfreeWarning
 from magfree.io import diodem
 from magfree.io.recording import RecordingSpec, load
 from magfree.io.truth import read_truth_diodem_file
 
-from .conftest import require_diodem
-
-
-def _qmt_1d_corr(aligned, kc, axis) -> np.ndarray:
-    """qmt's headingCorrection (1d_corr) on the offline orientations KC uses: ``q_S1_S2``."""
-    import qmt
-
-    out = qmt.headingCorrection(
-        aligned.gyr1,
-        aligned.gyr2,
-        kc.quat1,
-        kc.quat2,
-        aligned.t,
-        np.asarray(axis),
-        None,
-        estSettings={"constraint": "1d_corr"},
-    )
-    return quat.multiply(quat.conj(kc.quat1), out[0])
+from .conftest import qmt_quat_rel, require_diodem
 
 
 # these judge accuracy; the warnings the recordings cause (phases with the hinge axis vertical)
@@ -80,7 +62,8 @@ def test_kc_beats_qmt(pairs):
         kc = magfree.track(
             aligned.gyr1, aligned.acc1, aligned.gyr2, aligned.acc2, aligned.rate, axis, axis
         )
-        err = magfree.evaluate.orientation_error_deg(truth, _qmt_1d_corr(aligned, kc, axis))
+        q_qmt = qmt_quat_rel(aligned, kc, axis, "1d_corr")
+        err = magfree.evaluate.orientation_error_deg(truth, q_qmt)
         qmt_vs_kc.append(magfree.evaluate.summarize(err, aligned.rate).mean - rows["KC"])
     # qmt in the same run: within 0.1° of it or below on every pair, far above on seg4-seg5
     assert min(qmt_vs_kc) > -0.1

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 import magfree
-from magfree import evaluate, quat
+from magfree import evaluate
 from magfree.app.runner import compare
 from magfree.io.recording import RecordingSpec, load
 from magfree.io.truth import read_truth_diodem_file
 
-from .conftest import diodem_truth_offset, require_diodem
+from .conftest import diodem_truth_offset, qmt_quat_rel, require_diodem
 
 # the universal joints of the arm without its middle sensor: (S1, S2, axis1, axis2)
 CASES = (
@@ -23,46 +23,40 @@ CASES = (
 )
 
 
-@pytest.mark.filterwarnings("ignore::magfree.inputs.quality.MagfreeWarning")
-@pytest.mark.parametrize("kind", ["rigid", "nonrigid"])
-def test_two_axis_joints_beat_qmt_euler_offline(kind):
-    root = require_diodem()
+def _cases(root, kind):
+    """Per universal joint: the recording, the aligned truth, its axes and ``compare``'s means."""
     omc = root / "omc.csv"
     offset = diodem_truth_offset(root)
-    try:
-        import qmt
-    except ImportError:  # then only against the floor
-        qmt = None
-    means = []
     for a, b, j1, j2 in CASES:
         aligned = load(RecordingSpec(inputs=(root / f"imu_{kind}.csv",), segments=(a, b)))
         truth = read_truth_diodem_file(omc, (a, b)).synced(aligned, offset).quat_rel
         rows = {r.method: r.summary.mean for r in compare(aligned, truth, j1, j2, a + b, dof=2)}
-        means.append((rows["KC"], rows["floor"], rows["KC causal"], rows["floor causal"]))
-        if qmt is not None:  # qmt's 2D euler on the same offline orientations, in this run
-            kc = magfree.track(
-                aligned.gyr1,
-                aligned.acc1,
-                aligned.gyr2,
-                aligned.acc2,
-                aligned.rate,
-                j1,
-                j2,
-                dof=2,
-            )
-            out = qmt.headingCorrection(
-                aligned.gyr1,
-                aligned.gyr2,
-                kc.quat1,
-                kc.quat2,
-                aligned.t,
-                np.array([j1, j2]),
-                None,
-                estSettings={"constraint": "euler"},
-            )
-            q = quat.multiply(quat.conj(kc.quat1), out[0])
-            qmt_mean = evaluate.summarize(evaluate.orientation_error_deg(truth, q), aligned.rate)
-            assert rows["KC"] < qmt_mean.mean
+        yield aligned, truth, j1, j2, rows
+
+
+@pytest.mark.filterwarnings("ignore::magfree.inputs.quality.MagfreeWarning")
+@pytest.mark.parametrize("kind", ["rigid", "nonrigid"])
+def test_two_axis_joints_beat_qmt_euler_offline(kind):
+    root = require_diodem()
+    pytest.importorskip("qmt", reason="qmt not installed (pip install '.[bench]')")
+    for aligned, truth, j1, j2, rows in _cases(root, kind):
+        # qmt's 2D euler on the same offline orientations, in this run
+        kc = magfree.track(
+            aligned.gyr1, aligned.acc1, aligned.gyr2, aligned.acc2, aligned.rate, j1, j2, dof=2
+        )
+        q = qmt_quat_rel(aligned, kc, [j1, j2], "euler")
+        qmt_mean = evaluate.summarize(evaluate.orientation_error_deg(truth, q), aligned.rate)
+        assert rows["KC"] < qmt_mean.mean
+
+
+@pytest.mark.filterwarnings("ignore::magfree.inputs.quality.MagfreeWarning")
+@pytest.mark.parametrize("kind", ["rigid", "nonrigid"])
+def test_two_axis_joints_near_their_floor(kind):
+    root = require_diodem()
+    means = [
+        (rows["KC"], rows["floor"], rows["KC causal"], rows["floor causal"])
+        for *_, rows in _cases(root, kind)
+    ]
     kc, floor, kc_causal, floor_causal = np.mean(means, axis=0)
     # measured (README): excess over the floor offline 1.46° rigid, 1.87° soft tissue; causal
     # (over the online orientations' floor) 1.65° and 2.51°
