@@ -81,3 +81,22 @@ def test_the_tracker_paths_give_one_sign(gapped):
     offline = magfree.track(g1, a1, g2, a2, rec.rate, rec.axis1, rec.axis2).quat_rel
     assert offline[int(np.argmax(np.isfinite(offline[:, 0]))), 0] >= 0
     assert (_finite_steps(offline) > 0).all()
+
+
+@pytest.mark.filterwarnings("ignore::magfree.MagfreeWarning")  # the dropouts' warning
+def test_offline_continues_the_last_output_across_many_gaps():
+    # eleven 1-s dropouts of both sensors (each filter starts anew after each): offline, every
+    # run of finite rows continues the last finite row before it, as the trackers' rule does,
+    # so offline and causal outputs share their sign wherever both are finite (the earlier
+    # offline rule kept the flip parity across NaN runs: 6-7 of the 11 gaps flipped here)
+    rec = simulate_hinge(duration=60.0, rate=100.0, seed=1)
+    arrays = [a.copy() for a in (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)]
+    for start in range(500, 6000, 500):
+        for a in arrays:
+            a[start : start + 100] = np.nan
+    offline = magfree.track(*arrays, rec.rate, rec.axis1, rec.axis2).quat_rel
+    causal = magfree.track(*arrays, rec.rate, rec.axis1, rec.axis2, causal=True).quat_rel
+    assert (_finite_steps(offline) > 0).all()
+    both = np.isfinite(offline[:, 0]) & np.isfinite(causal[:, 0])
+    assert both.sum() > 4000
+    assert (np.sum(offline[both] * causal[both], axis=1) > 0).all()

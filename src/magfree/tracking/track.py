@@ -22,7 +22,6 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import quat
 from ..inputs import dropouts, quality, validate
 from ..settings import Settings
 from ..stages import fusion, heading
@@ -35,6 +34,7 @@ from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle, estimate_axes_angle, given_angle
 from . import notes
 from .causal import track_causal
+from .continuity import SignContinuity
 from .results import TrackResult
 
 __all__ = ["Method", "TrackResult", "track"]
@@ -266,13 +266,9 @@ def track(
         found += notes.heading_starts(starts, delta, rate, causal)
     q_rel = model.relative_orientation(q1, q2, np.nan_to_num(delta))  # eq. (1)
     q_rel[np.isnan(delta)] = np.nan
-    # one sign: continuous, the first finite row with w ≥ 0. Not SignContinuity.chunk (the
-    # trackers'): across a run of NaN rows make_continuous keeps the flip parity where that
-    # continues the last finite row; the offline sign after a long gap would change
-    q_rel = quat.make_continuous(q_rel)
-    first = int(np.argmax(np.isfinite(q_rel[:, 0])))
-    if q_rel[first, 0] < 0:
-        q_rel = -q_rel
+    # one sign, the trackers' rule: the first finite row with w ≥ 0, every later run of finite
+    # rows continuing the last finite row before it (across dropouts and unobservable gaps)
+    q_rel = SignContinuity().chunk(q_rel)
     rating = heading.rating_from_variance(var, params) if method == "kc" else np.full(n, np.nan)
     if method == "kc":
         found.append(
