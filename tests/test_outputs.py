@@ -167,7 +167,8 @@ def test_batch_on_a_diodem_folder(tmp_path, capsys, monkeypatch):
     summary = (out / "summary.csv").read_text().splitlines()
     assert summary[0].startswith("# magfree ") and "estimated per recording" in summary[1]
     assert summary[4].startswith("# truth_time_offset: estimated per recording")
-    assert summary[6].startswith("recording,status")
+    assert summary[6].startswith("# mount: rigid (declared)")
+    assert summary[7].startswith("recording,status")
     # the simulator's truth and IMU share one clock (its sample convention is VQF's)
     assert abs(saved["row"]["truth_offset_ms"]) < 1.0
     # a failing glob makes no output folder (here, nor in the working folder)

@@ -13,6 +13,9 @@ from .stages.axis_settings import AxisSettings
 from .stages.fusion import FusionSettings
 from .stages.heading import HeadingParams
 
+MOUNTS = ("rigid", "soft")
+"""The declared mountings of :attr:`Settings.mount`."""
+
 
 @dataclass(frozen=True)
 class Settings:
@@ -95,6 +98,20 @@ class Settings:
         which given axes are warned not to fit the motion (``max_hinge_residual_deg``; for
         ``dof=2`` at most 4°, ``tracking.notes.TWO_AXIS_FIT_LIMIT_DEG``). The
         online estimate skips ``max(axes.settle_time, axis_settle)`` s at the start.
+    mount : str
+        How the sensors sit on the segments, as the user declares it (default ``"rigid"``);
+        it chooses the relative orientation reported as the segments' (the result's
+        ``quat_rel_segments``, the output files' and streams' quaternion columns).
+        ``"rigid"``: each sensor is rigidly fixed to its segment (a machine, a rigid body, a
+        test rig), so the sensors' relative orientation ``quat_rel`` (eq. 1) *is* the
+        segments'; nothing is removed, which is right for any joint, with play or with
+        given axes that are off. ``"soft"``: the sensors are strapped onto body segments
+        (soft tissue), whose wobble and mounting offset the sensors see beyond the joint:
+        ``quat_rel`` projected onto the joint model (``quat_rel_joint``: the hinge's twist,
+        the 2-DoF model's ``R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)``) is reported, the sensors'
+        motion beyond the joint model removed. The joint angles are the same under either
+        mount. From the IMU data alone this cannot be decided (the residual may be the
+        joint's play, to keep, or the mount's wobble, to drop): the user says which.
     check_units : bool
         Judge whether the gyroscopes and accelerometers are plausibly rad/s and m/s²
         (default True; :mod:`magfree.inputs.plausibility`): a contradiction is warned about,
@@ -123,6 +140,7 @@ class Settings:
     fusion: FusionSettings = field(default_factory=FusionSettings)
     axes: AxisSettings = field(default_factory=AxisSettings)
     check_units: bool = True
+    mount: str = "rigid"
 
     def __post_init__(self) -> None:
         for name, kind in (("fusion", FusionSettings), ("axes", AxisSettings)):
@@ -162,6 +180,11 @@ class Settings:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"Settings.{name}: must be a number ≥ 0, got {value!r}")
+        if self.mount not in MOUNTS:
+            raise ValueError(
+                f"Settings.mount: must be 'rigid' (sensors fixed rigidly to the segments) or "
+                f"'soft' (strapped onto body segments), got {self.mount!r}"
+            )
         if self.axis_refresh_max < self.axis_refresh:
             raise ValueError(
                 f"Settings.axis_refresh_max: must be at least axis_refresh "

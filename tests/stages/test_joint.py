@@ -56,12 +56,26 @@ def test_projection_onto_the_hinge(rng):
     # a perfect hinge stays as it is (up to sign)
     p = joint.project_onto_hinge(q_rel, j1, j2)
     assert np.allclose(quat.relative_angle(p, q_rel), 0.0, atol=1e-7)
-    # a small swing on top is removed: the result is a hinge again, nearer than the input
+    # a small swing on top is removed: the result is a hinge again, with the input's own
+    # joint angle, nearer to the input than the true hinge pose is and nearer to that pose
     swing = quat.from_rotvec(rng.normal(scale=0.05, size=(200, 3)))
     noisy = quat.multiply(q_rel, swing)
     p = joint.project_onto_hinge(noisy, j1, j2)
     assert np.allclose(joint.residual(p, j1, j2), 0.0, atol=1e-7)
-    assert np.all(quat.relative_angle(p, noisy) <= quat.relative_angle(q_rel, noisy) + 1e-9)
+    angle = joint.joint_angle(noisy, j1, j2)
+    assert np.allclose(np.angle(np.exp(1j * (joint.joint_angle(p, j1, j2) - angle))), 0, atol=1e-9)
+    assert np.mean(quat.relative_angle(p, noisy)) < np.mean(quat.relative_angle(q_rel, noisy))
+    # within second order in the swing, the nearest hinge rotation (the twist) — and its sign
+    M = joint.hinge_map(j1, j2)
+    twist = noisy @ M.T
+    twist[:, 2:] = 0.0
+    twist = (twist / np.linalg.norm(twist, axis=1, keepdims=True)) @ M
+    assert np.all(quat.relative_angle(p, twist) < 0.05**2 * 10)
+    assert np.all(np.sum(p * noisy, axis=1) > 0)
+    # the per-sample twin gives the same
+    rows = tuple(tuple(r) for r in M.tolist())
+    one = np.array([joint.project_onto_hinge_1(tuple(q), rows) for q in noisy.tolist()])
+    assert np.allclose(one, p, atol=1e-12)
     assert np.mean(quat.relative_angle(p, q_rel)) < 0.8 * np.mean(quat.angle(swing))
     noisy[3] = np.nan
     assert np.isnan(joint.project_onto_hinge(noisy, j1, j2)[3]).all()

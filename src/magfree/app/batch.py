@@ -34,7 +34,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..io.recording import RecordingSpec, is_diodem_omc
-from ..io.results import settings_changed
+from ..io.results import mount_words, settings_changed
 from ..settings import Settings
 from .runner import Job, run, title_of
 
@@ -387,6 +387,8 @@ def _summary_comments(axis1, axis2, options: BatchOptions) -> list[str]:
         "units: duration s; angles, residual and errors deg; certain_pct % of samples with "
         "rating >= 0.3; errors after the first 5 s; truth_offset_ms: the truth for IMU time t "
         "read at t + offset",
+        f"mount: {mount_words((options.settings or Settings()).mount, options.dof)}; "
+        "error_mean_deg and excess_deg score that quaternion",
     ]
 
 

@@ -26,6 +26,7 @@ from .cli_options import (
     add_axis_options,
     add_dof_option,
     add_input_options,
+    add_mount_option,
     add_settings_option,
     add_sync_option,
     add_unit_options,
@@ -131,7 +132,8 @@ def _cmd_lsl_replay(args: argparse.Namespace) -> int:
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from ..evaluation.evaluate import format_table
     from ..io.recording import load, load_synced_truth
-    from .comparison import compare, excess_lines, rows_csv, rows_json, sync_line
+    from ..settings import Settings
+    from .comparison import compare, excess_lines, mount_line, rows_csv, rows_json, sync_line
 
     check_axes(args)
     check_inputs(args.inputs)
@@ -140,15 +142,18 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     aligned = load(spec)
     synced = load_synced_truth(args.truth, spec, aligned, args.sync)
     name = args.name or spec.name
-    rows = compare(aligned, synced.quat_rel, args.axis1, args.axis2, name, settings, dof=args.dof)
+    other: list = []  # KC under the other mount, for comparison
+    truth = synced.quat_rel
+    rows = compare(aligned, truth, args.axis1, args.axis2, name, settings, args.dof, other)
     print(format_table(rows))
     print()
     print("mean / max error of q_S1_S2 (deg) after the first 5 s; floor: δ from the truth")
     print(sync_line(synced))
+    print(mount_line((settings or Settings()).mount, rows, other))
     for line in excess_lines(rows):
         print(line)
     if args.json is not None:
-        _write_text(args.json, rows_json(rows, synced, settings))
+        _write_text(args.json, rows_json(rows, synced, settings, other))
         print(f"wrote {args.json}")
     if args.csv is not None:
         _write_text(args.csv, rows_csv(rows))
@@ -252,6 +257,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_sync_option(track)
     add_settings_option(track)
+    add_mount_option(track)
     add_dof_option(track)
     add_zero_options(track)
     track.set_defaults(func=_cmd_track)
@@ -277,6 +283,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--markdown", type=Path, metavar="FILE", help="also write it as Markdown")
     add_sync_option(ev)
     add_settings_option(ev)
+    add_mount_option(ev)
     ev.add_argument(
         "--json",
         type=Path,
@@ -323,6 +330,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_zero_options(batch)
     add_sync_option(batch)
     add_settings_option(batch)
+    add_mount_option(batch)
     add_dof_option(batch)
     batch.set_defaults(func=_cmd_batch)
 
@@ -337,6 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_stream_options(stream, positive_rate, add_axis_options, add_unit_options)
     add_settings_option(stream)
+    add_mount_option(stream)
     add_dof_option(stream, live=True)
     stream.set_defaults(func=_cmd_stream)
     add_replay_parser(sub, add_input_options)

@@ -312,11 +312,39 @@ def add_settings_option(p: argparse.ArgumentParser) -> None:
     )
 
 
+MOUNT_HELP = (
+    "how the sensors sit on the segments: rigid (default; fixed rigidly to a machine or rigid "
+    "body: the quaternion columns are q_S1_S2 of eq. (1), nothing removed, right for any "
+    "joint) or soft (strapped onto body segments, soft tissue: q_S1_S2 projected onto the "
+    "joint model, the sensors' wobble and mounting offset beyond it removed); the joint "
+    "angles are the same under either; the settings key mount"
+)
+
+
+def add_mount_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--mount", choices=("rigid", "soft"), help=MOUNT_HELP)
+
+
 def settings_of(args: argparse.Namespace):
-    """The :class:`magfree.Settings` of ``--settings FILE``, or None (the defaults)."""
+    """The :class:`magfree.Settings` of ``--settings FILE`` and ``--mount``, or None (the
+    defaults). A ``--mount`` that contradicts the file's ``mount`` is refused."""
+    from dataclasses import replace
+
+    from ..settings import Settings
     from .settings_file import load_settings
 
-    return load_settings(args.settings) if args.settings is not None else None
+    settings = load_settings(args.settings) if args.settings is not None else None
+    mount = getattr(args, "mount", None)
+    if mount is None:
+        return settings
+    if settings is None:
+        return Settings(mount=mount)
+    if settings.mount not in (mount, Settings().mount):
+        raise UsageError(
+            f"--mount {mount} contradicts mount = '{settings.mount}' in {args.settings}: "
+            "give one of them"
+        )
+    return replace(settings, mount=mount)
 
 
 def check_inputs(inputs: list[Path]) -> None:

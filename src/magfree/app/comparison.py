@@ -9,6 +9,8 @@ heading-oracle floors and scores each against the truth (Table-1-style rows,
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -32,10 +34,18 @@ def compare(
     name: str,
     settings: Settings | None = None,
     dof: int = 1,
+    other: list[evaluate.Row] | None = None,
 ) -> list[evaluate.Row]:
     """Table-1-style rows for one recording: KC offline and causal, 6D with the initial pose
     from the truth, 9D when both sensors have magnetometers, and the heading-oracle floors;
     ``dof=2``: of a two-axis joint (``track(..., dof=2)``).
+
+    Each method is scored by its relative orientation under the declared mounting
+    (``settings.mount``, ``TrackResult.quat_rel_segments``); the floors are those of eq. (1)
+    with δ from the truth, the bound of corrections of the heading only (a ``"soft"`` mount,
+    which also removes the sensors' motion beyond the joint model, can go below them).
+    ``other``: a list that receives KC's rows under the other mount, for comparison
+    (:func:`other_method`).
 
     The 6D baseline starts at the first sample with truth (earlier samples count as no
     estimate). Errors are mean / max (deg) after the first 5 s, samples without truth ignored.
@@ -44,18 +54,22 @@ def compare(
 
     rows: list[evaluate.Row] = []
 
-    def add(method: str, q: FloatArray) -> None:
+    def add(method: str, q: FloatArray, to: list[evaluate.Row] = rows) -> None:
         err = evaluate.orientation_error_deg(truth, q)
-        rows.append(evaluate.Row(name, method, evaluate.summarize(err, aligned.rate)))
+        to.append(evaluate.Row(name, method, evaluate.summarize(err, aligned.rate)))
 
     finite = np.isfinite(truth).all(axis=1)
     if not finite.any():
         raise ValueError(f"{name}: the truth has no sample with a value on this time base")
     kc = _track(aligned, axis1, axis2, settings=settings, dof=dof)
     add("floor", evaluate.oracle_quat_rel(kc.quat1, kc.quat2, truth))
-    add("KC", kc.quat_rel)
+    add("KC", kc.quat_rel_segments)
     kcc = _track(aligned, axis1, axis2, causal=True, settings=settings, dof=dof)
-    add("KC causal", kcc.quat_rel)
+    add("KC causal", kcc.quat_rel_segments)
+    if other is not None:  # the other mount's relative orientation of the same tracking
+        for method, r in (("KC", kc), ("KC causal", kcc)):
+            q = r.quat_rel_joint if r.mount == "rigid" else r.quat_rel
+            add(other_method(method, r.mount), q, other)
     add("floor causal", evaluate.oracle_quat_rel(kcc.quat1, kcc.quat2, truth))
     first = int(np.argmax(finite))
     part = Aligned(
@@ -80,7 +94,8 @@ def compare(
         settings=settings,
         dof=dof,
     )
-    add("6D + initial pose", np.concatenate((np.full((first, 4), np.nan), six.quat_rel)))
+    q6 = six.quat_rel_segments
+    add("6D + initial pose", np.concatenate((np.full((first, 4), np.nan), q6)))
     if aligned.mag1 is not None and aligned.mag2 is not None:
         nine = _track(
             aligned,
@@ -92,12 +107,36 @@ def compare(
             settings=settings,
             dof=dof,
         )
-        add("9D", nine.quat_rel)
+        add("9D", nine.quat_rel_segments)
     return rows
 
 
+def other_method(method: str, mount: str) -> str:
+    """The name of ``method``'s row under the mount other than the declared ``mount``."""
+    return f"{method}, mount {'soft' if mount == 'rigid' else 'rigid'}"
+
+
+def mount_line(mount: str, rows: list[evaluate.Row], other: list[evaluate.Row]) -> str:
+    """One line: the declared mount, what it scores, and KC under the other mount."""
+    what = (
+        "q_S1_S2 of eq. (1), nothing removed"
+        if mount == "rigid"
+        else "q_S1_S2 projected onto the joint model, the sensors' motion beyond it removed "
+        "(may go below the floor, which bounds corrections of the heading only)"
+    )
+    by = {(r.recording, r.method): r.summary.mean for r in other}
+    alt = "soft" if mount == "rigid" else "rigid"
+    figures = "; ".join(
+        f"{rec}: KC {by.get((rec, other_method('KC', mount)), np.nan):.2f}° offline, "
+        f"{by.get((rec, other_method('KC causal', mount)), np.nan):.2f}° causal"
+        for rec in dict.fromkeys(r.recording for r in rows)
+    )
+    return f"mount {mount} (declared): {what}; with --mount {alt}: {figures}"
+
+
 def excess_lines(rows: list[evaluate.Row]) -> list[str]:
-    """``"<recording>: KC exceeds the floor by x° (offline), y° (causal)"`` per recording."""
+    """``"<recording>: KC exceeds the floor by x° (offline), y° (causal)"`` per recording (a
+    negative x: below the floor)."""
     by = {(r.recording, r.method): r.summary.mean for r in rows}
     out = []
     for rec in dict.fromkeys(r.recording for r in rows):
@@ -112,11 +151,16 @@ def _excess(rows: list[evaluate.Row]) -> list[float]:
     by = {(r.recording, r.method): r.summary.mean for r in rows}
     out = []
     for r in rows:
-        floor = "floor causal" if r.method == "KC causal" else "floor"
+        floor = _floor_of(r.method)
         out.append(
             np.nan if r.method.startswith("floor") else r.summary.mean - by[(r.recording, floor)]
         )
     return out
+
+
+def _floor_of(method: str) -> str:
+    """The floor a KC row is compared with: the causal floor for the causal tracker."""
+    return "floor causal" if method.startswith("KC causal") else "floor"
 
 
 def rows_csv(rows: list[evaluate.Row]) -> str:
@@ -132,7 +176,10 @@ def rows_csv(rows: list[evaluate.Row]) -> str:
 
 
 def rows_json(
-    rows: list[evaluate.Row], synced: SyncedTruth, settings: Settings | None = None
+    rows: list[evaluate.Row],
+    synced: SyncedTruth,
+    settings: Settings | None = None,
+    other: Sequence[evaluate.Row] = (),
 ) -> str:
     """Every figure of the table and the truth's time offset as JSON text (NaN → null).
 
@@ -141,12 +188,24 @@ def rows_json(
     ``motion_rad_s``, ``samples``, ``from``: ``segments`` or ``relative rate``), ``settings``
     (the estimator settings that differ from the defaults, as in ``magfree track``'s metadata),
     ``rows`` (``recording``, ``method``, ``mean_deg``, ``max_deg``, ``samples``, ``excess_deg``),
-    degrees after the first 5 s.
+    degrees after the first 5 s, each method scored under the declared ``mount``;
+    ``other_mount_rows``: KC's rows under the other mount (``other``, from :func:`compare`), for
+    comparison.
     """
     import json
 
     def num(x: float) -> float | None:
         return float(x) if np.isfinite(x) else None
+
+    def row(r: evaluate.Row, excess: float) -> dict[str, object]:
+        return {
+            "recording": r.recording,
+            "method": r.method,
+            "mean_deg": num(r.summary.mean),
+            "max_deg": num(r.summary.max),
+            "samples": r.summary.samples,
+            "excess_deg": num(excess),
+        }
 
     est = synced.estimate
     doc = {
@@ -165,18 +224,14 @@ def rows_json(
         },
         "skip_s": evaluate.SKIP_SECONDS,
         "settings": settings_changed(settings) or "magfree.Settings defaults",
-        "rows": [
-            {
-                "recording": r.recording,
-                "method": r.method,
-                "mean_deg": num(r.summary.mean),
-                "max_deg": num(r.summary.max),
-                "samples": r.summary.samples,
-                "excess_deg": num(excess),
-            }
-            for r, excess in zip(rows, _excess(rows), strict=True)
-        ],
+        "mount": (settings or Settings()).mount,
+        "rows": [row(r, excess) for r, excess in zip(rows, _excess(rows), strict=True)],
     }
+    if other:
+        by = {(r.recording, r.method): r.summary.mean for r in rows}
+        doc["other_mount_rows"] = [
+            row(r, r.summary.mean - by[(r.recording, _floor_of(r.method))]) for r in other
+        ]
     return json.dumps(doc, indent=2) + "\n"
 
 

@@ -48,6 +48,10 @@ class Figures:
         Time offset applied to the truth, s (read at IMU time + offset); None without truth.
     angle2_range_deg : (float, float) or None
         Range of β, the second angle of a two-axis joint (None for a hinge).
+    mount : str
+        The declared mounting (``Settings.mount``) whose relative orientation was scored:
+        ``"rigid"`` (eq. 1) or ``"soft"`` (projected onto the joint model; it may go below
+        the floor, which bounds corrections of the heading only).
     """
 
     samples: int
@@ -62,6 +66,7 @@ class Figures:
     floor: evaluate.ErrorSummary | None = None
     truth_offset_s: float | None = None
     angle2_range_deg: tuple[float, float] | None = None
+    mount: str = "rigid"
 
     @property
     def excess_deg(self) -> float:
@@ -91,9 +96,11 @@ class Figures:
             ),
         ]
         if self.error is not None and self.floor is not None:
+            what = "" if self.mount == "rigid" else " (mount soft: q_S1_S2 on the joint model)"
             out.append(
-                f"error vs truth after 5 s: mean {self.error.mean:.2f}°, max {self.error.max:.1f}°"
-                f" (heading-oracle floor {self.floor.mean:.2f}°, excess {self.excess_deg:.2f}°)"
+                f"error vs truth after 5 s{what}: mean {self.error.mean:.2f}°, max "
+                f"{self.error.max:.1f}° (heading-oracle floor {self.floor.mean:.2f}°, excess "
+                f"{self.excess_deg:.2f}°)"
                 + (
                     f"; truth time offset {1e3 * self.truth_offset_s:+.1f} ms"
                     if self.truth_offset_s is not None
@@ -127,8 +134,8 @@ def figures(
     res = res[np.isfinite(res)]
     err = floor = None
     if truth_quat_rel is not None:
-        err = evaluate.summarize(
-            evaluate.orientation_error_deg(truth_quat_rel, result.quat_rel), result.rate
+        err = evaluate.summarize(  # the declared mounting's relative orientation
+            evaluate.orientation_error_deg(truth_quat_rel, result.quat_rel_segments), result.rate
         )
         q_floor = evaluate.oracle_quat_rel(result.quat1, result.quat2, truth_quat_rel)
         floor_err = evaluate.orientation_error_deg(truth_quat_rel, q_floor)
@@ -151,6 +158,7 @@ def figures(
             if result.joint_angles is None
             else _nanrange(np.degrees(result.joint_angles[:, 1]))
         ),
+        mount=result.mount,
     )
 
 

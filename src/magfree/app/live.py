@@ -14,7 +14,8 @@ Layer inlets) and :class:`~magfree.tracking.online.HingeTracker`. For every samp
   not observable.
 
 Outputs are rows ``(t, joint_angle, heading_offset, rating, q_w, q_x, q_y, q_z)`` (s, rad, rad,
-0..1, ``q_S1_S2``), the numbers of ``track(..., causal=True)`` on the same samples; for a
+0..1, ``q_S1_S2`` under the declared mounting, ``HingeTracker.quat_rel_segments``), the numbers
+of ``track(..., causal=True)`` on the same samples; for a
 two-axis joint (``HingeTracker(..., dof=2)``) both angles, ``(t, α, β, heading_offset, ...)``.
 """
 
@@ -134,9 +135,10 @@ class LiveTracker:
         missing = not math.isfinite(sum(raw))
         if self.judge is not None and self._glitch(si):
             missing = True
-        q = self.tr.update(si[0:3], si[3:6], si[6:9], si[9:12])
+        self.tr.update(si[0:3], si[3:6], si[6:9], si[9:12])
         self.k += 1
         tr = self.tr
+        q = tr.quat_rel_segments  # under the declared mounting (Settings.mount)
         self.events.sample(t, missing, self.rate)
         rows.append((t, *_angles(tr), tr.heading_offset, tr.rating, q[0], q[1], q[2], q[3]))
         return rows
@@ -221,8 +223,9 @@ class LiveTracker:
         rows: list[Row] = []
         if m >= _BATCH:
             nan = np.full((m, 3), np.nan)
-            q = tr.update_batch(nan, nan, nan, nan)
+            tr.update_batch(nan, nan, nan, nan)
             c = tr.last_chunk
+            q = c.quat_rel_segments
             for j in range(m):  # the rows of the gap: a user expects one each
                 angles = c.joint_angle[j : j + 1] if c.joint_angles is None else c.joint_angles[j]
                 rows.append(
@@ -238,7 +241,8 @@ class LiveTracker:
         else:
             self.events.missing(float(times[0]), 0, said=True)
             for j in range(m):
-                q = tr.update(nan3, nan3, nan3, nan3)
+                tr.update(nan3, nan3, nan3, nan3)
+                q = tr.quat_rel_segments
                 self.events.sample(float(times[j]), True, self.rate)
                 rows.append(
                     (float(times[j]), *_angles(tr), tr.heading_offset, tr.rating, *q.tolist())

@@ -163,7 +163,7 @@ def run_stream(args: argparse.Namespace) -> int:
         if args.lsl_out:
             from ..io import lsl
 
-            outlet = lsl.Outlet(args.lsl_out, live.rate, live.source, dof)
+            outlet = lsl.Outlet(args.lsl_out, live.rate, live.source, dof, live.tr.settings.mount)
         sinks = Sinks(not args.no_stdout, outlet, dof)
         if args.lsl_in:  # the rate checked on the first timestamps before any is tracked
             first = list(itertools.islice(samples, RATE_INTERVALS + 1))

@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from ..evaluation import evaluate
+from ..io.results import mount_words
 from ..stages import joint
 from ..stages.two_axis import TwoAxisJoint
 from ..tracking.results import TrackResult
@@ -149,7 +150,8 @@ def plot_tracking(
         curves = [
             (name, q, _COLORS.get(name.lower(), "#444444")) for name, q in (baselines or {}).items()
         ]
-        curves.append(("magfree (KC)", result.quat_rel, _COLORS["kc"]))
+        kc = "magfree (KC)" if result.mount == "rigid" else "magfree (KC, mount soft)"
+        curves.append((kc, result.quat_rel_segments, _COLORS["kc"]))
         floor = evaluate.oracle_quat_rel(result.quat1, result.quat2, truth_quat_rel)
         for name, q, color in curves:
             err = evaluate.orientation_error_deg(truth_quat_rel, q)
@@ -259,6 +261,7 @@ def plot_report(
         f"{title or 'magfree'}  ·  {result.method.upper()} {mode}",
         _axes_line(result),
         f"joint angle zero: {zero}",
+        f"mount: {mount_words(result.mount, result.dof)}",
         *summary.lines(),
     ]
     fig.suptitle(
@@ -369,10 +372,11 @@ def _residual_axis(ax, result: TrackResult) -> None:
 
 def _error_panel(ax, result: TrackResult, t, truth_quat_rel, summary: Figures) -> None:
     """Orientation error of the estimate, and the heading-oracle floor drawn over it."""
-    err = evaluate.orientation_error_deg(truth_quat_rel, result.quat_rel)
+    err = evaluate.orientation_error_deg(truth_quat_rel, result.quat_rel_segments)
     q_floor = evaluate.oracle_quat_rel(result.quat1, result.quat2, truth_quat_rel)
     fe = evaluate.orientation_error_deg(truth_quat_rel, q_floor)
-    trace(ax, t, err, _COLORS["kc"], 0.8, f"magfree: mean {summary.error.mean:.2f}°")
+    name = "magfree" if result.mount == "rigid" else "magfree, mount soft (on the joint model)"
+    trace(ax, t, err, _COLORS["kc"], 0.8, f"{name}: mean {summary.error.mean:.2f}°")
     # the floor on top, opaque enough to be seen where the estimate's error is larger
     area(ax, t, fe, _COLORS["floor"], 0.55, 3)
     trace(

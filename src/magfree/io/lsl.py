@@ -292,9 +292,16 @@ class Outlet:
         The input, written into the description.
     dof : int
         1: a hinge; 2: a two-axis joint (both angles).
+    mount : str
+        The declared mounting (``Settings.mount``): which ``q_S1_S2`` the quaternion channels
+        carry, written into the description (``magfree/mount``).
     """
 
-    def __init__(self, name: str, rate: float, source: str, dof: int = 1) -> None:
+    def __init__(
+        self, name: str, rate: float, source: str, dof: int = 1, mount: str = "rigid"
+    ) -> None:
+        from .results import mount_words
+
         lsl = pylsl()
         from .. import __version__
 
@@ -311,6 +318,7 @@ class Outlet:
         meta.append_child_value("version", __version__)
         meta.append_child_value("input", source)
         meta.append_child_value("quaternion", "q_S1_S2, scalar first: segment 2 in segment 1")
+        meta.append_child_value("mount", mount_words(mount, dof))
         self._outlet = lsl.StreamOutlet(info)
         self._push = self._outlet.push_sample
 

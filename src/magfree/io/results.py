@@ -2,7 +2,9 @@
 
 Columns: ``t`` (s), ``joint_angle_deg``, ``heading_offset_deg`` (δ), ``rating`` (0..1, certainty of
 δ; NaN for the baselines), ``q_w, q_x, q_y, q_z`` (``q_S1_S2``: segment 2 relative to segment 1,
-scalar first). A two-axis joint (``--dof 2``) has ``angle1_deg, angle2_deg`` (α about axis1, β
+scalar first; under the declared mounting, ``TrackResult.quat_rel_segments``: eq. (1) for
+``mount="rigid"``, projected onto the joint model for ``"soft"``, the metadata key ``mount`` says
+which). A two-axis joint (``--dof 2``) has ``angle1_deg, angle2_deg`` (α about axis1, β
 about axis2) in place of ``joint_angle_deg`` and, after the quaternion, the middle frame
 ``qmid_w, qmid_x, qmid_y, qmid_z`` (``q_S1_mid = R(axis1, α)``: the frame that turns with the
 first axis only, the sensorless middle segment of a hinge–hinge chain, relative to segment 1).
@@ -12,8 +14,8 @@ Every file says how it was made (:func:`output_metadata`): in CSV as ``# key: va
 before the header — magfree's readers skip them, and so does ``pandas.read_csv(path,
 comment="#")`` — and in Parquet as the schema metadata key ``magfree`` (JSON). Recorded: the magfree
 version, the inputs, the hinge axes used (given, or estimated with their certainty), the joint
-angle's zero, the options that differ from the defaults, the units of the columns and, when a
-truth was used, its file and time offset.
+angle's zero, the declared mounting, the options that differ from the defaults, the units of the
+columns and, when a truth was used, its file and time offset.
 """
 
 from __future__ import annotations
@@ -161,6 +163,7 @@ def output_metadata(
         meta["units"] = {"angle1_deg": "deg", "angle2_deg": "deg", **meta["units"]}
         meta["units"]["qmid_w..qmid_z"] = "1 (unit quaternion q_S1_mid = R(axis1, angle1))"
     meta["quaternion"] = "q_S1_S2: segment 2 relative to segment 1, w x y z (docs/conventions.md)"
+    meta["mount"] = mount_words(result.mount, result.dof)
     if truth is not None:
         meta["truth"] = truth
         meta["truth_time_offset_s"] = (
@@ -169,6 +172,21 @@ def output_metadata(
     if notes or result.warnings:  # what was not trusted or changed, as on standard error
         meta["warnings"] = [*notes, *result.warnings]
     return meta
+
+
+def mount_words(mount: str, dof: int = 1) -> str:
+    """What the quaternion columns are under the declared mounting, in words."""
+    if mount == "rigid":
+        return (
+            "rigid (declared): the quaternion is q_S1_S2 of eq. (1), the sensors' relative "
+            "orientation, nothing removed"
+        )
+    model = "the hinge" if dof == 1 else "the model R(axis1, angle1) ⊗ q_zero ⊗ R(axis2, angle2)"
+    return (
+        f"soft (declared): the quaternion is q_S1_S2 projected onto {model} — the sensors' "
+        "motion beyond the joint model (soft-tissue wobble, mounting offset) removed; the joint "
+        "angles are those of eq. (1)'s q_S1_S2"
+    )
 
 
 def settings_changed(settings: Settings | None) -> dict[str, object]:
@@ -246,7 +264,7 @@ def result_table(t: FloatArray, result: TrackResult) -> FloatArray:
         raise ValueError(f"result_table: {len(t)} times for {result.n} samples")
     angles = result.joint_angle if result.joint_angles is None else result.joint_angles
     parts = [t, np.degrees(angles), np.degrees(result.heading_offset), result.rating]
-    parts.append(result.quat_rel)
+    parts.append(result.quat_rel_segments)  # the declared mounting's (Settings.mount)
     if result.dof == 2 and result.quat_middle is not None:
         parts.append(result.quat_middle)
     return np.column_stack(parts)

@@ -140,22 +140,28 @@ def hinge_map(axis1: FloatArray, axis2: FloatArray) -> FloatArray:
 
 
 def project_onto_hinge(q_S1_S2: FloatArray, axis1: FloatArray, axis2: FloatArray) -> FloatArray:
-    """The nearest hinge rotation to each ``q_S1_S2`` ``(N, 4)``: its twist about the axes.
+    """Each ``q_S1_S2`` ``(N, 4)`` projected onto the hinge: the hinge rotation by its own angle.
 
     A hinge's relative orientation maps ``axis2`` onto ``axis1`` exactly; in the hinge frames
-    (:func:`hinge_map`) it is a pure rotation about x, ``q_H1_H2 = R_x(θ)``. For a tracked
-    ``q_H1_H2 = (w, x, y, z)`` the nearest such rotation (in rotation angle) is its twist
-    ``(w, x, 0, 0)/|(w, x)|``; mapped back, ``inverse(M)·twist``. This removes the residual
-    non-hinge rotation (what the sensors do beyond the hinge: soft-tissue wobble, but also real
-    play of a joint and the misfit of axes that are off). NaN rows stay NaN.
+    (:func:`hinge_map`) it is a pure rotation about x, ``q_H1_H2 = R_x(θ)``. A tracked
+    ``q_H1_H2 = R_x(α) ⊗ R_y(β) ⊗ R_z(γ)`` has the joint angle α (:func:`joint_angle`) and the
+    residual rotation ``R_y(β) ⊗ R_z(γ)``; the projection keeps ``R_x(α)`` and drops the
+    residual (mapped back: ``inverse(M)·R_x(α)``, in the sign of the input), as the two-axis
+    joint's model drops γ (:meth:`magfree.stages.two_axis.TwoAxisJoint.model_quat`). So the
+    joint angle of the projection is α itself. It removes what the sensors do beyond the hinge
+    (soft-tissue wobble, mounting offset, but also real play of a joint and the misfit of axes
+    that are off); within second order in the residual it is the nearest hinge rotation (the
+    twist). NaN rows stay NaN.
     """
     M = hinge_map(np.asarray(axis1, dtype=np.float64), np.asarray(axis2, dtype=np.float64))
-    q = np.asarray(q_S1_S2, dtype=np.float64)
-    twist = q @ M.T
-    twist[:, 2:] = 0.0
-    norm = np.linalg.norm(twist, axis=1, keepdims=True)
-    twist /= np.where(norm > 1e-12, norm, np.nan)  # a half-turn swing has no nearest twist
-    return twist @ M
+    q = np.asarray(q_S1_S2, dtype=np.float64) @ M.T  # q_H1_H2
+    alpha = np.empty(len(q))
+    _angle_and_residual_into(q.T, alpha, np.empty(len(q)))
+    out = np.zeros_like(q)
+    out[:, 0] = np.cos(0.5 * alpha)
+    out[:, 1] = np.sin(0.5 * alpha)
+    out *= np.where(out[:, 0] * q[:, 0] + out[:, 1] * q[:, 1] < 0, -1.0, 1.0)[:, None]
+    return out @ M
 
 
 def joint_angle(
@@ -246,3 +252,20 @@ def angle_and_residual_1(
     w, x, y, z = (r[0] * qw + r[1] * qx + r[2] * qy + r[3] * qz for r in M)
     alpha = math.atan2(2.0 * (w * x - y * z), 1.0 - 2.0 * (x * x + y * y))
     return alpha, 2.0 * math.asin(min(1.0, math.sqrt(y * y + z * z)))
+
+
+def project_onto_hinge_1(
+    q_rel: tuple[float, float, float, float], M: tuple[tuple[float, ...], ...]
+) -> tuple[float, float, float, float]:
+    """One ``q_S1_S2`` projected onto the hinge; ``M`` is :func:`hinge_map` as tuples.
+
+    Twin of :func:`project_onto_hinge`: ``inverse(M)·R_x(α)`` in the sign of the input.
+    """
+    qw, qx, qy, qz = q_rel
+    w, x, y, z = (r[0] * qw + r[1] * qx + r[2] * qy + r[3] * qz for r in M)
+    half = 0.5 * math.atan2(2.0 * (w * x - y * z), 1.0 - 2.0 * (x * x + y * y))
+    c, s = math.cos(half), math.sin(half)
+    if c * w + s * x < 0:
+        c, s = -c, -s
+    (a0, a1, a2, a3), (b0, b1, b2, b3) = M[0], M[1]
+    return (c * a0 + s * b0, c * a1 + s * b1, c * a2 + s * b2, c * a3 + s * b3)

@@ -34,7 +34,7 @@ from ..stages.heading_two_axis import CausalTwoAxisHeading, HeadingStart
 from ..stages.hinge import Hinge
 from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle, given_angle
-from . import online_hinge, online_two_axis
+from . import mounting, online_hinge, online_two_axis
 from .continuity import SignContinuity
 from .online_axes import OnlineAxes
 from .results import StreamChunk
@@ -178,11 +178,22 @@ class HingeTracker:
         self.residual = math.nan
         self.observability = math.nan
         self.rest = False
+        # mount="soft": the latest sample projected onto the joint model (None: "rigid")
+        self.quat_rel_joint: FloatArray | None = (
+            None if self.settings.mount == "rigid" else _NAN4.copy()
+        )
 
     @property
     def heading_std(self) -> float:
         """Standard deviation of δ at the latest sample, rad: ``sqrt(heading_variance)``."""
         return math.sqrt(self.heading_variance)
+
+    @property
+    def quat_rel_segments(self) -> FloatArray:
+        """The segments' relative orientation of the latest sample ``(4,)`` under the declared
+        mounting (``Settings.mount``): :attr:`quat_rel` for ``"rigid"``, its projection onto
+        the joint model for ``"soft"`` (as :attr:`magfree.StreamChunk.quat_rel_segments`)."""
+        return self.quat_rel if self.quat_rel_joint is None else self.quat_rel_joint
 
     @property
     def axes_converged(self) -> bool:
@@ -269,6 +280,8 @@ class HingeTracker:
         """:meth:`update` of checked ``(3,)`` float arrays: the flow, then the axis estimate."""
         self.n += 1
         q = self._track_sample(g1, a1, g2, a2)
+        if self.quat_rel_joint is not None:  # mount="soft", with the axes of this sample
+            self.quat_rel_joint = mounting.project_one(self)
         if self._online is not None:
             self._online.after_sample(self.n, stepwise=True)
         return q
@@ -385,14 +398,15 @@ class HingeTracker:
         pieces = []
         online = self._online
         if online is None:
-            pieces.append(self._track_piece(g1, a1, g2, a2))
+            pieces.append(mounting.project_chunk(self, self._track_piece(g1, a1, g2, a2)))
             self.n += n
         else:  # pieces that end where update() would start or take over an axis estimate
             online.schedule_pending(self.n)
             a = 0
             while a < n:
                 b = online.piece_end(self.n, a, n)
-                pieces.append(self._track_piece(g1[a:b], a1[a:b], g2[a:b], a2[a:b]))
+                piece = self._track_piece(g1[a:b], a1[a:b], g2[a:b], a2[a:b])
+                pieces.append(mounting.project_chunk(self, piece))
                 self.n += b - a
                 a = b
                 online.after_sample(self.n, stepwise=False)
@@ -403,8 +417,9 @@ class HingeTracker:
                 **{
                     f.name: np.concatenate([getattr(p, f.name) for p in pieces])
                     for f in fields(StreamChunk)
-                    if getattr(pieces[0], f.name) is not None
-                }
+                    if isinstance(getattr(pieces[0], f.name), np.ndarray)
+                },
+                mount=pieces[0].mount,
             )
         self.last_chunk = chunk
         if n:
@@ -418,19 +433,28 @@ class HingeTracker:
             if chunk.joint_angles is not None and chunk.quat_middle is not None:
                 self._angles = chunk.joint_angles[-1]
                 self._middle = chunk.quat_middle[-1]
+            if chunk.quat_rel_joint is not None:
+                self.quat_rel_joint = chunk.quat_rel_joint[-1]
         return chunk.quat_rel
 
     def _batch_by_samples(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
     ) -> FloatArray:
         """:meth:`update_batch` for a few samples, as that many :meth:`update` calls."""
-        names = [f.name for f in fields(StreamChunk) if getattr(self, f.name, 0) is not None]
+        names = [
+            f.name
+            for f in fields(StreamChunk)
+            if f.name != "mount" and getattr(self, f.name, 0) is not None
+        ]
         rows = []
         for k in range(len(g1)):
             self._update_checked(g1[k], a1[k], g2[k], a2[k])
             rows.append([getattr(self, name) for name in names])
         columns = zip(*rows, strict=True)
-        chunk = StreamChunk(**{k: np.array(c) for k, c in zip(names, columns, strict=True)})
+        chunk = StreamChunk(
+            **{k: np.array(c) for k, c in zip(names, columns, strict=True)},
+            mount=self.settings.mount,
+        )
         self.last_chunk = chunk
         return chunk.quat_rel
 

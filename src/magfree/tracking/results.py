@@ -46,6 +46,9 @@ class JointOutputs:
     quat1, quat2 : (n, 4) arrays
         The orientations used: ``q_E1_S1``, ``q_E2_S2`` (6D; 9D for ``method="9d"``; online 6D
         in a chunk; NaN at dropouts).
+    mount : str
+        The declared mounting (``Settings.mount``): ``"rigid"`` (default) or ``"soft"``; it
+        chooses :attr:`quat_rel_segments`.
     """
 
     quat_rel: FloatArray
@@ -55,6 +58,21 @@ class JointOutputs:
     residual: FloatArray
     quat1: FloatArray
     quat2: FloatArray
+    mount: str = "rigid"
+
+    @property
+    def quat_rel_segments(self) -> FloatArray:
+        """The segments' relative orientation ``q_S1_S2`` ``(n, 4)`` under the declared mount.
+
+        ``mount="rigid"``: :attr:`quat_rel` (eq. 1), nothing removed — a sensor fixed rigidly to
+        its segment turns with it, and whatever the sensors do beyond the joint model (a
+        joint's play, axes that are off) is the segments' motion too. ``mount="soft"``:
+        ``quat_rel_joint``, ``quat_rel`` projected onto the joint model (the hinge's twist
+        about its axes; for ``dof=2`` ``R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)``): the sensors'
+        motion beyond it (soft-tissue wobble, mounting offset) removed. The joint angles are
+        the same under either. NaN where ``quat_rel`` is.
+        """
+        return self.quat_rel if self.mount == "rigid" else self.quat_rel_joint  # type: ignore[attr-defined]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -75,6 +93,10 @@ class StreamChunk(JointOutputs):
     joint_angles, quat_middle : (n, 2), (n, 4) arrays or None
         A two-axis joint's (α, β) and middle frame (``HingeTracker(..., dof=2)``, as
         :class:`TrackResult`); None for a hinge.
+    quat_rel_joint : (n, 4) array or None
+        ``mount="soft"``: ``quat_rel`` projected onto the joint model, per sample with the axes
+        in use at that sample (what :attr:`quat_rel_segments` gives); None for
+        ``mount="rigid"`` (not computed: :attr:`quat_rel_segments` is ``quat_rel``).
     """
 
     heading_variance: FloatArray
@@ -82,6 +104,7 @@ class StreamChunk(JointOutputs):
     rest: NDArray[np.bool_]
     joint_angles: FloatArray | None = None
     quat_middle: FloatArray | None = None
+    quat_rel_joint: FloatArray | None = None
 
     @property
     def heading_std(self) -> FloatArray:
@@ -171,6 +194,9 @@ class TrackResult(JointOutputs):
     joint_angles: FloatArray | None = None
     quat_middle: FloatArray | None = None
     axes_angle: AxesAngle | None = None
+    causal_joint: FloatArray | None = None
+    """Causal results: the tracker's per-sample :attr:`quat_rel_joint` (with the axes in use at
+    each sample, ``mount="soft"``); None otherwise."""
 
     @classmethod
     def from_chunk(
@@ -205,6 +231,7 @@ class TrackResult(JointOutputs):
             joint_angles=chunk.joint_angles,
             quat_middle=chunk.quat_middle,
             axes_angle=axes_angle,
+            causal_joint=chunk.quat_rel_joint,
         )
 
     @property
@@ -227,12 +254,13 @@ class TrackResult(JointOutputs):
     def quat_rel_hinge(self) -> FloatArray:
         """``q_S1_S2`` ``(N, 4)`` projected onto the hinge about ``axis1``/``axis2``.
 
-        :func:`magfree.stages.joint.project_onto_hinge` of ``quat_rel``: the relative orientation
-        a perfect hinge with these axes would have, the sensors' motion beyond the hinge
-        removed. For sensors on soft tissue (whose segments form the hinge) it is the better
-        estimate of the segments' relative orientation; for rigid mounts on a joint with play,
-        or with axes that are off the real hinge, ``quat_rel`` is (README, "Accuracy on real
-        recordings").
+        :func:`magfree.stages.joint.project_onto_hinge` of ``quat_rel``: the rotation about the
+        hinge by the joint angle (its ``joint_angle`` before the zero pose), the sensors' motion
+        beyond the hinge removed. For sensors on soft tissue (whose segments form the hinge) it
+        is the better estimate of the segments' relative orientation; for rigid mounts on a
+        joint with play, or with axes that are off the real hinge, ``quat_rel`` is (README,
+        "Accuracy on real recordings"). ``Settings.mount`` declares which one
+        :attr:`quat_rel_segments` is.
         """
         return joint.project_onto_hinge(self.quat_rel, self.axis1, self.axis2)
 
@@ -240,7 +268,11 @@ class TrackResult(JointOutputs):
     def quat_rel_joint(self) -> FloatArray:
         """``q_S1_S2`` ``(N, 4)`` projected onto the joint model: :attr:`quat_rel_hinge` for a
         hinge; for ``dof=2`` ``R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)`` of :attr:`joint_angles`
-        (the residual γ removed, :meth:`magfree.stages.two_axis.TwoAxisJoint.model_quat`)."""
+        (the residual γ removed, :meth:`magfree.stages.two_axis.TwoAxisJoint.model_quat`).
+        Causal results with ``mount="soft"`` keep the tracker's, made with the axes in use at
+        each sample (online axes change while tracking)."""
+        if self.causal_joint is not None:
+            return self.causal_joint
         if self.dof == 1 or self.joint_angles is None:
             return self.quat_rel_hinge
         model = TwoAxisJoint(self.axis1, self.axis2, self.reference_quat_rel)

@@ -282,7 +282,10 @@ def track(
     result = _result(
         q_rel, delta, rating, var, q1, q2, model, rate, method, causal, ref, found, axes, limit
     )
-    return result if angle is None else dataclasses.replace(result, axes_angle=angle)
+    if angle is not None:
+        result = dataclasses.replace(result, axes_angle=angle)
+    # the declared mounting chooses TrackResult.quat_rel_segments (Settings.mount)
+    return result if settings.mount == "rigid" else dataclasses.replace(result, mount="soft")
 
 
 def _axes_angle(
