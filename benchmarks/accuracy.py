@@ -16,6 +16,12 @@ online ones the causal tracker uses (``qmt_online``); qmt interpolates between i
 comparison.
 The causal excess is over the floor of the online orientations; the summary also gives it over
 the README's floor (offline VQF), which includes the online filter's own inclination errors.
+
+Both declared mountings (``Settings.mount``) are scored on every pair: ``rigid`` (the default,
+``quat_rel`` of eq. 1: the columns ``kc``, ``kc_causal`` and the baselines) and ``soft``
+(``quat_rel`` projected onto the hinge: ``soft``, ``soft_causal``), each offline and causal —
+on the rigid sensors and on the soft-tissue ones alike, so that the price of declaring the wrong
+mount shows too. The floor bounds corrections of the heading only; a soft mount can go below it.
 """
 
 from __future__ import annotations
@@ -126,8 +132,12 @@ def run_group(root: Path, kind: str, use_qmt: bool, offset_s: float | None = Non
         kc = magfree.track(g1, a1, g2, a2, rec.rate, axis, axis)
         row["time"] = time.perf_counter() - t0
         kcc = magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, causal=True)
-        row["hinge"] = score(kc.quat_rel_hinge)  # projected onto the hinge (soft tissue)
-        row["hinge_causal"] = score(kcc.quat_rel_hinge)
+        # the declared soft mount: q_S1_S2 projected onto the hinge (Settings.mount)
+        soft = magfree.Settings(mount="soft")
+        kcs = magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, settings=soft)
+        kcsc = magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, causal=True, settings=soft)
+        row["soft"] = score(kcs.quat_rel_segments)
+        row["soft_causal"] = score(kcsc.quat_rel_segments)
         if use_qmt:
             q_qmt = qmt_1d_corr(g1, g2, kc.quat1, kc.quat2, rec.rate, axis)
             row["qmt"] = score(q_qmt) if q_qmt is not None else None
@@ -164,34 +174,42 @@ def main(argv: list[str] | None = None) -> int:
     )
     for kind in ("rigid", "nonrigid"):
         rows = run_group(root, kind, args.qmt, offset)
-        cols = ["floor", "kc", "kc_causal", "floor_causal", "hinge", "hinge_causal", "6d", "9d"] + (
+        cols = ["floor", "kc", "kc_causal", "floor_causal", "soft", "soft_causal", "6d", "9d"] + (
             ["qmt", "qmt_online", "qmt_causal"] if args.qmt else []
         )
-        print(f"## {kind}")
-        print(f"{'pair':<10}" + "".join(f"{c:>14}" for c in cols) + f"{'excess':>8}{'excess c':>9}")
+        print(f"## {kind} (kc: mount rigid; soft: mount soft)")
+        print(
+            f"{'pair':<10}"
+            + "".join(f"{c:>14}" for c in cols)
+            + f"{'excess':>8}{'excess c':>9}{'soft ex':>8}{'soft exc':>9}"
+        )
         for row in rows:
             cells = "".join(f"{str(row[c]) if row.get(c) else '—':>14}" for c in cols)
             ex = row["kc"].mean - row["floor"].mean
             exc = row["kc_causal"].mean - row["floor_causal"].mean
-            print(f"{row['pair']:<10}{cells}{ex:>8.2f}{exc:>9.2f}")
+            sx = row["soft"].mean - row["floor"].mean
+            sxc = row["soft_causal"].mean - row["floor_causal"].mean
+            print(f"{row['pair']:<10}{cells}{ex:>8.2f}{exc:>9.2f}{sx:>8.2f}{sxc:>9.2f}")
         ex = np.mean([r["kc"].mean - r["floor"].mean for r in rows])
         exc = np.mean([r["kc_causal"].mean - r["floor_causal"].mean for r in rows])
         exc_off = np.mean([r["kc_causal"].mean - r["floor"].mean for r in rows])
-        hx = np.mean([r["hinge"].mean - r["floor"].mean for r in rows])
-        hxc = np.mean([r["hinge_causal"].mean - r["floor_causal"].mean for r in rows])
+        hx = np.mean([r["soft"].mean - r["floor"].mean for r in rows])
+        hxc = np.mean([r["soft_causal"].mean - r["floor_causal"].mean for r in rows])
+        below = sum(r["soft"].mean < r["floor"].mean for r in rows)
+        below_c = sum(r["soft_causal"].mean < r["floor_causal"].mean for r in rows)
         line = (
-            f"average excess over the floor: offline {ex:.2f}°, causal {exc:.2f}° "
-            f"({exc_off:.2f}° over the offline floor); quat_rel_hinge {hx:.2f}° offline, "
-            f"{hxc:.2f}° causal"
+            f"average excess over the floor, mount rigid: offline {ex:.2f}°, causal {exc:.2f}° "
+            f"({exc_off:.2f}° over the offline floor); mount soft: offline {hx:.2f}°, causal "
+            f"{hxc:.2f}°, below the floor on {below} (offline) and {below_c} (causal) of "
+            f"{len(rows)} pairs"
         )
         if args.qmt and all(r.get("qmt") for r in rows):
-            beats = all(r["kc"].mean < r["qmt"].mean for r in rows)
-            beats_c = all(r["kc_causal"].mean < r["qmt_causal"].mean for r in rows)
             qx = np.mean([r["qmt"].mean - r["floor"].mean for r in rows])
-            line += (
-                f"; qmt 1d_corr {qx:.2f}° over the floor; below qmt on every pair: offline "
-                f"{beats}, causal (qmt_causal) {beats_c}"
-            )
+            line += f"; qmt 1d_corr {qx:.2f}° over the floor; below qmt on every pair"
+            for name, off, cau in (("rigid", "kc", "kc_causal"), ("soft", "soft", "soft_causal")):
+                beats = all(r[off].mean < r["qmt"].mean for r in rows)
+                beats_c = all(r[cau].mean < r["qmt_causal"].mean for r in rows)
+                line += f", mount {name}: offline {beats}, causal (qmt_causal) {beats_c}"
         print(line + "\n")
     return 0
 
