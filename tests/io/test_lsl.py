@@ -375,3 +375,23 @@ def test_dof2_stdin_to_lsl_out_has_both_angles(monkeypatch, capsys):
     # per sample (the stream) and per chunk (track) the 2-DoF filters are twins to 1e-6 rad
     np.testing.assert_allclose(values[:, 3], r.rating, atol=1e-5, equal_nan=True)
     assert _labels(info) == [c for c, _, _ in lsl.OUT_CHANNELS_2DOF]
+
+
+def test_lsl_out_carries_the_declared_mounts_quaternion(monkeypatch, capsys):
+    from magfree.sim.simulate import simulate_hinge
+
+    rec = simulate_hinge(duration=8.0, rate=50.0, seed=4, wobble_rms=0.04)
+    values, _, info, code = _stdin_to_lsl(monkeypatch, rec, ("--mount", "soft"))
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    assert info.desc().child("magfree").child_value("mount").startswith("soft (declared)")
+    settings = magfree.Settings(mount="soft")
+    r = magfree.track(
+        *_signals(rec), rec.rate, rec.axis1, rec.axis2, causal=True, settings=settings
+    )
+    q, ref = values[:, 3:], r.quat_rel_segments
+    assert np.array_equal(np.isnan(q[:, 0]), np.isnan(ref[:, 0]))
+    sign = np.where(np.nansum(q * ref, axis=1) < 0, -1.0, 1.0)[:, None]
+    assert np.nanmax(np.abs(q * sign - ref)) <= 1e-6
+    # not eq. (1)'s: the wobble is removed
+    assert np.nanmax(np.abs(np.abs(np.nansum(q * r.quat_rel, axis=1)) - 1)) > 1e-5

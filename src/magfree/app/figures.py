@@ -95,8 +95,13 @@ class Figures:
                 else ""
             ),
         ]
+        if self.mount != "rigid":
+            out.append(
+                "mount soft (declared): q_S1_S2 projected onto the joint model, the sensors' "
+                "motion beyond it removed; the joint angles as with a rigid mount"
+            )
         if self.error is not None and self.floor is not None:
-            what = "" if self.mount == "rigid" else " (mount soft: q_S1_S2 on the joint model)"
+            what = "" if self.mount == "rigid" else " (mount soft)"
             out.append(
                 f"error vs truth after 5 s{what}: mean {self.error.mean:.2f}°, max "
                 f"{self.error.max:.1f}° (heading-oracle floor {self.floor.mean:.2f}°, excess "
