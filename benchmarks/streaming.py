@@ -30,25 +30,26 @@ HERE = Path(__file__).resolve().parent
 
 
 def per_sample_speed(
-    rec, n: int, repeats: int = 3, online_axes: bool = False
+    rec, n: int, repeats: int = 3, online_axes: bool = False, settings=None
 ) -> tuple[float, float, float]:
     """µs per ``update()``: amortised (best of ``repeats`` loops), 99.9th percentile, worst.
 
     ``online_axes``: the tracker estimates the axes (an estimate every 2 s, then every 4, 8, 16,
-    32, 60 s once converged, each spread over the samples after it).
+    32, 60 s once converged, each spread over the samples after it). ``settings``: the
+    tracker's (e.g. ``Settings(mount="soft")``: each sample also projected onto the hinge).
     """
     g1, a1, g2, a2 = (list(x[:n]) for x in (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2))
     axes = () if online_axes else (rec.axis1, rec.axis2)
     best = np.inf
     times = np.empty(n)
     for _ in range(repeats):
-        tr = magfree.HingeTracker(rec.rate, *axes)
+        tr = magfree.HingeTracker(rec.rate, *axes, settings)
         up = tr.update
         t_all = time.perf_counter()
         for k in range(n):
             up(g1[k], a1[k], g2[k], a2[k])
         best = min(best, (time.perf_counter() - t_all) / n * 1e6)
-    tr = magfree.HingeTracker(rec.rate, *axes)
+    tr = magfree.HingeTracker(rec.rate, *axes, settings)
     up = tr.update
     clock = time.perf_counter_ns
     for k in range(n):  # one more pass, timing each call
@@ -58,9 +59,10 @@ def per_sample_speed(
     return best, float(np.percentile(times, 99.9)) / 1e3, float(times.max()) / 1e3
 
 
-def batch_throughput(rec, chunk: int, repeats: int = 5) -> tuple[float, float]:
+def batch_throughput(rec, chunk: int, repeats: int = 5, settings=None) -> tuple[float, float]:
     """Samples per second through ``update_batch()`` in chunks, and of the two online VQF
-    filters alone in the same chunks (the floor under it), best of ``repeats`` each.
+    filters alone in the same chunks (the floor under it), best of ``repeats`` each
+    (``settings``: the tracker's).
 
     The two are timed in turns, so that a slow spell of the machine does not fall on one of
     them only.
@@ -71,7 +73,7 @@ def batch_throughput(rec, chunk: int, repeats: int = 5) -> tuple[float, float]:
     params = magfree.Settings().fusion.vqf_params()
     best_tracker = best_filters = 0.0
     for _ in range(repeats):
-        tr = magfree.HingeTracker(rec.rate, rec.axis1, rec.axis2)
+        tr = magfree.HingeTracker(rec.rate, rec.axis1, rec.axis2, settings)
         t0 = time.perf_counter()
         for a in range(0, n, chunk):
             b = min(n, a + chunk)
@@ -179,6 +181,12 @@ def main(argv: list[str] | None = None) -> int:
     print("## HingeTracker.update() in a Python loop (100 Hz data)")
     amort, p999, worst = per_sample_speed(rec, 60_000)
     print(f"amortised {amort:.1f} µs/sample, 99.9th percentile {p999:.1f} µs, worst {worst:.1f} µs")
+    soft = magfree.Settings(mount="soft")
+    amort, p999, worst = per_sample_speed(rec, 60_000, settings=soft)
+    print(
+        f"mount soft (each sample projected onto the hinge): amortised {amort:.1f} µs/sample, "
+        f"99.9th percentile {p999:.1f} µs, worst {worst:.1f} µs"
+    )
     amort, p999, worst = per_sample_speed(rec, 60_000, repeats=1, online_axes=True)
     print(
         f"axes estimated online: amortised {amort:.1f} µs/sample, 99.9th percentile "
@@ -193,6 +201,8 @@ def main(argv: list[str] | None = None) -> int:
             f"(the two VQF filters alone: {filters / 1e6:.2f} M/s; tracker's own stages "
             f"{(1 / tracker - 1 / filters) * 1e9:.0f} ns/sample)"
         )
+    tracker, filters = batch_throughput(rec, 1_000, settings=magfree.Settings(mount="soft"))
+    print(f"mount soft, chunks of   1000 samples: {tracker / 1e6:.2f} M samples/s")
 
     print(f"\n## traced memory while streaming {args.minutes:g} min at 100 Hz (chunks of 1 s)")
     marks = memory_over_stream(args.minutes)

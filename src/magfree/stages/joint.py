@@ -139,7 +139,9 @@ def hinge_map(axis1: FloatArray, axis2: FloatArray) -> FloatArray:
     return constraint.HingeFrames.from_axes(axis1, axis2).hinge_map
 
 
-def project_onto_hinge(q_S1_S2: FloatArray, axis1: FloatArray, axis2: FloatArray) -> FloatArray:
+def project_onto_hinge(
+    q_S1_S2: FloatArray, axis1: FloatArray, axis2: FloatArray, hinge: FloatArray | None = None
+) -> FloatArray:
     """Each ``q_S1_S2`` ``(N, 4)`` projected onto the hinge: the hinge rotation by its own angle.
 
     A hinge's relative orientation maps ``axis2`` onto ``axis1`` exactly; in the hinge frames
@@ -151,17 +153,19 @@ def project_onto_hinge(q_S1_S2: FloatArray, axis1: FloatArray, axis2: FloatArray
     joint angle of the projection is α itself. It removes what the sensors do beyond the hinge
     (soft-tissue wobble, mounting offset, but also real play of a joint and the misfit of axes
     that are off); within second order in the residual it is the nearest hinge rotation (the
-    twist). NaN rows stay NaN.
+    twist). NaN rows stay NaN. ``hinge``: :func:`hinge_map` of the axes, when the caller keeps
+    it (building it costs more than projecting a thousand samples).
     """
-    M = hinge_map(np.asarray(axis1, dtype=np.float64), np.asarray(axis2, dtype=np.float64))
-    q = np.asarray(q_S1_S2, dtype=np.float64) @ M.T  # q_H1_H2
-    alpha = np.empty(len(q))
-    _angle_and_residual_into(q.T, alpha, np.empty(len(q)))
-    out = np.zeros_like(q)
-    out[:, 0] = np.cos(0.5 * alpha)
-    out[:, 1] = np.sin(0.5 * alpha)
-    out *= np.where(out[:, 0] * q[:, 0] + out[:, 1] * q[:, 1] < 0, -1.0, 1.0)[:, None]
-    return out @ M
+    if hinge is None:
+        hinge = hinge_map(np.asarray(axis1, dtype=np.float64), np.asarray(axis2, dtype=np.float64))
+    w, x, y, z = hinge @ np.asarray(q_S1_S2, dtype=np.float64).T  # q_H1_H2, as rows
+    half = np.arctan2(2.0 * (w * x - y * z), 1.0 - 2.0 * (x * x + y * y))  # α (joint_angle)
+    half *= 0.5
+    c, s = np.cos(half), np.sin(half)
+    sign = np.where(c * w + s * x < 0, -1.0, 1.0)  # the input's sign
+    c *= sign
+    s *= sign
+    return c[:, None] * hinge[0] + s[:, None] * hinge[1]  # inverse(M)·R_x(α)
 
 
 def joint_angle(

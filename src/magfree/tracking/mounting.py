@@ -69,5 +69,8 @@ def project_chunk(tr: HingeTracker, chunk: StreamChunk) -> StreamChunk:
         projected = tr._two.model_quat(chunk.joint_angles)
         projected[~np.isfinite(chunk.quat_rel[:, 0])] = np.nan
     else:
-        projected = joint.project_onto_hinge(chunk.quat_rel, tr.axis1, tr.axis2)
+        hinge = tr._hinge
+        projected = joint.project_onto_hinge(
+            chunk.quat_rel, hinge.axis1, hinge.axis2, hinge.hinge_map
+        )
     return replace(chunk, mount="soft", quat_rel_joint=projected)
