@@ -142,7 +142,10 @@ def excess_lines(rows: list[evaluate.Row]) -> list[str]:
     for rec in dict.fromkeys(r.recording for r in rows):
         off = by.get((rec, "KC"), np.nan) - by.get((rec, "floor"), np.nan)
         cau = by.get((rec, "KC causal"), np.nan) - by.get((rec, "floor causal"), np.nan)
-        out.append(f"{rec}: KC exceeds the floor by {off:.2f}° (offline), {cau:.2f}° (causal)")
+        line = f"{rec}: KC exceeds the floor by {off:.2f}° (offline), {cau:.2f}° (causal)"
+        if min(off, cau) < 0:
+            line += " — negative: below the floor, which bounds corrections of the heading only"
+        out.append(line)
     return out
 
 

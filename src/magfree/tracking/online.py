@@ -81,7 +81,11 @@ class HingeTracker:
     Attributes
     ----------
     quat_rel : (4,) array
-        ``q_S1_S2`` of the latest sample.
+        ``q_S1_S2`` of the latest sample (eq. 1).
+    quat_rel_joint : (4,) array or None
+        ``Settings.mount == "soft"``: :attr:`quat_rel` projected onto the joint model with the
+        axes in use at that sample (:mod:`magfree.tracking.mounting`); None for ``"rigid"``.
+        :attr:`quat_rel_segments` is the declared one.
     axes_angle : AxesAngle or None
         ``dof=2``: the angle between the two axes in use (given, or
         ``Settings.axes_angle_deg``; not estimated causally); None for a hinge.
