@@ -231,3 +231,20 @@ def test_report_of_a_two_axis_joint_names_both_angles_and_draws_the_signed_resid
     assert gamma.min() < 0 < gamma.max()  # γ takes both signs here, and both are shown
     assert ax.get_ylim()[0] < gamma.min() and ax.get_ylim()[1] > gamma.max()
     plt.close(fig)
+
+
+def test_report_scores_and_names_the_declared_soft_mount():
+    rec = simulate_hinge(duration=30.0, rate=50.0, seed=2, wobble_rms=0.04)
+    args = (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
+    soft = magfree.track(*args, settings=magfree.Settings(mount="soft"))
+    f = report.figures(soft, rec.t, rec.quat_rel)
+    want = evaluate.orientation_error_deg(rec.quat_rel, soft.quat_rel_segments)
+    assert f.mount == "soft" and f.error == evaluate.summarize(want, rec.rate)
+    assert f.error.mean < f.floor.mean  # the segments' truth: below the heading-oracle floor
+    lines = f.lines()
+    assert any(line.startswith("mount soft (declared)") for line in lines)
+    assert any("error vs truth after 5 s (mount soft)" in line for line in lines)
+    fig = report.plot_report(soft, rec.t, rec.quat_rel)
+    title = "\n".join(t.get_text() for t in fig.texts)
+    assert "mount: soft (declared)" in title
+    plt.close(fig)

@@ -6,6 +6,10 @@ Conventions (``docs/conventions.md``):
 - mean and max over the recording after the first 5 s, ignoring samples without truth;
 - the heading-oracle floor: the same 6D orientations with δ taken sample by sample from the truth,
   ``δ = 2·atan2(z, w)`` of ``q1 ⊗ q_truth ⊗ inverse(q2)``; "excess" = mean error − floor's mean;
+- the estimate scored is the segments' relative orientation under the declared mounting,
+  ``TrackResult.quat_rel_segments`` (``Settings.mount``: eq. (1) for ``"rigid"``, projected
+  onto the joint model for ``"soft"``, which can go below the floor: it bounds corrections of
+  the heading only);
 - against the time-aligned truth: a truth from another clock (optical motion capture) is placed
   on the IMU time base after its time offset, estimated from the data by
   :mod:`magfree.evaluation.sync`
