@@ -179,6 +179,10 @@ class TrackResult(JointOutputs):
         given one (``given_deg``), the estimate from the motion with its standard deviation
         (``estimate_deg``, ``std_deg``; offline only) and whether it was used (``estimated``,
         ``method``; ``reason`` says why not). None for a hinge.
+    causal_joint : (N, 4) array or None
+        Causal results with ``mount="soft"``: the tracker's per-sample projection onto the
+        joint model (:attr:`StreamChunk.quat_rel_joint`, with the axes in use at each sample),
+        which :attr:`quat_rel_joint` returns; None otherwise.
     """
 
     heading_std: FloatArray
@@ -195,8 +199,6 @@ class TrackResult(JointOutputs):
     quat_middle: FloatArray | None = None
     axes_angle: AxesAngle | None = None
     causal_joint: FloatArray | None = None
-    """Causal results: the tracker's per-sample :attr:`quat_rel_joint` (with the axes in use at
-    each sample, ``mount="soft"``); None otherwise."""
 
     @classmethod
     def from_chunk(

@@ -86,7 +86,8 @@ def track(
         offset fixed by a known initial relative orientation ``initial_quat_rel``. ``"9d"``: VQF
         9D fusion of each sensor with ``mag1``, ``mag2``.
     settings : Settings, optional
-        Estimator parameters; defaults when omitted.
+        Estimator parameters; defaults when omitted. ``Settings.mount`` declares how the
+        sensors sit (``"rigid"`` default, ``"soft"``): it chooses ``quat_rel_segments``.
     initial_quat_rel : (4,) array-like, optional
         ``q_S1_S2`` at sample 0, for ``method="6d"``.
     mag1, mag2 : (N, 3) arrays, optional
