@@ -266,10 +266,13 @@ def project_onto_hinge_1(
     Twin of :func:`project_onto_hinge`: ``inverse(M)·R_x(α)`` in the sign of the input.
     """
     qw, qx, qy, qz = q_rel
-    w, x, y, z = (r[0] * qw + r[1] * qx + r[2] * qy + r[3] * qz for r in M)
+    (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3), (d0, d1, d2, d3) = M
+    w = a0 * qw + a1 * qx + a2 * qy + a3 * qz  # q_H1_H2 = M q_S1_S2
+    x = b0 * qw + b1 * qx + b2 * qy + b3 * qz
+    y = c0 * qw + c1 * qx + c2 * qy + c3 * qz
+    z = d0 * qw + d1 * qx + d2 * qy + d3 * qz
     half = 0.5 * math.atan2(2.0 * (w * x - y * z), 1.0 - 2.0 * (x * x + y * y))
     c, s = math.cos(half), math.sin(half)
     if c * w + s * x < 0:
         c, s = -c, -s
-    (a0, a1, a2, a3), (b0, b1, b2, b3) = M[0], M[1]
     return (c * a0 + s * b0, c * a1 + s * b1, c * a2 + s * b2, c * a3 + s * b3)
