@@ -86,6 +86,21 @@ class Settings:
     axes_angle_max_change_deg : float
         ... and when it is within this of the given angle, deg (default 10): a larger
         difference points to wrong axes rather than to imprecise ones.
+    axes_refine : bool
+        Hinge (``dof=1``) with given axes: refine them from the motion and track with the
+        refined axes when the motion identifies them (:mod:`magfree.stages.axes_refine`;
+        default True); offline on the whole recording, causally once the online estimate
+        passes the same checks. The joint angle's zero stays the pose the given axes define.
+        False keeps the given axes.
+    axes_refine_max_std_deg : float
+        The refined axes are used when their standard deviation (with the scatter of the
+        recording's quarters) is at most this, deg (default 1: well below the 2–5° by which
+        axes from CAD, straps or anatomical conventions are off; simulated hinges give
+        0.1–1.5° over 1–2 min of varied motion).
+    axes_refine_max_change_deg : float
+        ... and when neither axis moved more than this, deg (default 5: "slightly off" axes;
+        a larger difference points to a wrong axis or frame, or to sensors whose own hinge is
+        not the segments', and is warned about while the given axes are kept).
     fusion : FusionSettings
         Parameters of the VQF orientation filter of each sensor.
     axes : AxisSettings
@@ -120,6 +135,9 @@ class Settings:
     axes_angle_deg: float | None = None
     axes_angle_max_std_deg: float = 1.0
     axes_angle_max_change_deg: float = 10.0
+    axes_refine: bool = True
+    axes_refine_max_std_deg: float = 1.0
+    axes_refine_max_change_deg: float = 5.0
     fusion: FusionSettings = field(default_factory=FusionSettings)
     axes: AxisSettings = field(default_factory=AxisSettings)
     check_units: bool = True
@@ -141,16 +159,18 @@ class Settings:
             "axis_refresh_max",
             "axes_angle_max_std_deg",
             "axes_angle_max_change_deg",
+            "axes_refine_max_std_deg",
+            "axes_refine_max_change_deg",
         )
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"Settings.{name}: must be a positive number, got {value!r}")
-        if not isinstance(self.axes_angle_estimate, bool):
-            raise ValueError(
-                f"Settings.axes_angle_estimate: must be True or False, got "
-                f"{self.axes_angle_estimate!r}"
-            )
+        for name in ("axes_angle_estimate", "axes_refine"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(
+                    f"Settings.{name}: must be True or False, got {getattr(self, name)!r}"
+                )
         if self.axes_angle_deg is not None and not (
             isinstance(self.axes_angle_deg, (int, float)) and 10.0 <= self.axes_angle_deg <= 170.0
         ):

@@ -121,9 +121,11 @@ def test_infinite_values_are_refused():
 def test_memory_does_not_grow_with_the_samples(rec):
     # per sample, Gauss-Newton windows (the path that holds a window's orientations): what the
     # tracker holds stays one window, so 20 s more of samples allocate (almost) nothing more;
-    # a buffer that kept every sample would hold about 250 bytes per sample (500 kB here)
+    # a buffer that kept every sample would hold about 250 bytes per sample (500 kB here).
+    # Without the axis refinement, whose estimator holds up to AxisSettings.max_chunks chunks
+    # (bounded; tested with the estimator)
     tr = magfree.HingeTracker(
-        rec.rate, rec.axis1, rec.axis2, magfree.Settings(gauss_newton_steps=1)
+        rec.rate, rec.axis1, rec.axis2, magfree.Settings(gauss_newton_steps=1, axes_refine=False)
     )
     held = {}
     tracemalloc.start()

@@ -54,8 +54,12 @@ def test_wrong_axes_make_it_worse(ten_minutes):
     # the constraint must matter: the test above cannot pass with any axis
     rec = ten_minutes
     wrong = quat.rotate(quat.from_axis_angle([0, 0, 1], 0.6), rec.axis2)
-    with pytest.warns(MagfreeWarning, match="do not fit the motion"):  # and it is said
+    with pytest.warns(MagfreeWarning) as said:  # and it is said, twice: the fit and by how far
         r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, wrong)
+    messages = [str(w.message) for w in said]
+    assert any("do not fit the motion" in m for m in messages)
+    assert any("26." in m and "check the axes" in m for m in messages)
+    assert not r.axes_refinement.refined and r.axes_refinement.contradicted
     assert evaluate.summarize(_errors(rec, r), rec.rate).mean > 3.0
 
 

@@ -218,12 +218,23 @@ class HingeAxisEstimator:
         change its result; each :meth:`~magfree.stages._steps.Stepwise.step` does one pass over
         the chunks' samples, the last one sets ``result``.
         """
+        return _Solve(self.kept_chunks(), self._rate_d, self._block, self.settings)
+
+    def kept_chunks(self) -> list[_Chunk]:
+        """The chunks an estimate now would use, in time order (the stored ones and the chunk
+        being filled, if it holds enough samples); their samples are at
+        :attr:`decimated_rate`."""
         self._flush()
         chunks = sorted(self._store, key=lambda c: c.seq)
         tail = self._tail_chunk()
         if tail is not None:
             chunks.append(tail)
-        return _Solve(chunks, self._rate_d, self._block, self.settings)
+        return chunks
+
+    @property
+    def decimated_rate(self) -> float:
+        """Rate of the decimated samples in the chunks, Hz."""
+        return self._rate_d
 
     def is_converged(self, est: HingeAxes) -> bool:
         """Whether ``est`` is identifiable with ``axis_std_deg`` ≤ the settings'."""

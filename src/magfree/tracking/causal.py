@@ -31,6 +31,8 @@ def track_causal(
     c = tracker.last_chunk
     found = screened + notes.input_notes(arrays, rate)
     found += tracker.dropout_notes()
+    if tracker.axes_refinement is not None:
+        found.append(tracker.axes_refinement.message())
     if j1 is None:
         if not tracker.axes_converged:
             raise ValueError(
@@ -72,4 +74,5 @@ def track_causal(
         axes=tracker.axes if j1 is None else given_axes(j1, j2),
         reference_quat_rel=ref,
         axes_angle=tracker.axes_angle,
+        axes_refinement=tracker.axes_refinement,
     )

@@ -27,8 +27,9 @@ from numpy.typing import ArrayLike, NDArray
 from ..inputs import dropouts, plausibility, validate
 from ..inputs.stream_watch import StreamWatch
 from ..settings import Settings
-from ..stages import fusion
+from ..stages import axes_refine, fusion
 from ..stages.axes import HingeAxes, HingeAxisEstimator
+from ..stages.axes_refine import AxesRefinement
 from ..stages.heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
 from ..stages.heading_two_axis import CausalTwoAxisHeading, HeadingStart
 from ..stages.hinge import Hinge
@@ -99,6 +100,14 @@ class HingeTracker:
         The axes in use (NaN while they are being estimated and have not converged).
     axes : HingeAxes or None
         The latest online axis estimate (None with given axes).
+    axes_refinement : AxesRefinement or None
+        A hinge with given axes: the refinement in use (``refined``), or the latest check and
+        why the given axes are still in use (``reason``); None with estimated axes and for
+        ``dof=2``. With ``Settings.axes_refine`` the online estimator runs beside the tracker
+        (its schedule, ``Settings.axis_refresh``); at each refresh whose estimate has
+        converged the given axes are refined on its chunks and taken from the next sample
+        when accepted (about 10–40 ms for that sample). The joint angle keeps the zero pose of
+        the given axes (or ``reference_quat_rel``).
     last_chunk : StreamChunk
         Every per-sample output (joint angle, δ, rating, ...) of the latest
         :meth:`update_batch` call.
@@ -163,11 +172,20 @@ class HingeTracker:
         self.axis1 = self.axis2 = np.full(3, np.nan)
         self._online: OnlineAxes | None = None  # the online axis estimate and its schedule
         self._estimator: HingeAxisEstimator | None = None
+        self.axes_refinement: AxesRefinement | None = None
+        self._zero = self.reference_quat_rel  # the pose of joint angle 0 (None: hinge frames')
         if axis1 is None:
             self._online = OnlineAxes(self.rate, self.settings, self._take_axes)
             self._estimator = self._online.estimator
         else:
             self._use_axes(validate.unit_axis(axis1, "axis1"), validate.unit_axis(axis2, "axis2"))
+            if dof == 1:
+                self.axes_refinement = axes_refine.given(self.axis1, self.axis2)
+                if self.settings.axes_refine:  # the given axes refined online (axes_refine.py)
+                    self._online = OnlineAxes(
+                        self.rate, self.settings, self._take_refinement, warn_not_hinge=False
+                    )
+                    self._estimator = self._online.estimator
         self.quat_rel: FloatArray = _NAN4.copy()
         self.quat1: FloatArray = _NAN4.copy()
         self.quat2: FloatArray = _NAN4.copy()
@@ -191,6 +209,8 @@ class HingeTracker:
 
     def axes_status(self) -> str:
         """One line: where the online axis estimate stands (why it has not converged)."""
+        if self.axes_refinement is not None:
+            return self.axes_refinement.summary()
         if self._online is None:
             return "axes given"
         return self._online.status(self.n, self.axes_converged, self.axes)
@@ -232,13 +252,41 @@ class HingeTracker:
             self._heading = CausalHeading(self._heading_params, self._hinge)
         else:
             self._heading.set_hinge(self._hinge)
-        self._alpha_ref = self._hinge.reference_angle(self.reference_quat_rel)
+        self._alpha_ref = self._hinge.reference_angle(self._zero)
 
     def _take_axes(self, result: HingeAxes, converged: bool) -> None:
         """An online estimate taken over: tracked with from now on if it has converged."""
         self.axes = result
         if converged:
             self._use_axes(result.axis1, result.axis2)
+
+    def _take_refinement(self, result: HingeAxes, converged: bool) -> None:
+        """Given axes: once the online estimate (``result``) has converged, the given axes
+        refined on the estimator's chunks (:func:`magfree.stages.axes_refine.refine_axes`);
+        tracked with from the next sample if accepted, the joint angle's zero kept. A
+        refinement not accepted leaves the axes in use (the given, or the last accepted)."""
+        current = self.axes_refinement
+        if not converged or current is None or self._estimator is None:
+            return
+        s = self.settings
+        g1, g2 = current.given1, current.given2
+        ref = axes_refine.refine_axes(
+            self._estimator,
+            g1,
+            g2,
+            s.axes_refine_max_std_deg,
+            s.axes_refine_max_change_deg,
+            online=True,
+            time_s=self.n / self.rate,
+        )
+        if not ref.refined:
+            if not current.refined:
+                self.axes_refinement = ref  # why the given axes are still in use
+            return
+        self.axes_refinement = ref
+        if self._zero is None:  # the zero pose the given axes define
+            self._zero = axes_refine.zero_pose(g1, g2)
+        self._use_axes(ref.axis1, ref.axis2)
 
     # --- one sample ---------------------------------------------------------------------------
 

@@ -38,6 +38,9 @@ class OnlineAxes:
         ``axis_settle``).
     take : callable
         ``take(estimate, converged)``, called with each estimate when it is taken over.
+    warn_not_hinge : bool
+        Warn once when an estimate says the sensors are not a hinge pair (default True; the
+        refinement of given axes leaves that to the check of the given axes' fit).
 
     Attributes
     ----------
@@ -46,7 +49,11 @@ class OnlineAxes:
     """
 
     def __init__(
-        self, rate: float, settings: Settings, take: Callable[[HingeAxes, bool], None]
+        self,
+        rate: float,
+        settings: Settings,
+        take: Callable[[HingeAxes, bool], None],
+        warn_not_hinge: bool = True,
     ) -> None:
         self.rate = rate
         self.estimator = HingeAxisEstimator(
@@ -63,7 +70,7 @@ class OnlineAxes:
         self._interval = self._refresh  # samples between refresh instants
         self.next_refresh = self._refresh  # sample count of the next refresh instant
         self._samples_seen = 0  # estimator samples behind the last estimate started
-        self._said_not_hinge = False
+        self._said_not_hinge = not warn_not_hinge
         self._pending: Stepwise[HingeAxes] | None = None  # estimate in progress (update)
         self.due: tuple[HingeAxes, int] | None = None  # its result and takeover sample (batch)
 

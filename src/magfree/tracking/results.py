@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..stages import joint
 from ..stages.axes import HingeAxes
+from ..stages.axes_refine import AxesRefinement
 from ..stages.heading import HeadingParams, rating_from_variance
 from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle
@@ -156,6 +157,13 @@ class TrackResult(JointOutputs):
         given one (``given_deg``), the estimate from the motion with its standard deviation
         (``estimate_deg``, ``std_deg``; offline only) and whether it was used (``estimated``,
         ``method``; ``reason`` says why not). None for a hinge.
+    axes_refinement : AxesRefinement or None
+        A hinge with given axes (``method="kc"``): the given axes (``given1``, ``given2``),
+        their refinement from the motion (``estimate1``, ``estimate2``, ``moved_deg`` and
+        ``std_deg`` per axis), whether it was used (``refined``, ``method``; ``reason`` says
+        why not). ``axis1``/``axis2`` above are the axes used; the joint angle's zero stays
+        the given axes' (:mod:`magfree.stages.axes_refine`). None with estimated axes, for
+        ``dof=2`` and the baselines.
     """
 
     heading_std: FloatArray
@@ -171,6 +179,7 @@ class TrackResult(JointOutputs):
     joint_angles: FloatArray | None = None
     quat_middle: FloatArray | None = None
     axes_angle: AxesAngle | None = None
+    axes_refinement: AxesRefinement | None = None
 
     @classmethod
     def from_chunk(
@@ -184,6 +193,7 @@ class TrackResult(JointOutputs):
         axes: HingeAxes | None = None,
         reference_quat_rel: FloatArray | None = None,
         axes_angle: AxesAngle | None = None,
+        axes_refinement: AxesRefinement | None = None,
     ) -> TrackResult:
         """The result of causal tracking (``method="kc"``) from the outputs of
         :meth:`magfree.HingeTracker.update_batch`, ``chunk``, with the axes ``(3,)`` in S1 and
@@ -205,6 +215,7 @@ class TrackResult(JointOutputs):
             joint_angles=chunk.joint_angles,
             quat_middle=chunk.quat_middle,
             axes_angle=axes_angle,
+            axes_refinement=axes_refinement,
         )
 
     @property

@@ -25,9 +25,10 @@ from numpy.typing import ArrayLike, NDArray
 from .. import quat
 from ..inputs import dropouts, quality, validate
 from ..settings import Settings
-from ..stages import fusion, heading
+from ..stages import axes_refine, fusion, heading
 from ..stages import heading_two_axis as h2
-from ..stages.axes import HingeAxes, estimate_hinge_axes, given_axes
+from ..stages.axes import HingeAxes, HingeAxisEstimator, estimate_hinge_axes, given_axes
+from ..stages.axes_refine import AxesRefinement
 from ..stages.heading import HeadingParams, estimate_heading
 from ..stages.heading_two_axis import HeadingStart
 from ..stages.hinge import Hinge
@@ -226,11 +227,19 @@ def track(
         for i in (1, 2)
     }
     (q1, rest1), (q2, rest2) = fused[1], fused[2]
+    refinement = None
+    zero = ref  # the pose at which the joint angle is 0 (None: where the hinge frames coincide)
     if j1 is None:
         axes = _estimate_axes(arrays, q1, q2, rate, settings)
         j1, j2 = axes.axis1, axes.axis2
     else:
         axes = given_axes(j1, j2)
+        if two is None and method == "kc":
+            refinement = _refine_axes(arrays, q1, q2, rate, j1, j2, settings)
+            found.append(refinement.message())
+            if refinement.refined:  # the angle about the refined axes, from the user's zero
+                zero = axes_refine.zero_pose(j1, j2) if ref is None else ref
+                j1, j2 = refinement.axis1, refinement.axis2
     rest = rest1 & rest2
     # the constraint of these axes, for δ and the outputs
     model: Hinge | TwoAxisJoint = Hinge(j1, j2) if two is None else two
@@ -284,9 +293,33 @@ def track(
         )
     limit = notes.fit_limit(settings, dof)
     result = _result(
-        q_rel, delta, rating, var, q1, q2, model, rate, method, causal, ref, found, axes, limit
+        q_rel, delta, rating, var, q1, q2, model, rate, method, causal, zero, found, axes, limit
     )
-    return result if angle is None else dataclasses.replace(result, axes_angle=angle)
+    if zero is not ref:
+        result = dataclasses.replace(result, reference_quat_rel=ref)
+    return dataclasses.replace(result, axes_angle=angle, axes_refinement=refinement)
+
+
+def _refine_axes(
+    arrays: dict[str, FloatArray],
+    q1: FloatArray,
+    q2: FloatArray,
+    rate: float,
+    j1: FloatArray,
+    j2: FloatArray,
+    settings: Settings,
+) -> AxesRefinement:
+    """The given hinge axes refined from the recording and its orientations, when
+    ``Settings.axes_refine`` (:mod:`magfree.stages.axes_refine`); else the given ones."""
+    if not settings.axes_refine:
+        return axes_refine.given(j1, j2)
+    est = HingeAxisEstimator(rate, settings.axes, settings.fusion)
+    est.update_batch(
+        arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"], quat1=q1, quat2=q2
+    )
+    return axes_refine.refine_axes(
+        est, j1, j2, settings.axes_refine_max_std_deg, settings.axes_refine_max_change_deg
+    )
 
 
 def _axes_angle(

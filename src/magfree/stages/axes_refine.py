@@ -1,0 +1,269 @@
+"""Given hinge axes refined from the motion, when the motion identifies them.
+
+The hinge constraint reads axes that are off the real hinge as heading: δ turns to make the
+wrong axes fit, and the relative orientation is off by about the misfit (the same as a wrong
+angle between the axes of a two-axis joint, :mod:`magfree.stages.two_axis_angle`, of which this
+is the hinge's twin). Axes taken from CAD, a strap or anatomical conventions are rarely exact:
+the DIODEM arm's hinges are 1–2° off their nominal axes. The given axes are therefore refined:
+
+- the cost (A1) of the axis estimation (:mod:`magfree.stages.axes`: chunks of a few seconds,
+  one heading offset each, eliminated) is minimised by Levenberg-Marquardt *from the given
+  axes*, on the chunks of the tracker's own orientations. Started there, it finds the hinge
+  nearest to them, so the sign pairing the user gave is kept (the flipped pairing is a
+  different hinge, 180° away);
+- its standard deviation is the estimator's (chunk-clustered sandwich plus a model-error
+  floor, ``axes_solve._axis_std``);
+- the four quarters of the recording (their chunks in time order) are refined again from the
+  whole recording's axes; their scatter (the standard error of their mean, per axis) is added
+  to the standard deviation. Axes that fit the whole recording on average but not each part —
+  a joint with play, a sensor whose mounting moves with the pose — give quarters that disagree,
+  as the quarter check of the 2-DoF angle does;
+- the refinement is used when the joint moved, the standard deviation is at most
+  ``Settings.axes_refine_max_std_deg`` and neither axis moved more than
+  ``Settings.axes_refine_max_change_deg``; otherwise the given axes are kept and
+  :attr:`AxesRefinement.reason` says why. An axis the motion contradicts by more than the limit
+  is a warning (check the axes); a motion that does not identify them is a note only.
+
+The joint angle's zero stays the user's: the zero pose is the pose in which the given axes'
+hinge frames coincide (or the user's reference pose), and the joint angle about the refined
+axes is counted from it (:func:`zero_pose`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import quat
+from .axes_estimator import HingeAxisEstimator
+from .axes_problem import _Problem
+from .axes_sign import angle_deg
+from .axes_solve import _axis_std
+from .constraint import HingeFrames
+
+FloatArray = NDArray[np.float64]
+
+PARTS = 4  # the chunks are cut into this many parts in time order to see whether they agree
+
+_NAN2 = (math.nan, math.nan)
+
+
+def _nan3() -> FloatArray:
+    return np.full(3, np.nan)
+
+
+@dataclass(frozen=True)
+class AxesRefinement:
+    """The hinge axes given, refined from the motion, and which were used.
+
+    Attributes
+    ----------
+    axis1, axis2 : (3,) arrays
+        The axes the tracker used: the refined ones when :attr:`refined`, else the given.
+    given1, given2 : (3,) arrays
+        The given axes (unit), ``given1`` in S1, ``given2`` in S2.
+    estimate1, estimate2 : (3,) arrays
+        The axes refined from the motion (NaN when not computed: switched off, too little
+        data); their signs those of the given axes.
+    moved_deg : (2,) array
+        Angle between each given axis and its estimate, deg (NaN when not computed).
+    std_deg : (2,) array
+        Standard deviation of each estimated axis, deg: the estimator's, with the scatter of
+        the recording's quarters added (NaN when not computed).
+    quarters_deg : (2,) array
+        Largest angle between a quarter's estimate and the whole recording's, per axis, deg.
+    refined : bool
+        Whether :attr:`axis1`, :attr:`axis2` are the estimates.
+    reason : str
+        Why the given axes were kept ('' when refined, or when switched off).
+    contradicted : bool
+        The motion identifies axes beyond ``max_change_deg`` of the given ones: the reason is
+        a warning (check the axes), not a note.
+    online : bool
+        Whether the estimate is the online one (causal tracking).
+    time_s : float
+        Online: the time of the input (s from the first sample) when this check was made;
+        the refined axes are used from then on. NaN offline.
+    """
+
+    axis1: FloatArray
+    axis2: FloatArray
+    given1: FloatArray
+    given2: FloatArray
+    estimate1: FloatArray = field(default_factory=_nan3)
+    estimate2: FloatArray = field(default_factory=_nan3)
+    moved_deg: FloatArray = field(default_factory=lambda: np.array(_NAN2))
+    std_deg: FloatArray = field(default_factory=lambda: np.array(_NAN2))
+    quarters_deg: FloatArray = field(default_factory=lambda: np.array(_NAN2))
+    refined: bool = False
+    reason: str = ""
+    contradicted: bool = False
+    online: bool = False
+    time_s: float = math.nan
+
+    @property
+    def method(self) -> str:
+        """``"refined"`` or ``"given"``."""
+        return "refined" if self.refined else "given"
+
+    def summary(self) -> str:
+        """One line: what was used and how far the refinement moved the axes."""
+        if self.refined:
+            m, s = self.moved_deg, self.std_deg
+            return (
+                f"hinge axes refined from the motion{self._when()}: axis1 "
+                f"moved {m[0]:.2f}°, axis2 {m[1]:.2f}° (± {s[0]:.2f}°, {s[1]:.2f}°)"
+            )
+        if self.reason:
+            return f"hinge axes: the given ones kept ({self.reason})"
+        return "hinge axes: the given ones (not refined)"
+
+    def _when(self) -> str:
+        if not self.online:
+            return ""
+        return f" (online, from {self.time_s:.1f} s)" if math.isfinite(self.time_s) else " (online)"
+
+    def message(self) -> str:
+        """One line for the result's warnings: when the motion contradicts the given axes, or
+        when they were refined by more than their own uncertainty (at least 0.5°); else ''.
+
+        A motion that merely does not identify the axes is no warning (:attr:`reason` says
+        why, and the output metadata records it)."""
+        if self.contradicted:
+            return f"hinge axes: the given ones kept ({self.reason})"
+        if self.refined and np.max(self.moved_deg - np.maximum(0.5, 3 * self.std_deg)) > 0:
+            return self.summary() + "; tracked with the refined axes"
+        return ""
+
+
+def given(axis1: FloatArray, axis2: FloatArray, reason: str = "") -> AxesRefinement:
+    """The given axes, not refined (``reason`` why, '' when switched off)."""
+    j1, j2 = np.asarray(axis1, float), np.asarray(axis2, float)
+    return AxesRefinement(axis1=j1, axis2=j2, given1=j1, given2=j2, reason=reason)
+
+
+def zero_pose(axis1: FloatArray, axis2: FloatArray) -> FloatArray:
+    """``q_S1_S2`` ``(4,)`` in which the hinge frames of ``axis1``, ``axis2`` coincide: the
+    joint angle's default zero (``q_S1_H1 ⊗ inverse(q_S2_H2)``)."""
+    f = HingeFrames.from_axes(np.asarray(axis1, float), np.asarray(axis2, float))
+    return quat.multiply(f.q_S1_H1, quat.conj(f.q_S2_H2))
+
+
+def refine_axes(
+    estimator: HingeAxisEstimator,
+    axis1: FloatArray,
+    axis2: FloatArray,
+    max_std_deg: float,
+    max_change_deg: float,
+    online: bool = False,
+    time_s: float = math.nan,
+) -> AxesRefinement:
+    """The given axes refined on the chunks of ``estimator`` (fed with the tracker's own
+    orientations), and whether to use them (module docstring).
+
+    Parameters
+    ----------
+    estimator : HingeAxisEstimator
+        Fed with the recording (or the stream so far) and its 6D orientations.
+    axis1, axis2 : (3,) arrays
+        The given unit axes, in S1 and S2, with the user's sign pairing.
+    max_std_deg, max_change_deg : float
+        The refinement is used when its standard deviation is at most ``max_std_deg`` and
+        neither axis moved more than ``max_change_deg`` (deg).
+    online : bool
+        Marks the result as the online estimate, made at ``time_s`` (s).
+
+    Returns
+    -------
+    AxesRefinement
+    """
+    g1 = np.asarray(axis1, float)
+    g2 = np.asarray(axis2, float)
+    chunks = estimator.kept_chunks()
+    s = estimator.settings
+    if len(chunks) < PARTS:
+        secs = len(chunks) * s.chunk_duration
+        return AxesRefinement(
+            axis1=g1,
+            axis2=g2,
+            given1=g1,
+            given2=g2,
+            online=online,
+            time_s=time_s,
+            reason=(
+                f"about {secs:g} s of motion, too little to check a refinement on "
+                f"{PARTS} parts of {s.chunk_duration:g} s or more"
+            ),
+        )
+    rate_d = estimator.decimated_rate
+    prob = _Problem(chunks, rate_d)
+    fit = prob.refine(g1, g2, s.max_iterations)
+    fit.run()
+    j1, j2, _ = fit.result
+    lin = prob.linearize(j1, j2)
+    formal = _axis_std(lin, prob, s)[0]
+    motion = prob.joint_motion_deg(lin)
+    # the quarters, each refined from the whole recording's axes
+    spread = np.zeros(2)
+    worst = np.zeros(2)
+    parts = np.array_split(np.arange(len(chunks)), PARTS)
+    for part in parts:
+        sub = prob if len(part) == len(chunks) else _Problem([chunks[i] for i in part], rate_d)
+        q_fit = sub.refine(j1, j2, s.max_iterations)
+        q_fit.run()
+        k1, k2, _ = q_fit.result
+        d = np.array([angle_deg(j1, k1), angle_deg(j2, k2)])
+        spread += d * d
+        worst = np.maximum(worst, d)
+    scatter = np.sqrt(spread / (PARTS - 1)) / math.sqrt(PARTS)
+    std = np.hypot(formal, scatter)
+    moved = np.array([angle_deg(g1, j1), angle_deg(g2, j2)])
+    out = {
+        "given1": g1,
+        "given2": g2,
+        "estimate1": j1,
+        "estimate2": j2,
+        "moved_deg": moved,
+        "std_deg": std,
+        "quarters_deg": worst,
+        "online": online,
+        "time_s": time_s,
+    }
+    keep = {"axis1": g1, "axis2": g2}
+    if float(g1 @ j1) < 0 or float(g2 @ j2) < 0:  # not from a local refinement; never taken
+        return AxesRefinement(**keep, **out, reason="the refinement ran to the other sign pairing")
+    if motion < s.min_joint_motion_deg:
+        return AxesRefinement(
+            **keep,
+            **out,
+            reason=(
+                f"the joint barely moved (joint angle spread {motion:.1f}° < "
+                f"{s.min_joint_motion_deg:g}°)"
+            ),
+        )
+    est = f"{moved[0]:.1f}° and {moved[1]:.1f}° from the given ones ± {np.max(std):.1f}°"
+    if not np.max(std) <= max_std_deg:
+        if np.max(scatter) > np.max(formal):
+            why = (
+                f"the {PARTS} parts of the recording give axes up to {np.max(worst):.1f}° "
+                "apart: the joint does not fit one hinge throughout (play, or sensors that move "
+                "on the segments)"
+            )
+        else:
+            why = "the axes need to tilt in varied ways for it"
+        reason = (
+            f"the motion does not identify the axes: refined {est}, more than the "
+            f"{max_std_deg:g}° accepted; {why}"
+        )
+        return AxesRefinement(**keep, **out, reason=reason)
+    if np.max(moved) > max_change_deg:
+        reason = (
+            f"the motion shows hinge axes {est}, more than the {max_change_deg:g}° a "
+            "refinement may move them: check the axes (a wrong axis or frame, or sensors that "
+            "move on the segments)"
+        )
+        return AxesRefinement(**keep, **out, reason=reason, contradicted=True)
+    return AxesRefinement(axis1=j1, axis2=j2, refined=True, **out)
