@@ -91,6 +91,9 @@ def _cmd_track(args: argparse.Namespace) -> int:
             f"axis2 {_vec(out.result.axis2)} (S2), certainty {ax.certainty:.2f}",
             file=info,
         )
+    refinement = out.result.axes_refinement
+    if refinement is not None and (refinement.refined or refinement.reason):
+        print(refinement.summary(), file=info)  # what was used, how far it moved them
     angle = out.result.axes_angle
     if angle is not None and angle.estimated:
         print(
@@ -140,15 +143,20 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     aligned = load(spec)
     synced = load_synced_truth(args.truth, spec, aligned, args.sync)
     name = args.name or spec.name
-    rows = compare(aligned, synced.quat_rel, args.axis1, args.axis2, name, settings, dof=args.dof)
+    refined: dict = {}
+    rows = compare(
+        aligned, synced.quat_rel, args.axis1, args.axis2, name, settings, args.dof, refined
+    )
     print(format_table(rows))
     print()
     print("mean / max error of q_S1_S2 (deg) after the first 5 s; floor: δ from the truth")
     print(sync_line(synced))
     for line in excess_lines(rows):
         print(line)
+    for method, refinement in refined.items():  # how far the given axes were moved, or why not
+        print(f"{method}: {refinement.summary()}")
     if args.json is not None:
-        _write_text(args.json, rows_json(rows, synced, settings))
+        _write_text(args.json, rows_json(rows, synced, settings, refined))
         print(f"wrote {args.json}")
     if args.csv is not None:
         _write_text(args.csv, rows_csv(rows))

@@ -14,9 +14,10 @@ from numpy.typing import NDArray
 
 from ..evaluation import evaluate
 from ..evaluation.sync import SyncedTruth
-from ..io.results import settings_changed
+from ..io.results import axes_refinement_metadata, settings_changed
 from ..io.timebase import Aligned
 from ..settings import Settings
+from ..stages.axes_refine import AxesRefinement
 
 FloatArray = NDArray[np.float64]
 
@@ -32,6 +33,7 @@ def compare(
     name: str,
     settings: Settings | None = None,
     dof: int = 1,
+    refinements: dict[str, AxesRefinement] | None = None,
 ) -> list[evaluate.Row]:
     """Table-1-style rows for one recording: KC offline and causal, 6D with the initial pose
     from the truth, 9D when both sensors have magnetometers, and the heading-oracle floors;
@@ -39,6 +41,8 @@ def compare(
 
     The 6D baseline starts at the first sample with truth (earlier samples count as no
     estimate). Errors are mean / max (deg) after the first 5 s, samples without truth ignored.
+    ``refinements``, when given, receives the hinge-axis refinement of the KC rows by method
+    (``"KC"``, ``"KC causal"``; :attr:`magfree.TrackResult.axes_refinement`).
     """
     from .runner import _track  # runner re-exports this module: imported when used
 
@@ -56,6 +60,10 @@ def compare(
     add("KC", kc.quat_rel)
     kcc = _track(aligned, axis1, axis2, causal=True, settings=settings, dof=dof)
     add("KC causal", kcc.quat_rel)
+    if refinements is not None:
+        for method, result in (("KC", kc), ("KC causal", kcc)):
+            if result.axes_refinement is not None:
+                refinements[method] = result.axes_refinement
     add("floor causal", evaluate.oracle_quat_rel(kcc.quat1, kcc.quat2, truth))
     first = int(np.argmax(finite))
     part = Aligned(
@@ -132,7 +140,10 @@ def rows_csv(rows: list[evaluate.Row]) -> str:
 
 
 def rows_json(
-    rows: list[evaluate.Row], synced: SyncedTruth, settings: Settings | None = None
+    rows: list[evaluate.Row],
+    synced: SyncedTruth,
+    settings: Settings | None = None,
+    refinements: dict[str, AxesRefinement] | None = None,
 ) -> str:
     """Every figure of the table and the truth's time offset as JSON text (NaN → null).
 
@@ -141,7 +152,8 @@ def rows_json(
     ``motion_rad_s``, ``samples``, ``from``: ``segments`` or ``relative rate``), ``settings``
     (the estimator settings that differ from the defaults, as in ``magfree track``'s metadata),
     ``rows`` (``recording``, ``method``, ``mean_deg``, ``max_deg``, ``samples``, ``excess_deg``),
-    degrees after the first 5 s.
+    degrees after the first 5 s; ``axes_refinement`` (with ``refinements``: per KC method the
+    keys of the output metadata, :func:`magfree.io.results.axes_refinement_metadata`).
     """
     import json
 
@@ -177,6 +189,8 @@ def rows_json(
             for r, excess in zip(rows, _excess(rows), strict=True)
         ],
     }
+    if refinements:
+        doc["axes_refinement"] = {m: axes_refinement_metadata(r) for m, r in refinements.items()}
     return json.dumps(doc, indent=2) + "\n"
 
 

@@ -180,8 +180,13 @@ def _axes_line(result: TrackResult) -> str:
     a1 = ", ".join(f"{c:.3f}" for c in result.axis1)
     a2 = ", ".join(f"{c:.3f}" for c in result.axis2)
     ax = result.axes
+    ref = result.axes_refinement
     if ax is None or ax.method == "given":
         how = "given"
+        if ref is not None and ref.refined:
+            how = ref.summary().replace("hinge axes ", "given, ")
+        elif ref is not None and ref.reason:
+            how = f"given (not refined: {ref.reason})"
     else:
         how = f"estimated from the motion, certainty {ax.certainty:.2f}" + (
             "" if ax.identifiable else " (NOT identifiable)"

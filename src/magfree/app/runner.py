@@ -201,6 +201,9 @@ def _apply_zero(job: Job, aligned: Aligned, result: TrackResult) -> tuple[TrackR
                 stacklevel=2,
             )
         return result, _pose_words(None, ref)
+    if result.reference_quat_rel is not None:  # refined axes keep the given axes' zero pose
+        q = ",".join(f"{c:.6f}" for c in result.reference_quat_rel)
+        return result, f"{DEFAULT_ZERO}; those of the given axes, kept when refined: q_S1_S2 = {q}"
     return result, DEFAULT_ZERO
 
 

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..settings import Settings
+from ..stages.axes_refine import AxesRefinement
 from ..stages.two_axis_angle import AxesAngle
 from ..tracking.results import TrackResult
 from .table import read_table, write_table
@@ -69,7 +70,13 @@ def axes_metadata(result: TrackResult) -> dict[str, object]:
     ax = result.axes
     out: dict[str, object] = {"axis1_S1": _vector(result.axis1), "axis2_S2": _vector(result.axis2)}
     if ax is None or ax.method == "given":
-        out["axes_source"] = "given"
+        ref = result.axes_refinement
+        refined = ref is not None and ref.refined
+        out["axes_source"] = (
+            "given, refined from the motion" + (" (online)" if ref.online else "")
+            if refined and ref is not None
+            else "given"
+        )
         return out
     out["axes_source"] = "estimated from the motion" + (" (online)" if result.causal else "")
     out["axes_certainty"] = round(float(ax.certainty), 3)
@@ -77,6 +84,21 @@ def axes_metadata(result: TrackResult) -> dict[str, object]:
     out["axes_std_deg"] = [round(float(x), 3) for x in ax.axis_std_deg]
     if ax.message:
         out["axes_note"] = ax.message
+    return out
+
+
+def axes_refinement_metadata(ref: AxesRefinement) -> dict[str, object]:
+    """A hinge's given axes and their refinement from the motion: which were used, how far
+    the refinement moved them, why not used."""
+    out: dict[str, object] = {"axes_refined": bool(ref.refined)}
+    if ref.refined or np.isfinite(ref.moved_deg).all():
+        out["axes_given"] = {"axis1_S1": _vector(ref.given1), "axis2_S2": _vector(ref.given2)}
+        out["axes_refine_moved_deg"] = [round(float(x), 3) for x in ref.moved_deg]
+        out["axes_refine_std_deg"] = [round(float(x), 3) for x in ref.std_deg]
+    if ref.refined and ref.online:
+        out["axes_refined_from_s"] = round(float(ref.time_s), 3)
+    if ref.reason:
+        out["axes_refine_note"] = ref.reason
     return out
 
 
@@ -139,8 +161,17 @@ def output_metadata(
         "samples": result.n,
     }
     meta.update(axes_metadata(result))
+    if result.axes_refinement is not None:
+        meta.update(axes_refinement_metadata(result.axes_refinement))
     if result.reference_quat_rel is not None and not zero:
-        zero = "given pose q_S1_S2 = " + ",".join(f"{c:.6f}" for c in result.reference_quat_rel)
+        q = ",".join(f"{c:.6f}" for c in result.reference_quat_rel)
+        refined = result.axes_refinement is not None and result.axes_refinement.refined
+        zero = (
+            "the pose in which the given axes' hinge frames coincide (kept for the refined "
+            f"axes; docs/conventions.md), or a given pose: q_S1_S2 = {q}"
+            if refined
+            else "given pose q_S1_S2 = " + q
+        )
     if result.dof == 2:
         meta["joint"] = (
             "two-axis (dof=2): q_S1_S2 = R(axis1, angle1) ⊗ q_zero ⊗ R(axis2, angle2) "

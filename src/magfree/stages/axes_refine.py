@@ -85,8 +85,9 @@ class AxesRefinement:
     online : bool
         Whether the estimate is the online one (causal tracking).
     time_s : float
-        Online: the time of the input (s from the first sample) when this check was made;
-        the refined axes are used from then on. NaN offline.
+        Online: the time of the input (s from the first sample) from which refined axes are
+        used (later refreshes may refine them further; the figures above are the latest);
+        else when this check was made. NaN offline.
     """
 
     axis1: FloatArray
@@ -246,7 +247,7 @@ def refine_axes(
         )
     est = f"{moved[0]:.1f}° and {moved[1]:.1f}° from the given ones ± {np.max(std):.1f}°"
     if not np.max(std) <= max_std_deg:
-        if np.max(scatter) > np.max(formal):
+        if np.max(worst) > max_std_deg or np.max(scatter) > np.max(formal):
             why = (
                 f"the {PARTS} parts of the recording give axes up to {np.max(worst):.1f}° "
                 "apart: the joint does not fit one hinge throughout (play, or sensors that move "

@@ -72,7 +72,7 @@ def track_causal(
         rate,
         warnings=messages,
         axes=tracker.axes if j1 is None else given_axes(j1, j2),
-        reference_quat_rel=ref,
+        reference_quat_rel=tracker.zero_quat_rel,
         axes_angle=tracker.axes_angle,
         axes_refinement=tracker.axes_refinement,
     )

@@ -172,7 +172,7 @@ class HingeTracker:
         self.axis1 = self.axis2 = np.full(3, np.nan)
         self._online: OnlineAxes | None = None  # the online axis estimate and its schedule
         self._estimator: HingeAxisEstimator | None = None
-        self.axes_refinement: AxesRefinement | None = None
+        self.axes_refinement: AxesRefinement | None = None  # given axes: their refinement
         self._zero = self.reference_quat_rel  # the pose of joint angle 0 (None: hinge frames')
         if axis1 is None:
             self._online = OnlineAxes(self.rate, self.settings, self._take_axes)
@@ -182,6 +182,9 @@ class HingeTracker:
             if dof == 1:
                 self.axes_refinement = axes_refine.given(self.axis1, self.axis2)
                 if self.settings.axes_refine:  # the given axes refined online (axes_refine.py)
+                    self.axes_refinement = axes_refine.given(
+                        self.axis1, self.axis2, "no online estimate of the axes yet"
+                    )
                     self._online = OnlineAxes(
                         self.rate, self.settings, self._take_refinement, warn_not_hinge=False
                     )
@@ -203,12 +206,20 @@ class HingeTracker:
         return math.sqrt(self.heading_variance)
 
     @property
+    def zero_quat_rel(self) -> FloatArray | None:
+        """The pose ``q_S1_S2`` ``(4,)`` at which the joint angle is 0: ``reference_quat_rel``,
+        or, once refined axes are in use, the pose in which the given axes' hinge frames
+        coincide; None: where the hinge frames of the axes in use coincide."""
+        return self._zero
+
+    @property
     def axes_converged(self) -> bool:
         """Whether axes are in use: given, or estimated and converged."""
         return self._heading is not None
 
     def axes_status(self) -> str:
-        """One line: where the online axis estimate stands (why it has not converged)."""
+        """One line: where the online axis estimate stands (why it has not converged); with
+        given axes, whether they have been refined (or why not)."""
         if self.axes_refinement is not None:
             return self.axes_refinement.summary()
         if self._online is None:
@@ -266,7 +277,13 @@ class HingeTracker:
         tracked with from the next sample if accepted, the joint angle's zero kept. A
         refinement not accepted leaves the axes in use (the given, or the last accepted)."""
         current = self.axes_refinement
-        if not converged or current is None or self._estimator is None:
+        if current is None or self._online is None or self._estimator is None:
+            return
+        if not converged:
+            if not current.refined:  # why the given axes are still in use
+                status = self._online.status(self.n, False, result)
+                why = f"the online estimate has not identified the axes yet: {status}"
+                self.axes_refinement = replace(current, reason=why)
             return
         s = self.settings
         g1, g2 = current.given1, current.given2
@@ -283,6 +300,8 @@ class HingeTracker:
             if not current.refined:
                 self.axes_refinement = ref  # why the given axes are still in use
             return
+        if current.refined:  # refined further: used since the first switch
+            ref = replace(ref, time_s=current.time_s)
         self.axes_refinement = ref
         if self._zero is None:  # the zero pose the given axes define
             self._zero = axes_refine.zero_pose(g1, g2)

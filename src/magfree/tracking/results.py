@@ -135,7 +135,9 @@ class TrackResult(JointOutputs):
         ``axes.axis1``/``axes.axis2``; causally, the last online estimate). Given: an echo of
         them, ``axes.method == "given"``, certainty 1.
     reference_quat_rel : (4,) array or None
-        The pose ``q_S1_S2`` at which the joint angle is 0, when one was given.
+        The pose ``q_S1_S2`` at which the joint angle is 0, when one was given; when the given
+        hinge axes were refined (:attr:`axes_refinement`), without a pose given, the pose in
+        which the given axes' hinge frames coincide (the zero the given axes define, kept).
     warnings : tuple of str
         What the tracker found and did that the user should know (dropouts bridged or not,
         saturation, phases where δ was not observable); each was also issued as a

@@ -295,8 +295,6 @@ def track(
     result = _result(
         q_rel, delta, rating, var, q1, q2, model, rate, method, causal, zero, found, axes, limit
     )
-    if zero is not ref:
-        result = dataclasses.replace(result, reference_quat_rel=ref)
     return dataclasses.replace(result, axes_angle=angle, axes_refinement=refinement)
 
 
