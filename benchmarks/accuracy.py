@@ -126,6 +126,17 @@ def run_group(root: Path, kind: str, use_qmt: bool, offset_s: float | None = Non
         kc = magfree.track(g1, a1, g2, a2, rec.rate, axis, axis)
         row["time"] = time.perf_counter() - t0
         kcc = magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, causal=True)
+        # the given (nominal) axes as given, not refined from the motion: the figures before
+        # the refinement (magfree.stages.axes_refine), and how far it moved them
+        nominal = magfree.Settings(axes_refine=False)
+        row["given"] = score(
+            magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, settings=nominal).quat_rel
+        )
+        row["given_causal"] = score(
+            magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, True, settings=nominal).quat_rel
+        )
+        row["refined"] = _refined_words(kc.axes_refinement)
+        row["refined_causal"] = _refined_words(kcc.axes_refinement)
         row["hinge"] = score(kc.quat_rel_hinge)  # projected onto the hinge (soft tissue)
         row["hinge_causal"] = score(kcc.quat_rel_hinge)
         if use_qmt:
@@ -139,6 +150,15 @@ def run_group(root: Path, kind: str, use_qmt: bool, offset_s: float | None = Non
             row["qmt_causal"] = score(q_qmt) if q_qmt is not None else None
         rows.append(row)
     return rows
+
+
+def _refined_words(ref) -> str:
+    """How far the refinement moved the nominal axes (deg, axis1/axis2), or "kept"."""
+    if ref is None or not np.isfinite(ref.moved_deg).all():
+        return "kept"
+    moved = "/".join(f"{m:.1f}" for m in ref.moved_deg)
+    what = "" if ref.refined else (" contradicted" if ref.contradicted else " not identified")
+    return f"{moved}±{np.max(ref.std_deg):.1f}{' kept' + what if not ref.refined else ''}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -164,7 +184,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     for kind in ("rigid", "nonrigid"):
         rows = run_group(root, kind, args.qmt, offset)
-        cols = ["floor", "kc", "kc_causal", "floor_causal", "hinge", "hinge_causal", "6d", "9d"] + (
+        cols = ["floor", "kc", "kc_causal", "floor_causal", "given", "given_causal"]
+        cols += ["hinge", "hinge_causal", "6d", "9d"] + (
             ["qmt", "qmt_online", "qmt_causal"] if args.qmt else []
         )
         print(f"## {kind}")
@@ -174,15 +195,21 @@ def main(argv: list[str] | None = None) -> int:
             ex = row["kc"].mean - row["floor"].mean
             exc = row["kc_causal"].mean - row["floor_causal"].mean
             print(f"{row['pair']:<10}{cells}{ex:>8.2f}{exc:>9.2f}")
+            print(
+                f"{'':<10}axes refined (moved deg axis1/axis2 ± std): offline {row['refined']}, "
+                f"causal {row['refined_causal']}"
+            )
         ex = np.mean([r["kc"].mean - r["floor"].mean for r in rows])
         exc = np.mean([r["kc_causal"].mean - r["floor_causal"].mean for r in rows])
         exc_off = np.mean([r["kc_causal"].mean - r["floor"].mean for r in rows])
+        gx = np.mean([r["given"].mean - r["floor"].mean for r in rows])
+        gxc = np.mean([r["given_causal"].mean - r["floor_causal"].mean for r in rows])
         hx = np.mean([r["hinge"].mean - r["floor"].mean for r in rows])
         hxc = np.mean([r["hinge_causal"].mean - r["floor_causal"].mean for r in rows])
         line = (
             f"average excess over the floor: offline {ex:.2f}°, causal {exc:.2f}° "
             f"({exc_off:.2f}° over the offline floor); quat_rel_hinge {hx:.2f}° offline, "
-            f"{hxc:.2f}° causal"
+            f"{hxc:.2f}° causal; the nominal axes not refined {gx:.2f}° offline, {gxc:.2f}° causal"
         )
         if args.qmt and all(r.get("qmt") for r in rows):
             beats = all(r["kc"].mean < r["qmt"].mean for r in rows)

@@ -38,6 +38,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import quat
+from ._steps import Stepwise
+from ._threads import one_blas_thread
 from .axes_estimator import HingeAxisEstimator
 from .axes_problem import _Problem
 from .axes_sign import angle_deg
@@ -163,7 +165,8 @@ def refine_axes(
     time_s: float = math.nan,
 ) -> AxesRefinement:
     """The given axes refined on the chunks of ``estimator`` (fed with the tracker's own
-    orientations), and whether to use them (module docstring).
+    orientations), and whether to use them (module docstring): :class:`RefineSteps` run to
+    its end.
 
     Parameters
     ----------
@@ -181,90 +184,126 @@ def refine_axes(
     -------
     AxesRefinement
     """
-    g1 = np.asarray(axis1, float)
-    g2 = np.asarray(axis2, float)
-    chunks = estimator.kept_chunks()
-    s = estimator.settings
-    if len(chunks) < PARTS:
-        secs = len(chunks) * s.chunk_duration
-        return AxesRefinement(
-            axis1=g1,
-            axis2=g2,
-            given1=g1,
-            given2=g2,
-            online=online,
-            time_s=time_s,
-            reason=(
-                f"about {secs:g} s of motion, too little to check a refinement on "
-                f"{PARTS} parts of {s.chunk_duration:g} s or more"
-            ),
-        )
-    rate_d = estimator.decimated_rate
-    prob = _Problem(chunks, rate_d)
-    fit = prob.refine(g1, g2, s.max_iterations)
-    fit.run()
-    j1, j2, _ = fit.result
-    lin = prob.linearize(j1, j2)
-    formal = _axis_std(lin, prob, s)[0]
-    motion = prob.joint_motion_deg(lin)
-    # the quarters, each refined from the whole recording's axes
-    spread = np.zeros(2)
-    worst = np.zeros(2)
-    parts = np.array_split(np.arange(len(chunks)), PARTS)
-    for part in parts:
-        sub = prob if len(part) == len(chunks) else _Problem([chunks[i] for i in part], rate_d)
-        q_fit = sub.refine(j1, j2, s.max_iterations)
-        q_fit.run()
-        k1, k2, _ = q_fit.result
-        d = np.array([angle_deg(j1, k1), angle_deg(j2, k2)])
-        spread += d * d
-        worst = np.maximum(worst, d)
-    scatter = np.sqrt(spread / (PARTS - 1)) / math.sqrt(PARTS)
-    std = np.hypot(formal, scatter)
-    moved = np.array([angle_deg(g1, j1), angle_deg(g2, j2)])
-    out = {
-        "given1": g1,
-        "given2": g2,
-        "estimate1": j1,
-        "estimate2": j2,
-        "moved_deg": moved,
-        "std_deg": std,
-        "quarters_deg": worst,
-        "online": online,
-        "time_s": time_s,
-    }
-    keep = {"axis1": g1, "axis2": g2}
-    if float(g1 @ j1) < 0 or float(g2 @ j2) < 0:  # not from a local refinement; never taken
-        return AxesRefinement(**keep, **out, reason="the refinement ran to the other sign pairing")
-    if motion < s.min_joint_motion_deg:
-        return AxesRefinement(
-            **keep,
-            **out,
-            reason=(
+    steps = RefineSteps(estimator, axis1, axis2, max_std_deg, max_change_deg, online, time_s)
+    steps.run()
+    return steps.result
+
+
+class RefineSteps(Stepwise[AxesRefinement]):
+    """:func:`refine_axes` in bounded steps of one pass over the chunks' samples each (the
+    online tracker advances it one step per sample, as the online axis estimate); it works on
+    the chunks kept when it is made. Parameters as :func:`refine_axes`."""
+
+    def __init__(
+        self,
+        estimator: HingeAxisEstimator,
+        axis1: FloatArray,
+        axis2: FloatArray,
+        max_std_deg: float,
+        max_change_deg: float,
+        online: bool = False,
+        time_s: float = math.nan,
+    ) -> None:
+        super().__init__(one_blas_thread)
+        self._g1 = np.asarray(axis1, float)
+        self._g2 = np.asarray(axis2, float)
+        self._chunks = estimator.kept_chunks()
+        self._rate_d = estimator.decimated_rate
+        self._s = estimator.settings
+        self._limits = (max_std_deg, max_change_deg)
+        self._when = {"online": online, "time_s": time_s}
+
+    def start(self) -> bool:
+        g1, g2, s = self._g1, self._g2, self._s
+        if len(self._chunks) < PARTS:
+            secs = len(self._chunks) * s.chunk_duration
+            return self.finish(
+                AxesRefinement(
+                    axis1=g1,
+                    axis2=g2,
+                    given1=g1,
+                    given2=g2,
+                    **self._when,
+                    reason=(
+                        f"about {secs:g} s of motion, too little to check a refinement on "
+                        f"{PARTS} parts of {s.chunk_duration:g} s or more"
+                    ),
+                )
+            )
+        self._prob = _Problem(self._chunks, self._rate_d)
+        return self.call(self._prob.refine(g1, g2, s.max_iterations), self._whole)
+
+    def _whole(self, fit: tuple[FloatArray, FloatArray, float]) -> bool:
+        self._j1, self._j2, _ = fit
+        lin = self._prob.linearize(self._j1, self._j2)
+        self._formal = _axis_std(lin, self._prob, self._s)[0]
+        self._motion = self._prob.joint_motion_deg(lin)
+        # the quarters, each refined from the whole recording's axes
+        self._parts = np.array_split(np.arange(len(self._chunks)), PARTS)
+        self._spread = np.zeros(2)
+        self._worst = np.zeros(2)
+        return self.pause(self._next_part)
+
+    def _next_part(self) -> bool:
+        if not self._parts:
+            return self._verdict()
+        part = self._parts.pop(0)
+        sub = _Problem([self._chunks[i] for i in part], self._rate_d)
+        return self.call(sub.refine(self._j1, self._j2, self._s.max_iterations), self._part)
+
+    def _part(self, fit: tuple[FloatArray, FloatArray, float]) -> bool:
+        d = np.array([angle_deg(self._j1, fit[0]), angle_deg(self._j2, fit[1])])
+        self._spread += d * d
+        self._worst = np.maximum(self._worst, d)
+        return self.pause(self._next_part)
+
+    def _verdict(self) -> bool:
+        g1, g2, j1, j2, s = self._g1, self._g2, self._j1, self._j2, self._s
+        max_std_deg, max_change_deg = self._limits
+        formal, worst, motion = self._formal, self._worst, self._motion
+        scatter = np.sqrt(self._spread / (PARTS - 1)) / math.sqrt(PARTS)
+        std = np.hypot(formal, scatter)
+        moved = np.array([angle_deg(g1, j1), angle_deg(g2, j2)])
+        out = {
+            "given1": g1,
+            "given2": g2,
+            "estimate1": j1,
+            "estimate2": j2,
+            "moved_deg": moved,
+            "std_deg": std,
+            "quarters_deg": worst,
+            **self._when,
+        }
+        keep = {"axis1": g1, "axis2": g2}
+        if float(g1 @ j1) < 0 or float(g2 @ j2) < 0:  # not from a local refinement; never taken
+            why = "the refinement ran to the other sign pairing"
+            return self.finish(AxesRefinement(**keep, **out, reason=why))
+        if motion < s.min_joint_motion_deg:
+            why = (
                 f"the joint barely moved (joint angle spread {motion:.1f}° < "
                 f"{s.min_joint_motion_deg:g}°)"
-            ),
-        )
-    est = f"{moved[0]:.1f}° and {moved[1]:.1f}° from the given ones ± {np.max(std):.1f}°"
-    if not np.max(std) <= max_std_deg:
-        if np.max(worst) > max_std_deg or np.max(scatter) > np.max(formal):
-            why = (
-                f"the {PARTS} parts of the recording give axes up to {np.max(worst):.1f}° "
-                "apart: the joint does not fit one hinge throughout (play, or sensors that move "
-                "on the segments)"
             )
-        else:
-            why = "the axes need to tilt in varied ways for it"
-        reason = (
-            f"the motion does not identify the axes: refined {est}, more than the "
-            f"{max_std_deg:g}° accepted; {why}"
-        )
-        return AxesRefinement(**keep, **out, reason=reason)
-    if np.max(moved) > max_change_deg:
-        reason = (
-            f"the motion shows hinge axes {est}, more than the {max_change_deg:g}° a "
-            "refinement may move them: check the axes (a wrong axis or frame, or sensors that "
-            "move on the segments)"
-        )
-        return AxesRefinement(**keep, **out, reason=reason, contradicted=True)
-    return AxesRefinement(axis1=j1, axis2=j2, refined=True, **out)
+            return self.finish(AxesRefinement(**keep, **out, reason=why))
+        est = f"{moved[0]:.1f}° and {moved[1]:.1f}° from the given ones ± {np.max(std):.1f}°"
+        if not np.max(std) <= max_std_deg:
+            if np.max(worst) > max_std_deg or np.max(scatter) > np.max(formal):
+                why = (
+                    f"the {PARTS} parts of the recording give axes up to {np.max(worst):.1f}° "
+                    "apart: the joint does not fit one hinge throughout (play, or sensors that "
+                    "move on the segments)"
+                )
+            else:
+                why = "the axes need to tilt in varied ways for it"
+            reason = (
+                f"the motion does not identify the axes: refined {est}, more than the "
+                f"{max_std_deg:g}° accepted; {why}"
+            )
+            return self.finish(AxesRefinement(**keep, **out, reason=reason))
+        if np.max(moved) > max_change_deg:
+            reason = (
+                f"the motion shows hinge axes {est}, more than the {max_change_deg:g}° a "
+                "refinement may move them: check the axes (a wrong axis or frame, or sensors "
+                "that move on the segments)"
+            )
+            return self.finish(AxesRefinement(**keep, **out, reason=reason, contradicted=True))
+        return self.finish(AxesRefinement(axis1=j1, axis2=j2, refined=True, **out))

@@ -186,7 +186,13 @@ class HingeTracker:
                         self.axis1, self.axis2, "no online estimate of the axes yet"
                     )
                     self._online = OnlineAxes(
-                        self.rate, self.settings, self._take_refinement, warn_not_hinge=False
+                        self.rate,
+                        self.settings,
+                        self._take_refinement,
+                        estimate=self._refine_steps,
+                        # checks at doubling intervals up to axis_refresh_max, whatever
+                        # each found: the cost stays a fraction of the tracking's
+                        settled=lambda _: True,
                     )
                     self._estimator = self._online.estimator
         self.quat_rel: FloatArray = _NAN4.copy()
@@ -271,40 +277,37 @@ class HingeTracker:
         if converged:
             self._use_axes(result.axis1, result.axis2)
 
-    def _take_refinement(self, result: HingeAxes, converged: bool) -> None:
-        """Given axes: once the online estimate (``result``) has converged, the given axes
-        refined on the estimator's chunks (:func:`magfree.stages.axes_refine.refine_axes`);
-        tracked with from the next sample if accepted, the joint angle's zero kept. A
-        refinement not accepted leaves the axes in use (the given, or the last accepted)."""
-        current = self.axes_refinement
-        if current is None or self._online is None or self._estimator is None:
-            return
-        if not converged:
-            if not current.refined:  # why the given axes are still in use
-                status = self._online.status(self.n, False, result)
-                why = f"the online estimate has not identified the axes yet: {status}"
-                self.axes_refinement = replace(current, reason=why)
-            return
+    def _refine_steps(self) -> axes_refine.RefineSteps:
+        """The refinement of the given axes on the online estimator's chunks so far, in steps
+        (started by the online schedule at its refresh instants)."""
+        assert self._estimator is not None and self.axes_refinement is not None
         s = self.settings
-        g1, g2 = current.given1, current.given2
-        ref = axes_refine.refine_axes(
+        return axes_refine.RefineSteps(
             self._estimator,
-            g1,
-            g2,
+            self.axes_refinement.given1,
+            self.axes_refinement.given2,
             s.axes_refine_max_std_deg,
             s.axes_refine_max_change_deg,
             online=True,
-            time_s=self.n / self.rate,
         )
+
+    def _take_refinement(self, ref: AxesRefinement, settled: bool) -> None:
+        """A refinement of the given axes taken over (the online schedule): tracked with from
+        the next sample when accepted, the joint angle's zero kept (the given axes' zero pose,
+        or ``reference_quat_rel``). One not accepted leaves the axes in use (the given, or the
+        last accepted) and, while the given are in use, says why."""
+        current = self.axes_refinement
+        assert current is not None
+        ref = replace(ref, time_s=self.n / self.rate)  # taken over now: used from the next sample
         if not ref.refined:
             if not current.refined:
-                self.axes_refinement = ref  # why the given axes are still in use
+                self.axes_refinement = ref
             return
         if current.refined:  # refined further: used since the first switch
             ref = replace(ref, time_s=current.time_s)
         self.axes_refinement = ref
         if self._zero is None:  # the zero pose the given axes define
-            self._zero = axes_refine.zero_pose(g1, g2)
+            self._zero = axes_refine.zero_pose(ref.given1, ref.given2)
         self._use_axes(ref.axis1, ref.axis2)
 
     # --- one sample ---------------------------------------------------------------------------

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -38,9 +39,15 @@ class OnlineAxes:
         ``axis_settle``).
     take : callable
         ``take(estimate, converged)``, called with each estimate when it is taken over.
-    warn_not_hinge : bool
-        Warn once when an estimate says the sensors are not a hinge pair (default True; the
-        refinement of given axes leaves that to the check of the given axes' fit).
+    estimate : callable, optional
+        ``estimate()``: the computation started at each refresh instant, a
+        :class:`~magfree.stages._steps.Stepwise` on the estimator's data (default: the axis
+        estimate, ``estimator.estimate_steps``; the tracker with given axes: their refinement,
+        :class:`~magfree.stages.axes_refine.RefineSteps`).
+    settled : callable, optional
+        ``settled(result)``: whether a result lets the refresh interval grow (default:
+        ``estimator.is_converged``); passed to ``take`` as ``converged``. Only the default
+        estimate warns of a pair that is not a hinge.
 
     Attributes
     ----------
@@ -52,8 +59,9 @@ class OnlineAxes:
         self,
         rate: float,
         settings: Settings,
-        take: Callable[[HingeAxes, bool], None],
-        warn_not_hinge: bool = True,
+        take: Callable[[Any, bool], None],
+        estimate: Callable[[], Stepwise[Any]] | None = None,
+        settled: Callable[[Any], bool] | None = None,
     ) -> None:
         self.rate = rate
         self.estimator = HingeAxisEstimator(
@@ -70,9 +78,11 @@ class OnlineAxes:
         self._interval = self._refresh  # samples between refresh instants
         self.next_refresh = self._refresh  # sample count of the next refresh instant
         self._samples_seen = 0  # estimator samples behind the last estimate started
-        self._said_not_hinge = not warn_not_hinge
-        self._pending: Stepwise[HingeAxes] | None = None  # estimate in progress (update)
-        self.due: tuple[HingeAxes, int] | None = None  # its result and takeover sample (batch)
+        self._estimate = estimate  # None: the axis estimate
+        self._settled = settled or self.estimator.is_converged
+        self._said_not_hinge = estimate is not None  # only the axis estimate says it
+        self._pending: Stepwise[Any] | None = None  # estimate in progress (update)
+        self.due: tuple[Any, int] | None = None  # its result and takeover sample (batch)
 
     def after_sample(self, n: int, stepwise: bool) -> None:
         """After sample ``n``: advance or take over the estimate in progress; start one."""
@@ -126,7 +136,7 @@ class OnlineAxes:
             return
         self._samples_seen = est.samples_used
         self._finish(n)
-        steps = est.estimate_steps()
+        steps = est.estimate_steps() if self._estimate is None else self._estimate()
         if stepwise:
             self._pending = steps
             self._step_pending(n)  # its first step at the sample that started it
@@ -159,14 +169,14 @@ class OnlineAxes:
             self._take(self.due[0], n)
             self.due = None
 
-    def _take(self, result: HingeAxes, n: int) -> None:
-        converged = self.estimator.is_converged(result)
+    def _take(self, result: Any, n: int) -> None:
+        converged = self._settled(result)
         self._take_over(result, converged)
         if converged:
             self._interval = min(2 * self._interval, self._refresh_max)
         else:  # not (or no longer) converged: refresh at the base interval again
             self._interval = self._refresh
-            if not result.hinge_pair and not self._said_not_hinge:
+            if not self._said_not_hinge and not result.hinge_pair:
                 # a first-class answer: say it once, while the output stays NaN
                 self._said_not_hinge = True
                 quality.warn(f"hinge axes (online, after {n / self.rate:.1f} s): {result.message}")
