@@ -38,7 +38,7 @@ def est(minute):
     return _estimator(minute)
 
 
-@pytest.mark.parametrize("off", [0.0, 2.0, 4.0])
+@pytest.mark.parametrize("off", [1.5, 2.0, 4.0])
 def test_from_axes_a_few_degrees_off_to_the_truth(minute, est, off):
     rec = minute
     g1, g2 = tilted(rec.axis1, off, 1), tilted(rec.axis2, off, 2)
@@ -49,8 +49,16 @@ def test_from_axes_a_few_degrees_off_to_the_truth(minute, est, off):
     assert (r.moved_deg > off - 0.4).all() and (r.moved_deg < off + 0.4).all()
     assert (r.std_deg < 1.0).all() and (r.quarters_deg < 1.0).all()
     np.testing.assert_array_equal(r.given1, g1)
-    # said only when it moved them by more than their uncertainty
-    assert ("tracked with the refined axes" in r.message()) == (off > 1.0)
+    assert "tracked with the refined axes" in r.message()  # beyond their uncertainty: said
+
+
+def test_exact_axes_agree_and_stay(minute, est):
+    rec = minute
+    r = refine_axes(est, rec.axis1, rec.axis2, 1.0, 5.0)
+    assert not r.refined and r.agrees and not r.contradicted and r.message() == ""
+    assert (r.moved_deg <= r.std_deg).all() and (r.moved_deg < 0.3).all()
+    np.testing.assert_array_equal(r.axis1, rec.axis1)
+    assert "agree with the motion" in r.reason
 
 
 def test_the_sign_pairing_given_is_kept(minute, est):
@@ -88,7 +96,7 @@ def test_a_joint_whose_parts_disagree_is_not_refined(minute, est):
     # fixed hinge fits it, whatever the curvature of the whole says
     rec = minute
     r_whole = refine_axes(est, rec.axis1, rec.axis2, 1.0, 5.0)
-    assert r_whole.refined
+    assert r_whole.agrees  # identified on its own
     other = simulate_hinge(duration=60.0, rate=100.0, seed=3, axis1=tuple(tilted(rec.axis1, 4, 5)))
     both = HingeAxisEstimator(rec.rate)
     for part in (rec, other):

@@ -62,12 +62,12 @@ def test_exact_axes_barely_move_and_the_output_stays(minute):
     rec = minute
     r = _track(rec, rec.axis1, rec.axis2)
     kept = _track(rec, rec.axis1, rec.axis2, settings=OFF)
-    assert r.axes_refinement.refined and (r.axes_refinement.moved_deg < 0.3).all()
-    assert abs(_excess(rec, r) - _excess(rec, kept)) < 0.02
-    assert not any("refined" in w for w in r.warnings)  # within its uncertainty: no word
-    # the joint angle too: the same zero, the angle about axes 0.1° apart
-    d = np.angle(np.exp(1j * (r.joint_angle - kept.joint_angle)))
-    assert np.degrees(np.abs(d)).max() < 0.3
+    ref = r.axes_refinement
+    assert not ref.refined and ref.agrees and (ref.moved_deg < 0.3).all()
+    assert not any("hinge axes" in w for w in r.warnings)  # within its uncertainty: no word
+    for name in ("quat_rel", "joint_angle", "heading_offset", "axis1", "axis2"):
+        np.testing.assert_array_equal(getattr(r, name), getattr(kept, name))
+    assert r.reference_quat_rel is None
 
 
 def test_the_zero_stays_the_given_axes_and_the_sign_never_flips(minute):

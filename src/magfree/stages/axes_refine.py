@@ -19,10 +19,12 @@ the DIODEM arm's hinges are 1–2° off their nominal axes. The given axes are t
   a joint with play, a sensor whose mounting moves with the pose — give quarters that disagree,
   as the quarter check of the 2-DoF angle does;
 - the refinement is used when the joint moved, the standard deviation is at most
-  ``Settings.axes_refine_max_std_deg`` and neither axis moved more than
-  ``Settings.axes_refine_max_change_deg``; otherwise the given axes are kept and
-  :attr:`AxesRefinement.reason` says why. An axis the motion contradicts by more than the limit
-  is a warning (check the axes); a motion that does not identify them is a note only.
+  ``Settings.axes_refine_max_std_deg``, neither axis moved more than
+  ``Settings.axes_refine_max_change_deg`` and at least one moved by more than its standard
+  deviation; otherwise the given axes are kept and :attr:`AxesRefinement.reason` says why.
+  An axis the motion contradicts by more than the limit is a warning (check the axes); a
+  motion that does not identify them, or given axes it agrees with, a note only (exact axes
+  stay exactly as given: a refinement within its own uncertainty would only add its error).
 
 The joint angle's zero stays the user's: the zero pose is the pose in which the given axes'
 hinge frames coincide (or the user's reference pose), and the joint angle about the refined
@@ -84,6 +86,9 @@ class AxesRefinement:
     contradicted : bool
         The motion identifies axes beyond ``max_change_deg`` of the given ones: the reason is
         a warning (check the axes), not a note.
+    agrees : bool
+        The motion identifies the axes and the given ones are within the estimate's standard
+        deviation of them (each axis): kept, the output unchanged.
     online : bool
         Whether the estimate is the online one (causal tracking).
     time_s : float
@@ -104,6 +109,7 @@ class AxesRefinement:
     refined: bool = False
     reason: str = ""
     contradicted: bool = False
+    agrees: bool = False
     online: bool = False
     time_s: float = math.nan
 
@@ -306,4 +312,10 @@ class RefineSteps(Stepwise[AxesRefinement]):
                 "that move on the segments)"
             )
             return self.finish(AxesRefinement(**keep, **out, reason=reason, contradicted=True))
+        if (moved <= std).all():  # the given axes are as good as the motion can tell
+            reason = (
+                f"they agree with the motion: refined {moved[0]:.2f}° and {moved[1]:.2f}° from "
+                f"them, within the estimate's ± {std[0]:.2f}°, {std[1]:.2f}°"
+            )
+            return self.finish(AxesRefinement(**keep, **out, reason=reason, agrees=True))
         return self.finish(AxesRefinement(axis1=j1, axis2=j2, refined=True, **out))
