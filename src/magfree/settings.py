@@ -88,19 +88,24 @@ class Settings:
         difference points to wrong axes rather than to imprecise ones.
     axes_refine : bool
         Hinge (``dof=1``) with given axes: refine them from the motion and track with the
-        refined axes when the motion identifies them (:mod:`magfree.stages.axes_refine`;
-        default True); offline on the whole recording, causally once the online estimate
-        passes the same checks. The joint angle's zero stays the pose the given axes define.
-        False keeps the given axes.
+        refined axes when the motion identifies them and they differ from the given ones by
+        more than their own uncertainty (:mod:`magfree.stages.axes_refine`; default True);
+        offline on the whole recording, causally at the online schedule's refresh instants
+        (``axis_refresh``, doubling up to ``axis_refresh_max``) once the estimate passes the
+        same checks. The joint angle's zero stays the pose the given axes define. False keeps
+        the given axes.
     axes_refine_max_std_deg : float
         The refined axes are used when their standard deviation (with the scatter of the
-        recording's quarters) is at most this, deg (default 1: well below the 2–5° by which
-        axes from CAD, straps or anatomical conventions are off; simulated hinges give
-        0.1–1.5° over 1–2 min of varied motion).
+        recording's quarters) is at most this, deg (default 1, as for the angle between the
+        axes of a two-axis joint: well below the 2–5° by which axes from CAD, straps or
+        anatomical conventions are off. Simulated hinges, 1–2 min of varied motion, rigid or
+        with 1.7° RMS wobble: 0.5–0.9° at most, the estimate within 0.2–0.5° of the true axes).
     axes_refine_max_change_deg : float
-        ... and when neither axis moved more than this, deg (default 5: "slightly off" axes;
-        a larger difference points to a wrong axis or frame, or to sensors whose own hinge is
-        not the segments', and is warned about while the given axes are kept).
+        ... and when neither axis moved more than this, deg (default 5: axes "slightly off" as
+        taken from a drawing or a strap; a larger difference the motion is sure of points to a
+        wrong axis or frame, or to sensors whose own hinge is not the segments' (sensors that
+        move on soft tissue with the pose), and is warned about while the given axes are
+        kept).
     fusion : FusionSettings
         Parameters of the VQF orientation filter of each sensor.
     axes : AxisSettings

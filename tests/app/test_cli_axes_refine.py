@@ -1,0 +1,67 @@
+"""The refinement of given hinge axes on the command line: printed, in the output file's
+metadata, in ``evaluate``'s output and JSON, switched off by a ``--settings`` file."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import magfree
+from magfree.app.settings_file import load_settings
+from magfree.io.results import read_metadata
+from magfree.sim.simulate import simulate_hinge
+
+from ..io.files import write_pair
+from ..stages.test_axes_refine import tilted
+from .test_cli import run_cli
+
+
+@pytest.fixture(scope="module")
+def off_pair(tmp_path_factory):
+    """A simulated minute, and axes 2° off its hinge."""
+    rec = simulate_hinge(duration=60.0, rate=50.0, seed=3, magnetometer=True)
+    a, b, truth = write_pair(tmp_path_factory.mktemp("off"), rec)
+    g1, g2 = tilted(rec.axis1, 2.0, 1), tilted(rec.axis2, 2.0, 2)
+    axes = [
+        "--axis1",
+        ",".join(f"{v:.9f}" for v in g1),
+        "--axis2",
+        ",".join(f"{v:.9f}" for v in g2),
+    ]
+    return a, b, truth, axes, g1
+
+
+def test_track_says_it_and_records_it(off_pair, tmp_path, capsys):
+    a, b, _, axes, g1 = off_pair
+    out = tmp_path / "out.csv"
+    code, stdout, err = run_cli(["track", a, b, *axes, "-o", out], capsys)
+    assert code == 0, err
+    assert "hinge axes refined from the motion: axis1 moved" in stdout
+    meta = read_metadata(out)
+    assert meta["axes_source"] == "given, refined from the motion" and meta["axes_refined"]
+    assert meta["axes_given"]["axis1_S1"] == pytest.approx(list(g1), abs=1e-6)
+    assert all(1.5 < m < 2.5 for m in meta["axes_refine_moved_deg"])
+    assert "given axes" in meta["joint_angle_zero"]
+    # switched off by a settings file: the given axes, as before
+    plain = tmp_path / "plain.toml"
+    plain.write_text("axes_refine = false\n", encoding="utf-8")
+    assert load_settings(plain) == magfree.Settings(axes_refine=False)
+    code, stdout, err = run_cli(["track", a, b, *axes, "-o", out, "--settings", plain], capsys)
+    assert code == 0 and "refined" not in stdout, err
+    meta = read_metadata(out)
+    assert meta["axes_source"] == "given" and not meta["axes_refined"]
+    assert meta["settings"] == {"axes_refine": False}
+    np.testing.assert_allclose(meta["axis1_S1"], g1, atol=1e-6)
+
+
+def test_evaluate_prints_it_and_writes_it_to_its_json(off_pair, tmp_path, capsys):
+    a, b, truth, axes, _ = off_pair
+    js = tmp_path / "ev.json"
+    code, stdout, err = run_cli(["evaluate", a, b, *axes, "--truth", truth, "--json", js], capsys)
+    assert code == 0, err
+    assert "KC: hinge axes refined from the motion" in stdout
+    doc = json.loads(js.read_text())["axes_refinement"]
+    assert doc["KC"]["axes_refined"] and len(doc["KC"]["axes_refine_moved_deg"]) == 2
+    assert "KC causal" in doc
