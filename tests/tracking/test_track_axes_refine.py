@@ -217,3 +217,22 @@ def test_update_and_update_batch_switch_at_the_same_sample(online_case):
     d = np.minimum(np.abs(q1 - q2).max(axis=1), np.abs(q1 + q2).max(axis=1))
     assert np.isfinite(d[-1000:]).all() and np.nanmax(d) < 1e-6
     assert "refined" in one.axes_status()
+
+
+def test_the_live_events_say_when_the_given_axes_are_refined(online_case):
+    from magfree.app.live_events import Events
+
+    rec, g1, g2 = online_case
+    tr = magfree.HingeTracker(rec.rate, g1, g2)
+    said: list[str] = []
+    events = Events(tr, said.append)
+    for a in range(0, 4000, 100):
+        tr.update_batch(
+            rec.gyr1[a : a + 100],
+            rec.acc1[a : a + 100],
+            rec.gyr2[a : a + 100],
+            rec.acc2[a : a + 100],
+        )
+        events.sample((a + 99) / rec.rate, False, rec.rate)
+    refined = [s for s in said if "refined from the motion" in s]
+    assert len(refined) == 1 and "axis1 moved" in refined[0], said

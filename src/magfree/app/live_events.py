@@ -1,6 +1,6 @@
 """What the live tracker says while it runs, one line per event (:class:`Events`): estimating
-the axes, axes converged (with their certainty), long dropouts, phases where δ is not
-observable."""
+the axes, axes converged (with their certainty), given axes refined from the motion (or
+contradicted by it), long dropouts, phases where δ is not observable."""
 
 from __future__ import annotations
 
@@ -26,6 +26,7 @@ class Events:
         self.notify = notify
         self.estimating = tracker.axes_converged is False
         self._axes = None
+        self._refinement = tracker.axes_refinement  # given axes: their refinement, as said
         self._last_note = -math.inf
         self._low_since: float | None = None
         self._low_n = 0
@@ -48,6 +49,8 @@ class Events:
         tr = self.tr
         if tr.axes is not self._axes:
             self._new_axes(t)
+        if tr.axes_refinement is not self._refinement:
+            self._new_refinement(t)
         if missing:
             self.missing(t, 1)
         elif self._drop is not None:
@@ -107,6 +110,16 @@ class Events:
         elif self.estimating and t - self._last_note >= 20.0:
             self._last_note = t
             self.notify(f"t = {t:.2f} s: hinge axes not converged yet: {tr.axes_status()}")
+
+    def _new_refinement(self, t: float) -> None:
+        """Given axes: say when they are first refined, or first contradicted."""
+        old, ref = self._refinement, self.tr.axes_refinement
+        self._refinement = ref
+        if ref is None:
+            return
+        first = old is None or not (old.refined or old.contradicted)
+        if first and (ref.refined or ref.contradicted):
+            self.notify(f"t = {t:.2f} s: {ref.summary()}")
 
     def _end_dropout(self, t: float, rate: float) -> None:
         assert self._drop is not None

@@ -181,8 +181,9 @@ def refine_axes(
     axis1, axis2 : (3,) arrays
         The given unit axes, in S1 and S2, with the user's sign pairing.
     max_std_deg, max_change_deg : float
-        The refinement is used when its standard deviation is at most ``max_std_deg`` and
-        neither axis moved more than ``max_change_deg`` (deg).
+        The refinement is used when its standard deviation is at most ``max_std_deg``,
+        neither axis moved more than ``max_change_deg`` (deg) and one moved by more than its
+        standard deviation.
     online : bool
         Marks the result as the online estimate, made at ``time_s`` (s).
 
