@@ -89,11 +89,11 @@ class Settings:
     axes_refine : bool
         Hinge (``dof=1``) with given axes: refine them from the motion and track with the
         refined axes when the motion identifies them and they differ from the given ones by
-        more than their own uncertainty (:mod:`magfree.stages.axes_refine`; default True);
-        offline on the whole recording, causally at the online schedule's refresh instants
-        (``axis_refresh``, doubling up to ``axis_refresh_max``) once the estimate passes the
-        same checks. The joint angle's zero stays the pose the given axes define. False keeps
-        the given axes.
+        more than twice their standard deviation (:mod:`magfree.stages.axes_refine`;
+        default True); offline on the whole recording, causally at the online schedule's
+        refresh instants (``axis_refresh`` apart, the interval doubling after each, on to
+        about 17 min) once the estimate passes the same checks. The joint angle's zero stays
+        the pose the given axes define. False keeps the given axes.
     axes_refine_max_std_deg : float
         The refined axes are used when their standard deviation (with the scatter of the
         recording's quarters) is at most this, deg (default 1, as for the angle between the

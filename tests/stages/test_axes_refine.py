@@ -105,7 +105,9 @@ def test_a_joint_whose_parts_disagree_is_not_refined(minute, est):
         )
         both.update_batch(part.gyr1, part.acc1, part.gyr2, part.acc2, quat1=q.quat1, quat2=q.quat2)
     r = refine_axes(both, rec.axis1, rec.axis2, 1.0, 5.0)
-    assert not r.refined and "parts of the recording" in r.reason and r.quarters_deg[0] > 1.5
+    # the whole recording's own std sees the misfit here already (the quarters are then not
+    # checked); where it does not, the quarters' scatter is added
+    assert not r.refined and "does not identify" in r.reason and np.max(r.std_deg) > 1.0
 
 
 def test_zero_pose_is_where_the_hinge_frames_coincide():

@@ -20,8 +20,9 @@ the DIODEM arm's hinges are 1–2° off their nominal axes. The given axes are t
   as the quarter check of the 2-DoF angle does;
 - the refinement is used when the joint moved, the standard deviation is at most
   ``Settings.axes_refine_max_std_deg``, neither axis moved more than
-  ``Settings.axes_refine_max_change_deg`` and at least one moved by more than its standard
-  deviation; otherwise the given axes are kept and :attr:`AxesRefinement.reason` says why.
+  ``Settings.axes_refine_max_change_deg`` and at least one moved by more than twice its
+  standard deviation (``AGREE_STD``); otherwise the given axes are kept and
+  :attr:`AxesRefinement.reason` says why.
   An axis the motion contradicts by more than the limit is a warning (check the axes); a
   motion that does not identify them, or given axes it agrees with, a note only (exact axes
   stay exactly as given: a refinement within its own uncertainty would only add its error).
@@ -51,6 +52,7 @@ from .constraint import HingeFrames
 FloatArray = NDArray[np.float64]
 
 PARTS = 4  # the chunks are cut into this many parts in time order to see whether they agree
+AGREE_STD = 2.0  # given axes within this many standard deviations of the estimate agree with it
 
 _NAN2 = (math.nan, math.nan)
 
@@ -78,7 +80,8 @@ class AxesRefinement:
         Standard deviation of each estimated axis, deg: the estimator's, with the scatter of
         the recording's quarters added (NaN when not computed).
     quarters_deg : (2,) array
-        Largest angle between a quarter's estimate and the whole recording's, per axis, deg.
+        Largest angle between a quarter's estimate and the whole recording's, per axis, deg
+        (NaN when the whole recording alone did not identify the axes: not checked).
     refined : bool
         Whether :attr:`axis1`, :attr:`axis2` are the estimates.
     reason : str
@@ -87,8 +90,8 @@ class AxesRefinement:
         The motion identifies axes beyond ``max_change_deg`` of the given ones: the reason is
         a warning (check the axes), not a note.
     agrees : bool
-        The motion identifies the axes and the given ones are within the estimate's standard
-        deviation of them (each axis): kept, the output unchanged.
+        The motion identifies the axes and the given ones are within ``AGREE_STD`` standard
+        deviations of the estimate (each axis): kept, the output unchanged.
     online : bool
         Whether the estimate is the online one (causal tracking).
     time_s : float
@@ -182,8 +185,8 @@ def refine_axes(
         The given unit axes, in S1 and S2, with the user's sign pairing.
     max_std_deg, max_change_deg : float
         The refinement is used when its standard deviation is at most ``max_std_deg``,
-        neither axis moved more than ``max_change_deg`` (deg) and one moved by more than its
-        standard deviation.
+        neither axis moved more than ``max_change_deg`` (deg) and one moved by more than
+        ``AGREE_STD`` times its standard deviation.
     online : bool
         Marks the result as the online estimate, made at ``time_s`` (s).
 
@@ -245,10 +248,13 @@ class RefineSteps(Stepwise[AxesRefinement]):
         lin = self._prob.linearize(self._j1, self._j2)
         self._formal = _axis_std(lin, self._prob, self._s)[0]
         self._motion = self._prob.joint_motion_deg(lin)
-        # the quarters, each refined from the whole recording's axes
+        # the quarters, each refined from the whole recording's axes; not needed when the
+        # whole alone does not identify the axes (they only add to the std)
         self._parts = np.array_split(np.arange(len(self._chunks)), PARTS)
         self._spread = np.zeros(2)
-        self._worst = np.zeros(2)
+        self._worst = np.full(2, np.nan)
+        if not np.max(self._formal) <= self._limits[0]:
+            self._parts = []
         return self.pause(self._next_part)
 
     def _next_part(self) -> bool:
@@ -261,7 +267,7 @@ class RefineSteps(Stepwise[AxesRefinement]):
     def _part(self, fit: tuple[FloatArray, FloatArray, float]) -> bool:
         d = np.array([angle_deg(self._j1, fit[0]), angle_deg(self._j2, fit[1])])
         self._spread += d * d
-        self._worst = np.maximum(self._worst, d)
+        self._worst = np.fmax(self._worst, d)
         return self.pause(self._next_part)
 
     def _verdict(self) -> bool:
@@ -293,7 +299,7 @@ class RefineSteps(Stepwise[AxesRefinement]):
             return self.finish(AxesRefinement(**keep, **out, reason=why))
         est = f"{moved[0]:.1f}° and {moved[1]:.1f}° from the given ones ± {np.max(std):.1f}°"
         if not np.max(std) <= max_std_deg:
-            if np.max(worst) > max_std_deg or np.max(scatter) > np.max(formal):
+            if np.nanmax(worst, initial=0.0) > max_std_deg or np.max(scatter) > np.max(formal):
                 why = (
                     f"the {PARTS} parts of the recording give axes up to {np.max(worst):.1f}° "
                     "apart: the joint does not fit one hinge throughout (play, or sensors that "
@@ -313,10 +319,10 @@ class RefineSteps(Stepwise[AxesRefinement]):
                 "that move on the segments)"
             )
             return self.finish(AxesRefinement(**keep, **out, reason=reason, contradicted=True))
-        if (moved <= std).all():  # the given axes are as good as the motion can tell
+        if (moved <= AGREE_STD * std).all():  # the given axes are as good as the motion tells
             reason = (
                 f"they agree with the motion: refined {moved[0]:.2f}° and {moved[1]:.2f}° from "
-                f"them, within the estimate's ± {std[0]:.2f}°, {std[1]:.2f}°"
+                f"them, within {AGREE_STD:g} standard deviations ({std[0]:.2f}°, {std[1]:.2f}°)"
             )
             return self.finish(AxesRefinement(**keep, **out, reason=reason, agrees=True))
         return self.finish(AxesRefinement(axis1=j1, axis2=j2, refined=True, **out))

@@ -49,6 +49,10 @@ _ACC_FULL_SCALE = plausibility.FULL_SCALE["acc"]
 # below this many samples update_batch loops over update: the vectorised flow's set-up costs
 # more than the loop (benchmarks/tuning.py)
 _FEW_SAMPLES = 16
+# the longest interval between two checks of given axes (their refinement), s: the intervals
+# double from Settings.axis_refresh on (measured: a refinement costs 20–60 ms on the 256 s of
+# motion the estimator keeps at most; every 60 s that made causal tracking 20 times slower)
+_REFINE_REFRESH_MAX = 1024.0
 
 
 class HingeTracker:
@@ -103,11 +107,12 @@ class HingeTracker:
     axes_refinement : AxesRefinement or None
         A hinge with given axes: the refinement in use (``refined``), or the latest check and
         why the given axes are still in use (``reason``); None with estimated axes and for
-        ``dof=2``. With ``Settings.axes_refine`` the online estimator runs beside the tracker
-        (its schedule, ``Settings.axis_refresh``); at each refresh whose estimate has
-        converged the given axes are refined on its chunks and taken from the next sample
-        when accepted (about 10–40 ms for that sample). The joint angle keeps the zero pose of
-        the given axes (or ``reference_quat_rel``).
+        ``dof=2``. With ``Settings.axes_refine`` the online estimator is fed beside the
+        tracker and the online schedule (``online_axes``) refines the given axes on its chunks
+        at refresh instants ``Settings.axis_refresh`` apart, the interval doubling after each
+        up to about 17 min (``_REFINE_REFRESH_MAX``), in steps, one per sample; a refinement
+        accepted is tracked with from the next sample (later ones refine it further). The
+        joint angle keeps the zero pose of the given axes (or ``reference_quat_rel``).
     last_chunk : StreamChunk
         Every per-sample output (joint angle, δ, rating, ...) of the latest
         :meth:`update_batch` call.
@@ -185,13 +190,14 @@ class HingeTracker:
                     self.axes_refinement = axes_refine.given(
                         self.axis1, self.axis2, "no online estimate of the axes yet"
                     )
+                    # checks at doubling intervals, whatever each found, on to
+                    # _REFINE_REFRESH_MAX: a dozen in an hour, each on up to 256 s of motion
+                    longer = replace(self.settings, axis_refresh_max=_REFINE_REFRESH_MAX)
                     self._online = OnlineAxes(
                         self.rate,
-                        self.settings,
+                        longer,
                         self._take_refinement,
                         estimate=self._refine_steps,
-                        # checks at doubling intervals up to axis_refresh_max, whatever
-                        # each found: the cost stays a fraction of the tracking's
                         settled=lambda _: True,
                     )
                     self._estimator = self._online.estimator
@@ -461,11 +467,13 @@ class HingeTracker:
             online.schedule_pending(self.n)
             a = 0
             while a < n:
-                b = online.piece_end(self.n, a, n)
+                # the rest in one piece once the online estimate has ended (given axes decided)
+                b = n if self._online is None else online.piece_end(self.n, a, n)
                 pieces.append(self._track_piece(g1[a:b], a1[a:b], g2[a:b], a2[a:b]))
                 self.n += b - a
                 a = b
-                online.after_sample(self.n, stepwise=False)
+                if self._online is not None:
+                    online.after_sample(self.n, stepwise=False)
         if len(pieces) == 1:
             chunk = pieces[0]
         else:
