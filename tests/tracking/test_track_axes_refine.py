@@ -154,7 +154,9 @@ def test_the_output_file_records_it(minute):
     assert meta["axes_source"] == "given, refined from the motion" and meta["axes_refined"]
     assert meta["axes_given"]["axis1_S1"] == pytest.approx(list(g1), abs=1e-6)
     assert all(abs(m - 2.0) < 0.4 for m in meta["axes_refine_moved_deg"])
-    assert "given axes' hinge frames" in meta["joint_angle_zero"]
+    assert "hinge frames of the given axes" in meta["joint_angle_zero"]
+    mine = output_metadata(_track(rec, g1, g2, reference_quat_rel=rec.quat_rel[3000]))
+    assert mine["axes_refined"] and mine["joint_angle_zero"].startswith("given pose")
     kept = output_metadata(_track(rec, tilted(rec.axis1, 12.0, 1), g2))
     assert kept["axes_source"] == "given" and not kept["axes_refined"]
     assert "check the axes" in kept["axes_refine_note"]

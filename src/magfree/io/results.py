@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..settings import Settings
-from ..stages.axes_refine import AxesRefinement
+from ..stages.axes_refine import AxesRefinement, zero_pose
 from ..stages.two_axis_angle import AxesAngle
 from ..tracking.results import TrackResult
 from .table import read_table, write_table
@@ -165,11 +165,16 @@ def output_metadata(
         meta.update(axes_refinement_metadata(result.axes_refinement))
     if result.reference_quat_rel is not None and not zero:
         q = ",".join(f"{c:.6f}" for c in result.reference_quat_rel)
-        refined = result.axes_refinement is not None and result.axes_refinement.refined
+        ref = result.axes_refinement
+        given_zero = (
+            ref is not None
+            and ref.refined
+            and np.allclose(result.reference_quat_rel, zero_pose(ref.given1, ref.given2))
+        )
         zero = (
-            "the pose in which the given axes' hinge frames coincide (kept for the refined "
-            f"axes; docs/conventions.md), or a given pose: q_S1_S2 = {q}"
-            if refined
+            "default: 0 where the hinge frames of the given axes coincide, kept for the axes "
+            f"refined from the motion (docs/conventions.md): q_S1_S2 = {q}"
+            if given_zero
             else "given pose q_S1_S2 = " + q
         )
     if result.dof == 2:
