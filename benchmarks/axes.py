@@ -518,8 +518,14 @@ def diodem(root: Path, use_qmt: bool) -> dict[str, bool]:
                 f"DIODEM {kind} {a}-{b}: online converged ≤ {TARGET_CONVERGE_S:g} s of motion"
             ] = conv - onset <= TARGET_CONVERGE_S
             peer = ring
+            # the reference and nominal axes as given (not refined from the motion: the
+            # comparison is between axis choices)
+            as_given = magfree.Settings(axes_refine=False)
             ex_ref, ex_nom = (
-                score(magfree.track(g1, a1, g2, a2, imu.rate, x1, x2).quat_rel).mean - floor.mean
+                score(
+                    magfree.track(g1, a1, g2, a2, imu.rate, x1, x2, settings=as_given).quat_rel
+                ).mean
+                - floor.mean
                 for x1, x2 in ((r1, r2), (axis, axis))
             )
             row = (
