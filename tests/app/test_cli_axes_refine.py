@@ -36,8 +36,9 @@ def off_pair(tmp_path_factory):
 def test_track_says_it_and_records_it(off_pair, tmp_path, capsys):
     a, b, _, axes, g1 = off_pair
     out = tmp_path / "out.csv"
-    code, stdout, err = run_cli(["track", a, b, *axes, "-o", out], capsys)
-    assert code == 0, err
+    png = tmp_path / "report.png"
+    code, stdout, err = run_cli(["track", a, b, *axes, "-o", out, "--report", png], capsys)
+    assert code == 0 and png.stat().st_size > 0, err
     assert "hinge axes refined from the motion: axis1 moved" in stdout
     meta = read_metadata(out)
     assert meta["axes_source"] == "given, refined from the motion" and meta["axes_refined"]

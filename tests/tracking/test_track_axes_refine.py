@@ -157,6 +157,9 @@ def test_the_output_file_records_it(minute):
     assert "hinge frames of the given axes" in meta["joint_angle_zero"]
     mine = output_metadata(_track(rec, g1, g2, reference_quat_rel=rec.quat_rel[3000]))
     assert mine["axes_refined"] and mine["joint_angle_zero"].startswith("given pose")
+    from magfree.app.report import _axes_line  # the report's title says it too
+
+    assert "given, refined from the motion: axis1 moved" in _axes_line(_track(rec, g1, g2))
     kept = output_metadata(_track(rec, tilted(rec.axis1, 12.0, 1), g2))
     assert kept["axes_source"] == "given" and not kept["axes_refined"]
     assert "check the axes" in kept["axes_refine_note"]
