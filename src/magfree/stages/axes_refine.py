@@ -170,12 +170,10 @@ def refine_axes(
     axis2: FloatArray,
     max_std_deg: float,
     max_change_deg: float,
-    online: bool = False,
-    time_s: float = math.nan,
 ) -> AxesRefinement:
     """The given axes refined on the chunks of ``estimator`` (fed with the tracker's own
     orientations), and whether to use them (module docstring): :class:`RefineSteps` run to
-    its end.
+    its end (offline; the online tracker runs its steps).
 
     Parameters
     ----------
@@ -187,14 +185,12 @@ def refine_axes(
         The refinement is used when its standard deviation is at most ``max_std_deg``,
         neither axis moved more than ``max_change_deg`` (deg) and one moved by more than
         ``AGREE_STD`` times its standard deviation.
-    online : bool
-        Marks the result as the online estimate, made at ``time_s`` (s).
 
     Returns
     -------
     AxesRefinement
     """
-    steps = RefineSteps(estimator, axis1, axis2, max_std_deg, max_change_deg, online, time_s)
+    steps = RefineSteps(estimator, axis1, axis2, max_std_deg, max_change_deg)
     steps.run()
     return steps.result
 
@@ -202,7 +198,8 @@ def refine_axes(
 class RefineSteps(Stepwise[AxesRefinement]):
     """:func:`refine_axes` in bounded steps of one pass over the chunks' samples each (the
     online tracker advances it one step per sample, as the online axis estimate); it works on
-    the chunks kept when it is made. Parameters as :func:`refine_axes`."""
+    the chunks kept when it is made. Parameters as :func:`refine_axes`; ``online`` marks the
+    result as the online estimate, made at ``time_s`` (s)."""
 
     def __init__(
         self,
