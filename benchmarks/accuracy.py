@@ -138,6 +138,17 @@ def run_group(root: Path, kind: str, use_qmt: bool, offset_s: float | None = Non
         kcsc = magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, causal=True, settings=soft)
         row["soft"] = score(kcs.quat_rel_segments)
         row["soft_causal"] = score(kcsc.quat_rel_segments)
+        # the given (nominal) axes as given, not refined from the motion: the figures before
+        # the refinement (magfree.stages.axes_refine), and how far it moved them
+        nominal = magfree.Settings(axes_refine=False)
+        row["given"] = score(
+            magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, settings=nominal).quat_rel
+        )
+        row["given_causal"] = score(
+            magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, True, settings=nominal).quat_rel
+        )
+        row["refined"] = _refined_words(kc.axes_refinement)
+        row["refined_causal"] = _refined_words(kcc.axes_refinement)
         if use_qmt:
             q_qmt = qmt_1d_corr(g1, g2, kc.quat1, kc.quat2, rec.rate, axis)
             row["qmt"] = score(q_qmt) if q_qmt is not None else None
@@ -149,6 +160,15 @@ def run_group(root: Path, kind: str, use_qmt: bool, offset_s: float | None = Non
             row["qmt_causal"] = score(q_qmt) if q_qmt is not None else None
         rows.append(row)
     return rows
+
+
+def _refined_words(ref) -> str:
+    """How far the refinement moved the nominal axes (deg, axis1/axis2), or "kept"."""
+    if ref is None or not np.isfinite(ref.moved_deg).all():
+        return "kept"
+    moved = "/".join(f"{m:.1f}" for m in ref.moved_deg)
+    what = "" if ref.refined else (" contradicted" if ref.contradicted else " not identified")
+    return f"{moved}±{np.max(ref.std_deg):.1f}{' kept' + what if not ref.refined else ''}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -174,7 +194,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     for kind in ("rigid", "nonrigid"):
         rows = run_group(root, kind, args.qmt, offset)
-        cols = ["floor", "kc", "kc_causal", "floor_causal", "soft", "soft_causal", "6d", "9d"] + (
+        cols = ["floor", "kc", "kc_causal", "floor_causal", "soft", "soft_causal"]
+        cols += ["given", "given_causal", "6d", "9d"] + (
             ["qmt", "qmt_online", "qmt_causal"] if args.qmt else []
         )
         print(f"## {kind} (kc: mount rigid; soft: mount soft)")
@@ -190,9 +211,15 @@ def main(argv: list[str] | None = None) -> int:
             sx = row["soft"].mean - row["floor"].mean
             sxc = row["soft_causal"].mean - row["floor_causal"].mean
             print(f"{row['pair']:<10}{cells}{ex:>8.2f}{exc:>9.2f}{sx:>8.2f}{sxc:>9.2f}")
+            print(
+                f"{'':<10}axes refined (moved deg axis1/axis2 ± std): offline {row['refined']}, "
+                f"causal {row['refined_causal']}"
+            )
         ex = np.mean([r["kc"].mean - r["floor"].mean for r in rows])
         exc = np.mean([r["kc_causal"].mean - r["floor_causal"].mean for r in rows])
         exc_off = np.mean([r["kc_causal"].mean - r["floor"].mean for r in rows])
+        gx = np.mean([r["given"].mean - r["floor"].mean for r in rows])
+        gxc = np.mean([r["given_causal"].mean - r["floor_causal"].mean for r in rows])
         hx = np.mean([r["soft"].mean - r["floor"].mean for r in rows])
         hxc = np.mean([r["soft_causal"].mean - r["floor_causal"].mean for r in rows])
         below = sum(r["soft"].mean < r["floor"].mean for r in rows)
@@ -201,7 +228,8 @@ def main(argv: list[str] | None = None) -> int:
             f"average excess over the floor, mount rigid: offline {ex:.2f}°, causal {exc:.2f}° "
             f"({exc_off:.2f}° over the offline floor); mount soft: offline {hx:.2f}°, causal "
             f"{hxc:.2f}°, below the floor on {below} (offline) and {below_c} (causal) of "
-            f"{len(rows)} pairs"
+            f"{len(rows)} pairs; the nominal axes not refined (mount rigid) {gx:.2f}° offline, "
+            f"{gxc:.2f}° causal"
         )
         if args.qmt and all(r.get("qmt") for r in rows):
             qx = np.mean([r["qmt"].mean - r["floor"].mean for r in rows])

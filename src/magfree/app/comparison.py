@@ -16,9 +16,10 @@ from numpy.typing import NDArray
 
 from ..evaluation import evaluate
 from ..evaluation.sync import SyncedTruth
-from ..io.results import settings_changed
+from ..io.results import axes_refinement_metadata, settings_changed
 from ..io.timebase import Aligned
 from ..settings import Settings
+from ..stages.axes_refine import AxesRefinement
 
 FloatArray = NDArray[np.float64]
 
@@ -35,6 +36,7 @@ def compare(
     settings: Settings | None = None,
     dof: int = 1,
     other: list[evaluate.Row] | None = None,
+    refinements: dict[str, AxesRefinement] | None = None,
 ) -> list[evaluate.Row]:
     """Table-1-style rows for one recording: KC offline and causal, 6D with the initial pose
     from the truth, 9D when both sensors have magnetometers, and the heading-oracle floors;
@@ -49,6 +51,8 @@ def compare(
 
     The 6D baseline starts at the first sample with truth (earlier samples count as no
     estimate). Errors are mean / max (deg) after the first 5 s, samples without truth ignored.
+    ``refinements``, when given, receives the hinge-axis refinement of the KC rows by method
+    (``"KC"``, ``"KC causal"``; :attr:`magfree.TrackResult.axes_refinement`).
     """
     from .runner import _track  # runner re-exports this module: imported when used
 
@@ -70,6 +74,10 @@ def compare(
         for method, r in (("KC", kc), ("KC causal", kcc)):
             q = r.quat_rel_joint if r.mount == "rigid" else r.quat_rel
             add(other_method(method, r.mount), q, other)
+    if refinements is not None:
+        for method, result in (("KC", kc), ("KC causal", kcc)):
+            if result.axes_refinement is not None:
+                refinements[method] = result.axes_refinement
     add("floor causal", evaluate.oracle_quat_rel(kcc.quat1, kcc.quat2, truth))
     first = int(np.argmax(finite))
     part = Aligned(
@@ -183,6 +191,7 @@ def rows_json(
     synced: SyncedTruth,
     settings: Settings | None = None,
     other: Sequence[evaluate.Row] = (),
+    refinements: dict[str, AxesRefinement] | None = None,
 ) -> str:
     """Every figure of the table and the truth's time offset as JSON text (NaN → null).
 
@@ -193,7 +202,8 @@ def rows_json(
     ``rows`` (``recording``, ``method``, ``mean_deg``, ``max_deg``, ``samples``, ``excess_deg``),
     degrees after the first 5 s, each method scored under the declared ``mount``;
     ``other_mount_rows``: KC's rows under the other mount (``other``, from :func:`compare`), for
-    comparison.
+    comparison; ``axes_refinement`` (with ``refinements``: per KC method the
+    keys of the output metadata, :func:`magfree.io.results.axes_refinement_metadata`).
     """
     import json
 
@@ -235,6 +245,8 @@ def rows_json(
         doc["other_mount_rows"] = [
             row(r, r.summary.mean - by[(r.recording, _floor_of(r.method))]) for r in other
         ]
+    if refinements:
+        doc["axes_refinement"] = {m: axes_refinement_metadata(r) for m, r in refinements.items()}
     return json.dumps(doc, indent=2) + "\n"
 
 

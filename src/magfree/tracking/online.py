@@ -27,8 +27,9 @@ from numpy.typing import ArrayLike, NDArray
 from ..inputs import dropouts, plausibility, validate
 from ..inputs.stream_watch import StreamWatch
 from ..settings import Settings
-from ..stages import fusion
+from ..stages import axes_refine, fusion
 from ..stages.axes import HingeAxes, HingeAxisEstimator
+from ..stages.axes_refine import AxesRefinement
 from ..stages.heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
 from ..stages.heading_two_axis import CausalTwoAxisHeading, HeadingStart
 from ..stages.hinge import Hinge
@@ -48,6 +49,10 @@ _ACC_FULL_SCALE = plausibility.FULL_SCALE["acc"]
 # below this many samples update_batch loops over update: the vectorised flow's set-up costs
 # more than the loop (benchmarks/tuning.py)
 _FEW_SAMPLES = 16
+# the longest interval between two checks of given axes (their refinement), s: the intervals
+# double from Settings.axis_refresh on (measured: a refinement costs 20–60 ms on the 256 s of
+# motion the estimator keeps at most; every 60 s that made causal tracking 20 times slower)
+_REFINE_REFRESH_MAX = 1024.0
 
 
 class HingeTracker:
@@ -103,6 +108,15 @@ class HingeTracker:
         The axes in use (NaN while they are being estimated and have not converged).
     axes : HingeAxes or None
         The latest online axis estimate (None with given axes).
+    axes_refinement : AxesRefinement or None
+        A hinge with given axes: the refinement in use (``refined``), or the latest check and
+        why the given axes are still in use (``reason``); None with estimated axes and for
+        ``dof=2``. With ``Settings.axes_refine`` the online estimator is fed beside the
+        tracker and the online schedule (``online_axes``) refines the given axes on its chunks
+        at refresh instants ``Settings.axis_refresh`` apart, the interval doubling after each
+        up to about 17 min (``_REFINE_REFRESH_MAX``), in steps, one per sample; a refinement
+        accepted is tracked with from the next sample (later ones refine it further). The
+        joint angle keeps the zero pose of the given axes (or ``reference_quat_rel``).
     last_chunk : StreamChunk
         Every per-sample output (joint angle, δ, rating, ...) of the latest
         :meth:`update_batch` call.
@@ -167,11 +181,30 @@ class HingeTracker:
         self.axis1 = self.axis2 = np.full(3, np.nan)
         self._online: OnlineAxes | None = None  # the online axis estimate and its schedule
         self._estimator: HingeAxisEstimator | None = None
+        self.axes_refinement: AxesRefinement | None = None  # given axes: their refinement
+        self._zero = self.reference_quat_rel  # the pose of joint angle 0 (None: hinge frames')
         if axis1 is None:
             self._online = OnlineAxes(self.rate, self.settings, self._take_axes)
             self._estimator = self._online.estimator
         else:
             self._use_axes(validate.unit_axis(axis1, "axis1"), validate.unit_axis(axis2, "axis2"))
+            if dof == 1:
+                self.axes_refinement = axes_refine.given(self.axis1, self.axis2)
+                if self.settings.axes_refine:  # the given axes refined online (axes_refine.py)
+                    self.axes_refinement = axes_refine.given(
+                        self.axis1, self.axis2, "no online estimate of the axes yet"
+                    )
+                    # checks at doubling intervals, whatever each found, on to
+                    # _REFINE_REFRESH_MAX: a dozen in an hour, each on up to 256 s of motion
+                    longer = replace(self.settings, axis_refresh_max=_REFINE_REFRESH_MAX)
+                    self._online = OnlineAxes(
+                        self.rate,
+                        longer,
+                        self._take_refinement,
+                        estimate=self._refine_steps,
+                        settled=lambda _: True,
+                    )
+                    self._estimator = self._online.estimator
         self.quat_rel: FloatArray = _NAN4.copy()
         self.quat1: FloatArray = _NAN4.copy()
         self.quat2: FloatArray = _NAN4.copy()
@@ -200,12 +233,22 @@ class HingeTracker:
         return self.quat_rel if self.quat_rel_joint is None else self.quat_rel_joint
 
     @property
+    def zero_quat_rel(self) -> FloatArray | None:
+        """The pose ``q_S1_S2`` ``(4,)`` at which the joint angle is 0: ``reference_quat_rel``,
+        or, once refined axes are in use, the pose in which the given axes' hinge frames
+        coincide; None: where the hinge frames of the axes in use coincide."""
+        return self._zero
+
+    @property
     def axes_converged(self) -> bool:
         """Whether axes are in use: given, or estimated and converged."""
         return self._heading is not None
 
     def axes_status(self) -> str:
-        """One line: where the online axis estimate stands (why it has not converged)."""
+        """One line: where the online axis estimate stands (why it has not converged); with
+        given axes, whether they have been refined (or why not)."""
+        if self.axes_refinement is not None:
+            return self.axes_refinement.summary()
         if self._online is None:
             return "axes given"
         return self._online.status(self.n, self.axes_converged, self.axes)
@@ -247,13 +290,46 @@ class HingeTracker:
             self._heading = CausalHeading(self._heading_params, self._hinge)
         else:
             self._heading.set_hinge(self._hinge)
-        self._alpha_ref = self._hinge.reference_angle(self.reference_quat_rel)
+        self._alpha_ref = self._hinge.reference_angle(self._zero)
 
     def _take_axes(self, result: HingeAxes, converged: bool) -> None:
         """An online estimate taken over: tracked with from now on if it has converged."""
         self.axes = result
         if converged:
             self._use_axes(result.axis1, result.axis2)
+
+    def _refine_steps(self) -> axes_refine.RefineSteps:
+        """The refinement of the given axes on the online estimator's chunks so far, in steps
+        (started by the online schedule at its refresh instants)."""
+        assert self._estimator is not None and self.axes_refinement is not None
+        s = self.settings
+        return axes_refine.RefineSteps(
+            self._estimator,
+            self.axes_refinement.given1,
+            self.axes_refinement.given2,
+            s.axes_refine_max_std_deg,
+            s.axes_refine_max_change_deg,
+            online=True,
+        )
+
+    def _take_refinement(self, ref: AxesRefinement, settled: bool) -> None:
+        """A refinement of the given axes taken over (the online schedule): tracked with from
+        the next sample when accepted, the joint angle's zero kept (the given axes' zero pose,
+        or ``reference_quat_rel``). One not accepted leaves the axes in use (the given, or the
+        last accepted) and, while the given are in use, says why."""
+        current = self.axes_refinement
+        assert current is not None
+        ref = replace(ref, time_s=self.n / self.rate)  # taken over now: used from the next sample
+        if not ref.refined:
+            if not current.refined:
+                self.axes_refinement = ref
+            return
+        if current.refined:  # refined further: used since the first switch
+            ref = replace(ref, time_s=current.time_s)
+        self.axes_refinement = ref
+        if self._zero is None:  # the zero pose the given axes define
+            self._zero = axes_refine.zero_pose(ref.given1, ref.given2)
+        self._use_axes(ref.axis1, ref.axis2)
 
     # --- one sample ---------------------------------------------------------------------------
 
@@ -408,12 +484,14 @@ class HingeTracker:
             online.schedule_pending(self.n)
             a = 0
             while a < n:
-                b = online.piece_end(self.n, a, n)
+                # the rest in one piece once the online estimate has ended (given axes decided)
+                b = n if self._online is None else online.piece_end(self.n, a, n)
                 piece = self._track_piece(g1[a:b], a1[a:b], g2[a:b], a2[a:b])
                 pieces.append(mounting.project_chunk(self, piece))
                 self.n += b - a
                 a = b
-                online.after_sample(self.n, stepwise=False)
+                if self._online is not None:
+                    online.after_sample(self.n, stepwise=False)
         if len(pieces) == 1:
             chunk = pieces[0]
         else:

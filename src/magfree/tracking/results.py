@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..stages import joint
 from ..stages.axes import HingeAxes
+from ..stages.axes_refine import AxesRefinement
 from ..stages.heading import HeadingParams, rating_from_variance
 from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle
@@ -157,7 +158,9 @@ class TrackResult(JointOutputs):
         ``axes.axis1``/``axes.axis2``; causally, the last online estimate). Given: an echo of
         them, ``axes.method == "given"``, certainty 1.
     reference_quat_rel : (4,) array or None
-        The pose ``q_S1_S2`` at which the joint angle is 0, when one was given.
+        The pose ``q_S1_S2`` at which the joint angle is 0, when one was given; when the given
+        hinge axes were refined (:attr:`axes_refinement`), without a pose given, the pose in
+        which the given axes' hinge frames coincide (the zero the given axes define, kept).
     warnings : tuple of str
         What the tracker found and did that the user should know (dropouts bridged or not,
         saturation, phases where δ was not observable); each was also issued as a
@@ -183,6 +186,13 @@ class TrackResult(JointOutputs):
         Causal results with ``mount="soft"``: the tracker's per-sample projection onto the
         joint model (:attr:`StreamChunk.quat_rel_joint`, with the axes in use at each sample),
         which :attr:`quat_rel_joint` returns; None otherwise.
+    axes_refinement : AxesRefinement or None
+        A hinge with given axes (``method="kc"``): the given axes (``given1``, ``given2``),
+        their refinement from the motion (``estimate1``, ``estimate2``, ``moved_deg`` and
+        ``std_deg`` per axis), whether it was used (``refined``, ``method``; ``reason`` says
+        why not). ``axis1``/``axis2`` above are the axes used; the joint angle's zero stays
+        the given axes' (:mod:`magfree.stages.axes_refine`). None with estimated axes, for
+        ``dof=2`` and the baselines.
     """
 
     heading_std: FloatArray
@@ -199,6 +209,7 @@ class TrackResult(JointOutputs):
     quat_middle: FloatArray | None = None
     axes_angle: AxesAngle | None = None
     causal_joint: FloatArray | None = None
+    axes_refinement: AxesRefinement | None = None
 
     @classmethod
     def from_chunk(
@@ -212,6 +223,7 @@ class TrackResult(JointOutputs):
         axes: HingeAxes | None = None,
         reference_quat_rel: FloatArray | None = None,
         axes_angle: AxesAngle | None = None,
+        axes_refinement: AxesRefinement | None = None,
     ) -> TrackResult:
         """The result of causal tracking (``method="kc"``) from the outputs of
         :meth:`magfree.HingeTracker.update_batch`, ``chunk``, with the axes ``(3,)`` in S1 and
@@ -234,6 +246,7 @@ class TrackResult(JointOutputs):
             quat_middle=chunk.quat_middle,
             axes_angle=axes_angle,
             causal_joint=chunk.quat_rel_joint,
+            axes_refinement=axes_refinement,
         )
 
     @property

@@ -1,0 +1,325 @@
+"""Given hinge axes refined from the motion, when the motion identifies them.
+
+The hinge constraint reads axes that are off the real hinge as heading: δ turns to make the
+wrong axes fit, and the relative orientation is off by about the misfit (the same as a wrong
+angle between the axes of a two-axis joint, :mod:`magfree.stages.two_axis_angle`, of which this
+is the hinge's twin). Axes taken from CAD, a strap or anatomical conventions are rarely exact:
+the DIODEM arm's hinges are 1–2° off their nominal axes. The given axes are therefore refined:
+
+- the cost (A1) of the axis estimation (:mod:`magfree.stages.axes`: chunks of a few seconds,
+  one heading offset each, eliminated) is minimised by Levenberg-Marquardt *from the given
+  axes*, on the chunks of the tracker's own orientations. Started there, it finds the hinge
+  nearest to them, so the sign pairing the user gave is kept (the flipped pairing is a
+  different hinge, 180° away);
+- its standard deviation is the estimator's (chunk-clustered sandwich plus a model-error
+  floor, ``axes_solve._axis_std``);
+- the four quarters of the recording (their chunks in time order) are refined again from the
+  whole recording's axes; their scatter (the standard error of their mean, per axis) is added
+  to the standard deviation. Axes that fit the whole recording on average but not each part —
+  a joint with play, a sensor whose mounting moves with the pose — give quarters that disagree,
+  as the quarter check of the 2-DoF angle does;
+- the refinement is used when the joint moved, the standard deviation is at most
+  ``Settings.axes_refine_max_std_deg``, neither axis moved more than
+  ``Settings.axes_refine_max_change_deg`` and at least one moved by more than twice its
+  standard deviation (``AGREE_STD``); otherwise the given axes are kept and
+  :attr:`AxesRefinement.reason` says why.
+  An axis the motion contradicts by more than the limit is a warning (check the axes); a
+  motion that does not identify them, or given axes it agrees with, a note only (exact axes
+  stay exactly as given: a refinement within its own uncertainty would only add its error).
+
+The joint angle's zero stays the user's: the zero pose is the pose in which the given axes'
+hinge frames coincide (or the user's reference pose), and the joint angle about the refined
+axes is counted from it (:func:`zero_pose`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import quat
+from ._steps import Stepwise
+from ._threads import one_blas_thread
+from .axes_estimator import HingeAxisEstimator
+from .axes_problem import _Problem
+from .axes_sign import angle_deg
+from .axes_solve import _axis_std
+from .constraint import HingeFrames
+
+FloatArray = NDArray[np.float64]
+
+PARTS = 4  # the chunks are cut into this many parts in time order to see whether they agree
+AGREE_STD = 2.0  # given axes within this many standard deviations of the estimate agree with it
+
+_NAN2 = (math.nan, math.nan)
+
+
+def _nan3() -> FloatArray:
+    return np.full(3, np.nan)
+
+
+@dataclass(frozen=True)
+class AxesRefinement:
+    """The hinge axes given, refined from the motion, and which were used.
+
+    Attributes
+    ----------
+    axis1, axis2 : (3,) arrays
+        The axes the tracker used: the refined ones when :attr:`refined`, else the given.
+    given1, given2 : (3,) arrays
+        The given axes (unit), ``given1`` in S1, ``given2`` in S2.
+    estimate1, estimate2 : (3,) arrays
+        The axes refined from the motion (NaN when not computed: switched off, too little
+        data); their signs those of the given axes.
+    moved_deg : (2,) array
+        Angle between each given axis and its estimate, deg (NaN when not computed).
+    std_deg : (2,) array
+        Standard deviation of each estimated axis, deg: the estimator's, with the scatter of
+        the recording's quarters added (NaN when not computed).
+    quarters_deg : (2,) array
+        Largest angle between a quarter's estimate and the whole recording's, per axis, deg
+        (NaN when the whole recording alone did not identify the axes: not checked).
+    refined : bool
+        Whether :attr:`axis1`, :attr:`axis2` are the estimates.
+    reason : str
+        Why the given axes were kept ('' when refined, or when switched off).
+    contradicted : bool
+        The motion identifies axes beyond ``max_change_deg`` of the given ones: the reason is
+        a warning (check the axes), not a note.
+    agrees : bool
+        The motion identifies the axes and the given ones are within ``AGREE_STD`` standard
+        deviations of the estimate (each axis): kept, the output unchanged.
+    online : bool
+        Whether the estimate is the online one (causal tracking).
+    time_s : float
+        Online: the time of the input (s from the first sample) from which refined axes are
+        used (later refreshes may refine them further; the figures above are the latest);
+        else when this check was made. NaN offline.
+    """
+
+    axis1: FloatArray
+    axis2: FloatArray
+    given1: FloatArray
+    given2: FloatArray
+    estimate1: FloatArray = field(default_factory=_nan3)
+    estimate2: FloatArray = field(default_factory=_nan3)
+    moved_deg: FloatArray = field(default_factory=lambda: np.array(_NAN2))
+    std_deg: FloatArray = field(default_factory=lambda: np.array(_NAN2))
+    quarters_deg: FloatArray = field(default_factory=lambda: np.array(_NAN2))
+    refined: bool = False
+    reason: str = ""
+    contradicted: bool = False
+    agrees: bool = False
+    online: bool = False
+    time_s: float = math.nan
+
+    @property
+    def method(self) -> str:
+        """``"refined"`` or ``"given"``."""
+        return "refined" if self.refined else "given"
+
+    def summary(self) -> str:
+        """One line: what was used and how far the refinement moved the axes."""
+        if self.refined:
+            m, s = self.moved_deg, self.std_deg
+            return (
+                f"hinge axes refined from the motion{self._when()}: axis1 "
+                f"moved {m[0]:.2f}°, axis2 {m[1]:.2f}° (± {s[0]:.2f}°, {s[1]:.2f}°)"
+            )
+        if self.reason:
+            return f"hinge axes: the given ones kept ({self.reason})"
+        return "hinge axes: the given ones (not refined)"
+
+    def _when(self) -> str:
+        if not self.online:
+            return ""
+        return f" (online, from {self.time_s:.1f} s)" if math.isfinite(self.time_s) else " (online)"
+
+    def message(self) -> str:
+        """One line for the result's warnings: when the motion contradicts the given axes, or
+        when they were refined by more than their own uncertainty (at least 0.5°); else ''.
+
+        A motion that merely does not identify the axes is no warning (:attr:`reason` says
+        why, and the output metadata records it)."""
+        if self.contradicted:
+            return f"hinge axes: the given ones kept ({self.reason})"
+        if self.refined and np.max(self.moved_deg - np.maximum(0.5, 3 * self.std_deg)) > 0:
+            return self.summary() + "; tracked with the refined axes"
+        return ""
+
+
+def given(axis1: FloatArray, axis2: FloatArray, reason: str = "") -> AxesRefinement:
+    """The given axes, not refined (``reason`` why, '' when switched off)."""
+    j1, j2 = np.asarray(axis1, float), np.asarray(axis2, float)
+    return AxesRefinement(axis1=j1, axis2=j2, given1=j1, given2=j2, reason=reason)
+
+
+def zero_pose(axis1: FloatArray, axis2: FloatArray) -> FloatArray:
+    """``q_S1_S2`` ``(4,)`` in which the hinge frames of ``axis1``, ``axis2`` coincide: the
+    joint angle's default zero (``q_S1_H1 ⊗ inverse(q_S2_H2)``)."""
+    f = HingeFrames.from_axes(np.asarray(axis1, float), np.asarray(axis2, float))
+    return quat.multiply(f.q_S1_H1, quat.conj(f.q_S2_H2))
+
+
+def refine_axes(
+    estimator: HingeAxisEstimator,
+    axis1: FloatArray,
+    axis2: FloatArray,
+    max_std_deg: float,
+    max_change_deg: float,
+) -> AxesRefinement:
+    """The given axes refined on the chunks of ``estimator`` (fed with the tracker's own
+    orientations), and whether to use them (module docstring): :class:`RefineSteps` run to
+    its end (offline; the online tracker runs its steps).
+
+    Parameters
+    ----------
+    estimator : HingeAxisEstimator
+        Fed with the recording (or the stream so far) and its 6D orientations.
+    axis1, axis2 : (3,) arrays
+        The given unit axes, in S1 and S2, with the user's sign pairing.
+    max_std_deg, max_change_deg : float
+        The refinement is used when its standard deviation is at most ``max_std_deg``,
+        neither axis moved more than ``max_change_deg`` (deg) and one moved by more than
+        ``AGREE_STD`` times its standard deviation.
+
+    Returns
+    -------
+    AxesRefinement
+    """
+    steps = RefineSteps(estimator, axis1, axis2, max_std_deg, max_change_deg)
+    steps.run()
+    return steps.result
+
+
+class RefineSteps(Stepwise[AxesRefinement]):
+    """:func:`refine_axes` in bounded steps of one pass over the chunks' samples each (the
+    online tracker advances it one step per sample, as the online axis estimate); it works on
+    the chunks kept when it is made. Parameters as :func:`refine_axes`; ``online`` marks the
+    result as the online estimate, made at ``time_s`` (s)."""
+
+    def __init__(
+        self,
+        estimator: HingeAxisEstimator,
+        axis1: FloatArray,
+        axis2: FloatArray,
+        max_std_deg: float,
+        max_change_deg: float,
+        online: bool = False,
+        time_s: float = math.nan,
+    ) -> None:
+        super().__init__(one_blas_thread)
+        self._g1 = np.asarray(axis1, float)
+        self._g2 = np.asarray(axis2, float)
+        self._chunks = estimator.kept_chunks()
+        self._rate_d = estimator.decimated_rate
+        self._s = estimator.settings
+        self._limits = (max_std_deg, max_change_deg)
+        self._when = {"online": online, "time_s": time_s}
+
+    def start(self) -> bool:
+        g1, g2, s = self._g1, self._g2, self._s
+        if len(self._chunks) < PARTS:
+            secs = len(self._chunks) * s.chunk_duration
+            return self.finish(
+                AxesRefinement(
+                    axis1=g1,
+                    axis2=g2,
+                    given1=g1,
+                    given2=g2,
+                    **self._when,
+                    reason=(
+                        f"about {secs:g} s of motion, too little to check a refinement on "
+                        f"{PARTS} parts of {s.chunk_duration:g} s or more"
+                    ),
+                )
+            )
+        self._prob = _Problem(self._chunks, self._rate_d)
+        return self.call(self._prob.refine(g1, g2, s.max_iterations), self._whole)
+
+    def _whole(self, fit: tuple[FloatArray, FloatArray, float]) -> bool:
+        self._j1, self._j2, _ = fit
+        lin = self._prob.linearize(self._j1, self._j2)
+        self._formal = _axis_std(lin, self._prob, self._s)[0]
+        self._motion = self._prob.joint_motion_deg(lin)
+        # the quarters, each refined from the whole recording's axes; not needed when the
+        # whole alone does not identify the axes (they only add to the std)
+        self._parts = np.array_split(np.arange(len(self._chunks)), PARTS)
+        self._spread = np.zeros(2)
+        self._worst = np.full(2, np.nan)
+        if not np.max(self._formal) <= self._limits[0]:
+            self._parts = []
+        return self.pause(self._next_part)
+
+    def _next_part(self) -> bool:
+        if not self._parts:
+            return self._verdict()
+        part = self._parts.pop(0)
+        sub = _Problem([self._chunks[i] for i in part], self._rate_d)
+        return self.call(sub.refine(self._j1, self._j2, self._s.max_iterations), self._part)
+
+    def _part(self, fit: tuple[FloatArray, FloatArray, float]) -> bool:
+        d = np.array([angle_deg(self._j1, fit[0]), angle_deg(self._j2, fit[1])])
+        self._spread += d * d
+        self._worst = np.fmax(self._worst, d)
+        return self.pause(self._next_part)
+
+    def _verdict(self) -> bool:
+        g1, g2, j1, j2, s = self._g1, self._g2, self._j1, self._j2, self._s
+        max_std_deg, max_change_deg = self._limits
+        formal, worst, motion = self._formal, self._worst, self._motion
+        scatter = np.sqrt(self._spread / (PARTS - 1)) / math.sqrt(PARTS)
+        std = np.hypot(formal, scatter)
+        moved = np.array([angle_deg(g1, j1), angle_deg(g2, j2)])
+        out = {
+            "given1": g1,
+            "given2": g2,
+            "estimate1": j1,
+            "estimate2": j2,
+            "moved_deg": moved,
+            "std_deg": std,
+            "quarters_deg": worst,
+            **self._when,
+        }
+        keep = {"axis1": g1, "axis2": g2}
+        if float(g1 @ j1) < 0 or float(g2 @ j2) < 0:  # not from a local refinement; never taken
+            why = "the refinement ran to the other sign pairing"
+            return self.finish(AxesRefinement(**keep, **out, reason=why))
+        if motion < s.min_joint_motion_deg:
+            why = (
+                f"the joint barely moved (joint angle spread {motion:.1f}° < "
+                f"{s.min_joint_motion_deg:g}°)"
+            )
+            return self.finish(AxesRefinement(**keep, **out, reason=why))
+        est = f"{moved[0]:.1f}° and {moved[1]:.1f}° from the given ones ± {np.max(std):.1f}°"
+        if not np.max(std) <= max_std_deg:
+            if np.nanmax(worst, initial=0.0) > max_std_deg or np.max(scatter) > np.max(formal):
+                why = (
+                    f"the {PARTS} parts of the recording give axes up to {np.max(worst):.1f}° "
+                    "apart: the joint does not fit one hinge throughout (play, or sensors that "
+                    "move on the segments)"
+                )
+            else:
+                why = "the axes need to tilt in varied ways for it"
+            reason = (
+                f"the motion does not identify the axes: refined {est}, more than the "
+                f"{max_std_deg:g}° accepted; {why}"
+            )
+            return self.finish(AxesRefinement(**keep, **out, reason=reason))
+        if np.max(moved) > max_change_deg:
+            reason = (
+                f"the motion shows hinge axes {est}, more than the {max_change_deg:g}° a "
+                "refinement may move them: check the axes (a wrong axis or frame, or sensors "
+                "that move on the segments)"
+            )
+            return self.finish(AxesRefinement(**keep, **out, reason=reason, contradicted=True))
+        if (moved <= AGREE_STD * std).all():  # the given axes are as good as the motion tells
+            reason = (
+                f"they agree with the motion: refined {moved[0]:.2f}° and {moved[1]:.2f}° from "
+                f"them, within {AGREE_STD:g} standard deviations ({std[0]:.2f}°, {std[1]:.2f}°)"
+            )
+            return self.finish(AxesRefinement(**keep, **out, reason=reason, agrees=True))
+        return self.finish(AxesRefinement(axis1=j1, axis2=j2, refined=True, **out))
