@@ -158,3 +158,21 @@ def test_stream_writes_the_declared_mounts_quaternion(soft, monkeypatch, capsys)
         sign = np.where(np.nansum(values * q, axis=1) < 0, -1.0, 1.0)[:, None]
         assert np.nanmax(np.abs(values * sign - q)) < 1e-6, mount
     np.testing.assert_array_equal(got["rigid"][:, 1], got["soft"][:, 1])  # the joint angle
+
+
+def test_evaluate_other_mount_is_what_declaring_it_gives_with_online_axes(soft, tmp_path, capsys):
+    # axes estimated: the causal tracker projects each sample with the axes in use then, so the
+    # other mount's causal figure must be that, not a projection made afterwards with the last
+    _, (a, b, truth) = soft
+    js = {}
+    for mount in ("rigid", "soft"):
+        path = tmp_path / f"{mount}.json"
+        args = ["evaluate", a, b, "--truth", truth, "--json", path, "--mount", mount]
+        code, _, err = run_cli(args, capsys)
+        assert code == 0, err
+        js[mount] = json.loads(path.read_text())
+    rows = {m: {r["method"]: r["mean_deg"] for r in js[m]["rows"]} for m in js}
+    other = {m: {r["method"]: r["mean_deg"] for r in js[m]["other_mount_rows"]} for m in js}
+    for method in ("KC", "KC causal"):
+        assert rows["soft"][method] == pytest.approx(other["rigid"][f"{method}, mount soft"])
+        assert rows["rigid"][method] == pytest.approx(other["soft"][f"{method}, mount rigid"])

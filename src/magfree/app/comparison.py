@@ -10,6 +10,7 @@ heading-oracle floors and scores each against the truth (Table-1-style rows,
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,6 +20,7 @@ from ..evaluation.sync import SyncedTruth
 from ..io.results import settings_changed
 from ..io.timebase import Aligned
 from ..settings import Settings
+from ..tracking.results import TrackResult
 
 FloatArray = NDArray[np.float64]
 
@@ -61,15 +63,20 @@ def compare(
     finite = np.isfinite(truth).all(axis=1)
     if not finite.any():
         raise ValueError(f"{name}: the truth has no sample with a value on this time base")
-    kc = _track(aligned, axis1, axis2, settings=settings, dof=dof)
+    declared = (settings or Settings()).mount
+    # for the other mount too, KC is tracked as "soft": the result then has both quat_rel and
+    # the tracker's own projection (causal: per sample, with the axes in use at that sample,
+    # which a projection made afterwards with the last online axes is not)
+    kc_settings = settings if other is None else replace(settings or Settings(), mount="soft")
+    kc = _track(aligned, axis1, axis2, settings=kc_settings, dof=dof)
     add("floor", evaluate.oracle_quat_rel(kc.quat1, kc.quat2, truth))
-    add("KC", kc.quat_rel_segments)
-    kcc = _track(aligned, axis1, axis2, causal=True, settings=settings, dof=dof)
-    add("KC causal", kcc.quat_rel_segments)
+    add("KC", _under(kc, declared))
+    kcc = _track(aligned, axis1, axis2, causal=True, settings=kc_settings, dof=dof)
+    add("KC causal", _under(kcc, declared))
     if other is not None:  # the other mount's relative orientation of the same tracking
+        alt = "soft" if declared == "rigid" else "rigid"
         for method, r in (("KC", kc), ("KC causal", kcc)):
-            q = r.quat_rel_joint if r.mount == "rigid" else r.quat_rel
-            add(other_method(method, r.mount), q, other)
+            add(other_method(method, declared), _under(r, alt), other)
     add("floor causal", evaluate.oracle_quat_rel(kcc.quat1, kcc.quat2, truth))
     first = int(np.argmax(finite))
     part = Aligned(
@@ -109,6 +116,11 @@ def compare(
         )
         add("9D", nine.quat_rel_segments)
     return rows
+
+
+def _under(result: TrackResult, mount: str) -> FloatArray:
+    """``result``'s segments' relative orientation under ``mount``."""
+    return result.quat_rel if mount == "rigid" else result.quat_rel_joint
 
 
 def other_method(method: str, mount: str) -> str:
