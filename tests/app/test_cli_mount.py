@@ -81,6 +81,12 @@ def test_mount_from_the_settings_file_and_its_refusals(soft, tmp_path, capsys):
     assert run_cli([*base, "--settings", toml, "--mount", "soft"], capsys)[0] == 0
     code, _, err = run_cli([*base, "--settings", toml, "--mount", "rigid"], capsys)
     assert_one_line_error(code, err, "--mount rigid contradicts mount = 'soft' in")
+    toml.write_text('mount = "rigid"\n')  # said in the file, even if it is the default
+    code, _, err = run_cli([*base, "--settings", toml, "--mount", "soft"], capsys)
+    assert_one_line_error(code, err, "--mount soft contradicts mount = 'rigid' in")
+    toml.write_text("heading_drift = 0.05\n")  # the file silent on the mount: the option's
+    assert run_cli([*base, "--settings", toml, "--mount", "soft"], capsys)[0] == 0
+    assert read_metadata(out)["mount"].startswith("soft (declared)")
     code, _, err = run_cli([*base, "--mount", "foam"], capsys)
     assert_one_line_error(code, err, "--mount", "'foam'")
     toml.write_text('mount = "foam"\n')

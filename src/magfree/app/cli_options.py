@@ -331,7 +331,7 @@ def settings_of(args: argparse.Namespace):
     from dataclasses import replace
 
     from ..settings import Settings
-    from .settings_file import load_settings
+    from .settings_file import file_gives, load_settings
 
     settings = load_settings(args.settings) if args.settings is not None else None
     mount = getattr(args, "mount", None)
@@ -339,7 +339,7 @@ def settings_of(args: argparse.Namespace):
         return settings
     if settings is None:
         return Settings(mount=mount)
-    if settings.mount not in (mount, Settings().mount):
+    if settings.mount != mount and file_gives(args.settings, "mount"):
         raise UsageError(
             f"--mount {mount} contradicts mount = '{settings.mount}' in {args.settings}: "
             "give one of them"

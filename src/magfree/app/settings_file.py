@@ -66,6 +66,13 @@ def load_settings(path: Path) -> Settings:
     return _build(default, data, "", path, nested)
 
 
+def file_gives(path: Path, key: str) -> bool:
+    """Whether the settings file ``path`` (already read by :func:`load_settings`) gives the
+    top-level ``key`` itself, even at its default value."""
+    with open(path, "rb") as f:
+        return key in tomllib.load(f)
+
+
 def _build(default: Any, values: dict, prefix: str, path: Path, nested: dict | None = None) -> Any:
     """``default`` (a settings dataclass) with ``values`` (keys with ``prefix`` in messages)."""
     fields = {f.name: f for f in dataclasses.fields(default) if f.name not in _TABLES}
