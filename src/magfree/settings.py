@@ -107,10 +107,10 @@ class Settings:
         segments'; nothing is removed, which is right for any joint, with play or with
         given axes that are off. ``"soft"``: the sensors are strapped onto body segments
         (soft tissue), whose wobble and mounting offset the sensors see beyond the joint:
-        ``quat_rel`` projected onto the joint model (``quat_rel_joint``: the rotation about
-        the hinge by the joint angle, the 2-DoF model's ``R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)``) is reported, the sensors'
-        motion beyond the joint model removed. The joint angles are the same under either
-        mount. From the IMU data alone this cannot be decided (the residual may be the
+        ``quat_rel`` projected onto the joint model (``quat_rel_joint``: the rotation about the
+        hinge by the joint angle, the 2-DoF model's ``R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)``) is
+        reported, the sensors' motion beyond the joint model removed. The joint angles are the same
+        under either mount. From the IMU data alone this cannot be decided (the residual may be the
         joint's play, to keep, or the mount's wobble, to drop): the user says which.
     check_units : bool
         Judge whether the gyroscopes and accelerometers are plausibly rad/s and m/s²

@@ -262,6 +262,9 @@ class HingeTracker:
     ) -> FloatArray:
         """Process one sample of each sensor; return ``q_S1_S2`` ``(4,)`` for it.
 
+        The sensors' ``q_S1_S2`` of eq. (1) under either mount; with ``Settings.mount="soft"``
+        the segments' is :attr:`quat_rel_segments` (as ``magfree stream`` writes it).
+
         Parameters
         ----------
         gyr1, acc1, gyr2, acc2 : (3,) array-like
@@ -366,6 +369,9 @@ class HingeTracker:
         self, gyr1: ArrayLike, acc1: ArrayLike, gyr2: ArrayLike, acc2: ArrayLike
     ) -> FloatArray:
         """Process ``n`` samples of each sensor; return ``q_S1_S2`` ``(n, 4)``.
+
+        The sensors' ``q_S1_S2`` of eq. (1) under either mount; with ``Settings.mount="soft"``
+        the segments' is ``last_chunk.quat_rel_segments``.
 
         The same numbers as ``n`` calls of :meth:`update` (up to rounding and quaternion
         sign). Only the quaternions are returned; **every per-sample output of the chunk** —

@@ -67,10 +67,10 @@ class JointOutputs:
         ``mount="rigid"``: :attr:`quat_rel` (eq. 1), nothing removed — a sensor fixed rigidly to
         its segment turns with it, and whatever the sensors do beyond the joint model (a
         joint's play, axes that are off) is the segments' motion too. ``mount="soft"``:
-        ``quat_rel_joint``, ``quat_rel`` projected onto the joint model (the rotation about
-        the hinge by the joint angle; for ``dof=2`` ``R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)``): the sensors'
-        motion beyond it (soft-tissue wobble, mounting offset) removed. The joint angles are
-        the same under either. NaN where ``quat_rel`` is.
+        ``quat_rel_joint``, ``quat_rel`` projected onto the joint model (the rotation about the
+        hinge by the joint angle; for ``dof=2`` ``R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)``): the sensors'
+        motion beyond it (soft-tissue wobble, mounting offset) removed. The joint angles are the
+        same under either. NaN where ``quat_rel`` is.
         """
         return self.quat_rel if self.mount == "rigid" else self.quat_rel_joint  # type: ignore[attr-defined]
 
