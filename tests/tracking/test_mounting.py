@@ -97,7 +97,8 @@ def test_tracker_per_sample_and_per_chunk_give_the_same_projection(wobbly, given
     # and a causal track() keeps the tracker's own, not one made afterwards with the last axes
     with nullcontext() if given else pytest.warns(magfree.MagfreeWarning, match="online"):
         r = magfree.track(*_args(wobbly)[:5], *axes, causal=True, settings=SOFT)
-    assert r.causal_joint is not None and r.quat_rel_segments is r.causal_joint
+    q = r.quat_rel_joint_causal
+    assert q is not None and r.quat_rel_segments is q
 
 
 def test_a_rigid_tracker_computes_no_projection(wobbly):

@@ -179,7 +179,7 @@ class TrackResult(JointOutputs):
         given one (``given_deg``), the estimate from the motion with its standard deviation
         (``estimate_deg``, ``std_deg``; offline only) and whether it was used (``estimated``,
         ``method``; ``reason`` says why not). None for a hinge.
-    causal_joint : (N, 4) array or None
+    quat_rel_joint_causal : (N, 4) array or None
         Causal results with ``mount="soft"``: the tracker's per-sample projection onto the
         joint model (:attr:`StreamChunk.quat_rel_joint`, with the axes in use at each sample),
         which :attr:`quat_rel_joint` returns; None otherwise.
@@ -198,7 +198,7 @@ class TrackResult(JointOutputs):
     joint_angles: FloatArray | None = None
     quat_middle: FloatArray | None = None
     axes_angle: AxesAngle | None = None
-    causal_joint: FloatArray | None = None
+    quat_rel_joint_causal: FloatArray | None = None
 
     @classmethod
     def from_chunk(
@@ -233,7 +233,7 @@ class TrackResult(JointOutputs):
             joint_angles=chunk.joint_angles,
             quat_middle=chunk.quat_middle,
             axes_angle=axes_angle,
-            causal_joint=chunk.quat_rel_joint,
+            quat_rel_joint_causal=chunk.quat_rel_joint,
         )
 
     @property
@@ -273,8 +273,8 @@ class TrackResult(JointOutputs):
         (the residual γ removed, :meth:`magfree.stages.two_axis.TwoAxisJoint.model_quat`).
         Causal results with ``mount="soft"`` keep the tracker's, made with the axes in use at
         each sample (online axes change while tracking)."""
-        if self.causal_joint is not None:
-            return self.causal_joint
+        if self.quat_rel_joint_causal is not None:
+            return self.quat_rel_joint_causal
         if self.dof == 1 or self.joint_angles is None:
             return self.quat_rel_hinge
         model = TwoAxisJoint(self.axis1, self.axis2, self.reference_quat_rel)
