@@ -68,10 +68,10 @@ class JointOutputs:
         ``mount="rigid"``: :attr:`quat_rel` (eq. 1), nothing removed — a sensor fixed rigidly to
         its segment turns with it, and whatever the sensors do beyond the joint model (a
         joint's play, axes that are off) is the segments' motion too. ``mount="soft"``:
-        ``quat_rel_joint``, ``quat_rel`` projected onto the joint model (the hinge's twist
-        about its axes; for ``dof=2`` ``R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)``): the sensors'
-        motion beyond it (soft-tissue wobble, mounting offset) removed. The joint angles are
-        the same under either. NaN where ``quat_rel`` is.
+        ``quat_rel_joint``, ``quat_rel`` projected onto the joint model (the rotation about the
+        hinge by the joint angle; for ``dof=2`` ``R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)``): the sensors'
+        motion beyond it (soft-tissue wobble, mounting offset) removed. The joint angles are the
+        same under either. NaN where ``quat_rel`` is.
         """
         return self.quat_rel if self.mount == "rigid" else self.quat_rel_joint  # type: ignore[attr-defined]
 
@@ -182,7 +182,7 @@ class TrackResult(JointOutputs):
         given one (``given_deg``), the estimate from the motion with its standard deviation
         (``estimate_deg``, ``std_deg``; offline only) and whether it was used (``estimated``,
         ``method``; ``reason`` says why not). None for a hinge.
-    causal_joint : (N, 4) array or None
+    quat_rel_joint_causal : (N, 4) array or None
         Causal results with ``mount="soft"``: the tracker's per-sample projection onto the
         joint model (:attr:`StreamChunk.quat_rel_joint`, with the axes in use at each sample),
         which :attr:`quat_rel_joint` returns; None otherwise.
@@ -208,7 +208,7 @@ class TrackResult(JointOutputs):
     joint_angles: FloatArray | None = None
     quat_middle: FloatArray | None = None
     axes_angle: AxesAngle | None = None
-    causal_joint: FloatArray | None = None
+    quat_rel_joint_causal: FloatArray | None = None
     axes_refinement: AxesRefinement | None = None
 
     @classmethod
@@ -245,7 +245,7 @@ class TrackResult(JointOutputs):
             joint_angles=chunk.joint_angles,
             quat_middle=chunk.quat_middle,
             axes_angle=axes_angle,
-            causal_joint=chunk.quat_rel_joint,
+            quat_rel_joint_causal=chunk.quat_rel_joint,
             axes_refinement=axes_refinement,
         )
 
@@ -286,8 +286,8 @@ class TrackResult(JointOutputs):
         (the residual γ removed, :meth:`magfree.stages.two_axis.TwoAxisJoint.model_quat`).
         Causal results with ``mount="soft"`` keep the tracker's, made with the axes in use at
         each sample (online axes change while tracking)."""
-        if self.causal_joint is not None:
-            return self.causal_joint
+        if self.quat_rel_joint_causal is not None:
+            return self.quat_rel_joint_causal
         if self.dof == 1 or self.joint_angles is None:
             return self.quat_rel_hinge
         model = TwoAxisJoint(self.axis1, self.axis2, self.reference_quat_rel)
