@@ -92,3 +92,29 @@ def test_an_angle_far_from_the_given_one_is_refused_and_no_segment_is_no_estimat
     assert "check the axes" in angle.reason or "does not identify" in angle.reason
     none = ta.estimate_axes_angle(GIVEN, [], params, 1.0, 10.0)
     assert not none.estimated and math.isnan(none.estimate_deg) and none.reason
+
+
+def test_the_joint_fit_is_the_minimum_of_the_profile():
+    # Gauss-Newton on the angle and the δ track together lands where Φ(θ), δ profiled out,
+    # is least: Φ is higher 0.3° to either side, and the std is its curvature's
+    _, _, _, seg, params, angle = _case(86.0, duration=60.0)
+    scale = h2.information_scale(GIVEN, params)
+    g = round(ta.GROUP_SECONDS / params.dt_block)
+    coarse = ta.replace(params, q=params.q * g, dt_block=params.dt_block * g)
+    sums = seg.sums.grouped(g)
+    track = h2.smoothed_track(sums.at(GIVEN.c0), scale, coarse, seg.start.delta)[0]
+    theta, std, quarters, tracks = ta.joint_fit(
+        [(sums, track)], math.radians(90.0), (1.2, 1.9), scale, coarse
+    )
+    assert abs(math.degrees(theta) - 86.0) < 0.5 and len(quarters) == ta.PARTS
+    assert math.degrees(theta) == pytest.approx(angle.estimate_deg, abs=1e-9)
+
+    def phi(t):
+        return ta.profile_cost(sums.at(math.cos(t)), tracks[0], scale, coarse, 4)[0].sum()
+
+    h = math.radians(0.3)
+    f0, fp, fm = phi(theta), phi(theta + h), phi(theta - h)
+    assert fp > f0 and fm > f0
+    assert abs(0.5 * (fp - fm) / h / ((fp + fm - 2 * f0) / h**2)) < math.radians(0.02)
+    formal = math.degrees(1.0 / math.sqrt((fp + fm - 2 * f0) / h**2))
+    assert std >= formal * 0.8  # the curvature's std (the spread and quarters only add)

@@ -11,19 +11,21 @@ misfit. θ is estimated here as a profile likelihood:
   any ``c`` are linear in ``c`` and ``c²`` (:class:`~magfree.stages.two_axis.AngleSums`), so one
   pass over the samples serves every candidate; the windows are summed to ``GROUP_SECONDS``
   (δ held within a group);
-- for a candidate θ, the δ track of the offline estimate (Gauss-Newton passes on the whole
-  track, each window linearised, filtered and smoothed, as
-  :func:`magfree.stages.heading_two_axis.smoothed_track` re-linearises; started from the track
-  at the previous candidate) profiles δ out of ``Φ(θ) = ½ Σ info·J_k(δ_k) + ½ Σ (Δδ)² / q``,
-  the negative log-posterior of the track with the random walk as prior;
-- Newton steps on three-point parabolas of ``Φ`` from the given angle (within
-  ``MAX_SEARCH_DEG``) find its minimum; the curvature there gives the standard deviation
-  ``1 / √Φ''`` for the nominal constraint noise, scaled up when the residuals are larger;
+- ``Φ(θ) = ½ Σ info·J_k(δ_k) + ½ Σ (Δδ)² / q`` is the negative log-posterior of the δ track
+  with the random walk as prior (:func:`profile_cost` evaluates it, δ profiled out by
+  Gauss-Newton passes of the offline track); its minimum over θ and the δ tracks together is
+  found by Gauss-Newton on both at once (:func:`joint_fit`): per window the residuals are linear
+  in ``c = cos θ`` with slope −1, so the window sums give every block of the normal equations;
+  the δ block is tridiagonal (the random walk), solved banded, and ``c`` by its Schur
+  complement, whose inverse is the variance of ``c`` for the nominal constraint noise (scaled
+  up when the residuals are larger). Three to five iterations from the track at the given
+  angle; the same minimum as Newton steps on parabolas of ``Φ`` (the former method: within
+  1e-3°, std within 1–10 %), at a quarter of the cost;
 - the four quarters of the recording show what the residuals do not: a joint that fits no
   fixed angle (axes off the real ones, not only their angle) gives quarters that disagree. A
-  quarter's profile is its windows' share of ``Φ`` along the whole recording's tracks (the
-  random walk couples the quarters only near their borders), so the last parabola gives their
-  minima too; their scatter (the standard error of their mean) is added to the standard
+  quarter's minimum is its windows' share of the gradient and curvature in ``c`` along the
+  tracks' sensitivity ``dδ/dc`` (the random walk couples the quarters only near their
+  borders); their scatter (the standard error of their mean) is added to the standard
   deviation. Simulated joints whose first axis is 2–6° off (the angle estimate then absorbs
   most of the misfit: error 4.5° → 0.25°) give a scatter well below the curvature's std;
   DIODEM's seg2–seg4 (real hinges several degrees off nominal) quarters of 76–89°.
@@ -32,8 +34,8 @@ The estimate is used only when the motion identifies it (std at most
 ``Settings.axes_angle_max_std_deg``: both axes must tilt out of the horizontal in varied ways;
 planar motion leaves θ and δ confounded) and when it is within
 ``Settings.axes_angle_max_change_deg`` of the given angle; otherwise the given angle is kept
-and :attr:`AxesAngle.reason` says why. About 6 ms for 10 min of motion (typically six
-evaluations of ``Φ`` on 600 groups).
+and :attr:`AxesAngle.reason` says why. About 1.8 ms for 10 min of motion (600 groups).
+The causal tracker runs the same estimate on the data so far (:class:`AngleStore`).
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import solveh_banded
 
 from . import heading_filter as hf
 from . import heading_two_axis as h2
@@ -53,11 +56,9 @@ FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
 MAX_SEARCH_DEG = 15.0  # the search interval about the given angle, deg (each side)
-FIRST_STEP_DEG = 2.0  # half-width of the first three-point parabola, deg
-CURVATURE_STEP_DEG = 0.25  # half-width of the later ones (the curvature at the minimum), deg
-TOLERANCE_DEG = 0.05  # the Newton iterations stop after a step below this, deg
-MAX_ITERATIONS = 5
-PROFILE_PASSES = 2  # Gauss-Newton passes on the δ track per evaluation of the profile
+TOLERANCE_DEG = 0.05  # the Gauss-Newton iterations stop after a step below this, deg
+MAX_ITERATIONS = 8
+PROFILE_PASSES = 2  # Gauss-Newton passes on the δ track per evaluation of Φ (profile_cost)
 PARTS = 4  # the windows are cut into this many parts to see whether they agree
 GROUP_SECONDS = 1.0  # the profile is evaluated on windows summed to this length, s
 
@@ -145,61 +146,108 @@ def profile_cost(
     return data + prior, data, xs
 
 
-def _fit(
+def joint_fit(
     pieces: list[Piece],
     theta: float,
     bounds: tuple[float, float],
     scale: float,
     params: HeadingParams,
-) -> tuple[float, float, list[float]]:
-    """The minimum of the profile ``Φ`` of ``pieces`` from ``theta`` within ``bounds`` (rad),
-    its standard deviation (deg; inf without curvature), and the minima of the ``PARTS``
-    quarters of the windows (rad).
+) -> tuple[float, float, list[float], list[FloatArray]]:
+    """The minimum of ``Φ`` over the angle and the δ tracks of ``pieces`` together, from
+    ``theta`` within ``bounds`` (rad): the angle, its standard deviation (deg; inf without
+    information), the minima of the ``PARTS`` quarters of the windows (rad), and the tracks.
 
-    Newton steps on three-point parabolas, the δ tracks at each centre starting the other two.
-    A quarter's profile is its windows' share of ``Φ`` along the whole recording's tracks (the
-    random walk couples the quarters only near their borders), its minimum the vertex of its
-    share of the last parabola.
+    Gauss-Newton on ``(δ_1..δ_M, c)`` with ``c = cos θ``: per window the residuals
+    ``r = Re(e^{iδ} w) + p − c`` have ``∂r/∂δ = −Im(e^{iδ} w)`` and ``∂r/∂c = −1``, so the
+    window sums (:class:`AngleSums`) give every block of the normal equations; the δ block
+    is the random walk's tridiagonal plus the windows' curvature, solved banded, and ``c``
+    by its Schur complement ``σ = h_cc − bᵀ K⁻¹ b`` (``1/σ``: the variance of ``c``). A
+    quarter's minimum: its windows' share of the gradient and curvature in ``c`` along the
+    tracks' sensitivity ``dδ/dc = −K⁻¹ b``.
     """
-
-    def phi(theta: float, pieces: list[Piece], passes: int = PROFILE_PASSES):
-        c = math.cos(theta)
-        out = [profile_cost(s.at(c), lin, scale, params, passes) for s, lin in pieces]
-        tracks = [(s, o[2]) for (s, _), o in zip(pieces, out, strict=True)]
-        per_window = np.concatenate([o[0] for o in out])
-        return per_window, sum(float(o[1].sum()) for o in out), tracks
-
-    span = bounds[1] - bounds[0]
-    h = math.radians(FIRST_STEP_DEG)
-    curvature = data = 0.0
-    centre, parabola = theta, None
-    for _ in range(MAX_ITERATIONS):  # Newton on Φ
-        f0, data, pieces = phi(theta, pieces)
-        # the tracks ±h from the centre's: one pass (their difference is of second order)
-        near = 1 if h <= math.radians(CURVATURE_STEP_DEG) else PROFILE_PASSES
-        fp, fm = phi(theta + h, pieces, near)[0], phi(theta - h, pieces, near)[0]
-        curvature = (fp.sum() + fm.sum() - 2.0 * f0.sum()) / (h * h)
-        if not curvature > 0:
+    c_lo, c_hi = math.cos(bounds[1]), math.cos(bounds[0])
+    c = math.cos(theta)
+    tracks = [lin.copy() for _, lin in pieces]
+    sigma = 0.0
+    sens: list[FloatArray] = []
+    for _ in range(MAX_ITERATIONS):
+        gc = hc = 0.0
+        bu = bv = 0.0
+        parts = []
+        for (sums, lin), x in zip(pieces, tracks, strict=True):
+            K, gd, b, g_c, h_c = _normal_equations(sums, x, lin[0], c, scale, params)
+            u, v = solveh_banded(K, np.column_stack((gd, b))).T
+            gc += g_c
+            hc += h_c
+            bu += float(b @ u)
+            bv += float(b @ v)
+            parts.append((u, v))
+        sigma = hc - bv
+        if not sigma > 0:
+            return math.acos(c), math.inf, [], tracks
+        dc = -(gc - bu) / sigma
+        dc = min(c_hi, max(c_lo, c + dc)) - c
+        sens = []
+        for i, (u, v) in enumerate(parts):
+            tracks[i] = tracks[i] + np.clip(-u - v * dc, -h2.MAX_STEP, h2.MAX_STEP)
+            sens.append(-v)
+        c += dc
+        if abs(dc) < math.sin(math.acos(c)) * math.radians(TOLERANCE_DEG):
             break
-        step = -0.5 * (fp.sum() - fm.sum()) / h / curvature  # to the parabola's vertex
-        centre, parabola = theta, (f0, fp, fm, h)
-        theta = min(bounds[1], max(bounds[0], theta + max(-span, min(span, step))))
-        if abs(step) < math.radians(TOLERANCE_DEG):
-            break
-        h = math.radians(CURVATURE_STEP_DEG)
-    if not curvature > 0 or parabola is None:
-        return theta, math.inf, []
-    # the curvature's std is for residuals of the nominal constraint noise (measured on real
-    # recordings, errors correlated over seconds); larger residuals than that scale it up
-    samples = sum(float(s.Uo.sum()) for s, _ in pieces)
+    theta = math.acos(c)
+    s = math.sin(theta)
+    # the std for residuals of the nominal constraint noise, scaled up when they are larger
+    data = 0.0
+    for (sm, _), x in zip(pieces, tracks, strict=True):
+        data += 0.5 * scale * float(TwoAxisJoint.cost(sm.at(c), x).sum())
+    samples = sum(float(sm.Uo.sum()) for sm, _ in pieces)
     spread = max(1.0, math.sqrt(2.0 * data / samples)) if samples else 1.0
-    f0, fp, fm, h = parabola
+    std = math.degrees(spread / math.sqrt(sigma) / s)
+    # each window's gradient and curvature in c along the tracks' sensitivity
+    G, C = [], []
+    for (sums, _), x, v in zip(pieces, tracks, sens, strict=True):
+        g_d, H = TwoAxisJoint.gradient_curvature(sums.at(c), x)
+        e = np.exp(1j * x)
+        tw = e * sums.Tw
+        b = scale * tw.imag
+        g_c = -scale * (tw.real + sums.Up - c * sums.Uo)
+        G.append(g_c + scale * g_d * v)
+        C.append(scale * sums.Uo + 2.0 * v * b + scale * H * v * v)
+    G_all, C_all = np.concatenate(G), np.concatenate(C)
     quarters = []
-    for part in np.array_split(np.arange(len(f0)), PARTS):
-        c = (fp[part].sum() + fm[part].sum() - 2.0 * f0[part].sum()) / (h * h)
-        if c > 0:
-            quarters.append(centre - 0.5 * (fp[part].sum() - fm[part].sum()) / h / c)
-    return theta, math.degrees(spread / math.sqrt(curvature)), quarters
+    for part in np.array_split(np.arange(len(G_all)), PARTS):
+        cq = float(C_all[part].sum())
+        if cq > 0:
+            c_q = c - float(G_all[part].sum()) / cq
+            quarters.append(math.acos(min(1.0, max(-1.0, c_q))))
+    return theta, std, quarters, tracks
+
+
+def _normal_equations(
+    sums: AngleSums, x: FloatArray, anchor: float, c: float, scale: float, params: HeadingParams
+) -> tuple[FloatArray, FloatArray, FloatArray, float, float]:
+    """The Gauss-Newton normal equations of one piece at the track ``x`` and ``c``: the δ block
+    ``K`` in upper banded form ``(2, M)``, the δ gradient ``(M,)``, the δ–c coupling ``b``
+    ``(M,)``, the c gradient and curvature (see :func:`joint_fit`)."""
+    g_d, H = TwoAxisJoint.gradient_curvature(sums.at(c), x)
+    tw = np.exp(1j * x) * sums.Tw
+    step = np.diff(x)
+    q = params.q
+    grad = scale * g_d
+    grad[0] += (x[0] - anchor) / INITIAL_VARIANCE
+    grad[1:] += step / q
+    grad[:-1] -= step / q
+    diag = scale * H + 2.0 / q
+    diag[0] += 1.0 / INITIAL_VARIANCE - 1.0 / q
+    diag[-1] -= 1.0 / q
+    K = np.empty((2, len(x)))
+    K[0, 0] = 0.0
+    K[0, 1:] = -1.0 / q
+    K[1] = diag
+    b = scale * tw.imag
+    g_c = -scale * float((tw.real + sums.Up - c * sums.Uo).sum())
+    h_c = scale * float(sums.Uo.sum())
+    return K, grad, b, g_c, h_c
 
 
 def estimate_axes_angle(
@@ -242,7 +290,7 @@ def estimate_axes_angle(
         return given_angle(joint, "no stretch of motion whose heading could be found")
     span = math.radians(MAX_SEARCH_DEG)
     lo, hi = max(theta0 - span, 0.01), min(theta0 + span, math.pi - 0.01)
-    theta, std, fits = _fit(pieces, theta0, (lo, hi), scale, coarse)
+    theta, std, fits, _ = joint_fit(pieces, theta0, (lo, hi), scale, coarse)
     # the quarters of the motion: their scatter shows what the constraint's own residuals do
     # not (a model error that depends on the poses)
     scatter = 0.0
