@@ -69,10 +69,12 @@ class Settings:
     rating_sigma : float
         Standard deviation of δ at which the rating is 0.5, rad (default 2° = 0.0349 rad).
     axes_angle_estimate : bool
-        ``dof=2``, offline: estimate the angle between the two joint axes from the motion
+        ``dof=2``: estimate the angle between the two joint axes from the motion
         (:mod:`magfree.stages.two_axis_angle`) and track with it when the motion identifies
-        it (default True); False keeps the angle of the given axes (and zero pose). The
-        causal tracker keeps the given angle.
+        it and contradicts the given angle (default True); False keeps the angle of the given
+        axes (and zero pose). Causally (and in :class:`magfree.HingeTracker`) from the data
+        so far at refresh instants, taken over once
+        (:mod:`magfree.stages.two_axis_angle_online`).
     axes_angle_deg : float or None
         ``dof=2``: the angle between the two axes, deg, when it is known better than the given
         axes say (e.g. measured); it replaces theirs, offline and causally, and is not

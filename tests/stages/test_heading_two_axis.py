@@ -132,13 +132,13 @@ def test_causal_chunks_and_samples_are_twins(rng):
     one = h2.CausalTwoAxisHeading(params, j)
     xs, Ps = np.empty(len(w)), np.empty(len(w))
     for k in range(len(w)):
-        one.push_one(w[k].real, w[k].imag, d[k], bool(rest[k]))
+        one.update(w[k].real, w[k].imag, d[k] + j.c0, bool(rest[k]))
         xs[k], Ps[k] = one.x, one.P
     chunked = h2.CausalTwoAxisHeading(params, j)
     parts, a = [], 0
     while a < len(w):
         b = min(len(w), a + int(rng.integers(1, 400)))
-        x, P, counts = chunked.push(w[a:b], d[a:b], rest[a:b])
+        x, P, counts = chunked.update_batch_steps(w[a:b], d[a:b] + j.c0, rest[a:b])
         assert counts.sum() == b - a
         parts.append((np.repeat(x, counts), np.repeat(P, counts)))
         a = b

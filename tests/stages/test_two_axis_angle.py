@@ -56,10 +56,15 @@ def _error_with(case, joint):
 def test_the_angle_is_recovered_and_the_error_is_at_the_floor(true_deg):
     case = _case(true_deg)
     angle = case[-1]
-    assert angle.estimated and angle.method == "estimated" and not angle.reason
-    assert angle.given_deg == pytest.approx(90.0)
-    assert abs(angle.angle_deg - true_deg) < 0.3  # a fraction of a degree
+    assert angle.given_deg == pytest.approx(90.0) and not angle.reason
+    assert abs(angle.estimate_deg - true_deg) < 0.3  # a fraction of a degree
     assert 0.0 < angle.std_deg <= 1.0
+    # used where it contradicts the given angle; where it agrees, the given one is kept
+    # silently (the estimate would add only its own error)
+    agrees = abs(angle.estimate_deg - 90.0) <= ta.AGREE_STD * angle.std_deg
+    assert angle.estimated == (not agrees) == (true_deg != 90.0)
+    assert angle.angle_deg == pytest.approx(90.0 if agrees else angle.estimate_deg)
+    assert (angle.message() == "") == agrees
     err, floor = _error_with(case, GIVEN.with_angle(math.radians(angle.angle_deg)))
     assert err <= floor + 0.1  # the floor, as with the exact angle
     if true_deg != 90.0:  # the given 90° is 5° off: the constraint reads that as heading

@@ -65,6 +65,39 @@ def test_samples_chunks_and_track_causal_are_one_state_machine(rec):
     assert one.heading_start is not None and not one.heading_start.ambiguous
 
 
+def test_the_causal_angle_estimate_switches_at_the_same_sample_in_every_path():
+    from magfree.stages.two_axis import TwoAxisJoint
+
+    r0 = simulate_hinge(duration=60.0, rate=40.0, seed=5, dof=2)
+    truth = TwoAxisJoint(r0.axis1, r0.axis2, r0.quat_rel_zero).with_angle(np.radians(85.0))
+    r = simulate_hinge(
+        duration=60.0, rate=40.0, seed=5, dof=2, quat_rel_zero=tuple(truth.reference_quat_rel)
+    )
+    args = (r.rate, r.axis1, r.axis2)
+    kw = dict(dof=2, reference_quat_rel=r0.quat_rel_zero)  # given 90°, the real 85°
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        one = magfree.HingeTracker(*args, **kw)
+        angles = []
+        for k in range(len(r.t)):
+            one.update(r.gyr1[k], r.acc1[k], r.gyr2[k], r.acc2[k])
+            angles.append(one.joint_angles)
+        chunked = magfree.HingeTracker(*args, **kw)
+        parts, a = [], 0
+        while a < len(r.t):
+            b = min(len(r.t), a + 700)
+            chunked.update_batch(r.gyr1[a:b], r.acc1[a:b], r.gyr2[a:b], r.acc2[a:b])
+            parts.append(chunked.last_chunk.joint_angles)
+            a = b
+    for tr in (one, chunked):
+        assert tr.axes_angle.estimated and abs(tr.axes_angle.angle_deg - 85.0) < 0.5
+    a1, a2 = one.axes_angle, chunked.axes_angle  # the same refresh, the same estimate
+    assert a1.since_s == a2.since_s and a1.angle_deg == pytest.approx(a2.angle_deg, abs=1e-6)
+    # the chunks' vectorised filter linearises within what δ moves in a few windows of the
+    # per-sample one's points (filter_windows): equal to second order, here within 1e-5 rad
+    np.testing.assert_allclose(np.array(angles), np.concatenate(parts), atol=2e-5, equal_nan=True)
+
+
 def test_a_hinge_tracker_has_no_two_axis_outputs_and_dof2_needs_axes():
     tr = magfree.HingeTracker(50.0, (1, 0, 0), (1, 0, 0))
     assert tr.dof == 1 and tr.joint_angles is None and tr.heading_start is None

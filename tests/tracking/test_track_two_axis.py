@@ -196,9 +196,35 @@ def test_the_angle_between_the_axes_is_estimated_offline_and_can_be_given_or_kep
         assert mine.axes_angle.method == "given" and mine.axes_angle.angle_deg == 86.0
         assert np.isnan(mine.axes_angle.estimate_deg)
         assert error(mine) <= floor + (0.3 if causal else 0.1)
-    # causal without it: the given angle (the causal tracker does not estimate it)
+    # causal: estimated from the data so far, taken over once; before, the given angle
     cau = _track(rec, causal=True, reference_quat_rel=rec0.quat_rel_zero)
-    assert cau.axes_angle.method == "given" and cau.axes_angle.angle_deg == pytest.approx(90.0)
+    a = cau.axes_angle
+    assert a.estimated and abs(a.angle_deg - 86.0) < 0.5 and 0 < a.std_deg <= 1.0
+    assert 10.0 <= a.since_s < 60.0  # the first refreshes, 10 s of motion after the start
+    assert any("estimated causally" in w and f"{a.since_s:.1f} s" in w for w in cau.warnings)
+    held = _track(
+        rec,
+        causal=True,
+        reference_quat_rel=rec0.quat_rel_zero,
+        settings=magfree.Settings(axes_angle_estimate=False),
+    )
+    k = round(a.since_s * rec.rate) - 1  # the sample whose window ended the refresh
+    # nothing in the past changes: up to the switch the outputs are those of the given angle
+    # (to rounding: the vectorised filter runs in pieces between refreshes)
+    np.testing.assert_allclose(cau.quat_rel[:k], held.quat_rel[:k], atol=1e-6)
+    np.testing.assert_allclose(cau.joint_angles[:k], held.joint_angles[:k], atol=1e-6)
+    assert np.abs(cau.joint_angles[k + 1 :] - held.joint_angles[k + 1 :]).max() > 0.01
+    after = slice(k + int(5 * rec.rate), None)
+    e_cau = evaluate.orientation_error_deg(rec.quat_rel, cau.quat_rel)[after]
+    e_held = evaluate.orientation_error_deg(rec.quat_rel, held.quat_rel)[after]
+    floor_c = evaluate.orientation_error_deg(
+        rec.quat_rel, evaluate.oracle_quat_rel(cau.quat1, cau.quat2, rec.quat_rel)
+    )[after]
+    assert np.nanmean(e_cau) <= floor_c.mean() + 0.3 < np.nanmean(e_held) - 1.0
+    # the outputs after the switch follow the estimated model
+    gap = evaluate.orientation_error_deg(cau.quat_rel, cau.quat_rel_joint)
+    np.testing.assert_allclose(gap[skip:], np.degrees(np.abs(cau.residual[skip:])), atol=1e-6)
+    assert not held.axes_angle.estimated and held.axes_angle.angle_deg == pytest.approx(90.0)
 
 
 def test_settings_of_the_angle_are_checked():

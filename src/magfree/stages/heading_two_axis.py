@@ -68,7 +68,8 @@ from .heading_two_axis_start import (
     find_start,
     global_minimum,
 )
-from .two_axis import AngleSums, TwoAxisJoint, WindowSums
+from .two_axis import AngleSums, TwoAxisJoint
+from .two_axis_angle_online import CausalAngle, Sums7
 
 __all__ = [
     "CHECK_SECONDS",
@@ -235,20 +236,35 @@ def _estimate(
 class CausalTwoAxisHeading:
     """The causal 2-DoF heading estimator as a state machine, one window at a time.
 
-    :meth:`push` takes a chunk of samples (window sums vectorised, one :func:`ekf_step` per
-    window); :meth:`push_one` is its per-sample twin in plain Python for the streaming
-    tracker; both run the same recurrences on the same state. Until the accumulated cost since
-    the start (or the last :meth:`reset`) has one clear minimum (:func:`global_minimum`, checked
-    every ``CHECK_SECONDS``), δ is NaN with the prior variance (rating 0); :attr:`start` is
-    the outcome of the last check.
+    :meth:`update_batch_steps` (and :meth:`update_batch`) takes a chunk of samples (window
+    sums vectorised, the filter vectorised between refresh instants); :meth:`update` is its
+    per-sample twin in plain Python for the streaming tracker — the verbs of the hinge's
+    :class:`~magfree.stages.heading.CausalHeading`; both run the same recurrences on the same
+    state. Until the accumulated cost since the start (or the last :meth:`reset`) has one clear
+    minimum (:func:`global_minimum`, checked every ``CHECK_SECONDS``), δ is NaN with the prior
+    variance (rating 0); :attr:`start` is the outcome of the last check.
+
+    The samples come as ``w`` and ``p = a_z b_z`` (``d = p − c0``), so the filter can take
+    another angle between the axes: with ``angle`` (the checks of the estimate, deg) it is
+    estimated from the windows so far at refresh instants and taken over once
+    (:class:`~magfree.stages.two_axis_angle_online.CausalAngle`; :attr:`joint` is then the
+    joint with that angle, :attr:`switch_sample` the sample from which it holds).
     """
 
-    def __init__(self, params: HeadingParams, joint: TwoAxisJoint) -> None:
+    def __init__(
+        self,
+        params: HeadingParams,
+        joint: TwoAxisJoint,
+        angle: tuple[float, float] | None = None,
+    ) -> None:
         self.params = params
         self.joint = joint
         self.scale = information_scale(joint, params)
-        self.last_observability = np.empty(0)  # |w| of the samples of the last push
+        self.last_observability = np.empty(0)  # |w| of the samples of the last update_batch
         self._check = max(1, round(CHECK_SECONDS / params.dt_block))
+        self.angle = None if angle is None else CausalAngle(joint, params, *angle)
+        self.switch_sample: int | None = None  # samples fed when the angle was taken over
+        self.samples = 0  # samples fed so far
         self.reset()
 
     @property
@@ -261,91 +277,132 @@ class CausalTwoAxisHeading:
         self.x = math.nan
         self.P = INITIAL_VARIANCE
         self.start: HeadingStart | None = None
-        self._acc = [0.0, 0j, 0j, 0.0]  # summed windows before the start
+        self._acc = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]  # summed windows before the start
         self._acc_windows = 0
-        self._part = [0.0, 0j, 0j, 0.0]  # the partial window's sums
+        self._part = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]  # the partial window's sums
         self._count = 0
+        if self.angle is not None and self.angle.active:
+            self.angle.close_piece()
 
-    def push_one(self, wr: float, wi: float, d: float, rest: bool = False) -> None:
-        """Feed one sample's ``w = wr + i·wi`` and ``d``; the state is in ``x``, ``P``."""
-        if not (math.isfinite(wr) and math.isfinite(wi) and math.isfinite(d)):
-            wr = wi = d = 0.0
-        om = self.params.rest_information if rest else 1.0
-        wc = complex(wr, wi)
-        p = self._part
-        p[0] += om * (wr * wr + wi * wi)
-        p[1] += om * wc * wc
-        p[2] += om * d * wc
-        p[3] += om * d * d
+    def update(self, wr: float, wi: float, p: float, rest: bool = False) -> None:
+        """Feed one sample's ``w = wr + i·wi`` and ``p = a_z b_z``; the state is in ``x``,
+        ``P``. A sample that is not finite, or ``w = 0``, measures nothing."""
+        self.samples += 1
+        acc = self._part
+        if math.isfinite(wr) and math.isfinite(wi) and math.isfinite(p) and (wr or wi):
+            om = self.params.rest_information if rest else 1.0
+            wc = complex(wr, wi)
+            ow, op = om * wc, om * p
+            acc[0] += om * (wr * wr + wi * wi)
+            acc[1] += ow * wc
+            acc[2] += ow * p
+            acc[3] += ow
+            acc[4] += op * p
+            acc[5] += op
+            acc[6] += om
         self._count += 1
         if self._count == self.params.block:
-            self._end_window(p[0], p[1], p[2], p[3])
-            self._part = [0.0, 0j, 0j, 0.0]
+            self._end_window(tuple(acc))  # type: ignore[arg-type]
+            self._part = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]
             self._count = 0
 
-    def _end_window(self, S1: float, S2: complex, T: complex, U: float) -> None:
+    def _end_window(self, s: Sums7) -> None:
+        c = self.joint.c0
+        S1, S2, T = s[0], s[1], s[2] - c * s[3]
         if self.started:
             self.x, self.P = ekf_step(self.x, self.P, S1, S2, T, self.scale, self.params.q)
+            ang = self.angle
+            if ang is not None and ang.active and ang.add_window(s, self.x):
+                self._refresh()
             return
         a = self._acc
-        a[0] += S1
-        a[1] += S2
-        a[2] += T
-        a[3] += U
+        for i in range(7):
+            a[i] += s[i]
         self._acc_windows += 1
         if self._acc_windows % self._check:
             return
+        U = a[4] - 2.0 * c * a[5] + c * c * a[6]
         st = global_minimum(
-            a[0], a[1], a[2], a[3], self.scale, self._acc_windows * self.params.dt_block
+            a[0], a[1], a[2] - c * a[3], U, self.scale, self._acc_windows * self.params.dt_block
         )
         self.start = st
         if not st.ambiguous:
             self.x, self.P = st.delta, st.variance
 
-    def push(
-        self, w: ComplexArray, d: FloatArray, rest: BoolArray | None = None
-    ) -> tuple[FloatArray, FloatArray, IntArray]:
-        """Feed ``n`` samples' ``w``, ``d`` ``(n,)``: δ and variance as steps ``(s,)``.
+    def _refresh(self) -> None:
+        """The angle estimate at a refresh instant; taken over when it passes."""
+        assert self.angle is not None
+        delta = self.angle.refresh(self.samples / self.params.block * self.params.dt_block)
+        if delta is None or self.angle.switched is None:
+            return
+        self.joint = self.angle.switched
+        self.scale = information_scale(self.joint, self.params)
+        self.x = delta
+        self.switch_sample = self.samples
 
-        Each step holds for ``counts[i]`` samples (the counts sum to n), as the hinge's
+    def update_batch(
+        self, w: ComplexArray, p: FloatArray, rest: BoolArray | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """Feed ``n`` samples' ``w``, ``p`` ``(n,)``: δ (rad, unwrapped; NaN before the start)
+        and its variance at each ``(n,)``."""
+        x, P, counts = self.update_batch_steps(w, p, rest)
+        return np.repeat(x, counts), np.repeat(P, counts)
+
+    def update_batch_steps(
+        self, w: ComplexArray, p: FloatArray, rest: BoolArray | None = None
+    ) -> tuple[FloatArray, FloatArray, IntArray]:
+        """:meth:`update_batch` as steps: δ and variance ``(s,)``, each held for ``counts[i]``
+        samples (the counts sum to n), as the hinge's
         :meth:`~magfree.stages.heading.CausalHeading.update_batch_steps`.
         """
         n = len(w)
         B = self.params.block
         if n == 0:
             return np.empty(0), np.empty(0), np.empty(0, dtype=np.intp)
-        bad = ~(np.isfinite(w) & np.isfinite(d))
+        bad = ~(np.isfinite(w) & np.isfinite(p))
         if bad.any():
-            w, d = np.where(bad, 0.0, w), np.where(bad, 0.0, d)
+            w, p = np.where(bad, 0.0, w), np.where(bad, 0.0, p)
         self.last_observability = np.abs(w)
         flags = np.zeros(n, dtype=bool) if rest is None else np.asarray(rest, dtype=bool)
         before = (self.x, self.P)
         head = min(n, B - self._count)  # the samples that complete the partial window
+        wl, pl = w[:head].tolist(), p[:head].tolist()
         for k in range(head):
-            self.push_one(w[k].real, w[k].imag, d[k], bool(flags[k]))
+            self.update(wl[k].real, wl[k].imag, pl[k], bool(flags[k]))
         if self._count != 0:  # no window ended in this chunk
             return np.array([before[0]]), np.array([before[1]]), np.array([n])
         xs, Ps = [before[0], self.x], [before[1], self.P]
-        sums = self.joint.window_sums(
-            w[head:], d[head:], B, self.params.rest_information, flags[head:]
+        sums = TwoAxisJoint.angle_sums_of(
+            w[head:], p[head:], B, self.params.rest_information, flags[head:]
         )
         m = len(sums)
         i = 0
-        S1, S2, T, U = sums.S1, sums.S2, sums.T, sums.U
+        cols = [getattr(sums, f) for f in ("S1", "S2", "Tp", "Tw", "Upp", "Up", "Uo")]
         while i < m and not self.started:  # the global search, window by window
-            self._end_window(float(S1[i]), complex(S2[i]), complex(T[i]), float(U[i]))
+            self.samples += B
+            self._end_window(tuple(c[i] for c in cols))  # type: ignore[arg-type]
             xs.append(self.x)
             Ps.append(self.P)
             i += 1
-        x_all, P_all = np.array(xs), np.array(Ps)
-        if i < m:  # then one EKF step per window, as _end_window does
-            rest_sums = WindowSums(S1[i:], S2[i:], T[i:], U[i:])
-            x, P = filter_windows(rest_sums, self.scale, self.params, self.x, self.P)
-            x_all, P_all = np.concatenate((x_all, x)), np.concatenate((P_all, P))
+        pieces = [np.array(xs), np.array(Ps)]
+        while i < m:  # one EKF step per window, as _end_window does, to each refresh
+            ang = self.angle if self.angle is not None and self.angle.active else None
+            j = m if ang is None else min(m, i + ang.windows_to_refresh())
+            part = sums.window_range(i, j)
+            x, P = filter_windows(part.at(self.joint.c0), self.scale, self.params, self.x, self.P)
             self.x, self.P = float(x[-1]), float(P[-1])
-        tail = n - head - len(sums) * B  # samples of the new partial window
-        for k in range(n - tail, n):
-            self.push_one(w[k].real, w[k].imag, d[k], bool(flags[k]))
+            self.samples += (j - i) * B
+            if ang is not None and ang.add_windows(part, x):
+                self._refresh()
+                x[-1] = self.x  # the window that ended the refresh holds the new δ
+            pieces += [x, P]
+            i = j
+        x_all = np.concatenate(pieces[0::2])
+        P_all = np.concatenate(pieces[1::2])
+        tail = n - head - m * B  # samples of the new partial window
+        wl, pl = w[n - tail :].tolist(), p[n - tail :].tolist()
+        for k in range(tail):
+            self.update(wl[k].real, wl[k].imag, pl[k], bool(flags[n - tail + k]))
         # window i ends at chunk sample head - 1 + i·B: the state before the chunk holds for
         # head - 1 samples, each window's for B, the last one's to the end of the chunk
         counts = np.full(len(x_all), B)
@@ -363,10 +420,10 @@ def causal_heading_two_axis(
 ) -> tuple[FloatArray, FloatArray, CausalTwoAxisHeading]:
     """Causal δ (rad, unwrapped; NaN before the start) and variance ``(N,)`` of a recording.
 
-    :class:`CausalTwoAxisHeading` pushed the whole recording at once; returned with it (its
-    ``start`` says how the search ended).
+    :class:`CausalTwoAxisHeading` fed the whole recording at once (the given angle); returned
+    with it (its ``start`` says how the search ended).
     """
     h = CausalTwoAxisHeading(params, joint)
     w, d = joint.measurements(q_E1_S1, q_E2_S2)
-    x, P, counts = h.push(w, d, rest)
+    x, P, counts = h.update_batch_steps(w, d + joint.c0, rest)
     return np.repeat(x, counts), np.repeat(P, counts), h

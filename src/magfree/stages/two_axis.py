@@ -303,10 +303,21 @@ class TwoAxisJoint:
         """:class:`AngleSums` of the complete windows of :meth:`measurements` ``w``, ``d``
         ``(N,)`` (weights as :meth:`window_sums`; samples that measure nothing, ``w = 0``,
         count in no sum)."""
+        return self.angle_sums_of(w, d + self.c0, block, rest_information, rest)
+
+    @staticmethod
+    def angle_sums_of(
+        w: ComplexArray,
+        p: FloatArray,
+        block: int,
+        rest_information: float = 1.0,
+        rest: BoolArray | None = None,
+    ) -> AngleSums:
+        """:meth:`angle_sums` of ``w`` and ``p = a_z b_z`` ``(N,)`` (``d + c0``)."""
         m = len(w) // block
         w = w[: m * block]
         valid = (w != 0).astype(np.float64)
-        p = (d[: m * block] + self.c0) * valid
+        p = p[: m * block] * valid
         om = valid
         if rest is not None and rest[: m * block].any():
             om = valid * np.where(rest[: m * block], rest_information, 1.0)

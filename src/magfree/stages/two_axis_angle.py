@@ -32,10 +32,12 @@ misfit. θ is estimated here as a profile likelihood:
 
 The estimate is used only when the motion identifies it (std at most
 ``Settings.axes_angle_max_std_deg``: both axes must tilt out of the horizontal in varied ways;
-planar motion leaves θ and δ confounded) and when it is within
-``Settings.axes_angle_max_change_deg`` of the given angle; otherwise the given angle is kept
-and :attr:`AxesAngle.reason` says why. About 1.8 ms for 10 min of motion (600 groups).
-The causal tracker runs the same estimate on the data so far (:class:`AngleStore`).
+planar motion leaves θ and δ confounded), when it is within
+``Settings.axes_angle_max_change_deg`` of the given angle (otherwise the given angle is kept
+and :attr:`AxesAngle.reason` says why), and when it contradicts the given angle (more than
+``AGREE_STD`` standard deviations from it; otherwise the given angle is kept without a
+word). About 1.8 ms for 10 min of motion (600 groups). The causal tracker runs the same
+estimate on the data so far (:mod:`magfree.stages.two_axis_angle_online`).
 """
 
 from __future__ import annotations
@@ -61,6 +63,10 @@ MAX_ITERATIONS = 8
 PROFILE_PASSES = 2  # Gauss-Newton passes on the δ track per evaluation of Φ (profile_cost)
 PARTS = 4  # the windows are cut into this many parts to see whether they agree
 GROUP_SECONDS = 1.0  # the profile is evaluated on windows summed to this length, s
+# the estimate replaces the given angle only when it differs by more than this many of its
+# standard deviations: an estimate that agrees with the given angle would only add its own
+# error (a simulated 90° chain: 0.13° → 0.17° offline, 0.29 → 0.38° causal with 90.18 ± 0.62°)
+AGREE_STD = 2.0
 
 
 @dataclass(frozen=True)
@@ -80,6 +86,9 @@ class AxesAngle:
         Whether :attr:`angle_deg` is the estimate.
     reason : str
         Why the given angle was kept ('' when the estimate is used, or when the user gave it).
+    since_s : float
+        Causal: the time from which the estimate was used, s (the samples before kept the
+        given angle: nothing in the past changes); NaN offline, where it is used throughout.
     """
 
     angle_deg: float
@@ -88,6 +97,7 @@ class AxesAngle:
     std_deg: float = math.nan
     estimated: bool = False
     reason: str = ""
+    since_s: float = math.nan
 
     @property
     def method(self) -> str:
@@ -101,6 +111,12 @@ class AxesAngle:
             return (
                 f"angle between the joint axes: the given {self.given_deg:.1f}° kept "
                 f"({self.reason})"
+            )
+        if self.estimated and not math.isnan(self.since_s):
+            return (
+                f"angle between the joint axes estimated causally: {self.angle_deg:.2f}° "
+                f"± {self.std_deg:.2f}° (given {self.given_deg:.1f}°), tracked with it from "
+                f"{self.since_s:.1f} s on (the given angle before)"
             )
         if self.estimated and abs(self.angle_deg - self.given_deg) > max(0.5, 3 * self.std_deg):
             return (
@@ -276,9 +292,8 @@ def estimate_axes_angle(
     AxesAngle
     """
     scale = h2.information_scale(joint, params)
-    g = max(1, round(GROUP_SECONDS / params.dt_block))
-    coarse = replace(params, q=params.q * g, dt_block=params.dt_block * g)
-    theta0 = math.acos(joint.c0)
+    coarse = grouped_params(params)
+    g = round(coarse.dt_block / params.dt_block)
     pieces = []
     for seg in segments:
         if seg.start is None or seg.start.ambiguous or len(seg.sums) < 2 * g:
@@ -288,9 +303,30 @@ def estimate_axes_angle(
         pieces.append((sums, track))
     if not pieces:
         return given_angle(joint, "no stretch of motion whose heading could be found")
+    return angle_from_pieces(joint, pieces, scale, coarse, max_std_deg, max_change_deg)[0]
+
+
+def grouped_params(params: HeadingParams) -> HeadingParams:
+    """The heading parameters of windows summed to ``GROUP_SECONDS`` (the random walk of a
+    group)."""
+    g = max(1, round(GROUP_SECONDS / params.dt_block))
+    return replace(params, q=params.q * g, dt_block=params.dt_block * g)
+
+
+def angle_from_pieces(
+    joint: TwoAxisJoint,
+    pieces: list[Piece],
+    scale: float,
+    coarse: HeadingParams,
+    max_std_deg: float,
+    max_change_deg: float,
+) -> tuple[AxesAngle, list[FloatArray]]:
+    """:func:`estimate_axes_angle` of grouped window sums and δ tracks at the given angle
+    (``coarse``: :func:`grouped_params`); also the δ tracks at the estimate (per group, rad)."""
+    theta0 = math.acos(joint.c0)
     span = math.radians(MAX_SEARCH_DEG)
     lo, hi = max(theta0 - span, 0.01), min(theta0 + span, math.pi - 0.01)
-    theta, std, fits, _ = joint_fit(pieces, theta0, (lo, hi), scale, coarse)
+    theta, std, fits, tracks = joint_fit(pieces, theta0, (lo, hi), scale, coarse)
     # the quarters of the motion: their scatter shows what the constraint's own residuals do
     # not (a model error that depends on the poses)
     scatter = 0.0
@@ -312,11 +348,13 @@ def estimate_axes_angle(
             f"the motion does not identify the angle: estimate {est:.1f}° ± {std:.1f}°, more "
             f"than the {max_std_deg:g}° accepted; {why}"
         )
-        return AxesAngle(angle_deg=given, reason=reason, **out)
+        return AxesAngle(angle_deg=given, reason=reason, **out), tracks
     if abs(est - given) > max_change_deg or theta in (lo, hi):
         reason = (
             f"the estimate from the motion, {est:.1f}° ± {std:.2f}°, is more than "
             f"{max_change_deg:g}° from it: check the axes"
         )
-        return AxesAngle(angle_deg=given, reason=reason, **out)
-    return AxesAngle(angle_deg=est, estimated=True, **out)
+        return AxesAngle(angle_deg=given, reason=reason, **out), tracks
+    if abs(est - given) <= AGREE_STD * std:  # the motion does not contradict the given angle
+        return AxesAngle(angle_deg=given, **out), tracks
+    return AxesAngle(angle_deg=est, estimated=True, **out), tracks

@@ -53,6 +53,8 @@ def track_causal(
                 "short for the global search of the 2-DoF heading: no output"
             )
         found += notes.heading_starts([start], c.heading_offset, rate, causal=True)
+        if tracker.axes_angle is not None:  # the causal angle estimate: taken over, or why not
+            found.append(tracker.axes_angle.message())
     vertical = "both axes near vertical" if dof == 2 else "hinge axis near vertical"
     found.append(
         quality.describe_phases(

@@ -83,8 +83,9 @@ class HingeTracker:
     quat_rel : (4,) array
         ``q_S1_S2`` of the latest sample.
     axes_angle : AxesAngle or None
-        ``dof=2``: the angle between the two axes in use (given, or
-        ``Settings.axes_angle_deg``; not estimated causally); None for a hinge.
+        ``dof=2``: the angle between the two axes in use (given, ``Settings.axes_angle_deg``,
+        or estimated from the data so far: :mod:`magfree.stages.two_axis_angle_online`,
+        taken over once, from ``axes_angle.since_s`` on); None for a hinge.
     joint_angle, heading_offset, rating, residual : float
         Of the latest sample: rad, rad (δ), 0..1, rad.
     heading_variance, observability : float
@@ -139,7 +140,7 @@ class HingeTracker:
             )
         self.dof = dof
         self._two: TwoAxisJoint | None = None
-        self.axes_angle: AxesAngle | None = None
+        self._axes_angle: AxesAngle | None = None  # the angle when it is not estimated
         # a two-axis joint's (α, β) and middle frame of the latest sample, kept as numbers
         # (arrays on reading: joint_angles, quat_middle); None for a hinge
         self._angles: tuple[float, ...] | FloatArray | None = None if dof == 1 else (math.nan,) * 2
@@ -206,6 +207,15 @@ class HingeTracker:
         return None if self._middle is None else np.array(self._middle, dtype=np.float64)
 
     @property
+    def axes_angle(self) -> AxesAngle | None:
+        """``dof=2``: the angle between the two axes so far (None for a hinge): given, or
+        estimated from the data so far and taken over (``since_s``: from when)."""
+        h = self._heading
+        if isinstance(h, CausalTwoAxisHeading) and h.angle is not None:
+            return h.angle.angle
+        return self._axes_angle
+
+    @property
     def heading_start(self) -> HeadingStart | None:
         """``dof=2``: the outcome of the last global search for δ (None before the first, and
         for a hinge)."""
@@ -216,13 +226,16 @@ class HingeTracker:
         """Track with the hinge axes ``j1`` (S1), ``j2`` (S2) from now on."""
         if self.dof == 2:  # given axes only: built once
             self.axis1, self.axis2 = j1, j2
+            s = self.settings
             self._two = TwoAxisJoint(j1, j2, self.reference_quat_rel)
-            self.axes_angle = given_angle(self._two)  # not estimated causally
-            if self.settings.axes_angle_deg is not None:  # the user's angle between the axes
-                self._two = self._two.with_angle(math.radians(self.settings.axes_angle_deg))
-                deg = float(self.settings.axes_angle_deg)
-                self.axes_angle = replace(self.axes_angle, angle_deg=deg)
-            self._heading = CausalTwoAxisHeading(self._heading_params, self._two)
+            self._axes_angle = given_angle(self._two)
+            checks = None  # estimated from the data so far, taken over once (the checks)
+            if s.axes_angle_deg is not None:  # the user's angle between the axes
+                self._two = self._two.with_angle(math.radians(s.axes_angle_deg))
+                self._axes_angle = replace(self._axes_angle, angle_deg=float(s.axes_angle_deg))
+            elif s.axes_angle_estimate:
+                checks = (s.axes_angle_max_std_deg, s.axes_angle_max_change_deg)
+            self._heading = CausalTwoAxisHeading(self._heading_params, self._two, checks)
             return
         if self._heading is not None and float(j1 @ self.axis1) < 0:
             j1, j2 = -j1, -j2  # the same hinge: keep the direction already in use
@@ -308,7 +321,7 @@ class HingeTracker:
             self.rest = False
             self.observability = math.nan
             if isinstance(h, CausalTwoAxisHeading):
-                h.push_one(0.0, 0.0, 0.0)
+                h.update(0.0, 0.0, 0.0)
                 self._set_heading(h.x, h.P)
                 self.observability = 0.0
                 online_two_axis.no_output(self)
@@ -333,7 +346,7 @@ class HingeTracker:
             return self.quat_rel
         if isinstance(h, CausalTwoAxisHeading):
             assert self._two is not None
-            return online_two_axis.step_one(self, self._two, h, q1, q2, rest)
+            return online_two_axis.step_one(self, h.joint, h, q1, q2, rest)
         return online_hinge.step_one(self, self._hinge, h, q1, q2, rest)
 
     def _set_heading(self, x: float, P: float) -> float:
@@ -469,7 +482,7 @@ class HingeTracker:
             )
         if isinstance(h, CausalTwoAxisHeading):
             assert self._two is not None
-            return online_two_axis.process(self, self._two, h, q1, q2, rest, reset1 | reset2)
+            return online_two_axis.process(self, h.joint, h, q1, q2, rest, reset1 | reset2)
         return online_hinge.process(self, self._hinge, h, q1, q2, rest, reset1 | reset2)
 
     def dropout_notes(self) -> list[str]:

@@ -50,7 +50,8 @@ def step_one(
     t1, t2 = q1.tolist(), q2.tolist()
     wr, wi, d = joint.measurement_1(t1, t2)
     tr.observability = math.hypot(wr, wi)
-    h.push_one(wr, wi, d, rest)
+    h.update(wr, wi, d + joint.c0, rest)
+    joint = h.joint  # the angle between the axes may have been taken over at this sample
     tr._set_heading(h.x, h.P)
     if not h.started:  # the global search has not decided yet: no estimate
         tr.heading_offset = math.nan
@@ -85,18 +86,26 @@ def process(
     """
     C1, C2 = joint.axis_pairs(q1, q2)  # the measurement and eq. (1) from the same pairs
     w, d = joint.measurements_of_pairs(C1, C2)
+    p = d + joint.c0
     xs, Ps, counts = [], [], []
+    first = h.samples
     for a, b, restart in stretches(resets):
         if restart:
             h.reset()
-        x, P, k = h.push(w[a:b], d[a:b], rest[a:b])
+        x, P, k = h.update_batch_steps(w[a:b], p[a:b], rest[a:b])
         xs.append(x)
         Ps.append(P)
         counts.append(k)
     x, P, k = np.concatenate(xs), np.concatenate(Ps), np.concatenate(counts)
     # δ is constant between window ends: what depends on it alone is computed once per step;
     # before the start it is NaN, and so is eq. (1)
-    q_rel, angles, res, middle = joint.outputs_of_pairs(C1, C2, np.repeat(np.exp(0.5j * x), k))
+    e = np.repeat(np.exp(0.5j * x), k)
+    q_rel, angles, res, middle = joint.outputs_of_pairs(C1, C2, e)
+    cut = None if h.switch_sample is None else h.switch_sample - first - 1
+    if cut is not None and 0 <= cut < len(e):  # the angle taken over in this chunk, at cut:
+        # eq. (1) is the same (the axes stay), the angles and the residual are the new joint's
+        angles[cut:], res[cut:] = h.joint.angles_and_residual(q_rel[cut:])
+        middle[cut:] = h.joint.quat_middle(angles[cut:, 0])
     q_rel = tr._sign.chunk(q_rel)
     return StreamChunk.from_steps(
         x,

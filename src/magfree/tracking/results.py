@@ -244,9 +244,14 @@ class TrackResult(JointOutputs):
         if self.dof == 1 or self.joint_angles is None:
             return self.quat_rel_hinge
         model = TwoAxisJoint(self.axis1, self.axis2, self.reference_quat_rel)
-        if self.axes_angle is not None and self.axes_angle.angle_deg != self.axes_angle.given_deg:
-            model = model.with_angle(np.radians(self.axes_angle.angle_deg))
-        return model.model_quat(self.joint_angles)
+        a = self.axes_angle
+        if a is None or a.angle_deg == a.given_deg:
+            return model.model_quat(self.joint_angles)
+        out = model.with_angle(np.radians(a.angle_deg)).model_quat(self.joint_angles)
+        if np.isfinite(a.since_s):  # causal: the given angle before the switch
+            k = max(0, round(a.since_s * self.rate) - 1)
+            out[:k] = model.model_quat(self.joint_angles[:k])
+        return out
 
 
 JOINT_OUTPUTS = tuple(JointOutputs.__dataclass_fields__)  # the shared fields' names

@@ -1,0 +1,171 @@
+"""The angle between the two axes of a two-axis joint, estimated causally (the data so far).
+
+The causal heading filter (:class:`~magfree.stages.heading_two_axis.CausalTwoAxisHeading`)
+hands each window after the start to :class:`CausalAngle`, which sums the windows to groups
+of ``GROUP_SECONDS`` (the seven :class:`~magfree.stages.two_axis.AngleSums` per group, and
+the filter's δ at the group's end, the first guess of the δ track) and at refresh instants
+runs the offline estimate on them (:func:`~magfree.stages.two_axis_angle.angle_from_pieces`:
+Gauss-Newton on the angle and the δ track together, the same checks: std at most
+``Settings.axes_angle_max_std_deg`` and within ``Settings.axes_angle_max_change_deg`` of the
+given angle). Refresh instants, as the online axis estimate has them
+(:mod:`magfree.tracking.online_axes`), come at intervals that double: the first after
+``FIRST_SECONDS`` of motion since the start, then ``FIRST_SECONDS``, 2×, 4× ... later, at most
+``MAX_INTERVAL_SECONDS`` apart. They are counted in windows, so the per-sample and the chunked
+filter refresh at the same window and switch at the same sample. The first estimate that
+passes the checks is taken over once, from the window that ended the refresh on: the filter's
+δ becomes the estimate's track at that instant and the joint's angle the estimate (the samples
+before keep the given angle: nothing in the past changes). Then the groups are dropped and no
+more refreshes come. Memory until then: 10 numbers per second of motion (about 3 MB per hour);
+a refresh costs about 2 ms for 10 min of groups.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .heading_filter import HeadingParams
+from .heading_two_axis_filter import information_scale
+from .two_axis import AngleSums, TwoAxisJoint
+from .two_axis_angle import angle_from_pieces, given_angle, grouped_params
+
+FloatArray = NDArray[np.float64]
+Sums7 = tuple[float, complex, complex, complex, float, float, float]
+
+FIRST_SECONDS = 10.0  # the first refresh after this much motion since the start, s
+MAX_INTERVAL_SECONDS = 60.0  # refresh intervals double up to this, s
+_FIELDS = ("S1", "S2", "Tp", "Tw", "Upp", "Up", "Uo")
+
+
+class CausalAngle:
+    """The causal estimate of the angle between the axes: the grouped windows so far and the
+    refresh instants.
+
+    Parameters
+    ----------
+    joint : TwoAxisJoint
+        The joint with the given angle.
+    params : HeadingParams
+        The heading filter's (per window).
+    max_std_deg, max_change_deg : float
+        The checks of the estimate (``Settings.axes_angle_max_std_deg``, ``..._change_deg``).
+
+    Attributes
+    ----------
+    angle : AxesAngle
+        The outcome so far: the given angle (with the reason of the last refresh, or that
+        none has come yet) until the switch, then the estimate (``since_s``: when).
+    switched : TwoAxisJoint or None
+        The joint with the estimated angle, once taken over.
+    """
+
+    def __init__(
+        self, joint: TwoAxisJoint, params: HeadingParams, max_std_deg: float, max_change_deg: float
+    ) -> None:
+        self.joint = joint
+        self.coarse = grouped_params(params)
+        self.g = round(self.coarse.dt_block / params.dt_block)  # windows per group
+        self.scale = information_scale(joint, params)
+        self.max_std_deg = max_std_deg
+        self.max_change_deg = max_change_deg
+        self.angle = given_angle(
+            joint, f"not estimated yet: the first estimate after {FIRST_SECONDS:g} s of motion"
+        )
+        self.switched: TwoAxisJoint | None = None
+        self._pieces: list[tuple[list[Sums7], list[float]]] = []  # closed at resets
+        self._rows: list[Sums7] = []  # the groups of the current piece
+        self._deltas: list[float] = []  # δ at the end of each group
+        self._part = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]  # the partial group
+        self._count = 0  # its windows
+        self._interval = max(1, round(FIRST_SECONDS / self.coarse.dt_block))  # groups
+        self._groups = 0  # over all pieces
+        self._next = self._interval
+
+    @property
+    def active(self) -> bool:
+        """Whether windows are still gathered (no switch yet)."""
+        return self.switched is None
+
+    def close_piece(self) -> None:
+        """The heading starts anew (a long dropout): the groups so far are one piece."""
+        if len(self._rows) >= 2:
+            self._pieces.append((self._rows, self._deltas))
+        self._rows, self._deltas = [], []
+        self._part = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]
+        self._count = 0
+
+    def windows_to_refresh(self) -> int:
+        """Windows until (and with) the one that ends the next refresh's group."""
+        return (self._next - self._groups) * self.g - self._count
+
+    def add_window(self, s: Sums7, x: float) -> bool:
+        """One window's sums and the filter's δ after it; True when a refresh is due now."""
+        p = self._part
+        for i in range(7):
+            p[i] += s[i]
+        self._count += 1
+        if self._count < self.g:
+            return False
+        self._rows.append(tuple(p))  # type: ignore[arg-type]
+        self._deltas.append(x)
+        self._part = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]
+        self._count = 0
+        self._groups += 1
+        return self._groups == self._next
+
+    def add_windows(self, sums: AngleSums, x: FloatArray) -> bool:
+        """:meth:`add_window` of windows ``(m,)`` at once (at most :meth:`windows_to_refresh`
+        of them); True when a refresh is due after the last."""
+        m = len(sums)
+        head = min(m, self.g - self._count)
+        cols = [getattr(sums, f) for f in _FIELDS]
+        xl = x.tolist()
+        due = False
+        for k in range(head):
+            due = self.add_window(tuple(c[k] for c in cols), xl[k])  # type: ignore[arg-type]
+        if self._count or head == m:
+            return due
+        n = (m - head) // self.g
+        cut = head + n * self.g
+        if n:
+            grouped = [c[head:cut].reshape(n, self.g).sum(axis=1).tolist() for c in cols]
+            self._rows.extend(zip(*grouped, strict=True))  # type: ignore[arg-type]
+            self._deltas.extend(xl[head + self.g - 1 : cut : self.g])
+            self._groups += n
+            due = self._groups == self._next
+        for k in range(cut, m):
+            self.add_window(tuple(c[k] for c in cols), xl[k])  # type: ignore[arg-type]
+        return due
+
+    def refresh(self, seconds: float) -> float | None:
+        """The estimate on the groups so far (``seconds``: the time of the refresh, s).
+
+        Returns δ at this instant with the estimated angle when it passes the checks and is
+        taken over (:attr:`switched`, :attr:`angle`), else None (:attr:`angle` says why).
+        """
+        self._interval = min(2 * self._interval, round(MAX_INTERVAL_SECONDS / self.coarse.dt_block))
+        self._next = self._groups + self._interval
+        if len(self._rows) < 2:  # δ now is of the current piece: it must be in the estimate
+            return None
+        pieces = [*self._pieces, (self._rows, self._deltas)]
+        arrays = []
+        for rows, deltas in pieces:
+            if len(rows) < 2:
+                continue
+            table = np.array(rows)  # (groups, 7) complex
+            cols = [table[:, i] if i in (1, 2, 3) else table[:, i].real for i in range(7)]
+            arrays.append((AngleSums(*cols), np.array(deltas)))
+        angle, tracks = angle_from_pieces(
+            self.joint, arrays, self.scale, self.coarse, self.max_std_deg, self.max_change_deg
+        )
+        if not angle.estimated:
+            why = f"after {seconds:.1f} s: {angle.reason}" if angle.reason else ""
+            self.angle = replace(angle, reason=why)
+            return None
+        self.angle = replace(angle, since_s=seconds)
+        self.switched = self.joint.with_angle(math.radians(angle.angle_deg))
+        self._pieces, self._rows, self._deltas = [], [], []
+        return float(tracks[-1][-1])
