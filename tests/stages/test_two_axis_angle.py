@@ -94,7 +94,16 @@ def test_an_angle_far_from_the_given_one_is_refused_and_no_segment_is_no_estimat
     far = GIVEN.with_angle(math.radians(70.0))  # the user's axes 20° off the real ones
     angle = ta.estimate_axes_angle(far, [h2.measure_segment(q1, q2, far, params)], params, 1.0, 5.0)
     assert not angle.estimated and angle.angle_deg == pytest.approx(70.0)
-    assert "check the axes" in angle.reason or "does not identify" in angle.reason
+    # at the search's edge, far beyond its std: the motion contradicts the given angle
+    assert angle.contradicted and "contradicts" in angle.reason and "parts" in angle.reason
+    assert "does not fit the motion" in angle.refusal()
+    # 8° off, beyond the 5° accepted but inside the search: kept with a word, not refused
+    near = GIVEN.with_angle(math.radians(82.0))
+    angle = ta.estimate_axes_angle(
+        near, [h2.measure_segment(q1, q2, near, params)], params, 1.0, 5.0
+    )
+    assert not angle.estimated and not angle.contradicted and "check the axes" in angle.reason
+    assert abs(angle.estimate_deg - 90.0) < 0.5
     none = ta.estimate_axes_angle(GIVEN, [], params, 1.0, 10.0)
     assert not none.estimated and math.isnan(none.estimate_deg) and none.reason
 

@@ -227,6 +227,23 @@ def test_the_angle_between_the_axes_is_estimated_offline_and_can_be_given_or_kep
     assert not held.axes_angle.estimated and held.axes_angle.angle_deg == pytest.approx(90.0)
 
 
+@pytest.mark.parametrize("causal", [False, True], ids=["offline", "causal"])
+def test_a_hinge_tracked_with_two_axes_of_a_wrong_angle_is_refused(causal):
+    # a hinge, tracked as a two-axis joint: axis1 its axis, axis2 90° from axis1 in the
+    # coordinates but 124° from the real hinge axis in S2. The joint fits no fixed 90°; the
+    # heading read from it was 40° off, with a small residual (exit 0 before)
+    rec = simulate_hinge(duration=60.0, rate=50.0, seed=2)
+    j2 = np.cross(rec.axis1, [0.3, 0.5, 0.8])
+    j2 /= np.linalg.norm(j2)
+    assert np.degrees(np.arccos(rec.axis2 @ j2)) > 120.0
+    with pytest.raises(ValueError, match=r"axis1/axis2: the given angle .* does not fit the"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", magfree.MagfreeWarning)
+            magfree.track(
+                rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, j2, causal, dof=2
+            )
+
+
 def test_settings_of_the_angle_are_checked():
     with pytest.raises(ValueError, match=r"Settings\.axes_angle_deg"):
         magfree.Settings(axes_angle_deg=5.0)

@@ -67,6 +67,13 @@ GROUP_SECONDS = 1.0  # the profile is evaluated on windows summed to this length
 # standard deviations: an estimate that agrees with the given angle would only add its own
 # error (a simulated 90° chain: 0.13° → 0.17° offline, 0.29 → 0.38° causal with 90.18 ± 0.62°)
 AGREE_STD = 2.0
+# ... and it contradicts the given angle (track refuses) when it lies at the search's edge
+# (MAX_SEARCH_DEG from it) and more than this many standard deviations from it (or every
+# quarter beyond Settings.axes_angle_max_change_deg on the same side). Measured: hinges tracked
+# with 2-DoF axes whose angle is 31–133° off: 105° ± 0.9–15° at the edge, quarters 119–180°
+# (errors 40–117°); DIODEM's real joints at most 12.8° off the nominal 90° (offline 77.2° ±
+# 4.8°; causally after 37 s 78.4° ± 0.7°, quarters 78–79°: hence the edge, not the std alone)
+CONTRADICT_STD = 5.0
 
 
 @dataclass(frozen=True)
@@ -89,6 +96,9 @@ class AxesAngle:
     since_s : float
         Causal: the time from which the estimate was used, s (the samples before kept the
         given angle: nothing in the past changes); NaN offline, where it is used throughout.
+    contradicted : bool
+        The motion contradicts the given angle (far beyond its uncertainty and the change
+        accepted): the axes do not fit the joint, and :func:`magfree.track` refuses.
     """
 
     angle_deg: float
@@ -98,11 +108,19 @@ class AxesAngle:
     estimated: bool = False
     reason: str = ""
     since_s: float = math.nan
+    contradicted: bool = False
 
     @property
     def method(self) -> str:
         """``"estimated"`` or ``"given"``."""
         return "estimated" if self.estimated else "given"
+
+    def refusal(self) -> str:
+        """The one-line reason :func:`magfree.track` refuses with when :attr:`contradicted`."""
+        return (
+            f"axis1/axis2: the given angle between the joint axes, {self.given_deg:.1f}°, does "
+            f"not fit the motion ({self.reason}); no output"
+        )
 
     def message(self) -> str:
         """One line for the result's warnings when the estimate was computed but not used, or
@@ -335,6 +353,28 @@ def angle_from_pieces(
     formal, std = std, math.hypot(std, scatter)
     est, given = math.degrees(theta), math.degrees(theta0)
     out = {"given_deg": given, "estimate_deg": est, "std_deg": std}
+    off = est - given
+    edge = theta in (lo, hi)
+    # the given angle contradicted: the estimate at the search's edge (MAX_SEARCH_DEG from
+    # it) and either far beyond its std or every quarter beyond max_change on the same side
+    side = [math.degrees(f) - given for f in fits]
+    quarters_far = len(side) > 1 and all(x * off > 0 and abs(x) > max_change_deg for x in side)
+    if edge and (abs(off) > CONTRADICT_STD * std or quarters_far):
+        at = "at least "
+        reason = (
+            f"the motion contradicts it: the angle between the axes fits {at}{abs(off):.0f}° "
+            f"{'more' if off > 0 else 'less'} (estimate {est:.1f}° ± {std:.1f}°"
+            + (
+                f", the {len(fits)} parts of the recording {math.degrees(min(fits)):.0f}° to "
+                f"{math.degrees(max(fits)):.0f}°"
+                if quarters_far
+                else ""
+            )
+            + "): axis1/axis2 (or the zero pose) do not fit this joint, and the heading read "
+            "from them would be wrong by about as much (a hinge: track it with dof=1; "
+            "axes right but their angle not: give it, Settings.axes_angle_deg)"
+        )
+        return AxesAngle(angle_deg=given, reason=reason, contradicted=True, **out), tracks
     if not std <= max_std_deg:
         if scatter > formal:
             why = (

@@ -57,7 +57,8 @@ class CausalAngle:
     ----------
     angle : AxesAngle
         The outcome so far: the given angle (with the reason of the last refresh, or that
-        none has come yet) until the switch, then the estimate (``since_s``: when).
+        none has come yet) until the switch, then the estimate (``since_s``: when); or the
+        given angle contradicted by the motion (``contradicted``; no more refreshes).
     switched : TwoAxisJoint or None
         The joint with the estimated angle, once taken over.
     """
@@ -86,8 +87,9 @@ class CausalAngle:
 
     @property
     def active(self) -> bool:
-        """Whether windows are still gathered (no switch yet)."""
-        return self.switched is None
+        """Whether windows are still gathered (no switch yet, and the given angle not
+        contradicted)."""
+        return self.switched is None and not self.angle.contradicted
 
     def close_piece(self) -> None:
         """The heading starts anew (a long dropout): the groups so far are one piece."""
@@ -164,6 +166,8 @@ class CausalAngle:
         if not angle.estimated:
             why = f"after {seconds:.1f} s: {angle.reason}" if angle.reason else ""
             self.angle = replace(angle, reason=why)
+            if angle.contradicted:  # said once; no more refreshes
+                self._pieces, self._rows, self._deltas = [], [], []
             return None
         self.angle = replace(angle, since_s=seconds)
         self.switched = self.joint.with_angle(math.radians(angle.angle_deg))

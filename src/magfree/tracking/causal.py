@@ -53,8 +53,11 @@ def track_causal(
                 "short for the global search of the 2-DoF heading: no output"
             )
         found += notes.heading_starts([start], c.heading_offset, rate, causal=True)
-        if tracker.axes_angle is not None:  # the causal angle estimate: taken over, or why not
-            found.append(tracker.axes_angle.message())
+        angle = tracker.axes_angle
+        if angle is not None:  # the causal angle estimate: taken over, or why not
+            if angle.contradicted:
+                raise ValueError(angle.refusal())
+            found.append(angle.message())
     vertical = "both axes near vertical" if dof == 2 else "hinge axis near vertical"
     found.append(
         quality.describe_phases(

@@ -248,6 +248,8 @@ def track(
                 h2.measure_segment(q1[a:b], q2[a:b], two, params, rest[a:b]) for a, b in segments
             ]
         two, angle = _axes_angle(two, measured, params, settings)
+        if angle.contradicted:
+            raise ValueError(angle.refusal())
         model = two
         found.append(angle.message())
     for i, (a, b) in enumerate(segments):
