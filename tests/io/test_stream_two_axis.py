@@ -68,3 +68,17 @@ def test_dof2_events_name_both_axes_near_vertical(monkeypatch, capsys):
     err = capsys.readouterr().err
     assert code == 0, err
     assert "(both axes near vertical): held" in err and "hinge axis" not in err
+
+
+def test_dof2_stream_says_once_when_the_axes_do_not_fit(monkeypatch, capsys):
+    import dataclasses
+
+    rec = simulate_hinge(duration=60.0, rate=50.0, seed=1, dof=2)
+    swapped = dataclasses.replace(rec, axis1=rec.axis2, axis2=rec.axis1)
+    monkeypatch.setattr(sys, "stdin", io.StringIO("\n".join(_text(_rows(rec))) + "\n"))
+    code = main(["stream", "--rate", "50", *_axes(swapped), "--dof", "2"])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    # one event line with its time (and no second copy as a Python warning)
+    assert err.count("the given joint axes do not fit the motion") == 1
+    assert "s (median over the output so far)" in err

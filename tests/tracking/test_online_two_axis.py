@@ -115,3 +115,37 @@ def test_track_causal_refuses_a_recording_too_short_to_find_the_heading():
             magfree.track(
                 r.gyr1, r.acc1, r.gyr2, r.acc2, r.rate, r.axis1, r.axis2, causal=True, dof=2
             )
+
+
+@pytest.mark.parametrize("dof", [1, 2])
+def test_the_live_tracker_says_once_when_the_given_axes_do_not_fit(dof):
+    import dataclasses
+
+    r = simulate_hinge(duration=60.0, rate=50.0, seed=1, dof=dof)
+    if dof == 2:  # the two axes swapped: every other check passes
+        wrong = dataclasses.replace(r, axis1=r.axis2, axis2=r.axis1)
+    else:  # sensor 2's axis in the wrong sign and frame: a hinge axis the motion does not fit
+        wrong = dataclasses.replace(r, axis2=np.array([r.axis2[1], -r.axis2[2], r.axis2[0]]))
+    said = {}
+    for name, rec in (("right", r), ("wrong", wrong)):
+        for path in ("samples", "chunks"):
+            tr = magfree.HingeTracker(rec.rate, rec.axis1, rec.axis2, dof=dof)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", magfree.MagfreeWarning)
+                if path == "samples":
+                    for k in range(len(rec.t)):
+                        tr.update(rec.gyr1[k], rec.acc1[k], rec.gyr2[k], rec.acc2[k])
+                else:
+                    for a in range(0, len(rec.t), 777):
+                        b = a + 777
+                        tr.update_batch(rec.gyr1[a:b], rec.acc1[a:b], rec.gyr2[a:b], rec.acc2[a:b])
+            fit = [m for m in tr.notes if "do not fit" in m]
+            said[name, path] = fit
+            assert all(m in [str(w.message) for w in caught] for m in fit)  # warned too
+    assert not said["right", "samples"] and not said["right", "chunks"]
+    (note,) = said["wrong", "samples"]
+    assert said["wrong", "chunks"] == [note]  # the same check at the same sample, once
+    # checked after 30 s of output, then every 10 s: said at one of them, with its time
+    t = float(note.split(" s ")[0].removeprefix("t = "))
+    assert 30.0 <= t <= 60.0 and "median over the output so far" in note
+    assert ("joint axes" if dof == 2 else "hinge axes") in note

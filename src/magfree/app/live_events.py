@@ -1,6 +1,7 @@
 """What the live tracker says while it runs, one line per event (:class:`Events`): estimating
 the axes, axes converged (with their certainty), long dropouts, phases where δ is not
-observable."""
+observable, and the tracker's own notes (``HingeTracker.notes``: the given axes do not fit the
+motion; a two-axis joint's angle between the axes taken over, or contradicted)."""
 
 from __future__ import annotations
 
@@ -37,6 +38,8 @@ class Events:
         self.bridged = 0  # dropouts short enough to be bridged
         self.long_dropouts = 0
         self.finite_outputs = 0
+        self._notes = 0  # the tracker's notes said so far
+        tracker.warn_notes = False  # said here, as events
         if self.estimating:
             notify(
                 "estimating the hinge axes from the motion: the output is NaN until they "
@@ -54,6 +57,9 @@ class Events:
             self._end_dropout(t, rate)
         if tr.quat_rel[0] == tr.quat_rel[0]:  # not NaN
             self.finite_outputs += 1
+        while self._notes < len(tr.notes):  # the axes do not fit, the angle taken over, ...
+            self.notify(tr.notes[self._notes])
+            self._notes += 1
         rating = tr.rating
         if rating < LOW_RATING:
             if self._low_since is None:

@@ -27,6 +27,7 @@ def track_causal(
 ) -> TrackResult:
     tracker = HingeTracker(rate, j1, j2, settings, reference_quat_rel=ref, dof=dof)
     tracker.screen.done = True  # track() applied magfree.inputs.plausibility to the arrays
+    tracker.warn_notes = False  # what it says while running is said below, of the whole
     tracker.update_batch(arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"])
     c = tracker.last_chunk
     found = screened + notes.input_notes(arrays, rate)

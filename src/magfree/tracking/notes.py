@@ -71,8 +71,11 @@ def axes_fit(residual: FloatArray, given: bool, limit: float, what: str = "hinge
     if not given or not res.size:
         return ""
     median = float(np.degrees(np.median(res)))
-    if median <= limit:
-        return ""
+    return "" if median <= limit else fit_message(median, limit, what)
+
+
+def fit_message(median: float, limit: float, what: str = "hinge axes") -> str:
+    """The note of :func:`axes_fit` for a median residual ``median`` above ``limit`` (deg)."""
     if what == "joint axes":
         check = (
             "check axis1 (in sensor 1's frame) and axis2 (in sensor 2's) against the sensors' "

@@ -24,7 +24,7 @@ from dataclasses import fields, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..inputs import dropouts, plausibility, validate
+from ..inputs import dropouts, plausibility, quality, validate
 from ..inputs.stream_watch import StreamWatch
 from ..settings import Settings
 from ..stages import fusion
@@ -34,8 +34,9 @@ from ..stages.heading_two_axis import CausalTwoAxisHeading, HeadingStart
 from ..stages.hinge import Hinge
 from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle, given_angle
-from . import online_hinge, online_two_axis
+from . import notes, online_hinge, online_two_axis
 from .continuity import SignContinuity
+from .fit_watch import FitWatch
 from .online_axes import OnlineAxes
 from .results import StreamChunk
 
@@ -164,11 +165,20 @@ class HingeTracker:
         self.axis1 = self.axis2 = np.full(3, np.nan)
         self._online: OnlineAxes | None = None  # the online axis estimate and its schedule
         self._estimator: HingeAxisEstimator | None = None
+        # what the tracker says while it runs, once each (also as MagfreeWarning when
+        # warn_notes): the given axes do not fit, the angle between the axes taken over or
+        # contradicted
+        self.notes: list[str] = []
+        self.warn_notes = True
+        self._fit: FitWatch | None = None
+        self._angle_said = False
         if axis1 is None:
             self._online = OnlineAxes(self.rate, self.settings, self._take_axes)
             self._estimator = self._online.estimator
         else:
             self._use_axes(validate.unit_axis(axis1, "axis1"), validate.unit_axis(axis2, "axis2"))
+            what = "joint axes" if dof == 2 else "hinge axes"
+            self._fit = FitWatch(self.rate, notes.fit_limit(self.settings, dof), what)
         self.quat_rel: FloatArray = _NAN4.copy()
         self.quat1: FloatArray = _NAN4.copy()
         self.quat2: FloatArray = _NAN4.copy()
@@ -284,7 +294,32 @@ class HingeTracker:
         q = self._track_sample(g1, a1, g2, a2)
         if self._online is not None:
             self._online.after_sample(self.n, stepwise=True)
+        if self._fit is not None:
+            self._note(self._fit.add_one(self.residual, self.n))
+        if not self._angle_said and self.dof == 2:
+            self._angle_news()
         return q
+
+    def _note(self, message: str) -> None:
+        """Say ``message`` (once: the callers say each thing once), unless ''."""
+        if message:
+            self.notes.append(message)
+            if self.warn_notes:
+                quality.warn(message)
+
+    def _angle_news(self) -> None:
+        """The angle between the axes taken over, or contradicted by the motion: said once."""
+        h = self._heading
+        if not isinstance(h, CausalTwoAxisHeading) or h.angle is None or h.angle.active:
+            return
+        self._angle_said = True
+        a = h.angle.angle
+        if a.contradicted:
+            self._note(
+                f"{a.refusal().removesuffix('; no output')}: the output is not to be trusted"
+            )
+        else:
+            self._note(a.message())
 
     def _track_sample(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
@@ -420,6 +455,10 @@ class HingeTracker:
                 }
             )
         self.last_chunk = chunk
+        if self._fit is not None:
+            self._note(self._fit.add(chunk.residual, self.n - n))
+        if not self._angle_said and self.dof == 2:
+            self._angle_news()
         if n:
             self.quat_rel = chunk.quat_rel[-1]
             self.quat1, self.quat2 = chunk.quat1[-1], chunk.quat2[-1]
