@@ -108,6 +108,16 @@ def test_batch_dof2_writes_both_angles(two, tmp_path, capsys):
     assert tuple(read_result(out / "one.csv")) == FILE_COLUMNS_2DOF
     summary = (out / "summary.csv").read_text(encoding="utf-8")
     assert "# joint: two-axis (dof=2)" in summary and "angle1 = angle2 = 0" in summary
+    # β's range and the angle between the axes the tracker used, beside α's range
+    lines = [ln for ln in summary.splitlines() if not ln.startswith("#")]
+    row = dict(zip(lines[0].split(","), lines[1].split(","), strict=True))
+    r = _library(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec)
+    beta = np.degrees(r.joint_angles[:, 1])
+    assert float(row["angle2_min_deg"]) == pytest.approx(np.nanmin(beta), abs=0.01)
+    assert float(row["angle2_max_deg"]) == pytest.approx(np.nanmax(beta), abs=0.01)
+    assert float(row["axes_angle_deg"]) == pytest.approx(r.axes_angle.angle_deg, abs=0.01)
+    assert row["axes_angle_source"] == r.axes_angle.method
+    assert "axes_angle_source" in stdout  # the printed table has them too
     code, stdout, err = run_cli(args + ["--no-progress"], capsys)
     assert code == 0 and "skipped (done)" in stdout, err  # the same run again is done
     code, _, err = run_cli(["batch", data, "--dof", "2", "--out-dir", out], capsys)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import glob
 import json
+import math
 import os
 import sys
 import time
@@ -52,7 +53,19 @@ SUMMARY_COLUMNS = (
     "excess_deg",
     "truth_offset_ms",
 )
+# --dof 2: the range of the second angle and the angle between the axes the tracker used
+# (given, or estimated from the motion: offline, or causally from a time on)
+TWO_AXIS_COLUMNS = ("angle2_min_deg", "angle2_max_deg", "axes_angle_deg", "axes_angle_source")
 _NOT_RECORDINGS = ("truth.csv", "summary.csv")
+
+
+def summary_columns(dof: int = 1) -> tuple[str, ...]:
+    """The summary's columns: :data:`SUMMARY_COLUMNS`, for ``dof=2`` with
+    :data:`TWO_AXIS_COLUMNS` after the first angle's range."""
+    if dof == 1:
+        return SUMMARY_COLUMNS
+    k = SUMMARY_COLUMNS.index("angle_max_deg") + 1
+    return SUMMARY_COLUMNS[:k] + TWO_AXIS_COLUMNS + SUMMARY_COLUMNS[k:]
 
 
 @dataclass(frozen=True)
@@ -240,9 +253,24 @@ def _is_done(job: Job, summary_file: Path) -> bool:
     return saved.get("settings") == _settings_key(job) and saved.get("status") == "ok"
 
 
-def _row(name: str, status: str, fig=None, truth_offset_s: float | None = None) -> dict:
-    row = dict.fromkeys(SUMMARY_COLUMNS, "")
+def _row(
+    name: str,
+    status: str,
+    fig=None,
+    truth_offset_s: float | None = None,
+    dof: int = 1,
+    angle=None,
+) -> dict:
+    row = dict.fromkeys(summary_columns(dof), "")
     row["recording"], row["status"] = name, status
+    if fig is not None and fig.angle2_range_deg is not None:
+        row.update(
+            angle2_min_deg=round(fig.angle2_range_deg[0], 2),
+            angle2_max_deg=round(fig.angle2_range_deg[1], 2),
+        )
+    if angle is not None:  # the AxesAngle of a two-axis joint
+        since = "" if math.isnan(angle.since_s) else f" from {angle.since_s:.1f} s"
+        row.update(axes_angle_deg=round(angle.angle_deg, 2), axes_angle_source=angle.method + since)
     if fig is not None:
         row.update(
             samples=fig.samples,
@@ -277,11 +305,11 @@ def work(name: str, job: Job, summary_file: Path) -> tuple[dict, list[str]]:
             metadata = out.metadata
             offset = out.synced.offset_s if out.synced is not None else None
             fig = report.figures(out.result, out.aligned.t, out.truth, offset)
-            row = _row(name, "ok", fig, offset)
+            row = _row(name, "ok", fig, offset, job.dof, out.result.axes_angle)
         except (ValueError, OSError) as exc:
-            row = _row(name, "error: " + " ".join(str(exc).split()))
+            row = _row(name, "error: " + " ".join(str(exc).split()), dof=job.dof)
         except Exception as exc:  # a bug: report it in the table, keep the batch going
-            row = _row(name, f"internal error: {type(exc).__name__}: {exc}")
+            row = _row(name, f"internal error: {type(exc).__name__}: {exc}", dof=job.dof)
         caught = [" ".join(str(w.message).split()) for w in record]
     saved = {
         "settings": _settings_key(job),
@@ -330,10 +358,15 @@ class Progress:
         self.stream.flush()
 
 
+def _columns_of(rows: list[dict]) -> tuple[str, ...]:
+    """The columns of a summary's rows: a two-axis joint's if any row has them."""
+    return summary_columns(2 if any(TWO_AXIS_COLUMNS[0] in r for r in rows) else 1)
+
+
 def format_summary(rows: list[dict]) -> str:
     """The summary rows as an aligned text table."""
-    head = list(SUMMARY_COLUMNS)
-    body = [[str(r[c]) for c in head] for r in rows]
+    head = list(_columns_of(rows))
+    body = [[str(r.get(c, "")) for c in head] for r in rows]
     widths = [max(len(x[i]) for x in [head, *body]) for i in range(len(head))]
     widths[1] = min(widths[1], 40)
     lines = []
@@ -348,11 +381,12 @@ def format_summary(rows: list[dict]) -> str:
 
 def summary_csv(rows: list[dict], comments: list[str] | None = None) -> str:
     """The summary rows as CSV text (status quoted), after ``# `` comment lines."""
-    lines = [f"# {c}" for c in comments or []] + [",".join(SUMMARY_COLUMNS)]
+    head = _columns_of(rows)
+    lines = [f"# {c}" for c in comments or []] + [",".join(head)]
     for r in rows:
         cells = []
-        for c in SUMMARY_COLUMNS:
-            v = str(r[c])
+        for c in head:
+            v = str(r.get(c, ""))
             cells.append('"' + v.replace('"', "'") + '"' if ("," in v or '"' in v) else v)
         lines.append(",".join(cells))
     return "\n".join(lines) + "\n"
@@ -378,7 +412,12 @@ def _summary_comments(axis1, axis2, options: BatchOptions) -> list[str]:
         f"axes: {axes}",
         f"mode: {'causal' if options.causal else 'offline'}",
         *(
-            ["joint: two-axis (dof=2); angle_min_deg, angle_max_deg: of angle1 (α)"]
+            [
+                "joint: two-axis (dof=2); angle_min_deg, angle_max_deg: of angle1 (α), "
+                "angle2_min_deg, angle2_max_deg: of angle2 (β); axes_angle_deg: the angle "
+                "between the axes tracked with, axes_angle_source: given or estimated from the "
+                "motion (causal: from a time on, the given angle before)"
+            ]
             if options.dof == 2
             else []
         ),
