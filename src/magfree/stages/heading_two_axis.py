@@ -340,6 +340,41 @@ class CausalTwoAxisHeading:
         self.x = delta
         self.switch_sample = self.samples
 
+    def _window_sums(self, w: ComplexArray, p: FloatArray, rest: BoolArray) -> AngleSums:
+        """The chunk's complete windows: their :class:`AngleSums` while the angle may still
+        change; else the four sums at the joint's angle, as ``AngleSums`` whose ``.at`` is
+        right at that angle only (cheaper)."""
+        ri = self.params.rest_information
+        if self.angle is not None and self.angle.active:
+            return TwoAxisJoint.angle_sums_of(w, p, self.params.block, ri, rest)
+        d = np.where(w != 0, p - self.joint.c0, 0.0)  # samples without w measure nothing
+        s = TwoAxisJoint.window_sums(w, d, self.params.block, ri, rest)
+        zero = np.zeros(len(s))
+        return AngleSums(s.S1, s.S2, s.T, zero, s.U, zero, zero)
+
+    def _refreshes_in(self, part: AngleSums, x: FloatArray, i: int, m: int) -> int:
+        """The windows ``i:m`` of a chunk (their sums ``part`` and δ ``x`` after each, filtered
+        at the current angle) handed to the angle estimate, with its refreshes among them;
+        returns the chunk window after the one at which the angle was taken over (``m``: not
+        taken over; the filter's δ after it is then anew). Counts the samples."""
+        B = self.params.block
+        base = self.samples  # samples up to the end of window i - 1
+        a = 0  # windows of part handed over
+        while a < m - i:
+            ang = self.angle
+            if ang is None or not ang.active:
+                break
+            b = min(m - i, a + ang.windows_to_refresh())
+            due = ang.add_windows(part.window_range(a, b), x[a:b])
+            a = b
+            if due:
+                self.samples = base + a * B
+                self._refresh()
+                if self.switch_sample == self.samples:
+                    return i + a
+        self.samples = base + (m - i) * B
+        return m
+
     def update_batch(
         self, w: ComplexArray, p: FloatArray, rest: BoolArray | None = None
     ) -> tuple[FloatArray, FloatArray]:
@@ -372,9 +407,7 @@ class CausalTwoAxisHeading:
         if self._count != 0:  # no window ended in this chunk
             return np.array([before[0]]), np.array([before[1]]), np.array([n])
         xs, Ps = [before[0], self.x], [before[1], self.P]
-        sums = TwoAxisJoint.angle_sums_of(
-            w[head:], p[head:], B, self.params.rest_information, flags[head:]
-        )
+        sums = self._window_sums(w[head:], p[head:], flags[head:])
         m = len(sums)
         i = 0
         cols = [getattr(sums, f) for f in ("S1", "S2", "Tp", "Tw", "Upp", "Up", "Uo")]
@@ -385,18 +418,16 @@ class CausalTwoAxisHeading:
             Ps.append(self.P)
             i += 1
         pieces = [np.array(xs), np.array(Ps)]
-        while i < m:  # one EKF step per window, as _end_window does, to each refresh
-            ang = self.angle if self.angle is not None and self.angle.active else None
-            j = m if ang is None else min(m, i + ang.windows_to_refresh())
-            part = sums.window_range(i, j)
+        while i < m:  # one EKF step per window, as _end_window does
+            part = sums.window_range(i, m)
             x, P = filter_windows(part.at(self.joint.c0), self.scale, self.params, self.x, self.P)
-            self.x, self.P = float(x[-1]), float(P[-1])
-            self.samples += (j - i) * B
-            if ang is not None and ang.add_windows(part, x):
-                self._refresh()
-                x[-1] = self.x  # the window that ended the refresh holds the new δ
-            pieces += [x, P]
-            i = j
+            i = self._refreshes_in(part, x, i, m)  # where the angle was taken over (else m)
+            pieces += [x[: len(x) - (m - i)], P[: len(P) - (m - i)]]
+            if i < m:  # the window that ended the refresh holds the new δ; the rest anew
+                pieces[-2][-1] = self.x
+                self.P = float(pieces[-1][-1])
+            else:
+                self.x, self.P = float(x[-1]), float(P[-1])
         x_all = np.concatenate(pieces[0::2])
         P_all = np.concatenate(pieces[1::2])
         tail = n - head - m * B  # samples of the new partial window

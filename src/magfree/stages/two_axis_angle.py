@@ -338,13 +338,16 @@ def angle_from_pieces(
     coarse: HeadingParams,
     max_std_deg: float,
     max_change_deg: float,
+    start: float | None = None,
 ) -> tuple[AxesAngle, list[FloatArray]]:
     """:func:`estimate_axes_angle` of grouped window sums and δ tracks at the given angle
-    (``coarse``: :func:`grouped_params`); also the δ tracks at the estimate (per group, rad)."""
+    (``coarse``: :func:`grouped_params`); also the δ tracks at the estimate (per group, rad).
+    ``start``: the angle the Gauss-Newton iterations start from (rad; default the given)."""
     theta0 = math.acos(joint.c0)
     span = math.radians(MAX_SEARCH_DEG)
     lo, hi = max(theta0 - span, 0.01), min(theta0 + span, math.pi - 0.01)
-    theta, std, fits, tracks = joint_fit(pieces, theta0, (lo, hi), scale, coarse)
+    first = theta0 if start is None or not lo <= start <= hi else start
+    theta, std, fits, tracks = joint_fit(pieces, first, (lo, hi), scale, coarse)
     # the quarters of the motion: their scatter shows what the constraint's own residuals do
     # not (a model error that depends on the poses)
     scatter = 0.0

@@ -10,13 +10,13 @@ Gauss-Newton on the angle and the δ track together, the same checks: std at mos
 given angle). Refresh instants, as the online axis estimate has them
 (:mod:`magfree.tracking.online_axes`), come at intervals that double: the first after
 ``FIRST_SECONDS`` of motion since the start, then ``FIRST_SECONDS``, 2×, 4× ... later, at most
-``MAX_INTERVAL_SECONDS`` apart. They are counted in windows, so the per-sample and the chunked
+``MAX_INTERVAL_SECONDS`` apart (7 in the first 10 min, each about 1 ms for 10 min of
+groups). They are counted in windows, so the per-sample and the chunked
 filter refresh at the same window and switch at the same sample. The first estimate that
 passes the checks is taken over once, from the window that ended the refresh on: the filter's
 δ becomes the estimate's track at that instant and the joint's angle the estimate (the samples
 before keep the given angle: nothing in the past changes). Then the groups are dropped and no
-more refreshes come. Memory until then: 10 numbers per second of motion (about 3 MB per hour);
-a refresh costs about 2 ms for 10 min of groups.
+more refreshes come. Memory until then: 10 numbers per second of motion (about 3 MB per hour).
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ FloatArray = NDArray[np.float64]
 Sums7 = tuple[float, complex, complex, complex, float, float, float]
 
 FIRST_SECONDS = 10.0  # the first refresh after this much motion since the start, s
-MAX_INTERVAL_SECONDS = 60.0  # refresh intervals double up to this, s
+MAX_INTERVAL_SECONDS = 120.0  # refresh intervals double up to this, s
 _FIELDS = ("S1", "S2", "Tp", "Tw", "Upp", "Up", "Uo")
 
 
@@ -160,8 +160,15 @@ class CausalAngle:
             table = np.array(rows)  # (groups, 7) complex
             cols = [table[:, i] if i in (1, 2, 3) else table[:, i].real for i in range(7)]
             arrays.append((AngleSums(*cols), np.array(deltas)))
+        last = self.angle.estimate_deg  # the last refresh's: most of the way (NaN: none)
         angle, tracks = angle_from_pieces(
-            self.joint, arrays, self.scale, self.coarse, self.max_std_deg, self.max_change_deg
+            self.joint,
+            arrays,
+            self.scale,
+            self.coarse,
+            self.max_std_deg,
+            self.max_change_deg,
+            None if math.isnan(last) else math.radians(last),
         )
         if not angle.estimated:
             why = f"after {seconds:.1f} s: {angle.reason}" if angle.reason else ""
