@@ -196,6 +196,7 @@ def test_track_warns_on_slow_motion_in_deg_s(rec):
         magfree.track(slow, rec.acc1, rec.gyr2 / 10, rec.acc2, rec.rate / 10, rec.axis1, rec.axis2)
 
 
+@pytest.mark.filterwarnings(FIT_TOO)  # garbage in: the live tracker's fit check says so too
 def test_hinge_tracker_tells_slow_deg_s_by_the_accelerometer(rec):
     tr = magfree.HingeTracker(rec.rate / 10, rec.axis1, rec.axis2)
     with pytest.warns(

@@ -359,6 +359,8 @@ def test_stdin_to_lsl_out_alongside_stdout(monkeypatch, capsys):
     assert _labels(info) == [c for c, _, _ in lsl.OUT_CHANNELS]
 
 
+# 20 s of motion does not identify the angle between the axes: the given one kept, said
+@pytest.mark.filterwarnings("ignore:angle between the joint axes")
 def test_dof2_stdin_to_lsl_out_has_both_angles(monkeypatch, capsys):
     from magfree.sim.simulate import simulate_hinge
 

@@ -81,4 +81,4 @@ def test_dof2_stream_says_once_when_the_axes_do_not_fit(monkeypatch, capsys):
     assert code == 0, err
     # one event line with its time (and no second copy as a Python warning)
     assert err.count("the given joint axes do not fit the motion") == 1
-    assert "s (median over the output so far)" in err
+    assert "(the median of the output up to t = " in err

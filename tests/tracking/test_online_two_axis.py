@@ -146,6 +146,6 @@ def test_the_live_tracker_says_once_when_the_given_axes_do_not_fit(dof):
     (note,) = said["wrong", "samples"]
     assert said["wrong", "chunks"] == [note]  # the same check at the same sample, once
     # checked after 30 s of output, then every 10 s: said at one of them, with its time
-    t = float(note.split(" s ")[0].removeprefix("t = "))
-    assert 30.0 <= t <= 60.0 and "median over the output so far" in note
-    assert ("joint axes" if dof == 2 else "hinge axes") in note
+    assert note.startswith(f"the given {'joint' if dof == 2 else 'hinge'} axes do not fit")
+    t = float(note.split("the median of the output up to t = ")[1].removesuffix(" s)"))
+    assert 30.0 <= t <= 60.0

@@ -91,5 +91,5 @@ class FitWatch:
         if median <= self.limit_deg:
             return ""
         note = notes.fit_message(median, self.limit_deg, self.what)
-        self.message = f"t = {n / self.rate:.1f} s (median over the output so far): {note}"
+        self.message = f"{note} (the median of the output up to t = {n / self.rate:.1f} s)"
         return self.message
