@@ -121,7 +121,8 @@ def test_the_joint_fit_is_the_minimum_of_the_profile():
         [(sums, track)], math.radians(90.0), (1.2, 1.9), scale, coarse
     )
     assert abs(math.degrees(theta) - 86.0) < 0.5 and len(quarters) == ta.PARTS
-    assert math.degrees(theta) == pytest.approx(angle.estimate_deg, abs=1e-9)
+    # (estimate_axes_angle starts from the filtered track: the same minimum to the tolerance)
+    assert math.degrees(theta) == pytest.approx(angle.estimate_deg, abs=ta.TOLERANCE_DEG)
 
     def phi(t):
         return ta.profile_cost(sums.at(math.cos(t)), tracks[0], scale, coarse, 4)[0].sum()

@@ -36,7 +36,7 @@ planar motion leaves θ and δ confounded), when it is within
 ``Settings.axes_angle_max_change_deg`` of the given angle (otherwise the given angle is kept
 and :attr:`AxesAngle.reason` says why), and when it contradicts the given angle (more than
 ``AGREE_STD`` standard deviations from it; otherwise the given angle is kept without a
-word). About 1.8 ms for 10 min of motion (600 groups). The causal tracker runs the same
+word). About 1 ms for 10 min of motion (600 groups). The causal tracker runs the same
 estimate on the data so far (:mod:`magfree.stages.two_axis_angle_online`).
 """
 
@@ -317,7 +317,9 @@ def estimate_axes_angle(
         if seg.start is None or seg.start.ambiguous or len(seg.sums) < 2 * g:
             continue
         sums = seg.sums.grouped(g)
-        track = h2.smoothed_track(sums.at(joint.c0), scale, coarse, seg.start.delta)[0]
+        # the causal filter's track at the given angle starts the Gauss-Newton iterations
+        start = seg.start.delta
+        track = h2.filter_windows(sums.at(joint.c0), scale, coarse, start, INITIAL_VARIANCE)[0]
         pieces.append((sums, track))
     if not pieces:
         return given_angle(joint, "no stretch of motion whose heading could be found")
