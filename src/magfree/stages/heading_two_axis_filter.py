@@ -65,7 +65,12 @@ def ekf_step(
 
 
 def filter_windows(
-    sums: WindowSums, scale: float, params: HeadingParams, x: float, P: float
+    sums: WindowSums,
+    scale: float,
+    params: HeadingParams,
+    x: float,
+    P: float,
+    passes: int = LINEAR_PASSES,
 ) -> tuple[FloatArray, FloatArray]:
     """The causal filter over the windows from ``x``, ``P``: δ and variance after each ``(M,)``.
 
@@ -100,7 +105,7 @@ def filter_windows(
     before[g] = xc  # the windows after the last whole group
     lin = np.repeat(np.array(before), [COARSE] * g + [m - cut])
     xs = Ps = lin
-    for _ in range(LINEAR_PASSES):
+    for _ in range(passes):
         y, info = solve_windows(sums, lin, scale)
         xs, Ps = hf.kalman_filter(y, info, params, x, P)
         lin = np.concatenate(([x], xs[:-1]))
@@ -117,7 +122,9 @@ def smoothed_track(
     Returns the smoothed δ and variance per window and the last pass's pseudo-measurements
     ``y`` and their information ``(M,)``.
     """
-    x, P = filter_windows(sums, scale, params, start, INITIAL_VARIANCE)
+    # one vectorised pass: the smoothed track is re-linearised below anyway (the second pass,
+    # which makes the causal twins agree to 1e-6 rad, changed the offline error by < 0.01°)
+    x, P = filter_windows(sums, scale, params, start, INITIAL_VARIANCE, passes=1)
     xs, Ps = hf.rts_smoother(x, P, params)
     y = info = x
     for _ in range(passes):  # Gauss-Newton on the whole track: linearise, filter, smooth
