@@ -149,3 +149,20 @@ def test_the_live_tracker_says_once_when_the_given_axes_do_not_fit(dof):
     assert note.startswith(f"the given {'joint' if dof == 2 else 'hinge'} axes do not fit")
     t = float(note.split("the median of the output up to t = ")[1].removesuffix(" s)"))
     assert 30.0 <= t <= 60.0
+
+
+def test_the_live_tracker_says_once_when_the_motion_contradicts_the_angle():
+    # a hinge, with axis2 90° from axis1 in the coordinates (124° from the real hinge axis)
+    r = simulate_hinge(duration=40.0, rate=50.0, seed=2)
+    j2 = np.cross(r.axis1, [0.3, 0.5, 0.8])
+    j2 /= np.linalg.norm(j2)
+    tr = magfree.HingeTracker(r.rate, r.axis1, j2, dof=2)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", magfree.MagfreeWarning)
+        for a in range(0, len(r.t), 500):
+            b = a + 500
+            tr.update_batch(r.gyr1[a:b], r.acc1[a:b], r.gyr2[a:b], r.acc2[a:b])
+    assert tr.axes_angle.contradicted and not tr.axes_angle.estimated
+    (note,) = [m for m in tr.notes if "does not fit the motion" in m]
+    assert "not to be trusted" in note and "after " in note  # with the time of the refresh
+    assert note in [str(w.message) for w in caught]
