@@ -1,4 +1,6 @@
-"""Whether the given axes fit the motion, while tracking live: the twin of ``notes.axes_fit``.
+"""What the live tracker says once while it runs: whether the given axes fit the motion (the
+twin of ``notes.axes_fit``), and a two-axis joint's angle between the axes taken over or
+contradicted (:func:`angle_note`).
 
 Offline (and ``track(causal=True)``) the median constraint residual of the whole recording
 says whether the axes the user gave fit the joint (:func:`magfree.tracking.notes.axes_fit`).
@@ -17,6 +19,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from ..stages.heading_two_axis import CausalTwoAxisHeading
 from . import notes
 
 FloatArray = NDArray[np.float64]
@@ -93,3 +96,17 @@ class FitWatch:
         note = notes.fit_message(median, self.limit_deg, self.what)
         self.message = f"{note} (the median of the output up to t = {n / self.rate:.1f} s)"
         return self.message
+
+
+def angle_note(heading: object) -> str | None:
+    """What a two-axis joint's causal angle estimate has to say once it has decided: taken
+    over (when, the estimate) or contradicted by the motion (the output is not to be
+    trusted); None while it is still gathering, or for a hinge."""
+    if not isinstance(heading, CausalTwoAxisHeading) or heading.angle is None:
+        return None
+    if heading.angle.active:
+        return None
+    a = heading.angle.angle
+    if a.contradicted:
+        return f"{a.refusal().removesuffix('; no output')}: the output is not to be trusted"
+    return a.message()

@@ -21,7 +21,7 @@ Beside it: ``online_axes`` (the online axis estimate and when to take it over), 
 from __future__ import annotations
 
 import math
-from dataclasses import fields, replace
+from dataclasses import fields
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -35,10 +35,10 @@ from ..stages.heading import INITIAL_VARIANCE, CausalHeading, rating_from_varian
 from ..stages.heading_two_axis import CausalTwoAxisHeading, HeadingStart
 from ..stages.hinge import Hinge
 from ..stages.two_axis import TwoAxisJoint
-from ..stages.two_axis_angle import AxesAngle, given_angle
+from ..stages.two_axis_angle import AxesAngle
 from . import notes, online_hinge, online_two_axis
 from .continuity import SignContinuity
-from .fit_watch import FitWatch
+from .fit_watch import FitWatch, angle_note
 from .online_axes import OnlineAxes
 from .results import StreamChunk
 
@@ -238,16 +238,9 @@ class HingeTracker:
         """Track with the hinge axes ``j1`` (S1), ``j2`` (S2) from now on."""
         if self.dof == 2:  # given axes only: built once
             self.axis1, self.axis2 = j1, j2
-            s = self.settings
-            self._two = TwoAxisJoint(j1, j2, self.reference_quat_rel)
-            self._axes_angle = given_angle(self._two)
-            checks = None  # estimated from the data so far, taken over once (the checks)
-            if s.axes_angle_deg is not None:  # the user's angle between the axes
-                self._two = self._two.with_angle(math.radians(s.axes_angle_deg))
-                self._axes_angle = replace(self._axes_angle, angle_deg=float(s.axes_angle_deg))
-            elif s.axes_angle_estimate:
-                checks = (s.axes_angle_max_std_deg, s.axes_angle_max_change_deg)
-            self._heading = CausalTwoAxisHeading(self._heading_params, self._two, checks)
+            self._two, self._axes_angle, self._heading = online_two_axis.joint_and_heading(
+                j1, j2, self.reference_quat_rel, self.settings, self._heading_params
+            )
             return
         if self._heading is not None and float(j1 @ self.axis1) < 0:
             j1, j2 = -j1, -j2  # the same hinge: keep the direction already in use
@@ -311,17 +304,10 @@ class HingeTracker:
 
     def _angle_news(self) -> None:
         """The angle between the axes taken over, or contradicted by the motion: said once."""
-        h = self._heading
-        if not isinstance(h, CausalTwoAxisHeading) or h.angle is None or h.angle.active:
-            return
-        self._angle_said = True
-        a = h.angle.angle
-        if a.contradicted:
-            self._note(
-                f"{a.refusal().removesuffix('; no output')}: the output is not to be trusted"
-            )
-        else:
-            self._note(a.message())
+        note = angle_note(self._heading)
+        if note is not None:
+            self._angle_said = True
+            self._note(note)
 
     def _track_sample(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray

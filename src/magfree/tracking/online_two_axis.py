@@ -11,13 +11,17 @@ side by side as the hinge's are in :mod:`magfree.tracking.online_hinge`.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ..settings import Settings
+from ..stages.heading_filter import HeadingParams
 from ..stages.heading_two_axis import CausalTwoAxisHeading
 from ..stages.two_axis import TwoAxisJoint
+from ..stages.two_axis_angle import AxesAngle, given_angle
 from .continuity import stretches
 from .results import StreamChunk
 
@@ -28,6 +32,27 @@ FloatArray = NDArray[np.float64]
 _NAN2 = (math.nan, math.nan)
 _NAN4 = np.full(4, np.nan)
 _NAN4_T = (math.nan,) * 4
+
+
+def joint_and_heading(
+    j1: FloatArray,
+    j2: FloatArray,
+    reference_quat_rel: FloatArray | None,
+    settings: Settings,
+    params: HeadingParams,
+) -> tuple[TwoAxisJoint, AxesAngle, CausalTwoAxisHeading]:
+    """The tracker's joint of the given axes (with ``Settings.axes_angle_deg``, if given), the
+    angle between its axes as given, and its heading filter (which estimates the angle from
+    the data so far unless given or ``Settings.axes_angle_estimate`` is off)."""
+    joint = TwoAxisJoint(j1, j2, reference_quat_rel)
+    angle = given_angle(joint)
+    checks = None  # estimated from the data so far, taken over once (the checks)
+    if settings.axes_angle_deg is not None:  # the user's angle between the axes
+        joint = joint.with_angle(math.radians(settings.axes_angle_deg))
+        angle = replace(angle, angle_deg=float(settings.axes_angle_deg))
+    elif settings.axes_angle_estimate:
+        checks = (settings.axes_angle_max_std_deg, settings.axes_angle_max_change_deg)
+    return joint, angle, CausalTwoAxisHeading(params, joint, checks)
 
 
 def no_output(tr: HingeTracker) -> None:
