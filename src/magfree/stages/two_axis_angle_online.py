@@ -76,9 +76,8 @@ class CausalAngle:
             joint, f"not estimated yet: the first estimate after {FIRST_SECONDS:g} s of motion"
         )
         self.switched: TwoAxisJoint | None = None
-        self._pieces: list[tuple[list[Sums7], list[float]]] = []  # closed at resets
-        self._rows: list[Sums7] = []  # the groups of the current piece
-        self._deltas: list[float] = []  # δ at the end of each group
+        self._pieces: list[tuple[AngleSums, FloatArray]] = []  # closed at resets
+        self._rows = _Rows()  # the groups of the current piece, with δ at the end of each
         self._part = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]  # the partial group
         self._count = 0  # its windows
         self._interval = max(1, round(FIRST_SECONDS / self.coarse.dt_block))  # groups
@@ -94,8 +93,8 @@ class CausalAngle:
     def close_piece(self) -> None:
         """The heading starts anew (a long dropout): the groups so far are one piece."""
         if len(self._rows) >= 2:
-            self._pieces.append((self._rows, self._deltas))
-        self._rows, self._deltas = [], []
+            self._pieces.append(self._rows.piece())
+        self._rows = _Rows()
         self._part = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]
         self._count = 0
 
@@ -111,8 +110,7 @@ class CausalAngle:
         self._count += 1
         if self._count < self.g:
             return False
-        self._rows.append(tuple(p))  # type: ignore[arg-type]
-        self._deltas.append(x)
+        self._rows.append([*p, x])
         self._part = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]
         self._count = 0
         self._groups += 1
@@ -133,9 +131,11 @@ class CausalAngle:
         n = (m - head) // self.g
         cut = head + n * self.g
         if n:
-            grouped = [c[head:cut].reshape(n, self.g).sum(axis=1).tolist() for c in cols]
-            self._rows.extend(zip(*grouped, strict=True))  # type: ignore[arg-type]
-            self._deltas.extend(xl[head + self.g - 1 : cut : self.g])
+            block = np.empty((n, 8), dtype=np.complex128)
+            for i, c in enumerate(cols):
+                block[:, i] = c[head:cut].reshape(n, self.g).sum(axis=1)
+            block[:, 7] = x[head + self.g - 1 : cut : self.g]
+            self._rows.extend(block)
             self._groups += n
             due = self._groups == self._next
         for k in range(cut, m):
@@ -152,14 +152,7 @@ class CausalAngle:
         self._next = self._groups + self._interval
         if len(self._rows) < 2:  # δ now is of the current piece: it must be in the estimate
             return None
-        pieces = [*self._pieces, (self._rows, self._deltas)]
-        arrays = []
-        for rows, deltas in pieces:
-            if len(rows) < 2:
-                continue
-            table = np.array(rows)  # (groups, 7) complex
-            cols = [table[:, i] if i in (1, 2, 3) else table[:, i].real for i in range(7)]
-            arrays.append((AngleSums(*cols), np.array(deltas)))
+        arrays = [*self._pieces, self._rows.piece()]
         last = self.angle.estimate_deg  # the last refresh's: most of the way (NaN: none)
         angle, tracks = angle_from_pieces(
             self.joint,
@@ -174,9 +167,43 @@ class CausalAngle:
             why = f"after {seconds:.1f} s: {angle.reason}" if angle.reason else ""
             self.angle = replace(angle, reason=why)
             if angle.contradicted:  # said once; no more refreshes
-                self._pieces, self._rows, self._deltas = [], [], []
+                self._pieces, self._rows = [], _Rows()
             return None
         self.angle = replace(angle, since_s=seconds)
         self.switched = self.joint.with_angle(math.radians(angle.angle_deg))
-        self._pieces, self._rows, self._deltas = [], [], []
+        self._pieces, self._rows = [], _Rows()
         return float(tracks[-1][-1])
+
+
+class _Rows:
+    """A piece's groups: the seven sums and δ at the group's end, one complex row ``(8,)``
+    each, in an array that doubles when full (no conversion at a refresh)."""
+
+    def __init__(self) -> None:
+        self._table = np.empty((64, 8), dtype=np.complex128)
+        self._n = 0
+
+    def __len__(self) -> int:
+        return self._n
+
+    def _room(self, k: int) -> None:
+        if self._n + k > len(self._table):
+            grown = np.empty((max(2 * len(self._table), self._n + k), 8), dtype=np.complex128)
+            grown[: self._n] = self._table[: self._n]
+            self._table = grown
+
+    def append(self, row: list) -> None:
+        self._room(1)
+        self._table[self._n] = row
+        self._n += 1
+
+    def extend(self, block: NDArray[np.complex128]) -> None:
+        self._room(len(block))
+        self._table[self._n : self._n + len(block)] = block
+        self._n += len(block)
+
+    def piece(self) -> tuple[AngleSums, FloatArray]:
+        """The groups as :class:`AngleSums` and their δ ``(groups,)`` (copies)."""
+        t = self._table[: self._n]
+        cols = [t[:, i].copy() if i in (1, 2, 3) else t[:, i].real.copy() for i in range(7)]
+        return AngleSums(*cols), t[:, 7].real.copy()

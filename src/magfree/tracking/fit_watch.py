@@ -24,8 +24,8 @@ from . import notes
 
 FloatArray = NDArray[np.float64]
 
-BIN_DEG = 0.05  # histogram bin of |residual|, deg
-BINS = 3600  # to 180°
+BIN_DEG = 0.1  # histogram bin of |residual|, deg (the limits are 4° and 12°)
+BINS = 600  # to 60° (larger in the last bin)
 FIRST_SECONDS = 30.0  # the first check after this much output, s
 EVERY_SECONDS = 10.0  # then every this much, s
 
