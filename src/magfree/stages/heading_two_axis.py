@@ -316,8 +316,13 @@ class CausalTwoAxisHeading:
                 self._refresh()
             return
         a = self._acc
-        for i in range(7):
-            a[i] += s[i]
+        a[0] += s[0]
+        a[1] += s[1]
+        a[2] += s[2]
+        a[3] += s[3]
+        a[4] += s[4]
+        a[5] += s[5]
+        a[6] += s[6]
         self._acc_windows += 1
         if self._acc_windows % self._check:
             return

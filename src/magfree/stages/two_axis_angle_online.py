@@ -61,6 +61,9 @@ class CausalAngle:
         given angle contradicted by the motion (``contradicted``; no more refreshes).
     switched : TwoAxisJoint or None
         The joint with the estimated angle, once taken over.
+    active : bool
+        Whether windows are still gathered (no switch yet, and the given angle not
+        contradicted); False once it has decided (what it decided is news to say once).
     """
 
     def __init__(
@@ -76,6 +79,7 @@ class CausalAngle:
             joint, f"not estimated yet: the first estimate after {FIRST_SECONDS:g} s of motion"
         )
         self.switched: TwoAxisJoint | None = None
+        self.active = True
         self._pieces: list[tuple[AngleSums, FloatArray]] = []  # closed at resets
         self._rows = _Rows()  # the groups of the current piece, with δ at the end of each
         self._part = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]  # the partial group
@@ -83,12 +87,6 @@ class CausalAngle:
         self._interval = max(1, round(FIRST_SECONDS / self.coarse.dt_block))  # groups
         self._groups = 0  # over all pieces
         self._next = self._interval
-
-    @property
-    def active(self) -> bool:
-        """Whether windows are still gathered (no switch yet, and the given angle not
-        contradicted)."""
-        return self.switched is None and not self.angle.contradicted
 
     def close_piece(self) -> None:
         """The heading starts anew (a long dropout): the groups so far are one piece."""
@@ -105,8 +103,13 @@ class CausalAngle:
     def add_window(self, s: Sums7, x: float) -> bool:
         """One window's sums and the filter's δ after it; True when a refresh is due now."""
         p = self._part
-        for i in range(7):
-            p[i] += s[i]
+        p[0] += s[0]
+        p[1] += s[1]
+        p[2] += s[2]
+        p[3] += s[3]
+        p[4] += s[4]
+        p[5] += s[5]
+        p[6] += s[6]
         self._count += 1
         if self._count < self.g:
             return False
@@ -168,10 +171,12 @@ class CausalAngle:
             self.angle = replace(angle, reason=why)
             if angle.contradicted:  # said once; no more refreshes
                 self._pieces, self._rows = [], _Rows()
+                self.active = False
             return None
         self.angle = replace(angle, since_s=seconds)
         self.switched = self.joint.with_angle(math.radians(angle.angle_deg))
         self._pieces, self._rows = [], _Rows()
+        self.active = False
         return float(tracks[-1][-1])
 
 

@@ -28,6 +28,7 @@ BIN_DEG = 0.1  # histogram bin of |residual|, deg (the limits are 4° and 12°)
 BINS = 600  # to 60° (larger in the last bin)
 FIRST_SECONDS = 30.0  # the first check after this much output, s
 EVERY_SECONDS = 10.0  # then every this much, s
+_PER_BIN = 180.0 / math.pi / BIN_DEG  # rad to bins
 
 
 class FitWatch:
@@ -54,6 +55,7 @@ class FitWatch:
         self.what = what
         self.message = ""
         self._hist = np.zeros(BINS, dtype=np.int64)
+        self._pending: list[int] = []  # bins of add_one's residuals not in _hist yet
         self._count = 0  # finite outputs so far
         self._next = max(1, round(FIRST_SECONDS * rate))
         self._every = max(1, round(EVERY_SECONDS * rate))
@@ -61,9 +63,9 @@ class FitWatch:
     def add_one(self, residual: float, n: int) -> str:
         """One output's residual (rad; NaN: none) at sample count ``n``; the note when it is
         said now, else ''."""
-        if self.message or residual != residual:
+        if residual != residual or self.message:
             return ""
-        self._hist[min(BINS - 1, int(abs(residual) * (180.0 / math.pi / BIN_DEG)))] += 1
+        self._pending.append(min(BINS - 1, int(abs(residual) * _PER_BIN)))  # cheaper than +=
         self._count += 1
         return self._check(n) if self._count == self._next else ""
 
@@ -73,7 +75,7 @@ class FitWatch:
         if self.message:
             return ""
         idx = np.flatnonzero(np.isfinite(residual))
-        scaled = np.abs(residual[idx]) * (180.0 / math.pi / BIN_DEG)
+        scaled = np.abs(residual[idx]) * _PER_BIN
         bins = np.minimum(BINS - 1, scaled.astype(int))
         done = 0
         while self._count + len(idx) - done >= self._next:  # a check falls in this chunk
@@ -89,6 +91,9 @@ class FitWatch:
 
     def _check(self, n: int) -> str:
         self._next += self._every
+        if self._pending:
+            self._hist += np.bincount(self._pending, minlength=BINS)
+            self._pending = []
         cum = np.cumsum(self._hist)
         median = (int(np.searchsorted(cum, 0.5 * cum[-1])) + 0.5) * BIN_DEG
         if median <= self.limit_deg:

@@ -36,6 +36,7 @@ from ..stages.heading_two_axis import CausalTwoAxisHeading, HeadingStart
 from ..stages.hinge import Hinge
 from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle
+from ..stages.two_axis_angle_online import CausalAngle
 from . import notes, online_hinge, online_two_axis
 from .continuity import SignContinuity
 from .fit_watch import FitWatch, angle_note
@@ -173,7 +174,7 @@ class HingeTracker:
         self.notes: list[str] = []
         self.warn_notes = True
         self._fit: FitWatch | None = None
-        self._angle_said = False
+        self._angle_open: CausalAngle | None = None  # an angle estimate yet to decide
         if axis1 is None:
             self._online = OnlineAxes(self.rate, self.settings, self._take_axes)
             self._estimator = self._online.estimator
@@ -238,9 +239,10 @@ class HingeTracker:
         """Track with the hinge axes ``j1`` (S1), ``j2`` (S2) from now on."""
         if self.dof == 2:  # given axes only: built once
             self.axis1, self.axis2 = j1, j2
-            self._two, self._axes_angle, self._heading = online_two_axis.joint_and_heading(
+            self._two, self._axes_angle, h = online_two_axis.joint_and_heading(
                 j1, j2, self.reference_quat_rel, self.settings, self._heading_params
             )
+            self._heading, self._angle_open = h, h.angle
             return
         if self._heading is not None and float(j1 @ self.axis1) < 0:
             j1, j2 = -j1, -j2  # the same hinge: keep the direction already in use
@@ -291,7 +293,7 @@ class HingeTracker:
             self._online.after_sample(self.n, stepwise=True)
         if self._fit is not None:
             self._note(self._fit.add_one(self.residual, self.n))
-        if not self._angle_said and self.dof == 2:
+        if self._angle_open is not None and not self._angle_open.active:
             self._angle_news()
         return q
 
@@ -304,10 +306,8 @@ class HingeTracker:
 
     def _angle_news(self) -> None:
         """The angle between the axes taken over, or contradicted by the motion: said once."""
-        note = angle_note(self._heading)
-        if note is not None:
-            self._angle_said = True
-            self._note(note)
+        self._angle_open = None
+        self._note(angle_note(self._heading) or "")
 
     def _track_sample(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
@@ -445,7 +445,7 @@ class HingeTracker:
         self.last_chunk = chunk
         if self._fit is not None:
             self._note(self._fit.add(chunk.residual, self.n - n))
-        if not self._angle_said and self.dof == 2:
+        if self._angle_open is not None and not self._angle_open.active:
             self._angle_news()
         if n:
             self.quat_rel = chunk.quat_rel[-1]
