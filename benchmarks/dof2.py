@@ -23,8 +23,10 @@ the first 5 s of
 RING is not installable here; its figures in the summary are quoted from issue 15.
 Speed: ``track`` with ``dof=2`` (offline also without the angle estimate) against the hinge
 tracker (``dof=1``) on the same arrays (the rigid seg2/seg4 signals tiled to ``--minutes`` at
-40 Hz, and a simulated universal joint of that length at 100 Hz), offline and causal, best of 5
-interleaved, and ``HingeTracker.update`` per sample (one minute), best of 3.
+40 Hz, and a simulated universal joint of that length at 100 Hz), offline and causal (both also
+without the angle estimate), best of 5 interleaved, and ``HingeTracker.update`` per sample (one
+minute), best of 3; in CPU time of the process (single-threaded code; the wall clock of a
+shared machine counts the other jobs too).
 
 The table's ``axes angle`` is the angle between the axes estimated from the motion (± its
 std, and whether it was used, ``magfree.stages.two_axis_angle``); ``off_nominal`` is the
@@ -57,6 +59,9 @@ CASES = (
 )
 GROUPS = (("rigid", "rigid"), ("nonrigid", "soft"))
 RING = {"rigid": (4.68, 3.78), "soft": (8.71, 5.58)}  # (quat_rel, middle) mean °, issue 15
+# the speed in CPU time of this process: the code is single-threaded, and on a machine shared
+# with other jobs the wall clock counts their time too
+CLOCK = time.process_time
 COLUMNS = (
     "floor",
     "off_nominal",
@@ -137,23 +142,24 @@ def speed(imu, minutes: float) -> list[tuple[str, dict]]:
             (False, "2-"): dict(axis1=j1, axis2=j2, dof=2, settings=no_angle),
             (True, 1): dict(axis1=j1, axis2=j1, causal=True),
             (True, 2): dict(axis1=j1, axis2=j2, dof=2, causal=True),
+            (True, "2-"): dict(axis1=j1, axis2=j2, dof=2, causal=True, settings=no_angle),
         }
         best = dict.fromkeys(runs, np.inf)
         for _ in range(5):
             for key, kw in runs.items():
-                t0 = time.perf_counter()
+                t0 = CLOCK()
                 magfree.track(*arrays, rate, **kw)
-                best[key] = min(best[key], time.perf_counter() - t0)
+                best[key] = min(best[key], CLOCK() - t0)
         k = int(60 * rate)  # per sample: one minute through HingeTracker.update()
         rows = [tuple(a[i] for a in arrays) for i in range(k)]
         for dof, axes in ((1, (j1, j1)), (2, (j1, j2))):
             b = np.inf
             for _ in range(3):
                 tr = magfree.HingeTracker(rate, *axes, dof=dof)
-                t0 = time.perf_counter()
+                t0 = CLOCK()
                 for row in rows:
                     tr.update(*row)
-                b = min(b, time.perf_counter() - t0)
+                b = min(b, CLOCK() - t0)
             best[("update", dof)] = b / k
         out.append((name, best))
     return out
@@ -216,10 +222,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\nspeed, {args.minutes:g} min, {name} (best of 5):")
         for causal in (False, True):
             one, two = t[(causal, 1)], t[(causal, 2)]
-            extra = ""
-            if not causal:
-                bare = t[(False, "2-")]
-                extra = f"; without the angle estimate {1000 * bare:.0f} ms, {bare / one:.2f}"
+            bare = t[(causal, "2-")]
+            extra = f"; without the angle estimate {1000 * bare:.0f} ms, {bare / one:.2f}"
             print(
                 f"  {'causal ' if causal else 'offline'}: hinge {1000 * one:.0f} ms, 2-DoF "
                 f"{1000 * two:.0f} ms, ratio {two / one:.2f} (target ≤ 1.2){extra}"
