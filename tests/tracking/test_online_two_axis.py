@@ -66,6 +66,8 @@ def test_samples_chunks_and_track_causal_are_one_state_machine(rec):
 
 
 def test_the_causal_angle_estimate_switches_at_the_same_sample_in_every_path():
+    import dataclasses
+
     from magfree.stages.two_axis import TwoAxisJoint
 
     r0 = simulate_hinge(duration=60.0, rate=40.0, seed=5, dof=2)
@@ -75,6 +77,9 @@ def test_the_causal_angle_estimate_switches_at_the_same_sample_in_every_path():
     )
     args = (r.rate, r.axis1, r.axis2)
     kw = dict(dof=2, reference_quat_rel=r0.quat_rel_zero)  # given 90°, the real 85°
+    gyr1 = r.gyr1.copy()
+    gyr1[600:680] = np.nan  # a long dropout: the heading starts anew, the groups so far a piece
+    r = dataclasses.replace(r, gyr1=gyr1)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", magfree.MagfreeWarning)
         one = magfree.HingeTracker(*args, **kw)
