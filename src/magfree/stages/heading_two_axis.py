@@ -69,7 +69,7 @@ from .heading_two_axis_start import (
     global_minimum,
 )
 from .two_axis import AngleSums, TwoAxisJoint
-from .two_axis_angle_online import CausalAngle, Sums7
+from .two_axis_angle_online import CausalAngle, Sums7, add_sums
 
 __all__ = [
     "CHECK_SECONDS",
@@ -316,13 +316,7 @@ class CausalTwoAxisHeading:
                 self._refresh()
             return
         a = self._acc
-        a[0] += s[0]
-        a[1] += s[1]
-        a[2] += s[2]
-        a[3] += s[3]
-        a[4] += s[4]
-        a[5] += s[5]
-        a[6] += s[6]
+        add_sums(a, s)
         self._acc_windows += 1
         if self._acc_windows % self._check:
             return

@@ -40,6 +40,17 @@ MAX_INTERVAL_SECONDS = 120.0  # refresh intervals double up to this, s
 _FIELDS = ("S1", "S2", "Tp", "Tw", "Upp", "Up", "Uo")
 
 
+def add_sums(acc: list, s: Sums7) -> None:
+    """``acc += s``, the seven sums of a window (or group) in place, in plain Python."""
+    acc[0] += s[0]
+    acc[1] += s[1]
+    acc[2] += s[2]
+    acc[3] += s[3]
+    acc[4] += s[4]
+    acc[5] += s[5]
+    acc[6] += s[6]
+
+
 class CausalAngle:
     """The causal estimate of the angle between the axes: the grouped windows so far and the
     refresh instants.
@@ -103,13 +114,7 @@ class CausalAngle:
     def add_window(self, s: Sums7, x: float) -> bool:
         """One window's sums and the filter's δ after it; True when a refresh is due now."""
         p = self._part
-        p[0] += s[0]
-        p[1] += s[1]
-        p[2] += s[2]
-        p[3] += s[3]
-        p[4] += s[4]
-        p[5] += s[5]
-        p[6] += s[6]
+        add_sums(p, s)
         self._count += 1
         if self._count < self.g:
             return False
