@@ -56,10 +56,15 @@ def _error_with(case, joint):
 def test_the_angle_is_recovered_and_the_error_is_at_the_floor(true_deg):
     case = _case(true_deg)
     angle = case[-1]
-    assert angle.estimated and angle.method == "estimated" and not angle.reason
-    assert angle.given_deg == pytest.approx(90.0)
-    assert abs(angle.angle_deg - true_deg) < 0.3  # a fraction of a degree
+    assert angle.given_deg == pytest.approx(90.0) and not angle.reason
+    assert abs(angle.estimate_deg - true_deg) < 0.3  # a fraction of a degree
     assert 0.0 < angle.std_deg <= 1.0
+    # used where it contradicts the given angle; where it agrees, the given one is kept
+    # silently (the estimate would add only its own error)
+    agrees = abs(angle.estimate_deg - 90.0) <= ta.AGREE_STD * angle.std_deg
+    assert angle.estimated == (not agrees) == (true_deg != 90.0)
+    assert angle.angle_deg == pytest.approx(90.0 if agrees else angle.estimate_deg)
+    assert (angle.message() == "") == agrees
     err, floor = _error_with(case, GIVEN.with_angle(math.radians(angle.angle_deg)))
     assert err <= floor + 0.1  # the floor, as with the exact angle
     if true_deg != 90.0:  # the given 90° is 5° off: the constraint reads that as heading
@@ -89,6 +94,42 @@ def test_an_angle_far_from_the_given_one_is_refused_and_no_segment_is_no_estimat
     far = GIVEN.with_angle(math.radians(70.0))  # the user's axes 20° off the real ones
     angle = ta.estimate_axes_angle(far, [h2.measure_segment(q1, q2, far, params)], params, 1.0, 5.0)
     assert not angle.estimated and angle.angle_deg == pytest.approx(70.0)
-    assert "check the axes" in angle.reason or "does not identify" in angle.reason
+    # at the search's edge, far beyond its std: the motion contradicts the given angle
+    assert angle.contradicted and "contradicts" in angle.reason and "parts" in angle.reason
+    assert "does not fit the motion" in angle.refusal()
+    # 8° off, beyond the 5° accepted but inside the search: kept with a word, not refused
+    near = GIVEN.with_angle(math.radians(82.0))
+    angle = ta.estimate_axes_angle(
+        near, [h2.measure_segment(q1, q2, near, params)], params, 1.0, 5.0
+    )
+    assert not angle.estimated and not angle.contradicted and "check the axes" in angle.reason
+    assert abs(angle.estimate_deg - 90.0) < 0.5
     none = ta.estimate_axes_angle(GIVEN, [], params, 1.0, 10.0)
     assert not none.estimated and math.isnan(none.estimate_deg) and none.reason
+
+
+def test_the_joint_fit_is_the_minimum_of_the_profile():
+    # Gauss-Newton on the angle and the δ track together lands where Φ(θ), δ profiled out,
+    # is least: Φ is higher 0.3° to either side, and the std is its curvature's
+    _, _, _, seg, params, angle = _case(86.0, duration=60.0)
+    scale = h2.information_scale(GIVEN, params)
+    g = round(ta.GROUP_SECONDS / params.dt_block)
+    coarse = ta.replace(params, q=params.q * g, dt_block=params.dt_block * g)
+    sums = seg.sums.grouped(g)
+    track = h2.smoothed_track(sums.at(GIVEN.c0), scale, coarse, seg.start.delta)[0]
+    theta, std, quarters, tracks = ta.joint_fit(
+        [(sums, track)], math.radians(90.0), (1.2, 1.9), scale, coarse
+    )
+    assert abs(math.degrees(theta) - 86.0) < 0.5 and len(quarters) == ta.PARTS
+    # (estimate_axes_angle starts from the filtered track: the same minimum to the tolerance)
+    assert math.degrees(theta) == pytest.approx(angle.estimate_deg, abs=ta.TOLERANCE_DEG)
+
+    def phi(t):
+        return ta.profile_cost(sums.at(math.cos(t)), tracks[0], scale, coarse, 4)[0].sum()
+
+    h = math.radians(0.3)
+    f0, fp, fm = phi(theta), phi(theta + h), phi(theta - h)
+    assert fp > f0 and fm > f0
+    assert abs(0.5 * (fp - fm) / h / ((fp + fm - 2 * f0) / h**2)) < math.radians(0.02)
+    formal = math.degrees(1.0 / math.sqrt((fp + fm - 2 * f0) / h**2))
+    assert std >= formal * 0.8  # the curvature's std (the spread and quarters only add)

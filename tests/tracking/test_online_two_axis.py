@@ -65,6 +65,44 @@ def test_samples_chunks_and_track_causal_are_one_state_machine(rec):
     assert one.heading_start is not None and not one.heading_start.ambiguous
 
 
+def test_the_causal_angle_estimate_switches_at_the_same_sample_in_every_path():
+    import dataclasses
+
+    from magfree.stages.two_axis import TwoAxisJoint
+
+    r0 = simulate_hinge(duration=60.0, rate=40.0, seed=5, dof=2)
+    truth = TwoAxisJoint(r0.axis1, r0.axis2, r0.quat_rel_zero).with_angle(np.radians(85.0))
+    r = simulate_hinge(
+        duration=60.0, rate=40.0, seed=5, dof=2, quat_rel_zero=tuple(truth.reference_quat_rel)
+    )
+    args = (r.rate, r.axis1, r.axis2)
+    kw = dict(dof=2, reference_quat_rel=r0.quat_rel_zero)  # given 90°, the real 85°
+    gyr1 = r.gyr1.copy()
+    gyr1[600:680] = np.nan  # a long dropout: the heading starts anew, the groups so far a piece
+    r = dataclasses.replace(r, gyr1=gyr1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        one = magfree.HingeTracker(*args, **kw)
+        angles = []
+        for k in range(len(r.t)):
+            one.update(r.gyr1[k], r.acc1[k], r.gyr2[k], r.acc2[k])
+            angles.append(one.joint_angles)
+        chunked = magfree.HingeTracker(*args, **kw)
+        parts, a = [], 0
+        while a < len(r.t):
+            b = min(len(r.t), a + 700)
+            chunked.update_batch(r.gyr1[a:b], r.acc1[a:b], r.gyr2[a:b], r.acc2[a:b])
+            parts.append(chunked.last_chunk.joint_angles)
+            a = b
+    for tr in (one, chunked):
+        assert tr.axes_angle.estimated and abs(tr.axes_angle.angle_deg - 85.0) < 0.5
+    a1, a2 = one.axes_angle, chunked.axes_angle  # the same refresh, the same estimate
+    assert a1.since_s == a2.since_s and a1.angle_deg == pytest.approx(a2.angle_deg, abs=1e-6)
+    # the chunks' vectorised filter linearises within what δ moves in a few windows of the
+    # per-sample one's points (filter_windows): equal to second order, here within 1e-5 rad
+    np.testing.assert_allclose(np.array(angles), np.concatenate(parts), atol=2e-5, equal_nan=True)
+
+
 def test_a_hinge_tracker_has_no_two_axis_outputs_and_dof2_needs_axes():
     tr = magfree.HingeTracker(50.0, (1, 0, 0), (1, 0, 0))
     assert tr.dof == 1 and tr.joint_angles is None and tr.heading_start is None
@@ -82,3 +120,54 @@ def test_track_causal_refuses_a_recording_too_short_to_find_the_heading():
             magfree.track(
                 r.gyr1, r.acc1, r.gyr2, r.acc2, r.rate, r.axis1, r.axis2, causal=True, dof=2
             )
+
+
+@pytest.mark.parametrize("dof", [1, 2])
+def test_the_live_tracker_says_once_when_the_given_axes_do_not_fit(dof):
+    import dataclasses
+
+    r = simulate_hinge(duration=60.0, rate=50.0, seed=1, dof=dof)
+    if dof == 2:  # the two axes swapped: every other check passes
+        wrong = dataclasses.replace(r, axis1=r.axis2, axis2=r.axis1)
+    else:  # sensor 2's axis in the wrong sign and frame: a hinge axis the motion does not fit
+        wrong = dataclasses.replace(r, axis2=np.array([r.axis2[1], -r.axis2[2], r.axis2[0]]))
+    said = {}
+    for name, rec in (("right", r), ("wrong", wrong)):
+        for path in ("samples", "chunks"):
+            tr = magfree.HingeTracker(rec.rate, rec.axis1, rec.axis2, dof=dof)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", magfree.MagfreeWarning)
+                if path == "samples":
+                    for k in range(len(rec.t)):
+                        tr.update(rec.gyr1[k], rec.acc1[k], rec.gyr2[k], rec.acc2[k])
+                else:
+                    for a in range(0, len(rec.t), 777):
+                        b = a + 777
+                        tr.update_batch(rec.gyr1[a:b], rec.acc1[a:b], rec.gyr2[a:b], rec.acc2[a:b])
+            fit = [m for m in tr.notes if "do not fit" in m]
+            said[name, path] = fit
+            assert all(m in [str(w.message) for w in caught] for m in fit)  # warned too
+    assert not said["right", "samples"] and not said["right", "chunks"]
+    (note,) = said["wrong", "samples"]
+    assert said["wrong", "chunks"] == [note]  # the same check at the same sample, once
+    # checked after 30 s of output, then every 10 s: said at one of them, with its time
+    assert note.startswith(f"the given {'joint' if dof == 2 else 'hinge'} axes do not fit")
+    t = float(note.split("the median of the output up to t = ")[1].removesuffix(" s)"))
+    assert 30.0 <= t <= 60.0
+
+
+def test_the_live_tracker_says_once_when_the_motion_contradicts_the_angle():
+    # a hinge, with axis2 90° from axis1 in the coordinates (124° from the real hinge axis)
+    r = simulate_hinge(duration=40.0, rate=50.0, seed=2)
+    j2 = np.cross(r.axis1, [0.3, 0.5, 0.8])
+    j2 /= np.linalg.norm(j2)
+    tr = magfree.HingeTracker(r.rate, r.axis1, j2, dof=2)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", magfree.MagfreeWarning)
+        for a in range(0, len(r.t), 500):
+            b = a + 500
+            tr.update_batch(r.gyr1[a:b], r.acc1[a:b], r.gyr2[a:b], r.acc2[a:b])
+    assert tr.axes_angle.contradicted and not tr.axes_angle.estimated
+    (note,) = [m for m in tr.notes if "does not fit the motion" in m]
+    assert "not to be trusted" in note and "after " in note  # with the time of the refresh
+    assert note in [str(w.message) for w in caught]

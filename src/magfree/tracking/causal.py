@@ -27,6 +27,7 @@ def track_causal(
 ) -> TrackResult:
     tracker = HingeTracker(rate, j1, j2, settings, reference_quat_rel=ref, dof=dof)
     tracker.screen.done = True  # track() applied magfree.inputs.plausibility to the arrays
+    tracker.warn_notes = False  # what it says while running is said below, of the whole
     tracker.update_batch(arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"])
     c = tracker.last_chunk
     found = screened + notes.input_notes(arrays, rate)
@@ -55,6 +56,11 @@ def track_causal(
                 "short for the global search of the 2-DoF heading: no output"
             )
         found += notes.heading_starts([start], c.heading_offset, rate, causal=True)
+        angle = tracker.axes_angle
+        if angle is not None:  # the causal angle estimate: taken over, or why not
+            if angle.contradicted:
+                raise ValueError(angle.refusal())
+            found.append(angle.message())
     vertical = "both axes near vertical" if dof == 2 else "hinge axis near vertical"
     found.append(
         quality.describe_phases(

@@ -4,7 +4,9 @@ One state machine serves both entry points: :meth:`HingeTracker.update` runs it 
 in plain Python, :meth:`HingeTracker.update_batch` runs it for a chunk with the loop
 vectorised, and :func:`magfree.track` with ``causal=True`` is ``update_batch`` on the whole
 recording. The output at sample k depends only on samples up to k; memory is bounded by one
-heading window, whatever the length of the stream.
+heading window, whatever the length of the stream (a two-axis joint whose angle between the
+axes is being estimated keeps 10 numbers per second of motion until it is taken over, about
+3 MB an hour; an online axis estimate keeps its bounded store).
 
 Samples with a NaN or infinite value (dropouts) are accepted: the orientation filters skip
 them, the heading filter counts them as windows without information, and the outputs of that
@@ -24,7 +26,7 @@ from dataclasses import fields, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..inputs import dropouts, plausibility, validate
+from ..inputs import dropouts, plausibility, quality, validate
 from ..inputs.stream_watch import StreamWatch
 from ..settings import Settings
 from ..stages import axes_refine, fusion
@@ -34,9 +36,11 @@ from ..stages.heading import INITIAL_VARIANCE, CausalHeading, rating_from_varian
 from ..stages.heading_two_axis import CausalTwoAxisHeading, HeadingStart
 from ..stages.hinge import Hinge
 from ..stages.two_axis import TwoAxisJoint
-from ..stages.two_axis_angle import AxesAngle, given_angle
-from . import mounting, online_hinge, online_two_axis
+from ..stages.two_axis_angle import AxesAngle
+from ..stages.two_axis_angle_online import CausalAngle
+from . import mounting, notes, online_hinge, online_two_axis
 from .continuity import SignContinuity
+from .fit_watch import FitWatch, angle_note
 from .online_axes import OnlineAxes
 from .results import StreamChunk
 
@@ -92,8 +96,9 @@ class HingeTracker:
         axes in use at that sample (:mod:`magfree.tracking.mounting`); None for ``"rigid"``.
         :attr:`quat_rel_segments` is the declared one.
     axes_angle : AxesAngle or None
-        ``dof=2``: the angle between the two axes in use (given, or
-        ``Settings.axes_angle_deg``; not estimated causally); None for a hinge.
+        ``dof=2``: the angle between the two axes in use (given, ``Settings.axes_angle_deg``,
+        or estimated from the data so far: :mod:`magfree.stages.two_axis_angle_online`,
+        taken over once, from ``axes_angle.since_s`` on); None for a hinge.
     joint_angle, heading_offset, rating, residual : float
         Of the latest sample: rad, rad (δ), 0..1, rad.
     heading_variance, observability : float
@@ -157,7 +162,7 @@ class HingeTracker:
             )
         self.dof = dof
         self._two: TwoAxisJoint | None = None
-        self.axes_angle: AxesAngle | None = None
+        self._axes_angle: AxesAngle | None = None  # the angle when it is not estimated
         # a two-axis joint's (α, β) and middle frame of the latest sample, kept as numbers
         # (arrays on reading: joint_angles, quat_middle); None for a hinge
         self._angles: tuple[float, ...] | FloatArray | None = None if dof == 1 else (math.nan,) * 2
@@ -183,6 +188,13 @@ class HingeTracker:
         self._estimator: HingeAxisEstimator | None = None
         self.axes_refinement: AxesRefinement | None = None  # given axes: their refinement
         self._zero = self.reference_quat_rel  # the pose of joint angle 0 (None: hinge frames')
+        # what the tracker says while it runs, once each (also as MagfreeWarning when
+        # warn_notes): the given axes do not fit, the angle between the axes taken over or
+        # contradicted
+        self.notes: list[str] = []
+        self.warn_notes = True
+        self._fit: FitWatch | None = None
+        self._angle_open: CausalAngle | None = None  # an angle estimate yet to decide
         if axis1 is None:
             self._online = OnlineAxes(self.rate, self.settings, self._take_axes)
             self._estimator = self._online.estimator
@@ -205,6 +217,8 @@ class HingeTracker:
                         settled=lambda _: True,
                     )
                     self._estimator = self._online.estimator
+            what = "joint axes" if dof == 2 else "hinge axes"
+            self._fit = FitWatch(self.rate, notes.fit_limit(self.settings, dof), what)
         self.quat_rel: FloatArray = _NAN4.copy()
         self.quat1: FloatArray = _NAN4.copy()
         self.quat2: FloatArray = _NAN4.copy()
@@ -264,6 +278,15 @@ class HingeTracker:
         return None if self._middle is None else np.array(self._middle, dtype=np.float64)
 
     @property
+    def axes_angle(self) -> AxesAngle | None:
+        """``dof=2``: the angle between the two axes so far (None for a hinge): given, or
+        estimated from the data so far and taken over (``since_s``: from when)."""
+        h = self._heading
+        if isinstance(h, CausalTwoAxisHeading) and h.angle is not None:
+            return h.angle.angle
+        return self._axes_angle
+
+    @property
     def heading_start(self) -> HeadingStart | None:
         """``dof=2``: the outcome of the last global search for δ (None before the first, and
         for a hinge)."""
@@ -274,13 +297,10 @@ class HingeTracker:
         """Track with the hinge axes ``j1`` (S1), ``j2`` (S2) from now on."""
         if self.dof == 2:  # given axes only: built once
             self.axis1, self.axis2 = j1, j2
-            self._two = TwoAxisJoint(j1, j2, self.reference_quat_rel)
-            self.axes_angle = given_angle(self._two)  # not estimated causally
-            if self.settings.axes_angle_deg is not None:  # the user's angle between the axes
-                self._two = self._two.with_angle(math.radians(self.settings.axes_angle_deg))
-                deg = float(self.settings.axes_angle_deg)
-                self.axes_angle = replace(self.axes_angle, angle_deg=deg)
-            self._heading = CausalTwoAxisHeading(self._heading_params, self._two)
+            self._two, self._axes_angle, h = online_two_axis.joint_and_heading(
+                j1, j2, self.reference_quat_rel, self.settings, self._heading_params
+            )
+            self._heading, self._angle_open = h, h.angle
             return
         if self._heading is not None and float(j1 @ self.axis1) < 0:
             j1, j2 = -j1, -j2  # the same hinge: keep the direction already in use
@@ -367,7 +387,23 @@ class HingeTracker:
             self.quat_rel_joint = mounting.project_one(self)
         if self._online is not None:
             self._online.after_sample(self.n, stepwise=True)
+        if self._fit is not None:
+            self._note(self._fit.add_one(self.residual, self.n))
+        if self._angle_open is not None and not self._angle_open.active:
+            self._angle_news()
         return q
+
+    def _note(self, message: str) -> None:
+        """Say ``message`` (once: the callers say each thing once), unless ''."""
+        if message:
+            self.notes.append(message)
+            if self.warn_notes:
+                quality.warn(message)
+
+    def _angle_news(self) -> None:
+        """The angle between the axes taken over, or contradicted by the motion: said once."""
+        self._angle_open = None
+        self._note(angle_note(self._heading) or "")
 
     def _track_sample(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
@@ -404,7 +440,7 @@ class HingeTracker:
             self.rest = False
             self.observability = math.nan
             if isinstance(h, CausalTwoAxisHeading):
-                h.push_one(0.0, 0.0, 0.0)
+                h.update(0.0, 0.0, 0.0)
                 self._set_heading(h.x, h.P)
                 self.observability = 0.0
                 online_two_axis.no_output(self)
@@ -429,7 +465,7 @@ class HingeTracker:
             return self.quat_rel
         if isinstance(h, CausalTwoAxisHeading):
             assert self._two is not None
-            return online_two_axis.step_one(self, self._two, h, q1, q2, rest)
+            return online_two_axis.step_one(self, h.joint, h, q1, q2, rest)
         return online_hinge.step_one(self, self._hinge, h, q1, q2, rest)
 
     def _set_heading(self, x: float, P: float) -> float:
@@ -510,6 +546,10 @@ class HingeTracker:
                 mount=pieces[0].mount,
             )
         self.last_chunk = chunk
+        if self._fit is not None:
+            self._note(self._fit.add(chunk.residual, self.n - n))
+        if self._angle_open is not None and not self._angle_open.active:
+            self._angle_news()
         if n:
             self.quat_rel = chunk.quat_rel[-1]
             self.quat1, self.quat2 = chunk.quat1[-1], chunk.quat2[-1]
@@ -581,7 +621,7 @@ class HingeTracker:
             )
         if isinstance(h, CausalTwoAxisHeading):
             assert self._two is not None
-            return online_two_axis.process(self, self._two, h, q1, q2, rest, reset1 | reset2)
+            return online_two_axis.process(self, h.joint, h, q1, q2, rest, reset1 | reset2)
         return online_hinge.process(self, self._hinge, h, q1, q2, rest, reset1 | reset2)
 
     def dropout_notes(self) -> list[str]:

@@ -11,13 +11,17 @@ side by side as the hinge's are in :mod:`magfree.tracking.online_hinge`.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ..settings import Settings
+from ..stages.heading_filter import HeadingParams
 from ..stages.heading_two_axis import CausalTwoAxisHeading
 from ..stages.two_axis import TwoAxisJoint
+from ..stages.two_axis_angle import AxesAngle, given_angle
 from .continuity import stretches
 from .results import StreamChunk
 
@@ -28,6 +32,27 @@ FloatArray = NDArray[np.float64]
 _NAN2 = (math.nan, math.nan)
 _NAN4 = np.full(4, np.nan)
 _NAN4_T = (math.nan,) * 4
+
+
+def joint_and_heading(
+    j1: FloatArray,
+    j2: FloatArray,
+    reference_quat_rel: FloatArray | None,
+    settings: Settings,
+    params: HeadingParams,
+) -> tuple[TwoAxisJoint, AxesAngle, CausalTwoAxisHeading]:
+    """The tracker's joint of the given axes (with ``Settings.axes_angle_deg``, if given), the
+    angle between its axes as given, and its heading filter (which estimates the angle from
+    the data so far unless given or ``Settings.axes_angle_estimate`` is off)."""
+    joint = TwoAxisJoint(j1, j2, reference_quat_rel)
+    angle = given_angle(joint)
+    checks = None  # estimated from the data so far, taken over once (the checks)
+    if settings.axes_angle_deg is not None:  # the user's angle between the axes
+        joint = joint.with_angle(math.radians(settings.axes_angle_deg))
+        angle = replace(angle, angle_deg=float(settings.axes_angle_deg))
+    elif settings.axes_angle_estimate:
+        checks = (settings.axes_angle_max_std_deg, settings.axes_angle_max_change_deg)
+    return joint, angle, CausalTwoAxisHeading(params, joint, checks)
 
 
 def no_output(tr: HingeTracker) -> None:
@@ -50,7 +75,8 @@ def step_one(
     t1, t2 = q1.tolist(), q2.tolist()
     wr, wi, d = joint.measurement_1(t1, t2)
     tr.observability = math.hypot(wr, wi)
-    h.push_one(wr, wi, d, rest)
+    h.update(wr, wi, d + joint.c0, rest)
+    joint = h.joint  # the angle between the axes may have been taken over at this sample
     tr._set_heading(h.x, h.P)
     if not h.started:  # the global search has not decided yet: no estimate
         tr.heading_offset = math.nan
@@ -85,18 +111,26 @@ def process(
     """
     C1, C2 = joint.axis_pairs(q1, q2)  # the measurement and eq. (1) from the same pairs
     w, d = joint.measurements_of_pairs(C1, C2)
+    p = d + joint.c0
     xs, Ps, counts = [], [], []
+    first = h.samples
     for a, b, restart in stretches(resets):
         if restart:
             h.reset()
-        x, P, k = h.push(w[a:b], d[a:b], rest[a:b])
+        x, P, k = h.update_batch_steps(w[a:b], p[a:b], rest[a:b])
         xs.append(x)
         Ps.append(P)
         counts.append(k)
     x, P, k = np.concatenate(xs), np.concatenate(Ps), np.concatenate(counts)
     # δ is constant between window ends: what depends on it alone is computed once per step;
     # before the start it is NaN, and so is eq. (1)
-    q_rel, angles, res, middle = joint.outputs_of_pairs(C1, C2, np.repeat(np.exp(0.5j * x), k))
+    e = np.repeat(np.exp(0.5j * x), k)
+    q_rel, angles, res, middle = joint.outputs_of_pairs(C1, C2, e)
+    cut = None if h.switch_sample is None else h.switch_sample - first - 1
+    if cut is not None and 0 <= cut < len(e):  # the angle taken over in this chunk, at cut:
+        # eq. (1) is the same (the axes stay), the angles and the residual are the new joint's
+        angles[cut:], res[cut:] = h.joint.angles_and_residual(q_rel[cut:])
+        middle[cut:] = h.joint.quat_middle(angles[cut:, 0])
     q_rel = tr._sign.chunk(q_rel)
     return StreamChunk.from_steps(
         x,
