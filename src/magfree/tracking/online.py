@@ -14,14 +14,15 @@ sample are NaN (``heading_offset`` and ``rating`` stay defined: δ is held).
 
 What a hinge and a two-axis joint each do after the orientations (measurement, heading filter,
 outputs; per sample and per chunk) is in ``online_hinge`` and ``online_two_axis``.
-Beside it: ``online_axes`` (the online axis estimate and when to take it over), ``continuity``
+Beside it: ``online_axes`` (the online axis estimate and when to take it over),
+``online_refine`` (given hinge axes checked against the motion), ``continuity``
 (one quaternion sign across samples and calls), ``results`` (:class:`StreamChunk`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import fields, replace
+from dataclasses import fields
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -38,7 +39,7 @@ from ..stages.hinge import Hinge
 from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle
 from ..stages.two_axis_angle_online import CausalAngle
-from . import mounting, notes, online_hinge, online_two_axis
+from . import mounting, notes, online_hinge, online_refine, online_two_axis
 from .continuity import SignContinuity
 from .fit_watch import FitWatch, angle_note
 from .online_axes import OnlineAxes
@@ -53,10 +54,6 @@ _ACC_FULL_SCALE = plausibility.FULL_SCALE["acc"]
 # below this many samples update_batch loops over update: the vectorised flow's set-up costs
 # more than the loop (benchmarks/tuning.py)
 _FEW_SAMPLES = 16
-# the longest interval between two checks of given axes (their refinement), s: the intervals
-# double from Settings.axis_refresh on (measured: a refinement costs 20–60 ms on the 256 s of
-# motion the estimator keeps at most; every 60 s that made causal tracking 20 times slower)
-_REFINE_REFRESH_MAX = 1024.0
 
 
 class HingeTracker:
@@ -116,12 +113,9 @@ class HingeTracker:
     axes_refinement : AxesRefinement or None
         A hinge with given axes: the refinement in use (``refined``), or the latest check and
         why the given axes are still in use (``reason``); None with estimated axes and for
-        ``dof=2``. With ``Settings.axes_refine`` the online estimator is fed beside the
-        tracker and the online schedule (``online_axes``) refines the given axes on its chunks
-        at refresh instants ``Settings.axis_refresh`` apart, the interval doubling after each
-        up to about 17 min (``_REFINE_REFRESH_MAX``), in steps, one per sample; a refinement
-        accepted is tracked with from the next sample (later ones refine it further). The
-        joint angle keeps the zero pose of the given axes (or ``reference_quat_rel``).
+        ``dof=2``. With ``Settings.axes_refine`` checked online at doubling intervals (up to
+        about 17 min), a refinement accepted tracked with from the next sample, the joint
+        angle's zero kept (:mod:`magfree.tracking.online_refine`).
     last_chunk : StreamChunk
         Every per-sample output (joint angle, δ, rating, ...) of the latest
         :meth:`update_batch` call.
@@ -202,21 +196,8 @@ class HingeTracker:
             self._use_axes(validate.unit_axis(axis1, "axis1"), validate.unit_axis(axis2, "axis2"))
             if dof == 1:
                 self.axes_refinement = axes_refine.given(self.axis1, self.axis2)
-                if self.settings.axes_refine:  # the given axes refined online (axes_refine.py)
-                    self.axes_refinement = axes_refine.given(
-                        self.axis1, self.axis2, "no online estimate of the axes yet"
-                    )
-                    # checks at doubling intervals, whatever each found, on to
-                    # _REFINE_REFRESH_MAX: a dozen in an hour, each on up to 256 s of motion
-                    longer = replace(self.settings, axis_refresh_max=_REFINE_REFRESH_MAX)
-                    self._online = OnlineAxes(
-                        self.rate,
-                        longer,
-                        self._take_refinement,
-                        estimate=self._refine_steps,
-                        settled=lambda _: True,
-                    )
-                    self._estimator = self._online.estimator
+                if self.settings.axes_refine:  # the given axes checked online (online_refine)
+                    online_refine.start(self)
             what = "joint axes" if dof == 2 else "hinge axes"
             self._fit = FitWatch(self.rate, notes.fit_limit(self.settings, dof), what)
         self.quat_rel: FloatArray = _NAN4.copy()
@@ -317,39 +298,6 @@ class HingeTracker:
         self.axes = result
         if converged:
             self._use_axes(result.axis1, result.axis2)
-
-    def _refine_steps(self) -> axes_refine.RefineSteps:
-        """The refinement of the given axes on the online estimator's chunks so far, in steps
-        (started by the online schedule at its refresh instants)."""
-        assert self._estimator is not None and self.axes_refinement is not None
-        s = self.settings
-        return axes_refine.RefineSteps(
-            self._estimator,
-            self.axes_refinement.given1,
-            self.axes_refinement.given2,
-            s.axes_refine_max_std_deg,
-            s.axes_refine_max_change_deg,
-            online=True,
-        )
-
-    def _take_refinement(self, ref: AxesRefinement, settled: bool) -> None:
-        """A refinement of the given axes taken over (the online schedule): tracked with from
-        the next sample when accepted, the joint angle's zero kept (the given axes' zero pose,
-        or ``reference_quat_rel``). One not accepted leaves the axes in use (the given, or the
-        last accepted) and, while the given are in use, says why."""
-        current = self.axes_refinement
-        assert current is not None
-        ref = replace(ref, time_s=self.n / self.rate)  # taken over now: used from the next sample
-        if not ref.refined:
-            if not current.refined:
-                self.axes_refinement = ref
-            return
-        if current.refined:  # refined further: used since the first switch
-            ref = replace(ref, time_s=current.time_s)
-        self.axes_refinement = ref
-        if self._zero is None:  # the zero pose the given axes define
-            self._zero = axes_refine.zero_pose(ref.given1, ref.given2)
-        self._use_axes(ref.axis1, ref.axis2)
 
     # --- one sample ---------------------------------------------------------------------------
 

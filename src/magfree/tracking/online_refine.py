@@ -1,0 +1,82 @@
+"""Given hinge axes refined online: that part of :class:`magfree.HingeTracker` (``dof=1``).
+
+With ``Settings.axes_refine`` a hinge tracker with given axes feeds the online axis estimator
+(:class:`~magfree.stages.axes.HingeAxisEstimator`, its bounded store) beside the tracking, and
+the online schedule (:class:`~magfree.tracking.online_axes.OnlineAxes`) checks the given axes
+on its chunks at refresh instants ``Settings.axis_refresh`` apart, the interval doubling after
+each check whatever it found, on to :data:`REFRESH_MAX` (a dozen checks in an hour, each on up
+to 256 s of motion): :class:`~magfree.stages.axes_refine.RefineSteps`, one step per sample in
+``update()``, the same takeover sample in ``update_batch()``. A refinement accepted is tracked
+with from the next sample (later checks may refine the given axes further); the joint angle
+keeps its zero: ``reference_quat_rel``, or the pose in which the given axes' hinge frames
+coincide (:func:`magfree.stages.axes_refine.zero_pose`). A check not accepted leaves the axes in
+use (the given, or the last accepted) and, while the given are in use, says why
+(:attr:`magfree.HingeTracker.axes_refinement`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+from ..stages import axes_refine
+from ..stages.axes_refine import AxesRefinement
+from .online_axes import OnlineAxes
+
+if TYPE_CHECKING:
+    from .online import HingeTracker
+
+# the longest interval between two checks of given axes (their refinement), s: the intervals
+# double from Settings.axis_refresh on (measured: a refinement costs 20–60 ms on the 256 s of
+# motion the estimator keeps at most; every 60 s that made causal tracking 20 times slower)
+REFRESH_MAX = 1024.0
+
+
+def start(tr: HingeTracker) -> None:
+    """Set up the checks of ``tr``'s given axes (``tr.axis1``, ``tr.axis2`` in use):
+    ``tr.axes_refinement`` (none yet), ``tr._online`` (the schedule) and ``tr._estimator``."""
+    tr.axes_refinement = axes_refine.given(tr.axis1, tr.axis2, "no online estimate of the axes yet")
+    longer = replace(tr.settings, axis_refresh_max=REFRESH_MAX)
+    tr._online = OnlineAxes(
+        tr.rate,
+        longer,
+        lambda ref, settled: take(tr, ref),
+        estimate=lambda: steps(tr),
+        settled=lambda _: True,
+    )
+    tr._estimator = tr._online.estimator
+
+
+def steps(tr: HingeTracker) -> axes_refine.RefineSteps:
+    """The refinement of the given axes on the online estimator's chunks so far, in steps
+    (started by the online schedule at its refresh instants)."""
+    assert tr._estimator is not None and tr.axes_refinement is not None
+    s = tr.settings
+    return axes_refine.RefineSteps(
+        tr._estimator,
+        tr.axes_refinement.given1,
+        tr.axes_refinement.given2,
+        s.axes_refine_max_std_deg,
+        s.axes_refine_max_change_deg,
+        online=True,
+    )
+
+
+def take(tr: HingeTracker, ref: AxesRefinement) -> None:
+    """A check of the given axes taken over (the online schedule, after sample ``tr.n``):
+    tracked with from the next sample when accepted, the joint angle's zero kept (the given
+    axes' zero pose, or ``reference_quat_rel``). One not accepted leaves the axes in use (the
+    given, or the last accepted) and, while the given are in use, says why."""
+    current = tr.axes_refinement
+    assert current is not None
+    ref = replace(ref, time_s=tr.n / tr.rate)  # taken over now: used from the next sample
+    if not ref.refined:
+        if not current.refined:
+            tr.axes_refinement = ref
+        return
+    if current.refined:  # refined further: used since the first switch
+        ref = replace(ref, time_s=current.time_s)
+    tr.axes_refinement = ref
+    if tr._zero is None:  # the zero pose the given axes define
+        tr._zero = axes_refine.zero_pose(ref.given1, ref.given2)
+    tr._use_axes(ref.axis1, ref.axis2)
