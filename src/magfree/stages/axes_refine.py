@@ -85,10 +85,11 @@ class AxesRefinement:
     refined : bool
         Whether :attr:`axis1`, :attr:`axis2` are the estimates.
     reason : str
-        Why the given axes were kept ('' when refined, or when switched off).
+        Why the given axes were kept ('' when switched off); when refined, '' (online: why a
+        later check did not confirm the refined axes, which stay in use).
     contradicted : bool
         The motion identifies axes beyond ``max_change_deg`` of the given ones: the reason is
-        a warning (check the axes), not a note.
+        a warning (check the axes), not a note (online, refined: the latest check found it).
     agrees : bool
         The motion identifies the axes and the given ones are within ``AGREE_STD`` standard
         deviations of the estimate (each axis): kept, the output unchanged.
@@ -128,7 +129,7 @@ class AxesRefinement:
             return (
                 f"hinge axes refined from the motion{self._when()}: axis1 "
                 f"moved {m[0]:.2f}°, axis2 {m[1]:.2f}° (± {s[0]:.2f}°, {s[1]:.2f}°)"
-            )
+            ) + (f"; {self.reason}" if self.reason else "")
         if self.reason:
             return f"hinge axes: the given ones kept ({self.reason})"
         return "hinge axes: the given ones (not refined)"
@@ -139,11 +140,14 @@ class AxesRefinement:
         return f" (online, from {self.time_s:.1f} s)" if math.isfinite(self.time_s) else " (online)"
 
     def message(self) -> str:
-        """One line for the result's warnings: when the motion contradicts the given axes, or
-        when they were refined by more than their own uncertainty (at least 0.5°); else ''.
+        """One line for the result's warnings: when the motion contradicts the given axes,
+        when they were refined by more than their own uncertainty (at least 0.5°), or (online)
+        when a later check did not confirm the refined axes in use; else ''.
 
         A motion that merely does not identify the axes is no warning (:attr:`reason` says
         why, and the output metadata records it)."""
+        if self.refined and self.reason:  # online: a later check did not confirm them
+            return self.summary() + "; tracked with the refined axes"
         if self.contradicted:
             return f"hinge axes: the given ones kept ({self.reason})"
         if self.refined and np.max(self.moved_deg - np.maximum(0.5, 3 * self.std_deg)) > 0:

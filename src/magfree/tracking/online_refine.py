@@ -10,8 +10,12 @@ to 256 s of motion): :class:`~magfree.stages.axes_refine.RefineSteps`, one step 
 with from the next sample (later checks may refine the given axes further); the joint angle
 keeps its zero: ``reference_quat_rel``, or the pose in which the given axes' hinge frames
 coincide (:func:`magfree.stages.axes_refine.zero_pose`). A check not accepted leaves the axes in
-use (the given, or the last accepted) and, while the given are in use, says why
-(:attr:`magfree.HingeTracker.axes_refinement`).
+use (the given, or the last accepted) and says why (:attr:`magfree.HingeTracker.axes_refinement`
+``reason``): while the given are in use, why they are; once refined ones are, that a later
+check did not confirm them (the motion no longer fits them: a sensor moved on its segment, or
+the joint does not fit one hinge throughout), said once (``HingeTracker.notes``, a
+``MagfreeWarning``) and kept in the result's warnings, while the refined axes stay in use (no
+jump); a later check that refines them again clears it.
 """
 
 from __future__ import annotations
@@ -66,13 +70,19 @@ def take(tr: HingeTracker, ref: AxesRefinement) -> None:
     """A check of the given axes taken over (the online schedule, after sample ``tr.n``):
     tracked with from the next sample when accepted, the joint angle's zero kept (the given
     axes' zero pose, or ``reference_quat_rel``). One not accepted leaves the axes in use (the
-    given, or the last accepted) and, while the given are in use, says why."""
+    given, or the last accepted) and says why (module docstring)."""
     current = tr.axes_refinement
     assert current is not None
     ref = replace(ref, time_s=tr.n / tr.rate)  # taken over now: used from the next sample
     if not ref.refined:
         if not current.refined:
             tr.axes_refinement = ref
+        elif not ref.agrees:  # the axes in use stay (no jump), the doubt is recorded and said
+            first = not current.reason
+            why = f"a later check, at {ref.time_s:.1f} s, did not confirm them: {ref.reason}"
+            tr.axes_refinement = replace(current, reason=why, contradicted=ref.contradicted)
+            if first:
+                tr._note(tr.axes_refinement.summary())
         return
     if current.refined:  # refined further: used since the first switch
         ref = replace(ref, time_s=current.time_s)
