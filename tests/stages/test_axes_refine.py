@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 import magfree
 from magfree.sim.simulate import simulate_hinge
@@ -123,3 +124,19 @@ def test_given_is_an_echo():
     r = given(np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), "switched off")
     assert isinstance(r, AxesRefinement) and r.method == "given" and r.message() == ""
     assert "switched off" in r.summary()
+
+
+def test_a_joint_that_changes_its_hinge_is_not_blamed_on_too_little_motion():
+    # the same varied motion as the minute above, but sensor 2 turns by 8° on its segment
+    # after 60 s: the whole recording fits no hinge (std 5°, the quarters not checked). The
+    # reason must not say only that the motion was not varied enough: it was
+    rec = simulate_hinge(duration=120.0, rate=100.0, seed=3)
+    side = np.cross(rec.axis2, (0.0, 0.0, 1.0))
+    turn = Rotation.from_rotvec(np.radians(8.0) * side / np.linalg.norm(side))
+    gyr2, acc2 = rec.gyr2.copy(), rec.acc2.copy()
+    gyr2[6000:], acc2[6000:] = turn.apply(gyr2[6000:]), turn.apply(acc2[6000:])
+    g1, g2 = tilted(rec.axis1, 2.0, 1), tilted(rec.axis2, 2.0, 2)
+    r = magfree.track(rec.gyr1, rec.acc1, gyr2, acc2, rec.rate, g1, g2)
+    ref = r.axes_refinement
+    assert not ref.refined and "does not identify" in ref.reason
+    assert "does not fit one hinge throughout" in ref.reason

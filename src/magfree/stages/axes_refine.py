@@ -306,6 +306,11 @@ class RefineSteps(Stepwise[AxesRefinement]):
                     "apart: the joint does not fit one hinge throughout (play, or sensors that "
                     "move on the segments)"
                 )
+            elif np.isnan(worst).all():  # the quarters not checked: the whole alone is unsure
+                why = (
+                    "the axes need to tilt in varied ways for it, or the joint does not fit "
+                    "one hinge throughout (play, or sensors that move on the segments)"
+                )
             else:
                 why = "the axes need to tilt in varied ways for it"
             reason = (
