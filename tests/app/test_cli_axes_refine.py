@@ -66,3 +66,25 @@ def test_evaluate_prints_it_and_writes_it_to_its_json(off_pair, tmp_path, capsys
     doc = json.loads(js.read_text())["axes_refinement"]
     assert doc["KC"]["axes_refined"] and len(doc["KC"]["axes_refine_moved_deg"]) == 2
     assert "KC causal" in doc
+
+
+def test_batch_summary_says_how_far_the_given_axes_were_refined(off_pair, tmp_path, capsys):
+    import csv
+
+    a, _, _, axes, _ = off_pair
+    data = a.parent
+    out = tmp_path / "r"
+    args = ["batch", data.parent, *axes, "--out-dir", out, "--jobs", "1"]
+    code, stdout, err = run_cli(args, capsys)
+    assert code == 0, err
+    text = (out / "summary.csv").read_text()
+    assert "# axes_refined_deg: how far the given hinge axes were refined" in text
+    rows = list(csv.DictReader(line for line in text.splitlines() if not line.startswith("#")))
+    moved = [float(x) for x in rows[0]["axes_refined_deg"].split("/")]
+    assert len(rows) == 1 and all(1.5 < m < 2.5 for m in moved)
+    code, stdout, err = run_cli([*args, "--causal", "--force"], capsys)
+    assert code == 0, err
+    text = (out / "summary.csv").read_text()
+    rows = list(csv.DictReader(line for line in text.splitlines() if not line.startswith("#")))
+    cell = rows[0]["axes_refined_deg"]
+    assert " from " in cell or cell.startswith("kept ("), cell

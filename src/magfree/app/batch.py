@@ -56,14 +56,17 @@ SUMMARY_COLUMNS = (
 # --dof 2: the range of the second angle and the angle between the axes the tracker used
 # (given, or estimated from the motion: offline, or causally from a time on)
 TWO_AXIS_COLUMNS = ("angle2_min_deg", "angle2_max_deg", "axes_angle_deg", "axes_angle_source")
+# a hinge with given axes: how far they were refined from the motion, or "kept"
+HINGE_COLUMNS = ("axes_refined_deg",)
 _NOT_RECORDINGS = ("truth.csv", "summary.csv")
 
 
 def summary_columns(dof: int = 1) -> tuple[str, ...]:
-    """The summary's columns: :data:`SUMMARY_COLUMNS`, for ``dof=2`` with
-    :data:`TWO_AXIS_COLUMNS` after the first angle's range."""
+    """The summary's columns: :data:`SUMMARY_COLUMNS`, for a hinge with
+    :data:`HINGE_COLUMNS` after them, for ``dof=2`` with :data:`TWO_AXIS_COLUMNS` after the
+    first angle's range."""
     if dof == 1:
-        return SUMMARY_COLUMNS
+        return SUMMARY_COLUMNS + HINGE_COLUMNS
     k = SUMMARY_COLUMNS.index("angle_max_deg") + 1
     return SUMMARY_COLUMNS[:k] + TWO_AXIS_COLUMNS + SUMMARY_COLUMNS[k:]
 
@@ -260,9 +263,12 @@ def _row(
     truth_offset_s: float | None = None,
     dof: int = 1,
     angle=None,
+    refinement=None,
 ) -> dict:
     row = dict.fromkeys(summary_columns(dof), "")
     row["recording"], row["status"] = name, status
+    if refinement is not None:  # the AxesRefinement of a hinge's given axes
+        row["axes_refined_deg"] = _refined_words(refinement)
     if fig is not None and fig.angle2_range_deg is not None:
         row.update(
             angle2_min_deg=round(fig.angle2_range_deg[0], 2),
@@ -291,6 +297,20 @@ def _row(
     return row
 
 
+def _refined_words(ref) -> str:
+    """The ``axes_refined_deg`` cell: how far the given axes were moved (axis1/axis2, deg;
+    online: from when), or why they were kept (``off``: switched off)."""
+    if ref.refined:
+        since = f" from {ref.time_s:.1f} s" if ref.online else ""
+        doubt = " (not confirmed later)" if ref.reason else ""
+        return f"{ref.moved_deg[0]:.2f}/{ref.moved_deg[1]:.2f}{since}{doubt}"
+    if not ref.reason:
+        return "off"
+    if ref.contradicted:
+        return "kept (contradicted: check the axes)"
+    return "kept (agree)" if ref.agrees else "kept (not identified)"
+
+
 def work(name: str, job: Job, summary_file: Path) -> tuple[dict, list[str]]:
     """Run one recording (in a worker process); return its summary row and warnings."""
     from . import report
@@ -305,7 +325,15 @@ def work(name: str, job: Job, summary_file: Path) -> tuple[dict, list[str]]:
             metadata = out.metadata
             offset = out.synced.offset_s if out.synced is not None else None
             fig = report.figures(out.result, out.aligned.t, out.truth, offset)
-            row = _row(name, "ok", fig, offset, job.dof, out.result.axes_angle)
+            row = _row(
+                name,
+                "ok",
+                fig,
+                offset,
+                job.dof,
+                out.result.axes_angle,
+                out.result.axes_refinement,
+            )
         except (ValueError, OSError) as exc:
             row = _row(name, "error: " + " ".join(str(exc).split()), dof=job.dof)
         except Exception as exc:  # a bug: report it in the table, keep the batch going
@@ -419,6 +447,15 @@ def _summary_comments(axis1, axis2, options: BatchOptions) -> list[str]:
                 "motion (causal: from a time on, the given angle before)"
             ]
             if options.dof == 2
+            else []
+        ),
+        *(
+            [
+                "axes_refined_deg: how far the given hinge axes were refined from the motion "
+                "(axis1/axis2; causal: from a time on, the given axes before), or why they were "
+                "kept (<name>.json: axes_refine_note)"
+            ]
+            if options.dof == 1 and axis1 is not None
             else []
         ),
         f"joint_angle_zero: {zero}",
