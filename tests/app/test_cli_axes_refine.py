@@ -70,19 +70,23 @@ def test_evaluate_prints_it_and_writes_it_to_its_json(off_pair, tmp_path, capsys
 
 def test_batch_summary_says_how_far_the_given_axes_were_refined(off_pair, tmp_path, capsys):
     import csv
+    import shutil
 
-    a, _, _, axes, _ = off_pair
-    data = a.parent
+    a, b, _, axes, _ = off_pair
+    data = tmp_path / "data" / "off"  # a folder of its own: the batch takes every recording
+    data.mkdir(parents=True)
+    for f in (a, b):
+        shutil.copy(f, data / f.name)
     out = tmp_path / "r"
     args = ["batch", data.parent, *axes, "--out-dir", out, "--jobs", "1"]
-    code, stdout, err = run_cli(args, capsys)
+    code, _, err = run_cli(args, capsys)
     assert code == 0, err
     text = (out / "summary.csv").read_text()
     assert "# axes_refined_deg: how far the given hinge axes were refined" in text
     rows = list(csv.DictReader(line for line in text.splitlines() if not line.startswith("#")))
     moved = [float(x) for x in rows[0]["axes_refined_deg"].split("/")]
     assert len(rows) == 1 and all(1.5 < m < 2.5 for m in moved)
-    code, stdout, err = run_cli([*args, "--causal", "--force"], capsys)
+    code, _, err = run_cli([*args, "--causal", "--force"], capsys)
     assert code == 0, err
     text = (out / "summary.csv").read_text()
     rows = list(csv.DictReader(line for line in text.splitlines() if not line.startswith("#")))
