@@ -471,17 +471,16 @@ class HingeTracker:
             pieces.append(mounting.project_chunk(self, self._track_piece(g1, a1, g2, a2)))
             self.n += n
         else:  # pieces that end where update() would start or take over an axis estimate
+            # (or a check of given axes; the schedule runs for the whole stream)
             online.schedule_pending(self.n)
             a = 0
             while a < n:
-                # the rest in one piece once the online estimate has ended (given axes decided)
-                b = n if self._online is None else online.piece_end(self.n, a, n)
+                b = online.piece_end(self.n, a, n)
                 piece = self._track_piece(g1[a:b], a1[a:b], g2[a:b], a2[a:b])
                 pieces.append(mounting.project_chunk(self, piece))
                 self.n += b - a
                 a = b
-                if self._online is not None:
-                    online.after_sample(self.n, stepwise=False)
+                online.after_sample(self.n, stepwise=False)
         if len(pieces) == 1:
             chunk = pieces[0]
         else:
