@@ -97,7 +97,8 @@ class Settings:
         more than twice their standard deviation (:mod:`magfree.stages.axes_refine`;
         default True); offline on the whole recording, causally at the online schedule's
         refresh instants (``axis_refresh`` apart, the interval doubling after each, on to
-        about 17 min) once the estimate passes the same checks. The joint angle's zero stays
+        about 17 min; to ``axis_refresh_max`` while the joint has barely moved) once the
+        estimate passes the same checks. The joint angle's zero stays
         the pose the given axes define. False keeps the given axes.
     axes_refine_max_std_deg : float
         The refined axes are used when their standard deviation (with the scatter of the

@@ -47,3 +47,21 @@ def test_a_later_check_that_does_not_confirm_the_refined_axes_is_said():
         )
     assert len([n for n in tr.notes if "did not confirm" in n]) == 1
     assert tr.axes_refinement.refined
+
+
+def test_a_stream_that_starts_at_rest_is_refined_soon_after_the_motion_starts():
+    # 5 min at rest (setting up), then 200 s of varied motion with axes 2° off; offline they
+    # are refined. Causally the checks on the rest (the joint barely moved) stretched the
+    # interval to ~17 min, leaving the given axes to the end ("the joint barely moved"), and
+    # the rest's chunks made quarters of their own whose axes were anything (65° apart)
+    rec = simulate_hinge(rate=100.0, seed=3, phases=(("rest", 300.0), ("motion", 200.0)))
+    g1, g2 = tilted(rec.axis1, 2.0, 1), tilted(rec.axis2, 2.0, 2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        offline = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, g1, g2)
+        r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, g1, g2, causal=True)
+    assert offline.axes_refinement.refined
+    ref = r.axes_refinement
+    assert ref.refined, ref.reason
+    assert 300.0 < ref.time_s < 300.0 + 70.0 + 60.0  # the motion's own ~66 s, a minute late at most
+    assert (np.abs(ref.moved_deg - 2.0) < 0.5).all()

@@ -13,11 +13,12 @@ the DIODEM arm's hinges are 1–2° off their nominal axes. The given axes are t
   different hinge, 180° away);
 - its standard deviation is the estimator's (chunk-clustered sandwich plus a model-error
   floor, ``axes_solve._axis_std``);
-- the four quarters of the recording (their chunks in time order) are refined again from the
-  whole recording's axes; their scatter (the standard error of their mean, per axis) is added
-  to the standard deviation. Axes that fit the whole recording on average but not each part —
-  a joint with play, a sensor whose mounting moves with the pose — give quarters that disagree,
-  as the quarter check of the 2-DoF angle does;
+- the four quarters of the recording (its chunks in time order, those at rest left out: a
+  rest makes no quarter of its own) are refined again from the whole recording's axes; their
+  scatter (the standard error of their mean, per axis) is added to the standard deviation.
+  Axes that fit the whole recording on average but not each part — a joint with play, a
+  sensor whose mounting moves with the pose — give quarters that disagree, as the quarter
+  check of the 2-DoF angle does;
 - the refinement is used when the joint moved, the standard deviation is at most
   ``Settings.axes_refine_max_std_deg``, neither axis moved more than
   ``Settings.axes_refine_max_change_deg`` and at least one moved by more than twice its
@@ -53,6 +54,9 @@ FloatArray = NDArray[np.float64]
 
 PARTS = 4  # the chunks are cut into this many parts in time order to see whether they agree
 AGREE_STD = 2.0  # given axes within this many standard deviations of the estimate agree with it
+# a chunk whose tilt varies less than this (its score: 1 − |mean vertical|, summed over the two
+# sensors; about 0.8° of tilt) is at rest: it makes no part of the quarter check
+REST_SCORE = 1e-4
 
 _NAN2 = (math.nan, math.nan)
 
@@ -93,6 +97,10 @@ class AxesRefinement:
     agrees : bool
         The motion identifies the axes and the given ones are within ``AGREE_STD`` standard
         deviations of the estimate (each axis): kept, the output unchanged.
+    motion_deg : float
+        Spread of the joint angle over the chunks the check used, deg (NaN when not
+        computed); below ``AxisSettings.min_joint_motion_deg`` the joint barely moved and the
+        check could not judge the axes.
     online : bool
         Whether the estimate is the online one (causal tracking).
     time_s : float
@@ -114,6 +122,7 @@ class AxesRefinement:
     reason: str = ""
     contradicted: bool = False
     agrees: bool = False
+    motion_deg: float = math.nan
     online: bool = False
     time_s: float = math.nan
 
@@ -199,6 +208,16 @@ def refine_axes(
     return steps.result
 
 
+def _parts(chunks: list) -> list[NDArray[np.intp]]:
+    """The chunks' indices cut into ``PARTS`` runs of equal count in time order, chunks at rest
+    left out (their tilt barely varies, score < ``REST_SCORE``): a rest would make a part of
+    its own, whose axes are anything (a stream that began at rest is no joint that changes
+    its hinge). All chunks when fewer than ``PARTS`` moved."""
+    index = np.arange(len(chunks))
+    moving = index[[float(c.score) >= REST_SCORE for c in chunks]]
+    return np.array_split(moving if len(moving) >= PARTS else index, PARTS)
+
+
 class RefineSteps(Stepwise[AxesRefinement]):
     """:func:`refine_axes` in bounded steps of one pass over the chunks' samples each (the
     online tracker advances it one step per sample, as the online axis estimate); it works on
@@ -251,7 +270,7 @@ class RefineSteps(Stepwise[AxesRefinement]):
         self._motion = self._prob.joint_motion_deg(lin)
         # the quarters, each refined from the whole recording's axes; not needed when the
         # whole alone does not identify the axes (they only add to the std)
-        self._parts = np.array_split(np.arange(len(self._chunks)), PARTS)
+        self._parts = _parts(self._chunks)
         self._spread = np.zeros(2)
         self._worst = np.full(2, np.nan)
         if not np.max(self._formal) <= self._limits[0]:
@@ -286,6 +305,7 @@ class RefineSteps(Stepwise[AxesRefinement]):
             "moved_deg": moved,
             "std_deg": std,
             "quarters_deg": worst,
+            "motion_deg": float(motion),
             **self._when,
         }
         keep = {"axis1": g1, "axis2": g2}

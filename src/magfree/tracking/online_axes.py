@@ -48,6 +48,9 @@ class OnlineAxes:
         ``settled(result)``: whether a result lets the refresh interval grow (default:
         ``estimator.is_converged``); passed to ``take`` as ``converged``. Only the default
         estimate warns of a pair that is not a hinge.
+    unsettled_max : float, optional
+        After a result that has not settled the interval goes on doubling, up to this (s),
+        instead of going back to ``axis_refresh`` (default None: back to it).
 
     Attributes
     ----------
@@ -62,6 +65,7 @@ class OnlineAxes:
         take: Callable[[Any, bool], None],
         estimate: Callable[[], Stepwise[Any]] | None = None,
         settled: Callable[[Any], bool] | None = None,
+        unsettled_max: float | None = None,
     ) -> None:
         self.rate = rate
         self.estimator = HingeAxisEstimator(
@@ -75,6 +79,9 @@ class OnlineAxes:
         self._take_over = take
         self._refresh = max(1, round(settings.axis_refresh * rate))
         self._refresh_max = max(self._refresh, round(settings.axis_refresh_max * rate))
+        self._unsettled_max = (
+            None if unsettled_max is None else max(self._refresh, round(unsettled_max * rate))
+        )
         self._interval = self._refresh  # samples between refresh instants
         self.next_refresh = self._refresh  # sample count of the next refresh instant
         self._samples_seen = 0  # estimator samples behind the last estimate started
@@ -174,6 +181,8 @@ class OnlineAxes:
         self._take_over(result, converged)
         if converged:
             self._interval = min(2 * self._interval, self._refresh_max)
+        elif self._unsettled_max is not None:  # on doubling, to the shorter cap
+            self._interval = min(2 * self._interval, self._unsettled_max)
         else:  # not (or no longer) converged: refresh at the base interval again
             self._interval = self._refresh
             if not self._said_not_hinge and not result.hinge_pair:

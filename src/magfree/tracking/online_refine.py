@@ -3,19 +3,24 @@
 With ``Settings.axes_refine`` a hinge tracker with given axes feeds the online axis estimator
 (:class:`~magfree.stages.axes.HingeAxisEstimator`, its bounded store) beside the tracking, and
 the online schedule (:class:`~magfree.tracking.online_axes.OnlineAxes`) checks the given axes
-on its chunks at refresh instants ``Settings.axis_refresh`` apart, the interval doubling after
-each check whatever it found, on to :data:`REFRESH_MAX` (a dozen checks in an hour, each on up
-to 256 s of motion): :class:`~magfree.stages.axes_refine.RefineSteps`, one step per sample in
-``update()``, the same takeover sample in ``update_batch()``. A refinement accepted is tracked
-with from the next sample (later checks may refine the given axes further); the joint angle
-keeps its zero: ``reference_quat_rel``, or the pose in which the given axes' hinge frames
-coincide (:func:`magfree.stages.axes_refine.zero_pose`). A check not accepted leaves the axes in
-use (the given, or the last accepted) and says why (:attr:`magfree.HingeTracker.axes_refinement`
-``reason``): while the given are in use, why they are; once refined ones are, that a later
-check did not confirm them (the motion no longer fits them: a sensor moved on its segment, or
-the joint does not fit one hinge throughout), said once (``HingeTracker.notes``, a
-``MagfreeWarning``) and kept in the result's warnings, while the refined axes stay in use (no
-jump); a later check that refines them again clears it.
+on its chunks (:class:`~magfree.stages.axes_refine.RefineSteps`: one step per sample in
+``update()``, the same takeover sample in ``update_batch()``) at refresh instants
+``Settings.axis_refresh`` apart, the interval doubling after each check, on to
+:data:`REFRESH_MAX` (a dozen checks in an hour, each on up to 256 s of motion) — but only to
+``Settings.axis_refresh_max`` (60 s) while no check had the motion to judge the axes
+(:func:`judged`: a stream that starts at rest is checked within a minute of the motion
+starting, not up to 17 min later).
+
+A refinement accepted is tracked with from the next sample (later checks may refine the given
+axes further); the joint angle keeps its zero: ``reference_quat_rel``, or the pose in which
+the given axes' hinge frames coincide (:func:`magfree.stages.axes_refine.zero_pose`). A check
+not accepted leaves the axes in use (the given, or the last accepted) and says why
+(:attr:`magfree.HingeTracker.axes_refinement` ``reason``): while the given are in use, why
+they are; once refined ones are, that a later check did not confirm them (the motion no
+longer fits them: a sensor moved on its segment, or the joint does not fit one hinge
+throughout), said once (``HingeTracker.notes``, a ``MagfreeWarning``) and kept in the result's
+warnings, while the refined axes stay in use (no jump); a later check that refines them again
+clears it.
 """
 
 from __future__ import annotations
@@ -46,9 +51,17 @@ def start(tr: HingeTracker) -> None:
         longer,
         lambda ref, settled: take(tr, ref),
         estimate=lambda: steps(tr),
-        settled=lambda _: True,
+        settled=lambda ref: judged(tr, ref),
+        unsettled_max=tr.settings.axis_refresh_max,
     )
     tr._estimator = tr._online.estimator
+
+
+def judged(tr: HingeTracker, ref: AxesRefinement) -> bool:
+    """Whether a check had the motion to judge the axes (enough chunks, the joint moved):
+    only then does the interval to the next check grow past ``Settings.axis_refresh_max``."""
+    assert tr._estimator is not None
+    return bool(ref.motion_deg >= tr._estimator.settings.min_joint_motion_deg)
 
 
 def steps(tr: HingeTracker) -> axes_refine.RefineSteps:
