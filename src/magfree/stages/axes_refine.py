@@ -245,8 +245,11 @@ class RefineSteps(Stepwise[AxesRefinement]):
 
     def start(self) -> bool:
         g1, g2, s = self._g1, self._g2, self._s
-        if len(self._chunks) < PARTS:
-            secs = len(self._chunks) * s.chunk_duration
+        # chunks at rest carry nothing about the axes: with fewer than PARTS that moved, no
+        # fit (a check during a long rest costs nothing)
+        moving = sum(float(c.score) >= REST_SCORE for c in self._chunks)
+        if moving < PARTS:
+            secs = moving * s.chunk_duration
             return self.finish(
                 AxesRefinement(
                     axis1=g1,
