@@ -1,11 +1,13 @@
 import itertools
 import tracemalloc
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 import magfree
 from magfree.evaluation import evaluate
+from magfree.settings import Settings
 from magfree.sim.simulate import simulate_hinge
 from magfree.stages._steps import Stepwise
 from magfree.stages.axes import HingeAxisEstimator
@@ -171,19 +173,38 @@ def test_bad_input(call, message):
         magfree.HingeTracker(-1.0)
 
 
-def test_online_axis_estimate_is_spread_over_samples():
-    sim = simulate_hinge(duration=40.0, rate=50.0, seed=11)
-    samples = [tuple(x[k] for x in (sim.gyr1, sim.acc1, sim.gyr2, sim.acc2)) for k in range(1400)]
-    tr = magfree.HingeTracker(sim.rate)
-    refresh = round(tr.settings.axis_refresh * sim.rate)
+def _takeovers(sim, settings, n):
+    """Outputs of ``update`` over ``n`` samples and the sample counts at which the tracker's
+    axis estimate changed."""
+    samples = [tuple(x[k] for x in (sim.gyr1, sim.acc1, sim.gyr2, sim.acc2)) for k in range(n)]
+    tr = magfree.HingeTracker(sim.rate, settings=settings)
     out, axes_after = [], []
     for s in samples:
         out.append(tr.update(*s))
         axes_after.append(tr.axes)
-    out = np.array(out)
     changes = [k + 1 for k in range(1, len(axes_after)) if axes_after[k] is not axes_after[k - 1]]
+    return samples, np.array(out), changes
+
+
+def test_online_axis_estimate_early_is_taken_over_at_once():
+    # a small store: a sample may do many steps (together one pass over a full store), so the
+    # first estimates are taken over at the refresh instant, not seconds later
+    sim = simulate_hinge(duration=40.0, rate=50.0, seed=11)
+    _, _, changes = _takeovers(sim, Settings(), 1000)
+    refresh = round(Settings().axis_refresh * sim.rate)
+    assert len(changes) >= 3
+    assert changes[0] % refresh == 0
+    assert all(c % refresh < 5 for c in changes)
+
+
+def test_online_axis_estimate_is_spread_over_samples():
+    sim = simulate_hinge(duration=40.0, rate=50.0, seed=11)
+    # a store of 3 chunks, full after 12 s: then one step per sample
+    settings = replace(Settings(), axes=replace(Settings().axes, max_chunks=3))
+    samples, out, changes = _takeovers(sim, settings, 1400)
+    refresh = round(settings.axis_refresh * sim.rate)
     # each new estimate is taken over some samples after the refresh instant that started it,
-    # not at it: its passes over the data ran one per sample in between
+    # not at it: its passes over the data ran a few per sample in between
     assert len(changes) >= 3
     assert all(0 < c % refresh < refresh // 2 for c in changes)
     # output from the first heading window after the converged estimate is taken over
@@ -191,7 +212,7 @@ def test_online_axis_estimate_is_spread_over_samples():
     take = max(c for c in changes if c <= start)
     assert start - take < 5
     # a batch that begins while that estimate is in progress takes it over at the same sample
-    mixed = magfree.HingeTracker(sim.rate)
+    mixed = magfree.HingeTracker(sim.rate, settings=settings)
     for s in samples[: take - 3]:
         mixed.update(*s)
     got = mixed.update_batch(*(np.array(x) for x in zip(*samples[take - 3 :], strict=True)))

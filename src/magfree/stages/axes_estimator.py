@@ -255,6 +255,11 @@ class HingeAxisEstimator:
         return self._chunk_seq
 
     @property
+    def capacity_samples(self) -> int:
+        """Decimated samples a full store holds (``max_chunks`` chunks)."""
+        return self.settings.max_chunks * self._chunk_len
+
+    @property
     def memory_samples(self) -> int:
         """Decimated samples held (stored chunks plus the chunk being filled)."""
         self._flush()

@@ -6,11 +6,13 @@ the interval doubles, up to ``Settings.axis_refresh_max``, and an estimate that 
 converged sets it back to ``axis_refresh``. At a refresh instant (when the estimator has new
 chunks) an estimate starts on the data so far. ``update()`` advances it one step per sample
 (a pass over the stored chunks), so no call stalls for the whole estimate; when it ends, its
-axes are taken over from the next sample, about 30 samples after the instant (as many as it
-has steps). ``update_batch()`` runs it at once and schedules the takeover at the sample where
-the steps would have ended, so both paths switch axes at the same sample. An estimate still
-running at the next refresh instant is finished and taken over there. An estimate that fails
-(an exception, Ctrl-C) is dropped; the next refresh instant starts another.
+axes are taken over from the next sample. While the store holds few samples, a sample does
+several steps: as many as keep its work within one pass over a full store (the most a single
+step costs), so an early estimate (30–120 steps) is taken over within a few samples instead of
+seconds later at low rates. ``update_batch()`` runs it at once and schedules the takeover at
+the sample where the steps would have ended, so both paths switch axes at the same sample. An
+estimate still running at the next refresh instant is finished and taken over there. An
+estimate that fails (an exception, Ctrl-C) is dropped; the next refresh instant starts another.
 """
 
 from __future__ import annotations
@@ -65,6 +67,7 @@ class OnlineAxes:
         self._samples_seen = 0  # estimator samples behind the last estimate started
         self._said_not_hinge = False
         self._pending: Stepwise[HingeAxes] | None = None  # estimate in progress (update)
+        self._per_sample = 1  # its steps per sample
         self.due: tuple[HingeAxes, int] | None = None  # its result and takeover sample (batch)
 
     def after_sample(self, n: int, stepwise: bool) -> None:
@@ -88,11 +91,11 @@ class OnlineAxes:
 
     def schedule_pending(self, n: int) -> None:
         """Before a batch: run the estimate in progress to the end, due where update() would
-        have taken it over (one step per sample from the next one)."""
+        have taken it over (its steps per sample from the next one)."""
         if self._pending is not None:
             pending, self._pending = self._pending, None
             calls = pending.run()
-            self.due = (pending.result, n + calls)
+            self.due = (pending.result, n + -(-calls // self._per_sample))
 
     def status(self, n: int, converged: bool, latest: HingeAxes | None) -> str:
         """One line: where the estimate stands after ``n`` samples (why it has not converged)."""
@@ -120,21 +123,27 @@ class OnlineAxes:
         self._samples_seen = est.samples_used
         self._finish(n)
         steps = est.estimate_steps()
+        # steps per sample: together at most one pass over a full store's samples
+        self._per_sample = max(1, est.capacity_samples // max(1, est.memory_samples))
         if stepwise:
             self._pending = steps
-            self._step_pending(n)  # its first step at the sample that started it
+            self._step_pending(n)  # its first steps at the sample that started it
             return
-        calls = steps.run()
-        if calls == 1:
+        samples = -(-steps.run() // self._per_sample)  # samples that update() would step in
+        if samples == 1:
             self._take(steps.result, n)
-        else:  # stepwise, its last step would come calls - 1 samples later
-            self.due = (steps.result, n + calls - 1)
+        else:  # stepwise, its last step would come samples - 1 samples later
+            self.due = (steps.result, n + samples - 1)
 
     def _step_pending(self, n: int) -> None:
-        """One step of the estimate in progress; taken over when it ends."""
+        """This sample's steps of the estimate in progress; taken over when it ends."""
         assert self._pending is not None
         try:
-            done = self._pending.step()
+            done = False
+            for _ in range(self._per_sample):
+                done = self._pending.step()
+                if done:
+                    break
         except BaseException:
             self._pending = None  # dropped: the next refresh instant starts another
             raise
