@@ -268,6 +268,23 @@ def test_not_converged_before_motion():
     assert est.converged
 
 
+def test_converged_needs_a_full_chunk():
+    # 3 s of good motion give an identifiable estimate with a small std, but not a converged
+    # one: less than a chunk gives the std neither a spread between chunks nor enough 1-s blocks
+    rec = simulate_hinge(duration=6.0, rate=100.0, seed=5)
+    est = HingeAxisEstimator(rec.rate)
+    n = int(3 * rec.rate)
+    est.update_batch(rec.gyr1[:n], rec.acc1[:n], rec.gyr2[:n], rec.acc2[:n])
+    ax = est.estimate()
+    assert ax.identifiable and max(ax.axis_std_deg) <= est.settings.converged_std_deg
+    assert ax.samples_used < est.converge_samples == 4 * rec.rate
+    assert not est.converged
+    m = int(4 * rec.rate)
+    est.update_batch(rec.gyr1[n:m], rec.acc1[n:m], rec.gyr2[n:m], rec.acc2[n:m])
+    assert est.estimate().samples_used == est.converge_samples
+    assert est.converged
+
+
 def test_estimate_before_any_data():
     est = HingeAxisEstimator(100.0)
     ax = est.estimate()

@@ -197,6 +197,17 @@ def test_online_axis_estimate_early_is_taken_over_at_once():
     assert all(c % refresh < 5 for c in changes)
 
 
+def test_online_status_names_the_data_missing_to_converge():
+    rec = simulate_hinge(duration=8.0, rate=100.0, seed=5)
+    tr = magfree.HingeTracker(rec.rate)
+    n = 450  # the estimate of the 4-s refresh rests on 3 s (1 s settling skipped)
+    tr.update_batch(rec.gyr1[:n], rec.acc1[:n], rec.gyr2[:n], rec.acc2[:n])
+    assert tr.axes is not None and tr.axes.identifiable and not tr.axes_converged
+    assert tr.axes_status() == "after 4.5 s: 3.0 s of valid motion used, 4 s needed to converge"
+    tr.update_batch(rec.gyr1[n:], rec.acc1[n:], rec.gyr2[n:], rec.acc2[n:])
+    assert tr.axes_converged
+
+
 def test_online_axis_estimate_is_spread_over_samples():
     sim = simulate_hinge(duration=40.0, rate=50.0, seed=11)
     # a store of 3 chunks, full after 12 s: then one step per sample

@@ -226,14 +226,29 @@ class HingeAxisEstimator:
         return _Solve(chunks, self._rate_d, self._block, self.settings)
 
     def is_converged(self, est: HingeAxes) -> bool:
-        """Whether ``est`` is identifiable with ``axis_std_deg`` ≤ the settings'."""
+        """Whether ``est`` is identifiable with ``axis_std_deg`` ≤ the settings' and rests on
+        at least one full chunk of valid samples (:attr:`converge_samples`).
+
+        Less than a chunk gives the standard deviation neither a spread between chunks nor
+        more than a few 1-s blocks for its floor (``axes_solve._axis_std``): on the first 3 s
+        of DIODEM trial1's soft-tissue seg2–seg3 pair, axes 11° off fit with a slow residual of
+        0.16° and came out with a standard deviation of 0.6° / 1.1°.
+        """
         return bool(
-            est.identifiable and np.max(est.axis_std_deg) <= self.settings.converged_std_deg
+            est.identifiable
+            and np.max(est.axis_std_deg) <= self.settings.converged_std_deg
+            and est.samples_used >= self.converge_samples
         )
 
     @property
+    def converge_samples(self) -> int:
+        """Input samples (valid, after settling) the least a converged estimate rests on: one
+        chunk (``AxisSettings.chunk_duration``, rounded to whole decimated samples)."""
+        return self._chunk_len * self._block
+
+    @property
     def converged(self) -> bool:
-        """Whether the current estimate is identifiable with ``axis_std_deg`` ≤ the settings'."""
+        """Whether the current estimate has converged (:meth:`is_converged`)."""
         return self.is_converged(self.estimate())
 
     @property

@@ -78,8 +78,9 @@ class AxisSettings:
         Default 2.
     converged_std_deg : float
         :attr:`HingeAxisEstimator.converged` once identifiable with an axis standard deviation
-        at most this, deg. Default 2.5 (``max_std_deg``): the online tracker starts with the
-        first identifiable estimate and refines it at each refresh.
+        at most this, deg, on at least ``chunk_duration`` s of valid samples. Default 2.5
+        (``max_std_deg``): the online tracker starts with the first such estimate and refines
+        it at each refresh.
     max_iterations : int
         Gauss-Newton iterations per start. Default 50.
     """

@@ -110,6 +110,11 @@ class OnlineAxes:
             )
         if not latest.identifiable:
             return f"after {secs:.1f} s: {latest.message}"
+        if latest.samples_used < self.estimator.converge_samples:
+            return (
+                f"after {secs:.1f} s: {latest.samples_used / self.rate:.1f} s of valid motion "
+                f"used, {s.chunk_duration:g} s needed to converge"
+            )
         std = float(np.max(latest.axis_std_deg))
         return (
             f"after {secs:.1f} s: axis std {std:.1f}° > {s.converged_std_deg:g}° needed to converge"
