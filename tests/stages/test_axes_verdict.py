@@ -5,9 +5,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from magfree.sim import simulate
-from magfree.stages.axes import AxisSettings, estimate_hinge_axes
+from magfree.stages.axes import AxisSettings, HingeAxisWarning, estimate_hinge_axes
 from magfree.stages.axes_sign import SignDecision
 from magfree.stages.axes_verdict import verdict
 
@@ -54,6 +55,31 @@ def test_not_a_hinge_pair_is_the_only_reason_and_certainty_zero():
     assert v.certainty == 0.0
     # a still joint is not judged as a hinge or not
     assert judge(residual_deg=25.0, motion_deg=1.0).hinge_pair
+
+
+def test_a_refusal_with_a_high_residual_names_what_else_it_may_be():
+    v = judge(residual_deg=7.0, axis_std_deg=np.array([9.0, 9.0]))
+    assert v.hinge_pair and len(v.reasons) == 2
+    assert "does not excite" in v.reasons[0]
+    assert "residual 7.0° is high for a hinge" in v.reasons[1]
+    assert "files not recorded together" in v.reasons[1]
+    # only with a refusal: the verdict on an otherwise good estimate is the same
+    good = judge(residual_deg=7.0)
+    assert good.reasons == [] and good.certainty == judge().certainty
+    assert len(judge(residual_deg=3.0, axis_std_deg=np.array([9.0, 9.0])).reasons) == 1
+
+
+def test_slow_robot_like_files_out_of_sync_are_refused_with_that_possibility():
+    # slow motion, axis near horizontal: files out of sync by 3 s fit a hinge to about 8°,
+    # below the not-a-hinge limit, and the axes are refused as imprecise; the message must
+    # not blame only the motion
+    rec = simulate.simulate_hinge(rate=125.0, duration=37.0, seed=1, **simulate.ROBOT_MOTION)
+    k = 375
+    with pytest.warns(HingeAxisWarning, match="files not recorded together"):
+        est = estimate_hinge_axes(rec.gyr1[k:], rec.acc1[k:], rec.gyr2[:-k], rec.acc2[:-k], 125.0)
+    assert not est.identifiable and est.certainty < 0.05
+    assert 5.0 < est.residual_rms_deg < S.max_hinge_residual_deg
+    assert "files not recorded together" in est.message and "\n" not in est.message
 
 
 def test_certainty_is_never_negative():

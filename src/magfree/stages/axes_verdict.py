@@ -6,7 +6,10 @@ observable (the axis not vertical throughout), the sign pairing is decided
 (``axes_sign.py``), and the two sensors move like the two sides of one hinge (constraint
 residual at most ``max_hinge_residual_deg``). Each failed condition gives one reason; a pair
 that is not a hinge gets that one reason alone, since the others then describe a fit of the
-wrong model.
+wrong model. A refused estimate whose residual is above what a rigid hinge gives
+(``HIGH_RESIDUAL_DEG``) but below that limit says so too: slow robot-like motion recorded by
+sensors of two different recordings, or out of sync by 3 s, fits a hinge to 5–12° (simulated)
+and is refused for its imprecise axes, which alone would blame the motion.
 """
 
 from __future__ import annotations
@@ -23,6 +26,8 @@ if TYPE_CHECKING:
     from .axis_settings import AxisSettings
 
 MIN_RATE_RMS = 0.1  # rad/s: below it (both gyroscopes together) the sensors are taken as still
+# deg: above the constraint residual of rigid and foam-mounted hinges (measured 0.3–3.7°)
+HIGH_RESIDUAL_DEG = 5.0
 
 
 @dataclass(frozen=True)
@@ -103,6 +108,12 @@ def verdict(
             "together"
         ]
         return Verdict(reasons, 0.0, False)
+    if reasons and residual_deg > HIGH_RESIDUAL_DEG:
+        reasons.append(
+            f"the constraint residual {residual_deg:.1f}° is high for a hinge (rigid mounts: "
+            f"< {HIGH_RESIDUAL_DEG:g}°): soft tissue, a joint with more freedom, sensors not on "
+            "the two segments, or files not recorded together"
+        )
     precision = math.exp(-0.5 * (worst / s.certainty_std_deg) ** 2) if np.isfinite(worst) else 0.0
     certainty = (
         precision
