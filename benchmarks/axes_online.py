@@ -18,14 +18,16 @@ sign pairing as an error near 180°):
   variants, 125 Hz, 37 s, ``--seeds`` seeds each) and the default motion (60 s, 100 Hz), against
   the simulator's axes.
 
-Per recording: the time of the first converged estimate (s) and the motion onset, the error of
-that estimate (largest of the two axes) and the largest error of any converged estimate after
-it; for the simulated classes the count of recordings whose online estimate converges with the
-wrong sign pairing at some refresh (a confident wrong answer online; ``benchmarks/axes.py``
-checks the offline estimate of the whole recording only), with the time and the deciding sign
-source of the first wrong one, and the count of converged refreshes per deciding source, right
-and wrong. ``--log NAME`` prints every refresh
-of the recordings whose name contains NAME.
+Per recording: the time (s) the tracker first used a provisional estimate
+(``HingeTracker.axes_provisional``, ``AxisSettings.provisional_std_deg``) and the largest error
+of a provisional estimate in use; the time of the first converged estimate and the motion onset,
+the error of that estimate (largest of the two axes) and the largest error of any converged
+estimate after it; for the simulated classes the count of recordings whose online estimate in
+use (converged or provisional) has the wrong sign pairing at some refresh (a confident wrong
+answer online; ``benchmarks/axes.py`` checks the offline estimate of the whole recording only),
+with the time and the deciding sign source of the first wrong one, and the count of converged
+refreshes per deciding source, right and wrong. ``--log NAME`` prints every refresh of the
+recordings whose name contains NAME (C converged, P in use provisionally).
 """
 
 from __future__ import annotations
@@ -56,12 +58,14 @@ PIECE_S = 0.1
 
 @dataclass
 class Refresh:
-    """One online estimate taken over: time (s), the estimate, converged, errors (deg)."""
+    """One online estimate taken over: time (s), the estimate, converged, errors (deg), and
+    whether the tracker uses it provisionally (``HingeTracker.axes_provisional``)."""
 
     t: float
     est: HingeAxes
     converged: bool
     err: tuple[float, float]
+    provisional: bool = False
 
 
 def pair_errors(est: HingeAxes, r1: np.ndarray | None, r2: np.ndarray | None):
@@ -94,7 +98,10 @@ def refreshes(g1, a1, g2, a2, rate: float, r1=None, r2=None) -> list[Refresh]:
             if est is not None and est is not last:
                 last = est
                 err = pair_errors(est, r1, r2)
-                out.append(Refresh(tracker.n / rate, est, judge.is_converged(est), err))
+                conv = judge.is_converged(est)
+                in_use = np.allclose(np.abs(tracker.axis1 @ est.axis1), 1.0)
+                prov = tracker.axes_provisional and in_use
+                out.append(Refresh(tracker.n / rate, est, conv, err, bool(prov)))
     return out
 
 
@@ -112,7 +119,11 @@ def summary(
     t_conv = conv[0].t if conv else math.nan
     e_conv = max(conv[0].err) if conv else math.nan
     e_after = max((max(r.err) for r in conv), default=math.nan)
-    wrong_at = [r for r in conv if r.err[1] > 90.0]
+    prov = [r for r in log if r.provisional]
+    t_prov = prov[0].t if prov else math.nan
+    e_prov = max((max(r.err) for r in prov), default=math.nan)
+    used = sorted(conv + prov, key=lambda r: r.t)
+    wrong_at = [r for r in used if r.err[1] > 90.0]
     wrong = bool(wrong_at)
     first = wrong_at[0].est if wrong else None
     note = (
@@ -122,7 +133,8 @@ def summary(
         else ""
     )
     print(
-        f"{name:<26}{bench_axes.fmt(t_conv, 7, 1)}{bench_axes.fmt(onset, 7, 1)}"
+        f"{name:<26}{bench_axes.fmt(t_prov, 7, 1)}{bench_axes.fmt(e_prov, 9, 1)}"
+        f"{bench_axes.fmt(t_conv, 7, 1)}{bench_axes.fmt(onset, 7, 1)}"
         f"{bench_axes.fmt(e_conv, 9, 1)}{bench_axes.fmt(e_after, 10, 1)}{note}"
     )
     if sources is not None:
@@ -132,14 +144,18 @@ def summary(
         for r in log:
             std = r.est.axis_std_deg
             print(
-                f"{'':4}{r.t:6.1f} s  {'C' if r.converged else ' '}  err {r.err[0]:6.1f} "
+                f"{'':4}{r.t:6.1f} s  {'C' if r.converged else 'P' if r.provisional else ' '}  "
+                f"err {r.err[0]:6.1f} "
                 f"{r.err[1]:6.1f}  std {std[0]:6.1f} {std[1]:6.1f}  chunks {r.est.chunks_used:2d}"
                 f"  residual {r.est.residual_rms_deg:4.1f}  {r.est.message[:60]}"
             )
     return wrong
 
 
-HEAD = f"{'recording':<26}{'conv s':>7}{'onset':>7}{'err conv':>9}{'err after':>10}"
+HEAD = (
+    f"{'recording':<26}{'prov s':>7}{'err prov':>9}{'conv s':>7}{'onset':>7}{'err conv':>9}"
+    f"{'err after':>10}"
+)
 
 
 def real(root: Path, show: str | None) -> None:
@@ -196,7 +212,8 @@ def simulated(seeds: int, show: str | None) -> None:
         name = f"default 60 s {seed}"
         log = refreshes(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
         summary(name, log, 0.0, show is not None and show in name)
-    print("\nrobot-like cases, recordings with a converged online estimate of the wrong pairing:")
+    print("\nrobot-like cases, recordings with an estimate in use (converged or provisional) of")
+    print("the wrong pairing:")
     for case, n in wrong.items():
         print(f"  {case:<20}{n:>3} of {seeds}")
     print("\nrobot-like cases, converged refreshes by the evidence that decided the pairing:")

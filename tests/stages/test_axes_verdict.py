@@ -82,6 +82,19 @@ def test_slow_robot_like_files_out_of_sync_are_refused_with_that_possibility():
     assert "files not recorded together" in est.message and "\n" not in est.message
 
 
+def test_imprecise_only_when_the_axis_std_is_the_only_reason():
+    wide = np.array([0.5, 4.0])
+    assert judge(axis_std_deg=wide).imprecise_only
+    assert not judge().imprecise_only  # identifiable
+    assert not judge(axis_std_deg=wide, sign=UNDECIDED).imprecise_only
+    assert not judge(axis_std_deg=wide, motion_deg=1.0).imprecise_only
+    assert not judge(axis_std_deg=wide, rate_rms=0.01).imprecise_only
+    assert not judge(axis_std_deg=wide, heading_observability=0.01).imprecise_only
+    assert not judge(axis_std_deg=wide, residual_deg=25.0).imprecise_only  # not a hinge
+    # the residual hint is not a reason against the axes
+    assert judge(axis_std_deg=wide, residual_deg=7.0).imprecise_only
+
+
 def test_certainty_is_never_negative():
     assert judge(motion_deg=-0.0, axis_std_deg=np.array([np.inf, np.inf])).certainty == 0.0
 

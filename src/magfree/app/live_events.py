@@ -32,6 +32,7 @@ class Events:
         self._low_rest = 0
         self._low_obs = 0.0
         self._low_said = False
+        self._provisional_said = False
         self._drop: tuple[float, int] | None = None  # start time and samples of a dropout
         self._drop_said = False  # it was warned about already (a gap in the timestamps)
         self.bridged = 0  # dropouts short enough to be bridged
@@ -83,6 +84,8 @@ class Events:
         self._drop_said |= said
 
     def _reason(self) -> str:
+        if self.tr.axes_provisional:
+            return "provisional hinge axes, their uncertainty included"
         if self._low_rest > 0.5 * self._low_n:
             return "both sensors at rest"
         if self._low_obs < 0.25 * self._low_n:
@@ -101,6 +104,13 @@ class Events:
             self.notify(
                 f"t = {t:.2f} s: hinge axes converged: {axes}, certainty {ax.certainty:.2f}; "
                 "tracking"
+            )
+        elif self.estimating and tr.axes_provisional and not self._provisional_said:
+            self._provisional_said = True
+            self.notify(
+                f"t = {t:.2f} s: provisional hinge axes (not converged, axis std "
+                f"{float(np.max(ax.axis_std_deg)):.1f}°): {axes}; tracking, the rating includes "
+                "their uncertainty"
             )
         elif converged and old is not None and _angle_deg(old.axis1, ax.axis1) > 1.0:
             self.notify(f"t = {t:.2f} s: hinge axes refined: {axes}, certainty {ax.certainty:.2f}")

@@ -240,6 +240,29 @@ class HingeAxisEstimator:
             and est.samples_used >= self.converge_samples
         )
 
+    def is_provisional(self, est: HingeAxes, previous: HingeAxes | None) -> bool:
+        """Whether ``est``, not converged, may be tracked with provisionally: only its axis
+        standard deviation stands against it, at most ``provisional_std_deg``, on a full chunk
+        of samples, and ``previous`` (the estimate before it) was such one too, with the same
+        sign pairing and both axes within ``provisional_agreement_deg`` (two estimates that
+        share most of their data agree: a check against an estimate thrown off by a few
+        seconds of motion, not a proof of accuracy)."""
+        s = self.settings
+
+        def usable(e: HingeAxes) -> bool:
+            return bool(
+                (e.identifiable or e.imprecise_only)
+                and np.max(e.axis_std_deg) <= s.provisional_std_deg
+                and e.samples_used >= self.converge_samples
+            )
+
+        if previous is None or self.is_converged(est) or not (usable(est) and usable(previous)):
+            return False
+        flip = 1.0 if float(est.axis1 @ previous.axis1) >= 0 else -1.0
+        c1 = float(est.axis1 @ previous.axis1) * flip
+        c2 = float(est.axis2 @ previous.axis2) * flip  # negative: the other sign pairing
+        return min(c1, c2) >= math.cos(math.radians(s.provisional_agreement_deg))
+
     @property
     def converge_samples(self) -> int:
         """Input samples (valid, after settling) the least a converged estimate rests on: one

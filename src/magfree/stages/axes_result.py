@@ -92,6 +92,11 @@ class HingeAxes:
         Standard deviation of the heading offset δ caused by the uncertainty of the axes, deg
         (RMS over the chunks): what the axis uncertainty does to the output, since the relative
         orientation depends on the axes through δ only (eq. 1). Inf when singular.
+    imprecise_only : bool
+        True when the axis standard deviation above ``max_std_deg`` is the only reason the
+        estimate is not identifiable (the motion, the heading observability, the sign pairing
+        and the hinge fit pass): the online tracker may use such an estimate provisionally
+        (``AxisSettings.provisional_std_deg``).
     """
 
     axis1: FloatArray
@@ -115,6 +120,7 @@ class HingeAxes:
     hinge_fit: float = float("nan")
     hinge_pair: bool = True
     heading_std_deg: float = float("inf")
+    imprecise_only: bool = False
 
 
 # --- the estimator ------------------------------------------------------------------------------

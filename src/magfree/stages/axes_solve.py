@@ -174,6 +174,7 @@ class _Solve(Stepwise[HingeAxes]):
                 hinge_fit=fit,
                 hinge_pair=v.hinge_pair,
                 heading_std_deg=self._heading_std,
+                imprecise_only=v.imprecise_only,
             )
         )
 

@@ -32,11 +32,13 @@ HIGH_RESIDUAL_DEG = 5.0
 
 @dataclass(frozen=True)
 class Verdict:
-    """``reasons`` (empty: identifiable), ``certainty`` 0..1 and whether the pair is a hinge."""
+    """``reasons`` (empty: identifiable), ``certainty`` 0..1, whether the pair is a hinge and
+    whether the axis standard deviation is the only reason against the estimate."""
 
     reasons: list[str]
     certainty: float
     hinge_pair: bool
+    imprecise_only: bool = False
 
 
 def verdict(
@@ -80,6 +82,7 @@ def verdict(
             f"{s.min_joint_motion_deg:g}°: a frozen joint, or both sensors on one segment)"
         )
     worst = float(np.max(axis_std_deg))
+    before = len(reasons)
     if not worst <= s.max_std_deg:
         reasons.append(
             f"the motion does not excite the axes enough (axis std {worst:.1f}° > "
@@ -96,6 +99,7 @@ def verdict(
     undecided = sign.source == "undecided"
     if undecided:
         reasons.append(sign.why)
+    imprecise_only = before == 0 and len(reasons) == 1 and not worst <= s.max_std_deg
     hinge_pair = not (
         motion_deg >= s.min_joint_motion_deg and residual_deg > s.max_hinge_residual_deg
     )
@@ -121,7 +125,7 @@ def verdict(
         * _ramp(motion_deg, s.min_joint_motion_deg)
         * (0.5 if undecided else 1.0)
     )
-    return Verdict(reasons, float(certainty), True)
+    return Verdict(reasons, float(certainty), True, imprecise_only)
 
 
 def _ramp(x: float, lo: float) -> float:

@@ -81,6 +81,17 @@ class AxisSettings:
         at most this, deg, on at least ``chunk_duration`` s of valid samples. Default 2.5
         (``max_std_deg``): the online tracker starts with the first such estimate and refines
         it at each refresh.
+    provisional_std_deg : float
+        The online tracker tracks provisionally, before an estimate has converged, with one
+        whose axis standard deviation is the only reason against it and at most this, deg, when
+        the estimate before it was such one too, with the same sign pairing and both axes
+        within ``provisional_agreement_deg``; its rating then includes the heading uncertainty
+        the axes cause (``HingeAxes.heading_std_deg``). Default 6 (measured, 20 + 20 seeds of
+        the simulated robot-like cases and the default motion: no wrong sign pairing, errors
+        up to 8.3° before convergence; DIODEM seg2–seg3 from 10.1 s, 1.5–1.6° off, converged
+        at 20.1 s); 0: never.
+    provisional_agreement_deg : float
+        See ``provisional_std_deg``. Default 2.5.
     max_iterations : int
         Gauss-Newton iterations per start. Default 50.
     """
@@ -104,6 +115,8 @@ class AxisSettings:
     sign_acc_min_ratio: float = 2.0
     max_hinge_residual_deg: float = 12.0
     converged_std_deg: float = 2.5
+    provisional_std_deg: float = 6.0
+    provisional_agreement_deg: float = 2.5
     max_iterations: int = 50
 
     def __post_init__(self) -> None:
@@ -118,8 +131,10 @@ class AxisSettings:
                 "max_std_deg",
                 "max_hinge_residual_deg",
                 "converged_std_deg",
+                "provisional_agreement_deg",
             ),
             "≥ 0": (
+                "provisional_std_deg",
                 "settle_time",
                 "gap_settle_factor",
                 "gap_settle_max",

@@ -8,6 +8,7 @@ from numpy.typing import NDArray
 from ..inputs import quality
 from ..settings import Settings
 from ..stages.axes import given_axes
+from ..stages.heading import rating_from_variance
 from . import notes
 from .online import HingeTracker
 from .results import TrackResult
@@ -31,6 +32,7 @@ def track_causal(
     c = tracker.last_chunk
     found = screened + notes.input_notes(arrays, rate)
     found += tracker.dropout_notes()
+    provisional = False
     if j1 is None:
         if not tracker.axes_converged:
             raise ValueError(
@@ -39,10 +41,22 @@ def track_causal(
             )
         else:
             first = int(np.argmax(np.isfinite(c.quat_rel[:, 0])))
-            found.append(
-                f"hinge axes estimated online; output from {first / rate:.1f} s, when they "
-                f"had converged ({tracker.axes.method}); NaN before"
-            )
+            converged = tracker.axes_converged_at
+            provisional = converged is not None and first < round(converged * rate)
+            if provisional:
+                s = settings.axes
+                found.append(
+                    f"hinge axes estimated online; output from {first / rate:.1f} s on "
+                    f"provisional axes (axis std ≤ {s.provisional_std_deg:g}°, two estimates "
+                    f"within {s.provisional_agreement_deg:g}°; the rating includes the heading "
+                    f"uncertainty they cause), converged from {converged:.1f} s "
+                    f"({tracker.axes.method}); NaN before"
+                )
+            else:
+                found.append(
+                    f"hinge axes estimated online; output from {first / rate:.1f} s, when they "
+                    f"had converged ({tracker.axes.method}); NaN before"
+                )
     what = "hinge axes"
     if dof == 2:
         what = "joint axes"
@@ -54,9 +68,15 @@ def track_causal(
             )
         found += notes.heading_starts([start], c.heading_offset, rate, causal=True)
     vertical = "both axes near vertical" if dof == 2 else "hinge axis near vertical"
+    rating = c.rating
+    if provisional:
+        # phases of a low rating from the heading filter alone: the provisional axes' share
+        # of it is the note above
+        filt = rating_from_variance(c.heading_variance, settings.heading_params(rate))
+        rating = np.where(np.isnan(c.rating), np.nan, filt)
     found.append(
         quality.describe_phases(
-            quality.unobservable_phases(c.rating, c.observability, c.rest, rate, vertical=vertical)
+            quality.unobservable_phases(rating, c.observability, c.rest, rate, vertical=vertical)
         )
     )
     limit = notes.fit_limit(settings, dof)

@@ -162,6 +162,11 @@ class HingeTracker:
         self.axes: HingeAxes | None = None
         self.axis1 = self.axis2 = np.full(3, np.nan)
         self._online: OnlineAxes | None = None  # the online axis estimate and its schedule
+        # provisional axes (not converged) in use since this time, s, and the variance of δ
+        # (rad²) their uncertainty causes, added to the filter's in the rating meanwhile
+        self.axes_provisional_since: float | None = None
+        self.axes_converged_at: float | None = None  # time (s) of the first converged estimate
+        self._axes_var = 0.0
         self._estimator: HingeAxisEstimator | None = None
         if axis1 is None:
             self._online = OnlineAxes(self.rate, self.settings, self._take_axes)
@@ -186,14 +191,23 @@ class HingeTracker:
 
     @property
     def axes_converged(self) -> bool:
-        """Whether axes are in use: given, or estimated and converged."""
-        return self._heading is not None
+        """Whether axes are in use: given, or estimated and converged (not provisional)."""
+        return self._heading is not None and self.axes_provisional_since is None
+
+    @property
+    def axes_provisional(self) -> bool:
+        """Whether the axes in use are a provisional estimate (not converged yet): the output
+        is there, its rating includes the heading uncertainty the axes cause
+        (``AxisSettings.provisional_std_deg``)."""
+        return self.axes_provisional_since is not None
 
     def axes_status(self) -> str:
         """One line: where the online axis estimate stands (why it has not converged)."""
         if self._online is None:
             return "axes given"
-        return self._online.status(self.n, self.axes_converged, self.axes)
+        return self._online.status(
+            self.n, self.axes_converged, self.axes, self.axes_provisional_since
+        )
 
     @property
     def joint_angles(self) -> FloatArray | None:
@@ -234,11 +248,21 @@ class HingeTracker:
             self._heading.set_hinge(self._hinge)
         self._alpha_ref = self._hinge.reference_angle(self.reference_quat_rel)
 
-    def _take_axes(self, result: HingeAxes, converged: bool) -> None:
-        """An online estimate taken over: tracked with from now on if it has converged."""
+    def _take_axes(self, result: HingeAxes, converged: bool, provisional: bool) -> None:
+        """An online estimate taken over: tracked with from now on if it has converged, or
+        provisionally if it may be and no converged estimate has been in use."""
         self.axes = result
         if converged:
             self._use_axes(result.axis1, result.axis2)
+            if self.axes_converged_at is None:
+                self.axes_converged_at = self.n / self.rate
+            self.axes_provisional_since = None
+            self._axes_var = 0.0
+        elif provisional and (self._heading is None or self.axes_provisional):
+            self._use_axes(result.axis1, result.axis2)
+            if self.axes_provisional_since is None:
+                self.axes_provisional_since = self.n / self.rate
+            self._axes_var = math.radians(result.heading_std_deg) ** 2
 
     # --- one sample ---------------------------------------------------------------------------
 
@@ -340,7 +364,8 @@ class HingeTracker:
         delta = math.atan2(math.sin(x), math.cos(x))
         self.heading_offset = delta
         self.heading_variance = P
-        self.rating = rating_from_variance(P, self._heading_params)  # a float here
+        # a float here; with provisional axes, δ is also as uncertain as the axes make it
+        self.rating = rating_from_variance(P + self._axes_var, self._heading_params)
         return delta
 
     # --- a chunk of samples -------------------------------------------------------------------
@@ -470,7 +495,12 @@ class HingeTracker:
         if isinstance(h, CausalTwoAxisHeading):
             assert self._two is not None
             return online_two_axis.process(self, self._two, h, q1, q2, rest, reset1 | reset2)
-        return online_hinge.process(self, self._hinge, h, q1, q2, rest, reset1 | reset2)
+        chunk = online_hinge.process(self, self._hinge, h, q1, q2, rest, reset1 | reset2)
+        if self._axes_var:  # provisional axes: as in _set_heading
+            var = chunk.heading_variance + self._axes_var
+            rating = rating_from_variance(var, self._heading_params)
+            chunk = replace(chunk, rating=np.where(np.isnan(chunk.rating), np.nan, rating))
+        return chunk
 
     def dropout_notes(self) -> list[str]:
         """What was done with dropouts so far, one sentence per sensor that had any."""

@@ -39,7 +39,8 @@ class OnlineAxes:
         The tracker's settings (``axes``, ``fusion``, ``axis_refresh``, ``axis_refresh_max``,
         ``axis_settle``).
     take : callable
-        ``take(estimate, converged)``, called with each estimate when it is taken over.
+        ``take(estimate, converged, provisional)``, called with each estimate when it is taken
+        over (``HingeAxisEstimator.is_converged``, ``is_provisional``).
 
     Attributes
     ----------
@@ -48,7 +49,7 @@ class OnlineAxes:
     """
 
     def __init__(
-        self, rate: float, settings: Settings, take: Callable[[HingeAxes, bool], None]
+        self, rate: float, settings: Settings, take: Callable[[HingeAxes, bool, bool], None]
     ) -> None:
         self.rate = rate
         self.estimator = HingeAxisEstimator(
@@ -66,6 +67,7 @@ class OnlineAxes:
         self.next_refresh = self._refresh  # sample count of the next refresh instant
         self._samples_seen = 0  # estimator samples behind the last estimate started
         self._said_not_hinge = False
+        self._last: HingeAxes | None = None  # the estimate taken over last
         self._pending: Stepwise[HingeAxes] | None = None  # estimate in progress (update)
         self._per_sample = 1  # its steps per sample
         self.due: tuple[HingeAxes, int] | None = None  # its result and takeover sample (batch)
@@ -97,10 +99,20 @@ class OnlineAxes:
             calls = pending.run()
             self.due = (pending.result, n + -(-calls // self._per_sample))
 
-    def status(self, n: int, converged: bool, latest: HingeAxes | None) -> str:
-        """One line: where the estimate stands after ``n`` samples (why it has not converged)."""
+    def status(
+        self, n: int, converged: bool, latest: HingeAxes | None, provisional: float | None = None
+    ) -> str:
+        """One line: where the estimate stands after ``n`` samples (why it has not converged);
+        ``provisional``: the time (s) from which provisional axes are in use, if they are."""
         if converged:
             return f"converged ({latest.method})" if latest is not None else "converged"
+        why = self._why(n, latest)
+        if provisional is None:
+            return why
+        return f"provisional axes in use from {provisional:.1f} s, not converged {why}"
+
+    def _why(self, n: int, latest: HingeAxes | None) -> str:
+        """Why the estimate has not converged after ``n`` samples."""
         secs = n / self.rate
         s = self.estimator.settings
         if latest is None:
@@ -168,7 +180,9 @@ class OnlineAxes:
 
     def _take(self, result: HingeAxes, n: int) -> None:
         converged = self.estimator.is_converged(result)
-        self._take_over(result, converged)
+        provisional = self.estimator.is_provisional(result, self._last)
+        self._last = result
+        self._take_over(result, converged, provisional)
         if converged:
             self._interval = min(2 * self._interval, self._refresh_max)
         else:  # not (or no longer) converged: refresh at the base interval again

@@ -1,0 +1,124 @@
+"""The online axis estimate's takeover (magfree.tracking.online_axes): provisional axes before
+convergence, flagged in the rating and the notes."""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import magfree
+from magfree.settings import Settings
+from magfree.sim.simulate import simulate_hinge
+from magfree.stages.axes import HingeAxisEstimator
+from magfree.stages.heading import rating_from_variance
+
+
+def _estimate(seed: int = 2, seconds: float = 30.0):
+    rec = simulate_hinge(duration=30.0, rate=100.0, seed=seed)
+    est = HingeAxisEstimator(rec.rate)
+    n = int(seconds * rec.rate)
+    est.update_batch(rec.gyr1[:n], rec.acc1[:n], rec.gyr2[:n], rec.acc2[:n])
+    return est, est.estimate()
+
+
+def _turned(ax, axis1_deg: float = 0.0, flip2: bool = False):
+    """``ax`` with axis1 turned by ``axis1_deg`` about a perpendicular, axis2 maybe flipped."""
+    j1 = ax.axis1
+    perp = np.cross(j1, [0.0, 0.0, 1.0] if abs(j1[2]) < 0.9 else [1.0, 0.0, 0.0])
+    perp /= np.linalg.norm(perp)
+    a = math.radians(axis1_deg)
+    turned = math.cos(a) * j1 + math.sin(a) * perp
+    return replace(ax, axis1=turned, axis2=-ax.axis2 if flip2 else ax.axis2)
+
+
+def test_provisional_needs_an_imprecise_only_estimate_agreeing_with_the_one_before():
+    est, ax = _estimate()
+    s = est.settings
+    imprecise = replace(ax, identifiable=False, imprecise_only=True, axis_std_deg=np.array([4, 3]))
+    assert est.is_provisional(imprecise, imprecise)
+    assert est.is_provisional(imprecise, _turned(imprecise, 0.8 * s.provisional_agreement_deg))
+    assert not est.is_provisional(imprecise, None)  # no estimate before it
+    assert not est.is_provisional(imprecise, _turned(imprecise, 1.2 * s.provisional_agreement_deg))
+    assert not est.is_provisional(imprecise, _turned(imprecise, flip2=True))  # other pairing
+    # the pair flipped together is the same hinge
+    both = replace(imprecise, axis1=-imprecise.axis1, axis2=-imprecise.axis2)
+    assert est.is_provisional(imprecise, both)
+    wide = replace(imprecise, axis_std_deg=np.array([s.provisional_std_deg + 0.5, 1.0]))
+    assert not est.is_provisional(wide, imprecise) and not est.is_provisional(imprecise, wide)
+    other = replace(imprecise, imprecise_only=False)  # another reason against it too
+    assert not est.is_provisional(other, imprecise) and not est.is_provisional(imprecise, other)
+    short = replace(imprecise, samples_used=est.converge_samples - 1)
+    assert not est.is_provisional(short, imprecise)
+    assert est.is_converged(ax) and not est.is_provisional(ax, ax)  # converged: not provisional
+
+
+def test_tracker_uses_provisional_axes_and_flags_them_in_the_rating():
+    # measured: seed 2 converges at 20.0 s; two agreeing imprecise estimates from 8.0 s
+    rec = simulate_hinge(duration=30.0, rate=100.0, seed=2)
+    tr = magfree.HingeTracker(rec.rate)
+    n = int(12 * rec.rate)
+    out = tr.update_batch(rec.gyr1[:n], rec.acc1[:n], rec.gyr2[:n], rec.acc2[:n])
+    assert tr.axes_provisional and not tr.axes_converged
+    assert tr.axes.imprecise_only and not tr.axes.identifiable
+    since = tr.axes_provisional_since
+    assert since is not None and 4.0 <= since < 12.0
+    first = int(np.argmax(np.isfinite(out[:, 0])))
+    assert 0 <= first - round(since * rec.rate) < 5  # from the next heading window on
+    assert "provisional axes in use from" in tr.axes_status()
+    # the rating is the heading filter's, with the heading variance the axes in use cause added
+    c = tr.last_chunk
+    var = math.radians(tr.axes.heading_std_deg) ** 2
+    params = tr.settings.heading_params(rec.rate)
+    assert c.rating[-1] == pytest.approx(rating_from_variance(c.heading_variance[-1] + var, params))
+    k = slice(first, n)
+    assert np.all(c.rating[k] < rating_from_variance(c.heading_variance[k], params))
+    out = tr.update_batch(rec.gyr1[n:], rec.acc1[n:], rec.gyr2[n:], rec.acc2[n:])
+    assert tr.axes_converged and not tr.axes_provisional
+    assert tr.axes_converged_at is not None and tr.axes_converged_at > since
+    # converged: the rating is the filter's alone again
+    c = tr.last_chunk
+    k = slice(int(tr.axes_converged_at * rec.rate) - n + 1, None)
+    np.testing.assert_array_equal(c.rating[k], rating_from_variance(c.heading_variance[k], params))
+
+
+def test_provisional_axes_sample_by_sample_equal_the_batch():
+    rec = simulate_hinge(duration=24.0, rate=100.0, seed=2)
+    batch = magfree.HingeTracker(rec.rate)
+    batch.update_batch(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)
+    single = magfree.HingeTracker(rec.rate)
+    rating = []
+    for k in range(len(rec.gyr1)):
+        single.update(rec.gyr1[k], rec.acc1[k], rec.gyr2[k], rec.acc2[k])
+        rating.append(single.rating)
+    np.testing.assert_array_equal(np.isnan(rating), np.isnan(batch.last_chunk.rating))
+    np.testing.assert_allclose(np.array(rating), batch.last_chunk.rating, rtol=1e-9, equal_nan=True)
+    assert single.axes_provisional_since == batch.axes_provisional_since
+
+
+def test_causal_track_names_the_provisional_span():
+    rec = simulate_hinge(duration=30.0, rate=100.0, seed=2)
+    with pytest.warns(magfree.MagfreeWarning) as said:
+        r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, causal=True)
+    text = [str(w.message) for w in said]
+    note = next(t for t in text if "estimated online" in t)
+    assert "on provisional axes" in note and "converged from 20.0 s" in note
+    first = int(np.argmax(np.isfinite(r.quat_rel[:, 0])))
+    assert f"output from {first / rec.rate:.1f} s" in note
+    # the provisional span's low rating is not described as a phase without heading information
+    assert not any("not observable" in t for t in text)
+
+
+def test_provisional_axes_can_be_switched_off():
+    rec = simulate_hinge(duration=30.0, rate=100.0, seed=2)
+    s = replace(Settings(), axes=replace(Settings().axes, provisional_std_deg=0.0))
+    tr = magfree.HingeTracker(rec.rate, settings=s)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        out = tr.update_batch(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)
+    assert tr.axes_provisional_since is None
+    first = int(np.argmax(np.isfinite(out[:, 0])))
+    assert first >= round(tr.axes_converged_at * rec.rate)
