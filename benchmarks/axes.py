@@ -216,6 +216,15 @@ def first_output_s(q_rel: np.ndarray, rate: float) -> float:
     return float(np.argmax(ok) / rate) if ok.any() else float("nan")
 
 
+def converged_s(res: magfree.TrackResult) -> float:
+    """Time the online axes converged in a causal run, s: from its note when its output began
+    on provisional axes ("converged from X s"), else its first output."""
+    for w in res.warnings:
+        if "on provisional axes" in w and "converged from " in w:
+            return float(w.split("converged from ")[1].split(" s")[0])
+    return first_output_s(res.quat_rel, res.rate)
+
+
 def motion_onset_s(g1: np.ndarray, g2: np.ndarray, rate: float) -> float:
     """First sample at which either gyroscope turns faster than 0.1 rad/s, s."""
     moving = (np.linalg.norm(g1, axis=1) > 0.1) | (np.linalg.norm(g2, axis=1) > 0.1)
@@ -389,10 +398,13 @@ def openaxes(root: Path, use_qmt: bool) -> dict[str, bool]:
     print("## OpenAXES circles: axes estimated, joint-angle error (zero and sign free), deg")
     print(
         "sensor 1 = carpus, sensor 2 = radius, q_truth = inverse(q_carpus) ⊗ q_radius; causal: "
-        "after the later of 5 s and the convergence; converged: first causal output (s) and "
-        "motion onset\n"
+        "after the later of 5 s and the first output; output: first causal output (s, on "
+        "provisional or converged axes), converged: when the axes converged, and motion onset\n"
     )
-    head = f"{'recording':<12}{'offline':>9}{'causal':>9}{'converged':>11}{'onset':>7}{'cert':>6}"
+    head = (
+        f"{'recording':<12}{'offline':>9}{'causal':>9}{'output':>8}{'converged':>11}{'onset':>7}"
+        f"{'cert':>6}"
+    )
     if use_qmt:
         head += f"{'qmt+Olsson':>12}{'mf+Olsson':>11}"
     print(head)
@@ -405,16 +417,16 @@ def openaxes(root: Path, use_qmt: bool) -> dict[str, bool]:
         off, why = track_or_reason(g1, a1, g2, a2, rate, False)
         cau, why_c = track_or_reason(g1, a1, g2, a2, rate, True)
         e_off = joint_angle_error(off.quat_rel, off.axis1, qt, rate) if off else math.nan
-        conv = first_output_s(cau.quat_rel, rate) if cau else math.nan
+        out = first_output_s(cau.quat_rel, rate) if cau else math.nan
+        conv = converged_s(cau) if cau else math.nan
         e_cau = (
-            joint_angle_error(cau.quat_rel, cau.axis1, qt, rate, max(5.0, conv))
-            if cau
-            else math.nan
+            joint_angle_error(cau.quat_rel, cau.axis1, qt, rate, max(5.0, out)) if cau else math.nan
         )
         onset = motion_onset_s(g1, g2, rate)
         cert = off.axes.certainty if off else math.nan
         row = (
-            f"{name:<12}{fmt(e_off, 9)}{fmt(e_cau, 9)}{fmt(conv, 11, 1)}{fmt(onset, 7, 1)}"
+            f"{name:<12}{fmt(e_off, 9)}{fmt(e_cau, 9)}{fmt(out, 8, 1)}{fmt(conv, 11, 1)}"
+            f"{fmt(onset, 7, 1)}"
             f"{fmt(cert)}"
         )
         peers = [math.inf]
@@ -445,6 +457,9 @@ def openaxes(root: Path, use_qmt: bool) -> dict[str, bool]:
         )
         checks[f"OpenAXES {name}: causal, once converged, ≤ qmt+Olsson ({e_cau:.2f})"] = (
             e_cau <= best + 0.005
+        )
+        checks[f"OpenAXES {name}: online output ≤ {TARGET_CONVERGE_S:g} s of motion"] = (
+            out - onset <= TARGET_CONVERGE_S
         )
         checks[f"OpenAXES {name}: online converged ≤ {TARGET_CONVERGE_S:g} s of motion"] = (
             conv - onset <= TARGET_CONVERGE_S
@@ -477,12 +492,14 @@ def diodem(root: Path, use_qmt: bool) -> dict[str, bool]:
         t_imu = np.arange(imu.n) / imu.rate
         t_omc = np.arange(omc.n) / omc.rate
         print(
-            f"\n### {kind}: mean / max orientation error after 5 s (causal: after convergence); "
-            "excess over the floor with the estimated (ex off), reference sensor (ex ref) and "
-            "nominal segment axes (ex nom)\n"
+            f"\n### {kind}: mean / max orientation error after 5 s (causal: from the first "
+            "output, out s, on provisional or converged axes; conv s: converged); excess over the "
+            "floor with the estimated (ex off), reference sensor (ex ref) and nominal segment "
+            "axes (ex nom)\n"
         )
         head = (
-            f"{'pair':<11}{'floor':>12}{'offline':>12}{'causal':>12}{'conv s':>7}{'ex off':>7}"
+            f"{'pair':<11}{'floor':>12}{'offline':>12}{'causal':>12}{'out s':>7}{'conv s':>7}"
+            f"{'ex off':>7}"
             f"{'ex ref':>7}{'ex nom':>7}{'axes/nom':>10}{'axes/ref':>10}{'RING':>6}"
         )
         if use_qmt:
@@ -509,11 +526,15 @@ def diodem(root: Path, use_qmt: bool) -> dict[str, bool]:
                 continue
             floor = score(evaluate.oracle_quat_rel(off.quat1, off.quat2, qt))
             s_off = score(off.quat_rel)
-            conv = first_output_s(cau.quat_rel, imu.rate) if cau else math.nan
-            s_cau = score(cau.quat_rel, max(5.0, conv)) if cau else None
+            out = first_output_s(cau.quat_rel, imu.rate) if cau else math.nan
+            conv = converged_s(cau) if cau else math.nan
+            s_cau = score(cau.quat_rel, max(5.0, out)) if cau else None
             j1, j2 = orient_like(off.axis1, off.axis2, axis)
             excess.append(s_off.mean - floor.mean)
             onset = motion_onset_s(g1, g2, imu.rate)
+            checks[f"DIODEM {kind} {a}-{b}: online output ≤ {TARGET_CONVERGE_S:g} s of motion"] = (
+                out - onset <= TARGET_CONVERGE_S
+            )
             checks[
                 f"DIODEM {kind} {a}-{b}: online converged ≤ {TARGET_CONVERGE_S:g} s of motion"
             ] = conv - onset <= TARGET_CONVERGE_S
@@ -523,7 +544,8 @@ def diodem(root: Path, use_qmt: bool) -> dict[str, bool]:
                 for x1, x2 in ((r1, r2), (axis, axis))
             )
             row = (
-                f"{a}-{b:<6}{floor!s:>12}{s_off!s:>12}{s_cau!s:>12}{fmt(conv, 7, 1)}"
+                f"{a}-{b:<6}{floor!s:>12}{s_off!s:>12}{s_cau!s:>12}{fmt(out, 7, 1)}"
+                f"{fmt(conv, 7, 1)}"
                 f"{excess[-1]:>7.2f}"
                 f"{ex_ref:>7.2f}{ex_nom:>7.2f}"
                 f"{max(line_angle(j1, axis), line_angle(j2, axis)):>10.2f}"
@@ -536,6 +558,8 @@ def diodem(root: Path, use_qmt: bool) -> dict[str, bool]:
                 row += f"{s_qmt!s:>12}"
             worse.append(s_off.mean > peer)
             print(row)
+            if cau is not None and out < conv:
+                print(f"{'':11}causal from convergence ({conv:.1f} s): {score(cau.quat_rel, conv)}")
             if cau is None:
                 print(f"{'':11}causal refused: {short(why_c)}")
         mean_ex = float(np.mean(excess)) if excess else math.nan

@@ -224,7 +224,7 @@ def test_without_axes_stderr_says_what_the_tracker_does(monkeypatch, capsys):
         t_conv = float(converged[0].split("t = ")[1].split(" s")[0])
         first = values[np.isfinite(values[:, 4]), 0][0]
         # output from the provisional axes, if there were such, else from the converged ones
-        provisional = [ln for ln in lines if "provisional hinge axes" in ln]
+        provisional = [ln for ln in lines if "provisional hinge axes (not converged" in ln]
         assert len(provisional) <= 1
         t_first = float(provisional[0].split("t = ")[1].split(" s")[0]) if provisional else t_conv
         assert t_first <= t_conv and abs(first - t_first) < 0.05

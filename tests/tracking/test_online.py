@@ -186,15 +186,15 @@ def _takeovers(sim, settings, n):
     return samples, np.array(out), changes
 
 
-def test_online_axis_estimate_early_is_taken_over_at_once():
-    # a small store: a sample may do many steps (together one pass over a full store), so the
-    # first estimates are taken over at the refresh instant, not seconds later
+def test_online_axis_estimate_early_is_taken_over_soon():
+    # a small store: a sample does several steps (together the work of one pass over a full
+    # store), so the first estimates (30-120 steps) are taken over within 0.3 s of the refresh
+    # instant, not up to 2 s later
     sim = simulate_hinge(duration=40.0, rate=50.0, seed=11)
     _, _, changes = _takeovers(sim, Settings(), 1000)
     refresh = round(Settings().axis_refresh * sim.rate)
     assert len(changes) >= 3
-    assert changes[0] % refresh == 0
-    assert all(c % refresh < 5 for c in changes)
+    assert all(c % refresh <= 15 for c in changes)
 
 
 def test_online_status_names_the_data_missing_to_converge():

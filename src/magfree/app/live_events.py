@@ -10,6 +10,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..inputs.quality import describe_phases
+from ..stages.heading import rating_from_variance
 from ..tracking.online import HingeTracker
 
 Notify = Callable[[str], None]
@@ -33,6 +34,7 @@ class Events:
         self._low_obs = 0.0
         self._low_said = False
         self._provisional_said = False
+        self._params = tracker.settings.heading_params(tracker.rate)
         self._drop: tuple[float, int] | None = None  # start time and samples of a dropout
         self._drop_said = False  # it was warned about already (a gap in the timestamps)
         self.bridged = 0  # dropouts short enough to be bridged
@@ -56,6 +58,8 @@ class Events:
         if tr.quat_rel[0] == tr.quat_rel[0]:  # not NaN
             self.finite_outputs += 1
         rating = tr.rating
+        if tr.axes_provisional:  # the heading filter's own rating: the axes' share was said
+            rating = float(rating_from_variance(tr.heading_variance, self._params))
         if rating < LOW_RATING:
             if self._low_since is None:
                 self._low_since, self._low_n, self._low_rest, self._low_obs = t, 0, 0, 0.0
@@ -84,8 +88,6 @@ class Events:
         self._drop_said |= said
 
     def _reason(self) -> str:
-        if self.tr.axes_provisional:
-            return "provisional hinge axes, their uncertainty included"
         if self._low_rest > 0.5 * self._low_n:
             return "both sensors at rest"
         if self._low_obs < 0.25 * self._low_n:

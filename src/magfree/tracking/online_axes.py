@@ -7,8 +7,9 @@ converged sets it back to ``axis_refresh``. At a refresh instant (when the estim
 chunks) an estimate starts on the data so far. ``update()`` advances it one step per sample
 (a pass over the stored chunks), so no call stalls for the whole estimate; when it ends, its
 axes are taken over from the next sample. While the store holds few samples, a sample does
-several steps: as many as keep its work within one pass over a full store (the most a single
-step costs), so an early estimate (30–120 steps) is taken over within a few samples instead of
+several steps: as many as keep its work within that of one pass over a full store (the most a
+single step costs; a pass costs a fixed overhead, ``_PASS_OVERHEAD``, plus its samples), so an
+early estimate (30–120 steps) is taken over a few samples after its instant instead of up to
 seconds later at low rates. ``update_batch()`` runs it at once and schedules the takeover at
 the sample where the steps would have ended, so both paths switch axes at the same sample. An
 estimate still running at the next refresh instant is finished and taken over there. An
@@ -26,6 +27,10 @@ from ..inputs import quality
 from ..settings import Settings
 from ..stages._steps import Stepwise
 from ..stages.axes import HingeAxes, HingeAxisEstimator
+
+# the fixed cost of one pass over the stored samples, in samples: measured 0.5 ms per pass at
+# 200 samples, 4.3 ms at a full store (12 800), i.e. about 0.3 µs per sample plus 0.5 ms
+_PASS_OVERHEAD = 1600
 
 
 class OnlineAxes:
@@ -140,8 +145,10 @@ class OnlineAxes:
         self._samples_seen = est.samples_used
         self._finish(n)
         steps = est.estimate_steps()
-        # steps per sample: together at most one pass over a full store's samples
-        self._per_sample = max(1, est.capacity_samples // max(1, est.memory_samples))
+        # steps per sample: together at most the work of one pass over a full store
+        self._per_sample = max(
+            1, (_PASS_OVERHEAD + est.capacity_samples) // (_PASS_OVERHEAD + est.memory_samples)
+        )
         if stepwise:
             self._pending = steps
             self._step_pending(n)  # its first steps at the sample that started it
