@@ -124,3 +124,40 @@ def test_provisional_axes_can_be_switched_off():
     assert tr.axes_provisional_since is None
     first = int(np.argmax(np.isfinite(out[:, 0])))
     assert first >= round(tr.axes_converged_at * rec.rate)
+
+
+def _line_deg(u, v) -> float:
+    return math.degrees(math.acos(min(1.0, abs(float(u @ v)))))
+
+
+@pytest.mark.parametrize("kind", ["rigid", "nonrigid"])
+def test_diodem_seg2_seg3_online_axes_in_use_are_never_far_off(kind):
+    # the joint with play: before an estimate needed a full chunk, the soft-tissue pair was
+    # tracked from 4 s to 20 s with axes 11° off; now provisional axes from about 10 s, within
+    # 3° of the offline axes, and converged ones later
+    from magfree.io.diodem import read_diodem
+    from magfree.stages.axes import estimate_hinge_axes
+
+    from ..conftest import require_diodem
+
+    imu = read_diodem(require_diodem() / f"imu_{kind}.csv")
+    g1, a1 = imu.vector("seg2", "gyr"), imu.vector("seg2", "acc")
+    g2, a2 = imu.vector("seg3", "gyr"), imu.vector("seg3", "acc")
+    off = estimate_hinge_axes(g1, a1, g2, a2, imu.rate)
+    assert off.identifiable
+    tr = magfree.HingeTracker(imu.rate)
+    step = round(imu.rate)
+    worst, first, provisional = 0.0, None, False
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for k in range(0, int(40 * imu.rate), step):
+            out = tr.update_batch(
+                g1[k : k + step], a1[k : k + step], g2[k : k + step], a2[k : k + step]
+            )
+            if np.isfinite(out[:, 0]).any():
+                first = k / imu.rate if first is None else first
+                provisional |= tr.axes_provisional
+                worst = max(worst, _line_deg(tr.axis1, off.axis1), _line_deg(tr.axis2, off.axis2))
+    assert first is not None and first <= 12.0  # measured 10.2 s (provisional)
+    assert provisional and tr.axes_converged
+    assert worst < 3.0  # measured 1.5–2.5°
