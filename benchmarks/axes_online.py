@@ -1,6 +1,7 @@
 """The online axis estimate at each refresh: when it converges, how far off it is then (issue 13).
 
-Usage: ``python benchmarks/axes_online.py [--shared PATH] [--seeds N] [--log NAME]``
+Usage: ``python benchmarks/axes_online.py [--shared PATH] [--seeds N] [--log NAME]
+[--provisional DEG]``
 
 ``HingeTracker`` without axes is fed in pieces of 0.1 s; each new online estimate
 (``HingeTracker.axes``) is logged at the piece in which it is taken over (time resolution
@@ -27,7 +28,8 @@ use (converged or provisional) has the wrong sign pairing at some refresh (a con
 answer online; ``benchmarks/axes.py`` checks the offline estimate of the whole recording only),
 with the time and the deciding sign source of the first wrong one, and the count of converged
 refreshes per deciding source, right and wrong. ``--log NAME`` prints every refresh of the
-recordings whose name contains NAME (C converged, P in use provisionally).
+recordings whose name contains NAME (C converged, P in use provisionally). ``--provisional
+DEG`` sets ``AxisSettings.provisional_std_deg`` (default 0: off, the library's default).
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ import argparse
 import math
 import sys
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -81,9 +83,15 @@ def pair_errors(est: HingeAxes, r1: np.ndarray | None, r2: np.ndarray | None):
     return ang(s * est.axis1, r1), ang(s * est.axis2, r2)
 
 
+PROVISIONAL_DEG = [0.0]  # AxisSettings.provisional_std_deg of the runs (set by --provisional)
+
+
 def refreshes(g1, a1, g2, a2, rate: float, r1=None, r2=None) -> list[Refresh]:
     """Every online estimate of ``HingeTracker`` without axes, in pieces of ``PIECE_S``."""
     settings = Settings()
+    settings = replace(
+        settings, axes=replace(settings.axes, provisional_std_deg=PROVISIONAL_DEG[0])
+    )
     judge = HingeAxisEstimator(rate, settings.axes)
     tracker = HingeTracker(rate, settings=settings)
     step = max(1, round(PIECE_S * rate))
@@ -227,7 +235,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--shared", type=Path, default=SHARED, help="the shared folder (with data/)")
     ap.add_argument("--seeds", type=int, default=10, help="seeds per simulated robot-like case")
     ap.add_argument("--log", default=None, help="print every refresh of recordings matching")
+    ap.add_argument(
+        "--provisional", type=float, default=0.0, help="AxisSettings.provisional_std_deg (deg)"
+    )
     args = ap.parse_args(argv)
+    PROVISIONAL_DEG[0] = args.provisional
     root = args.shared / "data"
     if (root / "diodem" / "trial1").is_dir() and (root / "openaxes").is_dir():
         real(root, args.log)

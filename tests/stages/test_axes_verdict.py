@@ -91,8 +91,9 @@ def test_imprecise_only_when_the_axis_std_is_the_only_reason():
     assert not judge(axis_std_deg=wide, rate_rms=0.01).imprecise_only
     assert not judge(axis_std_deg=wide, heading_observability=0.01).imprecise_only
     assert not judge(axis_std_deg=wide, residual_deg=25.0).imprecise_only  # not a hinge
-    # the residual hint is not a reason against the axes
-    assert judge(axis_std_deg=wide, residual_deg=7.0).imprecise_only
+    # a residual higher than rigid hinges give: maybe no hinge pair, so not only imprecise
+    assert not judge(axis_std_deg=wide, residual_deg=7.0).imprecise_only
+    assert judge(axis_std_deg=wide, residual_deg=4.0).imprecise_only
 
 
 def test_certainty_is_never_negative():

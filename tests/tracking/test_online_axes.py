@@ -16,10 +16,13 @@ from magfree.sim.simulate import simulate_hinge
 from magfree.stages.axes import HingeAxisEstimator
 from magfree.stages.heading import rating_from_variance
 
+# provisional axes are opt-in (AxisSettings.provisional_std_deg, default 0)
+OPT_IN = replace(Settings(), axes=replace(Settings().axes, provisional_std_deg=6.0))
+
 
 def _estimate(seed: int = 2, seconds: float = 30.0):
     rec = simulate_hinge(duration=30.0, rate=100.0, seed=seed)
-    est = HingeAxisEstimator(rec.rate)
+    est = HingeAxisEstimator(rec.rate, OPT_IN.axes)
     n = int(seconds * rec.rate)
     est.update_batch(rec.gyr1[:n], rec.acc1[:n], rec.gyr2[:n], rec.acc2[:n])
     return est, est.estimate()
@@ -59,7 +62,7 @@ def test_provisional_needs_an_imprecise_only_estimate_agreeing_with_the_one_befo
 def test_tracker_uses_provisional_axes_and_flags_them_in_the_rating():
     # measured: seed 2 converges at 20.0 s; two agreeing imprecise estimates from 8.0 s
     rec = simulate_hinge(duration=30.0, rate=100.0, seed=2)
-    tr = magfree.HingeTracker(rec.rate)
+    tr = magfree.HingeTracker(rec.rate, settings=OPT_IN)
     n = int(12 * rec.rate)
     out = tr.update_batch(rec.gyr1[:n], rec.acc1[:n], rec.gyr2[:n], rec.acc2[:n])
     assert tr.axes_provisional and not tr.axes_converged
@@ -87,9 +90,9 @@ def test_tracker_uses_provisional_axes_and_flags_them_in_the_rating():
 
 def test_provisional_axes_sample_by_sample_equal_the_batch():
     rec = simulate_hinge(duration=24.0, rate=100.0, seed=2)
-    batch = magfree.HingeTracker(rec.rate)
+    batch = magfree.HingeTracker(rec.rate, settings=OPT_IN)
     batch.update_batch(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)
-    single = magfree.HingeTracker(rec.rate)
+    single = magfree.HingeTracker(rec.rate, settings=OPT_IN)
     rating = []
     for k in range(len(rec.gyr1)):
         single.update(rec.gyr1[k], rec.acc1[k], rec.gyr2[k], rec.acc2[k])
@@ -102,7 +105,9 @@ def test_provisional_axes_sample_by_sample_equal_the_batch():
 def test_causal_track_names_the_provisional_span():
     rec = simulate_hinge(duration=30.0, rate=100.0, seed=2)
     with pytest.warns(magfree.MagfreeWarning) as said:
-        r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, causal=True)
+        r = magfree.track(
+            rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, causal=True, settings=OPT_IN
+        )
     text = [str(w.message) for w in said]
     note = next(t for t in text if "estimated online" in t)
     assert "on provisional axes" in note and "converged from " in note
@@ -114,10 +119,10 @@ def test_causal_track_names_the_provisional_span():
     assert not any("not observable" in t for t in text)
 
 
-def test_provisional_axes_can_be_switched_off():
+def test_provisional_axes_are_off_by_default():
     rec = simulate_hinge(duration=30.0, rate=100.0, seed=2)
-    s = replace(Settings(), axes=replace(Settings().axes, provisional_std_deg=0.0))
-    tr = magfree.HingeTracker(rec.rate, settings=s)
+    assert Settings().axes.provisional_std_deg == 0.0
+    tr = magfree.HingeTracker(rec.rate)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         out = tr.update_batch(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)
@@ -145,7 +150,7 @@ def test_diodem_seg2_seg3_online_axes_in_use_are_never_far_off(kind):
     g2, a2 = imu.vector("seg3", "gyr"), imu.vector("seg3", "acc")
     off = estimate_hinge_axes(g1, a1, g2, a2, imu.rate)
     assert off.identifiable
-    tr = magfree.HingeTracker(imu.rate)
+    tr = magfree.HingeTracker(imu.rate, settings=OPT_IN)
     step = round(imu.rate)
     worst, first, provisional = 0.0, None, False
     with warnings.catch_warnings():
@@ -161,3 +166,25 @@ def test_diodem_seg2_seg3_online_axes_in_use_are_never_far_off(kind):
     assert first is not None and first <= 12.0  # measured 10.2 s (provisional)
     assert provisional and tr.axes_converged
     assert worst < 3.0  # measured 1.5–2.5°
+
+
+@pytest.mark.parametrize(("seed", "shift"), [(0, 0), (2, 0), (2, 375)])
+def test_robot_like_pairs_that_are_not_a_hinge_give_no_output_by_default(seed, shift):
+    # slow motion, axis near horizontal: the sensors of two recordings, or out of sync by 3 s,
+    # fit a hinge to 5–12° (below the not-a-hinge limit) and are refused as imprecise; in their
+    # first 10–26 s they fit well enough (axes 75–85° off) to pass the provisional criterion,
+    # which is therefore off by default: no output
+    from magfree.sim import simulate
+
+    a = simulate_hinge(rate=125.0, duration=37.0, seed=seed, **simulate.ROBOT_MOTION)
+    if shift:
+        g1, a1, g2, a2 = a.gyr1[shift:], a.acc1[shift:], a.gyr2[:-shift], a.acc2[:-shift]
+    else:
+        b = simulate_hinge(rate=125.0, duration=37.0, seed=seed + 10, **simulate.ROBOT_MOTION)
+        g1, a1, g2, a2 = a.gyr1, a.acc1, b.gyr2, b.acc2
+    tr = magfree.HingeTracker(125.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        out = tr.update_batch(g1, a1, g2, a2)
+    assert np.isnan(out).all()
+    assert tr.axes_provisional_since is None and not tr.axes_converged

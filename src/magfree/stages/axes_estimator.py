@@ -246,7 +246,8 @@ class HingeAxisEstimator:
         of samples, and ``previous`` (the estimate before it) was such one too, with the same
         sign pairing and both axes within ``provisional_agreement_deg`` (two estimates that
         share most of their data agree: a check against an estimate thrown off by a few
-        seconds of motion, not a proof of accuracy)."""
+        seconds of motion, not a proof of accuracy). Never with ``provisional_std_deg`` 0, the
+        default."""
         s = self.settings
 
         def usable(e: HingeAxes) -> bool:

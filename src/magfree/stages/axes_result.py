@@ -95,8 +95,9 @@ class HingeAxes:
     imprecise_only : bool
         True when the axis standard deviation above ``max_std_deg`` is the only reason the
         estimate is not identifiable (the motion, the heading observability, the sign pairing
-        and the hinge fit pass): the online tracker may use such an estimate provisionally
-        (``AxisSettings.provisional_std_deg``).
+        and the hinge fit pass) and the constraint residual is no higher than rigid hinges give
+        (5°, ``axes_verdict.HIGH_RESIDUAL_DEG``): the online tracker may use such an estimate
+        provisionally (``AxisSettings.provisional_std_deg``).
     """
 
     axis1: FloatArray

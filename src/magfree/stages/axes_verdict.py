@@ -99,7 +99,14 @@ def verdict(
     undecided = sign.source == "undecided"
     if undecided:
         reasons.append(sign.why)
-    imprecise_only = before == 0 and len(reasons) == 1 and not worst <= s.max_std_deg
+    # only imprecise, and a fit like a hinge's: a pair that fits to more than rigid hinges do
+    # may be none (slow robot-like motion out of sync fits to 5–12°, below the 12° limit)
+    imprecise_only = (
+        before == 0
+        and len(reasons) == 1
+        and not worst <= s.max_std_deg
+        and residual_deg <= HIGH_RESIDUAL_DEG
+    )
     hinge_pair = not (
         motion_deg >= s.min_joint_motion_deg and residual_deg > s.max_hinge_residual_deg
     )

@@ -86,10 +86,13 @@ class AxisSettings:
         whose axis standard deviation is the only reason against it and at most this, deg, when
         the estimate before it was such one too, with the same sign pairing and both axes
         within ``provisional_agreement_deg``; its rating then includes the heading uncertainty
-        the axes cause (``HingeAxes.heading_std_deg``). Default 6 (measured, 20 + 20 seeds of
-        the simulated robot-like cases and the default motion: no wrong sign pairing, errors
-        up to 8.3° before convergence; DIODEM seg2–seg3 from 10.1 s, 1.5–1.6° off, converged
-        at 20.1 s); 0: never.
+        the axes cause (``HingeAxes.heading_std_deg``). Default 0: never. Opt in only for a pair
+        known to be a hinge: with 6 (measured: 40 seeds of the simulated robot-like cases and
+        the default motion, no wrong sign pairing on a hinge, errors up to 8.3° before
+        convergence; DIODEM seg2–seg3 from 10.2 s instead of 20.2 s, at most 2.5° off),
+        simulated robot-like pairs that are *not* a hinge (the sensors of two recordings, or
+        out of sync by 3 s) fit well enough in their first 10–26 s to pass, with axes 75–85°
+        off, and would be tracked provisionally.
     provisional_agreement_deg : float
         See ``provisional_std_deg``. Default 2.5.
     max_iterations : int
@@ -115,7 +118,7 @@ class AxisSettings:
     sign_acc_min_ratio: float = 2.0
     max_hinge_residual_deg: float = 12.0
     converged_std_deg: float = 2.5
-    provisional_std_deg: float = 6.0
+    provisional_std_deg: float = 0.0
     provisional_agreement_deg: float = 2.5
     max_iterations: int = 50
 
