@@ -12,6 +12,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..inputs.quality import describe_phases
+from ..stages.heading import rating_from_variance
 from ..tracking.online import HingeTracker
 
 Notify = Callable[[str], None]
@@ -35,6 +36,8 @@ class Events:
         self._low_rest = 0
         self._low_obs = 0.0
         self._low_said = False
+        self._provisional_said = False
+        self._params = tracker.settings.heading_params(tracker.rate)
         self._drop: tuple[float, int] | None = None  # start time and samples of a dropout
         self._drop_said = False  # it was warned about already (a gap in the timestamps)
         self.bridged = 0  # dropouts short enough to be bridged
@@ -65,6 +68,8 @@ class Events:
             self.notify(tr.notes[self._notes])
             self._notes += 1
         rating = tr.rating
+        if tr.axes_provisional:  # the heading filter's own rating: the axes' share was said
+            rating = float(rating_from_variance(tr.heading_variance, self._params))
         if rating < LOW_RATING:
             if self._low_since is None:
                 self._low_since, self._low_n, self._low_rest, self._low_obs = t, 0, 0, 0.0
@@ -111,6 +116,13 @@ class Events:
             self.notify(
                 f"t = {t:.2f} s: hinge axes converged: {axes}, certainty {ax.certainty:.2f}; "
                 "tracking"
+            )
+        elif self.estimating and tr.axes_provisional and not self._provisional_said:
+            self._provisional_said = True
+            self.notify(
+                f"t = {t:.2f} s: provisional hinge axes (not converged, axis std "
+                f"{float(np.max(ax.axis_std_deg)):.1f}°): {axes}; tracking, the rating includes "
+                "their uncertainty"
             )
         elif converged and old is not None and _angle_deg(old.axis1, ax.axis1) > 1.0:
             self.notify(f"t = {t:.2f} s: hinge axes refined: {axes}, certainty {ax.certainty:.2f}")

@@ -78,8 +78,23 @@ class AxisSettings:
         Default 2.
     converged_std_deg : float
         :attr:`HingeAxisEstimator.converged` once identifiable with an axis standard deviation
-        at most this, deg. Default 2.5 (``max_std_deg``): the online tracker starts with the
-        first identifiable estimate and refines it at each refresh.
+        at most this, deg, on at least ``chunk_duration`` s of valid samples. Default 2.5
+        (``max_std_deg``): the online tracker starts with the first such estimate and refines
+        it at each refresh.
+    provisional_std_deg : float
+        The online tracker tracks provisionally, before an estimate has converged, with one
+        whose axis standard deviation is the only reason against it and at most this, deg, when
+        the estimate before it was such one too, with the same sign pairing and both axes
+        within ``provisional_agreement_deg``; its rating then includes the heading uncertainty
+        the axes cause (``HingeAxes.heading_std_deg``). Default 0: never. Opt in only for a pair
+        known to be a hinge: with 6 (measured: 40 seeds of the simulated robot-like cases and
+        the default motion, no wrong sign pairing on a hinge, errors up to 8.3° before
+        convergence; DIODEM seg2–seg3 from 10.2 s instead of 20.2 s, at most 2.5° off),
+        simulated robot-like pairs that are *not* a hinge (the sensors of two recordings, or
+        out of sync by 3 s) fit well enough in their first 10–26 s to pass, with axes 75–85°
+        off, and would be tracked provisionally.
+    provisional_agreement_deg : float
+        See ``provisional_std_deg``. Default 2.5.
     max_iterations : int
         Gauss-Newton iterations per start. Default 50.
     """
@@ -103,6 +118,8 @@ class AxisSettings:
     sign_acc_min_ratio: float = 2.0
     max_hinge_residual_deg: float = 12.0
     converged_std_deg: float = 2.5
+    provisional_std_deg: float = 0.0
+    provisional_agreement_deg: float = 2.5
     max_iterations: int = 50
 
     def __post_init__(self) -> None:
@@ -117,8 +134,10 @@ class AxisSettings:
                 "max_std_deg",
                 "max_hinge_residual_deg",
                 "converged_std_deg",
+                "provisional_agreement_deg",
             ),
             "≥ 0": (
+                "provisional_std_deg",
                 "settle_time",
                 "gap_settle_factor",
                 "gap_settle_max",
