@@ -94,6 +94,7 @@ class UnitJudge:
         self._k = 0
         self._t0 = math.nan
         self._said: set[str] = set()
+        self._alive: set[str] = set()  # sensors judged on a block that was not frozen
 
     def add(self, t: float, raw: list[float]) -> None:
         """Keep one sample's raw values ``(12,)`` at time ``t`` (s); judge when a block is full."""
@@ -119,9 +120,15 @@ class UnitJudge:
             warnings.simplefilter("always")
             try:
                 for s in self.sensors:
-                    if first and not final and _frozen(raw, s):
-                        continue  # as track, which judges the whole file: wait for the next
+                    frozen = _frozen(raw, s)
+                    if frozen and (s.source in self._alive or (first and not final)):
+                        # a sensor that starts frozen: as track, which judges the whole file,
+                        # wait for the next block; one that froze later: its repeats are the
+                        # tracker's dropouts (HingeTracker.screen), it may come back
+                        continue
                     unit_rule(raw, s, self.rate, self._t0)
+                    if not frozen:
+                        self._alive.add(s.source)
             except ValueError as exc:
                 raise ValueError(
                     f"{exc} [judged on the samples of t = {self._t0:.3f}–{t:.3f} s]"

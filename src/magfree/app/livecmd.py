@@ -130,6 +130,7 @@ class Sinks:
 def _tracker(args: argparse.Namespace, rate: float):
     from dataclasses import replace
 
+    from ..inputs.stream_watch import StreamWatch
     from ..settings import Settings
     from ..tracking.online import HingeTracker
 
@@ -138,7 +139,13 @@ def _tracker(args: argparse.Namespace, rate: float):
     # the units are judged by the stream's UnitJudge (strict, with the flags; off with
     # --no-unit-check): the tracker's own screen keeps the full-scale and dead-sensor steps only
     dof = getattr(args, "dof", 1)
-    return HingeTracker(rate, args.axis1, args.axis2, replace(settings, check_units=False), dof=dof)
+    tracker = HingeTracker(
+        rate, args.axis1, args.axis2, replace(settings, check_units=False), dof=dof
+    )
+    if not getattr(args, "no_unit_check", False):  # the checks beside the units stay
+        axes = None if args.axis1 is None or dof != 1 else (tracker.axis1, tracker.axis2)
+        tracker.screen = StreamWatch(rate, check=False, inputs=True, axes=axes, flags=True)
+    return tracker
 
 
 def _terminate_as_interrupt() -> None:

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..evaluation.sync import SyncedTruth
+from ..inputs.pairing import SENSOR_NAMES
 from ..inputs.quality import MagfreeWarning
 from ..io.recording import RecordingSpec, load, load_synced_truth
 from ..io.results import output_metadata, write_result
@@ -237,6 +238,8 @@ def _warn_wraps(t: FloatArray, angle: FloatArray) -> None:
 
 
 def _track(aligned: Aligned, axis1, axis2, **kwargs) -> TrackResult:
+    if not aligned.check_units:  # --no-unit-check: the library's judgement is left out too
+        kwargs["settings"] = replace(kwargs.get("settings") or Settings(), check_units=False)
     try:
         return track(
             aligned.gyr1,
@@ -249,7 +252,11 @@ def _track(aligned: Aligned, axis1, axis2, **kwargs) -> TrackResult:
             **kwargs,
         )
     except ValueError as exc:
-        raise ValueError(f"tracking {aligned.source1} + {aligned.source2}: {exc}") from None
+        # the library names the sensors by their arguments; here they are files
+        text = str(exc)
+        for name, source in zip(SENSOR_NAMES, (aligned.source1, aligned.source2), strict=True):
+            text = text.replace(name, source)
+        raise ValueError(f"tracking {aligned.source1} + {aligned.source2}: {text}") from None
 
 
 def title_of(spec: RecordingSpec) -> str:

@@ -15,14 +15,20 @@ header has ``seg<k>_`` columns, ``csv`` otherwise.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..evaluation.sync import SyncedTruth
-from ..inputs.plausibility import as_dropouts, check_gyro_scale
+from ..inputs.plausibility import (
+    as_dropouts,
+    check_gyro_scale,
+    frozen_message,
+    frozen_rows,
+    frozen_runs,
+)
 from . import checks, opensense
 from .diodem import read_diodem
 from .imu import ImuData, Units, has_sensor_prefixes, imu_from_table, read_imu_csv
@@ -210,22 +216,37 @@ def load(spec: RecordingSpec) -> Aligned:
     report_data(imu1)
     report_data(imu2)
     aligned = align(imu1, imu2, spec.rate, spec.use_time, spec.units.check)
-    if spec.units.check:  # the gyroscope against the accelerometer, now that the rate is known
-        for imu, gyr, acc in (
-            (imu1, aligned.gyr1, aligned.acc1),
-            (imu2, aligned.gyr2, aligned.acc2),
-        ):
-            check_gyro_scale(
-                gyr,
-                acc,
-                aligned.rate,
-                f"{imu.source}: gyroscope columns {imu.columns_of('gyr')}",
-                unit=imu.gyr_unit,
-                strict=True,
-                flags=True,
-                header=imu.gyr_unit_from_header,
-            )
+    if not spec.units.check:
+        return replace(aligned, check_units=False)
+    aligned = _frozen_runs(aligned)
+    for imu, gyr, acc in (  # the gyroscope against the accelerometer, now the rate is known
+        (imu1, aligned.gyr1, aligned.acc1),
+        (imu2, aligned.gyr2, aligned.acc2),
+    ):
+        check_gyro_scale(
+            gyr,
+            acc,
+            aligned.rate,
+            f"{imu.source}: gyroscope columns {imu.columns_of('gyr')}",
+            unit=imu.gyr_unit,
+            strict=True,
+            flags=True,
+            header=imu.gyr_unit_from_header,
+        )
     return aligned
+
+
+def _frozen_runs(aligned: Aligned) -> Aligned:
+    """Step 6 of the plausibility rule on the aligned sensors, named by their files: the
+    repeats of long runs of identical rows become NaN (dropouts), with a warning."""
+    out = {}
+    for i, source in ((1, aligned.source1), (2, aligned.source2)):
+        gyr, acc = getattr(aligned, f"gyr{i}"), getattr(aligned, f"acc{i}")
+        spans = frozen_runs(gyr, acc, aligned.rate)
+        if spans:
+            checks.warn(frozen_message(source, spans, aligned.rate, aligned.t))
+            out[f"gyr{i}"], out[f"acc{i}"] = as_dropouts(gyr, acc, frozen_rows(spans, len(gyr)))
+    return replace(aligned, **out) if out else aligned
 
 
 def read_truth(path: str | Path, spec: RecordingSpec, aligned: Aligned) -> TruthFile:

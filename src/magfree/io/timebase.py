@@ -61,6 +61,9 @@ class Aligned:
     times1 : (M,) array
         Time of each row of sensor 1's file, s: places data given per row of that file (a truth
         file without time column) on ``t``.
+    check_units : bool
+        Whether the plausibility judgement applies (False: ``--no-unit-check``); tracking
+        follows it (``Settings.check_units``).
     """
 
     t: FloatArray
@@ -74,6 +77,7 @@ class Aligned:
     source1: str
     source2: str
     times1: FloatArray
+    check_units: bool = True
 
     @property
     def n(self) -> int:

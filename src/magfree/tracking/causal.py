@@ -26,7 +26,8 @@ def track_causal(
     dof: int = 1,
 ) -> TrackResult:
     tracker = HingeTracker(rate, j1, j2, settings, reference_quat_rel=ref, dof=dof)
-    tracker.screen.done = True  # track() applied magfree.inputs.plausibility to the arrays
+    # track() applied magfree.inputs.plausibility and .pairing to the arrays
+    tracker.screen.done = tracker.screen.later_done = True
     tracker.update_batch(arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"])
     c = tracker.last_chunk
     found = screened + notes.input_notes(arrays, rate)

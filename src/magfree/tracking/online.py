@@ -155,8 +155,12 @@ class HingeTracker:
         self._heading: CausalHeading | CausalTwoAxisHeading | None = None
         self._gaps1 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
         self._gaps2 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
-        # units and dead sensors judged on the first 10 s; beyond full scale: a dropout
-        self.screen = StreamWatch(self.rate, check=self.settings.check_units)
+        # units and dead sensors judged on the first 10 s, the frame test and (given hinge
+        # axes) the lag on the first 30 s; beyond full scale and frozen runs: dropouts
+        given = None
+        if axis1 is not None and dof == 1:
+            given = (validate.unit_axis(axis1, "axis1"), validate.unit_axis(axis2, "axis2"))
+        self.screen = StreamWatch(self.rate, check=self.settings.check_units, axes=given)
         self._sign = SignContinuity()  # q_rel continues the sign of the last output
         self.n = 0
         self.axes: HingeAxes | None = None
@@ -253,14 +257,22 @@ class HingeTracker:
             rad/s and m/s² in the sensor frames. A NaN value marks a dropout.
         """
         f64 = np.float64
-        g1 = np.asarray(gyr1, f64)
-        a1 = np.asarray(acc1, f64)
-        g2 = np.asarray(gyr2, f64)
-        a2 = np.asarray(acc2, f64)
+        # contiguous: VQF's step takes no strided row (a row of a Fortran-ordered array,
+        # e.g. pandas' .values, is one)
+        g1 = np.ascontiguousarray(gyr1, f64)
+        a1 = np.ascontiguousarray(acc1, f64)
+        g2 = np.ascontiguousarray(gyr2, f64)
+        a2 = np.ascontiguousarray(acc2, f64)
         if not (g1.shape == a1.shape == g2.shape == a2.shape == (3,)):
             validate.one_sample(g1, a1, g2, a2)
-        if not self.screen.done:
-            self.screen.add(g1, a1, g2, a2)
+        screen = self.screen
+        if screen.pending:
+            screen.add(g1, a1, g2, a2)
+        if screen.inputs:  # the repeats of a frozen run that has lasted 0.25 s: dropouts
+            if screen.frozen_one(1, g1, a1):
+                g1 = a1 = _NAN3
+            if screen.frozen_one(2, g2, a2):
+                g2 = a2 = _NAN3
         return self._update_checked(g1, a1, g2, a2)
 
     def _update_checked(
@@ -375,11 +387,17 @@ class HingeTracker:
         }
         n = validate.same_length(arrays)
         g1, a1, g2, a2 = arrays.values()
-        if not self.screen.done:
-            self.screen.add(g1, a1, g2, a2)
-        # samples beyond any real IMU's full scale: dropouts
-        g1, a1 = plausibility.as_dropouts(g1, a1, self.screen.beyond_full_scale(g1, a1))
-        g2, a2 = plausibility.as_dropouts(g2, a2, self.screen.beyond_full_scale(g2, a2))
+        screen = self.screen
+        if screen.pending:
+            screen.add(g1, a1, g2, a2)
+        # samples beyond any real IMU's full scale, and frozen runs: dropouts
+        bad1 = screen.beyond_full_scale(g1, a1)
+        bad2 = screen.beyond_full_scale(g2, a2)
+        if screen.inputs:
+            bad1 |= screen.frozen(1, g1, a1)
+            bad2 |= screen.frozen(2, g2, a2)
+        g1, a1 = plausibility.as_dropouts(g1, a1, bad1)
+        g2, a2 = plausibility.as_dropouts(g2, a2, bad2)
         if n < _FEW_SAMPLES:  # the vectorised flow's set-up costs more than a loop of updates
             return self._batch_by_samples(g1, a1, g2, a2)
         pieces = []

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import quat
-from ..inputs import dropouts, quality, validate
+from ..inputs import dropouts, pairing, quality, validate
 from ..settings import Settings
 from ..stages import fusion, heading
 from ..stages import heading_two_axis as h2
@@ -114,7 +114,9 @@ def track(
         For input that cannot be tracked; the message names the argument and the problem
         (``axis1/axis2: hinge axes not identifiable from the motion (...)`` for axes the motion
         does not show, or a pair of sensors that does not move like the two sides of a hinge;
-        a dead sensor: :mod:`magfree.inputs.plausibility`). ``dof=2``: without axes, with
+        a dead sensor: :mod:`magfree.inputs.plausibility`; both sensors holding the same
+        data, or, with the axes given, files out of sync: :mod:`magfree.inputs.pairing`;
+        the accelerometer's axes turned against the gyroscope's). ``dof=2``: without axes, with
         axes within 10° of parallel (a hinge), or when the motion leaves δ ambiguous
         everywhere (``heading offset: heading offset ambiguous ...``).
 
@@ -209,6 +211,10 @@ def track(
             raise ValueError("method='6d': needs initial_quat_rel, q_S1_S2 at sample 0")
         q0 = validate.quaternion(initial_quat_rel, "initial_quat_rel")
     screened = notes.screen(arrays, rate, settings)
+    if settings.check_units:  # the same data twice, files out of sync (inputs.pairing)
+        pairing.check_pair(
+            arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"], rate, j1, j2, dof=dof
+        )
     if method == "kc" and causal:
         # the causal flow is the streaming tracker run on the whole recording
         return track_causal(arrays, rate, j1, j2, settings, ref, screened, dof)

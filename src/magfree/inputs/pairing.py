@@ -1,0 +1,229 @@
+"""Do the two sensors' files belong together? Identical data and files out of sync.
+
+Two checks on a pair of sensors, before anything is tracked (``magfree.track``, offline and
+causal, ``HingeTracker`` on its first seconds, and every command through them):
+
+- **The same data twice** (:func:`same_data`): the gyroscopes and the accelerometers of both
+  sensors agree to within 0.1 % (RMS of the difference against the RMS of the signal) — the
+  same file given twice, or one sensor's data copied. Two real sensors never agree so well:
+  even on one rigid body, sensor noise (≈ 0.005 rad/s) and bias (≈ 0.01 rad/s) alone are
+  0.5–2 % of a moving gyroscope's RMS, and a hinge's relative rotation adds more. No joint
+  angle can come from it.
+- **Files out of sync** (:func:`estimate_lag`, hinge axes given): for a hinge, the parts of
+  the two angular velocities perpendicular to the axis are the same vector seen from either
+  side, so ``‖ω1 × j1‖ = ‖ω2 × j2‖`` at every instant (Seel et al. 2012, the gyroscope
+  constraint of axis estimation), whatever the joint angle and the heading. It holds at zero
+  lag only: the mismatch ``D(τ) = Σ (s1(t) − s2(t + τ))² / Σ (s1² + s2²)`` of the two
+  (demeaned, 0.5 s moving-average) scalars ``s_k = ‖ω_k × j_k‖`` is computed for every lag
+  ``|τ| ≤ min(30 s, N/3)`` by FFT cross-correlation. When ``D`` is clearly smallest at a lag
+  beyond ``max(2 samples, 10 ms)`` — at most half of ``D(0)`` and at most 0.5 there — the files
+  are not synchronised and tracking is refused, naming the lag. When ``D`` is flat (segment 1
+  still, the axes wrong, soft tissue that shakes the sensors, files from different sessions)
+  the lag is not identifiable and nothing is said (other checks speak then).
+
+  Measured (``D(best)/D(0)`` as the ratio ``D(0)/D(best)``): on the real recordings (DIODEM
+  trial1 rigid and soft tissue, three hinge pairs; OpenAXES circles with the estimated axes)
+  the best lag is 0 or ±1 sample, ratio ≤ 1.04 beyond 2 samples; on simulated hinges (default,
+  soft tissue with 0.03 rad wobble, robot-like motion; 40, 100, 1000 Hz; three seeds) the best
+  lag away from 0 has a ratio ≤ 1.1. With imu2 shifted by 2 s the ratio is 16–3400 on the real
+  recordings and 7–1450 simulated (2.2–2.6 with the strong simulated wobble); the lag found is
+  the shift within one sample.
+
+  For a two-axis joint (``dof=2``) there is no such scalar: the middle segment's angular
+  velocity is ``ω1 + α̇ j1`` seen from sensor 1 and ``ω2 − β̇ j2`` seen from sensor 2, and no
+  function of one sensor's gyroscope and its axis alone is the same on both sides whatever
+  ``α̇``, ``β̇`` and the angle between the axes; the lag is not checked there.
+
+Both are part of the plausibility judgement: ``Settings(check_units=False)`` (the CLI's
+``--no-unit-check``) leaves them out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.ndimage import uniform_filter1d
+
+FloatArray = NDArray[np.float64]
+
+SANE = 1e5  # rad/s, m/s²: rows with a larger value (beyond any full scale) are left out
+SAME_TOLERANCE = 1e-3  # RMS difference / RMS signal below which two sensors hold the same data
+LAG_SMOOTH = 0.5  # s: moving average of the scalars before the lag is sought
+LAG_MAX = 30.0  # s: the largest lag sought (and at most a third of the recording)
+LAG_TOLERANCE_S = 0.01  # s: a lag up to max(2 samples, this) is "in sync"
+LAG_TOLERANCE_SAMPLES = 2
+LAG_RATIO = 2.0  # D(0) / D(best) at least this ...
+LAG_MAX_MISMATCH = 0.5  # ... and D(best) at most this for a lag to count as identified
+LAG_RATE = 100.0  # Hz: faster recordings are decimated (after the moving average) to about this
+SENSOR_NAMES = ("sensor 1 (gyr1, acc1)", "sensor 2 (gyr2, acc2)")
+
+
+def _rms(x: FloatArray) -> float:
+    return float(np.sqrt(np.mean(x * x))) if x.size else 0.0
+
+
+def same_data(
+    gyr1: FloatArray, acc1: FloatArray, gyr2: FloatArray, acc2: FloatArray
+) -> float | None:
+    """The relative RMS difference of the two sensors' data ``(N, 3)`` if it is below
+    :data:`SAME_TOLERANCE` (both gyroscope and accelerometer), else None.
+
+    Rows with a NaN in either sensor are left out; None without at least 10 common rows.
+    """
+    rows = np.hstack((gyr1, acc1, gyr2, acc2))
+    with np.errstate(invalid="ignore"):  # NaN rows compare False
+        ok = np.all(np.abs(rows) < SANE, axis=1)  # no NaN, nothing beyond any full scale
+    if int(ok.sum()) < 10:
+        return None
+    worst = 0.0
+    for x, y in ((gyr1[ok], gyr2[ok]), (acc1[ok], acc2[ok])):
+        scale = max(_rms(x), _rms(y))
+        if scale == 0.0:
+            return None  # a dead sensor: refused elsewhere
+        worst = max(worst, _rms(x - y) / scale)
+        if worst > SAME_TOLERANCE:
+            return None
+    return worst
+
+
+@dataclass(frozen=True)
+class LagEstimate:
+    """The lag at which the hinge's gyroscope constraint fits best (:func:`estimate_lag`).
+
+    Attributes
+    ----------
+    lag_s : float
+        s; > 0: sensor 2 runs late (its sample at ``t + lag`` belongs with sensor 1's at t).
+    mismatch_best, mismatch_zero : float
+        ``D`` at that lag and at zero lag (0: a perfect fit; about 1: no relation).
+    identified : bool
+        Whether the data clearly fit best at ``lag_s`` (see the module).
+    """
+
+    lag_s: float
+    mismatch_best: float
+    mismatch_zero: float
+    identified: bool
+
+    def out_of_sync(self, rate: float) -> bool:
+        """Whether an identified lag exceeds ``max(2 samples, 10 ms)`` at ``rate`` Hz."""
+        tolerance = max(LAG_TOLERANCE_SAMPLES / rate, LAG_TOLERANCE_S)
+        return self.identified and abs(self.lag_s) > tolerance
+
+
+def _perp_norm(gyr: FloatArray, axis: FloatArray) -> FloatArray:
+    """``(N,)`` ``‖ω × j‖`` of ``gyr`` ``(N, 3)`` and the unit ``axis`` ``(3,)``."""
+    c = np.cross(gyr, axis)
+    return np.sqrt(np.einsum("ij,ij->i", c, c))
+
+
+def _smooth(s: FloatArray, width: int) -> tuple[FloatArray, FloatArray]:
+    """Demeaned moving average of ``s`` ``(N,)`` over ``width`` samples, NaN-aware, and the
+    weight of each sample (0 where ``s`` is NaN)."""
+    ok = np.isfinite(s)
+    x = np.where(ok, s, 0.0)
+    m = ok.astype(np.float64)
+    if width > 1:
+        x = uniform_filter1d(x, width, mode="nearest")
+        m = uniform_filter1d(m, width, mode="nearest")
+        x = np.divide(x, m, out=np.zeros_like(x), where=m > 0.5)
+        m = (m > 0.5).astype(np.float64)
+    mean = float((x * m).sum() / max(m.sum(), 1.0))
+    return (x - mean) * m, m
+
+
+def estimate_lag(
+    gyr1: FloatArray,
+    gyr2: FloatArray,
+    axis1: FloatArray,
+    axis2: FloatArray,
+    rate: float,
+) -> LagEstimate | None:
+    """The lag between two gyroscopes ``(N, 3)`` (rad/s) of a hinge with unit axes ``axis1``
+    (S1), ``axis2`` (S2) at ``rate`` Hz, from ``‖ω1 × j1‖ = ‖ω2 × j2‖`` (module docstring);
+    None when the recording is too short (under 3 s) or one of the scalars does not vary.
+    """
+    width = max(1, round(LAG_SMOOTH * rate))
+    x, mx = _smooth(_perp_norm(gyr1, axis1), width)
+    y, my = _smooth(_perp_norm(gyr2, axis2), width)
+    step = max(1, int(rate // LAG_RATE))  # decimate fast recordings: the average smoothed them
+    x, mx, y, my = x[::step], mx[::step], y[::step], my[::step]
+    r = rate / step
+    n = len(x)
+    maxlag = int(min(LAG_MAX * r, n // 3))
+    if n < 3 * r or maxlag < 1 or not (x.any() and y.any()):
+        return None
+    size = 1 << math.ceil(math.log2(2 * n))
+
+    def xcorr(a: FloatArray, b: FloatArray) -> FloatArray:
+        # c[τ] = Σ_t a[t] b[t + τ] for τ = -maxlag..maxlag
+        full = np.fft.irfft(np.conj(np.fft.rfft(a, size)) * np.fft.rfft(b, size), size)
+        return np.concatenate((full[size - maxlag :], full[: maxlag + 1]))
+
+    sxy = xcorr(x, y)
+    energy = xcorr(x * x, my) + xcorr(mx, y * y)  # Σ s1² + Σ s2² over each lag's overlap
+    d = np.where(energy > 0, (energy - 2.0 * sxy) / np.where(energy > 0, energy, 1.0), 1.0)
+    k = int(np.argmin(d))
+    shift = float(k - maxlag)
+    if 0 < k < len(d) - 1:  # parabola through the minimum and its neighbours: sub-sample lag
+        den = d[k - 1] - 2.0 * d[k] + d[k + 1]
+        if den > 0:
+            shift += 0.5 * (d[k - 1] - d[k + 1]) / den
+    best, zero = float(d[k]), float(d[maxlag])
+    identified = best <= LAG_MAX_MISMATCH and zero >= LAG_RATIO * best
+    return LagEstimate(shift / r, best, zero, bool(identified))
+
+
+def lag_message(lag: LagEstimate, names: tuple[str, str]) -> str:
+    """The one-line refusal for files out of sync by ``lag`` (``names``: the two sensors)."""
+    late, early = (names[1], names[0]) if lag.lag_s > 0 else (names[0], names[1])
+    return (
+        f"{late} runs {abs(lag.lag_s):.2f} s late against {early}: the hinge's gyroscope "
+        f"constraint |ω1 × axis1| = |ω2 × axis2| fits there (mismatch "
+        f"{100 * lag.mismatch_best:.0f} %) and not at zero lag ({100 * lag.mismatch_zero:.0f} %), "
+        "so the files are not synchronised: align their times (or, if the axes are wrong, "
+        "correct them)"
+    )
+
+
+def same_message(difference: float, names: tuple[str, str]) -> str:
+    """The one-line refusal for two sensors that hold the same data."""
+    how = "identical" if difference == 0.0 else f"within {100 * difference:.2g} % of each other"
+    return (
+        f"{names[0]} and {names[1]} hold the same data (gyroscope and accelerometer {how}): the "
+        "same file given twice, or one sensor's data copied; two sensors on the two segments "
+        "are needed"
+    )
+
+
+def check_pair(
+    gyr1: FloatArray,
+    acc1: FloatArray,
+    gyr2: FloatArray,
+    acc2: FloatArray,
+    rate: float,
+    axis1: FloatArray | None = None,
+    axis2: FloatArray | None = None,
+    *,
+    dof: int = 1,
+    names: tuple[str, str] = SENSOR_NAMES,
+) -> None:
+    """Refuse a pair of sensors that hold the same data, or (hinge axes given, ``dof=1``)
+    whose files are out of sync. Arrays ``(N, 3)`` in rad/s and m/s², NaN for dropouts.
+
+    Raises
+    ------
+    ValueError
+        One line naming the two sensors (``names``) and the problem.
+    """
+    same = same_data(gyr1, acc1, gyr2, acc2)
+    if same is not None:
+        raise ValueError(same_message(same, names))
+    if axis1 is None or axis2 is None or dof != 1:
+        return
+    lag = estimate_lag(gyr1, gyr2, axis1, axis2, rate)
+    if lag is not None and lag.out_of_sync(rate):
+        raise ValueError(lag_message(lag, names))
