@@ -76,8 +76,22 @@ def _swap_xy(t1, t2):
     t2[:, [1, 2, 4, 5]] = t2[:, [2, 1, 5, 4]]  # a mirror image: a left-handed frame
 
 
+def _late(seconds: float):
+    def spoil(t1, t2):  # sensor 2's data recorded `seconds` later than its time column says
+        t2[:, 1:] = np.roll(t2[:, 1:], round(seconds * 50.0), axis=0)
+
+    return spoil
+
+
+def _copy(t1, t2):
+    t2[:, 1:] = t1[:, 1:]
+
+
 REFUSED = [
     Case("sensor 2's x and y swapped", _swap_xy, ("imu2.csv", "left-handed frame")),
+    Case("imu2 2 s late", _late(2.0), ("imu2.csv runs 2.00 s late against", "not synchronised")),
+    Case("imu1 1 s late", _late(-1.0), ("imu1.csv runs 1.0", "s late against", "imu2.csv")),
+    Case("the same data twice", _copy, ("imu1.csv and", "imu2.csv hold the same data")),
     Case("gyroscope in deg/s", _scale(1, GYR, 180 / np.pi), ("deg/s", "add --gyr-unit deg/s")),
     Case(  # the other file in rad/s: the flag alone would spoil it, its header is the way
         "one file's gyroscope in deg/s",

@@ -483,3 +483,58 @@ def test_given_axes_that_do_not_fit_the_motion_are_warned_of(tmp_path, capsys):
     good = write_csv(tmp_path / "imu2_ok.csv", IMU_NAMES_MAG, imu_table(rec, 2))
     code, _, err = run_cli(["track", f1, good, *axis_args(rec), "-o", out], capsys)
     assert code == 0 and "do not fit" not in err, err
+
+
+def test_files_out_of_sync_are_refused_and_no_unit_check_lets_them_through(tmp_path, capsys):
+    rec = recording()
+    t1, t2 = imu_table(rec, 1), imu_table(rec, 2)
+    t2[:, 1:] = np.roll(t2[:, 1:], 100, axis=0)  # imu2 recorded 2 s late (50 Hz)
+    f1 = write_csv(tmp_path / "imu1.csv", IMU_NAMES_MAG, t1)
+    f2 = write_csv(tmp_path / "imu2.csv", IMU_NAMES_MAG, t2)
+    _, _, truth = write_pair(tmp_path / "clean", rec)
+    out = tmp_path / "out.csv"
+    for command in (["track"], ["track", "--causal"], ["evaluate"]):
+        args = [*command, f1, f2, *axis_args(rec)]
+        args += ["-o", out] if command[0] == "track" else ["--truth", truth, "--sync", "off"]
+        code, _, err = run_cli(args, capsys)
+        assert_one_line_error(code, err, f"{f2} runs 2.00 s late against {f1}")
+    assert not out.exists()
+    code, _, err = run_cli(["track", f1, f2, *axis_args(rec), "-o", out, "--no-unit-check"], capsys)
+    assert code == 0 and "late" not in err, err
+
+
+def test_batch_refuses_the_same_file_twice(tmp_path, capsys):
+    rec = recording()
+    folder = tmp_path / "rec" / "same"
+    folder.mkdir(parents=True)
+    write_csv(folder / "imu1.csv", IMU_NAMES_MAG, imu_table(rec, 1))
+    write_csv(folder / "imu2.csv", IMU_NAMES_MAG, imu_table(rec, 1))
+    code, _, err = run_cli(
+        ["batch", tmp_path / "rec", *axis_args(rec), "--out-dir", tmp_path / "out"], capsys
+    )
+    assert code == 1 and "hold the same data" in err and "imu1.csv and" in err, err
+
+
+def test_a_frozen_sensor_is_warned_of_by_file_and_time(tmp_path, capsys):
+    rec = recording()
+    t1, t2 = imu_table(rec, 1), imu_table(rec, 2)
+    t2[500:, 1:7] = t2[500, 1:7]  # stuck from 10 s on (magnetometer columns left alive)
+    f1 = write_csv(tmp_path / "imu1.csv", IMU_NAMES_MAG, t1)
+    f2 = write_csv(tmp_path / "imu2.csv", IMU_NAMES_MAG, t2)
+    out = tmp_path / "out.csv"
+    code, _, err = run_cli(["track", f1, f2, *axis_args(rec), "-o", out], capsys)
+    assert code == 0, err
+    said = [w for w in read_metadata(out)["warnings"] if "repeat one reading" in w]
+    assert len(said) == 1 and said[0].startswith(str(f2)) and "10.02–19.98 s" in said[0]
+    got = read_result(out)
+    assert np.isnan(got["q_w"][501:]).all() and np.isfinite(got["q_w"][:501]).all()
+
+
+def test_an_accelerometer_turned_against_its_gyroscope_is_refused(tmp_path, capsys):
+    rec = recording(duration=40.0)
+    t1, t2 = imu_table(rec, 1), imu_table(rec, 2)
+    t2[:, 4], t2[:, 5] = -t2[:, 5].copy(), t2[:, 4].copy()  # acc turned 90° about z
+    f1 = write_csv(tmp_path / "imu1.csv", IMU_NAMES_MAG, t1)
+    f2 = write_csv(tmp_path / "imu2.csv", IMU_NAMES_MAG, t2)
+    code, _, err = run_cli(["track", f1, f2, *axis_args(rec), "-o", tmp_path / "o.csv"], capsys)
+    assert_one_line_error(code, err, f"{f2}: gyroscope columns", "do not share their axes")

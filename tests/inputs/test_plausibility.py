@@ -227,3 +227,159 @@ def test_a_left_handed_frame_is_told_by_the_accelerometer(rec, columns, signs):
         warnings.simplefilter("error", MagfreeWarning)
         plausibility.check_gyro_scale(gyr[:500], acc[:500], rec.rate, "gyr2", strict=True)
         plausibility.check_gyro_scale(rec.gyr2, rec.acc2, rec.rate, "gyr2", strict=True)
+
+
+# --- step 6: frozen runs ---------------------------------------------------------------------
+
+
+def _frozen_from(rec, k: int):
+    """Sensor 2 repeating its reading of sample ``k`` from there on (a stuck sensor)."""
+    g2, a2 = rec.gyr2.copy(), rec.acc2.copy()
+    g2[k:] = g2[k]
+    a2[k:] = a2[k]
+    return g2, a2
+
+
+def test_the_frozen_limit_is_a_quarter_second_and_ten_samples():
+    assert plausibility.frozen_limit(100.0) == 25
+    assert plausibility.frozen_limit(1000.0) == 250
+    assert plausibility.frozen_limit(40.0) == 10
+    assert plausibility.frozen_limit(10.0) == 10
+
+
+@pytest.mark.parametrize("causal", [False, True])
+def test_a_frozen_run_is_exactly_its_repeats_as_dropouts(rec, causal):
+    k = 2000
+    g2, a2 = _frozen_from(rec, k)
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always", MagfreeWarning)
+        r = magfree.track(rec.gyr1, rec.acc1, g2, a2, rec.rate, rec.axis1, rec.axis2, causal=causal)
+    text = " ".join(str(w.message) for w in said)
+    assert "all six channels repeat one reading" in text
+    assert "sensor 2 (gyr2, acc2)" in text and "20.01–29.99 s" in text
+    assert "the 999 repeated sample(s)" in text
+    # offline: no output exactly where the repeats are; causal: the held 0.1 s bridge first
+    none = np.isnan(r.quat_rel[:, 0])
+    bridge = 0 if not causal else round(magfree.Settings().max_bridge_gap * rec.rate)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MagfreeWarning)
+        clean = _track(rec, causal=causal)
+    first = k + 1 + bridge
+    assert np.array_equal(none[:first], np.isnan(clean.quat_rel[:first, 0]))
+    assert none[first:].all()
+    if not causal:  # before the run, the output is the clean one's (but near the cut)
+        diff = np.degrees(quat.relative_angle(r.quat_rel[:1500], clean.quat_rel[:1500]))
+        assert diff.max() < 0.2
+
+
+def test_holds_of_upsampled_data_are_not_frozen(rec):
+    # each sample repeated 4 times (25 Hz shown as 100 Hz): no warning, nothing dropped
+    up = [np.repeat(x[::4], 4, axis=0) for x in (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MagfreeWarning)
+        warnings.filterwarnings("ignore", "the given hinge axes do not fit")
+        warnings.filterwarnings("ignore", "heading offset not observable")
+        r = magfree.track(*up, rec.rate, rec.axis1, rec.axis2)
+    assert np.isfinite(r.quat_rel).all()
+    assert not plausibility.frozen_runs(up[0], up[1], rec.rate)
+
+
+def test_check_units_off_keeps_a_frozen_run(rec):
+    g2, a2 = _frozen_from(rec, 2000)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MagfreeWarning)
+        r = magfree.track(
+            rec.gyr1, rec.acc1, g2, a2, rec.rate, rec.axis1, rec.axis2,
+            settings=Settings(check_units=False),
+        )  # fmt: skip
+    assert np.isfinite(r.quat_rel).all()
+
+
+@pytest.mark.parametrize("chunk", [None, 1, 7, 250, 3000])
+def test_hinge_tracker_drops_a_frozen_run_once_it_has_lasted_the_limit(rec, chunk):
+    k = 1500
+    g2, a2 = _frozen_from(rec, k)
+    limit = plausibility.frozen_limit(rec.rate)
+    tr = magfree.HingeTracker(rec.rate, rec.axis1, rec.axis2)
+    q1 = []
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always", MagfreeWarning)
+        if chunk is None:
+            for i in range(len(g2)):
+                q1.append(tr.update(rec.gyr1[i], rec.acc1[i], g2[i], a2[i]))
+            q = np.array(q1)
+        else:
+            q = np.vstack(
+                [
+                    tr.update_batch(
+                        rec.gyr1[i : i + chunk],
+                        rec.acc1[i : i + chunk],
+                        g2[i : i + chunk],
+                        a2[i : i + chunk],
+                    )
+                    for i in range(0, len(g2), chunk)
+                ]
+            )
+    frozen = [str(w.message) for w in said if "have repeated one reading" in str(w.message)]
+    assert len(frozen) == 1 and "since t = 15.00 s" in frozen[0]
+    # the first limit - 1 repeats went out before the run was known; then the 0.1 s bridge
+    first = k + limit - 1 + round(magfree.Settings().max_bridge_gap * rec.rate)
+    none = np.isnan(q[:, 0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MagfreeWarning)
+        clean = _track(rec, causal=True)  # the same numbers before the run is known
+    assert np.array_equal(none[:first], np.isnan(clean.quat_rel[:first, 0]))
+    assert none[first:].all()
+
+
+# --- step 4: the accelerometer's axes against the gyroscope's ---------------------------------
+
+
+def _turned(acc: np.ndarray, axis: int, degrees: float) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    rv = np.zeros(3)
+    rv[axis] = np.radians(degrees)
+    return acc @ Rotation.from_rotvec(rv).as_matrix().T
+
+
+@pytest.fixture(scope="module")
+def long_rec():
+    return simulate_hinge(duration=40.0, rate=100.0, seed=5)
+
+
+@pytest.mark.parametrize(("axis", "degrees"), [(2, 90.0), (0, 90.0), (1, -90.0)])
+def test_an_accelerometer_turned_against_its_gyroscope_is_refused(long_rec, axis, degrees):
+    r = long_rec
+    a2 = _turned(r.acc2, axis, degrees)
+    fit = plausibility.gyro_frame(r.gyr2, a2, r.rate)
+    assert fit is not None and fit.turned
+    for causal in (False, True):
+        with pytest.raises(ValueError, match="do not share their axes") as info:
+            magfree.track(r.gyr1, r.acc1, r.gyr2, a2, r.rate, r.axis1, r.axis2, causal=causal)
+        assert str(info.value).startswith("gyr2: ") and "turned by" in str(info.value)
+    with pytest.raises(ValueError, match="do not share their axes"):  # live, by 30 s
+        tr = magfree.HingeTracker(r.rate, r.axis1, r.axis2)
+        for k in range(0, len(r.gyr1), 500):
+            s = slice(k, k + 500)
+            tr.update_batch(r.gyr1[s], r.acc1[s], r.gyr2[s], a2[s])
+    with warnings.catch_warnings():  # the expert's way through
+        warnings.simplefilter("ignore", MagfreeWarning)
+        magfree.track(
+            r.gyr1, r.acc1, r.gyr2, a2, r.rate, r.axis1, r.axis2,
+            settings=Settings(check_units=False),
+        )  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "over",
+    [{}, {"wobble_rms": 0.03}, {"dof": 2, "axis2": (0.8, 0.0, -0.6)}],
+    ids=["default", "soft tissue", "2-DoF"],
+)
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_sensors_whose_axes_agree_are_not_refused(over, seed):
+    r = simulate_hinge(duration=60.0, rate=100.0, seed=seed, **over)
+    for g, a in ((r.gyr1, r.acc1), (r.gyr2, r.acc2)):
+        fit = plausibility.gyro_frame(g, a, r.rate)
+        assert fit is not None and not fit.turned
+        assert fit.explained_scale > 0.8 * fit.explained

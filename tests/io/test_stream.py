@@ -316,3 +316,34 @@ def test_an_isolated_glitch_is_a_dropout_as_in_track(monkeypatch, capsys):
         )
     assert_equals_track(values, rec.t, r)
     assert np.allclose(values[:, 2], np.degrees(r.heading_offset), atol=1e-4, equal_nan=True)
+
+
+def test_files_out_of_sync_stop_the_stream_on_its_first_30_s(monkeypatch, capsys):
+    rec = recording(duration=40.0, rate=50.0)
+    rows = _rows(rec)
+    rows[:, 7:13] = np.roll(rows[:, 7:13], 100, axis=0)  # sensor 2 recorded 2 s late
+    code, values, err = stream(_text(rows), _axes(rec), monkeypatch, capsys)
+    assert code == 1 and "sensor 2 (gyr2, acc2) runs 2.00 s late" in err, err
+    assert len(values) < len(rows)
+    code, values, err = stream(_text(rows), ["--no-unit-check", *_axes(rec)], monkeypatch, capsys)
+    assert code == 0 and "late" not in err and len(values) == len(rows), err
+
+
+def test_the_same_data_twice_stops_the_stream(monkeypatch, capsys):
+    rec = recording(duration=20.0, rate=50.0)
+    rows = _rows(rec)
+    rows[:, 7:13] = rows[:, 1:7]
+    code, _, err = stream(_text(rows), _axes(rec), monkeypatch, capsys)
+    assert code == 1 and "hold the same data" in err, err
+
+
+def test_a_sensor_that_freezes_is_a_dropout_not_dead(monkeypatch, capsys):
+    rec = recording(duration=40.0, rate=50.0)
+    rows = _rows(rec)
+    rows[500:, 7:13] = rows[500, 7:13]  # sensor 2 stuck from 10 s on, for 30 s
+    code, values, err = stream(_text(rows), _axes(rec), monkeypatch, capsys)
+    assert code == 0 and "dead" not in err and len(values) == len(rows), err
+    assert err.count("have repeated one reading for 0.25 s") == 1
+    limit = 13  # 0.25 s at 50 Hz
+    start = 500 + limit - 1 + 5  # the run is known, then the 0.1 s bridge
+    assert np.isfinite(values[1:start, 4]).all() and np.isnan(values[start:, 4]).all()
