@@ -92,6 +92,16 @@ REFUSED = [
     Case("imu2 2 s late", _late(2.0), ("imu2.csv runs 2.00 s late against", "not synchronised")),
     Case("imu1 1 s late", _late(-1.0), ("imu1.csv runs 1.0", "s late against", "imu2.csv")),
     Case("the same data twice", _copy, ("imu1.csv and", "imu2.csv hold the same data")),
+    Case(
+        "a gyroscope of zeros",
+        lambda t1, t2: t2[:, GYR].fill(0.0),
+        ("imu2.csv: the gyroscope is constant in all", "a dead gyroscope"),
+    ),
+    Case(
+        "an accelerometer column of zeros",
+        lambda t1, t2: t1[:, 6].fill(0.0),
+        ("imu1.csv: the accelerometer's z axis is 0 in all", "a column not filled"),
+    ),
     Case("gyroscope in deg/s", _scale(1, GYR, 180 / np.pi), ("deg/s", "add --gyr-unit deg/s")),
     Case(  # the other file in rad/s: the flag alone would spoil it, its header is the way
         "one file's gyroscope in deg/s",

@@ -128,3 +128,22 @@ def test_two_sensors_with_their_own_noise_are_not_the_same_data(rec):
     g2 = rec.gyr1 + 0.005 * rng.standard_normal(rec.gyr1.shape)
     a2 = rec.acc1 + 0.02 * rng.standard_normal(rec.acc1.shape)
     assert pairing.same_data(rec.gyr1, rec.acc1, g2, a2) is None
+
+
+def test_given_axes_whose_signs_do_not_pair_are_refused(rec):
+    for a1, a2 in ((rec.axis1, -rec.axis2), (-rec.axis1, rec.axis2)):
+        r = pairing.sign_agreement(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, a1, a2, rec.rate)
+        assert r <= pairing.SIGN_REFUSE
+        for causal in (False, True):
+            with pytest.raises(ValueError, match="signs of the given axes do not pair"):
+                magfree.track(
+                    rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, a1, a2, causal=causal
+                )
+        with pytest.raises(ValueError, match="signs of the given axes do not pair"):
+            tr = magfree.HingeTracker(rec.rate, a1, a2)
+            tr.update_batch(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)
+    # both flipped: the same hinge
+    r = pairing.sign_agreement(
+        rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, -rec.axis1, -rec.axis2, rec.rate
+    )
+    assert r > 0.5

@@ -383,3 +383,20 @@ def test_sensors_whose_axes_agree_are_not_refused(over, seed):
         fit = plausibility.gyro_frame(g, a, r.rate)
         assert fit is not None and not fit.turned
         assert fit.explained_scale > 0.8 * fit.explained
+
+
+@pytest.mark.parametrize(
+    ("spoil", "message"),
+    [
+        (lambda g, a: g.fill(0.0), "the gyroscope is constant in all"),
+        (lambda g, a: a.__setitem__((slice(None), 2), 0.0), "accelerometer's z axis is 0 in all"),
+        (lambda g, a: g.__setitem__((slice(None), 0), 0.01), "gyroscope's x axis is 0.01 in all"),
+    ],
+    ids=["gyroscope of zeros", "accelerometer z of zeros", "one gyroscope axis constant"],
+)
+def test_a_dead_gyroscope_or_axis_beside_live_ones_is_refused(rec, spoil, message):
+    g2, a2 = rec.gyr2.copy(), rec.acc2.copy()
+    spoil(g2, a2)
+    with pytest.raises(ValueError, match=message) as info:
+        magfree.track(rec.gyr1, rec.acc1, g2, a2, rec.rate, rec.axis1, rec.axis2)
+    assert str(info.value).startswith("sensor 2 (gyr2, acc2): ")

@@ -65,11 +65,12 @@ def unit_rule(raw: FloatArray, sensor: SensorColumns, rate: float, t0: float = 0
 
 
 def _frozen(raw: FloatArray, sensor: SensorColumns) -> bool:
-    """Whether one sensor's values in ``raw`` ``(N, 12)`` are all the same (a sensor that starts
-    frozen is refused only if it stays so in the next block too)."""
+    """Whether one of a sensor's channels in ``raw`` ``(N, 12)`` keeps one value (a sensor that
+    starts frozen, or with a dead gyroscope, accelerometer or axis, is refused only if it stays
+    so in the next block too)."""
     x = raw[:, sensor.gyr.start : sensor.acc.stop]
     x = x[np.isfinite(x).all(axis=1)]
-    return len(x) > 1 and bool((x == x[0]).all())
+    return len(x) > 1 and bool((x == x[0]).all(axis=0).any())
 
 
 class UnitJudge:

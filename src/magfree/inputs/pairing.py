@@ -34,7 +34,19 @@ causal, ``HingeTracker`` on its first seconds, and every command through them):
   function of one sensor's gyroscope and its axis alone is the same on both sides whatever
   ``α̇``, ``β̇`` and the angle between the axes; the lag is not checked there.
 
-Both are part of the plausibility judgement: ``Settings(check_units=False)`` (the CLI's
+- **The signs of the given axes** (:func:`sign_agreement`, hinge axes given): ``q_S1_S2`` must
+  map ``axis2`` onto ``axis1``, and the gyroscopes tell whether the given pair does, without
+  any heading (``stages.axes_sign``, eq. S1): with ``v_k`` the vertical in sensor ``k``'s frame
+  (here: the accelerometer over 1 s) and ``n_k = v_k × j_k``, a hinge has ``ω1·n1 = ω2·n2``
+  (both are the rate at which the axis leaves the horizontal), the flipped pair
+  ``ω1·n1 = −ω2·n2``. The correlation of the two (2 s means removed) is +0.84…+1.00 on the
+  DIODEM pairs, +0.45…+0.55 on the OpenAXES circles, +0.77…+0.91 on simulated hinges, near
+  0 (+0.02…+0.22) where the axis hardly leaves the horizontal or soft tissue shakes the sensors,
+  and exactly its negative with one axis flipped. At −0.3 or below the pair is refused: one
+  axis's sign is wrong (the constraint alone can miss it: the demo's hinge with ``axis2``
+  negated fits with a median residual of 8.8°, below the 12° limit).
+
+All of them are part of the plausibility judgement: ``Settings(check_units=False)`` (the CLI's
 ``--no-unit-check``) leaves them out.
 """
 
@@ -59,6 +71,9 @@ LAG_RATIO = 2.0  # D(0) / D(best) at least this ...
 LAG_MAX_MISMATCH = 0.5  # ... and D(best) at most this for a lag to count as identified
 LAG_RATE = 100.0  # Hz: faster recordings are decimated (after the moving average) to about this
 SENSOR_NAMES = ("sensor 1 (gyr1, acc1)", "sensor 2 (gyr2, acc2)")
+SIGN_VERTICAL_S = 1.0  # s: the accelerometer's moving average taken as the vertical
+SIGN_MEAN_S = 2.0  # s: moving means removed from ω·n (gyroscope biases, slow drifts)
+SIGN_REFUSE = -0.3  # correlation at or below which the given pairing of signs is refused
 
 
 def _rms(x: FloatArray) -> float:
@@ -177,6 +192,43 @@ def estimate_lag(
     return LagEstimate(shift / r, best, zero, bool(identified))
 
 
+def sign_agreement(
+    gyr1: FloatArray,
+    acc1: FloatArray,
+    gyr2: FloatArray,
+    acc2: FloatArray,
+    axis1: FloatArray,
+    axis2: FloatArray,
+    rate: float,
+) -> float:
+    """Correlation of ``ω1·(v1 × axis1)`` and ``ω2·(v2 × axis2)`` (module docstring): about +1
+    for a hinge with the right signs, −1 with one axis flipped, near 0 without evidence; NaN
+    without usable samples. Arrays ``(N, 3)`` in rad/s and m/s², unit axes ``(3,)``."""
+    width = max(1, round(SIGN_VERTICAL_S * rate))
+    mean = max(1, round(SIGN_MEAN_S * rate))
+    p = []
+    for gyr, acc, axis in ((gyr1, acc1, axis1), (gyr2, acc2, axis2)):
+        v = uniform_filter1d(np.nan_to_num(acc), width, axis=0, mode="nearest")
+        norm = np.sqrt(np.einsum("ij,ij->i", v, v))
+        v = v / np.where(norm > 0, norm, 1.0)[:, None]
+        x = np.einsum("ij,ij->i", np.nan_to_num(gyr), np.cross(v, axis))
+        p.append(x - uniform_filter1d(x, mean, mode="nearest"))
+    ok = np.isfinite(gyr1 @ np.ones(3) + gyr2 @ np.ones(3) + acc1 @ np.ones(3) + acc2 @ np.ones(3))
+    p1, p2 = p[0][ok], p[1][ok]
+    den = math.sqrt(float(p1 @ p1) * float(p2 @ p2))
+    return float(p1 @ p2) / den if den > 0 else math.nan
+
+
+def sign_message(r: float) -> str:
+    """The one-line refusal for given axes whose signs do not pair (correlation ``r``)."""
+    return (
+        "axis1/axis2: the signs of the given axes do not pair: the gyroscopes turn the axis out "
+        f"of the horizontal in opposite senses on the two sides (correlation {r:+.2f} of "
+        "ω1·(v1 × axis1) and ω2·(v2 × axis2); near +1 for a hinge): negate one of them "
+        "(q_S1_S2 must map axis2 onto axis1)"
+    )
+
+
 def lag_message(lag: LagEstimate, names: tuple[str, str]) -> str:
     """The one-line refusal for files out of sync by ``lag`` (``names``: the two sensors)."""
     late, early = (names[1], names[0]) if lag.lag_s > 0 else (names[0], names[1])
@@ -212,7 +264,8 @@ def check_pair(
     names: tuple[str, str] = SENSOR_NAMES,
 ) -> None:
     """Refuse a pair of sensors that hold the same data, or (hinge axes given, ``dof=1``)
-    whose files are out of sync. Arrays ``(N, 3)`` in rad/s and m/s², NaN for dropouts.
+    whose files are out of sync or whose given axes' signs do not pair. Arrays ``(N, 3)`` in
+    rad/s and m/s², NaN for dropouts.
 
     Raises
     ------
@@ -227,3 +280,6 @@ def check_pair(
     lag = estimate_lag(gyr1, gyr2, axis1, axis2, rate)
     if lag is not None and lag.out_of_sync(rate):
         raise ValueError(lag_message(lag, names))
+    r = sign_agreement(gyr1, acc1, gyr2, acc2, axis1, axis2, rate)
+    if r <= SIGN_REFUSE:
+        raise ValueError(sign_message(r))

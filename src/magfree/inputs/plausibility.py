@@ -43,8 +43,8 @@ The rule, for one ``(N, 3)`` signal in its declared unit (judged in SI: rad/s, m
    decides: where the motion leaves ``M`` ill-determined (the robot turning about the
    vertical) its angle is meaningless while the ratio stays near 1.
 5. **Dead sensor** — an accelerometer whose median norm is below 0.5 m/s² (no gravity), or a
-   sensor whose gyroscope and accelerometer are both constant in every sample, is refused.
-
+   sensor with a channel constant in every sample (both its gyroscope and accelerometer, one of
+   them — a gyroscope of zeros beside a live accelerometer — or one axis), is refused.
 6. **Frozen runs** — a run of identical rows (all six channels equal, to the last digit)
    lasting ``FROZEN_S`` (0.25 s) and at least ``FROZEN_MIN_SAMPLES`` (10) samples is a stuck
    sensor or a held value (a radio link repeating its last packet, padding): its repeats (every
@@ -332,29 +332,49 @@ def check_unit(
 
 
 def check_alive(gyr: ArrayLike, acc: ArrayLike, name: str, min_samples: int = 10) -> None:
-    """Refuse a sensor whose gyroscope and accelerometer ``(N, 3)`` are constant in every
-    (finite) sample: a frozen or disconnected sensor (real sensors always show noise).
+    """Refuse a sensor with a channel of its gyroscope or accelerometer ``(N, 3)`` constant in
+    every (finite) sample: a frozen or disconnected sensor, a dead gyroscope or accelerometer
+    next to a live one, or a dead axis (a column of zeros). Real sensors always show noise.
 
     Raises
     ------
     ValueError
-        ``"<name>: gyroscope and accelerometer are constant ..."``.
+        ``"<name>: gyroscope and accelerometer are constant ..."``, ``"<name>: the gyroscope
+        is constant ..."``, ``"<name>: the accelerometer's z axis is 0 in all ..."``.
     """
     g = np.asarray(gyr, dtype=np.float64)
     a = np.asarray(acc, dtype=np.float64)
     head = np.hstack((g[:64], a[:64]))
     head = head[np.isfinite(head).all(axis=1)]
-    if len(head) > 1 and (head != head[0]).any():  # the usual case, decided on the first rows
-        return
-    ok = np.isfinite(_peak(g) + _peak(a))
+    if len(head) > 1 and (head != head[0]).any(axis=0).all():  # the usual case: every channel
+        return  # varies in the first rows
+    with np.errstate(invalid="ignore"):  # NaN rows compare False: left out
+        ok = (_peak(g) <= FULL_SCALE["gyr"]) & (_peak(a) <= FULL_SCALE["acc"])  # (step 1's)
     if int(ok.sum()) < min_samples:
         return
-    g, a = g[ok], a[ok]
-    if np.all(g == g[0]) and np.all(a == a[0]):
+    x = np.hstack((g[ok], a[ok]))
+    constant = np.all(x == x[0], axis=0)  # (6,) channels with one value throughout
+    if not constant.any():
+        return
+    n = len(x)
+    if constant.all():
         raise ValueError(
-            f"{name}: gyroscope and accelerometer are constant in all {len(g)} samples "
-            f"(gyr {g[0].tolist()}, acc {a[0].tolist()}): a dead or disconnected sensor"
+            f"{name}: gyroscope and accelerometer are constant in all {n} samples "
+            f"(gyr {x[0, :3].tolist()}, acc {x[0, 3:].tolist()}): a dead or disconnected sensor"
         )
+    for part, cols in (("gyroscope", slice(0, 3)), ("accelerometer", slice(3, 6))):
+        if constant[cols].all():
+            other = "accelerometer" if part == "gyroscope" else "gyroscope"
+            raise ValueError(
+                f"{name}: the {part} is constant in all {n} samples ({x[0, cols].tolist()}) "
+                f"while the {other} changes: a dead {part}"
+            )
+    c = int(np.flatnonzero(constant)[0])
+    part = "gyroscope" if c < 3 else "accelerometer"
+    raise ValueError(
+        f"{name}: the {part}'s {'xyz'[c % 3]} axis is {x[0, c]:g} in all {n} samples while its "
+        "other axes change: a dead axis or a column not filled"
+    )
 
 
 DEG_AS_RAD_SCALE = (0.005, 0.1)  # k of deg/s read as rad/s (1/57 = 0.0175, with a margin)

@@ -192,6 +192,9 @@ class StreamWatch:
             lag = pairing.estimate_lag(x[0], x[2], self.axes[0], self.axes[1], self.rate)
             if lag is not None and lag.out_of_sync(self.rate):
                 raise ValueError(pairing.lag_message(lag, pairing.SENSOR_NAMES))
+            r = pairing.sign_agreement(*x, *self.axes, self.rate)
+            if r <= pairing.SIGN_REFUSE:
+                raise ValueError(pairing.sign_message(r))
 
     def judge(self, final: bool = True) -> None:
         """Judge the samples collected so far (called by :meth:`add`; call it at the end of a
