@@ -147,3 +147,15 @@ def test_given_axes_whose_signs_do_not_pair_are_refused(rec):
         rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, -rec.axis1, -rec.axis2, rec.rate
     )
     assert r > 0.5
+
+
+def test_files_in_the_other_order_than_the_axes_are_refused(rec):
+    # the files swapped, the axes not: the gyroscopes fit the axes the other way round
+    for causal in (False, True):
+        with pytest.raises(ValueError, match="axis1/axis2 fit the other sensors"):
+            magfree.track(
+                rec.gyr2, rec.acc2, rec.gyr1, rec.acc1, rec.rate, rec.axis1, rec.axis2,
+                causal=causal,
+            )  # fmt: skip
+    # the same vector in both frames (DIODEM's pairs): nothing to tell, nothing said
+    assert pairing.swapped_axes(rec.gyr1, rec.gyr2, rec.axis1, rec.axis1, rec.rate) is None

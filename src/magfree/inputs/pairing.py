@@ -34,6 +34,11 @@ causal, ``HingeTracker`` on its first seconds, and every command through them):
   function of one sensor's gyroscope and its axis alone is the same on both sides whatever
   ``α̇``, ``β̇`` and the angle between the axes; the lag is not checked there.
 
+- **Files in the other order than the axes** (:func:`swapped_axes`): the same scalar at zero
+  lag, with the axes swapped between the sensors, plainly fits (``D ≤ 0.25`` and at most half
+  of the given assignment's ``D ≥ 0.3``): refused. Where both axes are the same vector in their
+  frames (DIODEM) there is nothing to tell; simulated, the files swapped give ``D`` 0.6–1.1
+  as given and 0.00–0.09 swapped (soft tissue 0.26–0.47: not caught).
 - **The signs of the given axes** (:func:`sign_agreement`, hinge axes given): ``q_S1_S2`` must
   map ``axis2`` onto ``axis1``, and the gyroscopes tell whether the given pair does, without
   any heading (``stages.axes_sign``, eq. S1): with ``v_k`` the vertical in sensor ``k``'s frame
@@ -229,6 +234,47 @@ def sign_message(r: float) -> str:
     )
 
 
+def zero_lag_mismatch(
+    gyr1: FloatArray, gyr2: FloatArray, axis1: FloatArray, axis2: FloatArray, rate: float
+) -> float:
+    """``D(0)`` of :func:`estimate_lag`: how far ``‖ω1 × j1‖ = ‖ω2 × j2‖`` is from holding
+    (0: exactly, about 1: no relation); NaN without usable samples."""
+    width = max(1, round(LAG_SMOOTH * rate))
+    x = _smooth(_perp_norm(gyr1, axis1), width)[0]
+    y = _smooth(_perp_norm(gyr2, axis2), width)[0]
+    energy = float(x @ x + y @ y)
+    return float(((x - y) ** 2).sum()) / energy if energy > 0 else math.nan
+
+
+SWAP_MISMATCH = 0.3  # D(0) of the given axes at least this ...
+SWAP_BETTER = 0.5  # ... and the swapped axes' D(0) at most this share of it (and ≤ 0.25)
+
+
+def swapped_axes(
+    gyr1: FloatArray, gyr2: FloatArray, axis1: FloatArray, axis2: FloatArray, rate: float
+) -> tuple[float, float] | None:
+    """``(D given, D swapped)`` when the gyroscopes plainly fit ``axis2`` on sensor 1 and
+    ``axis1`` on sensor 2 rather than the given assignment (the files in the other order than
+    the axes), else None."""
+    given = zero_lag_mismatch(gyr1, gyr2, axis1, axis2, rate)
+    if not given >= SWAP_MISMATCH:
+        return None
+    other = zero_lag_mismatch(gyr1, gyr2, axis2, axis1, rate)
+    if other <= min(SWAP_BETTER * given, 0.25):
+        return given, other
+    return None
+
+
+def swap_message(d: tuple[float, float], names: tuple[str, str]) -> str:
+    """The one-line refusal for axes that fit the other sensors."""
+    return (
+        f"axis1/axis2 fit the other sensors: the gyroscopes of {names[0]} and {names[1]} match "
+        f"the hinge with axis2 on the first and axis1 on the second (mismatch "
+        f"{100 * d[1]:.0f} %, as given {100 * d[0]:.0f} %): the files are in the other order "
+        "than the axes; swap the files or the axes"
+    )
+
+
 def lag_message(lag: LagEstimate, names: tuple[str, str]) -> str:
     """The one-line refusal for files out of sync by ``lag`` (``names``: the two sensors)."""
     late, early = (names[1], names[0]) if lag.lag_s > 0 else (names[0], names[1])
@@ -280,6 +326,9 @@ def check_pair(
     lag = estimate_lag(gyr1, gyr2, axis1, axis2, rate)
     if lag is not None and lag.out_of_sync(rate):
         raise ValueError(lag_message(lag, names))
+    swapped = swapped_axes(gyr1, gyr2, axis1, axis2, rate)
+    if swapped is not None:
+        raise ValueError(swap_message(swapped, names))
     r = sign_agreement(gyr1, acc1, gyr2, acc2, axis1, axis2, rate)
     if r <= SIGN_REFUSE:
         raise ValueError(sign_message(r))
