@@ -232,11 +232,16 @@ def test_given_axes_that_do_not_fit_the_motion_are_warned_of(causal):
     args = (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
     r = magfree.track(*args, causal=causal)  # right axes: no word (unexpected warnings fail)
     assert not any("do not fit" in w for w in r.warnings)
-    # each axis given in the other sensor's frame: median residual 23°, error 160–170°
+    # each axis given in the other sensor's frame (median residual 23°, error 160–170°): the
+    # gyroscopes fit the axes the other way round, refused (magfree.inputs.pairing)
     swapped = (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis2, rec.axis1)
+    with pytest.raises(ValueError, match="axis1/axis2 fit the other sensors"):
+        magfree.track(*swapped, causal=causal)
+    # axis1's vector given for axis2 too (in S2, where it is not the axis): median residual 60°
+    wrong = (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis1)
     with warnings.catch_warnings(record=True) as said:  # (wrong axes look vertical too)
         warnings.simplefilter("always", MagfreeWarning)
-        r = magfree.track(*swapped, causal=causal)
+        r = magfree.track(*wrong, causal=causal)
     assert any("the given hinge axes do not fit the motion" in str(w.message) for w in said)
     assert any("do not fit" in w for w in r.warnings)
 

@@ -105,10 +105,14 @@ class HingeTracker:
     n : int
         Samples processed so far.
     screen : magfree.inputs.stream_watch.StreamWatch
-        The input rule: samples beyond any real IMU's full scale are dropouts; the units
-        (deg/s, g, mg) are judged once on the first 10 s and a contradiction is warned about
-        (``MagfreeWarning``), a dead sensor raises ``ValueError``. Replace it to judge
-        otherwise (e.g. ``StreamWatch(rate, strict=True, flags=True)`` to stop instead).
+        The input rule: samples beyond any real IMU's full scale are dropouts, and so are the
+        repeats of a frozen run once it has lasted 0.25 s; the units (deg/s, g, mg) are judged
+        once on the first 10 s and a contradiction is warned about (``MagfreeWarning``); a
+        dead sensor or the same data in both sensors (first 10 s), an accelerometer turned
+        against its gyroscope and, with given axes, files out of sync or axes whose signs do
+        not pair (first 30 s, :mod:`magfree.inputs.pairing`) raise ``ValueError``. Replace it
+        to judge otherwise (e.g. ``StreamWatch(rate, strict=True, flags=True)`` to stop
+        instead).
 
     Examples
     --------
