@@ -159,3 +159,14 @@ def test_files_in_the_other_order_than_the_axes_are_refused(rec):
             )  # fmt: skip
     # the same vector in both frames (DIODEM's pairs): nothing to tell, nothing said
     assert pairing.swapped_axes(rec.gyr1, rec.gyr2, rec.axis1, rec.axis1, rec.rate) is None
+
+
+def test_samples_lost_mid_way_in_one_file_are_refused_by_window():
+    # 0.5 s of sensor 2 lost at 90 s of a file without time columns: in sync until then
+    r = simulate_hinge(duration=180.0, rate=50.0, seed=0)
+    k, lost = 4500, 25
+    g2 = np.concatenate((r.gyr2[:k], r.gyr2[k + lost :], r.gyr2[-lost:]))
+    a2 = np.concatenate((r.acc2[:k], r.acc2[k + lost :], r.acc2[-lost:]))
+    with pytest.raises(ValueError, match=r"runs 0\.[45]\d s late against .* at t = \d+–\d+ s"):
+        pairing.check_pair(r.gyr1, r.acc1, g2, a2, r.rate, r.axis1, r.axis2)
+    pairing.check_pair(r.gyr1, r.acc1, r.gyr2, r.acc2, r.rate, r.axis1, r.axis2)  # clean: passes

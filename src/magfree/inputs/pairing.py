@@ -29,6 +29,12 @@ causal, ``HingeTracker`` on its first seconds, and every command through them):
   recordings and 7–1450 simulated (2.2–2.6 with the strong simulated wobble); the lag found is
   the shift within one sample.
 
+  Recordings of two minutes or more are judged in 60 s windows too: a lag that only part of
+  the recording shows (samples lost in one file without time columns — 0.5 s lost mid-way in
+  a 300 s simulated recording is caught in 10 of 12 cases, not with the strong wobble — or
+  clocks drifting apart) is refused naming the window; clean 300 s simulated recordings
+  (default, soft tissue, robot-like, 1000 Hz; three seeds each) pass.
+
   For a two-axis joint (``dof=2``) there is no such scalar: the middle segment's angular
   velocity is ``ω1 + α̇ j1`` seen from sensor 1 and ``ω2 − β̇ j2`` seen from sensor 2, and no
   function of one sensor's gyroscope and its axis alone is the same on both sides whatever
@@ -234,6 +240,38 @@ def sign_message(r: float) -> str:
     )
 
 
+LAG_WINDOW = 60.0  # s: recordings of two windows or more are also judged window by window
+
+
+def lag_in_windows(
+    gyr1: FloatArray, gyr2: FloatArray, axis1: FloatArray, axis2: FloatArray, rate: float
+) -> tuple[float, float, LagEstimate] | None:
+    """The first 60 s window (start, end: s) in which the sensors are plainly out of sync, and
+    its lag, for recordings of two windows or more (samples lost in one file without time
+    columns, clocks that drift apart: the lag changes along the recording); else None."""
+    n = round(LAG_WINDOW * rate)
+    if len(gyr1) < 2 * n:
+        return None
+    for a in range(0, len(gyr1) - n + 1, n):
+        b = a + n if a + 2 * n <= len(gyr1) else len(gyr1)  # the last window takes the rest
+        lag = estimate_lag(gyr1[a:b], gyr2[a:b], axis1, axis2, rate)
+        if lag is not None and lag.out_of_sync(rate):
+            return a / rate, b / rate, lag
+    return None
+
+
+def window_message(start: float, end: float, lag: LagEstimate, names: tuple[str, str]) -> str:
+    """The one-line refusal for a part of the recording out of sync (:func:`lag_in_windows`)."""
+    late, early = (names[1], names[0]) if lag.lag_s > 0 else (names[0], names[1])
+    return (
+        f"{late} runs {abs(lag.lag_s):.2f} s late against {early} at t = {start:.0f}–{end:.0f} s "
+        f"(the hinge's gyroscope constraint fits there at that lag, mismatch "
+        f"{100 * lag.mismatch_best:.0f} %, not at zero lag, {100 * lag.mismatch_zero:.0f} %), "
+        "while the recording as a whole fits at zero lag: samples lost in one file without "
+        "time columns, or clocks that drift apart; align the times"
+    )
+
+
 def zero_lag_mismatch(
     gyr1: FloatArray, gyr2: FloatArray, axis1: FloatArray, axis2: FloatArray, rate: float
 ) -> float:
@@ -326,6 +364,9 @@ def check_pair(
     lag = estimate_lag(gyr1, gyr2, axis1, axis2, rate)
     if lag is not None and lag.out_of_sync(rate):
         raise ValueError(lag_message(lag, names))
+    late = lag_in_windows(gyr1, gyr2, axis1, axis2, rate)
+    if late is not None:
+        raise ValueError(window_message(*late, names))
     swapped = swapped_axes(gyr1, gyr2, axis1, axis2, rate)
     if swapped is not None:
         raise ValueError(swap_message(swapped, names))

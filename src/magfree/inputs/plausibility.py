@@ -520,7 +520,7 @@ def frame_message(fit: FrameFit, name: str, flags: bool) -> str:
         how = "in a mirror image of the gyroscope's axes"
     else:
         ax = ", ".join(f"{c:.2f}" for c in fit.axis)
-        how = f"in the gyroscope's axes turned by {fit.angle_deg:.0f}° about ({ax})"
+        how = f"in the gyroscope's axes turned by about {fit.angle_deg:.0f}° about ({ax})"
     return (
         f"{name}: the gyroscope and the accelerometer do not share their axes: the "
         f"accelerometer's gravity direction turns as the gyroscope says only {how} (that fit "
