@@ -16,6 +16,12 @@ online ones the causal tracker uses (``qmt_online``); qmt interpolates between i
 comparison.
 The causal excess is over the floor of the online orientations; the summary also gives it over
 the README's floor (offline VQF), which includes the online filter's own inclination errors.
+
+Both declared mountings (``Settings.mount``) are scored on every pair: ``rigid`` (the default,
+``quat_rel`` of eq. 1: the columns ``kc``, ``kc_causal`` and the baselines) and ``soft``
+(``quat_rel`` projected onto the hinge: ``soft``, ``soft_causal``), each offline and causal —
+on the rigid sensors and on the soft-tissue ones alike, so that the price of declaring the wrong
+mount shows too. The floor bounds corrections of the heading only; a soft mount can go below it.
 """
 
 from __future__ import annotations
@@ -126,8 +132,23 @@ def run_group(root: Path, kind: str, use_qmt: bool, offset_s: float | None = Non
         kc = magfree.track(g1, a1, g2, a2, rec.rate, axis, axis)
         row["time"] = time.perf_counter() - t0
         kcc = magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, causal=True)
-        row["hinge"] = score(kc.quat_rel_hinge)  # projected onto the hinge (soft tissue)
-        row["hinge_causal"] = score(kcc.quat_rel_hinge)
+        # the declared soft mount: q_S1_S2 projected onto the hinge (Settings.mount)
+        soft = magfree.Settings(mount="soft")
+        kcs = magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, settings=soft)
+        kcsc = magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, causal=True, settings=soft)
+        row["soft"] = score(kcs.quat_rel_segments)
+        row["soft_causal"] = score(kcsc.quat_rel_segments)
+        # the given (nominal) axes as given, not refined from the motion: the figures before
+        # the refinement (magfree.stages.axes_refine), and how far it moved them
+        nominal = magfree.Settings(axes_refine=False)
+        row["given"] = score(
+            magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, settings=nominal).quat_rel
+        )
+        row["given_causal"] = score(
+            magfree.track(g1, a1, g2, a2, rec.rate, axis, axis, True, settings=nominal).quat_rel
+        )
+        row["refined"] = _refined_words(kc.axes_refinement)
+        row["refined_causal"] = _refined_words(kcc.axes_refinement)
         if use_qmt:
             q_qmt = qmt_1d_corr(g1, g2, kc.quat1, kc.quat2, rec.rate, axis)
             row["qmt"] = score(q_qmt) if q_qmt is not None else None
@@ -139,6 +160,15 @@ def run_group(root: Path, kind: str, use_qmt: bool, offset_s: float | None = Non
             row["qmt_causal"] = score(q_qmt) if q_qmt is not None else None
         rows.append(row)
     return rows
+
+
+def _refined_words(ref) -> str:
+    """How far the refinement moved the nominal axes (deg, axis1/axis2), or "kept"."""
+    if ref is None or not np.isfinite(ref.moved_deg).all():
+        return "kept"
+    moved = "/".join(f"{m:.1f}" for m in ref.moved_deg)
+    what = "" if ref.refined else (" contradicted" if ref.contradicted else " not identified")
+    return f"{moved}±{np.max(ref.std_deg):.1f}{' kept' + what if not ref.refined else ''}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -164,34 +194,50 @@ def main(argv: list[str] | None = None) -> int:
     )
     for kind in ("rigid", "nonrigid"):
         rows = run_group(root, kind, args.qmt, offset)
-        cols = ["floor", "kc", "kc_causal", "floor_causal", "hinge", "hinge_causal", "6d", "9d"] + (
+        cols = ["floor", "kc", "kc_causal", "floor_causal", "soft", "soft_causal"]
+        cols += ["given", "given_causal", "6d", "9d"] + (
             ["qmt", "qmt_online", "qmt_causal"] if args.qmt else []
         )
-        print(f"## {kind}")
-        print(f"{'pair':<10}" + "".join(f"{c:>14}" for c in cols) + f"{'excess':>8}{'excess c':>9}")
+        print(f"## {kind} (kc: mount rigid; soft: mount soft)")
+        print(
+            f"{'pair':<10}"
+            + "".join(f"{c:>14}" for c in cols)
+            + f"{'excess':>8}{'excess c':>9}{'soft ex':>8}{'soft exc':>9}"
+        )
         for row in rows:
             cells = "".join(f"{str(row[c]) if row.get(c) else '—':>14}" for c in cols)
             ex = row["kc"].mean - row["floor"].mean
             exc = row["kc_causal"].mean - row["floor_causal"].mean
-            print(f"{row['pair']:<10}{cells}{ex:>8.2f}{exc:>9.2f}")
+            sx = row["soft"].mean - row["floor"].mean
+            sxc = row["soft_causal"].mean - row["floor_causal"].mean
+            print(f"{row['pair']:<10}{cells}{ex:>8.2f}{exc:>9.2f}{sx:>8.2f}{sxc:>9.2f}")
+            print(
+                f"{'':<10}axes refined (moved deg axis1/axis2 ± std): offline {row['refined']}, "
+                f"causal {row['refined_causal']}"
+            )
         ex = np.mean([r["kc"].mean - r["floor"].mean for r in rows])
         exc = np.mean([r["kc_causal"].mean - r["floor_causal"].mean for r in rows])
         exc_off = np.mean([r["kc_causal"].mean - r["floor"].mean for r in rows])
-        hx = np.mean([r["hinge"].mean - r["floor"].mean for r in rows])
-        hxc = np.mean([r["hinge_causal"].mean - r["floor_causal"].mean for r in rows])
+        gx = np.mean([r["given"].mean - r["floor"].mean for r in rows])
+        gxc = np.mean([r["given_causal"].mean - r["floor_causal"].mean for r in rows])
+        hx = np.mean([r["soft"].mean - r["floor"].mean for r in rows])
+        hxc = np.mean([r["soft_causal"].mean - r["floor_causal"].mean for r in rows])
+        below = sum(r["soft"].mean < r["floor"].mean for r in rows)
+        below_c = sum(r["soft_causal"].mean < r["floor_causal"].mean for r in rows)
         line = (
-            f"average excess over the floor: offline {ex:.2f}°, causal {exc:.2f}° "
-            f"({exc_off:.2f}° over the offline floor); quat_rel_hinge {hx:.2f}° offline, "
-            f"{hxc:.2f}° causal"
+            f"average excess over the floor, mount rigid: offline {ex:.2f}°, causal {exc:.2f}° "
+            f"({exc_off:.2f}° over the offline floor); mount soft: offline {hx:.2f}°, causal "
+            f"{hxc:.2f}°, below the floor on {below} (offline) and {below_c} (causal) of "
+            f"{len(rows)} pairs; the nominal axes not refined (mount rigid) {gx:.2f}° offline, "
+            f"{gxc:.2f}° causal"
         )
         if args.qmt and all(r.get("qmt") for r in rows):
-            beats = all(r["kc"].mean < r["qmt"].mean for r in rows)
-            beats_c = all(r["kc_causal"].mean < r["qmt_causal"].mean for r in rows)
             qx = np.mean([r["qmt"].mean - r["floor"].mean for r in rows])
-            line += (
-                f"; qmt 1d_corr {qx:.2f}° over the floor; below qmt on every pair: offline "
-                f"{beats}, causal (qmt_causal) {beats_c}"
-            )
+            line += f"; qmt 1d_corr {qx:.2f}° over the floor; below qmt on every pair"
+            for name, off, cau in (("rigid", "kc", "kc_causal"), ("soft", "soft", "soft_causal")):
+                beats = all(r[off].mean < r["qmt"].mean for r in rows)
+                beats_c = all(r[cau].mean < r["qmt_causal"].mean for r in rows)
+                line += f", mount {name}: offline {beats}, causal (qmt_causal) {beats_c}"
         print(line + "\n")
     return 0
 

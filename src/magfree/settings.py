@@ -13,6 +13,9 @@ from .stages.axis_settings import AxisSettings
 from .stages.fusion import FusionSettings
 from .stages.heading import HeadingParams
 
+MOUNTS = ("rigid", "soft")
+"""The declared mountings of :attr:`Settings.mount`."""
+
 
 @dataclass(frozen=True)
 class Settings:
@@ -86,6 +89,26 @@ class Settings:
     axes_angle_max_change_deg : float
         ... and when it is within this of the given angle, deg (default 10): a larger
         difference points to wrong axes rather than to imprecise ones.
+    axes_refine : bool
+        Hinge (``dof=1``) with given axes: refine them from the motion and track with the
+        refined axes when the motion identifies them and they differ from the given ones by
+        more than twice their standard deviation (:mod:`magfree.stages.axes_refine`;
+        default True); offline on the whole recording, causally at the online schedule's
+        refresh instants (``axis_refresh`` apart, the interval doubling after each, on to
+        about 17 min) once the estimate passes the same checks. The joint angle's zero stays
+        the pose the given axes define. False keeps the given axes.
+    axes_refine_max_std_deg : float
+        The refined axes are used when their standard deviation (with the scatter of the
+        recording's quarters) is at most this, deg (default 1, as for the angle between the
+        axes of a two-axis joint: well below the 2–5° by which axes from CAD, straps or
+        anatomical conventions are off. Simulated hinges, 1–2 min of varied motion, rigid or
+        with 1.7° RMS wobble: 0.5–0.9° at most, the estimate within 0.2–0.5° of the true axes).
+    axes_refine_max_change_deg : float
+        ... and when neither axis moved more than this, deg (default 5: axes "slightly off" as
+        taken from a drawing or a strap; a larger difference the motion is sure of points to a
+        wrong axis or frame, or to sensors whose own hinge is not the segments' (sensors that
+        move on soft tissue with the pose), and is warned about while the given axes are
+        kept).
     fusion : FusionSettings
         Parameters of the VQF orientation filter of each sensor.
     axes : AxisSettings
@@ -95,6 +118,20 @@ class Settings:
         which given axes are warned not to fit the motion (``max_hinge_residual_deg``; for
         ``dof=2`` at most 4°, ``tracking.notes.TWO_AXIS_FIT_LIMIT_DEG``). The
         online estimate skips ``max(axes.settle_time, axis_settle)`` s at the start.
+    mount : str
+        How the sensors sit on the segments, as the user declares it (default ``"rigid"``);
+        it chooses the relative orientation reported as the segments' (the result's
+        ``quat_rel_segments``, the output files' and streams' quaternion columns).
+        ``"rigid"``: each sensor is rigidly fixed to its segment (a machine, a rigid body, a
+        test rig), so the sensors' relative orientation ``quat_rel`` (eq. 1) *is* the
+        segments'; nothing is removed, which is right for any joint, with play or with
+        given axes that are off. ``"soft"``: the sensors are strapped onto body segments
+        (soft tissue), whose wobble and mounting offset the sensors see beyond the joint:
+        ``quat_rel`` projected onto the joint model (``quat_rel_joint``: the hinge's twist,
+        the 2-DoF model's ``R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)``) is reported, the sensors'
+        motion beyond the joint model removed. The joint angles are the same under either
+        mount. From the IMU data alone this cannot be decided (the residual may be the
+        joint's play, to keep, or the mount's wobble, to drop): the user says which.
     check_units : bool
         Judge whether the gyroscopes and accelerometers are plausibly rad/s and m/s²
         (default True; :mod:`magfree.inputs.plausibility`): a contradiction is warned about,
@@ -120,9 +157,13 @@ class Settings:
     axes_angle_deg: float | None = None
     axes_angle_max_std_deg: float = 1.0
     axes_angle_max_change_deg: float = 10.0
+    axes_refine: bool = True
+    axes_refine_max_std_deg: float = 1.0
+    axes_refine_max_change_deg: float = 5.0
     fusion: FusionSettings = field(default_factory=FusionSettings)
     axes: AxisSettings = field(default_factory=AxisSettings)
     check_units: bool = True
+    mount: str = "rigid"
 
     def __post_init__(self) -> None:
         for name, kind in (("fusion", FusionSettings), ("axes", AxisSettings)):
@@ -141,16 +182,18 @@ class Settings:
             "axis_refresh_max",
             "axes_angle_max_std_deg",
             "axes_angle_max_change_deg",
+            "axes_refine_max_std_deg",
+            "axes_refine_max_change_deg",
         )
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"Settings.{name}: must be a positive number, got {value!r}")
-        if not isinstance(self.axes_angle_estimate, bool):
-            raise ValueError(
-                f"Settings.axes_angle_estimate: must be True or False, got "
-                f"{self.axes_angle_estimate!r}"
-            )
+        for name in ("axes_angle_estimate", "axes_refine"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(
+                    f"Settings.{name}: must be True or False, got {getattr(self, name)!r}"
+                )
         if self.axes_angle_deg is not None and not (
             isinstance(self.axes_angle_deg, (int, float)) and 10.0 <= self.axes_angle_deg <= 170.0
         ):
@@ -162,6 +205,11 @@ class Settings:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"Settings.{name}: must be a number ≥ 0, got {value!r}")
+        if self.mount not in MOUNTS:
+            raise ValueError(
+                f"Settings.mount: must be 'rigid' (sensors fixed rigidly to the segments) or "
+                f"'soft' (strapped onto body segments), got {self.mount!r}"
+            )
         if self.axis_refresh_max < self.axis_refresh:
             raise ValueError(
                 f"Settings.axis_refresh_max: must be at least axis_refresh "

@@ -2,7 +2,9 @@
 
 Columns: ``t`` (s), ``joint_angle_deg``, ``heading_offset_deg`` (δ), ``rating`` (0..1, certainty of
 δ; NaN for the baselines), ``q_w, q_x, q_y, q_z`` (``q_S1_S2``: segment 2 relative to segment 1,
-scalar first). A two-axis joint (``--dof 2``) has ``angle1_deg, angle2_deg`` (α about axis1, β
+scalar first; under the declared mounting, ``TrackResult.quat_rel_segments``: eq. (1) for
+``mount="rigid"``, projected onto the joint model for ``"soft"``, the metadata key ``mount`` says
+which). A two-axis joint (``--dof 2``) has ``angle1_deg, angle2_deg`` (α about axis1, β
 about axis2) in place of ``joint_angle_deg`` and, after the quaternion, the middle frame
 ``qmid_w, qmid_x, qmid_y, qmid_z`` (``q_S1_mid = R(axis1, α)``: the frame that turns with the
 first axis only, the sensorless middle segment of a hinge–hinge chain, relative to segment 1).
@@ -12,8 +14,8 @@ Every file says how it was made (:func:`output_metadata`): in CSV as ``# key: va
 before the header — magfree's readers skip them, and so does ``pandas.read_csv(path,
 comment="#")`` — and in Parquet as the schema metadata key ``magfree`` (JSON). Recorded: the magfree
 version, the inputs, the hinge axes used (given, or estimated with their certainty), the joint
-angle's zero, the options that differ from the defaults, the units of the columns and, when a
-truth was used, its file and time offset.
+angle's zero, the declared mounting, the options that differ from the defaults, the units of the
+columns and, when a truth was used, its file and time offset.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..settings import Settings
+from ..stages.axes_refine import AxesRefinement, zero_pose
 from ..stages.two_axis_angle import AxesAngle
 from ..tracking.results import TrackResult
 from .table import read_table, write_table
@@ -69,7 +72,13 @@ def axes_metadata(result: TrackResult) -> dict[str, object]:
     ax = result.axes
     out: dict[str, object] = {"axis1_S1": _vector(result.axis1), "axis2_S2": _vector(result.axis2)}
     if ax is None or ax.method == "given":
-        out["axes_source"] = "given"
+        ref = result.axes_refinement
+        refined = ref is not None and ref.refined
+        out["axes_source"] = (
+            "given, refined from the motion" + (" (online)" if ref.online else "")
+            if refined and ref is not None
+            else "given"
+        )
         return out
     out["axes_source"] = "estimated from the motion" + (" (online)" if result.causal else "")
     out["axes_certainty"] = round(float(ax.certainty), 3)
@@ -77,6 +86,21 @@ def axes_metadata(result: TrackResult) -> dict[str, object]:
     out["axes_std_deg"] = [round(float(x), 3) for x in ax.axis_std_deg]
     if ax.message:
         out["axes_note"] = ax.message
+    return out
+
+
+def axes_refinement_metadata(ref: AxesRefinement) -> dict[str, object]:
+    """A hinge's given axes and their refinement from the motion: which were used, how far
+    the refinement moved them, why not used."""
+    out: dict[str, object] = {"axes_refined": bool(ref.refined)}
+    if ref.refined or np.isfinite(ref.moved_deg).all():
+        out["axes_given"] = {"axis1_S1": _vector(ref.given1), "axis2_S2": _vector(ref.given2)}
+        out["axes_refine_moved_deg"] = [round(float(x), 3) for x in ref.moved_deg]
+        out["axes_refine_std_deg"] = [round(float(x), 3) for x in ref.std_deg]
+    if ref.refined and ref.online:
+        out["axes_refined_from_s"] = round(float(ref.time_s), 3)
+    if ref.reason:
+        out["axes_refine_note"] = ref.reason
     return out
 
 
@@ -139,8 +163,22 @@ def output_metadata(
         "samples": result.n,
     }
     meta.update(axes_metadata(result))
+    if result.axes_refinement is not None:
+        meta.update(axes_refinement_metadata(result.axes_refinement))
     if result.reference_quat_rel is not None and not zero:
-        zero = "given pose q_S1_S2 = " + ",".join(f"{c:.6f}" for c in result.reference_quat_rel)
+        q = ",".join(f"{c:.6f}" for c in result.reference_quat_rel)
+        ref = result.axes_refinement
+        given_zero = (
+            ref is not None
+            and ref.refined
+            and np.allclose(result.reference_quat_rel, zero_pose(ref.given1, ref.given2))
+        )
+        zero = (
+            "default: 0 where the hinge frames of the given axes coincide, kept for the axes "
+            f"refined from the motion (docs/conventions.md): q_S1_S2 = {q}"
+            if given_zero
+            else "given pose q_S1_S2 = " + q
+        )
     if result.dof == 2:
         meta["joint"] = (
             "two-axis (dof=2): q_S1_S2 = R(axis1, angle1) ⊗ q_zero ⊗ R(axis2, angle2) "
@@ -161,6 +199,7 @@ def output_metadata(
         meta["units"] = {"angle1_deg": "deg", "angle2_deg": "deg", **meta["units"]}
         meta["units"]["qmid_w..qmid_z"] = "1 (unit quaternion q_S1_mid = R(axis1, angle1))"
     meta["quaternion"] = "q_S1_S2: segment 2 relative to segment 1, w x y z (docs/conventions.md)"
+    meta["mount"] = mount_words(result.mount, result.dof)
     if truth is not None:
         meta["truth"] = truth
         meta["truth_time_offset_s"] = (
@@ -169,6 +208,21 @@ def output_metadata(
     if notes or result.warnings:  # what was not trusted or changed, as on standard error
         meta["warnings"] = [*notes, *result.warnings]
     return meta
+
+
+def mount_words(mount: str, dof: int = 1) -> str:
+    """What the quaternion columns are under the declared mounting, in words."""
+    if mount == "rigid":
+        return (
+            "rigid (declared): the quaternion is q_S1_S2 of eq. (1), the sensors' relative "
+            "orientation, nothing removed"
+        )
+    model = "the hinge" if dof == 1 else "the model R(axis1, angle1) ⊗ q_zero ⊗ R(axis2, angle2)"
+    return (
+        f"soft (declared): the quaternion is q_S1_S2 projected onto {model} — the sensors' "
+        "motion beyond the joint model (soft-tissue wobble, mounting offset) removed; the joint "
+        "angles are those of eq. (1)'s q_S1_S2"
+    )
 
 
 def settings_changed(settings: Settings | None) -> dict[str, object]:
@@ -246,7 +300,7 @@ def result_table(t: FloatArray, result: TrackResult) -> FloatArray:
         raise ValueError(f"result_table: {len(t)} times for {result.n} samples")
     angles = result.joint_angle if result.joint_angles is None else result.joint_angles
     parts = [t, np.degrees(angles), np.degrees(result.heading_offset), result.rating]
-    parts.append(result.quat_rel)
+    parts.append(result.quat_rel_segments)  # the declared mounting's (Settings.mount)
     if result.dof == 2 and result.quat_middle is not None:
         parts.append(result.quat_middle)
     return np.column_stack(parts)

@@ -139,23 +139,33 @@ def hinge_map(axis1: FloatArray, axis2: FloatArray) -> FloatArray:
     return constraint.HingeFrames.from_axes(axis1, axis2).hinge_map
 
 
-def project_onto_hinge(q_S1_S2: FloatArray, axis1: FloatArray, axis2: FloatArray) -> FloatArray:
-    """The nearest hinge rotation to each ``q_S1_S2`` ``(N, 4)``: its twist about the axes.
+def project_onto_hinge(
+    q_S1_S2: FloatArray, axis1: FloatArray, axis2: FloatArray, hinge: FloatArray | None = None
+) -> FloatArray:
+    """Each ``q_S1_S2`` ``(N, 4)`` projected onto the hinge: the hinge rotation by its own angle.
 
     A hinge's relative orientation maps ``axis2`` onto ``axis1`` exactly; in the hinge frames
-    (:func:`hinge_map`) it is a pure rotation about x, ``q_H1_H2 = R_x(θ)``. For a tracked
-    ``q_H1_H2 = (w, x, y, z)`` the nearest such rotation (in rotation angle) is its twist
-    ``(w, x, 0, 0)/|(w, x)|``; mapped back, ``inverse(M)·twist``. This removes the residual
-    non-hinge rotation (what the sensors do beyond the hinge: soft-tissue wobble, but also real
-    play of a joint and the misfit of axes that are off). NaN rows stay NaN.
+    (:func:`hinge_map`) it is a pure rotation about x, ``q_H1_H2 = R_x(θ)``. A tracked
+    ``q_H1_H2 = R_x(α) ⊗ R_y(β) ⊗ R_z(γ)`` has the joint angle α (:func:`joint_angle`) and the
+    residual rotation ``R_y(β) ⊗ R_z(γ)``; the projection keeps ``R_x(α)`` and drops the
+    residual (mapped back: ``inverse(M)·R_x(α)``, in the sign of the input), as the two-axis
+    joint's model drops γ (:meth:`magfree.stages.two_axis.TwoAxisJoint.model_quat`). So the
+    joint angle of the projection is α itself. It removes what the sensors do beyond the hinge
+    (soft-tissue wobble, mounting offset, but also real play of a joint and the misfit of axes
+    that are off); within second order in the residual it is the nearest hinge rotation (the
+    twist). NaN rows stay NaN. ``hinge``: :func:`hinge_map` of the axes, when the caller keeps
+    it (building it costs more than projecting a thousand samples).
     """
-    M = hinge_map(np.asarray(axis1, dtype=np.float64), np.asarray(axis2, dtype=np.float64))
-    q = np.asarray(q_S1_S2, dtype=np.float64)
-    twist = q @ M.T
-    twist[:, 2:] = 0.0
-    norm = np.linalg.norm(twist, axis=1, keepdims=True)
-    twist /= np.where(norm > 1e-12, norm, np.nan)  # a half-turn swing has no nearest twist
-    return twist @ M
+    if hinge is None:
+        hinge = hinge_map(np.asarray(axis1, dtype=np.float64), np.asarray(axis2, dtype=np.float64))
+    w, x, y, z = hinge @ np.asarray(q_S1_S2, dtype=np.float64).T  # q_H1_H2, as rows
+    half = np.arctan2(2.0 * (w * x - y * z), 1.0 - 2.0 * (x * x + y * y))  # α (joint_angle)
+    half *= 0.5
+    c, s = np.cos(half), np.sin(half)
+    sign = np.where(c * w + s * x < 0, -1.0, 1.0)  # the input's sign
+    c *= sign
+    s *= sign
+    return c[:, None] * hinge[0] + s[:, None] * hinge[1]  # inverse(M)·R_x(α)
 
 
 def joint_angle(
@@ -246,3 +256,23 @@ def angle_and_residual_1(
     w, x, y, z = (r[0] * qw + r[1] * qx + r[2] * qy + r[3] * qz for r in M)
     alpha = math.atan2(2.0 * (w * x - y * z), 1.0 - 2.0 * (x * x + y * y))
     return alpha, 2.0 * math.asin(min(1.0, math.sqrt(y * y + z * z)))
+
+
+def project_onto_hinge_1(
+    q_rel: tuple[float, float, float, float], M: tuple[tuple[float, ...], ...]
+) -> tuple[float, float, float, float]:
+    """One ``q_S1_S2`` projected onto the hinge; ``M`` is :func:`hinge_map` as tuples.
+
+    Twin of :func:`project_onto_hinge`: ``inverse(M)·R_x(α)`` in the sign of the input.
+    """
+    qw, qx, qy, qz = q_rel
+    (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3), (d0, d1, d2, d3) = M
+    w = a0 * qw + a1 * qx + a2 * qy + a3 * qz  # q_H1_H2 = M q_S1_S2
+    x = b0 * qw + b1 * qx + b2 * qy + b3 * qz
+    y = c0 * qw + c1 * qx + c2 * qy + c3 * qz
+    z = d0 * qw + d1 * qx + d2 * qy + d3 * qz
+    half = 0.5 * math.atan2(2.0 * (w * x - y * z), 1.0 - 2.0 * (x * x + y * y))
+    c, s = math.cos(half), math.sin(half)
+    if c * w + s * x < 0:
+        c, s = -c, -s
+    return (c * a0 + s * b0, c * a1 + s * b1, c * a2 + s * b2, c * a3 + s * b3)

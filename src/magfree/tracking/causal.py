@@ -32,6 +32,8 @@ def track_causal(
     c = tracker.last_chunk
     found = screened + notes.input_notes(arrays, rate)
     found += tracker.dropout_notes()
+    if tracker.axes_refinement is not None:
+        found.append(tracker.axes_refinement.message())
     if j1 is None:
         if not tracker.axes_converged:
             raise ValueError(
@@ -71,6 +73,7 @@ def track_causal(
         rate,
         warnings=messages,
         axes=tracker.axes if j1 is None else given_axes(j1, j2),
-        reference_quat_rel=ref,
+        reference_quat_rel=tracker.zero_quat_rel,
         axes_angle=tracker.axes_angle,
+        axes_refinement=tracker.axes_refinement,
     )

@@ -22,12 +22,12 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import quat
 from ..inputs import dropouts, pairing, quality, validate
 from ..settings import Settings
-from ..stages import fusion, heading
+from ..stages import axes_refine, fusion, heading
 from ..stages import heading_two_axis as h2
-from ..stages.axes import HingeAxes, estimate_hinge_axes, given_axes
+from ..stages.axes import HingeAxes, HingeAxisEstimator, estimate_hinge_axes, given_axes
+from ..stages.axes_refine import AxesRefinement
 from ..stages.heading import HeadingParams, estimate_heading
 from ..stages.heading_two_axis import HeadingStart
 from ..stages.hinge import Hinge
@@ -35,6 +35,7 @@ from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle, estimate_axes_angle, given_angle
 from . import notes
 from .causal import track_causal
+from .continuity import SignContinuity
 from .results import TrackResult
 
 __all__ = ["Method", "TrackResult", "track"]
@@ -86,7 +87,8 @@ def track(
         offset fixed by a known initial relative orientation ``initial_quat_rel``. ``"9d"``: VQF
         9D fusion of each sensor with ``mag1``, ``mag2``.
     settings : Settings, optional
-        Estimator parameters; defaults when omitted.
+        Estimator parameters; defaults when omitted. ``Settings.mount`` declares how the
+        sensors sit (``"rigid"`` default, ``"soft"``): it chooses ``quat_rel_segments``.
     initial_quat_rel : (4,) array-like, optional
         ``q_S1_S2`` at sample 0, for ``method="6d"``.
     mag1, mag2 : (N, 3) arrays, optional
@@ -232,11 +234,19 @@ def track(
         for i in (1, 2)
     }
     (q1, rest1), (q2, rest2) = fused[1], fused[2]
+    refinement = None
+    zero = ref  # the pose at which the joint angle is 0 (None: where the hinge frames coincide)
     if j1 is None:
         axes = _estimate_axes(arrays, q1, q2, rate, settings)
         j1, j2 = axes.axis1, axes.axis2
     else:
         axes = given_axes(j1, j2)
+        if two is None and method == "kc":
+            refinement = _refine_axes(arrays, q1, q2, rate, j1, j2, settings)
+            found.append(refinement.message())
+            if refinement.refined:  # the angle about the refined axes, from the user's zero
+                zero = axes_refine.zero_pose(j1, j2) if ref is None else ref
+                j1, j2 = refinement.axis1, refinement.axis2
     rest = rest1 & rest2
     # the constraint of these axes, for δ and the outputs
     model: Hinge | TwoAxisJoint = Hinge(j1, j2) if two is None else two
@@ -272,13 +282,9 @@ def track(
         found += notes.heading_starts(starts, delta, rate, causal)
     q_rel = model.relative_orientation(q1, q2, np.nan_to_num(delta))  # eq. (1)
     q_rel[np.isnan(delta)] = np.nan
-    # one sign: continuous, the first finite row with w ≥ 0. Not SignContinuity.chunk (the
-    # trackers'): across a run of NaN rows make_continuous keeps the flip parity where that
-    # continues the last finite row; the offline sign after a long gap would change
-    q_rel = quat.make_continuous(q_rel)
-    first = int(np.argmax(np.isfinite(q_rel[:, 0])))
-    if q_rel[first, 0] < 0:
-        q_rel = -q_rel
+    # one sign, the trackers' rule: the first finite row with w ≥ 0, every later run of finite
+    # rows continuing the last finite row before it (across dropouts and unobservable gaps)
+    q_rel = SignContinuity().chunk(q_rel)
     rating = heading.rating_from_variance(var, params) if method == "kc" else np.full(n, np.nan)
     if method == "kc":
         found.append(
@@ -290,9 +296,33 @@ def track(
         )
     limit = notes.fit_limit(settings, dof)
     result = _result(
-        q_rel, delta, rating, var, q1, q2, model, rate, method, causal, ref, found, axes, limit
+        q_rel, delta, rating, var, q1, q2, model, rate, method, causal, zero, found, axes, limit
     )
-    return result if angle is None else dataclasses.replace(result, axes_angle=angle)
+    result = dataclasses.replace(result, axes_angle=angle, axes_refinement=refinement)
+    # the declared mounting chooses TrackResult.quat_rel_segments (Settings.mount)
+    return result if settings.mount == "rigid" else dataclasses.replace(result, mount="soft")
+
+
+def _refine_axes(
+    arrays: dict[str, FloatArray],
+    q1: FloatArray,
+    q2: FloatArray,
+    rate: float,
+    j1: FloatArray,
+    j2: FloatArray,
+    settings: Settings,
+) -> AxesRefinement:
+    """The given hinge axes refined from the recording and its orientations, when
+    ``Settings.axes_refine`` (:mod:`magfree.stages.axes_refine`); else the given ones."""
+    if not settings.axes_refine:
+        return axes_refine.given(j1, j2)
+    est = HingeAxisEstimator(rate, settings.axes, settings.fusion)
+    est.update_batch(
+        arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"], quat1=q1, quat2=q2
+    )
+    return axes_refine.refine_axes(
+        est, j1, j2, settings.axes_refine_max_std_deg, settings.axes_refine_max_change_deg
+    )
 
 
 def _axes_angle(
