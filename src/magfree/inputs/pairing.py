@@ -80,7 +80,7 @@ LAG_TOLERANCE_S = 0.01  # s: a lag up to max(2 samples, this) is "in sync"
 LAG_TOLERANCE_SAMPLES = 2
 LAG_RATIO = 2.0  # D(0) / D(best) at least this ...
 LAG_MAX_MISMATCH = 0.5  # ... and D(best) at most this for a lag to count as identified
-LAG_RATE = 100.0  # Hz: faster recordings are decimated (after the moving average) to about this
+LAG_RATE = 50.0  # Hz: faster recordings are decimated (after the moving average) to about this
 SENSOR_NAMES = ("sensor 1 (gyr1, acc1)", "sensor 2 (gyr2, acc2)")
 SIGN_VERTICAL_S = 1.0  # s: the accelerometer's moving average taken as the vertical
 SIGN_MEAN_S = 2.0  # s: moving means removed from ω·n (gyroscope biases, slow drifts)
@@ -99,6 +99,11 @@ def same_data(
 
     Rows with a NaN in either sensor are left out; None without at least 10 common rows.
     """
+    head = slice(0, 1000)  # the usual case, two different sensors, decided on the first rows
+    with np.errstate(invalid="ignore", over="ignore"):
+        d = np.abs(gyr1[head] - gyr2[head]) + np.abs(acc1[head] - acc2[head])
+        if np.nanmax(d, initial=0.0) > 1.0:  # rad/s + m/s²: far beyond any tolerance
+            return None
     rows = np.hstack((gyr1, acc1, gyr2, acc2))
     with np.errstate(invalid="ignore"):  # NaN rows compare False
         ok = np.all(np.abs(rows) < SANE, axis=1)  # no NaN, nothing beyond any full scale
@@ -183,14 +188,17 @@ def estimate_lag(
     if n < 3 * r or maxlag < 1 or not (x.any() and y.any()):
         return None
     size = 1 << math.ceil(math.log2(2 * n))
+    f = {k: np.fft.rfft(v, size) for k, v in (("x", x), ("y", y), ("mx", mx), ("my", my))}
+    f["xx"], f["yy"] = np.fft.rfft(x * x, size), np.fft.rfft(y * y, size)
 
-    def xcorr(a: FloatArray, b: FloatArray) -> FloatArray:
-        # c[τ] = Σ_t a[t] b[t + τ] for τ = -maxlag..maxlag
-        full = np.fft.irfft(np.conj(np.fft.rfft(a, size)) * np.fft.rfft(b, size), size)
+    def lags(spectrum: NDArray[np.complex128]) -> FloatArray:
+        # c[τ] = Σ_t a[t] b[t + τ] for τ = -maxlag..maxlag, from conj(F a)·F b
+        full = np.fft.irfft(spectrum, size)
         return np.concatenate((full[size - maxlag :], full[: maxlag + 1]))
 
-    sxy = xcorr(x, y)
-    energy = xcorr(x * x, my) + xcorr(mx, y * y)  # Σ s1² + Σ s2² over each lag's overlap
+    sxy = lags(np.conj(f["x"]) * f["y"])
+    # Σ s1² + Σ s2² over each lag's overlap
+    energy = lags(np.conj(f["xx"]) * f["my"] + np.conj(f["mx"]) * f["yy"])
     d = np.where(energy > 0, (energy - 2.0 * sxy) / np.where(energy > 0, energy, 1.0), 1.0)
     k = int(np.argmin(d))
     shift = float(k - maxlag)
@@ -216,15 +224,17 @@ def sign_agreement(
     for a hinge with the right signs, −1 with one axis flipped, near 0 without evidence; NaN
     without usable samples. Arrays ``(N, 3)`` in rad/s and m/s², unit axes ``(3,)``."""
     width = max(1, round(SIGN_VERTICAL_S * rate))
-    mean = max(1, round(SIGN_MEAN_S * rate))
+    step = max(1, int(rate // LAG_RATE))  # a correlation: every step-th sample is enough
+    mean = max(1, round(SIGN_MEAN_S * rate / step))
     p = []
     for gyr, acc, axis in ((gyr1, acc1, axis1), (gyr2, acc2, axis2)):
-        v = uniform_filter1d(np.nan_to_num(acc), width, axis=0, mode="nearest")
+        v = uniform_filter1d(np.nan_to_num(acc), width, axis=0, mode="nearest")[::step]
         norm = np.sqrt(np.einsum("ij,ij->i", v, v))
-        v = v / np.where(norm > 0, norm, 1.0)[:, None]
-        x = np.einsum("ij,ij->i", np.nan_to_num(gyr), np.cross(v, axis))
+        # ω·(v × j) = v·(j × ω): one product with the fixed j × ω, then normalised by |v|
+        jw = np.cross(axis, np.nan_to_num(gyr[::step]))
+        x = np.einsum("ij,ij->i", v, jw) / np.where(norm > 0, norm, 1.0)
         p.append(x - uniform_filter1d(x, mean, mode="nearest"))
-    ok = np.isfinite(gyr1 @ np.ones(3) + gyr2 @ np.ones(3) + acc1 @ np.ones(3) + acc2 @ np.ones(3))
+    ok = np.isfinite((gyr1[::step] + gyr2[::step] + acc1[::step] + acc2[::step]) @ np.ones(3))
     p1, p2 = p[0][ok], p[1][ok]
     den = math.sqrt(float(p1 @ p1) * float(p2 @ p2))
     return float(p1 @ p2) / den if den > 0 else math.nan

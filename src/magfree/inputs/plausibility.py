@@ -428,6 +428,7 @@ def gyro_scale(gyr: FloatArray, acc: FloatArray, rate: float) -> tuple[float, fl
 
 FRAME_MIN_FIT = 0.05  # fraction of da/dt the 3×3 fit must explain for the frame test
 FRAME_RATIO = 0.35  # the gyroscope's own axes explain less than this share of the 3×3 fit ...
+FRAME_SAMPLES = 30000  # the 3×3 fit uses at most about this many samples (evenly spread)
 FRAME_MIN_S = 30.0  # ... over at least this long (10–20 s pieces of real data reach 0.03–0.45)
 
 
@@ -487,6 +488,9 @@ def gyro_frame(gyr: FloatArray, acc: FloatArray, rate: float) -> FrameFit | None
         da, a, w = da[ok], a[ok], w[ok]
     if len(a) < 10:
         return None
+    step = max(1, len(a) // FRAME_SAMPLES)  # 9 unknowns: tens of thousands of samples suffice
+    if step > 1:
+        da, a, w = da[::step], a[::step], w[::step]
     p = np.einsum("ni,ni->n", a, a)[:, None, None] * np.eye(3) - a[:, :, None] * a[:, None, :]
     ww = w[:, :, None] * w[:, None, :]
     normal = np.einsum("nik,njl->ijkl", p, ww, optimize=True).reshape(9, 9)
