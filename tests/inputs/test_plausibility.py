@@ -10,7 +10,7 @@ import pytest
 
 import magfree
 from magfree import quat
-from magfree.inputs import plausibility
+from magfree.inputs import frame, frozen, plausibility
 from magfree.inputs.quality import MagfreeWarning
 from magfree.settings import Settings
 from magfree.sim.simulate import simulate_hinge
@@ -241,10 +241,10 @@ def _frozen_from(rec, k: int):
 
 
 def test_the_frozen_limit_is_a_quarter_second_and_ten_samples():
-    assert plausibility.frozen_limit(100.0) == 25
-    assert plausibility.frozen_limit(1000.0) == 250
-    assert plausibility.frozen_limit(40.0) == 10
-    assert plausibility.frozen_limit(10.0) == 10
+    assert frozen.frozen_limit(100.0) == 25
+    assert frozen.frozen_limit(1000.0) == 250
+    assert frozen.frozen_limit(40.0) == 10
+    assert frozen.frozen_limit(10.0) == 10
 
 
 @pytest.mark.parametrize("causal", [False, True])
@@ -281,7 +281,7 @@ def test_holds_of_upsampled_data_are_not_frozen(rec):
         warnings.filterwarnings("ignore", "heading offset not observable")
         r = magfree.track(*up, rec.rate, rec.axis1, rec.axis2)
     assert np.isfinite(r.quat_rel).all()
-    assert not plausibility.frozen_runs(up[0], up[1], rec.rate)
+    assert not frozen.frozen_runs(up[0], up[1], rec.rate)
 
 
 def test_check_units_off_keeps_a_frozen_run(rec):
@@ -299,7 +299,7 @@ def test_check_units_off_keeps_a_frozen_run(rec):
 def test_hinge_tracker_drops_a_frozen_run_once_it_has_lasted_the_limit(rec, chunk):
     k = 1500
     g2, a2 = _frozen_from(rec, k)
-    limit = plausibility.frozen_limit(rec.rate)
+    limit = frozen.frozen_limit(rec.rate)
     tr = magfree.HingeTracker(rec.rate, rec.axis1, rec.axis2)
     q1 = []
     with warnings.catch_warnings(record=True) as said:
@@ -320,8 +320,8 @@ def test_hinge_tracker_drops_a_frozen_run_once_it_has_lasted_the_limit(rec, chun
                     for i in range(0, len(g2), chunk)
                 ]
             )
-    frozen = [str(w.message) for w in said if "have repeated one reading" in str(w.message)]
-    assert len(frozen) == 1 and "since t = 15.00 s" in frozen[0]
+    told = [str(w.message) for w in said if "have repeated one reading" in str(w.message)]
+    assert len(told) == 1 and "since t = 15.00 s" in told[0]
     # the first limit - 1 repeats went out before the run was known; then the 0.1 s bridge
     first = k + limit - 1 + round(magfree.Settings().max_bridge_gap * rec.rate)
     none = np.isnan(q[:, 0])
@@ -352,7 +352,7 @@ def long_rec():
 def test_an_accelerometer_turned_against_its_gyroscope_is_refused(long_rec, axis, degrees):
     r = long_rec
     a2 = _turned(r.acc2, axis, degrees)
-    fit = plausibility.gyro_frame(r.gyr2, a2, r.rate)
+    fit = frame.gyro_frame(r.gyr2, a2, r.rate)
     assert fit is not None and fit.turned
     for causal in (False, True):
         with pytest.raises(ValueError, match="do not share their axes") as info:
@@ -380,7 +380,7 @@ def test_an_accelerometer_turned_against_its_gyroscope_is_refused(long_rec, axis
 def test_sensors_whose_axes_agree_are_not_refused(over, seed):
     r = simulate_hinge(duration=60.0, rate=100.0, seed=seed, **over)
     for g, a in ((r.gyr1, r.acc1), (r.gyr2, r.acc2)):
-        fit = plausibility.gyro_frame(g, a, r.rate)
+        fit = frame.gyro_frame(g, a, r.rate)
         assert fit is not None and not fit.turned
         assert fit.explained_scale > 0.8 * fit.explained
 

@@ -27,33 +27,12 @@ The rule, for one ``(N, 3)`` signal in its declared unit (judged in SI: rad/s, m
    of ``da/dt`` is deg/s — this catches slow motion recorded in deg/s, whose magnitudes look
    like rad/s (:func:`gyro_scale`); read as deg/s, ``k`` in 15..1000 is rad/s. ``k`` in
    −10..−0.2 over 10 s or more (fit ≥ 5 %) is a left-handed frame: two axes swapped, or one
-   axis's sign flipped, in the gyroscope or the accelerometer columns. Beside ``k``, a full
-   ``3×3`` matrix ``M`` is fitted, ``da/dt ≈ −(M ω) × a`` (linear least squares): when the
-   gyroscope's own axes (``k``) explain less than 35 % of what ``M`` explains (over 30 s or
-   more, ``M`` explaining at least 5 % of ``da/dt``), the accelerometer's axes are turned
-   against the gyroscope's (the chips mounted differently, or columns mislabelled): refused,
-   naming the angle and axis of ``M``'s rotation part (its polar decomposition). Measured, the
-   ratio of the two fits is 0.78–1.0 on every sensor of the real recordings (DIODEM trial1 rigid
-   and soft tissue, OpenAXES, 0.91–1.0 there) and 0.88–1.0 on simulated ones (default, soft
-   tissue, robot-like, 2-DoF; 40–1000 Hz); with the accelerometer turned 90° about z it is
-   0.01–0.26 (0.58–0.66 on the robot, whose gravity direction hardly moves: not caught), 90°
-   about x 0.0–0.39 (0.73 once). On 30 s pieces of the right data the ratio stays ≥ 0.63; on
-   10–20 s pieces it reached 0.03–0.45 (hence 30 s). Linear acceleration biases both fits
-   alike (hence ``k`` of 0.5–4.2 with the right units), so their ratio, not ``M``'s angle,
-   decides: where the motion leaves ``M`` ill-determined (the robot turning about the
-   vertical) its angle is meaningless while the ratio stays near 1.
+   axis's sign flipped. An accelerometer turned against its gyroscope (a 3×3 fit explaining
+   ``da/dt`` far better than ``k``) is refused (:mod:`magfree.inputs.frame`).
 5. **Dead sensor** — an accelerometer whose median norm is below 0.5 m/s² (no gravity), or a
-   sensor with a channel constant in every sample (both its gyroscope and accelerometer, one of
-   them — a gyroscope of zeros beside a live accelerometer — or one axis), is refused.
-6. **Frozen runs** — a run of identical rows (all six channels equal, to the last digit)
-   lasting ``FROZEN_S`` (0.25 s) and at least ``FROZEN_MIN_SAMPLES`` (10) samples is a stuck
-   sensor or a held value (a radio link repeating its last packet, padding): its repeats (every
-   row after the run's first) are dropouts, warned with the time spans. Real sensors' noise
-   spans several LSB on every channel: on the real recordings no two consecutive rows are
-   identical, except the padding at the end of an OpenAXES recording (1.5 s, caught) and
-   of the unsynced pair; per channel, repeats last at most 5 samples. Data upsampled by
-   repeating samples hold each for 1/(source rate) — 0.25 s only below 4 Hz. Live, a run is
-   known once it has lasted the limit: the samples from there on are dropouts.
+   channel constant in every sample (the sensor, its gyroscope, its accelerometer, one axis).
+6. **Frozen runs** — identical rows (all six channels) for 0.25 s and 10 samples or more: the
+   repeats are dropouts, warned with the spans (:mod:`magfree.inputs.frozen`).
 
 Steps 2–4 and 6 are the *unit check* (``check=False`` leaves them out: ``--no-unit-check``);
 steps 1 and 5 always apply. Step 4's frame test refuses (``ValueError``) in the library too.
@@ -69,7 +48,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import quality
-from .dropouts import runs
+from .frame import FRAME_MIN_S, frame_message, gyro_frame
+from .frozen import frozen_message, frozen_rows, frozen_runs
 from .quality import warn
 
 FloatArray = NDArray[np.float64]
@@ -339,8 +319,7 @@ def check_alive(gyr: ArrayLike, acc: ArrayLike, name: str, min_samples: int = 10
     Raises
     ------
     ValueError
-        ``"<name>: gyroscope and accelerometer are constant ..."``, ``"<name>: the gyroscope
-        is constant ..."``, ``"<name>: the accelerometer's z axis is 0 in all ..."``.
+        ``"<name>: ... constant in all ... samples"``, naming the channels.
     """
     g = np.asarray(gyr, dtype=np.float64)
     a = np.asarray(acc, dtype=np.float64)
@@ -362,9 +341,9 @@ def check_alive(gyr: ArrayLike, acc: ArrayLike, name: str, min_samples: int = 10
             f"{name}: gyroscope and accelerometer are constant in all {n} samples "
             f"(gyr {x[0, :3].tolist()}, acc {x[0, 3:].tolist()}): a dead or disconnected sensor"
         )
-    for part, cols in (("gyroscope", slice(0, 3)), ("accelerometer", slice(3, 6))):
+    for part, other, cols in (("gyroscope", "accelerometer", slice(0, 3)),
+                              ("accelerometer", "gyroscope", slice(3, 6))):  # fmt: skip
         if constant[cols].all():
-            other = "accelerometer" if part == "gyroscope" else "gyroscope"
             raise ValueError(
                 f"{name}: the {part} is constant in all {n} samples ({x[0, cols].tolist()}) "
                 f"while the {other} changes: a dead {part}"
@@ -426,114 +405,6 @@ def gyro_scale(gyr: FloatArray, acc: FloatArray, rate: float) -> tuple[float, fl
     return k, k * k * cc / dd  # explained fraction of the least-squares fit
 
 
-FRAME_MIN_FIT = 0.05  # fraction of da/dt the 3×3 fit must explain for the frame test
-FRAME_RATIO = 0.35  # the gyroscope's own axes explain less than this share of the 3×3 fit ...
-FRAME_SAMPLES = 30000  # the 3×3 fit uses at most about this many samples (evenly spread)
-FRAME_MIN_S = 30.0  # ... over at least this long (10–20 s pieces of real data reach 0.03–0.45)
-
-
-@dataclass(frozen=True)
-class FrameFit:
-    """The fit ``da/dt ≈ −(M ω) × a`` of one sensor (:func:`gyro_frame`).
-
-    Attributes
-    ----------
-    matrix : (3, 3) array
-        ``M`` (gyroscope axes → accelerometer axes, with a scale).
-    explained : float
-        Fraction of ``da/dt`` that ``M`` explains.
-    explained_scale : float
-        Fraction explained by the scalar fit ``M = k·I`` (:func:`gyro_scale`).
-    angle_deg : float
-        Angle of ``M``'s rotation part (polar decomposition); NaN for a mirror image.
-    axis : (3,) array
-        Its axis, in the gyroscope's frame.
-    """
-
-    matrix: FloatArray
-    explained: float
-    explained_scale: float
-    angle_deg: float
-    axis: FloatArray
-
-    @property
-    def turned(self) -> bool:
-        """Whether the accelerometer's axes plainly are turned against the gyroscope's."""
-        return (
-            self.explained >= FRAME_MIN_FIT and self.explained_scale < FRAME_RATIO * self.explained
-        )
-
-
-def gyro_frame(gyr: FloatArray, acc: FloatArray, rate: float) -> FrameFit | None:
-    """The linear least-squares ``M`` ``(3, 3)`` of ``da/dt ≈ −(M ω) × a = a × (M ω)`` for one
-    sensor's gyroscope (rad/s) and accelerometer (m/s²) ``(N, 3)`` at ``rate`` Hz (``da/dt``
-    as in :func:`gyro_scale`); None without enough usable samples.
-
-    With ``[a]×`` the cross-product matrix, each sample gives ``da = [a]× M ω``; the normal
-    equations sum ``([a]×ᵀ[a]×) ⊗ ω ωᵀ`` (``[a]×ᵀ[a]× = |a|² I − a aᵀ``) and
-    ``(da × a) ⊗ ω`` over the samples (vectorised).
-    """
-    from scipy.linalg import polar
-    from scipy.spatial.transform import Rotation
-
-    gyr = np.asarray(gyr, dtype=np.float64)
-    acc = np.asarray(acc, dtype=np.float64)
-    h = max(1, round(SMOOTH * rate / 2))
-    if len(acc) < 2 * h + 10:
-        return None
-    da = (acc[2 * h :] - acc[: -2 * h]) * (0.5 * rate / h)  # m/s³
-    a, w = acc[h:-h], gyr[h:-h]
-    ok = np.isfinite((da + a + w) @ np.ones(3))
-    if not ok.all():
-        da, a, w = da[ok], a[ok], w[ok]
-    if len(a) < 10:
-        return None
-    step = max(1, len(a) // FRAME_SAMPLES)  # 9 unknowns: tens of thousands of samples suffice
-    if step > 1:
-        da, a, w = da[::step], a[::step], w[::step]
-    p = np.einsum("ni,ni->n", a, a)[:, None, None] * np.eye(3) - a[:, :, None] * a[:, None, :]
-    ww = w[:, :, None] * w[:, None, :]
-    normal = np.einsum("nik,njl->ijkl", p, ww, optimize=True).reshape(9, 9)
-    rhs = np.einsum("ni,nj->ij", np.cross(da, a), w).reshape(9)
-    dd = float(np.einsum("ni,ni->", da, da))
-    if not dd > 0.0:
-        return None
-    try:
-        m = np.linalg.solve(normal, rhs)
-    except np.linalg.LinAlgError:
-        return None
-    explained = float(m @ rhs) / dd  # least squares: explained = m·rhs / |da|²
-    # the scalar fit M = k·I in the same terms: k = tr-part of rhs / tr-part of the normal
-    eye = np.eye(3).reshape(9)
-    k = float(eye @ rhs) / float(eye @ normal @ eye)
-    explained_k = k * float(eye @ rhs) / dd
-    matrix = m.reshape(3, 3)
-    u, _ = polar(matrix)
-    if np.linalg.det(u) < 0:
-        angle, axis = math.nan, np.full(3, np.nan)
-    else:
-        rv = Rotation.from_matrix(u).as_rotvec()
-        angle = math.degrees(float(np.linalg.norm(rv)))
-        axis = rv / max(float(np.linalg.norm(rv)), 1e-300)
-    return FrameFit(matrix, explained, explained_k, angle, axis)
-
-
-def frame_message(fit: FrameFit, name: str, flags: bool) -> str:
-    """The one-line refusal for an accelerometer turned against its gyroscope (``fit``)."""
-    if math.isnan(fit.angle_deg):
-        how = "in a mirror image of the gyroscope's axes"
-    else:
-        ax = ", ".join(f"{c:.2f}" for c in fit.axis)
-        how = f"in the gyroscope's axes turned by about {fit.angle_deg:.0f}° about ({ax})"
-    return (
-        f"{name}: the gyroscope and the accelerometer do not share their axes: the "
-        f"accelerometer's gravity direction turns as the gyroscope says only {how} (that fit "
-        f"explains {100 * fit.explained:.0f} % of its change, the gyroscope's own axes "
-        f"{100 * fit.explained_scale:.0f} %): the two chips are mounted differently or columns "
-        "are mislabelled: correct them" + (" (or --no-unit-check)" if flags else "")
-    )
-
-
 def check_gyro_scale(
     gyr: FloatArray,
     acc: FloatArray,
@@ -568,7 +439,7 @@ def check_gyro_scale(
     band = DEG_AS_RAD_SCALE if unit == "rad/s" else RAD_AS_DEG_SCALE
     if not (band[0] <= k <= band[1] and r2 >= MIN_FIT):
         if len(gyr) >= FRAME_MIN_S * rate:
-            fit = gyro_frame(gyr, acc, rate)
+            fit = gyro_frame(gyr, acc, rate, SMOOTH)
             if fit is not None and fit.turned:  # refused in the library too: not a unit
                 raise ValueError(frame_message(fit, name, flags))
         return
@@ -587,61 +458,6 @@ def check_gyro_scale(
     if strict:
         raise ValueError(message)
     warn(message)
-
-
-FROZEN_S = 0.25  # s: a run of identical rows this long is no measurement ...
-FROZEN_MIN_SAMPLES = 10  # ... and at least this many samples
-
-
-def frozen_limit(rate: float) -> int:
-    """Samples a run of identical rows must last to be frozen, at ``rate`` Hz (step 6)."""
-    return max(FROZEN_MIN_SAMPLES, math.ceil(FROZEN_S * rate - 1e-9))
-
-
-def frozen_runs(gyr: FloatArray, acc: FloatArray, rate: float) -> list[tuple[int, int]]:
-    """Runs ``(start, stop)`` (stop exclusive) of identical rows of one sensor's ``gyr``,
-    ``acc`` ``(N, 3)`` lasting at least :func:`frozen_limit` samples (step 6)."""
-    n = len(gyr)
-    if n < 2:
-        return []
-    same = np.zeros(n, dtype=bool)  # row k repeats row k-1 in all six channels (NaN never does)
-    same[1:] = np.all(gyr[1:] == gyr[:-1], axis=1) & np.all(acc[1:] == acc[:-1], axis=1)
-    if not same.any():
-        return []
-    starts, stops = runs(same)
-    limit = frozen_limit(rate)
-    return [
-        (a - 1, b)
-        for a, b in zip(starts.tolist(), stops.tolist(), strict=True)
-        if b - a + 1 >= limit
-    ]
-
-
-def frozen_message(
-    name: str, spans: list[tuple[int, int]], rate: float, t: FloatArray | None = None
-) -> str:
-    """The warning on the frozen runs ``spans`` of ``name`` (times from ``t`` ``(N,)`` s, or
-    sample / rate)."""
-
-    def at(k: int) -> float:
-        return float(t[min(k, len(t) - 1)]) if t is not None else k / rate
-
-    listed = ", ".join(f"{at(a + 1):.2f}–{at(b - 1):.2f} s" for a, b in spans[:5])
-    more = f" and {len(spans) - 5} more" if len(spans) > 5 else ""
-    count = sum(b - a - 1 for a, b in spans)
-    return (
-        f"{name}: all six channels repeat one reading for {FROZEN_S:g} s or more (a stuck "
-        f"sensor or a held value) at {listed}{more}: the {count} repeated sample(s) are not "
-        "measurements, taken as dropouts (NaN)"
-    )
-
-
-def frozen_rows(spans: list[tuple[int, int]], n: int) -> BoolArray:
-    """``(n,)`` the repeats of the runs ``spans`` (every row after a run's first)."""
-    out = np.zeros(n, dtype=bool)
-    for a, b in spans:
-        out[a + 1 : b] = True
-    return out
 
 
 def screen_sensor(

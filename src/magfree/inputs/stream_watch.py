@@ -14,14 +14,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import pairing
+from .frame import frame_message, gyro_frame
+from .frozen import FROZEN_S, frozen_limit
 from .plausibility import (
-    FROZEN_S,
     FULL_SCALE,
     check_alive,
     check_gyro_scale,
-    frame_message,
-    frozen_limit,
-    gyro_frame,
     judge_unit,
     unit_message,
 )

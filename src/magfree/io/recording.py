@@ -22,13 +22,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..evaluation.sync import SyncedTruth
-from ..inputs.plausibility import (
-    as_dropouts,
-    check_gyro_scale,
-    frozen_message,
-    frozen_rows,
-    frozen_runs,
-)
+from ..inputs.frozen import frozen_message, frozen_rows, frozen_runs
+from ..inputs.plausibility import as_dropouts, check_gyro_scale
 from . import checks, opensense
 from .diodem import read_diodem
 from .imu import ImuData, Units, has_sensor_prefixes, imu_from_table, read_imu_csv
