@@ -156,10 +156,13 @@ class CausalAngle:
         Returns δ at this instant with the estimated angle when it passes the checks and is
         taken over (:attr:`switched`, :attr:`angle`), else None (:attr:`angle` says why).
         """
+        if len(self._rows) < 2:  # δ now is of the current piece: it must be in the estimate;
+            # the heading has just started anew (a long dropout): the refresh comes as soon
+            # as the piece has two groups, not a doubled interval later
+            self._next = self._groups + 2 - len(self._rows)
+            return None
         self._interval = min(2 * self._interval, round(MAX_INTERVAL_SECONDS / self.coarse.dt_block))
         self._next = self._groups + self._interval
-        if len(self._rows) < 2:  # δ now is of the current piece: it must be in the estimate
-            return None
         arrays = [*self._pieces, self._rows.piece()]
         last = self.angle.estimate_deg  # the last refresh's: most of the way (NaN: none)
         angle, tracks = angle_from_pieces(
