@@ -171,3 +171,34 @@ def test_the_live_tracker_says_once_when_the_motion_contradicts_the_angle():
     (note,) = [m for m in tr.notes if "does not fit the motion" in m]
     assert "not to be trusted" in note and "after " in note  # with the time of the refresh
     assert note in [str(w.message) for w in caught]
+
+
+def test_a_switch_of_the_angle_on_a_chunks_last_window_keeps_the_estimates_heading():
+    # the causal angle taken over at the window that ends a chunk: the δ of the estimate holds
+    # from there, as sample by sample (the chunk's filter at the old angle overwrote it before:
+    # the heading ~5° off after the switch, per sample and by chunks 0.1 rad apart)
+    from magfree.stages.two_axis import TwoAxisJoint
+
+    r0 = simulate_hinge(duration=40.0, rate=40.0, seed=5, dof=2)
+    truth = TwoAxisJoint(r0.axis1, r0.axis2, r0.quat_rel_zero).with_angle(np.radians(85.0))
+    r = simulate_hinge(
+        duration=40.0, rate=40.0, seed=5, dof=2, quat_rel_zero=tuple(truth.reference_quat_rel)
+    )
+    kw = dict(dof=2, reference_quat_rel=r0.quat_rel_zero)  # given 90°, the real 85°
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        one = magfree.HingeTracker(r.rate, r.axis1, r.axis2, **kw)
+        rows = []
+        for k in range(len(r.t)):
+            one.update(r.gyr1[k], r.acc1[k], r.gyr2[k], r.acc2[k])
+            rows.append(np.r_[one.quat_rel, one.joint_angles, one.heading_offset])
+        assert one.axes_angle.estimated
+        cut = round(one.axes_angle.since_s * r.rate)  # samples up to the switch's window
+        chunked = magfree.HingeTracker(r.rate, r.axis1, r.axis2, **kw)
+        parts = []
+        for a, b in ((0, cut), (cut, len(r.t))):
+            chunked.update_batch(r.gyr1[a:b], r.acc1[a:b], r.gyr2[a:b], r.acc2[a:b])
+            c = chunked.last_chunk
+            parts.append(np.c_[c.quat_rel, c.joint_angles, c.heading_offset])
+    assert chunked.axes_angle.since_s == one.axes_angle.since_s
+    np.testing.assert_allclose(np.array(rows), np.concatenate(parts), atol=2e-5, equal_nan=True)

@@ -355,7 +355,9 @@ class CausalTwoAxisHeading:
         """The windows ``i:m`` of a chunk (their sums ``part`` and δ ``x`` after each, filtered
         at the current angle) handed to the angle estimate, with its refreshes among them;
         returns the chunk window after the one at which the angle was taken over (``m``: not
-        taken over; the filter's δ after it is then anew). Counts the samples."""
+        taken over, or at the last window; :attr:`switch_sample` equal to :attr:`samples`
+        says it was taken over at window ``i - 1``; the filter's δ after it is then anew).
+        Counts the samples."""
         B = self.params.block
         base = self.samples  # samples up to the end of window i - 1
         a = 0  # windows of part handed over
@@ -422,7 +424,8 @@ class CausalTwoAxisHeading:
             x, P = filter_windows(part.at(self.joint.c0), self.scale, self.params, self.x, self.P)
             i = self._refreshes_in(part, x, i, m)  # where the angle was taken over (else m)
             pieces += [x[: len(x) - (m - i)], P[: len(P) - (m - i)]]
-            if i < m:  # the window that ended the refresh holds the new δ; the rest anew
+            # taken over at window i - 1 (also the chunk's last: i == m)
+            if self.switch_sample == self.samples:  # that window holds the new δ; the rest anew
                 pieces[-2][-1] = self.x
                 self.P = float(pieces[-1][-1])
             else:
