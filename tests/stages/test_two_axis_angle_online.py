@@ -24,3 +24,37 @@ def test_a_refresh_skipped_after_a_restart_comes_again_once_the_piece_has_two_gr
     assert ang.refresh(FIRST_SECONDS + 3.0) is None and ang.active
     # it comes again at the piece's second group, not a doubled interval (20 s) later
     assert ang.windows_to_refresh() == ang.g
+
+
+def test_a_right_given_angle_is_not_replaced_by_the_causal_estimates_bias():
+    # a universal joint at 90°, given 90°, both axes steep (their inclination from the online
+    # orientations less accurate): the causal estimate reads 90.82° ± 0.37° after 72 s, 2.2
+    # std "from" the right angle. Taken over, the error was 0.4° → 2.7° for the rest
+    import warnings
+
+    import numpy as np
+
+    import magfree
+    from magfree.evaluation import evaluate
+    from magfree.sim.simulate import simulate_hinge
+
+    r = simulate_hinge(duration=120.0, rate=40.0, seed=1, dof=2, axis_elevation=1.2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        res = magfree.track(
+            r.gyr1,
+            r.acc1,
+            r.gyr2,
+            r.acc2,
+            r.rate,
+            r.axis1,
+            r.axis2,
+            True,
+            dof=2,
+            reference_quat_rel=r.quat_rel_zero,
+        )
+    a = res.axes_angle
+    assert 90.5 < a.estimate_deg < 91.5 and a.std_deg < 0.5  # the causal estimate's bias
+    assert not a.estimated and abs(a.angle_deg - 90.0) < 1e-9 and not a.reason
+    err = evaluate.orientation_error_deg(r.quat_rel, res.quat_rel)[round(80 * r.rate) :]
+    assert np.nanmean(err) < 1.0

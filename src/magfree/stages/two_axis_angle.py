@@ -341,10 +341,14 @@ def angle_from_pieces(
     max_std_deg: float,
     max_change_deg: float,
     start: float | None = None,
+    bias_deg: float = 0.0,
 ) -> tuple[AxesAngle, list[FloatArray]]:
     """:func:`estimate_axes_angle` of grouped window sums and δ tracks at the given angle
     (``coarse``: :func:`grouped_params`); also the δ tracks at the estimate (per group, rad).
-    ``start``: the angle the Gauss-Newton iterations start from (rad; default the given)."""
+    ``start``: the angle the Gauss-Newton iterations start from (rad; default the given).
+    ``bias_deg``: a bias of the estimate its std does not cover (deg; the causal estimate's,
+    ``two_axis_angle_online.CAUSAL_BIAS_DEG``): an estimate within ``AGREE_STD`` std plus
+    this of the given angle keeps the given one."""
     theta0 = math.acos(joint.c0)
     span = math.radians(MAX_SEARCH_DEG)
     lo, hi = max(theta0 - span, 0.01), min(theta0 + span, math.pi - 0.01)
@@ -400,6 +404,6 @@ def angle_from_pieces(
             f"{max_change_deg:g}° from it: check the axes"
         )
         return AxesAngle(angle_deg=given, reason=reason, **out), tracks
-    if abs(est - given) <= AGREE_STD * std:  # the motion does not contradict the given angle
+    if abs(est - given) <= AGREE_STD * std + bias_deg:  # the motion does not contradict it
         return AxesAngle(angle_deg=given, **out), tracks
     return AxesAngle(angle_deg=est, estimated=True, **out), tracks

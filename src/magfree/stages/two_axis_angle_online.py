@@ -1,22 +1,23 @@
 """The angle between the two axes of a two-axis joint, estimated causally (the data so far).
 
 The causal heading filter (:class:`~magfree.stages.heading_two_axis.CausalTwoAxisHeading`)
-hands each window after the start to :class:`CausalAngle`, which sums the windows to groups
-of ``GROUP_SECONDS`` (the seven :class:`~magfree.stages.two_axis.AngleSums` per group, and
-the filter's δ at the group's end, the first guess of the δ track) and at refresh instants
-runs the offline estimate on them (:func:`~magfree.stages.two_axis_angle.angle_from_pieces`:
+hands each window after the start to :class:`CausalAngle`, which sums the windows to groups of
+``GROUP_SECONDS`` (the seven :class:`~magfree.stages.two_axis.AngleSums` per group, and the
+filter's δ at the group's end, the first guess of the δ track) and at refresh instants runs the
+offline estimate on them (:func:`~magfree.stages.two_axis_angle.angle_from_pieces`:
 Gauss-Newton on the angle and the δ track together, the same checks: std at most
 ``Settings.axes_angle_max_std_deg`` and within ``Settings.axes_angle_max_change_deg`` of the
-given angle). Refresh instants, as the online axis estimate has them
-(:mod:`magfree.tracking.online_axes`), come at intervals that double: the first after
+given angle, and further from it than ``AGREE_STD`` std plus ``CAUSAL_BIAS_DEG``, the causal
+estimate's bias, which its std does not cover). Refresh instants, as the online axis estimate
+has them (:mod:`magfree.tracking.online_axes`), come at intervals that double: the first after
 ``FIRST_SECONDS`` of motion since the start, then ``FIRST_SECONDS``, 2×, 4× ... later, at most
-``MAX_INTERVAL_SECONDS`` apart (7 in the first 10 min, each about 1 ms for 10 min of
-groups). They are counted in windows, so the per-sample and the chunked
-filter refresh at the same window and switch at the same sample. The first estimate that
-passes the checks is taken over once, from the window that ended the refresh on: the filter's
-δ becomes the estimate's track at that instant and the joint's angle the estimate (the samples
-before keep the given angle: nothing in the past changes). Then the groups are dropped and no
-more refreshes come. Memory until then: 10 numbers per second of motion (about 3 MB per hour).
+``MAX_INTERVAL_SECONDS`` apart (7 in the first 10 min, each about 1 ms for 10 min of groups).
+They are counted in windows, so the per-sample and the chunked filter refresh at the same
+window and switch at the same sample. The first estimate that passes the checks is taken over
+once, from the window that ended the refresh on: the filter's δ becomes the estimate's track at
+that instant and the joint's angle the estimate (the samples before keep the given angle:
+nothing in the past changes). Then the groups are dropped and no more refreshes come. Memory
+until then: 10 numbers per second of motion (about 3 MB per hour).
 """
 
 from __future__ import annotations
@@ -37,6 +38,11 @@ Sums7 = tuple[float, complex, complex, complex, float, float, float]
 
 FIRST_SECONDS = 10.0  # the first refresh after this much motion since the start, s
 MAX_INTERVAL_SECONDS = 120.0  # refresh intervals double up to this, s
+# the causal estimate's error that its std does not cover (the online orientations'
+# inclination errors: simulated universal joints read mostly 0.5–1° high, 90.82° ± 0.37° for
+# a given, right 90°): an estimate within AGREE_STD std plus this of the given angle keeps it.
+# Taking over that 2-std "contradiction" made the joint's error 0.4° → 2.7° from 72 s on
+CAUSAL_BIAS_DEG = 1.0
 _FIELDS = ("S1", "S2", "Tp", "Tw", "Upp", "Up", "Uo")
 
 
@@ -173,6 +179,7 @@ class CausalAngle:
             self.max_std_deg,
             self.max_change_deg,
             None if math.isnan(last) else math.radians(last),
+            CAUSAL_BIAS_DEG,
         )
         if not angle.estimated:
             why = f"after {seconds:.1f} s: {angle.reason}" if angle.reason else ""
