@@ -202,3 +202,34 @@ def test_a_switch_of_the_angle_on_a_chunks_last_window_keeps_the_estimates_headi
             parts.append(np.c_[c.quat_rel, c.joint_angles, c.heading_offset])
     assert chunked.axes_angle.since_s == one.axes_angle.since_s
     np.testing.assert_allclose(np.array(rows), np.concatenate(parts), atol=2e-5, equal_nan=True)
+
+
+def test_the_live_tracker_says_once_when_the_angle_estimate_is_too_far_from_the_given():
+    # a universal joint at 78°, given 90°: the estimate is identified but 12° from the given
+    # angle (more than the 10° accepted): kept, and said once live with the estimate, as
+    # track(causal=True) says it in its warnings (the live tracker was silent: 14° error)
+    from magfree.stages.two_axis import TwoAxisJoint
+
+    r0 = simulate_hinge(duration=2.0, rate=50.0, seed=2, dof=2)
+    truth = TwoAxisJoint(r0.axis1, r0.axis2, r0.quat_rel_zero).with_angle(np.radians(78.0))
+    r = simulate_hinge(
+        duration=60.0, rate=50.0, seed=2, dof=2, quat_rel_zero=tuple(truth.reference_quat_rel)
+    )
+    said = []
+    for size in (1, 500):
+        tr = magfree.HingeTracker(
+            r.rate, r.axis1, r.axis2, dof=2, reference_quat_rel=r0.quat_rel_zero
+        )
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", magfree.MagfreeWarning)
+            for a in range(0, len(r.t), size):
+                b = a + size
+                if size == 1:
+                    tr.update(r.gyr1[a], r.acc1[a], r.gyr2[a], r.acc2[a])
+                else:
+                    tr.update_batch(r.gyr1[a:b], r.acc1[a:b], r.gyr2[a:b], r.acc2[a:b])
+        far = [m for m in tr.notes if "check the axes" in m]
+        assert len(far) == 1 and far[0] in [str(w.message) for w in caught]
+        assert "the given 90.0° kept" in far[0] and not tr.axes_angle.estimated
+        said.append(far[0])
+    assert said[0] == said[1]  # the same refresh, sample by sample and by chunks

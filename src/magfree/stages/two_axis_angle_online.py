@@ -80,7 +80,11 @@ class CausalAngle:
         The joint with the estimated angle, once taken over.
     active : bool
         Whether windows are still gathered (no switch yet, and the given angle not
-        contradicted); False once it has decided (what it decided is news to say once).
+        contradicted); False once it has decided.
+    news : bool
+        Something to say once (the tracker clears it): the decision (taken over, or the given
+        angle contradicted), or the first refresh whose estimate the motion identifies but
+        which lies more than ``max_change_deg`` from the given angle (kept; check the axes).
     """
 
     def __init__(
@@ -97,6 +101,8 @@ class CausalAngle:
         )
         self.switched: TwoAxisJoint | None = None
         self.active = True
+        self.news = False
+        self._far_said = False  # the first identified estimate too far from the given: said
         self._pieces: list[tuple[AngleSums, FloatArray]] = []  # closed at resets
         self._rows = _Rows()  # the groups of the current piece, with δ at the end of each
         self._part = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]  # the partial group
@@ -187,11 +193,15 @@ class CausalAngle:
             if angle.contradicted:  # said once; no more refreshes
                 self._pieces, self._rows = [], _Rows()
                 self.active = False
+                self.news = True
+            elif why and angle.std_deg <= self.max_std_deg and not self._far_said:
+                self.news = self._far_said = True  # identified, but too far: said once
             return None
         self.angle = replace(angle, since_s=seconds)
         self.switched = self.joint.with_angle(math.radians(angle.angle_deg))
         self._pieces, self._rows = [], _Rows()
         self.active = False
+        self.news = True
         return float(tracks[-1][-1])
 
 

@@ -1,6 +1,6 @@
 """What the live tracker says once while it runs: whether the given axes fit the motion (the
-twin of ``notes.axes_fit``), and a two-axis joint's angle between the axes taken over or
-contradicted (:func:`angle_note`).
+twin of ``notes.axes_fit``), and a two-axis joint's angle between the axes taken over,
+contradicted, or estimated too far from the given one (:func:`angle_note`).
 
 Offline (and ``track(causal=True)``) the median constraint residual of the whole recording
 says whether the axes the user gave fit the joint (:func:`magfree.tracking.notes.axes_fit`).
@@ -104,12 +104,13 @@ class FitWatch:
 
 
 def angle_note(heading: object) -> str | None:
-    """What a two-axis joint's causal angle estimate has to say once it has decided: taken
-    over (when, the estimate) or contradicted by the motion (the output is not to be
-    trusted); None while it is still gathering, or for a hinge."""
+    """What a two-axis joint's causal angle estimate has to say when it has news
+    (``CausalAngle.news``): taken over (when, the estimate), contradicted by the motion (the
+    output is not to be trusted), or identified but too far from the given angle (kept, with
+    the estimate); None without news, or for a hinge."""
     if not isinstance(heading, CausalTwoAxisHeading) or heading.angle is None:
         return None
-    if heading.angle.active:
+    if not heading.angle.news:
         return None
     a = heading.angle.angle
     if a.contradicted:

@@ -389,7 +389,7 @@ class HingeTracker:
             self._online.after_sample(self.n, stepwise=True)
         if self._fit is not None:
             self._note(self._fit.add_one(self.residual, self.n))
-        if self._angle_open is not None and not self._angle_open.active:
+        if self._angle_open is not None and self._angle_open.news:
             self._angle_news()
         return q
 
@@ -401,9 +401,14 @@ class HingeTracker:
                 quality.warn(message)
 
     def _angle_news(self) -> None:
-        """The angle between the axes taken over, or contradicted by the motion: said once."""
-        self._angle_open = None
-        self._note(angle_note(self._heading) or "")
+        """The angle between the axes taken over, contradicted by the motion, or estimated
+        too far from the given one: said once each."""
+        assert self._angle_open is not None
+        note = angle_note(self._heading) or ""
+        self._angle_open.news = False
+        if not self._angle_open.active:
+            self._angle_open = None
+        self._note(note)
 
     def _track_sample(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
@@ -548,7 +553,7 @@ class HingeTracker:
         self.last_chunk = chunk
         if self._fit is not None:
             self._note(self._fit.add(chunk.residual, self.n - n))
-        if self._angle_open is not None and not self._angle_open.active:
+        if self._angle_open is not None and self._angle_open.news:
             self._angle_news()
         if n:
             self.quat_rel = chunk.quat_rel[-1]
