@@ -82,3 +82,20 @@ def test_dof2_stream_says_once_when_the_axes_do_not_fit(monkeypatch, capsys):
     # one event line with its time (and no second copy as a Python warning)
     assert err.count("the given joint axes do not fit the motion") == 1
     assert "(the median of the output up to t = " in err
+
+
+def test_dof2_stream_of_a_contradicted_angle_ends_with_an_error(monkeypatch, capsys):
+    # a hinge streamed as a two-axis joint whose axes are 90° apart in the coordinates (124°
+    # from the real hinge axis): track --causal refuses it; the stream, which has written its
+    # rows already, says so as an event and ends with the reason and exit != 0 (exit 0 before)
+    import dataclasses
+
+    rec = simulate_hinge(duration=40.0, rate=50.0, seed=2)
+    j2 = np.cross(rec.axis1, [0.3, 0.5, 0.8])
+    wrong = dataclasses.replace(rec, axis2=j2 / np.linalg.norm(j2))
+    monkeypatch.setattr(sys, "stdin", io.StringIO("\n".join(_text(_rows(rec))) + "\n"))
+    code = main(["stream", "--rate", "50", *_axes(wrong), "--dof", "2"])
+    err = capsys.readouterr().err
+    assert code != 0
+    assert err.count("does not fit the motion") == 2  # the event, and the final error
+    assert "the output is not to be trusted" in err.splitlines()[-1]

@@ -256,7 +256,9 @@ class LiveTracker:
         Raises
         ------
         ValueError
-            When the units contradict the data, or when the stream gave no output at all.
+            When the units contradict the data, when the stream gave no output at all, or
+            when the motion contradicted a two-axis joint's angle between the axes (its output
+            not to be trusted: ``track --causal`` refuses the same recording).
         """
         if self.judge is not None and self.last_t is not None:
             self.judge.finish(self.last_t)
@@ -276,6 +278,11 @@ class LiveTracker:
                 f"{self.source}: the time column does not increase ({len(self.refused)} of "
                 f"{len(self.refused) + self.k} samples refused, their time not after the one "
                 "before): check it, or give --no-time to take the samples as consecutive"
+            )
+        angle = self.tr.axes_angle
+        if angle is not None and angle.contradicted:  # said as an event; the end an error
+            raise ValueError(
+                f"{angle.refusal().removesuffix('; no output')}: the output is not to be trusted"
             )
         if self.k and ev.finite_outputs == 0:
             if ev.estimating:
