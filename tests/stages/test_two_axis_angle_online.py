@@ -58,3 +58,35 @@ def test_a_right_given_angle_is_not_replaced_by_the_causal_estimates_bias():
     assert not a.estimated and abs(a.angle_deg - 90.0) < 1e-9 and not a.reason
     err = evaluate.orientation_error_deg(r.quat_rel, res.quat_rel)[round(80 * r.rate) :]
     assert np.nanmean(err) < 1.0
+
+
+def test_the_estimate_stops_gathering_after_max_gather_seconds(monkeypatch):
+    # a right given angle is never taken over: without an end the groups (3 MB an hour) and
+    # the cost of each refresh (in the update() that ends it) grew for the whole stream
+    import warnings
+
+    import numpy as np
+
+    import magfree
+    from magfree.sim.simulate import simulate_hinge
+    from magfree.stages import two_axis_angle_online as tao
+
+    monkeypatch.setattr(tao, "MAX_GATHER_SECONDS", 40.0)
+    r = simulate_hinge(duration=90.0, rate=50.0, seed=3, dof=2)
+    outs = []
+    for size in (1, 1000):
+        tr = magfree.HingeTracker(
+            r.rate, r.axis1, r.axis2, dof=2, reference_quat_rel=r.quat_rel_zero
+        )
+        rows = []
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", magfree.MagfreeWarning)
+            for a in range(0, len(r.t), size):
+                b = a + size
+                tr.update_batch(r.gyr1[a:b], r.acc1[a:b], r.gyr2[a:b], r.acc2[a:b])
+                rows.append(tr.last_chunk.joint_angles)
+        ang = tr._heading.angle
+        assert not ang.active and len(ang._rows) == 0 and not ang._pieces  # dropped
+        assert not tr.axes_angle.estimated and np.isfinite(tr.axes_angle.estimate_deg)
+        outs.append(np.concatenate(rows))
+    np.testing.assert_allclose(outs[0], outs[1], atol=2e-5, equal_nan=True)

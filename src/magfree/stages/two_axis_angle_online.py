@@ -17,7 +17,10 @@ window and switch at the same sample. The first estimate that passes the checks 
 once, from the window that ended the refresh on: the filter's δ becomes the estimate's track at
 that instant and the joint's angle the estimate (the samples before keep the given angle:
 nothing in the past changes). Then the groups are dropped and no more refreshes come. Memory
-until then: 10 numbers per second of motion (about 3 MB per hour).
+until then: one row of 8 complex numbers per second of motion (128 bytes; about 0.5 MB per
+hour, up to twice that in the doubling array); after ``MAX_GATHER_SECONDS`` of motion without
+a switch the given angle stays and the groups are dropped, so the memory of a stream of any
+length is bounded (a refresh costs under 1 ms for an hour of groups).
 """
 
 from __future__ import annotations
@@ -38,6 +41,9 @@ Sums7 = tuple[float, complex, complex, complex, float, float, float]
 
 FIRST_SECONDS = 10.0  # the first refresh after this much motion since the start, s
 MAX_INTERVAL_SECONDS = 120.0  # refresh intervals double up to this, s
+# the estimate gathers at most this much motion: the first refresh after it is the last (the
+# given angle kept unless it passes; at most ~1 MB of groups, not growing for ever)
+MAX_GATHER_SECONDS = 3600.0
 # the causal estimate's error that its std does not cover (the online orientations'
 # inclination errors: simulated universal joints read mostly 0.5–1° high, 90.82° ± 0.37° for
 # a given, right 90°): an estimate within AGREE_STD std plus this of the given angle keeps it.
@@ -79,8 +85,8 @@ class CausalAngle:
     switched : TwoAxisJoint or None
         The joint with the estimated angle, once taken over.
     active : bool
-        Whether windows are still gathered (no switch yet, and the given angle not
-        contradicted); False once it has decided.
+        Whether windows are still gathered (no switch yet, the given angle not contradicted,
+        and less than ``MAX_GATHER_SECONDS`` of motion gathered); False once it has decided.
     news : bool
         Something to say once (the tracker clears it): the decision (taken over, or the given
         angle contradicted), or the first refresh whose estimate the motion identifies but
@@ -108,6 +114,7 @@ class CausalAngle:
         self._part = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]  # the partial group
         self._count = 0  # its windows
         self._interval = max(1, round(FIRST_SECONDS / self.coarse.dt_block))  # groups
+        self._last = round(MAX_GATHER_SECONDS / self.coarse.dt_block)  # the last refresh after
         self._groups = 0  # over all pieces
         self._next = self._interval
 
@@ -196,6 +203,9 @@ class CausalAngle:
                 self.news = True
             elif why and angle.std_deg <= self.max_std_deg and not self._far_said:
                 self.news = self._far_said = True  # identified, but too far: said once
+            if self._groups >= self._last:  # enough motion: the given angle stays, for good
+                self._pieces, self._rows = [], _Rows()
+                self.active = False
             return None
         self.angle = replace(angle, since_s=seconds)
         self.switched = self.joint.with_angle(math.radians(angle.angle_deg))

@@ -5,8 +5,8 @@ in plain Python, :meth:`HingeTracker.update_batch` runs it for a chunk with the 
 vectorised, and :func:`magfree.track` with ``causal=True`` is ``update_batch`` on the whole
 recording. The output at sample k depends only on samples up to k; memory is bounded by one
 heading window, whatever the length of the stream (a two-axis joint whose angle between the
-axes is being estimated keeps 10 numbers per second of motion until it is taken over, about
-3 MB an hour; an online axis estimate keeps its bounded store).
+axes is being estimated keeps 128 bytes per second of motion until it is taken over, at
+most an hour's, under 1 MB; an online axis estimate keeps its bounded store).
 
 Samples with a NaN or infinite value (dropouts) are accepted: the orientation filters skip
 them, the heading filter counts them as windows without information, and the outputs of that
