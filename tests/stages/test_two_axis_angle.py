@@ -133,3 +133,24 @@ def test_the_joint_fit_is_the_minimum_of_the_profile():
     assert abs(0.5 * (fp - fm) / h / ((fp + fm - 2 * f0) / h**2)) < math.radians(0.02)
     formal = math.degrees(1.0 / math.sqrt((fp + fm - 2 * f0) / h**2))
     assert std >= formal * 0.8  # the curvature's std (the spread and quarters only add)
+
+
+@pytest.mark.parametrize("given_deg", [30.0, 35.123, 152.0])
+def test_the_estimate_at_the_searchs_edge_is_seen_whatever_the_rounding(monkeypatch, given_deg):
+    # joint_fit clamps cos θ to the bound's cosine; acos of it is the bound only to rounding
+    # (not bit-equal for edges below ~55° or above ~150°): the edge, and the refusal of an
+    # angle the motion contradicts, must not hang on a bit (kept with a warning before)
+    rad = math.radians(given_deg)
+    joint = TwoAxisJoint((1.0, 0.0, 0.0), (math.cos(rad), math.sin(rad), 0.0))
+    theta0 = math.acos(joint.c0)
+    span = math.radians(ta.MAX_SEARCH_DEG)
+    for edge in (max(theta0 - span, 0.01), min(theta0 + span, math.pi - 0.01)):
+        clamped = math.acos(math.cos(edge))  # what joint_fit returns at the bound
+        quarters = [clamped] * ta.PARTS
+
+        def fit(pieces, first, bounds, scale, coarse, at=clamped, qs=quarters):
+            return at, 0.2, qs, []
+
+        monkeypatch.setattr(ta, "joint_fit", fit)
+        angle, _ = ta.angle_from_pieces(joint, [], 1.0, None, 1.0, 10.0)
+        assert angle.contradicted and "contradicts" in angle.reason

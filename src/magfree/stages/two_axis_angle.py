@@ -74,6 +74,7 @@ AGREE_STD = 2.0
 # (errors 40–117°); DIODEM's real joints at most 12.8° off the nominal 90° (offline 77.2° ±
 # 4.8°; causally after 37 s 78.4° ± 0.7°, quarters 78–79°: hence the edge, not the std alone)
 CONTRADICT_STD = 5.0
+EDGE_TOLERANCE = 1e-9  # rad: an estimate this close to a bound of the search is at its edge
 
 
 @dataclass(frozen=True)
@@ -363,7 +364,9 @@ def angle_from_pieces(
     est, given = math.degrees(theta), math.degrees(theta0)
     out = {"given_deg": given, "estimate_deg": est, "std_deg": std}
     off = est - given
-    edge = theta in (lo, hi)
+    # at the search's edge: joint_fit clamps cos θ to the bound's cosine, and acos of it is
+    # the bound to rounding only (not bit-equal for edges below ~55° or above ~150°)
+    edge = min(abs(theta - lo), abs(theta - hi)) < EDGE_TOLERANCE
     # the given angle contradicted: the estimate at the search's edge (MAX_SEARCH_DEG from
     # it) and either far beyond its std or every quarter beyond max_change on the same side
     side = [math.degrees(f) - given for f in fits]
@@ -398,7 +401,7 @@ def angle_from_pieces(
             f"than the {max_std_deg:g}° accepted; {why}"
         )
         return AxesAngle(angle_deg=given, reason=reason, **out), tracks
-    if abs(est - given) > max_change_deg or theta in (lo, hi):
+    if abs(est - given) > max_change_deg or edge:
         reason = (
             f"the estimate from the motion, {est:.1f}° ± {std:.2f}°, is more than "
             f"{max_change_deg:g}° from it: check the axes"
