@@ -5,8 +5,8 @@ in plain Python, :meth:`HingeTracker.update_batch` runs it for a chunk with the 
 vectorised, and :func:`magfree.track` with ``causal=True`` is ``update_batch`` on the whole
 recording. The output at sample k depends only on samples up to k; memory is bounded by one
 heading window, whatever the length of the stream (a two-axis joint whose angle between the
-axes is being estimated keeps 10 numbers per second of motion until it is taken over, about
-3 MB an hour; an online axis estimate keeps its bounded store).
+axes is being estimated keeps 128 bytes per second of motion until it is taken over, at
+most an hour's, under 1 MB; an online axis estimate keeps its bounded store).
 
 Samples with a NaN or infinite value (dropouts) are accepted: the orientation filters skip
 them, the heading filter counts them as windows without information, and the outputs of that
@@ -432,7 +432,7 @@ class HingeTracker:
             self._online.after_sample(self.n, stepwise=True)
         if self._fit is not None:
             self._note(self._fit.add_one(self.residual, self.n))
-        if self._angle_open is not None and not self._angle_open.active:
+        if self._angle_open is not None and self._angle_open.news:
             self._angle_news()
         return q
 
@@ -444,9 +444,14 @@ class HingeTracker:
                 quality.warn(message)
 
     def _angle_news(self) -> None:
-        """The angle between the axes taken over, or contradicted by the motion: said once."""
-        self._angle_open = None
-        self._note(angle_note(self._heading) or "")
+        """The angle between the axes taken over, contradicted by the motion, or estimated
+        too far from the given one: said once each."""
+        assert self._angle_open is not None
+        note = angle_note(self._heading) or ""
+        self._angle_open.news = False
+        if not self._angle_open.active:
+            self._angle_open = None
+        self._note(note)
 
     def _track_sample(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
@@ -598,7 +603,7 @@ class HingeTracker:
         self.last_chunk = chunk
         if self._fit is not None:
             self._note(self._fit.add(chunk.residual, self.n - n))
-        if self._angle_open is not None and not self._angle_open.active:
+        if self._angle_open is not None and self._angle_open.news:
             self._angle_news()
         if n:
             self.quat_rel = chunk.quat_rel[-1]
