@@ -27,12 +27,15 @@ The rule, for one ``(N, 3)`` signal in its declared unit (judged in SI: rad/s, m
    of ``da/dt`` is deg/s — this catches slow motion recorded in deg/s, whose magnitudes look
    like rad/s (:func:`gyro_scale`); read as deg/s, ``k`` in 15..1000 is rad/s. ``k`` in
    −10..−0.2 over 10 s or more (fit ≥ 5 %) is a left-handed frame: two axes swapped, or one
-   axis's sign flipped, in the gyroscope or the accelerometer columns.
+   axis's sign flipped. An accelerometer turned against its gyroscope (a 3×3 fit explaining
+   ``da/dt`` far better than ``k``) is refused (:mod:`magfree.inputs.frame`).
 5. **Dead sensor** — an accelerometer whose median norm is below 0.5 m/s² (no gravity), or a
-   sensor whose gyroscope and accelerometer are both constant in every sample, is refused.
+   channel constant in every sample (the sensor, its gyroscope, its accelerometer, one axis).
+6. **Frozen runs** — identical rows (all six channels) for 0.25 s and 10 samples or more: the
+   repeats are dropouts, warned with the spans (:mod:`magfree.inputs.frozen`).
 
-Steps 2–4 are the *unit check* (``check=False`` leaves them out: ``--no-unit-check``); steps 1
-and 5 always apply.
+Steps 2–4 and 6 are the *unit check* (``check=False`` leaves them out: ``--no-unit-check``);
+steps 1 and 5 always apply. Step 4's frame test refuses (``ValueError``) in the library too.
 """
 
 from __future__ import annotations
@@ -45,6 +48,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import quality
+from .frame import FRAME_MIN_S, frame_message, gyro_frame
+from .frozen import frozen_message, frozen_rows, frozen_runs
 from .quality import warn
 
 FloatArray = NDArray[np.float64]
@@ -307,29 +312,48 @@ def check_unit(
 
 
 def check_alive(gyr: ArrayLike, acc: ArrayLike, name: str, min_samples: int = 10) -> None:
-    """Refuse a sensor whose gyroscope and accelerometer ``(N, 3)`` are constant in every
-    (finite) sample: a frozen or disconnected sensor (real sensors always show noise).
+    """Refuse a sensor with a channel of its gyroscope or accelerometer ``(N, 3)`` constant in
+    every (finite) sample: a frozen or disconnected sensor, a dead gyroscope or accelerometer
+    next to a live one, or a dead axis (a column of zeros). Real sensors always show noise.
 
     Raises
     ------
     ValueError
-        ``"<name>: gyroscope and accelerometer are constant ..."``.
+        ``"<name>: ... constant in all ... samples"``, naming the channels.
     """
     g = np.asarray(gyr, dtype=np.float64)
     a = np.asarray(acc, dtype=np.float64)
     head = np.hstack((g[:64], a[:64]))
     head = head[np.isfinite(head).all(axis=1)]
-    if len(head) > 1 and (head != head[0]).any():  # the usual case, decided on the first rows
-        return
-    ok = np.isfinite(_peak(g) + _peak(a))
+    if len(head) > 1 and (head != head[0]).any(axis=0).all():  # the usual case: every channel
+        return  # varies in the first rows
+    with np.errstate(invalid="ignore"):  # NaN rows compare False: left out
+        ok = (_peak(g) <= FULL_SCALE["gyr"]) & (_peak(a) <= FULL_SCALE["acc"])  # (step 1's)
     if int(ok.sum()) < min_samples:
         return
-    g, a = g[ok], a[ok]
-    if np.all(g == g[0]) and np.all(a == a[0]):
+    x = np.hstack((g[ok], a[ok]))
+    constant = np.all(x == x[0], axis=0)  # (6,) channels with one value throughout
+    if not constant.any():
+        return
+    n = len(x)
+    if constant.all():
         raise ValueError(
-            f"{name}: gyroscope and accelerometer are constant in all {len(g)} samples "
-            f"(gyr {g[0].tolist()}, acc {a[0].tolist()}): a dead or disconnected sensor"
+            f"{name}: gyroscope and accelerometer are constant in all {n} samples "
+            f"(gyr {x[0, :3].tolist()}, acc {x[0, 3:].tolist()}): a dead or disconnected sensor"
         )
+    for part, other, cols in (("gyroscope", "accelerometer", slice(0, 3)),
+                              ("accelerometer", "gyroscope", slice(3, 6))):  # fmt: skip
+        if constant[cols].all():
+            raise ValueError(
+                f"{name}: the {part} is constant in all {n} samples ({x[0, cols].tolist()}) "
+                f"while the {other} changes: a dead {part}"
+            )
+    c = int(np.flatnonzero(constant)[0])
+    part = "gyroscope" if c < 3 else "accelerometer"
+    raise ValueError(
+        f"{name}: the {part}'s {'xyz'[c % 3]} axis is {x[0, c]:g} in all {n} samples while its "
+        "other axes change: a dead axis or a column not filled"
+    )
 
 
 DEG_AS_RAD_SCALE = (0.005, 0.1)  # k of deg/s read as rad/s (1/57 = 0.0175, with a margin)
@@ -396,7 +420,9 @@ def check_gyro_scale(
     converted from the declared ``unit``) turns 57 times faster or slower than the gravity
     direction of ``acc`` (m/s²) says: deg/s read as rad/s, or rad/s read as deg/s
     (``flags``, ``header``: as for :func:`check_unit`); or, over 10 s or more, the opposite
-    way (``k`` near −1): a left-handed frame (axes swapped, a sign flipped)."""
+    way (``k`` near −1): a left-handed frame (axes swapped, a sign flipped). An
+    accelerometer whose axes are turned against the gyroscope's (:func:`gyro_frame`) raises
+    ``ValueError`` whatever ``strict``."""
     k, r2 = gyro_scale(gyr, acc, rate)
     mirrored = MIRRORED_SCALE[0] <= k <= MIRRORED_SCALE[1] and r2 >= MIRRORED_MIN_FIT
     if mirrored and len(gyr) >= MIRRORED_MIN_S * rate:
@@ -412,6 +438,10 @@ def check_gyro_scale(
         return
     band = DEG_AS_RAD_SCALE if unit == "rad/s" else RAD_AS_DEG_SCALE
     if not (band[0] <= k <= band[1] and r2 >= MIN_FIT):
+        if len(gyr) >= FRAME_MIN_S * rate:
+            fit = gyro_frame(gyr, acc, rate, SMOOTH)
+            if fit is not None and fit.turned:  # refused in the library too: not a unit
+                raise ValueError(frame_message(fit, name, flags))
         return
     j = UnitCheck(
         "gyr",
@@ -448,7 +478,13 @@ def screen_sensor(
     judged = judge_unit(gyr, "gyr", "rad/s", check)
     bad_g = check_unit(gyr, "gyr", "rad/s", f"gyr{sensor}", check=check, rate=rate, judged=judged)
     bad_a = check_unit(acc, "acc", "m/s^2", f"acc{sensor}", check=check, rate=rate)
-    gyr, acc = as_dropouts(gyr, acc, bad_g | bad_a)
+    bad = bad_g | bad_a
+    if check:
+        spans = frozen_runs(gyr, acc, rate)
+        if spans:
+            warn(frozen_message(f"sensor {sensor} (gyr{sensor}, acc{sensor})", spans, rate))
+            bad = bad | frozen_rows(spans, len(gyr))
+    gyr, acc = as_dropouts(gyr, acc, bad)
     if check and judged.likely is None:
         check_gyro_scale(gyr, acc, rate, f"gyr{sensor}")
     return gyr, acc

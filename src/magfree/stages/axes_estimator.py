@@ -237,14 +237,53 @@ class HingeAxisEstimator:
         return self._rate_d
 
     def is_converged(self, est: HingeAxes) -> bool:
-        """Whether ``est`` is identifiable with ``axis_std_deg`` ≤ the settings'."""
+        """Whether ``est`` is identifiable with ``axis_std_deg`` ≤ the settings' and rests on
+        at least one full chunk of valid samples (:attr:`converge_samples`).
+
+        Less than a chunk gives the standard deviation neither a spread between chunks nor
+        more than a few 1-s blocks for its floor (``axes_solve._axis_std``): on the first 3 s
+        of DIODEM trial1's soft-tissue seg2–seg3 pair, axes 11° off fit with a slow residual of
+        0.16° and came out with a standard deviation of 0.6° / 1.1°.
+        """
         return bool(
-            est.identifiable and np.max(est.axis_std_deg) <= self.settings.converged_std_deg
+            est.identifiable
+            and np.max(est.axis_std_deg) <= self.settings.converged_std_deg
+            and est.samples_used >= self.converge_samples
         )
+
+    def is_provisional(self, est: HingeAxes, previous: HingeAxes | None) -> bool:
+        """Whether ``est``, not converged, may be tracked with provisionally: only its axis
+        standard deviation stands against it, at most ``provisional_std_deg``, on a full chunk
+        of samples, and ``previous`` (the estimate before it) was such one too, with the same
+        sign pairing and both axes within ``provisional_agreement_deg`` (two estimates that
+        share most of their data agree: a check against an estimate thrown off by a few
+        seconds of motion, not a proof of accuracy). Never with ``provisional_std_deg`` 0, the
+        default."""
+        s = self.settings
+
+        def usable(e: HingeAxes) -> bool:
+            return bool(
+                (e.identifiable or e.imprecise_only)
+                and np.max(e.axis_std_deg) <= s.provisional_std_deg
+                and e.samples_used >= self.converge_samples
+            )
+
+        if previous is None or self.is_converged(est) or not (usable(est) and usable(previous)):
+            return False
+        flip = 1.0 if float(est.axis1 @ previous.axis1) >= 0 else -1.0
+        c1 = float(est.axis1 @ previous.axis1) * flip
+        c2 = float(est.axis2 @ previous.axis2) * flip  # negative: the other sign pairing
+        return min(c1, c2) >= math.cos(math.radians(s.provisional_agreement_deg))
+
+    @property
+    def converge_samples(self) -> int:
+        """Input samples (valid, after settling) the least a converged estimate rests on: one
+        chunk (``AxisSettings.chunk_duration``, rounded to whole decimated samples)."""
+        return self._chunk_len * self._block
 
     @property
     def converged(self) -> bool:
-        """Whether the current estimate is identifiable with ``axis_std_deg`` ≤ the settings'."""
+        """Whether the current estimate has converged (:meth:`is_converged`)."""
         return self.is_converged(self.estimate())
 
     @property
@@ -264,6 +303,11 @@ class HingeAxisEstimator:
         """Chunks completed so far (kept or not): the estimate can change when this grows."""
         self._flush()
         return self._chunk_seq
+
+    @property
+    def capacity_samples(self) -> int:
+        """Decimated samples a full store holds (``max_chunks`` chunks)."""
+        return self.settings.max_chunks * self._chunk_len
 
     @property
     def memory_samples(self) -> int:

@@ -6,7 +6,10 @@ observable (the axis not vertical throughout), the sign pairing is decided
 (``axes_sign.py``), and the two sensors move like the two sides of one hinge (constraint
 residual at most ``max_hinge_residual_deg``). Each failed condition gives one reason; a pair
 that is not a hinge gets that one reason alone, since the others then describe a fit of the
-wrong model.
+wrong model. A refused estimate whose residual is above what a rigid hinge gives
+(``HIGH_RESIDUAL_DEG``) but below that limit says so too: slow robot-like motion recorded by
+sensors of two different recordings, or out of sync by 3 s, fits a hinge to 5–12° (simulated)
+and is refused for its imprecise axes, which alone would blame the motion.
 """
 
 from __future__ import annotations
@@ -23,15 +26,19 @@ if TYPE_CHECKING:
     from .axis_settings import AxisSettings
 
 MIN_RATE_RMS = 0.1  # rad/s: below it (both gyroscopes together) the sensors are taken as still
+# deg: above the constraint residual of rigid and foam-mounted hinges (measured 0.3–3.7°)
+HIGH_RESIDUAL_DEG = 5.0
 
 
 @dataclass(frozen=True)
 class Verdict:
-    """``reasons`` (empty: identifiable), ``certainty`` 0..1 and whether the pair is a hinge."""
+    """``reasons`` (empty: identifiable), ``certainty`` 0..1, whether the pair is a hinge and
+    whether the axis standard deviation is the only reason against the estimate."""
 
     reasons: list[str]
     certainty: float
     hinge_pair: bool
+    imprecise_only: bool = False
 
 
 def verdict(
@@ -75,6 +82,7 @@ def verdict(
             f"{s.min_joint_motion_deg:g}°: a frozen joint, or both sensors on one segment)"
         )
     worst = float(np.max(axis_std_deg))
+    before = len(reasons)
     if not worst <= s.max_std_deg:
         reasons.append(
             f"the motion does not excite the axes enough (axis std {worst:.1f}° > "
@@ -91,6 +99,14 @@ def verdict(
     undecided = sign.source == "undecided"
     if undecided:
         reasons.append(sign.why)
+    # only imprecise, and a fit like a hinge's: a pair that fits to more than rigid hinges do
+    # may be none (slow robot-like motion out of sync fits to 5–12°, below the 12° limit)
+    imprecise_only = (
+        before == 0
+        and len(reasons) == 1
+        and not worst <= s.max_std_deg
+        and residual_deg <= HIGH_RESIDUAL_DEG
+    )
     hinge_pair = not (
         motion_deg >= s.min_joint_motion_deg and residual_deg > s.max_hinge_residual_deg
     )
@@ -103,6 +119,12 @@ def verdict(
             "together"
         ]
         return Verdict(reasons, 0.0, False)
+    if reasons and residual_deg > HIGH_RESIDUAL_DEG:
+        reasons.append(
+            f"the constraint residual {residual_deg:.1f}° is high for a hinge (rigid mounts: "
+            f"< {HIGH_RESIDUAL_DEG:g}°): soft tissue, a joint with more freedom, sensors not on "
+            "the two segments, or files not recorded together"
+        )
     precision = math.exp(-0.5 * (worst / s.certainty_std_deg) ** 2) if np.isfinite(worst) else 0.0
     certainty = (
         precision
@@ -110,7 +132,7 @@ def verdict(
         * _ramp(motion_deg, s.min_joint_motion_deg)
         * (0.5 if undecided else 1.0)
     )
-    return Verdict(reasons, float(certainty), True)
+    return Verdict(reasons, float(certainty), True, imprecise_only)
 
 
 def _ramp(x: float, lo: float) -> float:

@@ -1,22 +1,26 @@
 """The angle between the two axes of a two-axis joint, estimated causally (the data so far).
 
 The causal heading filter (:class:`~magfree.stages.heading_two_axis.CausalTwoAxisHeading`)
-hands each window after the start to :class:`CausalAngle`, which sums the windows to groups
-of ``GROUP_SECONDS`` (the seven :class:`~magfree.stages.two_axis.AngleSums` per group, and
-the filter's δ at the group's end, the first guess of the δ track) and at refresh instants
-runs the offline estimate on them (:func:`~magfree.stages.two_axis_angle.angle_from_pieces`:
+hands each window after the start to :class:`CausalAngle`, which sums the windows to groups of
+``GROUP_SECONDS`` (the seven :class:`~magfree.stages.two_axis.AngleSums` per group, and the
+filter's δ at the group's end, the first guess of the δ track) and at refresh instants runs the
+offline estimate on them (:func:`~magfree.stages.two_axis_angle.angle_from_pieces`:
 Gauss-Newton on the angle and the δ track together, the same checks: std at most
 ``Settings.axes_angle_max_std_deg`` and within ``Settings.axes_angle_max_change_deg`` of the
-given angle). Refresh instants, as the online axis estimate has them
-(:mod:`magfree.tracking.online_axes`), come at intervals that double: the first after
+given angle, and further from it than ``AGREE_STD`` std plus ``CAUSAL_BIAS_DEG``, the causal
+estimate's bias, which its std does not cover). Refresh instants, as the online axis estimate
+has them (:mod:`magfree.tracking.online_axes`), come at intervals that double: the first after
 ``FIRST_SECONDS`` of motion since the start, then ``FIRST_SECONDS``, 2×, 4× ... later, at most
-``MAX_INTERVAL_SECONDS`` apart (7 in the first 10 min, each about 1 ms for 10 min of
-groups). They are counted in windows, so the per-sample and the chunked
-filter refresh at the same window and switch at the same sample. The first estimate that
-passes the checks is taken over once, from the window that ended the refresh on: the filter's
-δ becomes the estimate's track at that instant and the joint's angle the estimate (the samples
-before keep the given angle: nothing in the past changes). Then the groups are dropped and no
-more refreshes come. Memory until then: 10 numbers per second of motion (about 3 MB per hour).
+``MAX_INTERVAL_SECONDS`` apart (7 in the first 10 min, each about 1 ms for 10 min of groups).
+They are counted in windows, so the per-sample and the chunked filter refresh at the same
+window and switch at the same sample. The first estimate that passes the checks is taken over
+once, from the window that ended the refresh on: the filter's δ becomes the estimate's track at
+that instant and the joint's angle the estimate (the samples before keep the given angle:
+nothing in the past changes). Then the groups are dropped and no more refreshes come. Memory
+until then: one row of 8 complex numbers per second of motion (128 bytes; about 0.5 MB per
+hour, up to twice that in the doubling array); after ``MAX_GATHER_SECONDS`` of motion without
+a switch the given angle stays and the groups are dropped, so the memory of a stream of any
+length is bounded (a refresh costs under 1 ms for an hour of groups).
 """
 
 from __future__ import annotations
@@ -37,6 +41,14 @@ Sums7 = tuple[float, complex, complex, complex, float, float, float]
 
 FIRST_SECONDS = 10.0  # the first refresh after this much motion since the start, s
 MAX_INTERVAL_SECONDS = 120.0  # refresh intervals double up to this, s
+# the estimate gathers at most this much motion: the first refresh after it is the last (the
+# given angle kept unless it passes; at most ~1 MB of groups, not growing for ever)
+MAX_GATHER_SECONDS = 3600.0
+# the causal estimate's error that its std does not cover (the online orientations'
+# inclination errors: simulated universal joints read mostly 0.5–1° high, 90.82° ± 0.37° for
+# a given, right 90°): an estimate within AGREE_STD std plus this of the given angle keeps it.
+# Taking over that 2-std "contradiction" made the joint's error 0.4° → 2.7° from 72 s on
+CAUSAL_BIAS_DEG = 1.0
 _FIELDS = ("S1", "S2", "Tp", "Tw", "Upp", "Up", "Uo")
 
 
@@ -73,8 +85,12 @@ class CausalAngle:
     switched : TwoAxisJoint or None
         The joint with the estimated angle, once taken over.
     active : bool
-        Whether windows are still gathered (no switch yet, and the given angle not
-        contradicted); False once it has decided (what it decided is news to say once).
+        Whether windows are still gathered (no switch yet, the given angle not contradicted,
+        and less than ``MAX_GATHER_SECONDS`` of motion gathered); False once it has decided.
+    news : bool
+        Something to say once (the tracker clears it): the decision (taken over, or the given
+        angle contradicted), or the first refresh whose estimate the motion identifies but
+        which lies more than ``max_change_deg`` from the given angle (kept; check the axes).
     """
 
     def __init__(
@@ -91,11 +107,14 @@ class CausalAngle:
         )
         self.switched: TwoAxisJoint | None = None
         self.active = True
+        self.news = False
+        self._far_said = False  # the first identified estimate too far from the given: said
         self._pieces: list[tuple[AngleSums, FloatArray]] = []  # closed at resets
         self._rows = _Rows()  # the groups of the current piece, with δ at the end of each
         self._part = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]  # the partial group
         self._count = 0  # its windows
         self._interval = max(1, round(FIRST_SECONDS / self.coarse.dt_block))  # groups
+        self._last = round(MAX_GATHER_SECONDS / self.coarse.dt_block)  # the last refresh after
         self._groups = 0  # over all pieces
         self._next = self._interval
 
@@ -156,10 +175,13 @@ class CausalAngle:
         Returns δ at this instant with the estimated angle when it passes the checks and is
         taken over (:attr:`switched`, :attr:`angle`), else None (:attr:`angle` says why).
         """
+        if len(self._rows) < 2:  # δ now is of the current piece: it must be in the estimate;
+            # the heading has just started anew (a long dropout): the refresh comes as soon
+            # as the piece has two groups, not a doubled interval later
+            self._next = self._groups + 2 - len(self._rows)
+            return None
         self._interval = min(2 * self._interval, round(MAX_INTERVAL_SECONDS / self.coarse.dt_block))
         self._next = self._groups + self._interval
-        if len(self._rows) < 2:  # δ now is of the current piece: it must be in the estimate
-            return None
         arrays = [*self._pieces, self._rows.piece()]
         last = self.angle.estimate_deg  # the last refresh's: most of the way (NaN: none)
         angle, tracks = angle_from_pieces(
@@ -170,6 +192,7 @@ class CausalAngle:
             self.max_std_deg,
             self.max_change_deg,
             None if math.isnan(last) else math.radians(last),
+            CAUSAL_BIAS_DEG,
         )
         if not angle.estimated:
             why = f"after {seconds:.1f} s: {angle.reason}" if angle.reason else ""
@@ -177,11 +200,18 @@ class CausalAngle:
             if angle.contradicted:  # said once; no more refreshes
                 self._pieces, self._rows = [], _Rows()
                 self.active = False
+                self.news = True
+            elif why and angle.std_deg <= self.max_std_deg and not self._far_said:
+                self.news = self._far_said = True  # identified, but too far: said once
+            if self._groups >= self._last:  # enough motion: the given angle stays, for good
+                self._pieces, self._rows = [], _Rows()
+                self.active = False
             return None
         self.angle = replace(angle, since_s=seconds)
         self.switched = self.joint.with_angle(math.radians(angle.angle_deg))
         self._pieces, self._rows = [], _Rows()
         self.active = False
+        self.news = True
         return float(tracks[-1][-1])
 
 

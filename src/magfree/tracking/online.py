@@ -5,8 +5,8 @@ in plain Python, :meth:`HingeTracker.update_batch` runs it for a chunk with the 
 vectorised, and :func:`magfree.track` with ``causal=True`` is ``update_batch`` on the whole
 recording. The output at sample k depends only on samples up to k; memory is bounded by one
 heading window, whatever the length of the stream (a two-axis joint whose angle between the
-axes is being estimated keeps 10 numbers per second of motion until it is taken over, about
-3 MB an hour; an online axis estimate keeps its bounded store).
+axes is being estimated keeps 128 bytes per second of motion until it is taken over, at
+most an hour's, under 1 MB; an online axis estimate keeps its bounded store).
 
 Samples with a NaN or infinite value (dropouts) are accepted: the orientation filters skip
 them, the heading filter counts them as windows without information, and the outputs of that
@@ -22,7 +22,7 @@ Beside it: ``online_axes`` (the online axis estimate and when to take it over),
 from __future__ import annotations
 
 import math
-from dataclasses import fields
+from dataclasses import fields, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -122,10 +122,14 @@ class HingeTracker:
     n : int
         Samples processed so far.
     screen : magfree.inputs.stream_watch.StreamWatch
-        The input rule: samples beyond any real IMU's full scale are dropouts; the units
-        (deg/s, g, mg) are judged once on the first 10 s and a contradiction is warned about
-        (``MagfreeWarning``), a dead sensor raises ``ValueError``. Replace it to judge
-        otherwise (e.g. ``StreamWatch(rate, strict=True, flags=True)`` to stop instead).
+        The input rule: samples beyond any real IMU's full scale are dropouts, and so are the
+        repeats of a frozen run once it has lasted 0.25 s; the units (deg/s, g, mg) are judged
+        once on the first 10 s and a contradiction is warned about (``MagfreeWarning``); a
+        dead sensor or the same data in both sensors (first 10 s), an accelerometer turned
+        against its gyroscope and, with given axes, files out of sync or axes whose signs do
+        not pair (first 30 s, :mod:`magfree.inputs.pairing`) raise ``ValueError``. Replace it
+        to judge otherwise (e.g. ``StreamWatch(rate, strict=True, flags=True)`` to stop
+        instead).
 
     Examples
     --------
@@ -172,13 +176,22 @@ class HingeTracker:
         self._heading: CausalHeading | CausalTwoAxisHeading | None = None
         self._gaps1 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
         self._gaps2 = dropouts.CausalGaps(self.rate, self.settings.max_bridge_gap)
-        # units and dead sensors judged on the first 10 s; beyond full scale: a dropout
-        self.screen = StreamWatch(self.rate, check=self.settings.check_units)
+        # units and dead sensors judged on the first 10 s, the frame test and (given hinge
+        # axes) the lag on the first 30 s; beyond full scale and frozen runs: dropouts
+        given = None
+        if axis1 is not None and dof == 1:
+            given = (validate.unit_axis(axis1, "axis1"), validate.unit_axis(axis2, "axis2"))
+        self.screen = StreamWatch(self.rate, check=self.settings.check_units, axes=given)
         self._sign = SignContinuity()  # q_rel continues the sign of the last output
         self.n = 0
         self.axes: HingeAxes | None = None
         self.axis1 = self.axis2 = np.full(3, np.nan)
         self._online: OnlineAxes | None = None  # the online axis estimate and its schedule
+        # provisional axes (not converged) in use since this time, s, and the variance of δ
+        # (rad²) their uncertainty causes, added to the filter's in the rating meanwhile
+        self.axes_provisional_since: float | None = None
+        self.axes_converged_at: float | None = None  # time (s) of the first converged estimate
+        self._axes_var = 0.0
         self._estimator: HingeAxisEstimator | None = None
         self.axes_refinement: AxesRefinement | None = None  # given axes: their refinement
         self._zero = self.reference_quat_rel  # the pose of joint angle 0 (None: hinge frames')
@@ -236,8 +249,15 @@ class HingeTracker:
 
     @property
     def axes_converged(self) -> bool:
-        """Whether axes are in use: given, or estimated and converged."""
-        return self._heading is not None
+        """Whether axes are in use: given, or estimated and converged (not provisional)."""
+        return self._heading is not None and self.axes_provisional_since is None
+
+    @property
+    def axes_provisional(self) -> bool:
+        """Whether the axes in use are a provisional estimate (not converged yet): the output
+        is there, its rating includes the heading uncertainty the axes cause
+        (``AxisSettings.provisional_std_deg``)."""
+        return self.axes_provisional_since is not None
 
     def axes_status(self) -> str:
         """One line: where the online axis estimate stands (why it has not converged); with
@@ -246,7 +266,9 @@ class HingeTracker:
             return self.axes_refinement.summary()
         if self._online is None:
             return "axes given"
-        return self._online.status(self.n, self.axes_converged, self.axes)
+        return self._online.status(
+            self.n, self.axes_converged, self.axes, self.axes_provisional_since
+        )
 
     @property
     def joint_angles(self) -> FloatArray | None:
@@ -293,11 +315,21 @@ class HingeTracker:
             self._heading.set_hinge(self._hinge)
         self._alpha_ref = self._hinge.reference_angle(self._zero)
 
-    def _take_axes(self, result: HingeAxes, converged: bool) -> None:
-        """An online estimate taken over: tracked with from now on if it has converged."""
+    def _take_axes(self, result: HingeAxes, converged: bool, provisional: bool) -> None:
+        """An online estimate taken over: tracked with from now on if it has converged, or
+        provisionally if it may be and no converged estimate has been in use."""
         self.axes = result
         if converged:
             self._use_axes(result.axis1, result.axis2)
+            if self.axes_converged_at is None:
+                self.axes_converged_at = self.n / self.rate
+            self.axes_provisional_since = None
+            self._axes_var = 0.0
+        elif provisional and (self._heading is None or self.axes_provisional):
+            self._use_axes(result.axis1, result.axis2)
+            if self.axes_provisional_since is None:
+                self.axes_provisional_since = self.n / self.rate
+            self._axes_var = math.radians(result.heading_std_deg) ** 2
 
     # --- one sample ---------------------------------------------------------------------------
 
@@ -315,14 +347,22 @@ class HingeTracker:
             rad/s and m/s² in the sensor frames. A NaN value marks a dropout.
         """
         f64 = np.float64
-        g1 = np.asarray(gyr1, f64)
-        a1 = np.asarray(acc1, f64)
-        g2 = np.asarray(gyr2, f64)
-        a2 = np.asarray(acc2, f64)
+        # contiguous: VQF's step takes no strided row (a row of a Fortran-ordered array,
+        # e.g. pandas' .values, is one)
+        g1 = np.ascontiguousarray(gyr1, f64)
+        a1 = np.ascontiguousarray(acc1, f64)
+        g2 = np.ascontiguousarray(gyr2, f64)
+        a2 = np.ascontiguousarray(acc2, f64)
         if not (g1.shape == a1.shape == g2.shape == a2.shape == (3,)):
             validate.one_sample(g1, a1, g2, a2)
-        if not self.screen.done:
-            self.screen.add(g1, a1, g2, a2)
+        screen = self.screen
+        if screen.pending:
+            screen.add(g1, a1, g2, a2)
+        if screen.inputs:  # the repeats of a frozen run that has lasted 0.25 s: dropouts
+            if screen.frozen_one(1, g1, a1):
+                g1 = a1 = _NAN3
+            if screen.frozen_one(2, g2, a2):
+                g2 = a2 = _NAN3
         return self._update_checked(g1, a1, g2, a2)
 
     def _update_checked(
@@ -337,7 +377,7 @@ class HingeTracker:
             self._online.after_sample(self.n, stepwise=True)
         if self._fit is not None:
             self._note(self._fit.add_one(self.residual, self.n))
-        if self._angle_open is not None and not self._angle_open.active:
+        if self._angle_open is not None and self._angle_open.news:
             self._angle_news()
         return q
 
@@ -349,9 +389,14 @@ class HingeTracker:
                 quality.warn(message)
 
     def _angle_news(self) -> None:
-        """The angle between the axes taken over, or contradicted by the motion: said once."""
-        self._angle_open = None
-        self._note(angle_note(self._heading) or "")
+        """The angle between the axes taken over, contradicted by the motion, or estimated
+        too far from the given one: said once each."""
+        assert self._angle_open is not None
+        note = angle_note(self._heading) or ""
+        self._angle_open.news = False
+        if not self._angle_open.active:
+            self._angle_open = None
+        self._note(note)
 
     def _track_sample(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
@@ -420,7 +465,8 @@ class HingeTracker:
         delta = math.atan2(math.sin(x), math.cos(x))
         self.heading_offset = delta
         self.heading_variance = P
-        self.rating = rating_from_variance(P, self._heading_params)  # a float here
+        # a float here; with provisional axes, δ is also as uncertain as the axes make it
+        self.rating = rating_from_variance(P + self._axes_var, self._heading_params)
         return delta
 
     # --- a chunk of samples -------------------------------------------------------------------
@@ -458,11 +504,17 @@ class HingeTracker:
         }
         n = validate.same_length(arrays)
         g1, a1, g2, a2 = arrays.values()
-        if not self.screen.done:
-            self.screen.add(g1, a1, g2, a2)
-        # samples beyond any real IMU's full scale: dropouts
-        g1, a1 = plausibility.as_dropouts(g1, a1, self.screen.beyond_full_scale(g1, a1))
-        g2, a2 = plausibility.as_dropouts(g2, a2, self.screen.beyond_full_scale(g2, a2))
+        screen = self.screen
+        if screen.pending:
+            screen.add(g1, a1, g2, a2)
+        # samples beyond any real IMU's full scale, and frozen runs: dropouts
+        bad1 = screen.beyond_full_scale(g1, a1)
+        bad2 = screen.beyond_full_scale(g2, a2)
+        if screen.inputs:
+            bad1 |= screen.frozen(1, g1, a1)
+            bad2 |= screen.frozen(2, g2, a2)
+        g1, a1 = plausibility.as_dropouts(g1, a1, bad1)
+        g2, a2 = plausibility.as_dropouts(g2, a2, bad2)
         if n < _FEW_SAMPLES:  # the vectorised flow's set-up costs more than a loop of updates
             return self._batch_by_samples(g1, a1, g2, a2)
         pieces = []
@@ -495,7 +547,7 @@ class HingeTracker:
         self.last_chunk = chunk
         if self._fit is not None:
             self._note(self._fit.add(chunk.residual, self.n - n))
-        if self._angle_open is not None and not self._angle_open.active:
+        if self._angle_open is not None and self._angle_open.news:
             self._angle_news()
         if n:
             self.quat_rel = chunk.quat_rel[-1]
@@ -569,7 +621,12 @@ class HingeTracker:
         if isinstance(h, CausalTwoAxisHeading):
             assert self._two is not None
             return online_two_axis.process(self, h.joint, h, q1, q2, rest, reset1 | reset2)
-        return online_hinge.process(self, self._hinge, h, q1, q2, rest, reset1 | reset2)
+        chunk = online_hinge.process(self, self._hinge, h, q1, q2, rest, reset1 | reset2)
+        if self._axes_var:  # provisional axes: as in _set_heading
+            var = chunk.heading_variance + self._axes_var
+            rating = rating_from_variance(var, self._heading_params)
+            chunk = replace(chunk, rating=np.where(np.isnan(chunk.rating), np.nan, rating))
+        return chunk
 
     def dropout_notes(self) -> list[str]:
         """What was done with dropouts so far, one sentence per sensor that had any."""

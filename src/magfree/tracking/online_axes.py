@@ -6,11 +6,14 @@ the interval doubles, up to ``Settings.axis_refresh_max``, and an estimate that 
 converged sets it back to ``axis_refresh``. At a refresh instant (when the estimator has new
 chunks) an estimate starts on the data so far. ``update()`` advances it one step per sample
 (a pass over the stored chunks), so no call stalls for the whole estimate; when it ends, its
-axes are taken over from the next sample, about 30 samples after the instant (as many as it
-has steps). ``update_batch()`` runs it at once and schedules the takeover at the sample where
-the steps would have ended, so both paths switch axes at the same sample. An estimate still
-running at the next refresh instant is finished and taken over there. An estimate that fails
-(an exception, Ctrl-C) is dropped; the next refresh instant starts another.
+axes are taken over from the next sample. While the store holds few samples, a sample does
+several steps: as many as keep its work within that of one pass over a full store (the most a
+single step costs; a pass costs a fixed overhead, ``_PASS_OVERHEAD``, plus its samples), so an
+early estimate (30–120 steps) is taken over a few samples after its instant instead of up to
+seconds later at low rates. ``update_batch()`` runs it at once and schedules the takeover at
+the sample where the steps would have ended, so both paths switch axes at the same sample. An
+estimate still running at the next refresh instant is finished and taken over there. An
+estimate that fails (an exception, Ctrl-C) is dropped; the next refresh instant starts another.
 """
 
 from __future__ import annotations
@@ -26,6 +29,10 @@ from ..settings import Settings
 from ..stages._steps import Stepwise
 from ..stages.axes import HingeAxes, HingeAxisEstimator
 
+# the fixed cost of one pass over the stored samples, in samples: measured 0.5 ms per pass at
+# 200 samples, 4.3 ms at a full store (12 800), i.e. about 0.3 µs per sample plus 0.5 ms
+_PASS_OVERHEAD = 1600
+
 
 class OnlineAxes:
     """The axis estimator of a tracker and its schedule.
@@ -38,7 +45,9 @@ class OnlineAxes:
         The tracker's settings (``axes``, ``fusion``, ``axis_refresh``, ``axis_refresh_max``,
         ``axis_settle``).
     take : callable
-        ``take(estimate, converged)``, called with each estimate when it is taken over.
+        ``take(estimate, converged, provisional)``, called with each estimate when it is taken
+        over (the axis estimate: ``HingeAxisEstimator.is_converged``, ``is_provisional``; any
+        other estimate: ``settled`` and False).
     estimate : callable, optional
         ``estimate()``: the computation started at each refresh instant, a
         :class:`~magfree.stages._steps.Stepwise` on the estimator's data (default: the axis
@@ -47,7 +56,7 @@ class OnlineAxes:
     settled : callable, optional
         ``settled(result)``: whether a result lets the refresh interval grow (default:
         ``estimator.is_converged``); passed to ``take`` as ``converged``. Only the default
-        estimate warns of a pair that is not a hinge.
+        estimate warns of a pair that is not a hinge, and only it can be provisional.
     unsettled_max : float, optional
         After a result that has not settled the interval goes on doubling, up to this (s),
         instead of going back to ``axis_refresh`` (default None: back to it).
@@ -62,7 +71,7 @@ class OnlineAxes:
         self,
         rate: float,
         settings: Settings,
-        take: Callable[[Any, bool], None],
+        take: Callable[[Any, bool, bool], None],
         estimate: Callable[[], Stepwise[Any]] | None = None,
         settled: Callable[[Any], bool] | None = None,
         unsettled_max: float | None = None,
@@ -88,7 +97,9 @@ class OnlineAxes:
         self._estimate = estimate  # None: the axis estimate
         self._settled = settled or self.estimator.is_converged
         self._said_not_hinge = estimate is not None  # only the axis estimate says it
+        self._last: HingeAxes | None = None  # the axis estimate taken over last
         self._pending: Stepwise[Any] | None = None  # estimate in progress (update)
+        self._per_sample = 1  # its steps per sample
         self.due: tuple[Any, int] | None = None  # its result and takeover sample (batch)
 
     def after_sample(self, n: int, stepwise: bool) -> None:
@@ -112,16 +123,26 @@ class OnlineAxes:
 
     def schedule_pending(self, n: int) -> None:
         """Before a batch: run the estimate in progress to the end, due where update() would
-        have taken it over (one step per sample from the next one)."""
+        have taken it over (its steps per sample from the next one)."""
         if self._pending is not None:
             pending, self._pending = self._pending, None
             calls = pending.run()
-            self.due = (pending.result, n + calls)
+            self.due = (pending.result, n + -(-calls // self._per_sample))
 
-    def status(self, n: int, converged: bool, latest: HingeAxes | None) -> str:
-        """One line: where the estimate stands after ``n`` samples (why it has not converged)."""
+    def status(
+        self, n: int, converged: bool, latest: HingeAxes | None, provisional: float | None = None
+    ) -> str:
+        """One line: where the estimate stands after ``n`` samples (why it has not converged);
+        ``provisional``: the time (s) from which provisional axes are in use, if they are."""
         if converged:
             return f"converged ({latest.method})" if latest is not None else "converged"
+        why = self._why(n, latest)
+        if provisional is None:
+            return why
+        return f"provisional axes in use from {provisional:.1f} s, not converged {why}"
+
+    def _why(self, n: int, latest: HingeAxes | None) -> str:
+        """Why the estimate has not converged after ``n`` samples."""
         secs = n / self.rate
         s = self.estimator.settings
         if latest is None:
@@ -131,6 +152,11 @@ class OnlineAxes:
             )
         if not latest.identifiable:
             return f"after {secs:.1f} s: {latest.message}"
+        if latest.samples_used < self.estimator.converge_samples:
+            return (
+                f"after {secs:.1f} s: {latest.samples_used / self.rate:.1f} s of valid motion "
+                f"used, {s.chunk_duration:g} s needed to converge"
+            )
         std = float(np.max(latest.axis_std_deg))
         return (
             f"after {secs:.1f} s: axis std {std:.1f}° > {s.converged_std_deg:g}° needed to converge"
@@ -144,21 +170,29 @@ class OnlineAxes:
         self._samples_seen = est.samples_used
         self._finish(n)
         steps = est.estimate_steps() if self._estimate is None else self._estimate()
+        # steps per sample: together at most the work of one pass over a full store
+        self._per_sample = max(
+            1, (_PASS_OVERHEAD + est.capacity_samples) // (_PASS_OVERHEAD + est.memory_samples)
+        )
         if stepwise:
             self._pending = steps
-            self._step_pending(n)  # its first step at the sample that started it
+            self._step_pending(n)  # its first steps at the sample that started it
             return
-        calls = steps.run()
-        if calls == 1:
+        samples = -(-steps.run() // self._per_sample)  # samples that update() would step in
+        if samples == 1:
             self._take(steps.result, n)
-        else:  # stepwise, its last step would come calls - 1 samples later
-            self.due = (steps.result, n + calls - 1)
+        else:  # stepwise, its last step would come samples - 1 samples later
+            self.due = (steps.result, n + samples - 1)
 
     def _step_pending(self, n: int) -> None:
-        """One step of the estimate in progress; taken over when it ends."""
+        """This sample's steps of the estimate in progress; taken over when it ends."""
         assert self._pending is not None
         try:
-            done = self._pending.step()
+            done = False
+            for _ in range(self._per_sample):
+                done = self._pending.step()
+                if done:
+                    break
         except BaseException:
             self._pending = None  # dropped: the next refresh instant starts another
             raise
@@ -178,7 +212,11 @@ class OnlineAxes:
 
     def _take(self, result: Any, n: int) -> None:
         converged = self._settled(result)
-        self._take_over(result, converged)
+        provisional = False
+        if self._estimate is None:  # the axis estimate: provisional axes (AxisSettings)
+            provisional = self.estimator.is_provisional(result, self._last)
+            self._last = result
+        self._take_over(result, converged, provisional)
         if converged:
             self._interval = min(2 * self._interval, self._refresh_max)
         elif self._unsettled_max is not None:  # on doubling, to the shorter cap

@@ -49,7 +49,7 @@ def start(tr: HingeTracker) -> None:
     tr._online = OnlineAxes(
         tr.rate,
         longer,
-        lambda ref, settled: take(tr, ref),
+        lambda ref, settled, provisional: take(tr, ref),  # only axis estimates are provisional
         estimate=lambda: steps(tr),
         settled=lambda ref: judged(tr, ref),
         unsettled_max=tr.settings.axis_refresh_max,
