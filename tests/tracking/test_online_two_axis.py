@@ -233,3 +233,51 @@ def test_the_live_tracker_says_once_when_the_angle_estimate_is_too_far_from_the_
         assert "the given 90.0° kept" in far[0] and not tr.axes_angle.estimated
         said.append(far[0])
     assert said[0] == said[1]  # the same refresh, sample by sample and by chunks
+
+
+def _wrong_angle_recording():
+    """A universal joint at 78° between its axes, given as 90° (seed 1): its first 3 s fit
+    the wrong branch of δ clearly (the start's margin 30 on a heading ~170° off)."""
+    from magfree.stages.two_axis import TwoAxisJoint
+
+    r0 = simulate_hinge(duration=40.0, rate=40.0, seed=1, dof=2)
+    truth = TwoAxisJoint(r0.axis1, r0.axis2, r0.quat_rel_zero).with_angle(np.radians(78.0))
+    r = simulate_hinge(
+        duration=40.0, rate=40.0, seed=1, dof=2, quat_rel_zero=tuple(truth.reference_quat_rel)
+    )
+    return r, r0.quat_rel_zero
+
+
+def _error_deg(q, truth):
+    dot = np.clip(np.abs(np.sum(q * truth, axis=1)), 0.0, 1.0)
+    return np.degrees(2.0 * np.arccos(dot))
+
+
+def test_a_start_on_the_wrong_branch_is_restarted_on_the_other_one_and_said():
+    r, given = _wrong_angle_recording()
+    args = (r.rate, r.axis1, r.axis2)
+    settings = magfree.Settings(axes_angle_estimate=False)
+    kw = dict(dof=2, reference_quat_rel=given, settings=settings)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", magfree.MagfreeWarning)
+        res = magfree.track(r.gyr1, r.acc1, r.gyr2, r.acc2, *args, causal=True, **kw)
+        one = magfree.HingeTracker(*args, **kw)
+        q_one = np.array(
+            [one.update(r.gyr1[k], r.acc1[k], r.gyr2[k], r.acc2[k]) for k in range(len(r.t))]
+        )
+        chunked = magfree.HingeTracker(*args, **kw)
+        parts, a = [], 0
+        for size in (100, 7, 133, 1000, 400):  # the restart (at 10.2 s) inside a chunk
+            b = min(len(r.t), a + size)
+            parts.append(chunked.update_batch(r.gyr1[a:b], r.acc1[a:b], r.gyr2[a:b], r.acc2[a:b]))
+            a = b
+    said = [str(w.message) for w in caught if "restarted on the other branch" in str(w.message)]
+    assert len(said) == 3  # track, the per-sample and the chunked tracker: once each
+    assert any("restarted on the other branch" in m for m in res.warnings)
+    assert "restarted on the other branch" in one.notes[-1] and chunked.notes == one.notes
+    q_chunks = np.concatenate(parts)
+    np.testing.assert_allclose(q_one, q_chunks, atol=1e-6, equal_nan=True)
+    np.testing.assert_allclose(q_one, res.quat_rel, atol=1e-6, equal_nan=True)
+    # after the restart the error is what the wrong angle leaves (offline: ~14°), not ~166°
+    late = r.t > 12.0
+    assert _error_deg(res.quat_rel[late], r.quat_rel[late]).mean() < 25.0

@@ -68,6 +68,7 @@ from .heading_two_axis_start import (
     find_start,
     global_minimum,
 )
+from .heading_two_axis_watch import BranchRestart, BranchWatch
 from .two_axis import AngleSums, TwoAxisJoint
 from .two_axis_angle_online import CausalAngle, Sums7, add_sums
 
@@ -249,6 +250,10 @@ class CausalTwoAxisHeading:
     estimated from the windows so far at refresh instants and taken over once
     (:class:`~magfree.stages.two_axis_angle_online.CausalAngle`; :attr:`joint` is then the
     joint with that angle, :attr:`switch_sample` the sample from which it holds).
+
+    After the start the rival branch of δ is tracked beside the filter for a while
+    (:class:`~magfree.stages.heading_two_axis_watch.BranchWatch`); when the windows since the
+    start clearly prefer it, the filter restarts on it (:attr:`restarts`, one per start).
     """
 
     def __init__(
@@ -262,7 +267,10 @@ class CausalTwoAxisHeading:
         self.scale = information_scale(joint, params)
         self.last_observability = np.empty(0)  # |w| of the samples of the last update_batch
         self._check = max(1, round(CHECK_SECONDS / params.dt_block))
+        self._angle_checks = angle
         self.angle = None if angle is None else CausalAngle(joint, params, *angle)
+        self.restarts: list[BranchRestart] = []  # restarts on the other branch, in order
+        self.restart_news = 0  # restarts not yet said by the tracker
         self.switch_sample: int | None = None  # samples fed when the angle was taken over
         self.samples = 0  # samples fed so far
         self.reset()
@@ -277,6 +285,7 @@ class CausalTwoAxisHeading:
         self.x = math.nan
         self.P = INITIAL_VARIANCE
         self.start: HeadingStart | None = None
+        self._watch: BranchWatch | None = None
         self._acc = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]  # summed windows before the start
         self._acc_windows = 0
         self._part = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]  # the partial window's sums
@@ -310,7 +319,11 @@ class CausalTwoAxisHeading:
         c = self.joint.c0
         S1, S2, T = s[0], s[1], s[2] - c * s[3]
         if self.started:
+            before = self.x
             self.x, self.P = ekf_step(self.x, self.P, S1, S2, T, self.scale, self.params.q)
+            if self._watch is not None:
+                U = s[4] - 2.0 * c * s[5] + c * c * s[6]
+                self._watched(self._watch.step(S1, S2, T, U, before, self.x))
             ang = self.angle
             if ang is not None and ang.active and ang.add_window(s, self.x):
                 self._refresh()
@@ -327,6 +340,21 @@ class CausalTwoAxisHeading:
         self.start = st
         if not st.ambiguous:
             self.x, self.P = st.delta, st.variance
+            self._watch = BranchWatch(st, self.params, self.scale)
+
+    def _watched(self, restart: BranchRestart | None) -> None:
+        """After a window of the watch: on a restart the filter takes the rival's track, and
+        the angle estimate starts anew (its groups so far carry the abandoned δ)."""
+        w = self._watch
+        assert w is not None
+        if restart is not None:
+            self.x, self.P = w.x, w.P
+            self.restarts.append(restart)
+            self.restart_news += 1
+            if self.angle is not None and self.angle.active:
+                self.angle = CausalAngle(self.joint, self.params, *self._angle_checks)
+        if not w.active:
+            self._watch = None
 
     def _refresh(self) -> None:
         """The angle estimate at a refresh instant; taken over when it passes."""
@@ -336,6 +364,7 @@ class CausalTwoAxisHeading:
             return
         self.joint = self.angle.switched
         self.scale = information_scale(self.joint, self.params)
+        self._watch = None  # the angle passed its checks on this branch: no more watching
         self.x = delta
         self.switch_sample = self.samples
 
@@ -420,16 +449,35 @@ class CausalTwoAxisHeading:
             i += 1
         pieces = [np.array(xs), np.array(Ps)]
         while i < m:  # one EKF step per window, as _end_window does
-            part = sums.window_range(i, m)
-            x, P = filter_windows(part.at(self.joint.c0), self.scale, self.params, self.x, self.P)
-            i = self._refreshes_in(part, x, i, m)  # where the angle was taken over (else m)
-            pieces += [x[: len(x) - (m - i)], P[: len(P) - (m - i)]]
-            # taken over at window i - 1 (also the chunk's last: i == m)
-            if self.switch_sample == self.samples:  # that window holds the new δ; the rest anew
-                pieces[-2][-1] = self.x
-                self.P = float(pieces[-1][-1])
-            else:
-                self.x, self.P = float(x[-1]), float(P[-1])
+            at = sums.window_range(i, m).at(self.joint.c0)
+            x, P = filter_windows(at, self.scale, self.params, self.x, self.P)
+            found = None if self._watch is None else self._watch.windows(at, self.x, x)
+            if found is None and self._watch is not None and not self._watch.active:
+                self._watch = None  # watched long enough
+            stop = m if found is None else i + found[0]  # the restart's window (else m)
+            if stop > i:
+                part = sums.window_range(i, stop)
+                x, P = x[: stop - i], P[: stop - i]
+                j = self._refreshes_in(part, x, i, stop)  # where the angle was taken over
+                pieces += [x[: len(x) - (stop - j)], P[: len(P) - (stop - j)]]
+                # taken over at window j - 1 (also the last: j == stop)
+                if self.switch_sample == self.samples:  # it holds the new δ; the rest anew
+                    pieces[-2][-1] = self.x
+                    self.P = float(pieces[-1][-1])
+                else:
+                    self.x, self.P = float(x[-1]), float(P[-1])
+                if j < stop or self.switch_sample == self.samples:  # the angle taken over:
+                    # the windows after it filtered anew (the watch ended there)
+                    i = j
+                    continue
+            if found is None:
+                break
+            # window stop: the restart, then the angle estimate's window as in _end_window
+            self._watched(found[1])
+            one = sums.window_range(stop, stop + 1)
+            self._refreshes_in(one, np.array([self.x]), stop, stop + 1)
+            pieces += [np.array([self.x]), np.array([self.P])]
+            i = stop + 1
         x_all = np.concatenate(pieces[0::2])
         P_all = np.concatenate(pieces[1::2])
         tail = n - head - m * B  # samples of the new partial window

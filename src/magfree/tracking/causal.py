@@ -9,7 +9,7 @@ from ..inputs import quality
 from ..settings import Settings
 from ..stages.axes import given_axes
 from ..stages.heading import rating_from_variance
-from . import notes
+from . import notes, online_two_axis
 from .online import HingeTracker
 from .results import TrackResult
 
@@ -71,6 +71,7 @@ def track_causal(
                 "short for the global search of the 2-DoF heading: no output"
             )
         found += notes.heading_starts([start], c.heading_offset, rate, causal=True)
+        found += online_two_axis.restart_notes(tracker)
         angle = tracker.axes_angle
         if angle is not None:  # the causal angle estimate: taken over, or why not
             if angle.contradicted:

@@ -55,6 +55,19 @@ def joint_and_heading(
     return joint, angle, CausalTwoAxisHeading(params, joint, checks)
 
 
+def restart_notes(tr: HingeTracker) -> list[str]:
+    """The restarts of the heading on the other branch of δ so far, one line each."""
+    h = tr._heading
+    return [r.message() for r in h.restarts] if isinstance(h, CausalTwoAxisHeading) else []
+
+
+def _say_restarts(tr: HingeTracker, h: CausalTwoAxisHeading) -> None:
+    """Say the restarts not said yet (live: :attr:`HingeTracker.notes` and a warning)."""
+    while h.restart_news:
+        tr._note(h.restarts[-h.restart_news].message())
+        h.restart_news -= 1
+
+
 def no_output(tr: HingeTracker) -> None:
     """The 2-DoF outputs of a sample without an estimate."""
     tr._angles, tr._middle = _NAN2, _NAN4_T
@@ -76,6 +89,8 @@ def step_one(
     wr, wi, d = joint.measurement_1(t1, t2)
     tr.observability = math.hypot(wr, wi)
     h.update(wr, wi, d + joint.c0, rest)
+    if h.restart_news:
+        _say_restarts(tr, h)
     joint = h.joint  # the angle between the axes may have been taken over at this sample
     tr._set_heading(h.x, h.P)
     if not h.started:  # the global search has not decided yet: no estimate
@@ -122,6 +137,8 @@ def process(
         Ps.append(P)
         counts.append(k)
     x, P, k = np.concatenate(xs), np.concatenate(Ps), np.concatenate(counts)
+    if h.restart_news:
+        _say_restarts(tr, h)
     # δ is constant between window ends: what depends on it alone is computed once per step;
     # before the start it is NaN, and so is eq. (1)
     e = np.repeat(np.exp(0.5j * x), k)
