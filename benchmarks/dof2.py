@@ -18,7 +18,9 @@ the first 5 s of
   the next (no look-ahead: the like-for-like causal comparison);
 - ``middle``: the middle segment, seg3 (resp. seg4) truth relative to S1 against magfree's
   ``quat_middle``; ``mid_floor``: ``R(j1, α)`` with α taken from the truth itself (how far the
-  real middle segment is from a rotation about the nominal axis).
+  real middle segment is from a rotation about the nominal axis);
+- the causal start: when the causal output begins, and whether it was restarted on the other
+  branch of δ (``magfree.stages.heading_two_axis_watch``).
 
 RING is not installable here; its figures in the summary are quoted from issue 15.
 Speed: ``track`` with ``dof=2`` (offline also without the angle estimate) against the hinge
@@ -101,6 +103,9 @@ def run_case(root: Path, imu, omc, offset_s: float, case, use_qmt: bool) -> dict
         "middle": score(off.quat_middle, q_mid),
     }
     row["angle"] = off.axes_angle
+    found = np.isfinite(cau.quat_rel[:, 0])  # the causal start, and a restart on the other branch
+    row["start_c"] = float(np.argmax(found)) / imu.rate if found.any() else float("nan")
+    row["restart_c"] = any("restarted on the other branch" in m for m in cau.warnings)
     joint = TwoAxisJoint(j1, j2)
     alpha_true = joint.angles_and_residual(qt)[0][:, 0]
     row["mid_floor"] = score(joint.quat_middle(alpha_true), q_mid)
@@ -199,6 +204,11 @@ def main(argv: list[str] | None = None) -> int:
             a = r["angle"]
             angle = f"{a.estimate_deg:.2f} ± {a.std_deg:.2f} ({a.method})"
             print(f"| {label} | {r['case']} | {angle} | {cells} |")
+    print("\ncausal start (s; the global search on the first seconds, then watched):")
+    for label, group in rows.items():
+        for r in group:
+            again = ", restarted on the other branch" if r["restart_c"] else ""
+            print(f"  {label} {r['case']}: {r['start_c']:.1f}{again}")
     print("\ngroup means (deg) and the targets of issue 15:")
     for label, group in rows.items():
 
