@@ -253,10 +253,13 @@ def _error_deg(q, truth):
     return np.degrees(2.0 * np.arccos(dot))
 
 
-def test_a_start_on_the_wrong_branch_is_restarted_on_the_other_one_and_said():
+@pytest.mark.parametrize("estimate", [False, True])
+def test_a_start_on_the_wrong_branch_is_restarted_on_the_other_one_and_said(estimate):
     r, given = _wrong_angle_recording()
     args = (r.rate, r.axis1, r.axis2)
-    settings = magfree.Settings(axes_angle_estimate=False)
+    # with the angle estimate on, it starts anew at the restart (its groups held the old δ)
+    settings = magfree.Settings(axes_angle_estimate=estimate)
+    tol = 2e-5 if estimate else 1e-6  # the chunks' filter linearises as the README says
     kw = dict(dof=2, reference_quat_rel=given, settings=settings)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", magfree.MagfreeWarning)
@@ -276,8 +279,8 @@ def test_a_start_on_the_wrong_branch_is_restarted_on_the_other_one_and_said():
     assert any("restarted on the other branch" in m for m in res.warnings)
     assert "restarted on the other branch" in one.notes[-1] and chunked.notes == one.notes
     q_chunks = np.concatenate(parts)
-    np.testing.assert_allclose(q_one, q_chunks, atol=1e-6, equal_nan=True)
-    np.testing.assert_allclose(q_one, res.quat_rel, atol=1e-6, equal_nan=True)
+    np.testing.assert_allclose(q_one, q_chunks, atol=tol, equal_nan=True)
+    np.testing.assert_allclose(q_one, res.quat_rel, atol=tol, equal_nan=True)
     # after the restart the error is what the wrong angle leaves (offline: ~14°), not ~166°
     late = r.t > 12.0
     assert _error_deg(res.quat_rel[late], r.quat_rel[late]).mean() < 25.0
