@@ -16,7 +16,9 @@ differ (:mod:`magfree.stages.two_axis`):
    polynomial of order 2, so it has at most two local minima). The start is *ambiguous* when
    the rival minimum (or, with one minimum, the maximum) is not clearly deeper: the stretch is
    lengthened, and when no stretch decides, the outcome says so
-   (:attr:`HeadingStart.ambiguous`) — the caller refuses to track.
+   (:attr:`HeadingStart.ambiguous`) — the caller refuses to track. Causally the start is
+   watched for a while: the rival minimum tracked beside the filter, which restarts on it
+   when the data clearly prefer it (``heading_two_axis_watch.py``).
 4. **Filter**: the same random walk, Kalman step, RTS smoother and rating as the hinge
    (``heading_filter.py``: :func:`~magfree.stages.heading_filter.kalman_step`,
    :func:`~magfree.stages.heading_filter.kalman_filter`,
