@@ -30,7 +30,9 @@ shared machine counts the other jobs too).
 
 The table's ``axes angle`` is the angle between the axes estimated from the motion (± its
 std, and whether it was used, ``magfree.stages.two_axis_angle``); ``off_nominal`` is the
-offline error with the given (nominal) angle, ``Settings(axes_angle_estimate=False)``.
+offline error with the given (nominal) angle, ``Settings(axes_angle_estimate=False)``, and
+``off_given`` the offline error with the given axes (not refined from the motion,
+``Settings(axes_refine=False)``; ``magfree.stages.two_axis_refine``).
 """
 
 from __future__ import annotations
@@ -65,6 +67,7 @@ CLOCK = time.process_time
 COLUMNS = (
     "floor",
     "off_nominal",
+    "off_given",
     "offline",
     "off_proj",
     "qmt",
@@ -89,11 +92,14 @@ def run_case(root: Path, imu, omc, offset_s: float, case, use_qmt: bool) -> dict
     off = magfree.track(g1, a1, g2, a2, imu.rate, axis1=j1, axis2=j2, dof=2)
     nominal = magfree.Settings(axes_angle_estimate=False)
     off_nom = magfree.track(g1, a1, g2, a2, imu.rate, j1, j2, dof=2, settings=nominal)
+    given = magfree.Settings(axes_refine=False)
+    off_given = magfree.track(g1, a1, g2, a2, imu.rate, j1, j2, dof=2, settings=given)
     cau = magfree.track(g1, a1, g2, a2, imu.rate, axis1=j1, axis2=j2, dof=2, causal=True)
     row = {
         "case": f"{a}-{b}",
         "floor": score(evaluate.oracle_quat_rel(off.quat1, off.quat2, qt)),
         "off_nominal": score(off_nom.quat_rel),
+        "off_given": score(off_given.quat_rel),
         "offline": score(off.quat_rel),
         "off_proj": score(off.quat_rel_joint),
         "floor_c": score(evaluate.oracle_quat_rel(cau.quat1, cau.quat2, qt)),
@@ -101,6 +107,7 @@ def run_case(root: Path, imu, omc, offset_s: float, case, use_qmt: bool) -> dict
         "middle": score(off.quat_middle, q_mid),
     }
     row["angle"] = off.axes_angle
+    row["refinement"] = off.axes_refinement
     joint = TwoAxisJoint(j1, j2)
     alpha_true = joint.angles_and_residual(qt)[0][:, 0]
     row["mid_floor"] = score(joint.quat_middle(alpha_true), q_mid)
@@ -199,6 +206,15 @@ def main(argv: list[str] | None = None) -> int:
             a = r["angle"]
             angle = f"{a.estimate_deg:.2f} ± {a.std_deg:.2f} ({a.method})"
             print(f"| {label} | {r['case']} | {angle} | {cells} |")
+    print("\naxes refined from the motion (offline, magfree.stages.two_axis_refine):")
+    for label, group in rows.items():
+        for r in group:
+            f = r["refinement"]
+            m, sd = f.moved_deg, f.std_deg
+            print(
+                f"  {label} {r['case']}: moved {m[0]:.2f}°, {m[1]:.2f}° ± {sd[0]:.2f}°, "
+                f"{sd[1]:.2f}° ({f.method}) {f.reason}"
+            )
     print("\ngroup means (deg) and the targets of issue 15:")
     for label, group in rows.items():
 

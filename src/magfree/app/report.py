@@ -186,7 +186,7 @@ def _axes_line(result: TrackResult) -> str:
     if ax is None or ax.method == "given":
         how = "given"
         if ref is not None and ref.refined:
-            how = ref.summary().replace("hinge axes ", "given, ")
+            how = ref.summary().replace("hinge axes ", "given, ").replace("joint axes ", "given, ")
         elif ref is not None and ref.reason:
             how = f"given (not refined: {ref.reason})"
     else:

@@ -98,6 +98,9 @@ class AxesRefinement:
         Online: the time of the input (s from the first sample) from which refined axes are
         used (later refreshes may refine them further; the figures above are the latest);
         else when this check was made. NaN offline.
+    dof : int
+        1: hinge axes; 2: the axes of a two-axis joint (:mod:`magfree.stages.two_axis_refine`,
+        offline only).
     """
 
     axis1: FloatArray
@@ -115,6 +118,11 @@ class AxesRefinement:
     agrees: bool = False
     online: bool = False
     time_s: float = math.nan
+    dof: int = 1
+
+    @property
+    def _name(self) -> str:
+        return "hinge axes" if self.dof == 1 else "joint axes"
 
     @property
     def method(self) -> str:
@@ -126,12 +134,12 @@ class AxesRefinement:
         if self.refined:
             m, s = self.moved_deg, self.std_deg
             return (
-                f"hinge axes refined from the motion{self._when()}: axis1 "
+                f"{self._name} refined from the motion{self._when()}: axis1 "
                 f"moved {m[0]:.2f}°, axis2 {m[1]:.2f}° (± {s[0]:.2f}°, {s[1]:.2f}°)"
             )
         if self.reason:
-            return f"hinge axes: the given ones kept ({self.reason})"
-        return "hinge axes: the given ones (not refined)"
+            return f"{self._name}: the given ones kept ({self.reason})"
+        return f"{self._name}: the given ones (not refined)"
 
     def _when(self) -> str:
         if not self.online:
@@ -145,7 +153,7 @@ class AxesRefinement:
         A motion that merely does not identify the axes is no warning (:attr:`reason` says
         why, and the output metadata records it)."""
         if self.contradicted:
-            return f"hinge axes: the given ones kept ({self.reason})"
+            return f"{self._name}: the given ones kept ({self.reason})"
         if self.refined and np.max(self.moved_deg - np.maximum(0.5, 3 * self.std_deg)) > 0:
             return self.summary() + "; tracked with the refined axes"
         return ""

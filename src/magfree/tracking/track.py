@@ -33,6 +33,7 @@ from ..stages.heading_two_axis import HeadingStart
 from ..stages.hinge import Hinge
 from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle, estimate_axes_angle, given_angle
+from ..stages.two_axis_refine import refine_two_axes
 from . import notes
 from .causal import track_causal
 from .continuity import SignContinuity
@@ -268,7 +269,12 @@ def track(
             raise ValueError(angle.refusal())
         model = two
         found.append(angle.message())
-    for i, (a, b) in enumerate(segments):
+
+    def track_heading() -> None:
+        for i, (a, b) in enumerate(segments):
+            _segment_heading(i, a, b)
+
+    def _segment_heading(i: int, a: int, b: int) -> None:
         if method == "9d":
             delta[a:b] = 0.0
         elif method == "6d":
@@ -280,6 +286,19 @@ def track(
             delta[a:b], var[a:b], observability[a:b] = d, v, obs
             if start is not None:
                 starts.append(start)
+
+    track_heading()
+    if two is not None and method == "kc" and settings.axes_refine:
+        # the given axes refined on the track (stages.two_axis_refine); tracked again if used
+        refinement, new, angle = _refine_two_axes(q1, q2, delta, rate, two, params, settings, angle)
+        found.append(refinement.message())
+        if new is not None:
+            model = two = new
+            measured[:] = [
+                h2.measure_segment(q1[a:b], q2[a:b], two, params, rest[a:b]) for a, b in segments
+            ]
+            starts.clear()
+            track_heading()
     if method == "kc" and two is not None:
         found += notes.heading_starts(starts, delta, rate, causal)
     q_rel = model.relative_orientation(q1, q2, np.nan_to_num(delta))  # eq. (1)
@@ -325,6 +344,36 @@ def _refine_axes(
     return axes_refine.refine_axes(
         est, j1, j2, settings.axes_refine_max_std_deg, settings.axes_refine_max_change_deg
     )
+
+
+def _refine_two_axes(
+    q1: FloatArray,
+    q2: FloatArray,
+    delta: FloatArray,
+    rate: float,
+    joint: TwoAxisJoint,
+    params: HeadingParams,
+    settings: Settings,
+    angle: AxesAngle,
+) -> tuple[AxesRefinement, TwoAxisJoint | None, AxesAngle]:
+    """The given 2-DoF axes refined on the track at ``delta`` (the angle between them too,
+    unless the user gave it), the joint to track again with when they are used (None: keep
+    ``joint``) and the angle record (the refined angle, when used)."""
+    fixed = settings.axes_angle_deg is not None
+    refinement, c0, std = refine_two_axes(
+        q1, q2, delta, rate, joint.axis1, joint.axis2, joint.c0, params,
+        settings.axes_refine_max_std_deg, settings.axes_refine_max_change_deg, fixed,
+    )  # fmt: skip
+    if not refinement.refined:
+        return refinement, None, angle
+    theta = math.acos(float(np.clip(c0, -1.0, 1.0)))
+    new = TwoAxisJoint(refinement.axis1, refinement.axis2, joint.reference_quat_rel)
+    if not fixed:  # the angle refined with the axes: it is the one used
+        deg = math.degrees(theta)
+        angle = dataclasses.replace(
+            angle, angle_deg=deg, estimate_deg=deg, std_deg=std, estimated=True, reason=""
+        )
+    return refinement, new.with_angle(theta), angle
 
 
 def _axes_angle(
