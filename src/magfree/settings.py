@@ -98,7 +98,10 @@ class Settings:
         default True); offline on the whole recording, causally at the online schedule's
         refresh instants (``axis_refresh`` apart, the interval doubling after each, on to
         about 17 min) once the estimate passes the same checks. The joint angle's zero stays
-        the pose the given axes define. False keeps the given axes.
+        the pose the given axes define. False keeps the given axes. Two-axis joint
+        (``dof=2``), offline only: both axes and the angle between them refined with the δ
+        track, by the same rules (:mod:`magfree.stages.two_axis_refine`); causal tracking keeps
+        the given axes.
     axes_refine_max_std_deg : float
         The refined axes are used when their standard deviation (with the scatter of the
         recording's quarters) is at most this, deg (default 1, as for the angle between the

@@ -90,8 +90,8 @@ def axes_metadata(result: TrackResult) -> dict[str, object]:
 
 
 def axes_refinement_metadata(ref: AxesRefinement) -> dict[str, object]:
-    """A hinge's given axes and their refinement from the motion: which were used, how far
-    the refinement moved them, why not used."""
+    """A hinge's (or two-axis joint's) given axes and their refinement from the motion: which
+    were used, how far the refinement moved them, why not used."""
     out: dict[str, object] = {"axes_refined": bool(ref.refined)}
     if ref.refined or np.isfinite(ref.moved_deg).all():
         out["axes_given"] = {"axis1_S1": _vector(ref.given1), "axis2_S2": _vector(ref.given2)}

@@ -229,16 +229,19 @@ def refine_two_axes(
     q_group = params.q * GROUP_SECONDS / params.dt_block
     j1, j2, c, std, cov, held = _fit(data, g1, g2, c0, q_group, info, max_std_deg, fix_angle)
     spread, worst = np.zeros(2), np.full(2, np.nan)
+    blind = 0  # parts that cannot check a direction the whole recording identifies
     if held < 5:
         for part in np.array_split(np.arange(data.m), PARTS):
             sub = data.part(np.isin(data.group, part))
             p1, p2, _, _, _, part_held = _fit(sub, j1, j2, c, q_group, info, max_std_deg, fix_angle)
+            if part_held > held:  # confirms nothing: the motion of that part does not suffice
+                blind += 1
+                continue
             d = np.array([angle_deg(j1, p1), angle_deg(j2, p2)])
-            if part_held > held:  # a part that cannot check some direction confirms nothing
-                d = np.full(2, np.inf)
             spread += d * d
             worst = np.fmax(worst, d)
-    scatter = np.sqrt(spread / (PARTS - 1)) / math.sqrt(PARTS)
+    seen = PARTS - blind
+    scatter = np.sqrt(spread / (seen - 1)) / math.sqrt(seen) if seen > 1 else np.zeros(2)
     std = np.hypot(std, scatter)
     moved = np.array([angle_deg(g1, j1), angle_deg(g2, j2)])
     out = {
@@ -252,10 +255,16 @@ def refine_two_axes(
     if held == 5:
         why = "the motion does not identify the axes: both sensors need to change inclination"
         return AxesRefinement(**keep, **out, reason=why), c0, math.nan
-    if not np.max(std) <= max_std_deg:
+    if blind or not np.max(std) <= max_std_deg:
+        parts = (
+            f"{blind} of the {PARTS} parts of the recording do not identify them on their own"
+            if blind
+            else f"the {PARTS} parts give axes up to {np.max(worst):.1f}° apart"
+        )
         why = (
-            f"the motion does not identify the axes: refined {est}, more than the "
-            f"{max_std_deg:g}° accepted ({_parts(worst)})"
+            f"the motion does not identify the axes: refined {est}, but {parts} (the joint "
+            f"does not fit fixed axes throughout: play, or sensors that move on the segments; "
+            f"at most {max_std_deg:g}° accepted)"
         )
         return AxesRefinement(**keep, **out, reason=why), c0, math.nan
     if np.max(moved) > max_change_deg:
@@ -275,10 +284,3 @@ def refine_two_axes(
     angle_std = math.degrees(std_c / math.sqrt(max(1.0 - c * c, 1e-12)))
     refined = AxesRefinement(axis1=j1, axis2=j2, given1=g1, given2=g2, dof=2, refined=True, **out)
     return refined, c, angle_std
-
-
-def _parts(worst: FloatArray) -> str:
-    """What the quarters showed, for the reason."""
-    if not np.isfinite(worst).all():
-        return f"not every one of the {PARTS} parts identifies the axes on its own"
-    return f"the {PARTS} parts give axes up to {np.max(worst):.1f}° apart"

@@ -191,8 +191,10 @@ class TrackResult(JointOutputs):
         their refinement from the motion (``estimate1``, ``estimate2``, ``moved_deg`` and
         ``std_deg`` per axis), whether it was used (``refined``, ``method``; ``reason`` says
         why not). ``axis1``/``axis2`` above are the axes used; the joint angle's zero stays
-        the given axes' (:mod:`magfree.stages.axes_refine`). None with estimated axes, for
-        ``dof=2`` and the baselines.
+        the given axes' (:mod:`magfree.stages.axes_refine`). ``dof=2`` offline: the two axes
+        of the joint refined with the angle between them (``dof == 2``,
+        :mod:`magfree.stages.two_axis_refine`; :attr:`axes_angle` then holds the refined
+        angle). None with estimated axes, for ``dof=2`` causal and the baselines.
     """
 
     heading_std: FloatArray
