@@ -102,6 +102,8 @@ def test_the_refined_angle_is_the_one_used_unless_the_user_gave_it(rec):
     assert f.refined and angle.estimated and not angle.reason
     assert abs(angle.angle_deg - 90.0) < 0.3  # the simulated joint's axes are 90° apart
     assert angle.estimate_deg == angle.angle_deg and 0 < angle.std_deg < 0.5
+    said = [w for w in res.warnings if w.startswith("angle between the joint axes")]
+    assert all(f"{angle.angle_deg:.2f}°" in w for w in said)  # not the first estimate's words
     off = _track(rec, a1, a2, settings=magfree.Settings(axes_refine=False)).axes_angle
     assert abs(off.estimate_deg - 90.0) > abs(angle.angle_deg - 90.0)  # tilted axes: farther
     given = _track(rec, a1, a2, settings=magfree.Settings(axes_angle_deg=88.0))

@@ -290,9 +290,13 @@ def track(
     track_heading()
     if two is not None and method == "kc" and settings.axes_refine:
         # the given axes refined on the track (stages.two_axis_refine); tracked again if used
+        first = angle
         refinement, new, angle = _refine_two_axes(q1, q2, delta, rate, two, params, settings, angle)
         found.append(refinement.message())
         if new is not None:
+            if angle is not first:  # the refined angle replaces the first estimate's words
+                found.remove(first.message())
+                found.append(angle.message())
             model = two = new
             measured[:] = [
                 h2.measure_segment(q1[a:b], q2[a:b], two, params, rest[a:b]) for a, b in segments
