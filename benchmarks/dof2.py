@@ -32,7 +32,10 @@ The table's ``axes angle`` is the angle between the axes estimated from the moti
 std, and whether it was used, ``magfree.stages.two_axis_angle``); ``off_nominal`` is the
 offline error with the given (nominal) angle, ``Settings(axes_angle_estimate=False)``, and
 ``off_given`` the offline error with the given axes (not refined from the motion,
-``Settings(axes_refine=False)``; ``magfree.stages.two_axis_refine``).
+``Settings(axes_refine=False)``; ``magfree.stages.two_axis_refine``). Below the table, per case,
+the refinement and the fixed axes that best fit the optical truth itself (its residual and the
+quarters' scatter: how well the real joint fits one two-axis joint with fixed axes; the truth
+is in the marker frames, so any IMU-to-marker misalignment enters the estimate's distance).
 """
 
 from __future__ import annotations
@@ -44,12 +47,15 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import least_squares
 
 import magfree
+from magfree import quat
 from magfree.evaluation import evaluate
 from magfree.inputs.quality import MagfreeWarning
 from magfree.io.diodem import read_diodem
 from magfree.sim.simulate import simulate_hinge
+from magfree.stages.axes_sign import angle_deg
 from magfree.stages.two_axis import TwoAxisJoint
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -108,6 +114,12 @@ def run_case(root: Path, imu, omc, offset_s: float, case, use_qmt: bool) -> dict
     }
     row["angle"] = off.axes_angle
     row["refinement"] = off.axes_refinement
+    row["truth_fit"] = truth_axes(qt, np.array(j1), np.array(j2))
+    f = off.axes_refinement
+    row["truth_fit_vs_estimate"] = (
+        angle_deg(row["truth_fit"][0], f.estimate1),
+        angle_deg(row["truth_fit"][1], f.estimate2),
+    )
     joint = TwoAxisJoint(j1, j2)
     alpha_true = joint.angles_and_residual(qt)[0][:, 0]
     row["mid_floor"] = score(joint.quat_middle(alpha_true), q_mid)
@@ -120,6 +132,43 @@ def run_case(root: Path, imu, omc, offset_s: float, case, use_qmt: bool) -> dict
         )
         row["qmt_c"] = score(q) if q is not None else None
     return row
+
+
+def truth_axes(q_truth: np.ndarray, j1: np.ndarray, j2: np.ndarray, parts: int = 4):
+    """The fixed axes that best fit the optical truth itself (``j1 · R_k j2 = cos θ``, least
+    squares from the nominal axes): ``(axis1, axis2, angle_deg, rms_deg, quarters_deg)``, the
+    residual's RMS (deg of ``cos``) and the largest angle between a quarter's fit and the
+    whole's per axis: how far the real joint is from one two-axis joint with fixed axes."""
+    ok = np.isfinite(q_truth).all(axis=1)
+    R = quat.to_matrix(q_truth[ok][::4])
+
+    def basis(j):
+        u = np.cross(j, np.eye(3)[int(np.argmin(np.abs(j)))])
+        u /= np.linalg.norm(u)
+        return np.column_stack((u, np.cross(j, u)))
+
+    e1, e2 = basis(j1), basis(j2)
+
+    def axes(p):
+        a1, a2 = j1 + e1 @ p[:2], j2 + e2 @ p[2:4]
+        return a1 / np.linalg.norm(a1), a2 / np.linalg.norm(a2)
+
+    def fit(Rs, p0):
+        def res(p):
+            a1, a2 = axes(p)
+            return np.einsum("i,kij,j->k", a1, Rs, a2) - p[4]
+
+        sol = least_squares(res, p0)
+        return sol.x, res(sol.x)
+
+    p, r = fit(R, np.zeros(5))
+    a1, a2 = axes(p)
+    worst = np.zeros(2)
+    for rs in np.array_split(R, parts):
+        b1, b2 = axes(fit(rs, p)[0])
+        worst = np.maximum(worst, [angle_deg(a1, b1), angle_deg(a2, b2)])
+    rms = float(np.degrees(np.sqrt(np.mean(r * r))))
+    return a1, a2, float(np.degrees(np.arccos(np.clip(p[4], -1, 1)))), rms, worst
 
 
 def _speed_inputs(imu, minutes: float):
@@ -214,6 +263,14 @@ def main(argv: list[str] | None = None) -> int:
             print(
                 f"  {label} {r['case']}: moved {m[0]:.2f}°, {m[1]:.2f}° ± {sd[0]:.2f}°, "
                 f"{sd[1]:.2f}° ({f.method}) {f.reason}"
+            )
+            t1, t2, ang, rms, worst = r["truth_fit"]
+            tv = r["truth_fit_vs_estimate"]
+            print(
+                f"    the axes fitting the optical truth itself: {angle_deg(t1, f.given1):.2f}°, "
+                f"{angle_deg(t2, f.given2):.2f}° off nominal, {ang:.2f}° apart, residual "
+                f"{rms:.2f}° RMS, quarters up to {worst[0]:.2f}°, {worst[1]:.2f}° apart; the "
+                f"estimate {tv[0]:.2f}°, {tv[1]:.2f}° from them"
             )
     print("\ngroup means (deg) and the targets of issue 15:")
     for label, group in rows.items():
