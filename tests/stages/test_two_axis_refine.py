@@ -115,3 +115,20 @@ def test_causal_keeps_the_given_axes(rec):
     a1, a2 = tilted(rec.axis1, 3.0, 1), tilted(rec.axis2, 3.0, 2)
     res = _track(rec, a1, a2, causal=True)
     assert res.axes_refinement is None or not res.axes_refinement.refined
+
+
+def test_a_dropout_splits_the_track_and_the_axes_are_still_refined(rec):
+    """A gap longer than the bridge: δ starts anew after it, the random walk does not link
+    the two pieces, and the refinement still finds the true axes."""
+    gyr2, acc2 = rec.gyr2.copy(), rec.acc2.copy()
+    gap = slice(int(50 * rec.rate), int(60 * rec.rate))  # 10 s
+    gyr2[gap] = np.nan
+    acc2[gap] = np.nan
+    a1, a2 = tilted(rec.axis1, 3.0, 1), tilted(rec.axis2, 3.0, 2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        res = magfree.track(rec.gyr1, rec.acc1, gyr2, acc2, rec.rate, a1, a2, dof=2)
+    f = res.axes_refinement
+    assert f.refined
+    assert angle_deg(f.axis1, rec.axis1) < 0.5 and angle_deg(f.axis2, rec.axis2) < 0.5
+    assert np.isnan(res.quat_rel[gap]).all()

@@ -64,21 +64,35 @@ def _turn(j: FloatArray, e: FloatArray, step: FloatArray) -> FloatArray:
 
 
 class _Data:
-    """The thinned samples of one recording: ``R_k`` ``(K, 3, 3)``, ``z1_k`` ``(K, 3)`` and
-    each sample's group ``(K,)``."""
+    """The thinned samples of one recording: ``R_k`` ``(K, 3, 3)``, ``z1_k`` ``(K, 3)``, each
+    sample's group (its second, ``(K,)``), piece (the segment of the tracker, whose δ starts
+    anew after a gap, ``(K,)``) and δ ``(K,)``."""
 
     def __init__(
-        self, R: FloatArray, z1: FloatArray, group: NDArray[np.int64], delta: FloatArray
+        self,
+        R: FloatArray,
+        z1: FloatArray,
+        group: NDArray[np.int64],
+        piece: NDArray[np.int64],
+        delta: FloatArray,
     ) -> None:
-        self.R, self.z1, self.delta = R, z1, delta
-        _, self.group = np.unique(group, return_inverse=True)
-        self.m = int(self.group.max()) + 1 if len(group) else 0
+        self.R, self.z1, self.piece, self.delta = R, z1, piece, delta
+        self.second = group
+        keys, self.group = np.unique(np.column_stack((piece, group)), axis=0, return_inverse=True)
+        self.group = self.group.ravel()
+        self.m = len(keys)
         # the tracked δ per group: the random walk's prior is on it plus the corrections
         n = np.bincount(self.group, minlength=self.m)
         self.base = np.bincount(self.group, delta, self.m) / np.maximum(n, 1)
+        # the random walk links consecutive groups of one piece, its variance growing with
+        # the seconds between them; none across pieces (δ starts anew there)
+        same = keys[1:, 0] == keys[:-1, 0]
+        self.link = np.where(same, 1.0 / np.maximum(np.diff(keys[:, 1]), 1), 0.0)
 
     def part(self, keep: NDArray[np.bool_]) -> _Data:
-        return _Data(self.R[keep], self.z1[keep], self.group[keep], self.delta[keep])
+        return _Data(
+            self.R[keep], self.z1[keep], self.second[keep], self.piece[keep], self.delta[keep]
+        )
 
 
 def _fit(
@@ -128,13 +142,14 @@ def _fit(
         H = info * jt.T @ jt
         gt = info * jt.T @ r
         dx = np.diff(data.base + x)
-        gd[:-1] -= dx / q_group
-        gd[1:] += dx / q_group
+        rw = data.link / q_group  # the random walk's information between groups
+        gd[:-1] -= dx * rw
+        gd[1:] += dx * rw
         diag = hd.copy()
-        diag[:-1] += 1 / q_group
-        diag[1:] += 1 / q_group
+        diag[:-1] += rw
+        diag[1:] += rw
         K = np.zeros((2, m))
-        K[0, 1:] = -1 / q_group
+        K[0, 1:] = -rw
         K[1] = diag
         sol = solveh_banded(K, np.column_stack((gd, B)))
         u, W = sol[:, 0], sol[:, 1:]
@@ -176,6 +191,7 @@ def refine_two_axes(
     max_std_deg: float,
     max_change_deg: float,
     fix_angle: bool = False,
+    segments: list[tuple[int, int]] | None = None,
 ) -> tuple[AxesRefinement, float, float]:
     """The given axes of a two-axis joint refined on a tracked recording (module docstring).
 
@@ -198,6 +214,9 @@ def refine_two_axes(
         The acceptance limits of :mod:`magfree.stages.axes_refine`.
     fix_angle : bool
         Keep ``c0`` (the user gave the angle between the axes); only the directions move.
+    segments : list of (start, stop), optional
+        The tracker's segments (sample ranges; δ starts anew in each): the random walk does
+        not link them. One segment when omitted.
 
     Returns
     -------
@@ -217,14 +236,21 @@ def refine_two_axes(
         secs = len(np.unique(group)) * GROUP_SECONDS
         why = f"about {secs:g} s tracked, too little to refine the axes on {PARTS} parts"
         return AxesRefinement(**keep, reason=why), c0, math.nan
+    piece = np.zeros(len(delta), dtype=np.int64)
+    for i, (a, b) in enumerate(segments or []):
+        piece[a:b] = i
+    piece = piece[idx]
     d = np.unwrap(delta[idx])
-    _, inverse, counts = np.unique(group, return_inverse=True, return_counts=True)
+    _, inverse, counts = np.unique(
+        np.column_stack((piece, group)), axis=0, return_inverse=True, return_counts=True
+    )
+    inverse = inverse.ravel()
     base = (np.bincount(inverse, d) / counts)[inverse]  # δ held within a group
     q1 = q_E1_S1[idx]
     # eq. (1) at the group's δ: q_S1_S2 = inverse(q_E1_S1) ⊗ R_z(δ) ⊗ q_E2_S2
     R = quat.to_matrix(quat.multiply(quat.conj(q1), quat.multiply(quat.rot_z(base), q_E2_S2[idx])))
     z1 = quat.rotate(quat.conj(q1), np.array([0.0, 0.0, 1.0]))
-    data = _Data(R, z1, group, base)
+    data = _Data(R, z1, group, piece, base)
     info = params.info_scale * step
     q_group = params.q * GROUP_SECONDS / params.dt_block
     j1, j2, c, std, cov, held = _fit(data, g1, g2, c0, q_group, info, max_std_deg, fix_angle)

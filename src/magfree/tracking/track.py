@@ -291,7 +291,9 @@ def track(
     if two is not None and method == "kc" and settings.axes_refine:
         # the given axes refined on the track (stages.two_axis_refine); tracked again if used
         first = angle
-        refinement, new, angle = _refine_two_axes(q1, q2, delta, rate, two, params, settings, angle)
+        refinement, new, angle = _refine_two_axes(
+            q1, q2, delta, rate, two, params, settings, angle, segments
+        )
         found.append(refinement.message())
         if new is not None:
             if angle is not first:  # the refined angle replaces the first estimate's words
@@ -359,6 +361,7 @@ def _refine_two_axes(
     params: HeadingParams,
     settings: Settings,
     angle: AxesAngle,
+    segments: list[tuple[int, int]],
 ) -> tuple[AxesRefinement, TwoAxisJoint | None, AxesAngle]:
     """The given 2-DoF axes refined on the track at ``delta`` (the angle between them too,
     unless the user gave it), the joint to track again with when they are used (None: keep
@@ -366,7 +369,7 @@ def _refine_two_axes(
     fixed = settings.axes_angle_deg is not None
     refinement, c0, std = refine_two_axes(
         q1, q2, delta, rate, joint.axis1, joint.axis2, joint.c0, params,
-        settings.axes_refine_max_std_deg, settings.axes_refine_max_change_deg, fixed,
+        settings.axes_refine_max_std_deg, settings.axes_refine_max_change_deg, fixed, segments,
     )  # fmt: skip
     if not refinement.refined:
         return refinement, None, angle
