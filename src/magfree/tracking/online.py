@@ -22,7 +22,7 @@ Beside it: ``online_axes`` (the online axis estimate and when to take it over),
 from __future__ import annotations
 
 import math
-from dataclasses import fields, replace
+from functools import partial
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -39,7 +39,15 @@ from ..stages.hinge import Hinge
 from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle
 from ..stages.two_axis_angle_online import CausalAngle
-from . import mounting, notes, online_hinge, online_refine, online_two_axis
+from . import (
+    mounting,
+    notes,
+    online_chunks,
+    online_hinge,
+    online_provisional,
+    online_refine,
+    online_two_axis,
+)
 from .continuity import SignContinuity
 from .fit_watch import FitWatch, angle_note
 from .online_axes import OnlineAxes
@@ -203,7 +211,9 @@ class HingeTracker:
         self._fit: FitWatch | None = None
         self._angle_open: CausalAngle | None = None  # an angle estimate yet to decide
         if axis1 is None:
-            self._online = OnlineAxes(self.rate, self.settings, self._take_axes)
+            self._online = OnlineAxes(
+                self.rate, self.settings, partial(online_provisional.take, self)
+            )
             self._estimator = self._online.estimator
         else:
             self._use_axes(validate.unit_axis(axis1, "axis1"), validate.unit_axis(axis2, "axis2"))
@@ -314,22 +324,6 @@ class HingeTracker:
         else:
             self._heading.set_hinge(self._hinge)
         self._alpha_ref = self._hinge.reference_angle(self._zero)
-
-    def _take_axes(self, result: HingeAxes, converged: bool, provisional: bool) -> None:
-        """An online estimate taken over: tracked with from now on if it has converged, or
-        provisionally if it may be and no converged estimate has been in use."""
-        self.axes = result
-        if converged:
-            self._use_axes(result.axis1, result.axis2)
-            if self.axes_converged_at is None:
-                self.axes_converged_at = self.n / self.rate
-            self.axes_provisional_since = None
-            self._axes_var = 0.0
-        elif provisional and (self._heading is None or self.axes_provisional):
-            self._use_axes(result.axis1, result.axis2)
-            if self.axes_provisional_since is None:
-                self.axes_provisional_since = self.n / self.rate
-            self._axes_var = math.radians(result.heading_std_deg) ** 2
 
     # --- one sample ---------------------------------------------------------------------------
 
@@ -516,7 +510,7 @@ class HingeTracker:
         g1, a1 = plausibility.as_dropouts(g1, a1, bad1)
         g2, a2 = plausibility.as_dropouts(g2, a2, bad2)
         if n < _FEW_SAMPLES:  # the vectorised flow's set-up costs more than a loop of updates
-            return self._batch_by_samples(g1, a1, g2, a2)
+            return online_chunks.by_samples(self, g1, a1, g2, a2)
         pieces = []
         online = self._online
         if online is None:
@@ -533,63 +527,19 @@ class HingeTracker:
                 self.n += b - a
                 a = b
                 online.after_sample(self.n, stepwise=False)
-        if len(pieces) == 1:
-            chunk = pieces[0]
-        else:
-            chunk = StreamChunk(
-                **{
-                    f.name: np.concatenate([getattr(p, f.name) for p in pieces])
-                    for f in fields(StreamChunk)
-                    if isinstance(getattr(pieces[0], f.name), np.ndarray)
-                },
-                mount=pieces[0].mount,
-            )
+        chunk = online_chunks.joined(pieces)
         self.last_chunk = chunk
         if self._fit is not None:
             self._note(self._fit.add(chunk.residual, self.n - n))
         if self._angle_open is not None and self._angle_open.news:
             self._angle_news()
-        if n:
-            self.quat_rel = chunk.quat_rel[-1]
-            self.quat1, self.quat2 = chunk.quat1[-1], chunk.quat2[-1]
-            self.joint_angle = float(chunk.joint_angle[-1])
-            self.residual = float(chunk.residual[-1])
-            self.heading_offset = float(chunk.heading_offset[-1])
-            self.heading_variance = float(chunk.heading_variance[-1])
-            self.rating = float(chunk.rating[-1])
-            if chunk.joint_angles is not None and chunk.quat_middle is not None:
-                self._angles = chunk.joint_angles[-1]
-                self._middle = chunk.quat_middle[-1]
-            if chunk.quat_rel_joint is not None:
-                self.quat_rel_joint = chunk.quat_rel_joint[-1]
-        return chunk.quat_rel
-
-    def _batch_by_samples(
-        self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
-    ) -> FloatArray:
-        """:meth:`update_batch` for a few samples, as that many :meth:`update` calls."""
-        names = [
-            f.name
-            for f in fields(StreamChunk)
-            if f.name != "mount" and getattr(self, f.name, 0) is not None
-        ]
-        rows = []
-        for k in range(len(g1)):
-            self._update_checked(g1[k], a1[k], g2[k], a2[k])
-            rows.append([getattr(self, name) for name in names])
-        columns = zip(*rows, strict=True)
-        chunk = StreamChunk(
-            **{k: np.array(c) for k, c in zip(names, columns, strict=True)},
-            mount=self.settings.mount,
-        )
-        self.last_chunk = chunk
+        online_chunks.hold_last(self, chunk)
         return chunk.quat_rel
 
     def _track_piece(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
     ) -> StreamChunk:
         """The batch flow for samples that all use the same axes."""
-        n = len(g1)
         g1, a1, skip1, reset1 = self._gaps1.bridge(g1, a1)
         g2, a2, skip2, reset2 = self._gaps2.bridge(g2, a2)
         q1, rest1 = self._fusion1.run(g1, a1, skip1, reset1)
@@ -605,28 +555,12 @@ class HingeTracker:
             )
         h = self._heading
         if h is None:  # axes not known yet: no output
-            nan = np.full(n, np.nan)
-            return StreamChunk(
-                quat_rel=np.full((n, 4), np.nan),
-                joint_angle=nan,
-                heading_offset=nan,
-                rating=nan,
-                residual=nan,
-                heading_variance=np.full(n, INITIAL_VARIANCE),
-                quat1=q1,
-                quat2=q2,
-                observability=nan,
-                rest=rest,
-            )
+            return online_chunks.no_output(q1, q2, rest)
         if isinstance(h, CausalTwoAxisHeading):
             assert self._two is not None
             return online_two_axis.process(self, h.joint, h, q1, q2, rest, reset1 | reset2)
         chunk = online_hinge.process(self, self._hinge, h, q1, q2, rest, reset1 | reset2)
-        if self._axes_var:  # provisional axes: as in _set_heading
-            var = chunk.heading_variance + self._axes_var
-            rating = rating_from_variance(var, self._heading_params)
-            chunk = replace(chunk, rating=np.where(np.isnan(chunk.rating), np.nan, rating))
-        return chunk
+        return online_provisional.rating(self, chunk)  # provisional axes: as in _set_heading
 
     def dropout_notes(self) -> list[str]:
         """What was done with dropouts so far, one sentence per sensor that had any."""
