@@ -27,7 +27,7 @@ from functools import partial
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..inputs import dropouts, plausibility, quality, validate
+from ..inputs import dropouts, plausibility, validate
 from ..inputs.stream_watch import StreamWatch
 from ..settings import Settings
 from ..stages import axes_refine, fusion
@@ -44,12 +44,13 @@ from . import (
     notes,
     online_chunks,
     online_hinge,
+    online_notes,
     online_provisional,
     online_refine,
     online_two_axis,
 )
 from .continuity import SignContinuity
-from .fit_watch import FitWatch, angle_note
+from .fit_watch import FitWatch
 from .online_axes import OnlineAxes
 from .results import StreamChunk
 
@@ -205,7 +206,7 @@ class HingeTracker:
         self._zero = self.reference_quat_rel  # the pose of joint angle 0 (None: hinge frames')
         # what the tracker says while it runs, once each (also as MagfreeWarning when
         # warn_notes): the given axes do not fit, the angle between the axes taken over or
-        # contradicted
+        # contradicted, ... (online_notes)
         self.notes: list[str] = []
         self.warn_notes = True
         self._fit: FitWatch | None = None
@@ -369,28 +370,8 @@ class HingeTracker:
             self.quat_rel_joint = mounting.project_one(self)
         if self._online is not None:
             self._online.after_sample(self.n, stepwise=True)
-        if self._fit is not None:
-            self._note(self._fit.add_one(self.residual, self.n))
-        if self._angle_open is not None and self._angle_open.news:
-            self._angle_news()
+        online_notes.after_sample(self)  # the given axes' fit, the angle's news
         return q
-
-    def _note(self, message: str) -> None:
-        """Say ``message`` (once: the callers say each thing once), unless ''."""
-        if message:
-            self.notes.append(message)
-            if self.warn_notes:
-                quality.warn(message)
-
-    def _angle_news(self) -> None:
-        """The angle between the axes taken over, contradicted by the motion, or estimated
-        too far from the given one: said once each."""
-        assert self._angle_open is not None
-        note = angle_note(self._heading) or ""
-        self._angle_open.news = False
-        if not self._angle_open.active:
-            self._angle_open = None
-        self._note(note)
 
     def _track_sample(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
@@ -529,10 +510,7 @@ class HingeTracker:
                 online.after_sample(self.n, stepwise=False)
         chunk = online_chunks.joined(pieces)
         self.last_chunk = chunk
-        if self._fit is not None:
-            self._note(self._fit.add(chunk.residual, self.n - n))
-        if self._angle_open is not None and self._angle_open.news:
-            self._angle_news()
+        online_notes.after_chunk(self, chunk.residual)
         online_chunks.hold_last(self, chunk)
         return chunk.quat_rel
 

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING
 
 from ..stages import axes_refine
 from ..stages.axes_refine import AxesRefinement
+from . import online_notes
 from .online_axes import OnlineAxes
 
 if TYPE_CHECKING:
@@ -95,7 +96,7 @@ def take(tr: HingeTracker, ref: AxesRefinement) -> None:
             why = f"a later check, at {ref.time_s:.1f} s, did not confirm them: {ref.reason}"
             tr.axes_refinement = replace(current, reason=why, contradicted=ref.contradicted)
             if first:
-                tr._note(tr.axes_refinement.summary())
+                online_notes.say(tr, tr.axes_refinement.summary())
         return
     if current.refined:  # refined further: used since the first switch
         ref = replace(ref, time_s=current.time_s)

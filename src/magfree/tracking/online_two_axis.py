@@ -22,6 +22,7 @@ from ..stages.heading_filter import HeadingParams
 from ..stages.heading_two_axis import CausalTwoAxisHeading
 from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle, given_angle
+from . import online_notes
 from .continuity import stretches
 from .results import StreamChunk
 
@@ -64,7 +65,7 @@ def restart_notes(tr: HingeTracker) -> list[str]:
 def _say_restarts(tr: HingeTracker, h: CausalTwoAxisHeading) -> None:
     """Say the restarts not said yet (live: :attr:`HingeTracker.notes` and a warning)."""
     while h.restart_news:
-        tr._note(h.restarts[-h.restart_news].message())
+        online_notes.say(tr, h.restarts[-h.restart_news].message())
         h.restart_news -= 1
 
 
