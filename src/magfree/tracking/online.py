@@ -13,21 +13,22 @@ them, the heading filter counts them as windows without information, and the out
 sample are NaN (``heading_offset`` and ``rating`` stay defined: δ is held).
 
 What a hinge and a two-axis joint each do after the orientations (measurement, heading filter,
-outputs; per sample and per chunk) is in ``online_hinge`` and ``online_two_axis``.
-Beside it: ``online_axes`` (the online axis estimate and when to take it over),
-``online_refine`` (given hinge axes checked against the motion), ``continuity``
+outputs; per sample and per chunk) is in ``online_hinge`` and ``online_two_axis``. Beside it:
+``online_inputs`` (the input rule on a sample or chunk), ``online_axes`` (the online axis
+estimate and when to take it over) with ``online_provisional`` (axes in use before they have
+converged), ``online_refine`` (given hinge axes checked against the motion), ``online_notes``
+(what the tracker says while it runs), ``online_chunks`` (a chunk's record), ``continuity``
 (one quaternion sign across samples and calls), ``results`` (:class:`StreamChunk`).
 """
 
 from __future__ import annotations
 
 import math
-from functools import partial
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..inputs import dropouts, plausibility, validate
+from ..inputs import dropouts, validate
 from ..inputs.stream_watch import StreamWatch
 from ..settings import Settings
 from ..stages import axes_refine, fusion
@@ -41,9 +42,9 @@ from ..stages.two_axis_angle import AxesAngle
 from ..stages.two_axis_angle_online import CausalAngle
 from . import (
     mounting,
-    notes,
     online_chunks,
     online_hinge,
+    online_inputs,
     online_notes,
     online_provisional,
     online_refine,
@@ -58,8 +59,6 @@ FloatArray = NDArray[np.float64]
 
 _NAN4 = np.full(4, np.nan)
 _NAN3 = np.full(3, np.nan)
-_GYR_FULL_SCALE = plausibility.FULL_SCALE["gyr"]
-_ACC_FULL_SCALE = plausibility.FULL_SCALE["acc"]
 # below this many samples update_batch loops over update: the vectorised flow's set-up costs
 # more than the loop (benchmarks/tuning.py)
 _FEW_SAMPLES = 16
@@ -196,8 +195,7 @@ class HingeTracker:
         self.axes: HingeAxes | None = None
         self.axis1 = self.axis2 = np.full(3, np.nan)
         self._online: OnlineAxes | None = None  # the online axis estimate and its schedule
-        # provisional axes (not converged) in use since this time, s, and the variance of δ
-        # (rad²) their uncertainty causes, added to the filter's in the rating meanwhile
+        # provisional axes in use since (s), the variance of δ they add (rad²; online_provisional)
         self.axes_provisional_since: float | None = None
         self.axes_converged_at: float | None = None  # time (s) of the first converged estimate
         self._axes_var = 0.0
@@ -205,25 +203,20 @@ class HingeTracker:
         self.axes_refinement: AxesRefinement | None = None  # given axes: their refinement
         self._zero = self.reference_quat_rel  # the pose of joint angle 0 (None: hinge frames')
         # what the tracker says while it runs, once each (also as MagfreeWarning when
-        # warn_notes): the given axes do not fit, the angle between the axes taken over or
-        # contradicted, ... (online_notes)
+        # warn_notes): the given axes do not fit, the angle taken over, ... (online_notes)
         self.notes: list[str] = []
         self.warn_notes = True
         self._fit: FitWatch | None = None
         self._angle_open: CausalAngle | None = None  # an angle estimate yet to decide
-        if axis1 is None:
-            self._online = OnlineAxes(
-                self.rate, self.settings, partial(online_provisional.take, self)
-            )
-            self._estimator = self._online.estimator
+        if axis1 is None:  # estimated online, provisional until converged (online_provisional)
+            online_provisional.start(self)
         else:
             self._use_axes(validate.unit_axis(axis1, "axis1"), validate.unit_axis(axis2, "axis2"))
             if dof == 1:
                 self.axes_refinement = axes_refine.given(self.axis1, self.axis2)
                 if self.settings.axes_refine:  # the given axes checked online (online_refine)
                     online_refine.start(self)
-            what = "joint axes" if dof == 2 else "hinge axes"
-            self._fit = FitWatch(self.rate, notes.fit_limit(self.settings, dof), what)
+            self._fit = online_notes.fit_watch(self.rate, self.settings, dof)
         self.quat_rel: FloatArray = _NAN4.copy()
         self.quat1: FloatArray = _NAN4.copy()
         self.quat2: FloatArray = _NAN4.copy()
@@ -341,23 +334,7 @@ class HingeTracker:
         gyr1, acc1, gyr2, acc2 : (3,) array-like
             rad/s and m/s² in the sensor frames. A NaN value marks a dropout.
         """
-        f64 = np.float64
-        # contiguous: VQF's step takes no strided row (a row of a Fortran-ordered array,
-        # e.g. pandas' .values, is one)
-        g1 = np.ascontiguousarray(gyr1, f64)
-        a1 = np.ascontiguousarray(acc1, f64)
-        g2 = np.ascontiguousarray(gyr2, f64)
-        a2 = np.ascontiguousarray(acc2, f64)
-        if not (g1.shape == a1.shape == g2.shape == a2.shape == (3,)):
-            validate.one_sample(g1, a1, g2, a2)
-        screen = self.screen
-        if screen.pending:
-            screen.add(g1, a1, g2, a2)
-        if screen.inputs:  # the repeats of a frozen run that has lasted 0.25 s: dropouts
-            if screen.frozen_one(1, g1, a1):
-                g1 = a1 = _NAN3
-            if screen.frozen_one(2, g2, a2):
-                g2 = a2 = _NAN3
+        g1, a1, g2, a2 = online_inputs.sample(self.screen, gyr1, acc1, gyr2, acc2)
         return self._update_checked(g1, a1, g2, a2)
 
     def _update_checked(
@@ -378,16 +355,7 @@ class HingeTracker:
     ) -> FloatArray:
         """The flow of one sample (dropouts, fusion, δ, eq. 1, outputs): sets the attributes."""
         h = self._heading
-        # one sum of a sensor's 6 values is finite only if all are (NaN and ±inf propagate)
-        l1, m1, l2, m2 = g1.tolist(), a1.tolist(), g2.tolist(), a2.tolist()
-        ok1 = math.isfinite(sum(l1) + sum(m1))
-        ok2 = math.isfinite(sum(l2) + sum(m2))
-        if not (ok1 and ok2):
-            validate.no_infinite(g1, a1, g2, a2)
-        if ok1 and (max(map(abs, l1)) > _GYR_FULL_SCALE or max(map(abs, m1)) > _ACC_FULL_SCALE):
-            ok1 = not self.screen.beyond_full_scale(g1[None], a1[None])[0]  # a dropout
-        if ok2 and (max(map(abs, l2)) > _GYR_FULL_SCALE or max(map(abs, m2)) > _ACC_FULL_SCALE):
-            ok2 = not self.screen.beyond_full_scale(g2[None], a2[None])[0]
+        ok1, ok2 = online_inputs.usable(self.screen, g1, a1, g2, a2)
         g1, a1, skip1, reset1 = self._gaps1.bridge_one(g1, a1, ok1)
         g2, a2, skip2, reset2 = self._gaps2.bridge_one(g2, a2, ok2)
         if reset1 or reset2:
@@ -471,25 +439,8 @@ class HingeTracker:
         gyr1, acc1, gyr2, acc2 : (n, 3) array-like
             rad/s and m/s² in the sensor frames; rows with a NaN value are dropouts.
         """
-        arrays = {
-            "gyr1": validate.vectors(gyr1, "gyr1", "rad/s", allow_nan=True, allow_all_nan=True),
-            "acc1": validate.vectors(acc1, "acc1", "m/s²", allow_nan=True, allow_all_nan=True),
-            "gyr2": validate.vectors(gyr2, "gyr2", "rad/s", allow_nan=True, allow_all_nan=True),
-            "acc2": validate.vectors(acc2, "acc2", "m/s²", allow_nan=True, allow_all_nan=True),
-        }
-        n = validate.same_length(arrays)
-        g1, a1, g2, a2 = arrays.values()
-        screen = self.screen
-        if screen.pending:
-            screen.add(g1, a1, g2, a2)
-        # samples beyond any real IMU's full scale, and frozen runs: dropouts
-        bad1 = screen.beyond_full_scale(g1, a1)
-        bad2 = screen.beyond_full_scale(g2, a2)
-        if screen.inputs:
-            bad1 |= screen.frozen(1, g1, a1)
-            bad2 |= screen.frozen(2, g2, a2)
-        g1, a1 = plausibility.as_dropouts(g1, a1, bad1)
-        g2, a2 = plausibility.as_dropouts(g2, a2, bad2)
+        g1, a1, g2, a2 = online_inputs.chunk(self.screen, gyr1, acc1, gyr2, acc2)
+        n = len(g1)
         if n < _FEW_SAMPLES:  # the vectorised flow's set-up costs more than a loop of updates
             return online_chunks.by_samples(self, g1, a1, g2, a2)
         pieces = []

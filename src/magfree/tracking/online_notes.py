@@ -19,12 +19,20 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..inputs import quality
-from .fit_watch import angle_note
+from ..settings import Settings
+from . import notes
+from .fit_watch import FitWatch, angle_note
 
 if TYPE_CHECKING:
     from .online import HingeTracker
 
 FloatArray = NDArray[np.float64]
+
+
+def fit_watch(rate: float, settings: Settings, dof: int) -> FitWatch:
+    """The live watch of given axes (``dof`` 1: hinge, 2: two-axis joint) at ``rate`` Hz."""
+    what = "joint axes" if dof == 2 else "hinge axes"
+    return FitWatch(rate, notes.fit_limit(settings, dof), what)
 
 
 def say(tr: HingeTracker, message: str) -> None:

@@ -14,16 +14,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from functools import partial
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..stages.axes import HingeAxes
 from ..stages.heading import rating_from_variance
+from .online_axes import OnlineAxes
 from .results import StreamChunk
 
 if TYPE_CHECKING:
     from .online import HingeTracker
+
+
+def start(tr: HingeTracker) -> None:
+    """Set up ``tr``'s online axis estimate: ``tr._online`` (the schedule, handing over to
+    :func:`take`) and ``tr._estimator``."""
+    tr._online = OnlineAxes(tr.rate, tr.settings, partial(take, tr))
+    tr._estimator = tr._online.estimator
 
 
 def take(tr: HingeTracker, result: HingeAxes, converged: bool, provisional: bool) -> None:
