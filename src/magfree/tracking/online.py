@@ -13,21 +13,22 @@ them, the heading filter counts them as windows without information, and the out
 sample are NaN (``heading_offset`` and ``rating`` stay defined: δ is held).
 
 What a hinge and a two-axis joint each do after the orientations (measurement, heading filter,
-outputs; per sample and per chunk) is in ``online_hinge`` and ``online_two_axis``.
-Beside it: ``online_axes`` (the online axis estimate and when to take it over),
-``online_refine`` (given hinge axes checked against the motion), ``continuity``
+outputs; per sample and per chunk) is in ``online_hinge`` and ``online_two_axis``. Beside it:
+``online_inputs`` (the input rule on a sample or chunk), ``online_axes`` (the online axis
+estimate and when to take it over) with ``online_provisional`` (axes in use before they have
+converged), ``online_refine`` (given hinge axes checked against the motion), ``online_notes``
+(what the tracker says while it runs), ``online_chunks`` (a chunk's record), ``continuity``
 (one quaternion sign across samples and calls), ``results`` (:class:`StreamChunk`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import fields, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..inputs import dropouts, plausibility, quality, validate
+from ..inputs import dropouts, validate
 from ..inputs.stream_watch import StreamWatch
 from ..settings import Settings
 from ..stages import axes_refine, fusion
@@ -39,9 +40,18 @@ from ..stages.hinge import Hinge
 from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle
 from ..stages.two_axis_angle_online import CausalAngle
-from . import mounting, notes, online_hinge, online_refine, online_two_axis
+from . import (
+    mounting,
+    online_chunks,
+    online_hinge,
+    online_inputs,
+    online_notes,
+    online_provisional,
+    online_refine,
+    online_two_axis,
+)
 from .continuity import SignContinuity
-from .fit_watch import FitWatch, angle_note
+from .fit_watch import FitWatch
 from .online_axes import OnlineAxes
 from .results import StreamChunk
 
@@ -49,8 +59,6 @@ FloatArray = NDArray[np.float64]
 
 _NAN4 = np.full(4, np.nan)
 _NAN3 = np.full(3, np.nan)
-_GYR_FULL_SCALE = plausibility.FULL_SCALE["gyr"]
-_ACC_FULL_SCALE = plausibility.FULL_SCALE["acc"]
 # below this many samples update_batch loops over update: the vectorised flow's set-up costs
 # more than the loop (benchmarks/tuning.py)
 _FEW_SAMPLES = 16
@@ -187,8 +195,7 @@ class HingeTracker:
         self.axes: HingeAxes | None = None
         self.axis1 = self.axis2 = np.full(3, np.nan)
         self._online: OnlineAxes | None = None  # the online axis estimate and its schedule
-        # provisional axes (not converged) in use since this time, s, and the variance of δ
-        # (rad²) their uncertainty causes, added to the filter's in the rating meanwhile
+        # provisional axes in use since (s), the variance of δ they add (rad²; online_provisional)
         self.axes_provisional_since: float | None = None
         self.axes_converged_at: float | None = None  # time (s) of the first converged estimate
         self._axes_var = 0.0
@@ -196,23 +203,20 @@ class HingeTracker:
         self.axes_refinement: AxesRefinement | None = None  # given axes: their refinement
         self._zero = self.reference_quat_rel  # the pose of joint angle 0 (None: hinge frames')
         # what the tracker says while it runs, once each (also as MagfreeWarning when
-        # warn_notes): the given axes do not fit, the angle between the axes taken over or
-        # contradicted
+        # warn_notes): the given axes do not fit, the angle taken over, ... (online_notes)
         self.notes: list[str] = []
         self.warn_notes = True
         self._fit: FitWatch | None = None
         self._angle_open: CausalAngle | None = None  # an angle estimate yet to decide
-        if axis1 is None:
-            self._online = OnlineAxes(self.rate, self.settings, self._take_axes)
-            self._estimator = self._online.estimator
+        if axis1 is None:  # estimated online, provisional until converged (online_provisional)
+            online_provisional.start(self)
         else:
             self._use_axes(validate.unit_axis(axis1, "axis1"), validate.unit_axis(axis2, "axis2"))
             if dof == 1:
                 self.axes_refinement = axes_refine.given(self.axis1, self.axis2)
                 if self.settings.axes_refine:  # the given axes checked online (online_refine)
                     online_refine.start(self)
-            what = "joint axes" if dof == 2 else "hinge axes"
-            self._fit = FitWatch(self.rate, notes.fit_limit(self.settings, dof), what)
+            self._fit = online_notes.fit_watch(self.rate, self.settings, dof)
         self.quat_rel: FloatArray = _NAN4.copy()
         self.quat1: FloatArray = _NAN4.copy()
         self.quat2: FloatArray = _NAN4.copy()
@@ -315,22 +319,6 @@ class HingeTracker:
             self._heading.set_hinge(self._hinge)
         self._alpha_ref = self._hinge.reference_angle(self._zero)
 
-    def _take_axes(self, result: HingeAxes, converged: bool, provisional: bool) -> None:
-        """An online estimate taken over: tracked with from now on if it has converged, or
-        provisionally if it may be and no converged estimate has been in use."""
-        self.axes = result
-        if converged:
-            self._use_axes(result.axis1, result.axis2)
-            if self.axes_converged_at is None:
-                self.axes_converged_at = self.n / self.rate
-            self.axes_provisional_since = None
-            self._axes_var = 0.0
-        elif provisional and (self._heading is None or self.axes_provisional):
-            self._use_axes(result.axis1, result.axis2)
-            if self.axes_provisional_since is None:
-                self.axes_provisional_since = self.n / self.rate
-            self._axes_var = math.radians(result.heading_std_deg) ** 2
-
     # --- one sample ---------------------------------------------------------------------------
 
     def update(
@@ -346,23 +334,7 @@ class HingeTracker:
         gyr1, acc1, gyr2, acc2 : (3,) array-like
             rad/s and m/s² in the sensor frames. A NaN value marks a dropout.
         """
-        f64 = np.float64
-        # contiguous: VQF's step takes no strided row (a row of a Fortran-ordered array,
-        # e.g. pandas' .values, is one)
-        g1 = np.ascontiguousarray(gyr1, f64)
-        a1 = np.ascontiguousarray(acc1, f64)
-        g2 = np.ascontiguousarray(gyr2, f64)
-        a2 = np.ascontiguousarray(acc2, f64)
-        if not (g1.shape == a1.shape == g2.shape == a2.shape == (3,)):
-            validate.one_sample(g1, a1, g2, a2)
-        screen = self.screen
-        if screen.pending:
-            screen.add(g1, a1, g2, a2)
-        if screen.inputs:  # the repeats of a frozen run that has lasted 0.25 s: dropouts
-            if screen.frozen_one(1, g1, a1):
-                g1 = a1 = _NAN3
-            if screen.frozen_one(2, g2, a2):
-                g2 = a2 = _NAN3
+        g1, a1, g2, a2 = online_inputs.sample(self.screen, gyr1, acc1, gyr2, acc2)
         return self._update_checked(g1, a1, g2, a2)
 
     def _update_checked(
@@ -375,44 +347,15 @@ class HingeTracker:
             self.quat_rel_joint = mounting.project_one(self)
         if self._online is not None:
             self._online.after_sample(self.n, stepwise=True)
-        if self._fit is not None:
-            self._note(self._fit.add_one(self.residual, self.n))
-        if self._angle_open is not None and self._angle_open.news:
-            self._angle_news()
+        online_notes.after_sample(self)  # the given axes' fit, the angle's news
         return q
-
-    def _note(self, message: str) -> None:
-        """Say ``message`` (once: the callers say each thing once), unless ''."""
-        if message:
-            self.notes.append(message)
-            if self.warn_notes:
-                quality.warn(message)
-
-    def _angle_news(self) -> None:
-        """The angle between the axes taken over, contradicted by the motion, or estimated
-        too far from the given one: said once each."""
-        assert self._angle_open is not None
-        note = angle_note(self._heading) or ""
-        self._angle_open.news = False
-        if not self._angle_open.active:
-            self._angle_open = None
-        self._note(note)
 
     def _track_sample(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
     ) -> FloatArray:
         """The flow of one sample (dropouts, fusion, δ, eq. 1, outputs): sets the attributes."""
         h = self._heading
-        # one sum of a sensor's 6 values is finite only if all are (NaN and ±inf propagate)
-        l1, m1, l2, m2 = g1.tolist(), a1.tolist(), g2.tolist(), a2.tolist()
-        ok1 = math.isfinite(sum(l1) + sum(m1))
-        ok2 = math.isfinite(sum(l2) + sum(m2))
-        if not (ok1 and ok2):
-            validate.no_infinite(g1, a1, g2, a2)
-        if ok1 and (max(map(abs, l1)) > _GYR_FULL_SCALE or max(map(abs, m1)) > _ACC_FULL_SCALE):
-            ok1 = not self.screen.beyond_full_scale(g1[None], a1[None])[0]  # a dropout
-        if ok2 and (max(map(abs, l2)) > _GYR_FULL_SCALE or max(map(abs, m2)) > _ACC_FULL_SCALE):
-            ok2 = not self.screen.beyond_full_scale(g2[None], a2[None])[0]
+        ok1, ok2 = online_inputs.usable(self.screen, g1, a1, g2, a2)
         g1, a1, skip1, reset1 = self._gaps1.bridge_one(g1, a1, ok1)
         g2, a2, skip2, reset2 = self._gaps2.bridge_one(g2, a2, ok2)
         if reset1 or reset2:
@@ -496,27 +439,10 @@ class HingeTracker:
         gyr1, acc1, gyr2, acc2 : (n, 3) array-like
             rad/s and m/s² in the sensor frames; rows with a NaN value are dropouts.
         """
-        arrays = {
-            "gyr1": validate.vectors(gyr1, "gyr1", "rad/s", allow_nan=True, allow_all_nan=True),
-            "acc1": validate.vectors(acc1, "acc1", "m/s²", allow_nan=True, allow_all_nan=True),
-            "gyr2": validate.vectors(gyr2, "gyr2", "rad/s", allow_nan=True, allow_all_nan=True),
-            "acc2": validate.vectors(acc2, "acc2", "m/s²", allow_nan=True, allow_all_nan=True),
-        }
-        n = validate.same_length(arrays)
-        g1, a1, g2, a2 = arrays.values()
-        screen = self.screen
-        if screen.pending:
-            screen.add(g1, a1, g2, a2)
-        # samples beyond any real IMU's full scale, and frozen runs: dropouts
-        bad1 = screen.beyond_full_scale(g1, a1)
-        bad2 = screen.beyond_full_scale(g2, a2)
-        if screen.inputs:
-            bad1 |= screen.frozen(1, g1, a1)
-            bad2 |= screen.frozen(2, g2, a2)
-        g1, a1 = plausibility.as_dropouts(g1, a1, bad1)
-        g2, a2 = plausibility.as_dropouts(g2, a2, bad2)
+        g1, a1, g2, a2 = online_inputs.chunk(self.screen, gyr1, acc1, gyr2, acc2)
+        n = len(g1)
         if n < _FEW_SAMPLES:  # the vectorised flow's set-up costs more than a loop of updates
-            return self._batch_by_samples(g1, a1, g2, a2)
+            return online_chunks.by_samples(self, g1, a1, g2, a2)
         pieces = []
         online = self._online
         if online is None:
@@ -533,63 +459,16 @@ class HingeTracker:
                 self.n += b - a
                 a = b
                 online.after_sample(self.n, stepwise=False)
-        if len(pieces) == 1:
-            chunk = pieces[0]
-        else:
-            chunk = StreamChunk(
-                **{
-                    f.name: np.concatenate([getattr(p, f.name) for p in pieces])
-                    for f in fields(StreamChunk)
-                    if isinstance(getattr(pieces[0], f.name), np.ndarray)
-                },
-                mount=pieces[0].mount,
-            )
+        chunk = online_chunks.joined(pieces)
         self.last_chunk = chunk
-        if self._fit is not None:
-            self._note(self._fit.add(chunk.residual, self.n - n))
-        if self._angle_open is not None and self._angle_open.news:
-            self._angle_news()
-        if n:
-            self.quat_rel = chunk.quat_rel[-1]
-            self.quat1, self.quat2 = chunk.quat1[-1], chunk.quat2[-1]
-            self.joint_angle = float(chunk.joint_angle[-1])
-            self.residual = float(chunk.residual[-1])
-            self.heading_offset = float(chunk.heading_offset[-1])
-            self.heading_variance = float(chunk.heading_variance[-1])
-            self.rating = float(chunk.rating[-1])
-            if chunk.joint_angles is not None and chunk.quat_middle is not None:
-                self._angles = chunk.joint_angles[-1]
-                self._middle = chunk.quat_middle[-1]
-            if chunk.quat_rel_joint is not None:
-                self.quat_rel_joint = chunk.quat_rel_joint[-1]
-        return chunk.quat_rel
-
-    def _batch_by_samples(
-        self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
-    ) -> FloatArray:
-        """:meth:`update_batch` for a few samples, as that many :meth:`update` calls."""
-        names = [
-            f.name
-            for f in fields(StreamChunk)
-            if f.name != "mount" and getattr(self, f.name, 0) is not None
-        ]
-        rows = []
-        for k in range(len(g1)):
-            self._update_checked(g1[k], a1[k], g2[k], a2[k])
-            rows.append([getattr(self, name) for name in names])
-        columns = zip(*rows, strict=True)
-        chunk = StreamChunk(
-            **{k: np.array(c) for k, c in zip(names, columns, strict=True)},
-            mount=self.settings.mount,
-        )
-        self.last_chunk = chunk
+        online_notes.after_chunk(self, chunk.residual)
+        online_chunks.hold_last(self, chunk)
         return chunk.quat_rel
 
     def _track_piece(
         self, g1: FloatArray, a1: FloatArray, g2: FloatArray, a2: FloatArray
     ) -> StreamChunk:
         """The batch flow for samples that all use the same axes."""
-        n = len(g1)
         g1, a1, skip1, reset1 = self._gaps1.bridge(g1, a1)
         g2, a2, skip2, reset2 = self._gaps2.bridge(g2, a2)
         q1, rest1 = self._fusion1.run(g1, a1, skip1, reset1)
@@ -605,28 +484,12 @@ class HingeTracker:
             )
         h = self._heading
         if h is None:  # axes not known yet: no output
-            nan = np.full(n, np.nan)
-            return StreamChunk(
-                quat_rel=np.full((n, 4), np.nan),
-                joint_angle=nan,
-                heading_offset=nan,
-                rating=nan,
-                residual=nan,
-                heading_variance=np.full(n, INITIAL_VARIANCE),
-                quat1=q1,
-                quat2=q2,
-                observability=nan,
-                rest=rest,
-            )
+            return online_chunks.no_output(q1, q2, rest)
         if isinstance(h, CausalTwoAxisHeading):
             assert self._two is not None
             return online_two_axis.process(self, h.joint, h, q1, q2, rest, reset1 | reset2)
         chunk = online_hinge.process(self, self._hinge, h, q1, q2, rest, reset1 | reset2)
-        if self._axes_var:  # provisional axes: as in _set_heading
-            var = chunk.heading_variance + self._axes_var
-            rating = rating_from_variance(var, self._heading_params)
-            chunk = replace(chunk, rating=np.where(np.isnan(chunk.rating), np.nan, rating))
-        return chunk
+        return online_provisional.rating(self, chunk)  # provisional axes: as in _set_heading
 
     def dropout_notes(self) -> list[str]:
         """What was done with dropouts so far, one sentence per sensor that had any."""
