@@ -434,13 +434,15 @@ def openaxes(root: Path, use_qmt: bool) -> dict[str, bool]:
             o1, o2 = olsson(a1, a2, g1, g2)
             q_qmt = accuracy.qmt_1d_corr(g1, g2, off.quat1, off.quat2, rate, o1)
             e_qmt = joint_angle_error(q_qmt, o1, qt, rate)
-            # Olsson's axes in magfree: qmt gives either sign of o2; the better pairing
-            e_mf = min(
-                joint_angle_error(
-                    magfree.track(g1, a1, g2, a2, rate, o1, sg * o2).quat_rel, o1, qt, rate
-                )
-                for sg in (1.0, -1.0)
-            )
+            # Olsson's axes in magfree: qmt gives either sign of o2; the better pairing (the
+            # wrong one is refused by the sign check of magfree.inputs.pairing)
+            e_mf = math.inf
+            for sg in (1.0, -1.0):
+                try:
+                    q_mf = magfree.track(g1, a1, g2, a2, rate, o1, sg * o2).quat_rel
+                except ValueError:
+                    continue
+                e_mf = min(e_mf, joint_angle_error(q_mf, o1, qt, rate))
             peers = [e_qmt]
             row += f"{fmt(e_qmt, 12)}{fmt(e_mf, 11)}"
         print(row)
