@@ -71,7 +71,8 @@ class HingeTracker:
         are estimated online from the motion (:class:`magfree.stages.axes.HingeAxisEstimator`),
         re-estimated every ``Settings.axis_refresh`` seconds (less often once converged, see
         ``Settings.axis_refresh_max``); outputs are NaN until the
-        estimate has converged (:attr:`axes_converged`).
+        estimate has converged (:attr:`axes_converged`). Given axes of a hinge are refined
+        online by default (``Settings.axes_refine``, :attr:`axes_refinement`).
     settings : Settings, optional
         Estimator parameters; defaults when omitted.
     reference_quat_rel : (4,) array-like, optional

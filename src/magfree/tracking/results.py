@@ -145,7 +145,8 @@ class TrackResult(JointOutputs):
         Standard deviation of δ, rad (NaN for the baselines); its square is
         :attr:`heading_variance`, as in :class:`magfree.StreamChunk`.
     axis1, axis2 : (3,) arrays
-        Unit hinge axis in S1 and in S2.
+        Unit hinge axis in S1 and in S2: the axes used (estimated, given, or the given ones
+        refined from the motion, ``axes_refinement``).
     rate : float
         Sampling rate, Hz.
     method : str

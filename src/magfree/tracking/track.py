@@ -79,6 +79,8 @@ def track(
         (:func:`magfree.estimate_hinge_axes`), reported in ``TrackResult.axes``; causally,
         online, with no output until the estimate has converged. When the motion does not
         identify them (or the two sensors are not a hinge pair) ``ValueError`` says why.
+        Given axes of a hinge are refined from the motion by default
+        (``Settings.axes_refine``; ``TrackResult.axes_refinement``, ``TrackResult.axis1``).
     causal : bool
         Use only past samples at each sample (online VQF, Kalman filter of δ) instead of
         the whole recording (offline VQF, smoothed δ).
