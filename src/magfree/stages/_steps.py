@@ -10,12 +10,17 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from contextlib import AbstractContextManager, nullcontext
-from typing import Generic, TypeVar
+from typing import Any, Generic, TypeVar
 
 T = TypeVar("T")
 U = TypeVar("U")
 
 Phase = Callable[[], bool]  # one piece of work; True: pause after it, False: the computation ended
+
+
+def _ended() -> bool:
+    """The phase of a computation that has ended."""
+    return False
 
 
 class Stepwise(Generic[T]):
@@ -59,17 +64,30 @@ class Stepwise(Generic[T]):
         """End the computation with ``result``."""
         self._result = result
         self.done = True
+        # the phases are bound methods and closures of self: dropping the last one breaks the
+        # reference cycle, so that the computation's arrays are freed when it is no longer
+        # referenced (not only at the next full garbage collection: online, checks of given
+        # axes held tens of MB that way)
+        self._next = _ended
         return False
 
     def call(self, sub: Stepwise[U], then: Callable[[U], bool]) -> bool:
         """Run ``sub`` to its end as part of this computation, then ``then(sub.result)``."""
 
-        def resume() -> bool:
-            if sub._next():
-                return self.pause(resume)
-            return then(sub.result)
+        # kept on self, not in a closure that refers to itself (a reference cycle that kept
+        # each computation's arrays until a full garbage collection)
+        self._sub: Stepwise[Any] | None = sub
+        self._then: Callable[[Any], bool] | None = then
+        return self._resume()
 
-        return resume()
+    def _resume(self) -> bool:
+        """The phase of :meth:`call`: the next step of the computation called."""
+        sub, then = self._sub, self._then
+        assert sub is not None and then is not None
+        if sub._next():
+            return self.pause(self._resume)
+        self._sub = self._then = None
+        return then(sub.result)
 
     @property
     def result(self) -> T:
