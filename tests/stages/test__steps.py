@@ -1,3 +1,5 @@
+import gc
+import weakref
 from contextlib import contextmanager, nullcontext
 
 import pytest
@@ -61,3 +63,17 @@ def test_each_step_runs_in_a_fresh_context():
 
     assert _Count(context).run() == 4
     assert len(entered) == 4
+
+
+def test_an_ended_computation_is_freed_without_the_garbage_collector():
+    # no reference cycle is left (phases are bound methods, call() resumes a sub-computation):
+    # online, each check of given axes held its arrays until a full collection
+    gc.disable()
+    try:
+        steps = _Count()
+        steps.run()
+        sub = weakref.ref(steps)
+        del steps
+        assert sub() is None
+    finally:
+        gc.enable()
