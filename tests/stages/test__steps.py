@@ -53,7 +53,7 @@ def test_step_by_step_and_no_result_before_the_end():
     assert sw.step() and sw.log == ["a", "b", "sub 1", "sub 2"]  # nothing runs twice
 
 
-def test_each_step_runs_in_a_fresh_context():
+def test_each_step_runs_in_a_fresh_context_and_run_in_one():
     entered = []
 
     @contextmanager
@@ -61,8 +61,11 @@ def test_each_step_runs_in_a_fresh_context():
         entered.append(True)
         yield
 
-    assert _Count(context).run() == 4
-    assert len(entered) == 4
+    sw = _Count(context)
+    assert not sw.step() and not sw.step()
+    assert len(entered) == 2
+    assert sw.run() == 2  # the remaining steps, inside one context
+    assert len(entered) == 3
 
 
 def test_an_ended_computation_is_freed_without_the_garbage_collector():

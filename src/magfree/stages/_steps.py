@@ -42,7 +42,8 @@ class Stepwise(Generic[T]):
     Parameters
     ----------
     context : callable, optional
-        Each :meth:`step` runs inside a fresh ``context()`` (left between steps).
+        Each :meth:`step` runs inside a fresh ``context()`` (left between steps); :meth:`run`
+        does all its steps inside one.
     """
 
     def __init__(self, context: Callable[[], AbstractContextManager[object]] = nullcontext) -> None:
@@ -105,8 +106,12 @@ class Stepwise(Generic[T]):
         return self.done
 
     def run(self) -> int:
-        """Do the remaining steps; the number of :meth:`step` calls they took."""
+        """Do the remaining steps, all inside one ``context()`` (entering it costs more than
+        a small step); the number of :meth:`step` calls they would have taken."""
         calls = 1
-        while not self.step():
-            calls += 1
+        with self._context():
+            while not self.done:
+                self._next()
+                if not self.done:
+                    calls += 1
         return calls

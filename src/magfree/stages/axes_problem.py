@@ -32,7 +32,12 @@ class _Problem:
         Chunk of each sample.
     """
 
-    def __init__(self, chunks: list[_Chunk], rate_d: float) -> None:
+    def __init__(
+        self,
+        chunks: list[_Chunk],
+        rate_d: float,
+        matrices: tuple[FloatArray, FloatArray] | None = None,
+    ) -> None:
         data = np.concatenate([c.data for c in chunks])
         self.index = np.concatenate([c.index for c in chunks])
         lengths = np.array([len(c.data) for c in chunks])
@@ -41,8 +46,11 @@ class _Problem:
         self.m = len(data)
         self.w = len(chunks)
         self.rate_d = rate_d
-        self.R1 = quat.to_matrix(data[:, _Q1])
-        self.R2 = quat.to_matrix(data[:, _Q2])
+        if matrices is None:
+            self.R1 = quat.to_matrix(data[:, _Q1])
+            self.R2 = quat.to_matrix(data[:, _Q2])
+        else:  # those of these samples, already made (subset)
+            self.R1, self.R2 = matrices
         self._R1f = self.R1.reshape(-1, 3)
         self._R2f = self.R2.reshape(-1, 3)
         # sub-blocks of about 1 s within the chunks, for the slow part of the residual
@@ -51,6 +59,12 @@ class _Problem:
         self.sub_starts = np.concatenate(subs)
         self.gyr1, self.acc1 = data[:, _G1], data[:, _A1]
         self.gyr2, self.acc2 = data[:, _G2], data[:, _A2]
+
+    def subset(self, chunks: list[_Chunk], part: NDArray[np.intp]) -> _Problem:
+        """The problem on the chunks ``chunks[i]`` for ``i`` in ``part`` (``chunks``: this
+        one's, in its order), its rotation matrices taken from this one's."""
+        rows = np.concatenate([self.starts[i] + np.arange(len(chunks[i].data)) for i in part])
+        return _Problem([chunks[i] for i in part], self.rate_d, (self.R1[rows], self.R2[rows]))
 
     def chunk_sum(self, x: FloatArray) -> FloatArray:
         """Sum of per-sample values ``(M, ...)`` over each chunk: ``(W, ...)``."""
@@ -237,6 +251,7 @@ class _Refine(Stepwise[tuple[FloatArray, FloatArray, float]]):
         self._j1 = j1 / np.linalg.norm(j1)
         self._j2 = j2 / np.linalg.norm(j2)
         self._iterations = iterations
+        self.final_lin: _Linearization | None = None  # set when it ends
 
     def start(self) -> bool:
         self._lin = self._prob.linearize(self._j1, self._j2)
@@ -282,6 +297,9 @@ class _Refine(Stepwise[tuple[FloatArray, FloatArray, float]]):
         return self._trial()
 
     def _end(self) -> bool:
+        lin = self._lin
+        # the linearization at the result, when the last one was made there (else None)
+        self.final_lin = lin if lin.j1 is self._j1 and lin.j2 is self._j2 else None
         return self.finish((self._j1, self._j2, self._f))
 
 
@@ -317,8 +335,16 @@ def _unit(v: FloatArray) -> FloatArray:
 def _tangent_basis(j: FloatArray) -> FloatArray:
     """Two orthonormal vectors ``(3, 2)`` perpendicular to the unit vector ``j``."""
     helper = np.array([1.0, 0.0, 0.0]) if abs(j[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    e1 = _unit(np.cross(j, helper))
-    return np.stack((e1, np.cross(j, e1)), axis=1)
+    e1 = _unit(_cross3(j, helper))
+    return np.stack((e1, _cross3(j, e1)), axis=1)
+
+
+def _cross3(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``a × b`` of two 3-vectors: ``np.cross``'s products and differences without its
+    overhead (a dozen µs a call; the same bits)."""
+    return np.array(
+        (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+    )
 
 
 def _rot_z_rows(v: FloatArray, cos: FloatArray, sin: FloatArray) -> FloatArray:

@@ -272,11 +272,14 @@ class RefineSteps(Stepwise[AxesRefinement]):
                 )
             )
         self._prob = _Problem(self._chunks, self._rate_d)
-        return self.call(self._prob.refine(g1, g2, s.max_iterations), self._whole)
+        self._fit = self._prob.refine(g1, g2, s.max_iterations)
+        return self.call(self._fit, self._whole)
 
     def _whole(self, fit: tuple[FloatArray, FloatArray, float]) -> bool:
         self._j1, self._j2, _ = fit
-        lin = self._prob.linearize(self._j1, self._j2)
+        lin = self._fit.final_lin  # the fit's own at its result, if it made one there
+        if lin is None:
+            lin = self._prob.linearize(self._j1, self._j2)
         self._formal = _axis_std(lin, self._prob, self._s)[0]
         self._motion = self._prob.joint_motion_deg(lin)
         # the quarters, each refined from the whole recording's axes; not needed when the
@@ -292,7 +295,7 @@ class RefineSteps(Stepwise[AxesRefinement]):
         if not self._parts:
             return self._verdict()
         part = self._parts.pop(0)
-        sub = _Problem([self._chunks[i] for i in part], self._rate_d)
+        sub = self._prob.subset(self._chunks, part)
         return self.call(sub.refine(self._j1, self._j2, self._s.max_iterations), self._part)
 
     def _part(self, fit: tuple[FloatArray, FloatArray, float]) -> bool:
