@@ -56,5 +56,9 @@ def _decimate(rows: FloatArray, d: int) -> FloatArray:
 
 def _vertical(q: FloatArray) -> FloatArray:
     """The vertical (z of E) in the sensor frame for ``q = q_E_S``: third row of ``R_E_S``."""
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack((2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)), -1)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    out = np.empty(q.shape[:-1] + (3,))  # filled by columns: np.stack's values, less overhead
+    out[..., 0] = 2.0 * (x * z - w * y)
+    out[..., 1] = 2.0 * (y * z + w * x)
+    out[..., 2] = 1.0 - 2.0 * (x * x + y * y)
+    return out
