@@ -10,13 +10,15 @@ segment by segment (``stages.fusion``) → the axes, given or estimated from the
 fixed by a known pose or the magnetometers for the ``6d``/``9d`` baselines) → relative
 orientation by eq. (1), one quaternion sign → joint angle(s) and residual from the model →
 warnings (``notes``) → :class:`~magfree.tracking.results.TrackResult`.
+
+How the axes are estimated, refined or (for ``dof=2``) built and their angle chosen is
+:mod:`magfree.tracking.track_axes`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import itertools
-import math
 from typing import Literal
 
 import numpy as np
@@ -26,18 +28,22 @@ from ..inputs import dropouts, pairing, quality, validate
 from ..settings import Settings
 from ..stages import axes_refine, fusion, heading
 from ..stages import heading_two_axis as h2
-from ..stages.axes import HingeAxes, HingeAxisEstimator, estimate_hinge_axes, given_axes
-from ..stages.axes_refine import AxesRefinement
+from ..stages.axes import HingeAxes, given_axes
 from ..stages.heading import HeadingParams, estimate_heading
 from ..stages.heading_two_axis import HeadingStart
 from ..stages.hinge import Hinge
 from ..stages.two_axis import TwoAxisJoint
-from ..stages.two_axis_angle import AxesAngle, estimate_axes_angle, given_angle
-from ..stages.two_axis_refine import refine_two_axes
 from . import notes
 from .causal import track_causal
 from .continuity import SignContinuity
 from .results import TrackResult
+from .track_axes import (
+    choose_axes_angle,
+    estimate_axes,
+    refine_given_two_axes,
+    refine_hinge_axes,
+    two_axis_joint,
+)
 
 __all__ = ["Method", "TrackResult", "track"]
 
@@ -209,7 +215,7 @@ def track(
         if reference_quat_rel is None
         else validate.quaternion(reference_quat_rel, "reference_quat_rel")
     )
-    two = _two_axis_joint(dof, j1, j2, ref)  # refuses parallel axes before any work
+    two = two_axis_joint(dof, j1, j2, ref)  # refuses parallel axes before any work
     q0 = None
     if method == "6d":
         if initial_quat_rel is None:
@@ -240,12 +246,12 @@ def track(
     refinement = None
     zero = ref  # the pose at which the joint angle is 0 (None: where the hinge frames coincide)
     if j1 is None:
-        axes = _estimate_axes(arrays, q1, q2, rate, settings)
+        axes = estimate_axes(arrays, q1, q2, rate, settings)
         j1, j2 = axes.axis1, axes.axis2
     else:
         axes = given_axes(j1, j2)
         if two is None and method == "kc":
-            refinement = _refine_axes(arrays, q1, q2, rate, j1, j2, settings)
+            refinement = refine_hinge_axes(arrays, q1, q2, rate, j1, j2, settings)
             found.append(refinement.message())
             if refinement.refined:  # the angle about the refined axes, from the user's zero
                 zero = axes_refine.zero_pose(j1, j2) if ref is None else ref
@@ -266,7 +272,7 @@ def track(
             measured = [
                 h2.measure_segment(q1[a:b], q2[a:b], two, params, rest[a:b]) for a, b in segments
             ]
-        two, angle = _axes_angle(two, measured, params, settings)
+        two, angle = choose_axes_angle(two, measured, params, settings)
         if angle.contradicted:
             raise ValueError(angle.refusal())
         model = two
@@ -293,7 +299,7 @@ def track(
     if two is not None and method == "kc" and settings.axes_refine:
         # the given axes refined on the track (stages.two_axis_refine); tracked again if used
         first = angle
-        refinement, new, angle = _refine_two_axes(
+        refinement, new, angle = refine_given_two_axes(
             q1, q2, delta, rate, two, params, settings, angle, segments
         )
         found.append(refinement.message())
@@ -330,101 +336,6 @@ def track(
     result = dataclasses.replace(result, axes_angle=angle, axes_refinement=refinement)
     # the declared mounting chooses TrackResult.quat_rel_segments (Settings.mount)
     return result if settings.mount == "rigid" else dataclasses.replace(result, mount="soft")
-
-
-def _refine_axes(
-    arrays: dict[str, FloatArray],
-    q1: FloatArray,
-    q2: FloatArray,
-    rate: float,
-    j1: FloatArray,
-    j2: FloatArray,
-    settings: Settings,
-) -> AxesRefinement:
-    """The given hinge axes refined from the recording and its orientations, when
-    ``Settings.axes_refine`` (:mod:`magfree.stages.axes_refine`); else the given ones."""
-    if not settings.axes_refine:
-        return axes_refine.given(j1, j2)
-    est = HingeAxisEstimator(rate, settings.axes, settings.fusion)
-    est.update_batch(
-        arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"], quat1=q1, quat2=q2
-    )
-    return axes_refine.refine_axes(
-        est, j1, j2, settings.axes_refine_max_std_deg, settings.axes_refine_max_change_deg
-    )
-
-
-def _refine_two_axes(
-    q1: FloatArray,
-    q2: FloatArray,
-    delta: FloatArray,
-    rate: float,
-    joint: TwoAxisJoint,
-    params: HeadingParams,
-    settings: Settings,
-    angle: AxesAngle,
-    segments: list[tuple[int, int]],
-) -> tuple[AxesRefinement, TwoAxisJoint | None, AxesAngle]:
-    """The given 2-DoF axes refined on the track at ``delta`` (the angle between them too,
-    unless the user gave it), the joint to track again with when they are used (None: keep
-    ``joint``) and the angle record (the refined angle, when used)."""
-    fixed = settings.axes_angle_deg is not None
-    refinement, c0, std = refine_two_axes(
-        q1, q2, delta, rate, joint.axis1, joint.axis2, joint.c0, params,
-        settings.axes_refine_max_std_deg, settings.axes_refine_max_change_deg, fixed, segments,
-    )  # fmt: skip
-    if not refinement.refined:
-        return refinement, None, angle
-    theta = math.acos(float(np.clip(c0, -1.0, 1.0)))
-    new = TwoAxisJoint(refinement.axis1, refinement.axis2, joint.reference_quat_rel)
-    if not fixed:  # the angle refined with the axes: it is the one used
-        deg = math.degrees(theta)
-        angle = dataclasses.replace(
-            angle, angle_deg=deg, estimate_deg=deg, std_deg=std, estimated=True, reason=""
-        )
-    return refinement, new.with_angle(theta), angle
-
-
-def _axes_angle(
-    joint: TwoAxisJoint,
-    measured: list[h2.MeasuredSegment],
-    params: HeadingParams,
-    settings: Settings,
-) -> tuple[TwoAxisJoint, AxesAngle]:
-    """The joint with the angle between its axes to track with, and how it was chosen
-    (``Settings.axes_angle_*``; estimated from ``measured`` when it is non-empty)."""
-    if settings.axes_angle_deg is not None:  # the user's angle
-        given = given_angle(joint)
-        chosen = joint.with_angle(math.radians(settings.axes_angle_deg))
-        return chosen, dataclasses.replace(given, angle_deg=float(settings.axes_angle_deg))
-    if not (settings.axes_angle_estimate and measured):
-        return joint, given_angle(joint)
-    angle = estimate_axes_angle(
-        joint,
-        measured,
-        params,
-        settings.axes_angle_max_std_deg,
-        settings.axes_angle_max_change_deg,
-    )
-    if not angle.estimated:
-        return joint, angle
-    return joint.with_angle(math.radians(angle.angle_deg)), angle
-
-
-def _two_axis_joint(
-    dof: int, j1: FloatArray | None, j2: FloatArray | None, ref: FloatArray | None
-) -> TwoAxisJoint | None:
-    """The two-axis joint for ``dof=2`` (None for a hinge); ValueError for what it cannot be."""
-    if dof not in (1, 2) or isinstance(dof, bool):
-        raise ValueError(f"dof: must be 1 (hinge) or 2 (two-axis joint), got {dof!r}")
-    if dof == 1:
-        return None
-    if j1 is None or j2 is None:
-        raise ValueError(
-            "axis1/axis2: dof=2 needs both axes (the axes of a two-axis joint are not "
-            "estimated from the motion)"
-        )
-    return TwoAxisJoint(j1, j2, ref)
 
 
 def _heading(
@@ -515,33 +426,3 @@ def _result(
         axes=axes,
         reference_quat_rel=ref,
     )
-
-
-def _estimate_axes(
-    arrays: dict[str, FloatArray],
-    q1: FloatArray,
-    q2: FloatArray,
-    rate: float,
-    settings: Settings,
-) -> HingeAxes:
-    """The hinge axes from the recording and its orientations (``axes.py``); ValueError with
-    the reason when the motion does not identify them."""
-    axes = estimate_hinge_axes(
-        arrays["gyr1"],
-        arrays["acc1"],
-        arrays["gyr2"],
-        arrays["acc2"],
-        rate,
-        quat1=q1,
-        quat2=q2,
-        settings=settings.axes,
-        fusion_settings=settings.fusion,
-        warn=False,
-    )
-    if not (axes.identifiable and np.isfinite(axes.axis1).all() and np.isfinite(axes.axis2).all()):
-        # an estimate the motion does not support would give a joint angle nobody can trust
-        raise ValueError(
-            f"axis1/axis2: hinge axes not identifiable from the motion ({axes.message}): no "
-            "joint angle; give the axes if you know them"
-        )
-    return axes
