@@ -172,6 +172,16 @@ class AxesRefinement:
         return ""
 
 
+def quarter_scatter(spread: FloatArray, parts: int) -> FloatArray:
+    """The standard error of the mean of ``parts`` per-part axis estimates, deg ``(2,)``, from
+    ``spread``, the sum of their squared distances (deg²) from the whole recording's; zeros with
+    fewer than two parts. Added to the estimator's own std (``np.hypot``) by both joint types'
+    refinements."""
+    if parts < 2:
+        return np.zeros(2)
+    return np.sqrt(spread / (parts - 1)) / math.sqrt(parts)
+
+
 def given(axis1: FloatArray, axis2: FloatArray, reason: str = "") -> AxesRefinement:
     """The given axes, not refined (``reason`` why, '' when switched off)."""
     j1, j2 = np.asarray(axis1, float), np.asarray(axis2, float)
@@ -308,7 +318,7 @@ class RefineSteps(Stepwise[AxesRefinement]):
         g1, g2, j1, j2, s = self._g1, self._g2, self._j1, self._j2, self._s
         max_std_deg, max_change_deg = self._limits
         formal, worst, motion = self._formal, self._worst, self._motion
-        scatter = np.sqrt(self._spread / (PARTS - 1)) / math.sqrt(PARTS)
+        scatter = quarter_scatter(self._spread, PARTS)
         std = np.hypot(formal, scatter)
         moved = np.array([angle_deg(g1, j1), angle_deg(g2, j2)])
         out = {

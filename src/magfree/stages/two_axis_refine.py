@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 from scipy.linalg import solveh_banded
 
 from .. import quat
-from .axes_refine import AGREE_STD, PARTS, AxesRefinement
+from .axes_refine import AGREE_STD, PARTS, AxesRefinement, quarter_scatter
 from .axes_sign import angle_deg
 from .heading_filter import HeadingParams
 
@@ -267,7 +267,7 @@ def refine_two_axes(
             spread += d * d
             worst = np.fmax(worst, d)
     seen = PARTS - blind
-    scatter = np.sqrt(spread / (seen - 1)) / math.sqrt(seen) if seen > 1 else np.zeros(2)
+    scatter = quarter_scatter(spread, seen)
     std = np.hypot(std, scatter)
     moved = np.array([angle_deg(g1, j1), angle_deg(g2, j2)])
     out = {
