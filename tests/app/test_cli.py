@@ -256,10 +256,23 @@ def test_evaluate_prints_and_writes_the_table(pair, tmp_path, capsys):
         assert method in out
     assert "exceeds the floor by" in out
     assert md.read_text().startswith("| recording | floor | KC |")
+    assert "mount rigid (declared)" in md.read_text()
     lines = csv.read_text().splitlines()
-    assert lines[0] == "recording,method,mean_deg,max_deg,samples,excess_deg" and len(lines) == 7
+    head = "recording,method,mean_deg,max_deg,samples,excess_deg,mount"
+    assert lines[0] == head and len(lines) == 7
     kc = next(line for line in lines if ",KC," in line).split(",")
     assert float(kc[2]) < 3.0  # a simulated rigid hinge: a few degrees at most
+    assert all(line.endswith(",rigid") for line in lines[1:])
+
+
+def test_evaluate_files_name_the_declared_mount(pair, tmp_path, capsys):
+    a, b, truth = pair
+    md, csv = tmp_path / "t.md", tmp_path / "t.csv"
+    args = ["evaluate", a, b, *axis_args(), "--truth", truth, "--mount", "soft"]
+    code, _, err = run_cli([*args, "--markdown", md, "--csv", csv], capsys)
+    assert code == 0, err
+    assert "mount soft (declared)" in md.read_text()
+    assert all(line.endswith(",soft") for line in csv.read_text().splitlines()[1:])
 
 
 def test_batch_runs_skips_and_forces(tmp_path, capsys, monkeypatch):

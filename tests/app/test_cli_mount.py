@@ -154,6 +154,8 @@ def test_stream_writes_the_declared_mounts_quaternion(soft, monkeypatch, capsys)
         code = main(["stream", "--rate", "50", *map(str, axis_args(rec)), "--mount", mount])
         out = capsys.readouterr()
         assert code == 0, out.err
+        assert ("mount soft (declared)" in out.err) == (mount == "soft"), out.err  # said once
+        assert out.err.count("mount soft") <= 1
         body = out.out.strip().splitlines()[1:]
         got[mount] = np.array([[float(v) for v in ln.split(",")] for ln in body])
     settings = magfree.Settings(mount="soft")

@@ -153,7 +153,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     print()
     print("mean / max error of q_S1_S2 (deg) after the first 5 s; floor: δ from the truth")
     print(sync_line(synced))
-    print(mount_line((settings or Settings()).mount, rows, other))
+    mount = (settings or Settings()).mount
+    print(mount_line(mount, rows, other))
     for line in excess_lines(rows):
         print(line)
     for method, refinement in refined.items():  # how far the given axes were moved, or why not
@@ -162,10 +163,11 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         _write_text(args.json, rows_json(rows, synced, settings, other, refined))
         print(f"wrote {args.json}")
     if args.csv is not None:
-        _write_text(args.csv, rows_csv(rows))
+        _write_text(args.csv, rows_csv(rows, mount))
         print(f"wrote {args.csv}")
     if args.markdown is not None:
-        _write_text(args.markdown, format_table(rows, markdown=True) + "\n")
+        table = format_table(rows, markdown=True)
+        _write_text(args.markdown, f"{table}\n\n{mount_line(mount, rows, other)}\n")
         print(f"wrote {args.markdown}")
     return 0
 

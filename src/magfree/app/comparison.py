@@ -186,14 +186,18 @@ def _floor_of(method: str) -> str:
     return "floor causal" if method.startswith("KC causal") else "floor"
 
 
-def rows_csv(rows: list[evaluate.Row]) -> str:
-    """Rows as CSV text: ``recording,method,mean_deg,max_deg,samples,excess_deg``."""
-    lines = ["recording,method,mean_deg,max_deg,samples,excess_deg"]
+def rows_csv(rows: list[evaluate.Row], mount: str = "rigid") -> str:
+    """Rows as CSV text: ``recording,method,mean_deg,max_deg,samples,excess_deg,mount``.
+
+    ``mount`` is the declared mounting the KC rows are scored under (``Settings.mount``); the
+    same in every row, so that a CSV read on its own says what it measured.
+    """
+    lines = ["recording,method,mean_deg,max_deg,samples,excess_deg,mount"]
     for r, excess in zip(rows, _excess(rows), strict=True):
         name = '"' + r.recording.replace('"', "'") + '"' if "," in r.recording else r.recording
         lines.append(
             f"{name},{r.method},{r.summary.mean:.4f},{r.summary.max:.4f},{r.summary.samples},"
-            f"{excess:.4f}"
+            f"{excess:.4f},{mount}"
         )
     return "\n".join(lines) + "\n"
 

@@ -172,6 +172,11 @@ def run_stream(args: argparse.Namespace) -> int:
 
             outlet = lsl.Outlet(args.lsl_out, live.rate, live.source, dof, live.tr.settings.mount)
         sinks = Sinks(not args.no_stdout, outlet, dof)
+        if live.tr.settings.mount == "soft":  # the columns differ from eq. (1): say so once
+            _notify(
+                "mount soft (declared): the quaternion columns are q_S1_S2 projected onto the "
+                "joint model, the sensors' motion beyond it removed"
+            )
         if args.lsl_in:  # the rate checked on the first timestamps before any is tracked
             first = list(itertools.islice(samples, RATE_INTERVALS + 1))
             live.check_rate(t for t, _ in first)
