@@ -81,6 +81,23 @@ def test_axes_far_off_are_kept_and_the_user_warned(minute, est):
     assert "check the axes" in r.message() and "5°" in r.message()
 
 
+def test_a_soft_mount_reads_a_moderate_contradiction_as_turned_sensors(minute, est):
+    rec = minute
+    g1, g2 = tilted(rec.axis1, 12.0, 1), tilted(rec.axis2, 12.0, 2)
+    r = refine_axes(est, g1, g2, 1.0, 5.0, soft_mount=True)
+    assert not r.refined and r.turned and not r.contradicted and r.message() == ""
+    np.testing.assert_array_equal(r.axis1, g1)  # kept: the segments' axes, the joint model
+    assert "turned on the segments" in r.reason and "check the axes" not in r.reason
+    assert "turned on the segments" in r.summary()
+    # beyond SOFT_TURN_DEG a wrong axis or frame is likelier: still the warning
+    far1, far2 = tilted(rec.axis1, 30.0, 1), tilted(rec.axis2, 30.0, 2)
+    r = refine_axes(est, far1, far2, 1.0, 5.0, soft_mount=True)
+    if not r.contradicted:  # the fit from 30° off may not reach the truth: then unidentified
+        assert not r.turned and not r.refined
+    else:
+        assert not r.turned and "check the axes" in r.message()
+
+
 def test_little_motion_keeps_the_axes_with_a_note_only():
     rec = simulate_hinge(duration=60.0, rate=100.0, seed=3, joint_amplitude=0.02)
     r = refine_axes(_estimator(rec), rec.axis1, rec.axis2, 1.0, 5.0)

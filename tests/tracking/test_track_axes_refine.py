@@ -106,6 +106,31 @@ def test_axes_far_off_are_kept_with_a_warning(minute):
     assert r.reference_quat_rel is None
 
 
+def test_a_declared_soft_mount_turns_the_warning_into_a_note(minute):
+    # foam or skin: the sensors sit turned on the segments (DIODEM foam 7–10°), a user who
+    # declared it is told so in the reason, summary and batch cell, without a warning
+    from magfree.app.batch_summary import _refined_words
+
+    rec = minute
+    g1, g2 = tilted(rec.axis1, 12.0, 1), tilted(rec.axis2, 12.0, 2)
+    soft = magfree.Settings(mount="soft")
+    for causal in (False, True):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", magfree.MagfreeWarning)
+            r = magfree.track(
+                rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, g1, g2, causal, settings=soft
+            )
+        ref = r.axes_refinement
+        if causal and not ref.turned:  # a minute may be too short online; never a warning
+            assert not ref.refined and not ref.contradicted
+            continue
+        assert ref.turned and not ref.contradicted and not ref.refined
+        np.testing.assert_array_equal(r.axis1, g1)
+        assert not any("check the axes" in w for w in r.warnings)
+        assert _refined_words(ref) == "kept (sensors turned on soft tissue)"
+        assert "turned on the segments" in output_metadata(r)["axes_refine_note"]
+
+
 def test_little_motion_keeps_the_axes_without_a_warning():
     rec = simulate_hinge(duration=12.0, rate=100.0, seed=3)
     g1, g2 = tilted(rec.axis1, 2.0, 1), tilted(rec.axis2, 2.0, 2)

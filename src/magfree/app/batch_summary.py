@@ -96,6 +96,8 @@ def _refined_words(ref) -> str:
         return "off"
     if ref.contradicted:
         return "kept (contradicted: check the axes)"
+    if ref.turned:
+        return "kept (sensors turned on soft tissue)"
     return "kept (agree)" if ref.agrees else "kept (not identified)"
 
 

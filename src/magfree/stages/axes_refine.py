@@ -27,6 +27,12 @@ the DIODEM arm's hinges are 1–2° off their nominal axes. The given axes are t
   An axis the motion contradicts by more than the limit is a warning (check the axes); a
   motion that does not identify them, or given axes it agrees with, a note only (exact axes
   stay exactly as given: a refinement within its own uncertainty would only add its error).
+  With a soft mount declared (``Settings.mount="soft"``) a contradiction up to
+  ``SOFT_TURN_DEG`` is a note too (:attr:`AxesRefinement.turned`): sensors on soft tissue sit
+  turned on their segments (DIODEM's foam-mounted sensors by 7–10°), so their own hinge axes
+  differ from the segments' given ones, and the given axes are the right model of the
+  segments the soft mount projects onto; farther, a wrong axis or frame is the likelier cause
+  and it stays a warning.
 
 The joint angle's zero stays the user's: the zero pose is the pose in which the given axes'
 hinge frames coincide (or the user's reference pose), and the joint angle about the refined
@@ -54,6 +60,10 @@ FloatArray = NDArray[np.float64]
 
 PARTS = 4  # the chunks are cut into this many parts in time order to see whether they agree
 AGREE_STD = 2.0  # given axes within this many standard deviations of the estimate agree with it
+# with a soft mount declared, given axes contradicted by up to this much (deg, either axis) are a
+# note, not a warning: skin- and foam-mounted sensors sit turned on the segments by 5–15°
+# (DIODEM foam 7–10°); beyond it a wrong axis, sign or frame (45–180°) is the likelier cause
+SOFT_TURN_DEG = 20.0
 # a chunk whose tilt varies less than this (its score: 1 − |mean vertical|, summed over the two
 # sensors; about 0.8° of tilt) is at rest: it makes no part of the quarter check
 REST_SCORE = 1e-4
@@ -94,6 +104,10 @@ class AxesRefinement:
     contradicted : bool
         The motion identifies axes beyond ``max_change_deg`` of the given ones: the reason is
         a warning (check the axes), not a note (online, refined: the latest check found it).
+    turned : bool
+        A soft mount was declared and the motion shows the sensors' hinge axes beyond
+        ``max_change_deg`` but within ``SOFT_TURN_DEG`` of the given ones: the sensors sit
+        turned on the segments; the given axes kept, a note (not :attr:`contradicted`).
     agrees : bool
         The motion identifies the axes and the given ones are within ``AGREE_STD`` standard
         deviations of the estimate (each axis): kept, the output unchanged.
@@ -124,6 +138,7 @@ class AxesRefinement:
     refined: bool = False
     reason: str = ""
     contradicted: bool = False
+    turned: bool = False
     agrees: bool = False
     motion_deg: float = math.nan
     online: bool = False
@@ -201,6 +216,7 @@ def refine_axes(
     axis2: FloatArray,
     max_std_deg: float,
     max_change_deg: float,
+    soft_mount: bool = False,
 ) -> AxesRefinement:
     """The given axes refined on the chunks of ``estimator`` (fed with the tracker's own
     orientations), and whether to use them (module docstring): :class:`RefineSteps` run to
@@ -216,12 +232,15 @@ def refine_axes(
         The refinement is used when its standard deviation is at most ``max_std_deg``,
         neither axis moved more than ``max_change_deg`` (deg) and one moved by more than
         ``AGREE_STD`` times its standard deviation.
+    soft_mount : bool
+        A soft mount is declared: a contradiction within ``SOFT_TURN_DEG`` is a note
+        (:attr:`AxesRefinement.turned`), not a warning.
 
     Returns
     -------
     AxesRefinement
     """
-    steps = RefineSteps(estimator, axis1, axis2, max_std_deg, max_change_deg)
+    steps = RefineSteps(estimator, axis1, axis2, max_std_deg, max_change_deg, soft_mount=soft_mount)
     steps.run()
     return steps.result
 
@@ -251,8 +270,10 @@ class RefineSteps(Stepwise[AxesRefinement]):
         max_change_deg: float,
         online: bool = False,
         time_s: float = math.nan,
+        soft_mount: bool = False,
     ) -> None:
         super().__init__(one_blas_thread)
+        self._soft = soft_mount
         self._g1 = np.asarray(axis1, float)
         self._g2 = np.asarray(axis2, float)
         self._chunks = estimator.kept_chunks()
@@ -362,6 +383,13 @@ class RefineSteps(Stepwise[AxesRefinement]):
                 f"{max_std_deg:g}° accepted; {why}"
             )
             return self.finish(AxesRefinement(**keep, **out, reason=reason))
+        if np.max(moved) > max_change_deg and self._soft and np.max(moved) <= SOFT_TURN_DEG:
+            reason = (
+                f"the motion shows the sensors' hinge axes {est}: with the soft mount declared, "
+                "read as sensors that sit turned on the segments (the given axes are the "
+                "segments' and stay the joint model)"
+            )
+            return self.finish(AxesRefinement(**keep, **out, reason=reason, turned=True))
         if np.max(moved) > max_change_deg:
             reason = (
                 f"the motion shows hinge axes {est}, more than the {max_change_deg:g}° a "

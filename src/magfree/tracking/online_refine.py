@@ -77,6 +77,7 @@ def steps(tr: HingeTracker) -> axes_refine.RefineSteps:
         s.axes_refine_max_std_deg,
         s.axes_refine_max_change_deg,
         online=True,
+        soft_mount=s.mount == "soft",
     )
 
 

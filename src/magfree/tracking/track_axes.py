@@ -44,7 +44,12 @@ def refine_hinge_axes(
         arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"], quat1=q1, quat2=q2
     )
     return axes_refine.refine_axes(
-        est, j1, j2, settings.axes_refine_max_std_deg, settings.axes_refine_max_change_deg
+        est,
+        j1,
+        j2,
+        settings.axes_refine_max_std_deg,
+        settings.axes_refine_max_change_deg,
+        soft_mount=settings.mount == "soft",
     )
 
 
