@@ -22,6 +22,11 @@ Both declared mountings (``Settings.mount``) are scored on every pair: ``rigid``
 (``quat_rel`` projected onto the hinge: ``soft``, ``soft_causal``), each offline and causal —
 on the rigid sensors and on the soft-tissue ones alike, so that the price of declaring the wrong
 mount shows too. The floor bounds corrections of the heading only; a soft mount can go below it.
+
+First, without any recording: the simulated RepoIMU-like pendulum (``simulate.PENDULUM_MOTION``:
+a planar double pendulum swinging about a fixed horizontal pivot, 100 Hz, 60 s, given axes; 10
+seeds), offline and causal, over its heading-oracle floor (issue 11's target: offline within
+0.1° of the floor).
 """
 
 from __future__ import annotations
@@ -42,6 +47,7 @@ from magfree.inputs.quality import MagfreeWarning
 from magfree.io.diodem import HINGE_PAIRS, read_diodem, truth_offset
 from magfree.io.recording import RecordingSpec, load
 from magfree.io.truth import read_truth_diodem_file
+from magfree.sim.simulate import PENDULUM_MOTION, SimConfig, simulate_hinge
 from magfree.stages import joint
 
 
@@ -171,6 +177,46 @@ def _refined_words(ref) -> str:
     return f"{moved}±{np.max(ref.std_deg):.1f}{' kept' + what if not ref.refined else ''}"
 
 
+def pendulum(use_qmt: bool, seeds: range = range(10)) -> None:
+    """The simulated RepoIMU-like pendulum: mean error and floor per seed, offline and causal."""
+    print(
+        "simulated RepoIMU-like pendulum (simulate.PENDULUM_MOTION, 100 Hz, 60 s, given axes); "
+        "mean / max error in deg after the first 5 s"
+    )
+    print(f"{'seed':<6}{'floor':>14}{'kc':>14}{'floor c':>14}{'kc causal':>14}{'qmt':>16}")
+    ex, exc = [], []
+    for seed in seeds:
+        # both sensors mounted alike (the hinge along the same coordinates in S1 and S2), as
+        # RepoIMU's, and as qmt's 1d_corr needs (it takes one axis for both sensors)
+        rec = simulate_hinge(
+            duration=60.0, rate=100.0, seed=seed, axis2=SimConfig().axis1, **PENDULUM_MOTION
+        )
+        g1, a1, g2, a2 = rec.gyr1, rec.acc1, rec.gyr2, rec.acc2
+        cells = []
+        for causal in (False, True):
+            r = magfree.track(g1, a1, g2, a2, rec.rate, rec.axis1, rec.axis2, causal=causal)
+            floor = evaluate.oracle_quat_rel(r.quat1, r.quat2, rec.quat_rel)
+            for q in (floor, r.quat_rel):
+                cells.append(
+                    evaluate.summarize(evaluate.orientation_error_deg(rec.quat_rel, q), 100.0)
+                )
+            if not causal and use_qmt:
+                q_qmt = qmt_1d_corr(g1, g2, r.quat1, r.quat2, rec.rate, rec.axis1)
+        qmt_cell = "—"
+        if use_qmt and q_qmt is not None:
+            qmt_cell = str(
+                evaluate.summarize(evaluate.orientation_error_deg(rec.quat_rel, q_qmt), 100.0)
+            )
+        ex.append(cells[1].mean - cells[0].mean)
+        exc.append(cells[3].mean - cells[2].mean)
+        print(f"{seed:<6}" + "".join(f"{c!s:>14}" for c in cells) + f"{qmt_cell:>16}")
+    print(
+        f"excess over the floor: offline mean {np.mean(ex):.3f}° (worst {np.max(ex):.3f}°), "
+        f"causal mean {np.mean(exc):.3f}° (worst {np.max(exc):.3f}°); target offline ≤ 0.1°: "
+        f"{'met' if np.max(ex) <= 0.1 else 'not met'}\n"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     warnings.simplefilter("ignore", MagfreeWarning)  # the tables say what matters here
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -178,7 +224,10 @@ def main(argv: list[str] | None = None) -> int:
         "--shared", type=Path, default=Path(__file__).resolve().parents[1].parent / "shared"
     )
     ap.add_argument("--qmt", action="store_true", help="also run qmt headingCorrection (1d_corr)")
+    ap.add_argument("--no-pendulum", action="store_true", help="skip the simulated pendulum")
     args = ap.parse_args(argv)
+    if not args.no_pendulum:
+        pendulum(args.qmt)
     root = args.shared / "data" / "diodem" / "trial1"
     if not root.is_dir():
         print(f"accuracy: no recordings at {root}; nothing to measure", file=sys.stderr)

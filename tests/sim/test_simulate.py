@@ -9,7 +9,13 @@ import pytest
 import vqf
 
 from magfree import quat
-from magfree.sim.simulate import PHASE_NAMES, Recording, SimConfig, simulate_hinge
+from magfree.sim.simulate import (
+    PENDULUM_MOTION,
+    PHASE_NAMES,
+    Recording,
+    SimConfig,
+    simulate_hinge,
+)
 
 from ..conftest import NOISE_FREE, inclination_error_deg
 
@@ -133,6 +139,7 @@ def test_config_object_and_overrides_agree() -> None:
         {"axis1": (0.0, 0.0, 0.0)},
         {"wobble_rms": -0.1},
         {"axis_tilt_amplitude": -0.1},
+        {"pivot_distance": 0.0},
         {"quat_rel_zero": (1.0, 0.0, 0.0, 0.0)},  # does not map the default axis2 onto axis1
     ],
 )
@@ -237,8 +244,9 @@ def test_gyro_hinge_kinematics(rec_fast_clean: Recording) -> None:
         {"duration": 10.0},
         {"duration": 10.0, "wobble_rms": 0.05},
         {"phases": ALL_PHASES},  # through the blends of the time warp
+        {"duration": 10.0, **PENDULUM_MOTION},  # the joint centre swings
     ],
-    ids=["motion", "wobble", "phases"],
+    ids=["motion", "wobble", "phases", "pendulum"],
 )
 def test_acc_is_second_derivative_of_position_plus_gravity(setting: dict) -> None:
     rec = simulate_hinge(rate=1000.0, seed=1, **setting, **CLEAN)
@@ -498,6 +506,24 @@ def test_axis_tilt_amplitude_bounds_the_inclination_of_the_hinge_axis() -> None:
     default = simulate_hinge(duration=60.0, seed=3, tilt_amplitude=0.8)
     a = quat.rotate(default.quat1, default.axis1)
     assert np.max(np.abs(np.arcsin(a[:, 2]))) > 0.1
+
+
+def test_the_pendulum_swings_about_a_fixed_horizontal_pivot() -> None:
+    rec = simulate_hinge(duration=30.0, seed=2, **PENDULUM_MOTION)
+    cfg = rec.config
+    axis_e = quat.rotate(rec.quat1, rec.axis1)  # the hinge stays horizontal, on one line
+    assert np.abs(axis_e[:, 2]).max() < 1e-9 and np.ptp(axis_e, axis=0).max() < 1e-9
+    lever = np.asarray(cfg.lever1)
+    perp = lever - (lever @ rec.axis1) * rec.axis1
+    r_pivot = cfg.pivot_distance * perp / np.linalg.norm(perp)
+    centre = rec.pos1 - quat.rotate(rec.quat1, lever)
+    pivot = centre + quat.rotate(rec.quat1, r_pivot)
+    assert np.ptp(pivot, axis=0).max() < 1e-9  # fixed in the room
+    assert np.ptp(centre, axis=0).max() > 0.1  # while the joint swings about it
+    assert (pivot[0] - centre[0])[2] > 0.3  # above the joint
+    # planar: segment 1 turns about the hinge axis only, segment 2 about it too
+    w1_e = quat.rotate(rec.sensor_quat1, rec.gyr1 - rec.gyr_bias1)
+    assert np.abs(np.cross(w1_e, axis_e[0])).max() < 0.05
 
 
 # --- two-axis joints (dof=2) ----------------------------------------------------------------------

@@ -8,6 +8,7 @@ import magfree
 from magfree import quat
 from magfree.evaluation import evaluate
 from magfree.inputs.quality import MagfreeWarning
+from magfree.sim import simulate
 from magfree.sim.simulate import simulate_hinge
 from magfree.stages import joint
 
@@ -48,6 +49,27 @@ def test_kc_close_to_the_heading_oracle_floor(ten_minutes):
     kc = evaluate.summarize(_errors(rec, r), rec.rate).mean
     fl = evaluate.summarize(evaluate.orientation_error_deg(rec.quat_rel, floor), rec.rate).mean
     assert kc - fl < 0.1
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_repoimu_like_pendulum_stays_at_its_floor(seed):
+    # issue 11's pendulum case (simulate.PENDULUM_MOTION): a planar double pendulum, the hinge
+    # horizontal throughout; offline within 0.1° of the heading-oracle floor, causal close
+    rec = simulate_hinge(duration=40.0, rate=100.0, seed=seed, **simulate.PENDULUM_MOTION)
+    for causal, margin in ((False, 0.1), (True, 0.15)):
+        r = magfree.track(
+            rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, causal
+        )
+        floor = evaluate.oracle_quat_rel(r.quat1, r.quat2, rec.quat_rel)
+        kc = evaluate.summarize(_errors(rec, r), rec.rate).mean
+        fl = evaluate.summarize(evaluate.orientation_error_deg(rec.quat_rel, floor), rec.rate)
+        assert kc - fl.mean < margin
+    # with the wrong heading the error is far from the floor: the test can fail
+    wrong = quat.rotate(quat.from_axis_angle([0, 0, 1], 0.3), rec.axis2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MagfreeWarning)
+        r = magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, wrong)
+    assert evaluate.summarize(_errors(rec, r), rec.rate).mean > fl.mean + 1.0
 
 
 def test_wrong_axes_make_it_worse(ten_minutes):

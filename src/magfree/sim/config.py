@@ -35,6 +35,27 @@ horizontal (``axis_tilt_amplitude``), the base turns slowly and the joint centre
 accelerates, so little excites other directions. There the hinge constraint alone cannot tell
 the sign pairing of the axes (``magfree.stages.axes_sign``)."""
 
+PENDULUM_MOTION: dict[str, object] = {
+    "pivot_distance": 0.35,
+    "heading_amplitude": 0.0,
+    "tilt_amplitude": 1.2,
+    "signal_components": 3,
+    "axis_tilt_amplitude": 0.0,
+    "tilt_band": (0.5, 0.9),
+    "joint_offset": 0.0,
+    "joint_amplitude": 0.7,
+    "joint_band": (0.4, 1.5),
+    "translation_amplitude": 0.0,
+}
+"""Overrides of :class:`SimConfig` for a RepoIMU-like pendulum (e.g. with ``rate=100`` and
+``duration=60``): segment 1 hangs from a fixed horizontal pivot 0.35 m above the joint, parallel
+to the hinge, and swings about it at 0.5–0.9 Hz by up to about ±48° (three sinusoids); segment 2
+swings about the hinge at 0.4–1.5 Hz by up to ±40°. The stand does not turn (no heading change),
+the hinge axis stays exactly horizontal, and the only accelerations besides gravity are those of
+the swing (measured over 10 seeds: up to 1.3–2.7 m/s² at sensor 1, 10–16 m/s² at sensor 2): a
+planar double pendulum, as RepoIMU's (Szczęsna et al. 2016). δ is observable throughout (the
+hinge axis is horizontal); the axes are given, as the pendulum's are known."""
+
 
 @dataclass(frozen=True)
 class SimConfig:
@@ -89,6 +110,12 @@ class SimConfig:
         Default 0.0: a limb moving in space (knee, elbow) whose hinge axis is horizontal on average.
     translation_amplitude : float
         Peak displacement of the joint centre along each axis of E, m. Default 0.2.
+    pivot_distance : float or None
+        Segment 1 hangs from a fixed pivot this far (m) from the joint centre, along the part
+        of ``lever1`` perpendicular to the hinge (above the joint), as a pendulum's upper arm:
+        the joint centre moves on segment 1's rotation about the pivot instead of the random
+        translation (which is added on top, scaled by ``translation_amplitude``). Default None:
+        the joint centre moves by the translation alone. See :data:`PENDULUM_MOTION`.
     translation_band : tuple of 2 float
         Frequency band of the translation, Hz. Default ``(0.1, 0.8)``: accelerations up to about
         5 m/s² per axis from translation, plus those of the segment rotations at the lever arms.
@@ -175,6 +202,7 @@ class SimConfig:
     axis_elevation: float = 0.0
     translation_amplitude: float = 0.2
     translation_band: tuple[float, float] = (0.1, 0.8)
+    pivot_distance: float | None = None
     vertical_tilt: float = 0.035
     phases: tuple[tuple[str, float], ...] | None = None
     transition: float = 2.0
@@ -224,6 +252,8 @@ class SimConfig:
             lo, hi = getattr(self, name)
             if not 0.0 < lo <= hi:
                 raise ValueError(f"{name} must satisfy 0 < low <= high, got {(lo, hi)}")
+        if self.pivot_distance is not None and not self.pivot_distance > 0:
+            raise ValueError(f"pivot_distance must be > 0 m, got {self.pivot_distance!r}")
         if self.axis_tilt_amplitude is not None and not self.axis_tilt_amplitude >= 0:
             raise ValueError(f"axis_tilt_amplitude must be >= 0, got {self.axis_tilt_amplitude!r}")
         lo, hi = self.mag_dipole_distance

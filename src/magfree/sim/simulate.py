@@ -18,7 +18,9 @@ built from sums of sinusoids with random frequencies (in a band), phases and wei
   1, blended) turns the hinge axis vertical during "vertical" phases;
 - **joint**: ``q_S1_S2(t) = R(axis1, θ(t)) ⊗ q_S1_S2_zero``, θ the joint angle; ``q_S1_S2_zero``
   maps ``axis2`` onto ``axis1`` (see :attr:`SimConfig.quat_rel_zero` for the zero pose);
-- **translation**: the joint centre moves as ``p_J(t) = (0, 0, 1) m + d(t)``;
+- **translation**: the joint centre moves as ``p_J(t) = (0, 0, 1) m + d(t)``; with
+  ``pivot_distance`` (a pendulum) segment 1 swings about a fixed pivot that far above the joint,
+  ``p_J(t) = P - R_E_S1(t)·r_P + d(t)``;
 - **sensors**: sensor k sits at ``p_J + R_E_Sk·lever_k``. Without wobble it is rigid on its
   segment; with wobble (soft tissue) it has a small smooth extra rotation ``q_Sk_Sk'(t)``.
 
@@ -71,7 +73,7 @@ import numpy as np
 
 from magfree import quat
 
-from .config import DEFAULT_DURATION, PHASE_NAMES, ROBOT_MOTION, SimConfig
+from .config import DEFAULT_DURATION, PENDULUM_MOTION, PHASE_NAMES, ROBOT_MOTION, SimConfig
 from .motion import (
     _JOINT_CENTRE_MEAN,
     _PHASE_TARGETS,
@@ -90,6 +92,7 @@ from .sensors import _gyro_bias, _gyro_from_quat, _MagneticField, _wobbling
 
 __all__ = [
     "DEFAULT_DURATION",
+    "PENDULUM_MOTION",
     "PHASE_NAMES",
     "ROBOT_MOTION",
     "Recording",
@@ -231,6 +234,12 @@ def simulate_hinge(
     d, _, d_dd = trans_sig.warped(body_clock)
     p_joint = _JOINT_CENTRE_MEAN + cfg.translation_amplitude * d
     acc_joint = cfg.translation_amplitude * d_dd
+    if cfg.pivot_distance is not None:  # segment 1 swings about a fixed pivot: J = P - R_E_S1 r
+        perp = lever1 - (lever1 @ axis1) * axis1
+        r_pivot = cfg.pivot_distance * _unit(perp)
+        rho_p = quat.rotate(q1, r_pivot)
+        p_joint = p_joint - rho_p + rho_p[1]  # the joint at the mean centre at t = 0
+        acc_joint = acc_joint - _cross(a1, rho_p) - _cross(w1, _cross(w1, rho_p))
     rho1 = quat.rotate(q1, lever1)
     rho2 = quat.rotate(q2, lever2)
     pos1, pos2 = p_joint + rho1, p_joint + rho2
