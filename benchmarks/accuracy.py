@@ -27,6 +27,12 @@ First, without any recording: the simulated RepoIMU-like pendulum (``simulate.PE
 a planar double pendulum swinging about a fixed horizontal pivot, 100 Hz, 60 s, given axes; 10
 seeds), offline and causal, over its heading-oracle floor (issue 11's target: offline within
 0.1° of the floor).
+
+With ``--estimated``, also the axes estimated from the motion (issue 13's DIODEM target: offline
+≤ 0.3° rigid / ≤ 1.0° soft tissue above the floor, no pair worse than qmt + Olsson or RING):
+offline, both mounts declared, beside qmt's 1d_corr with Olsson's axes (``benchmarks/axes.py``
+has the causal figures and the axes' angles). qmt's 1d_corr takes one axis for both sensors
+(Olsson's axis1), which for DIODEM's nominally aligned sensors is near the nominal segment axes.
 """
 
 from __future__ import annotations
@@ -217,6 +223,47 @@ def pendulum(use_qmt: bool, seeds: range = range(10)) -> None:
     )
 
 
+def estimated_axes(root: Path, kind: str, offset_s: float, use_qmt: bool) -> None:
+    """Axes estimated from the motion, offline, mount rigid and soft, per pair (issue 13)."""
+    print(f"## {kind}, axes estimated from the motion (offline; excess over the floor)")
+    print(
+        f"{'pair':<10}{'floor':>14}{'mount rigid':>14}{'mount soft':>14}{'qmt+Olsson':>14}"
+        f"{'RING':>7}{'ex rigid':>9}{'ex soft':>9}"
+    )
+    from axes import RING, olsson  # benchmarks/axes.py (which imports this module)
+
+    ex, exs, worse = [], [], []
+    for (a, b, _), ring in zip(HINGE_PAIRS, RING[kind], strict=True):
+        rec, qt = pair_recording(root, kind, a, b, offset_s)
+        g1, a1, g2, a2 = rec.gyr1, rec.acc1, rec.gyr2, rec.acc2
+
+        def score(q_rel, qt=qt, rate=rec.rate):
+            return evaluate.summarize(evaluate.orientation_error_deg(qt, q_rel), rate)
+
+        r = magfree.track(g1, a1, g2, a2, rec.rate)
+        rs = magfree.track(g1, a1, g2, a2, rec.rate, settings=magfree.Settings(mount="soft"))
+        floor = score(evaluate.oracle_quat_rel(r.quat1, r.quat2, qt))
+        rig, soft = score(r.quat_rel), score(rs.quat_rel_segments)
+        peer, cell = ring, "—"
+        if use_qmt:
+            o1, _ = olsson(a1, a2, g1, g2)
+            q_qmt = score(qmt_1d_corr(g1, g2, r.quat1, r.quat2, rec.rate, o1))
+            peer, cell = min(peer, q_qmt.mean), str(q_qmt)
+        ex.append(rig.mean - floor.mean)
+        exs.append(soft.mean - floor.mean)
+        worse.append(min(rig.mean, soft.mean) > peer)
+        print(
+            f"{a}-{b:<6}{floor!s:>14}{rig!s:>14}{soft!s:>14}{cell:>14}{ring:>7.2f}"
+            f"{ex[-1]:>9.2f}{exs[-1]:>9.2f}"
+        )
+    target = 0.3 if kind == "rigid" else 1.0
+    print(
+        f"average excess: mount rigid {np.mean(ex):.2f}°, mount soft {np.mean(exs):.2f}° "
+        f"(target ≤ {target:g}°); pairs worse than qmt+Olsson or RING under both mounts: "
+        f"{sum(worse)} of {len(worse)}{'' if use_qmt else ' (RING only: no --qmt)'}\n"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     warnings.simplefilter("ignore", MagfreeWarning)  # the tables say what matters here
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -225,6 +272,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--qmt", action="store_true", help="also run qmt headingCorrection (1d_corr)")
     ap.add_argument("--no-pendulum", action="store_true", help="skip the simulated pendulum")
+    ap.add_argument(
+        "--estimated", action="store_true", help="also the axes estimated from the motion"
+    )
     args = ap.parse_args(argv)
     if not args.no_pendulum:
         pendulum(args.qmt)
@@ -288,6 +338,9 @@ def main(argv: list[str] | None = None) -> int:
                 beats_c = all(r[cau].mean < r["qmt_causal"].mean for r in rows)
                 line += f", mount {name}: offline {beats}, causal (qmt_causal) {beats_c}"
         print(line + "\n")
+    if args.estimated:
+        for kind in ("rigid", "nonrigid"):
+            estimated_axes(root, kind, offset, args.qmt)
     return 0
 
 
