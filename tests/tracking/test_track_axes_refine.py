@@ -106,13 +106,14 @@ def test_axes_far_off_are_kept_with_a_warning(minute):
     assert r.reference_quat_rel is None
 
 
-def test_a_declared_soft_mount_turns_the_warning_into_a_note(minute):
+def test_a_declared_soft_mount_turns_the_warning_into_a_note():
     # foam or skin: the sensors sit turned on the segments (DIODEM foam 7–10°), a user who
-    # declared it is told so in the reason, summary and batch cell, without a warning
+    # declared it is told so in the reason, summary, batch cell and live events, not warned
     from magfree.app.batch_summary import _refined_words
+    from magfree.app.live_events import Events
 
-    rec = minute
-    g1, g2 = tilted(rec.axis1, 12.0, 1), tilted(rec.axis2, 12.0, 2)
+    rec = simulate_hinge(duration=60.0, rate=100.0, seed=5)  # identified online at ~34 s
+    g1, g2 = tilted(rec.axis1, 12.0, 15), tilted(rec.axis2, 12.0, 25)
     soft = magfree.Settings(mount="soft")
     for causal in (False, True):
         with warnings.catch_warnings():
@@ -121,14 +122,23 @@ def test_a_declared_soft_mount_turns_the_warning_into_a_note(minute):
                 rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, g1, g2, causal, settings=soft
             )
         ref = r.axes_refinement
-        if causal and not ref.turned:  # a minute may be too short online; never a warning
-            assert not ref.refined and not ref.contradicted
-            continue
-        assert ref.turned and not ref.contradicted and not ref.refined
+        assert ref.turned and not ref.contradicted and not ref.refined and ref.online == causal
         np.testing.assert_array_equal(r.axis1, g1)
         assert not any("check the axes" in w for w in r.warnings)
         assert _refined_words(ref) == "kept (sensors turned on soft tissue)"
         assert "turned on the segments" in output_metadata(r)["axes_refine_note"]
+        # declared rigid, the same recording warns
+        with pytest.warns(magfree.MagfreeWarning, match="check the axes"):
+            magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, g1, g2, causal)
+    tr = magfree.HingeTracker(rec.rate, g1, g2, soft)
+    said: list[str] = []
+    events = Events(tr, said.append)
+    for a in range(0, len(rec.t), 100):
+        sl = slice(a, a + 100)
+        tr.update_batch(rec.gyr1[sl], rec.acc1[sl], rec.gyr2[sl], rec.acc2[sl])
+        events.sample((a + 99) / rec.rate, False, rec.rate)
+    turned = [s for s in said if "turned on the segments" in s]
+    assert len(turned) == 1 and tr.axes_refinement.turned, said
 
 
 def test_little_motion_keeps_the_axes_without_a_warning():

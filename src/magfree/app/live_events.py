@@ -131,13 +131,14 @@ class Events:
             self.notify(f"t = {t:.2f} s: hinge axes not converged yet: {tr.axes_status()}")
 
     def _new_refinement(self, t: float) -> None:
-        """Given axes: say when they are first refined, or first contradicted."""
+        """Given axes: say when they are first refined, first contradicted, or first read as
+        sensors turned on soft tissue (``mount="soft"``)."""
         old, ref = self._refinement, self.tr.axes_refinement
         self._refinement = ref
         if ref is None:
             return
-        first = old is None or not (old.refined or old.contradicted)
-        if first and (ref.refined or ref.contradicted):
+        first = old is None or not (old.refined or old.contradicted or old.turned)
+        if first and (ref.refined or ref.contradicted or ref.turned):
             self.notify(f"t = {t:.2f} s: {ref.summary()}")
 
     def _end_dropout(self, t: float, rate: float) -> None:
