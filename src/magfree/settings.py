@@ -137,7 +137,10 @@ class Settings:
         hinge by the joint angle, the 2-DoF model's ``R(axis1, α) ⊗ q_ref ⊗ R(axis2, β)``) is
         reported, the sensors' motion beyond the joint model removed. The joint angles are the same
         under either mount. From the IMU data alone this cannot be decided (the residual may be the
-        joint's play, to keep, or the mount's wobble, to drop): the user says which.
+        joint's play, to keep, or the mount's wobble, to drop): the user says which. With
+        ``"soft"``, given hinge axes the motion contradicts by up to 20° are a note, not a
+        warning (sensors on soft tissue sit turned on the segments,
+        :data:`magfree.stages.axes_refine.SOFT_TURN_DEG`).
     check_units : bool
         Judge whether the gyroscopes and accelerometers are plausibly rad/s and m/s²
         (default True; :mod:`magfree.inputs.plausibility`): a contradiction is warned about,
