@@ -13,6 +13,12 @@ eq. (1) match the truth at every sample, ``evaluate.oracle_heading``):
   sample's part along ∂(β, γ)/∂δ, weighted by its information ``|∂(β, γ)/∂δ|²``, is the δ
   error a least-squares δ must take on. When it equals magfree's, the excess is that departure
   read as heading — not the estimator's fault, and not removable by weighting the samples;
+- the same with the residual's mean removed (``w/o mean``), to first order: what is left when
+  the given axes' constant misalignment against the truth's hinge is taken out. On rigid
+  seg2–seg3 it is +0.08° (the mean is a 2.7° misalignment), yet tracking with axis2 corrected by
+  that mean — knowledge only the truth has — still gives 1.19° against 1.38° (the closed-form
+  window solutions are not the linearisation: the play's per-sample part still biases them),
+  and the refinement's own estimate, 0.35° from that correction, 1.25°;
 - how much of that residual a function of the pose explains (least squares on the vertical in
   both hinge frames and the joint angle's cos/sin): a pose-dependent play. Any such model
   contains the heading's own direction (a turn about the vertical is linear in the vertical
@@ -53,6 +59,8 @@ def pair_bias(root: Path, kind: str, a: str, b: str, axis, offset_s: float) -> s
     beta, gamma, dbeta, dgamma = constraint.residuals(A[ok], B[ok], d_or[ok])
     info = dbeta**2 + dgamma**2
     implied = -np.degrees(np.sum(beta * dbeta + gamma * dgamma) / np.sum(info))
+    b0, g0 = beta - beta.mean(), gamma - gamma.mean()
+    implied_c = -np.degrees(np.sum(b0 * dbeta + g0 * dgamma) / np.sum(info))
     res = np.degrees(np.column_stack((beta, gamma)))
     up = np.array([0.0, 0.0, 1.0])
     v1 = quat.rotate(quat.conj(quat.multiply(r.quat1[ok], frames.q_S1_H1)), up)
@@ -63,7 +71,7 @@ def pair_bias(root: Path, kind: str, a: str, b: str, axis, offset_s: float) -> s
     explained = 1.0 - np.sum(fit**2) / np.sum((res - res.mean(axis=0)) ** 2)
     parts = " ".join(f"{np.mean(p):+.1f}" for p in np.array_split(err, 12))
     return (
-        f"{a}-{b:<6}{np.mean(err):>+7.2f}{np.std(err):>6.2f}{implied:>+9.2f}"
+        f"{a}-{b:<6}{np.mean(err):>+7.2f}{np.std(err):>6.2f}{implied:>+9.2f}{implied_c:>+9.2f}"
         f"{np.sqrt(np.mean(np.sum(res**2, axis=1))):>8.2f}{explained:>6.2f}   {parts}"
     )
 
@@ -89,8 +97,8 @@ def main(argv: list[str] | None = None) -> int:
     for kind in ("rigid", "nonrigid"):
         print(f"## {kind}")
         print(
-            f"{'pair':<10}{'δ err':>7}{'std':>6}{'implied':>9}{'res RMS':>8}{'pose':>6}"
-            "   δ error in twelve parts"
+            f"{'pair':<10}{'δ err':>7}{'std':>6}{'implied':>9}{'w/o mean':>9}{'res RMS':>8}"
+            f"{'pose':>6}   δ error in twelve parts"
         )
         for a, b, axis in HINGE_PAIRS:
             print(pair_bias(root, kind, a, b, axis, offset))
