@@ -22,6 +22,17 @@ Both declared mountings (``Settings.mount``) are scored on every pair: ``rigid``
 (``quat_rel`` projected onto the hinge: ``soft``, ``soft_causal``), each offline and causal —
 on the rigid sensors and on the soft-tissue ones alike, so that the price of declaring the wrong
 mount shows too. The floor bounds corrections of the heading only; a soft mount can go below it.
+
+First, without any recording: the simulated RepoIMU-like pendulum (``simulate.PENDULUM_MOTION``:
+a planar double pendulum swinging about a fixed horizontal pivot, 100 Hz, 60 s, given axes; 10
+seeds), offline and causal, over its heading-oracle floor (issue 11's target: offline within
+0.1° of the floor).
+
+With ``--estimated``, also the axes estimated from the motion (issue 13's DIODEM target: offline
+≤ 0.3° rigid / ≤ 1.0° soft tissue above the floor, no pair worse than qmt + Olsson or RING):
+offline, both mounts declared, beside qmt's 1d_corr with Olsson's axes (``benchmarks/axes.py``
+has the causal figures and the axes' angles). qmt's 1d_corr takes one axis for both sensors
+(Olsson's axis1), which for DIODEM's nominally aligned sensors is near the nominal segment axes.
 """
 
 from __future__ import annotations
@@ -42,6 +53,7 @@ from magfree.inputs.quality import MagfreeWarning
 from magfree.io.diodem import HINGE_PAIRS, read_diodem, truth_offset
 from magfree.io.recording import RecordingSpec, load
 from magfree.io.truth import read_truth_diodem_file
+from magfree.sim.simulate import PENDULUM_MOTION, SimConfig, simulate_hinge
 from magfree.stages import joint
 
 
@@ -171,6 +183,87 @@ def _refined_words(ref) -> str:
     return f"{moved}±{np.max(ref.std_deg):.1f}{' kept' + what if not ref.refined else ''}"
 
 
+def pendulum(use_qmt: bool, seeds: range = range(10)) -> None:
+    """The simulated RepoIMU-like pendulum: mean error and floor per seed, offline and causal."""
+    print(
+        "simulated RepoIMU-like pendulum (simulate.PENDULUM_MOTION, 100 Hz, 60 s, given axes); "
+        "mean / max error in deg after the first 5 s"
+    )
+    print(f"{'seed':<6}{'floor':>14}{'kc':>14}{'floor c':>14}{'kc causal':>14}{'qmt':>16}")
+    ex, exc = [], []
+    for seed in seeds:
+        # both sensors mounted alike (the hinge along the same coordinates in S1 and S2), as
+        # RepoIMU's, and as qmt's 1d_corr needs (it takes one axis for both sensors)
+        rec = simulate_hinge(
+            duration=60.0, rate=100.0, seed=seed, axis2=SimConfig().axis1, **PENDULUM_MOTION
+        )
+        g1, a1, g2, a2 = rec.gyr1, rec.acc1, rec.gyr2, rec.acc2
+        cells = []
+        for causal in (False, True):
+            r = magfree.track(g1, a1, g2, a2, rec.rate, rec.axis1, rec.axis2, causal=causal)
+            floor = evaluate.oracle_quat_rel(r.quat1, r.quat2, rec.quat_rel)
+            for q in (floor, r.quat_rel):
+                cells.append(
+                    evaluate.summarize(evaluate.orientation_error_deg(rec.quat_rel, q), 100.0)
+                )
+            if not causal and use_qmt:
+                q_qmt = qmt_1d_corr(g1, g2, r.quat1, r.quat2, rec.rate, rec.axis1)
+        qmt_cell = "—"
+        if use_qmt and q_qmt is not None:
+            qmt_cell = str(
+                evaluate.summarize(evaluate.orientation_error_deg(rec.quat_rel, q_qmt), 100.0)
+            )
+        ex.append(cells[1].mean - cells[0].mean)
+        exc.append(cells[3].mean - cells[2].mean)
+        print(f"{seed:<6}" + "".join(f"{c!s:>14}" for c in cells) + f"{qmt_cell:>16}")
+    print(
+        f"excess over the floor: offline mean {np.mean(ex):.3f}° (worst {np.max(ex):.3f}°), "
+        f"causal mean {np.mean(exc):.3f}° (worst {np.max(exc):.3f}°); target offline ≤ 0.1°: "
+        f"{'met' if np.max(ex) <= 0.1 else 'not met'}\n"
+    )
+
+
+def estimated_axes(root: Path, kind: str, offset_s: float, use_qmt: bool) -> None:
+    """Axes estimated from the motion, offline, mount rigid and soft, per pair (issue 13)."""
+    print(f"## {kind}, axes estimated from the motion (offline; excess over the floor)")
+    print(
+        f"{'pair':<10}{'floor':>14}{'mount rigid':>14}{'mount soft':>14}{'qmt+Olsson':>14}"
+        f"{'RING':>7}{'ex rigid':>9}{'ex soft':>9}"
+    )
+    from axes import RING, olsson  # benchmarks/axes.py (which imports this module)
+
+    ex, exs, worse = [], [], []
+    for (a, b, _), ring in zip(HINGE_PAIRS, RING[kind], strict=True):
+        rec, qt = pair_recording(root, kind, a, b, offset_s)
+        g1, a1, g2, a2 = rec.gyr1, rec.acc1, rec.gyr2, rec.acc2
+
+        def score(q_rel, qt=qt, rate=rec.rate):
+            return evaluate.summarize(evaluate.orientation_error_deg(qt, q_rel), rate)
+
+        r = magfree.track(g1, a1, g2, a2, rec.rate)
+        rs = magfree.track(g1, a1, g2, a2, rec.rate, settings=magfree.Settings(mount="soft"))
+        floor = score(evaluate.oracle_quat_rel(r.quat1, r.quat2, qt))
+        rig, soft = score(r.quat_rel), score(rs.quat_rel_segments)
+        peer, cell = ring, "—"
+        if use_qmt:
+            o1, _ = olsson(a1, a2, g1, g2)
+            q_qmt = score(qmt_1d_corr(g1, g2, r.quat1, r.quat2, rec.rate, o1))
+            peer, cell = min(peer, q_qmt.mean), str(q_qmt)
+        ex.append(rig.mean - floor.mean)
+        exs.append(soft.mean - floor.mean)
+        worse.append(min(rig.mean, soft.mean) > peer)
+        print(
+            f"{a}-{b:<6}{floor!s:>14}{rig!s:>14}{soft!s:>14}{cell:>14}{ring:>7.2f}"
+            f"{ex[-1]:>9.2f}{exs[-1]:>9.2f}"
+        )
+    target = 0.3 if kind == "rigid" else 1.0
+    print(
+        f"average excess: mount rigid {np.mean(ex):.2f}°, mount soft {np.mean(exs):.2f}° "
+        f"(target ≤ {target:g}°); pairs worse than qmt+Olsson or RING under both mounts: "
+        f"{sum(worse)} of {len(worse)}{'' if use_qmt else ' (RING only: no --qmt)'}\n"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     warnings.simplefilter("ignore", MagfreeWarning)  # the tables say what matters here
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -178,7 +271,13 @@ def main(argv: list[str] | None = None) -> int:
         "--shared", type=Path, default=Path(__file__).resolve().parents[1].parent / "shared"
     )
     ap.add_argument("--qmt", action="store_true", help="also run qmt headingCorrection (1d_corr)")
+    ap.add_argument("--no-pendulum", action="store_true", help="skip the simulated pendulum")
+    ap.add_argument(
+        "--estimated", action="store_true", help="also the axes estimated from the motion"
+    )
     args = ap.parse_args(argv)
+    if not args.no_pendulum:
+        pendulum(args.qmt)
     root = args.shared / "data" / "diodem" / "trial1"
     if not root.is_dir():
         print(f"accuracy: no recordings at {root}; nothing to measure", file=sys.stderr)
@@ -239,6 +338,9 @@ def main(argv: list[str] | None = None) -> int:
                 beats_c = all(r[cau].mean < r["qmt_causal"].mean for r in rows)
                 line += f", mount {name}: offline {beats}, causal (qmt_causal) {beats_c}"
         print(line + "\n")
+    if args.estimated:
+        for kind in ("rigid", "nonrigid"):
+            estimated_axes(root, kind, offset, args.qmt)
     return 0
 
 
