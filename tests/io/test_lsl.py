@@ -365,10 +365,10 @@ def test_dof2_stdin_to_lsl_out_has_both_angles(monkeypatch, capsys):
     from magfree.sim.simulate import simulate_hinge
 
     rec = simulate_hinge(duration=20.0, rate=50.0, seed=3, dof=2)
-    values, _, info, code = _stdin_to_lsl(monkeypatch, rec, ("--dof", "2"), channels=8)
+    values, _, info, code = _stdin_to_lsl(monkeypatch, rec, ("--dof", "2"), channels=12)
     out = capsys.readouterr()
     assert code == 0, out.err
-    assert values.shape == (len(rec.t), 8)
+    assert values.shape == (len(rec.t), 12)
     with pytest.warns(MagfreeWarning, match="found by the global search"):
         r = magfree.track(*_signals(rec), rec.rate, rec.axis1, rec.axis2, causal=True, dof=2)
     ok = np.isfinite(r.joint_angles[:, 0])
@@ -376,7 +376,10 @@ def test_dof2_stdin_to_lsl_out_has_both_angles(monkeypatch, capsys):
     np.testing.assert_allclose(values[ok, :2], np.degrees(r.joint_angles[ok]), atol=1e-6)
     # per sample (the stream) and per chunk (track) the 2-DoF filters are twins to 1e-6 rad
     np.testing.assert_allclose(values[:, 3], r.rating, atol=1e-5, equal_nan=True)
+    # the middle frame R(axis1, α) after the quaternion, as track's quat_middle
+    np.testing.assert_allclose(values[ok, 8:], r.quat_middle[ok], atol=1e-6)
     assert _labels(info) == [c for c, _, _ in lsl.OUT_CHANNELS_2DOF]
+    assert _labels(info)[8:] == ["qmid_w", "qmid_x", "qmid_y", "qmid_z"]
 
 
 def test_lsl_out_carries_the_declared_mounts_quaternion(monkeypatch, capsys):

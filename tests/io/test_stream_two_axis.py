@@ -10,7 +10,7 @@ import numpy as np
 
 import magfree
 from magfree.app.cli import main
-from magfree.io.results import COLUMNS_2DOF
+from magfree.io.results import FILE_COLUMNS_2DOF
 from magfree.sim.simulate import simulate_hinge
 
 from .test_stream import _axes, _rows, _text
@@ -26,9 +26,9 @@ def test_dof2_lines_give_both_angles_of_track_causal(monkeypatch, capsys):
     out = capsys.readouterr()
     assert code == 0, out.err
     body = out.out.strip().splitlines()
-    assert body[0] == ",".join(COLUMNS_2DOF)
+    assert body[0] == ",".join(FILE_COLUMNS_2DOF)  # the columns of track --dof 2's file
     values = np.array([[float(v) for v in ln.split(",")] for ln in body[1:]])
-    assert values.shape == (len(rec.t), 9)
+    assert values.shape == (len(rec.t), 13)
     gyr1 = rec.gyr1.copy()
     gyr1[300:340] = np.nan
     with warnings.catch_warnings():
@@ -39,11 +39,15 @@ def test_dof2_lines_give_both_angles_of_track_causal(monkeypatch, capsys):
     np.testing.assert_allclose(
         values[:, 1:3], np.degrees(r.joint_angles), atol=1e-3, equal_nan=True
     )
-    sign = np.sign(np.nansum(values[:, 5:] * r.quat_rel, axis=1))[:, None]
-    np.testing.assert_allclose(values[:, 5:] * sign, r.quat_rel, atol=1e-6, equal_nan=True)
+    sign = np.sign(np.nansum(values[:, 5:9] * r.quat_rel, axis=1))[:, None]
+    np.testing.assert_allclose(values[:, 5:9] * sign, r.quat_rel, atol=1e-6, equal_nan=True)
+    # the middle frame R(axis1, α), as track --causal's quat_middle, NaN where α is
+    np.testing.assert_allclose(values[:, 9:], r.quat_middle, atol=1e-6, equal_nan=True)
+    ok = np.isfinite(values[:, 1])
+    assert ok.sum() > 0.6 * len(ok) and np.isfinite(values[ok, 9:]).all()
 
 
-def test_dof2_time_gaps_give_nan_rows_of_nine_columns(monkeypatch, capsys):
+def test_dof2_time_gaps_give_nan_rows_of_thirteen_columns(monkeypatch, capsys):
     rec = simulate_hinge(duration=20.0, rate=50.0, seed=3, dof=2)
     lines = _text(_rows(rec))
     lines = lines[:401] + lines[461:]  # 60 samples missing: a gap in the time column
@@ -55,9 +59,20 @@ def test_dof2_time_gaps_give_nan_rows_of_nine_columns(monkeypatch, capsys):
     out = capsys.readouterr()
     assert code == 0, out.err
     values = np.array([[float(v) for v in ln.split(",")] for ln in out.out.splitlines()[1:]])
-    assert values.shape == (len(rec.t), 9)
+    assert values.shape == (len(rec.t), 13)
     # the first 0.1 s of a gap is bridged (held), then no output; it starts anew after
     assert np.isnan(values[406:460, 1:3]).all() and np.isfinite(values[-1]).all()
+    assert np.isnan(values[406:460, 9:]).all()  # the middle frame too (the long gap's rows)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        r = magfree.track(
+            rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, causal=True,
+            dof=2,
+        )
+    alpha = np.radians(values[:, 1])
+    half = 0.5 * alpha[:, None]
+    expect = np.column_stack((np.cos(half[:, 0]), np.sin(half) * r.axis1))
+    np.testing.assert_allclose(values[:, 9:], expect, atol=1e-4, equal_nan=True)
 
 
 def test_dof2_events_name_both_axes_near_vertical(monkeypatch, capsys):

@@ -219,7 +219,8 @@ def add_dof_option(p: argparse.ArgumentParser, live: bool = False, zero: bool = 
     angle between the axes not estimated); ``zero``: the command has the zero options."""
     if live:
         rest = (
-            "rows with angle1_deg, angle2_deg instead of joint_angle_deg; the angle between "
+            "rows with angle1_deg, angle2_deg instead of joint_angle_deg and the middle frame "
+            "qmid_w..qmid_z, R(axis1, angle1), after the quaternion; the angle between "
             "the axes is the given axes' (or the settings' axes_angle_deg), not estimated "
             "causally (docs/conventions.md)"
         )

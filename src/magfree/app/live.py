@@ -16,7 +16,9 @@ Layer inlets) and :class:`~magfree.tracking.online.HingeTracker`. For every samp
 Outputs are rows ``(t, joint_angle, heading_offset, rating, q_w, q_x, q_y, q_z)`` (s, rad, rad,
 0..1, ``q_S1_S2`` under the declared mounting, ``HingeTracker.quat_rel_segments``), the numbers
 of ``track(..., causal=True)`` on the same samples; for a
-two-axis joint (``HingeTracker(..., dof=2)``) both angles, ``(t, α, β, heading_offset, ...)``.
+two-axis joint (``HingeTracker(..., dof=2)``) both angles and, after the quaternion, the middle
+frame ``q_S1_mid = R(axis1, α)`` (``HingeTracker.quat_middle``):
+``(t, α, β, heading_offset, rating, q_w..q_z, qmid_w..qmid_z)``.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from .live_units import SensorColumns, UnitJudge, unit_rule
 __all__ = ["LiveTracker", "Row", "SensorColumns", "UnitJudge", "unit_rule"]
 
 FloatArray = NDArray[np.float64]
-Row = tuple[float, ...]  # (t, angle(s) rad, δ rad, rating, q_w, q_x, q_y, q_z)
+Row = tuple[float, ...]  # (t, angle(s) rad, δ rad, rating, q_w..q_z[, qmid_w..qmid_z])
 
 GAP = 1.5  # an interval of this many sample intervals or more is a gap (as io.timebase)
 RATE_TOLERANCE = 0.01  # --rate against the timestamps (as io.timebase)
@@ -52,6 +54,13 @@ def _angles(tr: HingeTracker) -> tuple[float, ...]:
     """The joint angle of the latest sample, or a two-axis joint's (α, β), rad."""
     angles = tr.joint_angles
     return (tr.joint_angle,) if angles is None else (float(angles[0]), float(angles[1]))
+
+
+def _middle(tr: HingeTracker) -> tuple[float, ...]:
+    """A two-axis joint's middle frame ``q_S1_mid`` of the latest sample (4 values); () for a
+    hinge."""
+    m = tr.quat_middle
+    return () if m is None else tuple(m.tolist())
 
 
 class LiveTracker:
@@ -140,7 +149,9 @@ class LiveTracker:
         tr = self.tr
         q = tr.quat_rel_segments  # under the declared mounting (Settings.mount)
         self.events.sample(t, missing, self.rate)
-        rows.append((t, *_angles(tr), tr.heading_offset, tr.rating, q[0], q[1], q[2], q[3]))
+        rows.append(
+            (t, *_angles(tr), tr.heading_offset, tr.rating, q[0], q[1], q[2], q[3], *_middle(tr))
+        )
         return rows
 
     def _glitch(self, si: FloatArray) -> bool:
@@ -226,6 +237,7 @@ class LiveTracker:
             tr.update_batch(nan, nan, nan, nan)
             c = tr.last_chunk
             q = c.quat_rel_segments
+            mid = c.quat_middle
             for j in range(m):  # the rows of the gap: a user expects one each
                 angles = c.joint_angle[j : j + 1] if c.joint_angles is None else c.joint_angles[j]
                 rows.append(
@@ -235,6 +247,7 @@ class LiveTracker:
                         float(c.heading_offset[j]),
                         float(c.rating[j]),
                         *q[j].tolist(),
+                        *(() if mid is None else mid[j].tolist()),
                     )
                 )
             self.events.missing(float(times[0]), m, said=True)
@@ -245,7 +258,14 @@ class LiveTracker:
                 q = tr.quat_rel_segments
                 self.events.sample(float(times[j]), True, self.rate)
                 rows.append(
-                    (float(times[j]), *_angles(tr), tr.heading_offset, tr.rating, *q.tolist())
+                    (
+                        float(times[j]),
+                        *_angles(tr),
+                        tr.heading_offset,
+                        tr.rating,
+                        *q.tolist(),
+                        *_middle(tr),
+                    )
                 )
         self.k += m
         return rows

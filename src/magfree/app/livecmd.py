@@ -74,8 +74,8 @@ def add_stream_options(p: argparse.ArgumentParser, rate_type, add_axes, add_unit
         "--lsl-out",
         metavar="NAME",
         help="also publish the output as the LSL stream NAME: 7 channels joint_angle_deg, "
-        "heading_offset_deg, rating, q_w, q_x, q_y, q_z (with --dof 2: 8, angle1_deg, "
-        "angle2_deg for the angle), each sample stamped with its input sample's timestamp",
+        "heading_offset_deg, rating, q_w, q_x, q_y, q_z (with --dof 2: 12, angle1_deg, "
+        "angle2_deg for the angle and the middle frame qmid_w..qmid_z), each sample stamped with its input sample's timestamp",
     )
     lsl.add_argument(
         "--lsl-timeout",
@@ -106,14 +106,14 @@ class Sinks:
     """Standard output and/or an LSL outlet."""
 
     def __init__(self, stdout: bool, outlet=None, dof: int = 1) -> None:
-        from ..io.results import COLUMNS, COLUMNS_2DOF
+        from ..io.results import COLUMNS, FILE_COLUMNS_2DOF
         from ..io.stream import format_row
 
         self._format = format_row
         self.out = sys.stdout if stdout else None
         self.outlet = outlet
         if self.out is not None:
-            self.out.write(",".join(COLUMNS_2DOF if dof == 2 else COLUMNS) + "\n")
+            self.out.write(",".join(FILE_COLUMNS_2DOF if dof == 2 else COLUMNS) + "\n")
             self.out.flush()
 
     def write(self, rows: list[Row], stamp: Callable[[float], float] | None) -> None:

@@ -9,7 +9,8 @@
   A stream that stops sending is reported lost; the inlet reconnects by itself when it returns,
   and the missing samples are a dropout.
 - **Out**: :class:`Outlet`, 7 labelled channels ``joint_angle_deg, heading_offset_deg, rating,
-  q_w, q_x, q_y, q_z``, each sample stamped with its input sample's timestamp.
+  q_w, q_x, q_y, q_z`` (a two-axis joint's 12: both angles and the middle frame
+  ``qmid_w..qmid_z``), each sample stamped with its input sample's timestamp.
 - :func:`replay`: a recording published in real time as a live stream.
 """
 
@@ -44,8 +45,13 @@ OUT_CHANNELS_2DOF = (
     ("angle1_deg", "degrees", "JointAngle"),
     ("angle2_deg", "degrees", "JointAngle"),
     *OUT_CHANNELS[1:],
+    ("qmid_w", "1", "OrientationW"),
+    ("qmid_x", "1", "OrientationX"),
+    ("qmid_y", "1", "OrientationY"),
+    ("qmid_z", "1", "OrientationZ"),
 )
-"""A two-axis joint's channels (``--dof 2``): α about axis1 and β about axis2 for the angle."""
+"""A two-axis joint's channels (``--dof 2``): α about axis1 and β about axis2 for the angle,
+and after the quaternion the middle frame ``q_S1_mid = R(axis1, α)`` (scalar first)."""
 IN_LABELS = tuple(f"{q}_{c}" for q in ("gyr", "acc") for c in "xyz")
 LOST_AFTER = 1.0  # s without a sample: the stream is reported lost
 JITTER_GAP = 2.5  # intervals: a longer one is a gap when resampling (as io.timebase)
@@ -279,7 +285,7 @@ def resample(samples: Iterator[Sample], rate: float) -> Iterator[Sample]:
 
 
 class Outlet:
-    """The output as an LSL stream of 7 labelled channels (see :data:`OUT_CHANNELS`; 8 for a
+    """The output as an LSL stream of 7 labelled channels (see :data:`OUT_CHANNELS`; 12 for a
     two-axis joint, :data:`OUT_CHANNELS_2DOF`).
 
     Parameters
@@ -291,7 +297,7 @@ class Outlet:
     source : str
         The input, written into the description.
     dof : int
-        1: a hinge; 2: a two-axis joint (both angles).
+        1: a hinge; 2: a two-axis joint (both angles and the middle frame).
     mount : str
         The declared mounting (``Settings.mount``): which ``q_S1_S2`` the quaternion channels
         carry, written into the description (``magfree/mount``).
@@ -324,9 +330,11 @@ class Outlet:
 
     def push(self, row, stamp: float) -> None:
         """One output row ``(t, α rad, δ rad, rating, q_w, q_x, q_y, q_z)`` stamped ``stamp``
-        (a two-axis joint's: ``(t, α, β, δ, ...)``)."""
-        _, *angles, delta, rating, w, x, y, z = row
-        self._push([*map(math.degrees, angles), math.degrees(delta), rating, w, x, y, z], stamp)
+        (a two-axis joint's: ``(t, α, β, δ, ..., qmid_w..qmid_z)``, :func:`stream.split_row`)."""
+        from .stream import split_row
+
+        _, angles, delta, rating, q, middle = split_row(row)
+        self._push([*map(math.degrees, angles), math.degrees(delta), rating, *q, *middle], stamp)
 
     def have_consumers(self) -> bool:
         """Whether an inlet is subscribed."""

@@ -3,7 +3,9 @@
 Input: a header line with the generic column names prefixed ``imu1_`` / ``imu2_`` (the
 single-file format of :mod:`magfree.io.imu`, e.g. ``t,imu1_gyr_x,...,imu2_acc_z``), then one line
 per sample. Output: ``t, joint_angle_deg, heading_offset_deg, rating, q_w, q_x, q_y, q_z`` per
-sample, written and flushed at once, so a sensor bridge can pipe into it. What is checked and
+sample (a two-axis joint's: ``angle1_deg, angle2_deg`` for the angle and the middle frame
+``qmid_w..qmid_z`` after the quaternion, the columns of ``track --dof 2``), written and flushed
+at once, so a sensor bridge can pipe into it. What is checked and
 done with the samples is :class:`magfree.app.live.LiveTracker`'s (driven by
 :mod:`magfree.app.livecmd`).
 """
@@ -149,10 +151,27 @@ def rate_from_lines(first: list[Line], time_unit_hint: bool = True) -> float:
     return rate
 
 
+ROW_2DOF = 13
+"""The length of a two-axis joint's row: ``(t, α, β, δ, rating, q_w..q_z, qmid_w..qmid_z)``."""
+
+
+def split_row(row: Sequence[float]) -> tuple[float, list[float], float, float, list[float], list]:
+    """A row's parts: ``(t, angles, δ, rating, q, middle)``; ``middle`` (the middle frame
+    ``q_S1_mid``, 4 values) is empty for a hinge's row ``(t, angle, δ, rating, q_w..q_z)``."""
+    values = list(row)
+    middle = values[-4:] if len(values) == ROW_2DOF else []
+    if middle:
+        values = values[:-4]
+    t, *angles, delta, rating, w, x, y, z = values  # one angle, or a two-axis joint's two
+    return t, angles, delta, rating, [w, x, y, z], middle
+
+
 def format_row(row: Sequence[float]) -> str:
-    """One output line (the columns of ``track``'s output, to its printed precision)."""
-    t, *angles, delta, rating, w, x, y, z = row  # one angle, or a two-axis joint's two
+    """One output line (the columns of ``track``'s output, to its printed precision): a
+    hinge's 8 values, or a two-axis joint's 13 (both angles and the middle frame,
+    ``FILE_COLUMNS_2DOF``)."""
+    t, angles, delta, rating, q, middle = split_row(row)
     return (
         f"{t:.6f},{','.join(f'{math.degrees(a):.4f}' for a in angles)},"
-        f"{math.degrees(delta):.4f},{rating:.4f},{w:.8f},{x:.8f},{y:.8f},{z:.8f}"
+        f"{math.degrees(delta):.4f},{rating:.4f},{','.join(f'{c:.8f}' for c in q + middle)}"
     )
