@@ -66,7 +66,14 @@ def test_dof2_time_gaps_give_nan_rows_of_thirteen_columns(monkeypatch, capsys):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", magfree.MagfreeWarning)
         r = magfree.track(
-            rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, causal=True,
+            rec.gyr1,
+            rec.acc1,
+            rec.gyr2,
+            rec.acc2,
+            rec.rate,
+            rec.axis1,
+            rec.axis2,
+            causal=True,
             dof=2,
         )
     alpha = np.radians(values[:, 1])

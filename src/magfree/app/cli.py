@@ -26,6 +26,7 @@ from .cli_options import (
     add_axis_options,
     add_dof_option,
     add_input_options,
+    add_middle_option,
     add_mount_option,
     add_settings_option,
     add_sync_option,
@@ -33,6 +34,7 @@ from .cli_options import (
     add_zero_options,
     check_axes,
     check_inputs,
+    check_middle_option,
     jobs_option,
     positive_rate,
     recording_spec,
@@ -50,6 +52,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
 
     check_axes(args)
     check_inputs(args.inputs)
+    check_middle_option(args)
     if args.output is None and args.report is None:
         raise UsageError(
             "nothing to write: give -o OUT.csv (or -o - for standard output) "
@@ -65,6 +68,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
         output=output,
         report=args.report,
         truth=args.truth,
+        truth_middle=args.truth_middle,
         zero_at=args.zero_at,
         zero_quat=args.zero_quat,
         sync=args.sync,
@@ -105,7 +109,8 @@ def _cmd_track(args: argparse.Namespace) -> int:
     if args.zero_at is not None or args.zero_quat is not None:
         print(f"joint angle zero: {out.zero}", file=info)
     offset = out.synced.offset_s if out.synced is not None else None
-    for line in report.figures(out.result, out.aligned.t, out.truth, offset).lines():
+    summary = report.figures(out.result, out.aligned.t, out.truth, offset, out.truth_middle)
+    for line in summary.lines():
         print(line, file=info)
     for path in (output, args.report):
         if path is not None:
@@ -134,24 +139,51 @@ def _cmd_lsl_replay(args: argparse.Namespace) -> int:
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from ..evaluation.evaluate import format_table
-    from ..io.recording import load, load_synced_truth
+    from ..io.recording import load, load_middle_truth, load_synced_truth
     from ..settings import Settings
     from .comparison import compare, excess_lines, mount_line, rows_csv, rows_json, sync_line
 
     check_axes(args)
     check_inputs(args.inputs)
+    check_middle_option(args)
     settings = settings_of(args)
     spec = recording_spec(args)
     aligned = load(spec)
     synced = load_synced_truth(args.truth, spec, aligned, args.sync)
+    truth_middle = None
+    if args.truth_middle is not None:
+        truth_middle = load_middle_truth(
+            args.truth_middle, args.truth, spec, aligned, synced.offset_s
+        )
+    middle_rows: list = []  # the middle frame's rows (--truth-middle)
     name = args.name or spec.name
     other: list = []  # KC under the other mount, for comparison
     refined: dict = {}  # the hinge-axis refinement of the KC rows
     truth = synced.quat_rel
-    rows = compare(aligned, truth, args.axis1, args.axis2, name, settings, args.dof, other, refined)
+    rows = compare(
+        aligned,
+        truth,
+        args.axis1,
+        args.axis2,
+        name,
+        settings,
+        args.dof,
+        other,
+        refined,
+        truth_middle,
+        middle_rows,
+    )
     print(format_table(rows))
     print()
     print("mean / max error of q_S1_S2 (deg) after the first 5 s; floor: δ from the truth")
+    if middle_rows:
+        print()
+        print(format_table(middle_rows))
+        print(
+            "middle segment: mean / max error of the middle frame q_S1_mid = R(axis1, angle1) "
+            "(deg) against the middle segment's truth; joint model: R(axis1, angle1 of the "
+            "truth), the model's own limit"
+        )
     print(sync_line(synced))
     print(mount_line((settings or Settings()).mount, rows, other))
     for line in excess_lines(rows):
@@ -159,13 +191,18 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     for method, refinement in refined.items():  # how far the given axes were moved, or why not
         print(f"{method}: {refinement.summary()}")
     if args.json is not None:
-        _write_text(args.json, rows_json(rows, synced, settings, other, refined))
+        _write_text(args.json, rows_json(rows, synced, settings, other, refined, middle_rows))
         print(f"wrote {args.json}")
     if args.csv is not None:
-        _write_text(args.csv, rows_csv(rows))
+        _write_text(args.csv, rows_csv(rows, middle_rows))
         print(f"wrote {args.csv}")
     if args.markdown is not None:
-        _write_text(args.markdown, format_table(rows, markdown=True) + "\n")
+        text = format_table(rows, markdown=True) + "\n"
+        if middle_rows:
+            text += (
+                "\nmiddle segment (q_S1_mid):\n\n" + format_table(middle_rows, markdown=True) + "\n"
+            )
+        _write_text(args.markdown, text)
         print(f"wrote {args.markdown}")
     return 0
 
@@ -261,6 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="ground truth for the report: CSV with q_w,q_x,q_y,q_z (q_S1_S2, optional time "
         "column t in s, else one row per row of sensor 1), or a DIODEM omc.csv with --segments",
     )
+    add_middle_option(track)
     add_sync_option(track)
     add_settings_option(track)
     add_mount_option(track)
@@ -287,6 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--name", help="name of the recording in the table (default: the file's)")
     ev.add_argument("--csv", type=Path, metavar="FILE", help="also write the table as CSV")
     ev.add_argument("--markdown", type=Path, metavar="FILE", help="also write it as Markdown")
+    add_middle_option(ev)
     add_sync_option(ev)
     add_settings_option(ev)
     add_mount_option(ev)

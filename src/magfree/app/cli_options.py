@@ -300,6 +300,28 @@ def add_sync_option(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_middle_option(p: argparse.ArgumentParser) -> None:
+    """``--truth-middle``: the truth of a two-axis joint's middle segment (``--dof 2``)."""
+    p.add_argument(
+        "--truth-middle",
+        metavar="SEG|FILE",
+        help="with --dof 2 and --truth: the middle segment's truth, scored against the middle "
+        "frame R(axis1, angle1) (two hinges in series, the middle one without a sensor): "
+        "its segment name in a DIODEM omc.csv --truth (e.g. seg3 with --segments seg2,seg4), "
+        "or a CSV of q_w,q_x,q_y,q_z (q_S1_mid, as --truth); placed at --truth's time offset",
+    )
+
+
+def check_middle_option(args: argparse.Namespace) -> None:
+    """``--truth-middle`` needs ``--truth`` and ``--dof 2``."""
+    if getattr(args, "truth_middle", None) is None:
+        return
+    if args.truth is None:
+        raise UsageError("--truth-middle needs --truth (the truth of q_S1_S2 and its clock)")
+    if args.dof != 2:
+        raise UsageError("--truth-middle needs --dof 2: a hinge has no middle segment")
+
+
 def add_settings_option(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--settings",

@@ -16,6 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..evaluation import evaluate
+from ..evaluation.evaluate import Row
+from ..evaluation.middle import middle_errors
 from ..evaluation.sync import SyncedTruth
 from ..io.results import axes_refinement_metadata, settings_changed
 from ..io.timebase import Aligned
@@ -39,6 +41,8 @@ def compare(
     dof: int = 1,
     other: list[evaluate.Row] | None = None,
     refinements: dict[str, AxesRefinement] | None = None,
+    truth_middle: FloatArray | None = None,
+    middle_rows: list[evaluate.Row] | None = None,
 ) -> list[evaluate.Row]:
     """Table-1-style rows for one recording: KC offline and causal, 6D with the initial pose
     from the truth, 9D when both sensors have magnetometers, and the heading-oracle floors;
@@ -55,6 +59,10 @@ def compare(
     estimate). Errors are mean / max (deg) after the first 5 s, samples without truth ignored.
     ``refinements``, when given, receives the hinge-axis refinement of the KC rows by method
     (``"KC"``, ``"KC causal"``; :attr:`magfree.TrackResult.axes_refinement`).
+    ``truth_middle`` ``(N, 4)``, true ``q_S1_mid`` of a two-axis joint's middle segment, with
+    ``middle_rows``: that list receives the middle frame's rows ``"KC"``, ``"KC causal"`` and
+    ``"joint model"`` (``R(axis1, α_truth)``, the model's own limit;
+    :mod:`magfree.evaluation.middle`).
     """
     from .runner import _track  # runner re-exports this module: imported when used
 
@@ -86,6 +94,15 @@ def compare(
             if result.axes_refinement is not None:
                 refinements[method] = result.axes_refinement
     add("floor causal", evaluate.oracle_quat_rel(kcc.quat1, kcc.quat2, truth))
+    if truth_middle is not None and middle_rows is not None and dof == 2:
+        errors = {
+            m: middle_errors(r, truth, truth_middle) for m, r in (("KC", kc), ("KC causal", kcc))
+        }
+        for method, e in errors.items():
+            middle_rows.append(Row(name, method, evaluate.summarize(e.estimate, aligned.rate)))
+        # the truth's own α about the offline result's first axis (refined, if it was)
+        model = evaluate.summarize(errors["KC"].model, aligned.rate)
+        middle_rows.append(Row(name, "joint model", model))
     first = int(np.argmax(finite))
     part = Aligned(
         t=aligned.t[first:],
@@ -186,10 +203,22 @@ def _floor_of(method: str) -> str:
     return "floor causal" if method.startswith("KC causal") else "floor"
 
 
-def rows_csv(rows: list[evaluate.Row]) -> str:
-    """Rows as CSV text: ``recording,method,mean_deg,max_deg,samples,excess_deg``."""
+def rows_csv(rows: list[evaluate.Row], middle_rows: Sequence[evaluate.Row] = ()) -> str:
+    """Rows as CSV text: ``recording,method,mean_deg,max_deg,samples,excess_deg``.
+
+    ``middle_rows`` (:func:`compare`'s) follow as methods ``middle KC``, ``middle KC causal``,
+    ``middle joint model``, their excess over the joint model's row.
+    """
     lines = ["recording,method,mean_deg,max_deg,samples,excess_deg"]
-    for r, excess in zip(rows, _excess(rows), strict=True):
+    model = {r.recording: r.summary.mean for r in middle_rows if r.method == "joint model"}
+    middle = [
+        (
+            evaluate.Row(r.recording, "middle " + r.method, r.summary),
+            np.nan if r.method == "joint model" else r.summary.mean - model[r.recording],
+        )
+        for r in middle_rows
+    ]
+    for r, excess in [*zip(rows, _excess(rows), strict=True), *middle]:
         name = '"' + r.recording.replace('"', "'") + '"' if "," in r.recording else r.recording
         lines.append(
             f"{name},{r.method},{r.summary.mean:.4f},{r.summary.max:.4f},{r.summary.samples},"
@@ -204,6 +233,7 @@ def rows_json(
     settings: Settings | None = None,
     other: Sequence[evaluate.Row] = (),
     refinements: dict[str, AxesRefinement] | None = None,
+    middle_rows: Sequence[evaluate.Row] = (),
 ) -> str:
     """Every figure of the table and the truth's time offset as JSON text (NaN → null).
 
@@ -215,7 +245,9 @@ def rows_json(
     degrees after the first 5 s, each method scored under the declared ``mount``;
     ``other_mount_rows``: KC's rows under the other mount (``other``, from :func:`compare`), for
     comparison; ``axes_refinement`` (with ``refinements``: per KC method the
-    keys of the output metadata, :func:`magfree.io.results.axes_refinement_metadata`).
+    keys of the output metadata, :func:`magfree.io.results.axes_refinement_metadata`);
+    ``middle_rows``: a two-axis joint's middle frame rows (``KC``, ``KC causal``, ``joint
+    model``; ``excess_deg`` over the joint model's), with ``--truth-middle``.
     """
     import json
 
@@ -256,6 +288,12 @@ def rows_json(
         by = {(r.recording, r.method): r.summary.mean for r in rows}
         doc["other_mount_rows"] = [
             row(r, r.summary.mean - by[(r.recording, _floor_of(r.method))]) for r in other
+        ]
+    if middle_rows:
+        model = {r.recording: r.summary.mean for r in middle_rows if r.method == "joint model"}
+        doc["middle_rows"] = [
+            row(r, np.nan if r.method == "joint model" else r.summary.mean - model[r.recording])
+            for r in middle_rows
         ]
     if refinements:
         doc["axes_refinement"] = {m: axes_refinement_metadata(r) for m, r in refinements.items()}

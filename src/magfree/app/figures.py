@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..evaluation import evaluate
+from ..evaluation.middle import middle_errors
 from ..settings import Settings
 from ..tracking.results import TrackResult
 
@@ -52,6 +53,10 @@ class Figures:
         The declared mounting (``Settings.mount``) whose relative orientation was scored:
         ``"rigid"`` (eq. 1) or ``"soft"`` (projected onto the joint model; it may go below
         the floor, which bounds corrections of the heading only).
+    middle, middle_model : evaluate.ErrorSummary or None
+        A two-axis joint with the middle segment's truth: the error of the middle frame
+        ``R(axis1, α)`` and that of ``R(axis1, α_truth)``, the joint model's own limit
+        (:mod:`magfree.evaluation.middle`); None otherwise.
     """
 
     samples: int
@@ -67,6 +72,8 @@ class Figures:
     truth_offset_s: float | None = None
     angle2_range_deg: tuple[float, float] | None = None
     mount: str = "rigid"
+    middle: evaluate.ErrorSummary | None = None
+    middle_model: evaluate.ErrorSummary | None = None
 
     @property
     def excess_deg(self) -> float:
@@ -112,6 +119,15 @@ class Figures:
                     else ""
                 )
             )
+        if self.angle2_range_deg is not None:
+            line = "middle frame q_S1_mid = R(axis1, α) in the output (qmid_w..qmid_z)"
+            if self.middle is not None and self.middle_model is not None:
+                line += (
+                    f"; vs the middle segment's truth after 5 s: mean {self.middle.mean:.2f}°, "
+                    f"max {self.middle.max:.1f}° (R(axis1, α of the truth): mean "
+                    f"{self.middle_model.mean:.2f}°, the joint model's limit)"
+                )
+            out.append(line)
         return out
 
 
@@ -125,9 +141,11 @@ def figures(
     t: FloatArray | None = None,
     truth_quat_rel: FloatArray | None = None,
     truth_offset_s: float | None = None,
+    truth_middle: FloatArray | None = None,
 ) -> Figures:
     """The summary figures of ``result`` (and its error against ``truth_quat_rel`` ``(N, 4)``,
-    whose time offset ``truth_offset_s``, s, was applied).
+    whose time offset ``truth_offset_s``, s, was applied; a two-axis joint's middle frame
+    against ``truth_middle`` ``(N, 4)``, true ``q_S1_mid``, when given with the truth).
     """
     t = result.t if t is None else np.asarray(t, dtype=np.float64)
     angle = np.degrees(result.joint_angle)
@@ -146,6 +164,11 @@ def figures(
         floor_err = evaluate.orientation_error_deg(truth_quat_rel, q_floor)
         floor_err[~ok] = np.nan  # on the samples the estimate has: the excess compares like
         floor = evaluate.summarize(floor_err, result.rate)
+    middle = middle_model = None
+    if truth_quat_rel is not None and truth_middle is not None and result.dof == 2:
+        middle, middle_model = middle_errors(result, truth_quat_rel, truth_middle).summaries(
+            result.rate
+        )
     return Figures(
         samples=result.n,
         duration=float(t[-1] - t[0]) + 1.0 / result.rate if result.n else 0.0,
@@ -164,6 +187,8 @@ def figures(
             else _nanrange(np.degrees(result.joint_angles[:, 1]))
         ),
         mount=result.mount,
+        middle=middle,
+        middle_model=middle_model,
     )
 
 

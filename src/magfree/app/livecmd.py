@@ -75,7 +75,8 @@ def add_stream_options(p: argparse.ArgumentParser, rate_type, add_axes, add_unit
         metavar="NAME",
         help="also publish the output as the LSL stream NAME: 7 channels joint_angle_deg, "
         "heading_offset_deg, rating, q_w, q_x, q_y, q_z (with --dof 2: 12, angle1_deg, "
-        "angle2_deg for the angle and the middle frame qmid_w..qmid_z), each sample stamped with its input sample's timestamp",
+        "angle2_deg for the angle and the middle frame qmid_w..qmid_z), each sample "
+        "stamped with its input sample's timestamp",
     )
     lsl.add_argument(
         "--lsl-timeout",

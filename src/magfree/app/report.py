@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from ..evaluation import evaluate
+from ..evaluation.middle import middle_errors
 from ..io.results import mount_words
 from ..stages import joint
 from ..stages.two_axis import TwoAxisJoint
@@ -47,6 +48,7 @@ _COLORS = {
     "truth": "#222222",
     "floor": "#999999",
     "angle2": "#9467bd",
+    "middle": "#2ca02c",
 }
 
 
@@ -203,6 +205,7 @@ def plot_report(
     title: str = "",
     zero: str = "",
     truth_offset_s: float | None = None,
+    truth_middle: FloatArray | None = None,
 ) -> Figure:
     """The figure of ``magfree track --report``: read at a glance.
 
@@ -235,6 +238,10 @@ def plot_report(
         The joint angle's zero in words (default: from ``result.reference_quat_rel``).
     truth_offset_s : float, optional
         Time offset applied to the truth, s, shown with the error figures.
+    truth_middle : (N, 4) array, optional
+        A two-axis joint's middle segment truth ``q_S1_mid`` (with ``truth_quat_rel``): the
+        error of the middle frame ``R(axis1, α)`` is drawn in the error panel and its summary
+        is in the title.
 
     Returns
     -------
@@ -253,7 +260,7 @@ def plot_report(
     for k, name in enumerate(names):
         share = None if name == "zoom" or not axes else axes["angle"]
         axes[name] = fig.add_subplot(grid[k], sharex=share)
-    summary = figures(result, t, truth_quat_rel, truth_offset_s)
+    summary = figures(result, t, truth_quat_rel, truth_offset_s, truth_middle)
     mode = "causal" if result.causal else "offline"
     best = best_rating(result.rate, result.causal)
     if not zero:
@@ -354,7 +361,7 @@ def plot_report(
     _residual_axis(ax, result)
 
     if has_truth:
-        _error_panel(axes["error"], result, t, truth_quat_rel, summary)
+        _error_panel(axes["error"], result, t, truth_quat_rel, summary, truth_middle)
     last = axes[names[-1]]
     last.set_xlabel("time (s)")
     for name, ax in axes.items():
@@ -375,9 +382,17 @@ def _residual_axis(ax, result: TrackResult) -> None:
         ax.axhline(0.0, color="0.5", lw=0.6)
 
 
-def _error_panel(ax, result: TrackResult, t, truth_quat_rel, summary: Figures) -> None:
-    """Orientation error of the estimate, and the heading-oracle floor drawn over it."""
+def _error_panel(
+    ax, result: TrackResult, t, truth_quat_rel, summary: Figures, truth_middle=None
+) -> None:
+    """Orientation error of the estimate, and the heading-oracle floor drawn over it; a
+    two-axis joint's middle frame against ``truth_middle`` too, when given."""
     err = evaluate.orientation_error_deg(truth_quat_rel, result.quat_rel_segments)
+    mid_err = None
+    if truth_middle is not None and summary.middle is not None:
+        mid_err = middle_errors(result, truth_quat_rel, truth_middle).estimate
+        label = f"middle frame R(axis1, α): mean {summary.middle.mean:.2f}°"
+        trace(ax, t, mid_err, _COLORS["middle"], 0.7, label, alpha=0.8)
     q_floor = evaluate.oracle_quat_rel(result.quat1, result.quat2, truth_quat_rel)
     fe = evaluate.orientation_error_deg(truth_quat_rel, q_floor)
     name = "magfree" if result.mount == "rigid" else "magfree, mount soft (on the joint model)"
@@ -405,7 +420,8 @@ def _error_panel(ax, result: TrackResult, t, truth_quat_rel, summary: Figures) -
         color="#444444",
     )
     ax.set_ylabel("orientation\nerror (deg)")
-    finite = np.concatenate((err[np.isfinite(err)], fe[np.isfinite(fe)]))
+    parts = [e[np.isfinite(e)] for e in (err, fe) + (() if mid_err is None else (mid_err,))]
+    finite = np.concatenate(parts)
     top = float(np.percentile(finite, 99.5)) * 1.15 if finite.size else 1.0
     ax.set_ylim(0, max(top, 2.5 * summary.error.mean, 1e-3))
     ax.legend(loc="upper right", fontsize=8, ncol=2, framealpha=0.9)

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from ..evaluation.sync import SyncedTruth
 from ..inputs.pairing import SENSOR_NAMES
 from ..inputs.quality import MagfreeWarning
-from ..io.recording import RecordingSpec, load, load_synced_truth
+from ..io.recording import RecordingSpec, load, load_middle_truth, load_synced_truth
 from ..io.results import output_metadata, write_result
 from ..io.timebase import Aligned
 from ..settings import Settings
@@ -74,6 +74,9 @@ class Job:
         Report figure (.png or .pdf).
     truth : Path, optional
         Truth file (CSV of q_w..q_z, or a DIODEM OMC file with ``spec.segments``).
+    truth_middle : str, optional
+        ``dof=2`` with ``truth``: the middle segment's truth, a segment of the DIODEM OMC
+        ``truth`` or a CSV of ``q_S1_mid`` (:func:`magfree.io.recording.load_middle_truth`).
     zero_at : float, optional
         Count the joint angle from the estimated pose at this time, s on the output's time
         axis (the mean pose over ±:data:`ZERO_WINDOW` s).
@@ -98,6 +101,7 @@ class Job:
     output: Path | None = None
     report: Path | None = None
     truth: Path | None = None
+    truth_middle: str | None = None
     zero_at: float | None = None
     zero_quat: tuple[float, float, float, float] | None = None
     title: str | None = None
@@ -124,6 +128,8 @@ class Outcome:
         What the output files record (:func:`magfree.io.results.output_metadata`).
     synced : SyncedTruth or None
         The truth with its time offset (:mod:`magfree.evaluation.sync`), when a truth was given.
+    truth_middle : (N, 4) array or None
+        True ``q_S1_mid`` on ``aligned.t`` (``Job.truth_middle``).
     """
 
     aligned: Aligned
@@ -132,6 +138,7 @@ class Outcome:
     zero: str = ""
     metadata: dict | None = None
     synced: SyncedTruth | None = None
+    truth_middle: FloatArray | None = None
 
 
 ZERO_WINDOW = 0.1
@@ -305,6 +312,11 @@ def run(job: Job) -> Outcome:
             if job.truth is not None
             else None
         )
+        truth_middle = (
+            load_middle_truth(job.truth_middle, job.truth, job.spec, aligned, synced.offset_s)
+            if synced is not None and job.truth is not None and job.truth_middle is not None
+            else None
+        )
     truth = synced.quat_rel if synced is not None else None
     kw = {"causal": job.causal, "dof": job.dof, "settings": job.settings}
     result = _track(aligned, job.axis1, job.axis2, reference_quat_rel=job.zero_quat, **kw)
@@ -337,10 +349,17 @@ def run(job: Job) -> Outcome:
             title=job.title or title_of(job.spec),
             zero=zero,
             truth_offset_s=synced.offset_s if synced is not None else None,
+            truth_middle=truth_middle,
         )
         report.save(fig, job.report)
     return Outcome(
-        aligned=aligned, result=result, truth=truth, zero=zero, metadata=metadata, synced=synced
+        aligned=aligned,
+        result=result,
+        truth=truth,
+        zero=zero,
+        metadata=metadata,
+        synced=synced,
+        truth_middle=truth_middle,
     )
 
 
@@ -373,6 +392,8 @@ def job_options(job: Job) -> dict[str, object]:
         out["zero_at_s"] = job.zero_at
     if job.zero_quat is not None:
         out["zero_quat"] = list(job.zero_quat)
+    if job.truth_middle is not None:
+        out["truth_middle"] = job.truth_middle
     if job.truth is not None and job.sync == "off":
         out["sync"] = "off"
     elif job.truth is not None and job.sync != "auto":

@@ -274,3 +274,39 @@ def is_diodem_omc(path: Path) -> bool:
     """Whether ``path`` looks like a DIODEM OMC file (``# sampling frequency``, ``seg<k>_quat``)."""
     head = _diodem_head(path)
     return head is not None and "_quat_w" in head[2]
+
+
+def load_middle_truth(
+    middle: str, truth: str | Path, spec: RecordingSpec, aligned: Aligned, offset_s: float
+) -> FloatArray:
+    """True ``q_S1_mid`` ``(N, 4)`` of a two-axis joint's middle segment on ``aligned.t``.
+
+    ``middle``: with a DIODEM OMC ``truth`` (and ``spec.segments``), the middle segment's name
+    (``inverse(q_S1) ⊗ q_mid`` of the same file); else a CSV of ``q_w..q_z`` read as a truth of
+    ``q_S1_S2`` is (:func:`read_truth_csv_file`). Either is placed at ``offset_s`` (s, the time
+    offset found for ``truth``: both come from the same clock).
+
+    Raises
+    ------
+    ValueError
+        For a bad file, or a segment the OMC file does not have (naming those it has).
+    """
+    path = Path(truth)
+    if spec.segments is not None and is_diodem_omc(path):
+        if middle in spec.segments:
+            raise ValueError(
+                f"--truth-middle: {middle!r} is one of the sensors' segments "
+                f"({','.join(spec.segments)}), not the middle segment"
+            )
+        try:
+            mid = read_truth_diodem_file(path, (spec.segments[0], middle))
+        except ValueError as exc:
+            raise ValueError(f"--truth-middle: {exc}") from None
+        return mid.synced(aligned, offset_s).quat_rel
+    mpath = Path(middle)
+    if not mpath.is_file():
+        raise ValueError(
+            f"--truth-middle: {middle}: no such file (a segment name needs a DIODEM omc.csv "
+            "--truth with --segments)"
+        )
+    return read_truth_csv_file(mpath, aligned).synced(aligned, offset_s).quat_rel

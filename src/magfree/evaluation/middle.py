@@ -1,0 +1,77 @@
+"""The middle segment of a two-axis joint against its truth (``magfree evaluate``, the report).
+
+A two-axis joint ``q_S1_S2 = R(j1, α) ⊗ R(j2, β)`` made of two hinges in series whose middle
+segment carries no sensor gives the middle segment's orientation in S1 as
+``TrackResult.quat_middle = R(j1, α)``. Its truth ``q_S1_mid`` (e.g. DIODEM's optical truth of
+the left-out segment, ``inverse(q_S1) ⊗ q_mid``) is scored as the relative orientation is
+(angle of ``inverse(q_truth) ⊗ q_est``, degrees, after the first 5 s), beside the joint model's
+own limit: ``R(j1, α_truth)`` with α taken from the truth of ``q_S1_S2`` itself — how far the
+real middle segment is from a rotation about the nominal first axis even with the exact angle
+(a real hinge whose axis is off nominal, soft tissue), which no estimate of α can remove.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..stages.two_axis import TwoAxisJoint
+from ..tracking.results import TrackResult
+from . import evaluate
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class MiddleErrors:
+    """Per-sample errors of the middle frame, degrees ``(N,)`` (NaN without truth or estimate).
+
+    Attributes
+    ----------
+    estimate : (N,) array
+        ``TrackResult.quat_middle`` against the middle segment's truth.
+    model : (N,) array
+        ``R(axis1, α_truth)`` (α from the truth of ``q_S1_S2``) against it: the joint model's
+        limit.
+    """
+
+    estimate: FloatArray
+    model: FloatArray
+
+    def summaries(self, rate: float) -> tuple[evaluate.ErrorSummary, evaluate.ErrorSummary]:
+        """Mean / max of :attr:`estimate` and :attr:`model` after the first 5 s."""
+        return evaluate.summarize(self.estimate, rate), evaluate.summarize(self.model, rate)
+
+
+def middle_errors(
+    result: TrackResult, truth_quat_rel: FloatArray, truth_middle: FloatArray
+) -> MiddleErrors:
+    """The middle frame's errors of a two-axis joint's ``result``.
+
+    Parameters
+    ----------
+    result : TrackResult
+        Of ``track(..., dof=2)``.
+    truth_quat_rel : (N, 4) array
+        True ``q_S1_S2`` (for α_truth, in the result's joint model: its axes and zero pose).
+    truth_middle : (N, 4) array
+        True ``q_S1_mid``, the middle segment in S1 (scalar first; NaN rows: no truth).
+
+    Raises
+    ------
+    ValueError
+        For a hinge's result (it has no middle frame) or truths of the wrong length.
+    """
+    if result.dof != 2 or result.quat_middle is None:
+        raise ValueError("the middle segment is a two-axis joint's (dof=2): a hinge has none")
+    for name, q in (("truth", truth_quat_rel), ("middle truth", truth_middle)):
+        if np.shape(q) != (result.n, 4):
+            raise ValueError(f"{name}: shape {np.shape(q)}, expected ({result.n}, 4)")
+    model = TwoAxisJoint(result.axis1, result.axis2, result.reference_quat_rel)
+    alpha_true = model.angles_and_residual(truth_quat_rel)[0][:, 0]
+    return MiddleErrors(
+        estimate=evaluate.orientation_error_deg(truth_middle, result.quat_middle),
+        model=evaluate.orientation_error_deg(truth_middle, model.quat_middle(alpha_true)),
+    )

@@ -1,0 +1,123 @@
+"""``--truth-middle``: a two-axis joint's middle frame against its truth in ``evaluate`` and the
+report of ``track``."""
+
+from __future__ import annotations
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+import magfree
+from magfree.evaluation.middle import middle_errors
+from magfree.io.table import write_table
+from magfree.sim.simulate import simulate_hinge
+
+from ..conftest import require_diodem
+from ..io.files import axis_args, write_pair
+from .test_cli import assert_one_line_error, run_cli
+
+
+@pytest.fixture(scope="module")
+def chain(tmp_path_factory):
+    """Two hinges in series (the middle one without a sensor), zero pose q_S1_S2 = 1, and the
+    middle segment's truth as a CSV of q_S1_mid."""
+    rec = simulate_hinge(
+        duration=20.0,
+        rate=50.0,
+        seed=4,
+        dof=2,
+        quat_rel_zero=(1.0, 0.0, 0.0, 0.0),
+        axis1=(0.0, 0.6, 0.8),
+        axis2=(1.0, 0.0, 0.0),
+        magnetometer=True,
+    )
+    folder = tmp_path_factory.mktemp("chain")
+    a, b, truth = write_pair(folder, rec)
+    names = ["t", "q_w", "q_x", "q_y", "q_z"]
+    middle = write_table(
+        folder / "middle.csv", names, np.column_stack((rec.t, rec.quat_middle)), [6, 9, 9, 9, 9]
+    )
+    return rec, a, b, truth, middle
+
+
+def _library(rec, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        return magfree.track(
+            rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, dof=2, **kw
+        )
+
+
+def test_evaluate_scores_the_middle_frame_offline_and_causal(chain, tmp_path, capsys):
+    rec, a, b, truth, middle = chain
+    js, csv = tmp_path / "e.json", tmp_path / "e.csv"
+    args = ["evaluate", a, b, *axis_args(rec), "--truth", truth, "--dof", "2", "--sync", "off"]
+    code, stdout, err = run_cli(
+        [*args, "--truth-middle", middle, "--json", js, "--csv", csv], capsys
+    )
+    assert code == 0, err
+    assert "middle frame q_S1_mid" in stdout and "joint model" in stdout
+    doc = json.loads(js.read_text(encoding="utf-8"))
+    rows = {r["method"]: r for r in doc["middle_rows"]}
+    assert set(rows) == {"KC", "KC causal", "joint model"}
+    assert rows["joint model"]["mean_deg"] < 1e-3  # the simulated chain is the model
+    for method, causal in (("KC", False), ("KC causal", True)):
+        r = _library(rec, causal=causal)
+        want = middle_errors(r, rec.quat_rel, rec.quat_middle).summaries(rec.rate)[0]
+        assert rows[method]["mean_deg"] == pytest.approx(want.mean, abs=2e-3)
+        assert rows[method]["excess_deg"] == pytest.approx(want.mean, abs=2e-3)
+    assert rows["KC"]["mean_deg"] < 0.5 and rows["KC causal"]["mean_deg"] < 1.5
+    lines = csv.read_text(encoding="utf-8").splitlines()
+    assert any(ln.split(",")[1] == "middle KC causal" for ln in lines)
+    # without --truth-middle: no middle rows
+    code, stdout, err = run_cli([*args, "--json", js], capsys)
+    assert code == 0, err
+    assert "middle_rows" not in json.loads(js.read_text(encoding="utf-8"))
+    assert "joint model" not in stdout
+
+
+def test_track_report_names_the_middle_frame_and_its_error(chain, tmp_path, capsys):
+    rec, a, b, truth, middle = chain
+    png = tmp_path / "r.png"
+    args = ["track", a, b, *axis_args(rec), "--dof", "2", "--report", png, "--truth", truth]
+    code, stdout, err = run_cli([*args, "--sync", "off", "--truth-middle", middle], capsys)
+    assert code == 0, err
+    assert png.stat().st_size > 10_000
+    (line,) = [ln for ln in stdout.splitlines() if ln.startswith("middle frame q_S1_mid")]
+    want = middle_errors(_library(rec), rec.quat_rel, rec.quat_middle).summaries(rec.rate)[0]
+    assert f"mean {want.mean:.2f}°" in line and "joint model's limit" in line
+    code, stdout, err = run_cli([*args, "--sync", "off"], capsys)  # no middle truth
+    assert code == 0, err
+    (line,) = [ln for ln in stdout.splitlines() if ln.startswith("middle frame q_S1_mid")]
+    assert "truth" not in line
+
+
+def test_truth_middle_without_truth_or_for_a_hinge_is_a_one_line_error(chain, capsys):
+    rec, a, b, truth, middle = chain
+    base = ["track", a, b, *axis_args(rec), "-o", "-", "--truth-middle", middle]
+    code, _, err = run_cli([*base, "--dof", "2"], capsys)
+    assert_one_line_error(code, err, "--truth-middle needs --truth")
+    code, _, err = run_cli([*base, "--truth", truth], capsys)
+    assert_one_line_error(code, err, "--truth-middle needs --dof 2")
+    ev = ["evaluate", a, b, *axis_args(rec), "--truth", truth, "--dof", "2", "--sync", "off"]
+    code, _, err = run_cli([*ev, "--truth-middle", "seg3"], capsys)  # a name, but a CSV truth
+    assert_one_line_error(code, err, "--truth-middle: seg3: no such file", "DIODEM")
+
+
+def test_evaluate_diodem_middle_segment_from_the_omc_file(capsys):
+    root = require_diodem()
+    imu, omc = root / "imu_rigid.csv", root / "omc.csv"
+    args = ["evaluate", imu, "--format", "diodem", "--segments", "seg3,seg5", "--dof", "2"]
+    args += ["--axis1", "0,1,0", "--axis2", "0,0,1", "--truth", omc]
+    code, stdout, err = run_cli([*args, "--truth-middle", "seg4"], capsys)
+    assert code == 0, err
+    table = stdout[stdout.index("joint model") :].splitlines()[1].split()
+    # the truth's own α about the nominal axis leaves ~1.0° (issue 15); KC within 2.7°
+    model, offline = float(table[-3]), float(table[-7])
+    assert 0.5 < model < 1.5 and offline < 2.7
+    code, _, err = run_cli([*args, "--truth-middle", "seg9"], capsys)
+    assert_one_line_error(code, err, "--truth-middle", "no seg9_quat_w..z")
+    code, _, err = run_cli([*args, "--truth-middle", "seg5"], capsys)
+    assert_one_line_error(code, err, "one of the sensors' segments")
