@@ -11,8 +11,9 @@ the first 5 s of
 
 - ``floor``: the heading-oracle floor of the same offline 6D orientations (``floor_c``: of the
   online ones the causal tracker uses);
-- ``offline``, ``causal``: ``magfree.track(..., dof=2)`` (``quat_rel``), and ``off_proj``:
-  its ``quat_rel_joint`` (projected onto the 2-DoF model, the sensors' motion beyond it removed);
+- ``offline``, ``causal``: ``magfree.track(..., dof=2)`` (``quat_rel``), and ``off_proj``,
+  ``cau_proj``: its ``quat_rel_joint`` (projected onto the 2-DoF model, the sensors' motion
+  beyond it removed: what a declared ``Settings(mount="soft")`` outputs);
 - ``qmt``: qmt's ``headingCorrection`` with the 2×3 joint and its working 2D method ``euler``
   on the same offline orientations; ``qmt_c``: on the online ones with each estimate held until
   the next (no look-ahead: the like-for-like causal comparison);
@@ -23,6 +24,11 @@ the first 5 s of
   branch of δ (``magfree.stages.heading_two_axis_watch``).
 
 RING is not installable here; its figures in the summary are quoted from issue 15.
+Simulated universal joints (``--sim-seeds``, 3 min at 40 Hz each; ``--no-sim`` leaves them
+out) beside DIODEM, the same columns without truth offsets: exact axes, soft tissue
+(``wobble_rms`` 0.03 rad of each sensor's wobble on its segment) and axes 2° off the real ones
+(the first turned about their common normal): whether what helps on DIODEM helps where the
+truth is exact.
 Speed: ``track`` with ``dof=2`` (offline also without the angle estimate) against the hinge
 tracker (``dof=1``) on the same arrays (the rigid seg2/seg4 signals tiled to ``--minutes`` at
 40 Hz, and a simulated universal joint of that length at 100 Hz), offline and causal (both also
@@ -81,6 +87,7 @@ COLUMNS = (
     "qmt",
     "floor_c",
     "causal",
+    "cau_proj",
     "qmt_c",
     "middle",
     "mid_floor",
@@ -112,6 +119,7 @@ def run_case(root: Path, imu, omc, offset_s: float, case, use_qmt: bool) -> dict
         "off_proj": score(off.quat_rel_joint),
         "floor_c": score(evaluate.oracle_quat_rel(cau.quat1, cau.quat2, qt)),
         "causal": score(cau.quat_rel),
+        "cau_proj": score(cau.quat_rel_joint),
         "middle": score(off.quat_middle, q_mid),
     }
     row["angle"] = off.axes_angle
@@ -226,6 +234,51 @@ def speed(imu, minutes: float) -> list[tuple[str, dict]]:
     return out
 
 
+SIM_CASES = (
+    ("exact axes", {}, 0.0),
+    ("soft tissue (wobble 0.03 rad)", {"wobble_rms": 0.03}, 0.0),
+    ("axes 2° off", {}, 2.0),
+)
+SIM_COLUMNS = ("floor", "offline", "off_proj", "floor_c", "causal", "cau_proj")
+
+
+def sim_case(seed: int, overrides: dict, off_deg: float) -> dict[str, float]:
+    """One simulated universal joint (3 min, 40 Hz): the mean errors of ``SIM_COLUMNS``."""
+    rec = simulate_hinge(duration=180.0, rate=40.0, seed=seed, dof=2, **overrides)
+    a1, a2 = np.asarray(rec.axis1), np.asarray(rec.axis2)
+    if off_deg:  # the first axis turned about the common normal of the two
+        n = np.cross(a1, a2)
+        a1 = quat.rotate(quat.from_axis_angle(n / np.linalg.norm(n), np.radians(off_deg)), a1)
+
+    def score(q) -> float:
+        return evaluate.summarize(evaluate.orientation_error_deg(rec.quat_rel, q), rec.rate).mean
+
+    args = (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, a1, a2)
+    off = magfree.track(*args, dof=2)
+    cau = magfree.track(*args, dof=2, causal=True)
+    return {
+        "floor": score(evaluate.oracle_quat_rel(off.quat1, off.quat2, rec.quat_rel)),
+        "offline": score(off.quat_rel),
+        "off_proj": score(off.quat_rel_joint),
+        "floor_c": score(evaluate.oracle_quat_rel(cau.quat1, cau.quat2, rec.quat_rel)),
+        "causal": score(cau.quat_rel),
+        "cau_proj": score(cau.quat_rel_joint),
+    }
+
+
+def sim_table(seeds: int) -> None:
+    """The simulated cases' mean errors over ``seeds`` seeds, printed as a table."""
+    print(
+        f"\nsimulated universal joints, mean error (deg) over seeds 0–{seeds - 1}, 3 min, 40 Hz:\n"
+    )
+    print(f"| case | {' | '.join(SIM_COLUMNS)} |")
+    print("|" + "---|" * (len(SIM_COLUMNS) + 1))
+    for name, overrides, off_deg in SIM_CASES:
+        runs = [sim_case(seed, overrides, off_deg) for seed in range(seeds)]
+        cells = " | ".join(f"{np.mean([r[c] for r in runs]):.2f}" for c in SIM_COLUMNS)
+        print(f"| {name} | {cells} |")
+
+
 def _fmt(s) -> str:
     return "—" if s is None else f"{s.mean:.2f} / {s.max:.1f}"
 
@@ -238,6 +291,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--no-qmt", action="store_true", help="leave out qmt's 2D euler")
     ap.add_argument("--minutes", type=float, default=10.0, help="length of the speed input")
+    ap.add_argument("--no-sim", action="store_true", help="leave out the simulated cases")
+    ap.add_argument("--sim-seeds", type=int, default=3, help="seeds per simulated case")
     args = ap.parse_args(argv)
     root = args.shared / "data" / "diodem" / "trial1"
     if not (root / "omc.csv").is_file():
@@ -295,11 +350,26 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"  {label}: floor {mean('floor'):.2f}, offline {mean('offline'):.2f} "
             f"(target ≤ {off_target:.2f}), projected {mean('off_proj'):.2f}, causal "
-            f"{mean('causal'):.2f} (target ≤ {cau_target:.2f}), qmt euler {mean('qmt'):.2f} "
+            f"{mean('causal'):.2f} (target ≤ {cau_target:.2f}; projected, mount soft "
+            f"{mean('cau_proj'):.2f}), qmt euler {mean('qmt'):.2f} "
             f"(causal {mean('qmt_c'):.2f}), RING {ring:.2f} (from the issue); middle "
             f"{mean('middle'):.2f} (its truth floor {mean('mid_floor'):.2f}; target rigid ≤ 2.7, "
             f"RING {ring_mid:.2f} from the issue)"
         )
+    print("\ncausal below qmt 2D euler causal (issue 15), per case:")
+    for label, group in rows.items():
+        for r in group:
+            q = r.get("qmt_c")
+            if q is None:
+                continue
+            print(
+                f"  {label} {r['case']}: causal {r['causal'].mean:.2f} "
+                f"({'below' if r['causal'].mean < q.mean else 'NOT below'}), mount soft "
+                f"{r['cau_proj'].mean:.2f} "
+                f"({'below' if r['cau_proj'].mean < q.mean else 'NOT below'}); qmt {q.mean:.2f}"
+            )
+    if not args.no_sim:
+        sim_table(args.sim_seeds)
     imu = read_diodem(root / "imu_rigid.csv")
     for name, t in speed(imu, args.minutes):
         print(f"\nspeed, {args.minutes:g} min, {name} (best of 5):")
