@@ -121,3 +121,33 @@ def test_evaluate_diodem_middle_segment_from_the_omc_file(capsys):
     assert_one_line_error(code, err, "--truth-middle", "no seg9_quat_w..z")
     code, _, err = run_cli([*args, "--truth-middle", "seg5"], capsys)
     assert_one_line_error(code, err, "one of the sensors' segments")
+
+
+def test_batch_scores_truth_middle_csv_beside_the_truth(chain, tmp_path, capsys):
+    import shutil
+
+    rec, a, b, truth, middle = chain
+    data = tmp_path / "data"
+    for name in ("one", "two"):
+        folder = data / name
+        folder.mkdir(parents=True)
+        for f in (a, b, truth):
+            shutil.copy(f, folder / f.name)
+        if name == "one":  # only the first has its middle segment's truth
+            shutil.copy(middle, folder / "truth_middle.csv")
+    out = tmp_path / "results"
+    args = ["batch", data, *axis_args(rec), "--dof", "2", "--out-dir", out, "--jobs", "1"]
+    code, stdout, err = run_cli([*args, "--no-progress", "--sync", "off"], capsys)
+    assert code == 0, err
+    assert "truth_middle" not in stdout.split("recording")[0]  # not taken for a recording
+    lines = [ln for ln in (out / "summary.csv").read_text().splitlines() if ln[0] != "#"]
+    rows = {
+        r["recording"]: r
+        for r in (dict(zip(lines[0].split(","), ln.split(","), strict=True)) for ln in lines[1:])
+    }
+    assert set(rows) == {"one", "two"}
+    want = middle_errors(_library(rec), rec.quat_rel, rec.quat_middle).summaries(rec.rate)
+    assert float(rows["one"]["middle_error_mean_deg"]) == pytest.approx(want[0].mean, abs=2e-3)
+    assert float(rows["one"]["middle_model_mean_deg"]) < 1e-3
+    assert rows["two"]["middle_error_mean_deg"] == ""  # no middle truth: no figure
+    assert rows["two"]["error_mean_deg"] != ""

@@ -3,13 +3,16 @@
 Recordings are found from folders, files and glob patterns:
 
 - a folder holding ``imu1.csv`` and ``imu2.csv`` is one recording (``truth.csv`` beside them is its
-  truth), named after the folder;
+  truth; with ``--dof 2`` ``truth_middle.csv`` its middle segment's, ``q_S1_mid``), named after
+  the folder;
 - any other ``.csv`` file is a one-file recording (``imu1_``/``imu2_`` columns, or DIODEM with
-  ``--segments``), named after the file; ``<stem>_truth.csv`` beside it is its truth;
+  ``--segments``), named after the file; ``<stem>_truth.csv`` beside it is its truth
+  (``<stem>_truth_middle.csv`` its middle segment's);
 - a DIODEM folder (IMU files beside an ``omc.csv``): each IMU file is a recording and
   ``omc.csv``, the optical truth, is the truth of all of them;
-- other folders are searched one level deep; ``truth.csv``, ``*_truth.csv``, ``summary.csv``
-  and DIODEM OMC files are never recordings.
+- other folders are searched one level deep; ``truth.csv``, ``*_truth.csv``,
+  ``truth_middle.csv``, ``*_truth_middle.csv``, ``summary.csv`` and DIODEM OMC files are never
+  recordings.
 
 Each recording gets ``OUT_DIR/<name>.csv`` (and ``<name>.png`` with ``--report``) and
 ``<name>.json`` with its summary figures and the output's metadata (the axes used — given, or
@@ -64,7 +67,7 @@ __all__ = [
     "work",
 ]
 
-_NOT_RECORDINGS = ("truth.csv", "summary.csv")
+_NOT_RECORDINGS = ("truth.csv", "truth_middle.csv", "summary.csv")
 
 
 @dataclass(frozen=True)
@@ -114,11 +117,13 @@ class BatchOptions:
 
 @dataclass(frozen=True)
 class Found:
-    """One recording found: its name, input files and truth file (if any)."""
+    """One recording found: its name, input files and truth file (if any), and the truth of a
+    two-axis joint's middle segment (``truth_middle.csv``, if any, with a CSV truth)."""
 
     name: str
     inputs: tuple[Path, ...]
     truth: Path | None
+    truth_middle: Path | None = None
 
 
 def _is_candidate(path: Path) -> bool:
@@ -126,7 +131,7 @@ def _is_candidate(path: Path) -> bool:
     return (
         path.suffix.lower() == ".csv"
         and name not in _NOT_RECORDINGS
-        and not name.endswith("_truth.csv")
+        and not name.endswith(("_truth.csv", "_truth_middle.csv"))
         and not is_diodem_omc(path)
     )
 
@@ -134,8 +139,10 @@ def _is_candidate(path: Path) -> bool:
 def _pair_folder(folder: Path) -> Found | None:
     a, b = folder / "imu1.csv", folder / "imu2.csv"
     if a.is_file() and b.is_file():
-        truth = folder / "truth.csv"
-        return Found(folder.resolve().name, (a, b), truth if truth.is_file() else None)
+        truth, middle = folder / "truth.csv", folder / "truth_middle.csv"
+        if not truth.is_file():
+            return Found(folder.resolve().name, (a, b), None)
+        return Found(folder.resolve().name, (a, b), truth, middle if middle.is_file() else None)
     return None
 
 
@@ -145,7 +152,9 @@ def _single(path: Path) -> Found:
         truth = path.with_name("omc.csv")
         if not (truth.is_file() and is_diodem_omc(truth)):
             truth = None
-    return Found(path.stem, (path,), truth)
+        return Found(path.stem, (path,), truth)
+    middle = path.with_name(f"{path.stem}_truth_middle.csv")
+    return Found(path.stem, (path,), truth, middle if middle.is_file() else None)
 
 
 def _from_path(path: Path, exclude: Path | None) -> list[Found]:
@@ -232,6 +241,8 @@ def _settings_key(job: Job) -> dict:
     }
     if job.dof != 1:  # a two-axis joint's outputs are not a hinge's (none: earlier keys)
         key["dof"] = job.dof
+    if job.truth_middle is not None:  # its middle segment scored (none: earlier keys)
+        key["truth_middle"] = job.truth_middle
     changed = settings_changed(job.settings)
     if changed:  # estimator settings from --settings FILE (none: the key of earlier versions)
         key["estimator"] = changed
@@ -242,7 +253,8 @@ def _is_done(job: Job, summary_file: Path) -> bool:
     out = job.output
     if out is None or not out.is_file() or not summary_file.is_file():
         return False
-    newest_input = max(p.stat().st_mtime for p in (*job.spec.inputs, *filter(None, [job.truth])))
+    truths = filter(None, [job.truth, job.truth_middle and Path(job.truth_middle)])
+    newest_input = max(p.stat().st_mtime for p in (*job.spec.inputs, *truths))
     if out.stat().st_mtime < newest_input:
         return False
     try:
@@ -265,7 +277,7 @@ def work(name: str, job: Job, summary_file: Path) -> tuple[dict, list[str]]:
             out = run(job)
             metadata = out.metadata
             offset = out.synced.offset_s if out.synced is not None else None
-            fig = report.figures(out.result, out.aligned.t, out.truth, offset)
+            fig = report.figures(out.result, out.aligned.t, out.truth, offset, out.truth_middle)
             row = summary_row(
                 name,
                 "ok",
@@ -369,6 +381,9 @@ def run_batch(
             output=out_dir / f"{rec.name}.csv",
             report=out_dir / f"{rec.name}.png" if options.report else None,
             truth=rec.truth,
+            truth_middle=(
+                str(rec.truth_middle) if rec.truth_middle is not None and options.dof == 2 else None
+            ),
             zero_at=options.zero_at,
             zero_quat=options.zero_quat,
             title=f"{rec.name}: {title_of(spec)}",

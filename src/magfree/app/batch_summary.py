@@ -30,6 +30,9 @@ SUMMARY_COLUMNS = (
 # --dof 2: the range of the second angle and the angle between the axes the tracker used
 # (given, or estimated from the motion: offline, or causally from a time on)
 TWO_AXIS_COLUMNS = ("angle2_min_deg", "angle2_max_deg", "axes_angle_deg", "axes_angle_source")
+# --dof 2 with a middle segment's truth (truth_middle.csv): the middle frame's error and the
+# joint model's own limit (magfree.evaluation.middle), after the other errors
+MIDDLE_COLUMNS = ("middle_error_mean_deg", "middle_error_max_deg", "middle_model_mean_deg")
 # a hinge with given axes: how far they were refined from the motion, or "kept"
 HINGE_COLUMNS = ("axes_refined_deg",)
 
@@ -37,11 +40,11 @@ HINGE_COLUMNS = ("axes_refined_deg",)
 def summary_columns(dof: int = 1) -> tuple[str, ...]:
     """The summary's columns: :data:`SUMMARY_COLUMNS`, for a hinge with
     :data:`HINGE_COLUMNS` after them, for ``dof=2`` with :data:`TWO_AXIS_COLUMNS` after the
-    first angle's range."""
+    first angle's range and :data:`MIDDLE_COLUMNS` at the end."""
     if dof == 1:
         return SUMMARY_COLUMNS + HINGE_COLUMNS
     k = SUMMARY_COLUMNS.index("angle_max_deg") + 1
-    return SUMMARY_COLUMNS[:k] + TWO_AXIS_COLUMNS + SUMMARY_COLUMNS[k:]
+    return SUMMARY_COLUMNS[:k] + TWO_AXIS_COLUMNS + SUMMARY_COLUMNS[k:] + MIDDLE_COLUMNS
 
 
 def summary_row(
@@ -79,6 +82,12 @@ def summary_row(
                 error_mean_deg=round(fig.error.mean, 3),
                 error_max_deg=round(fig.error.max, 2),
                 excess_deg=round(fig.excess_deg, 3),
+            )
+        if fig.middle is not None and fig.middle_model is not None:
+            row.update(
+                middle_error_mean_deg=round(fig.middle.mean, 3),
+                middle_error_max_deg=round(fig.middle.max, 2),
+                middle_model_mean_deg=round(fig.middle_model.mean, 3),
             )
     if truth_offset_s is not None:
         row["truth_offset_ms"] = round(1e3 * truth_offset_s, 2)
@@ -157,7 +166,9 @@ def summary_comments(axis1, axis2, options: BatchOptions) -> list[str]:
                 "joint: two-axis (dof=2); angle_min_deg, angle_max_deg: of angle1 (α), "
                 "angle2_min_deg, angle2_max_deg: of angle2 (β); axes_angle_deg: the angle "
                 "between the axes tracked with, axes_angle_source: given or estimated from the "
-                "motion (causal: from a time on, the given angle before)"
+                "motion (causal: from a time on, the given angle before); middle_error_*: the "
+                "middle frame R(axis1, angle1) against truth_middle.csv (q_S1_mid), "
+                "middle_model_mean_deg: R(axis1, angle1 of the truth), the model's own limit"
             ]
             if options.dof == 2
             else []
