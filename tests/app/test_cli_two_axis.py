@@ -149,4 +149,4 @@ def test_dof_help_names_only_options_the_command_has(command, capsys):
     dof = text[text.index("--dof {1,2} 1 (default)") :]
     dof = dof[: dof.index("conventions.md)")]
     assert ("--zero-at" in dof) == (command in ("track", "batch")) == ("--zero-at" in text)
-    assert ("not estimated causally" in dof) == (command == "stream")
+    assert ("as by track --causal" in dof) == (command == "stream")

@@ -216,13 +216,13 @@ def check_axes(args: argparse.Namespace) -> None:
 
 def add_dof_option(p: argparse.ArgumentParser, live: bool = False, zero: bool = True) -> None:
     """``--dof``; ``live``: for ``stream`` (rows on standard output, no zero options, the
-    angle between the axes not estimated); ``zero``: the command has the zero options."""
+    angle between the axes estimated causally); ``zero``: the command has the zero options."""
     if live:
         rest = (
             "rows with angle1_deg, angle2_deg instead of joint_angle_deg and the middle frame "
             "qmid_w..qmid_z, R(axis1, angle1), after the quaternion; the angle between "
-            "the axes is the given axes' (or the settings' axes_angle_deg), not estimated "
-            "causally (docs/conventions.md)"
+            "the axes is estimated from the motion so far and taken over once it passes its "
+            "checks, as by track --causal (settings axes_angle_*; docs/conventions.md)"
         )
     else:
         rest = (
