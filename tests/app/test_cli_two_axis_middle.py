@@ -12,9 +12,9 @@ import pytest
 import magfree
 from magfree.evaluation.middle import middle_errors
 from magfree.io.table import write_table
-from magfree.sim.simulate import simulate_hinge
 
 from ..conftest import require_diodem
+from ..evaluation.test_middle import middle_chain
 from ..io.files import axis_args, write_pair
 from .test_cli import assert_one_line_error, run_cli
 
@@ -23,16 +23,7 @@ from .test_cli import assert_one_line_error, run_cli
 def chain(tmp_path_factory):
     """Two hinges in series (the middle one without a sensor), zero pose q_S1_S2 = 1, and the
     middle segment's truth as a CSV of q_S1_mid."""
-    rec = simulate_hinge(
-        duration=20.0,
-        rate=50.0,
-        seed=4,
-        dof=2,
-        quat_rel_zero=(1.0, 0.0, 0.0, 0.0),
-        axis1=(0.0, 0.6, 0.8),
-        axis2=(1.0, 0.0, 0.0),
-        magnetometer=True,
-    )
+    rec = middle_chain(magnetometer=True)
     folder = tmp_path_factory.mktemp("chain")
     a, b, truth = write_pair(folder, rec)
     names = ["t", "q_w", "q_x", "q_y", "q_z"]

@@ -21,10 +21,11 @@ def _track(rec, **kw):
         )
 
 
-@pytest.fixture(scope="module")
-def rec():
-    # the zero pose q_S1_S2 = 1: the middle frame's truth R(axis1, θ) is magfree's default
-    return simulate_hinge(
+def middle_chain(**overrides):
+    """Two hinges in series, the middle one without a sensor (20 s at 50 Hz), with the zero
+    pose q_S1_S2 = 1: the middle frame's truth ``R(axis1, θ)`` is in magfree's default
+    convention."""
+    kw = dict(
         duration=20.0,
         rate=50.0,
         seed=4,
@@ -33,6 +34,12 @@ def rec():
         axis1=(0.0, 0.6, 0.8),
         axis2=(1.0, 0.0, 0.0),
     )
+    return simulate_hinge(**{**kw, **overrides})
+
+
+@pytest.fixture(scope="module")
+def rec():
+    return middle_chain()
 
 
 def test_the_middle_frame_is_scored_against_its_truth_beside_the_models_limit(rec):

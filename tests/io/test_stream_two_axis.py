@@ -16,6 +16,16 @@ from magfree.sim.simulate import simulate_hinge
 from .test_stream import _axes, _rows, _text
 
 
+def _causal(rec, gyr1=None):
+    """``track(..., causal=True, dof=2)`` of ``rec`` (its gyroscope 1 replaced by ``gyr1``)."""
+    gyr1 = rec.gyr1 if gyr1 is None else gyr1
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", magfree.MagfreeWarning)
+        return magfree.track(
+            gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, causal=True, dof=2
+        )
+
+
 def test_dof2_lines_give_both_angles_of_track_causal(monkeypatch, capsys):
     rec = simulate_hinge(duration=20.0, rate=50.0, seed=3, dof=2)
     rows = _rows(rec)
@@ -31,11 +41,7 @@ def test_dof2_lines_give_both_angles_of_track_causal(monkeypatch, capsys):
     assert values.shape == (len(rec.t), 13)
     gyr1 = rec.gyr1.copy()
     gyr1[300:340] = np.nan
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", magfree.MagfreeWarning)
-        r = magfree.track(
-            gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, rec.axis1, rec.axis2, causal=True, dof=2
-        )
+    r = _causal(rec, gyr1)
     np.testing.assert_allclose(
         values[:, 1:3], np.degrees(r.joint_angles), atol=1e-3, equal_nan=True
     )
@@ -63,19 +69,7 @@ def test_dof2_time_gaps_give_nan_rows_of_thirteen_columns(monkeypatch, capsys):
     # the first 0.1 s of a gap is bridged (held), then no output; it starts anew after
     assert np.isnan(values[406:460, 1:3]).all() and np.isfinite(values[-1]).all()
     assert np.isnan(values[406:460, 9:]).all()  # the middle frame too (the long gap's rows)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", magfree.MagfreeWarning)
-        r = magfree.track(
-            rec.gyr1,
-            rec.acc1,
-            rec.gyr2,
-            rec.acc2,
-            rec.rate,
-            rec.axis1,
-            rec.axis2,
-            causal=True,
-            dof=2,
-        )
+    r = _causal(rec)
     alpha = np.radians(values[:, 1])
     half = 0.5 * alpha[:, None]
     expect = np.column_stack((np.cos(half[:, 0]), np.sin(half) * r.axis1))
