@@ -16,7 +16,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..evaluation import evaluate
-from ..evaluation.evaluate import Row
 from ..evaluation.middle import middle_errors
 from ..evaluation.sync import SyncedTruth
 from ..io.results import axes_refinement_metadata, settings_changed
@@ -99,10 +98,12 @@ def compare(
             m: middle_errors(r, truth, truth_middle) for m, r in (("KC", kc), ("KC causal", kcc))
         }
         for method, e in errors.items():
-            middle_rows.append(Row(name, method, evaluate.summarize(e.estimate, aligned.rate)))
+            middle_rows.append(
+                evaluate.Row(name, method, evaluate.summarize(e.estimate, aligned.rate))
+            )
         # the truth's own α about the offline result's first axis (refined, if it was)
         model = evaluate.summarize(errors["KC"].model, aligned.rate)
-        middle_rows.append(Row(name, "joint model", model))
+        middle_rows.append(evaluate.Row(name, "joint model", model))
     first = int(np.argmax(finite))
     part = Aligned(
         t=aligned.t[first:],
