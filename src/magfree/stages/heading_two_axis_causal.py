@@ -95,6 +95,18 @@ class CausalTwoAxisHeading:
         if self.angle is not None and self.angle.active:
             self.angle.close_piece()
 
+    def set_joint(self, joint: TwoAxisJoint, variance: float) -> None:
+        """Track with ``joint`` from the next sample (its axes refined online): δ carried, its
+        variance at least ``variance`` (rad²: what the change of axes can turn it); the
+        watch of the other branch and the angle estimate end (their sums carry the old
+        axes; the refined joint's angle is the one used)."""
+        self.joint = joint
+        self.scale = information_scale(joint, self.params)
+        self._watch = None
+        self.angle = None
+        if self.started:
+            self.P = max(self.P, variance)
+
     def update(self, wr: float, wi: float, p: float, rest: bool = False) -> None:
         """Feed one sample's ``w = wr + i·wi`` and ``p = a_z b_z``; the state is in ``x``,
         ``P``. A sample that is not finite, or ``w = 0``, measures nothing."""

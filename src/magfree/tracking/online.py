@@ -49,10 +49,12 @@ from . import (
     online_provisional,
     online_refine,
     online_two_axis,
+    online_two_axis_refine,
 )
 from .continuity import SignContinuity
 from .fit_watch import FitWatch
 from .online_axes import OnlineAxes
+from .online_two_axis_refine import DeltaLog
 from .results import StreamChunk
 
 FloatArray = NDArray[np.float64]
@@ -209,6 +211,7 @@ class HingeTracker:
         self.warn_notes = True
         self._fit: FitWatch | None = None
         self._angle_open: CausalAngle | None = None  # an angle estimate yet to decide
+        self._deltas: DeltaLog | None = None  # dof=2, given axes checked: δ at stored samples
         if axis1 is None:  # estimated online, provisional until converged (online_provisional)
             online_provisional.start(self)
         else:
@@ -217,6 +220,8 @@ class HingeTracker:
                 self.axes_refinement = axes_refine.given(self.axis1, self.axis2)
                 if self.settings.axes_refine:  # the given axes checked online (online_refine)
                     online_refine.start(self)
+            elif self.settings.axes_refine:  # the same for a two-axis joint's
+                online_two_axis_refine.start(self)
             self._fit = online_notes.fit_watch(self.rate, self.settings, dof)
         self.quat_rel: FloatArray = _NAN4.copy()
         self.quat1: FloatArray = _NAN4.copy()
@@ -346,6 +351,8 @@ class HingeTracker:
         q = self._track_sample(g1, a1, g2, a2)
         if self.quat_rel_joint is not None:  # mount="soft", with the axes of this sample
             self.quat_rel_joint = mounting.project_one(self)
+        if self._deltas is not None:
+            self._deltas.add_one(self.heading_offset)
         if self._online is not None:
             self._online.after_sample(self.n, stepwise=True)
         online_notes.after_sample(self)  # the given axes' fit, the angle's news
@@ -456,6 +463,8 @@ class HingeTracker:
             while a < n:
                 b = online.piece_end(self.n, a, n)
                 piece = self._track_piece(g1[a:b], a1[a:b], g2[a:b], a2[a:b])
+                if self._deltas is not None:
+                    self._deltas.add(piece.heading_offset)
                 pieces.append(mounting.project_chunk(self, piece))
                 self.n += b - a
                 a = b

@@ -25,10 +25,12 @@ clears it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ..stages import axes_refine
+from ..stages._steps import Stepwise
 from ..stages.axes_refine import AxesRefinement
 from . import online_notes
 from .online_axes import OnlineAxes
@@ -42,17 +44,28 @@ if TYPE_CHECKING:
 REFRESH_MAX = 1024.0
 
 
-def start(tr: HingeTracker) -> None:
+def start(
+    tr: HingeTracker,
+    estimate: Callable[[], Stepwise[Any]] | None = None,
+    settled: Callable[[Any], bool] | None = None,
+    use: Callable[[HingeTracker, AxesRefinement, Any], None] | None = None,
+    dof: int = 1,
+) -> None:
     """Set up the checks of ``tr``'s given axes (``tr.axis1``, ``tr.axis2`` in use):
-    ``tr.axes_refinement`` (none yet), ``tr._online`` (the schedule) and ``tr._estimator``."""
-    tr.axes_refinement = axes_refine.given(tr.axis1, tr.axis2, "no online estimate of the axes yet")
+    ``tr.axes_refinement`` (none yet), ``tr._online`` (the schedule) and ``tr._estimator``.
+
+    The hinge's by default; a two-axis joint's (:mod:`~magfree.tracking.online_two_axis_refine`)
+    passes its check (``estimate``: its result's first item the :class:`AxesRefinement`), its
+    ``settled`` and ``use(tr, refinement, result)``, which tracks with accepted axes."""
+    first = axes_refine.given(tr.axis1, tr.axis2, "no online estimate of the axes yet")
+    tr.axes_refinement = replace(first, dof=dof)
     longer = replace(tr.settings, axis_refresh_max=REFRESH_MAX)
     tr._online = OnlineAxes(
         tr.rate,
         longer,
-        lambda ref, settled, provisional: take(tr, ref),  # only axis estimates are provisional
-        estimate=lambda: steps(tr),
-        settled=lambda ref: judged(tr, ref),
+        lambda ref, settled, provisional: take(tr, ref, use),  # only axis estimates are provisional
+        estimate=estimate or (lambda: steps(tr)),
+        settled=settled or (lambda ref: judged(tr, ref)),
         unsettled_max=tr.settings.axis_refresh_max,
     )
     tr._estimator = tr._online.estimator
@@ -81,13 +94,18 @@ def steps(tr: HingeTracker) -> axes_refine.RefineSteps:
     )
 
 
-def take(tr: HingeTracker, ref: AxesRefinement) -> None:
+def take(
+    tr: HingeTracker,
+    result: Any,
+    use: Callable[[HingeTracker, AxesRefinement, Any], None] | None = None,
+) -> None:
     """A check of the given axes taken over (the online schedule, after sample ``tr.n``):
     tracked with from the next sample when accepted, the joint angle's zero kept (the given
     axes' zero pose, or ``reference_quat_rel``). One not accepted leaves the axes in use (the
     given, or the last accepted) and says why (module docstring)."""
     current = tr.axes_refinement
     assert current is not None
+    ref = result if use is None else result[0]
     ref = replace(ref, time_s=tr.n / tr.rate)  # taken over now: used from the next sample
     if not ref.refined:
         if not current.refined:
@@ -102,6 +120,9 @@ def take(tr: HingeTracker, ref: AxesRefinement) -> None:
     if current.refined:  # refined further: used since the first switch
         ref = replace(ref, time_s=current.time_s)
     tr.axes_refinement = ref
+    if use is not None:  # a two-axis joint's
+        use(tr, ref, result)
+        return
     if tr._zero is None:  # the zero pose the given axes define
         tr._zero = axes_refine.zero_pose(ref.given1, ref.given2)
     tr._use_axes(ref.axis1, ref.axis2)
