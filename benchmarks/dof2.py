@@ -13,7 +13,9 @@ the first 5 s of
   online ones the causal tracker uses);
 - ``offline``, ``causal``: ``magfree.track(..., dof=2)`` (``quat_rel``), and ``off_proj``,
   ``cau_proj``: its ``quat_rel_joint`` (projected onto the 2-DoF model, the sensors' motion
-  beyond it removed: what a declared ``Settings(mount="soft")`` outputs);
+  beyond it removed: what a declared ``Settings(mount="soft")`` outputs); ``cau_given``: causal
+  with the given axes kept (``Settings(axes_refine=False)``; ``causal`` refines them online,
+  :mod:`magfree.tracking.online_two_axis_refine`, its verdict printed per case);
 - ``qmt``: qmt's ``headingCorrection`` with the 2×3 joint and its working 2D method ``euler``
   on the same offline orientations; ``qmt_c``: on the online ones with each estimate held until
   the next (no look-ahead: the like-for-like causal comparison);
@@ -26,8 +28,9 @@ the first 5 s of
 RING is not installable here; its figures in the summary are quoted from issue 15.
 Simulated universal joints (``--sim-seeds``, 3 min at 40 Hz each; ``--no-sim`` leaves them
 out) beside DIODEM, the same columns without truth offsets: exact axes, soft tissue
-(``wobble_rms`` 0.03 rad of each sensor's wobble on its segment) and axes 2° off the real ones
-(the first turned about their common normal): whether what helps on DIODEM helps where the
+(``wobble_rms`` 0.03 rad of each sensor's wobble on its segment), axes 2° and 4° off the real
+ones (the first turned about their common normal) and both (soft tissue, axes 2° off), with how
+many seeds had their axes refined causally: whether what helps on DIODEM helps where the
 truth is exact.
 Speed: ``track`` with ``dof=2`` (offline also without the angle estimate) against the hinge
 tracker (``dof=1``) on the same arrays (the rigid seg2/seg4 signals tiled to ``--minutes`` at
@@ -86,6 +89,7 @@ COLUMNS = (
     "off_proj",
     "qmt",
     "floor_c",
+    "cau_given",
     "causal",
     "cau_proj",
     "qmt_c",
@@ -110,6 +114,7 @@ def run_case(root: Path, imu, omc, offset_s: float, case, use_qmt: bool) -> dict
     given = magfree.Settings(axes_refine=False)
     off_given = magfree.track(g1, a1, g2, a2, imu.rate, j1, j2, dof=2, settings=given)
     cau = magfree.track(g1, a1, g2, a2, imu.rate, axis1=j1, axis2=j2, dof=2, causal=True)
+    cau_given = magfree.track(g1, a1, g2, a2, imu.rate, j1, j2, dof=2, causal=True, settings=given)
     row = {
         "case": f"{a}-{b}",
         "floor": score(evaluate.oracle_quat_rel(off.quat1, off.quat2, qt)),
@@ -118,6 +123,7 @@ def run_case(root: Path, imu, omc, offset_s: float, case, use_qmt: bool) -> dict
         "offline": score(off.quat_rel),
         "off_proj": score(off.quat_rel_joint),
         "floor_c": score(evaluate.oracle_quat_rel(cau.quat1, cau.quat2, qt)),
+        "cau_given": score(cau_given.quat_rel),
         "causal": score(cau.quat_rel),
         "cau_proj": score(cau.quat_rel_joint),
         "middle": score(off.quat_middle, q_mid),
@@ -127,6 +133,7 @@ def run_case(root: Path, imu, omc, offset_s: float, case, use_qmt: bool) -> dict
     row["start_c"] = float(np.argmax(found)) / imu.rate if found.any() else float("nan")
     row["restart_c"] = any("restarted on the other branch" in m for m in cau.warnings)
     row["refinement"] = off.axes_refinement
+    row["refinement_c"] = cau.axes_refinement
     row["truth_fit"] = truth_axes(qt, np.array(j1), np.array(j2))
     f = off.axes_refinement
     row["truth_fit_vs_estimate"] = (
@@ -238,8 +245,10 @@ SIM_CASES = (
     ("exact axes", {}, 0.0),
     ("soft tissue (wobble 0.03 rad)", {"wobble_rms": 0.03}, 0.0),
     ("axes 2° off", {}, 2.0),
+    ("axes 4° off", {}, 4.0),
+    ("soft tissue, axes 2° off", {"wobble_rms": 0.03}, 2.0),
 )
-SIM_COLUMNS = ("floor", "offline", "off_proj", "floor_c", "causal", "cau_proj")
+SIM_COLUMNS = ("floor", "offline", "off_proj", "floor_c", "cau_given", "causal", "cau_proj")
 
 
 def sim_case(seed: int, overrides: dict, off_deg: float) -> dict[str, float]:
@@ -256,11 +265,15 @@ def sim_case(seed: int, overrides: dict, off_deg: float) -> dict[str, float]:
     args = (rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, a1, a2)
     off = magfree.track(*args, dof=2)
     cau = magfree.track(*args, dof=2, causal=True)
+    given = magfree.Settings(axes_refine=False)
+    cau_given = magfree.track(*args, dof=2, causal=True, settings=given)
     return {
+        "refined_c": float(cau.axes_refinement.refined),
         "floor": score(evaluate.oracle_quat_rel(off.quat1, off.quat2, rec.quat_rel)),
         "offline": score(off.quat_rel),
         "off_proj": score(off.quat_rel_joint),
         "floor_c": score(evaluate.oracle_quat_rel(cau.quat1, cau.quat2, rec.quat_rel)),
+        "cau_given": score(cau_given.quat_rel),
         "causal": score(cau.quat_rel),
         "cau_proj": score(cau.quat_rel_joint),
     }
@@ -271,12 +284,13 @@ def sim_table(seeds: int) -> None:
     print(
         f"\nsimulated universal joints, mean error (deg) over seeds 0–{seeds - 1}, 3 min, 40 Hz:\n"
     )
-    print(f"| case | {' | '.join(SIM_COLUMNS)} |")
-    print("|" + "---|" * (len(SIM_COLUMNS) + 1))
+    print(f"| case | {' | '.join(SIM_COLUMNS)} | refined causally |")
+    print("|" + "---|" * (len(SIM_COLUMNS) + 2))
     for name, overrides, off_deg in SIM_CASES:
         runs = [sim_case(seed, overrides, off_deg) for seed in range(seeds)]
         cells = " | ".join(f"{np.mean([r[c] for r in runs]):.2f}" for c in SIM_COLUMNS)
-        print(f"| {name} | {cells} |")
+        refined = int(sum(r["refined_c"] for r in runs))
+        print(f"| {name} | {cells} | {refined}/{seeds} |")
 
 
 def _fmt(s) -> str:
@@ -329,6 +343,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"  {label} {r['case']}: moved {m[0]:.2f}°, {m[1]:.2f}° ± {sd[0]:.2f}°, "
                 f"{sd[1]:.2f}° ({f.method}) {f.reason}"
             )
+            fc = r["refinement_c"]
+            print(f"    causal (online, tracking.online_two_axis_refine): {fc.summary()}")
             t1, t2, ang, rms, worst = r["truth_fit"]
             tv = r["truth_fit_vs_estimate"]
             print(

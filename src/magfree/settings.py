@@ -100,9 +100,10 @@ class Settings:
         about 17 min; to ``axis_refresh_max`` while the joint has barely moved) once the
         estimate passes the same checks. The joint angle's zero stays
         the pose the given axes define. False keeps the given axes. Two-axis joint
-        (``dof=2``), offline only: both axes and the angle between them refined with the δ
-        track, by the same rules (:mod:`magfree.stages.two_axis_refine`); causal tracking keeps
-        the given axes.
+        (``dof=2``): both axes and the angle between them refined with the δ track, by the
+        same rules (:mod:`magfree.stages.two_axis_refine`); causally on the same schedule
+        (:mod:`magfree.tracking.online_two_axis_refine`: on the online store, moved beyond
+        2 std plus 0.5°).
     axes_refine_max_std_deg : float
         The refined axes are used when their standard deviation (with the scatter of the
         recording's quarters) is at most this, deg (default 1, as for the angle between the

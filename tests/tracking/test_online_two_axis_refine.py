@@ -1,4 +1,5 @@
-"""The given axes of a two-axis joint refined online (:mod:`magfree.tracking.online_two_axis_refine`)."""
+"""The given axes of a two-axis joint refined online
+(:mod:`magfree.tracking.online_two_axis_refine`)."""
 
 from __future__ import annotations
 

@@ -25,7 +25,8 @@ alone is in :mod:`magfree.stages.two_axis_angle`:
   hinge (:mod:`magfree.stages.axes_refine`), whose acceptance rules and result shape
   (:class:`~magfree.stages.axes_refine.AxesRefinement`) are used unchanged.
 
-Causal tracking keeps the given axes (only the angle between them is estimated online).
+Causal tracking runs the same refinement at the online schedule's refresh instants on the
+samples the online axis estimator keeps (:mod:`magfree.tracking.online_two_axis_refine`).
 """
 
 from __future__ import annotations

@@ -16,7 +16,8 @@ What a hinge and a two-axis joint each do after the orientations (measurement, h
 outputs; per sample and per chunk) is in ``online_hinge`` and ``online_two_axis``. Beside it:
 ``online_inputs`` (the input rule on a sample or chunk), ``online_axes`` (the online axis
 estimate and when to take it over) with ``online_provisional`` (axes in use before they have
-converged), ``online_refine`` (given hinge axes checked against the motion), ``online_notes``
+converged), ``online_refine`` (given hinge axes checked against the motion; a two-axis
+joint's in ``online_two_axis_refine``), ``online_notes``
 (what the tracker says while it runs), ``online_chunks`` (a chunk's record), ``continuity``
 (one quaternion sign across samples and calls), ``results`` (:class:`StreamChunk`).
 """
@@ -123,10 +124,11 @@ class HingeTracker:
         The latest online axis estimate (None with given axes).
     axes_refinement : AxesRefinement or None
         A hinge with given axes: the refinement in use (``refined``), or the latest check and
-        why the given axes are still in use (``reason``); None with estimated axes and for
-        ``dof=2``. With ``Settings.axes_refine`` checked online at doubling intervals (up to
-        about 17 min), a refinement accepted tracked with from the next sample, the joint
-        angle's zero kept (:mod:`magfree.tracking.online_refine`).
+        why the given axes are still in use (``reason``); None with estimated axes. With
+        ``Settings.axes_refine`` checked online at doubling intervals (up to about 17 min),
+        a refinement accepted tracked with from the next sample, the joint angle's zero kept
+        (:mod:`magfree.tracking.online_refine`; ``dof=2``:
+        :mod:`magfree.tracking.online_two_axis_refine`, ``dof == 2`` in the record).
     last_chunk : StreamChunk
         Every per-sample output (joint angle, δ, rating, ...) of the latest
         :meth:`update_batch` call.

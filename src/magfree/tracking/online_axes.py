@@ -56,7 +56,9 @@ class OnlineAxes:
     settled : callable, optional
         ``settled(result)``: whether a result lets the refresh interval grow (default:
         ``estimator.is_converged``); passed to ``take`` as ``converged``. Only the default
-        estimate warns of a pair that is not a hinge, and only it can be provisional.
+        estimate warns of a pair that is not a hinge, and only it can be provisional. None:
+        the result had too little data to say anything, the next instant comes after
+        ``axis_refresh`` again.
     unsettled_max : float, optional
         After a result that has not settled the interval goes on doubling, up to this (s),
         instead of going back to ``axis_refresh`` (default None: back to it).
@@ -73,7 +75,7 @@ class OnlineAxes:
         settings: Settings,
         take: Callable[[Any, bool, bool], None],
         estimate: Callable[[], Stepwise[Any]] | None = None,
-        settled: Callable[[Any], bool] | None = None,
+        settled: Callable[[Any], bool | None] | None = None,
         unsettled_max: float | None = None,
     ) -> None:
         self.rate = rate
@@ -219,6 +221,8 @@ class OnlineAxes:
         self._take_over(result, converged, provisional)
         if converged:
             self._interval = min(2 * self._interval, self._refresh_max)
+        elif converged is None:  # too little data yet: soon again
+            self._interval = self._refresh
         elif self._unsettled_max is not None:  # on doubling, to the shorter cap
             self._interval = min(2 * self._interval, self._unsettled_max)
         else:  # not (or no longer) converged: refresh at the base interval again

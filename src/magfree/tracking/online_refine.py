@@ -47,7 +47,7 @@ REFRESH_MAX = 1024.0
 def start(
     tr: HingeTracker,
     estimate: Callable[[], Stepwise[Any]] | None = None,
-    settled: Callable[[Any], bool] | None = None,
+    settled: Callable[[Any], bool | None] | None = None,
     use: Callable[[HingeTracker, AxesRefinement, Any], None] | None = None,
     dof: int = 1,
 ) -> None:

@@ -151,11 +151,15 @@ def start(tr: HingeTracker) -> None:
     tr._deltas = DeltaLog(max(1, round(est.rate / est.decimated_rate)))
 
 
-def judged(checked: Checked) -> bool:
+def judged(checked: Checked) -> bool | None:
     """Whether a check had the motion to judge the axes: it identified them (refined, agreed
     or contradicted); only then does the interval to the next check grow past
-    ``Settings.axis_refresh_max``."""
+    ``Settings.axis_refresh_max``. None: too little tracked to fit (less than
+    ``two_axis_refine.MIN_GROUPS`` s), the next check after ``Settings.axis_refresh`` (the
+    first fit as soon as there is enough; cheap until then)."""
     ref = checked[0]
+    if not np.isfinite(ref.moved_deg).any() and not ref.refined:
+        return None
     return bool(ref.refined or ref.agrees or ref.contradicted)
 
 
