@@ -111,10 +111,13 @@ def test_the_refined_angle_is_the_one_used_unless_the_user_gave_it(rec):
     assert given.axes_angle.angle_deg == 88.0  # the user's angle stays
 
 
-def test_causal_keeps_the_given_axes(rec):
+def test_causal_refines_the_given_axes_online(rec):
+    # (tracking/online_two_axis_refine.py; once the check has enough tracked motion)
     a1, a2 = tilted(rec.axis1, 3.0, 1), tilted(rec.axis2, 3.0, 2)
     res = _track(rec, a1, a2, causal=True)
-    assert res.axes_refinement is None or not res.axes_refinement.refined
+    f = res.axes_refinement
+    assert f.refined and f.online and f.dof == 2 and f.time_s < 100.0
+    assert np.all(np.abs(f.moved_deg - 3.0) < 1.0)
 
 
 def test_a_dropout_splits_the_track_and_the_axes_are_still_refined(rec):

@@ -125,3 +125,28 @@ def test_the_delta_log_keeps_the_stored_samples_only():
         log.at(np.array([1, 3]), recent=200)
     assert len(log.index) <= 2 + 201 + 4096 // 2
     assert np.isnan(log.at(np.array([0]), recent=0)[0])  # dropped: not a stored sample
+
+
+def test_stream_says_when_the_axes_are_refined(monkeypatch, capsys):
+    import io
+    import sys
+
+    from magfree.app.cli import main
+
+    rec = simulate_hinge(duration=60.0, rate=40.0, seed=0, dof=2)
+    a1, a2 = _off(rec, 2.0)
+    names = ["t"] + [f"imu{i}_{k}_{c}" for i in (1, 2) for k in ("gyr", "acc") for c in "xyz"]
+    rows = np.column_stack((rec.t, rec.gyr1, rec.acc1, rec.gyr2, rec.acc2))
+    text = ",".join(names) + "\n" + "\n".join(",".join(map(repr, r)) for r in rows.tolist())
+    monkeypatch.setattr(sys, "stdin", io.StringIO(text + "\n"))
+    axes = [
+        "--axis1",
+        ",".join(f"{v:.12g}" for v in a1),
+        "--axis2",
+        ",".join(f"{v:.12g}" for v in a2),
+    ]
+    code = main(["stream", "--rate", "40", *axes, "--dof", "2"])
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    said = [ln for ln in out.err.splitlines() if "joint axes refined from the motion" in ln]
+    assert len(said) == 1 and "(online, from" in said[0], out.err
