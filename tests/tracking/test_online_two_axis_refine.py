@@ -150,3 +150,14 @@ def test_stream_says_when_the_axes_are_refined(monkeypatch, capsys):
     assert code == 0, out.err
     said = [ln for ln in out.err.splitlines() if "joint axes refined from the motion" in ln]
     assert len(said) == 1 and "(online, from" in said[0], out.err
+
+
+def test_the_delta_log_forgets_what_came_before_a_restart_of_the_heading():
+    log = DeltaLog(block=1)
+    log.add(np.ones(10))
+    log.at(np.arange(10), recent=0)
+    log.add(np.ones(5))
+    log.forget()
+    log.add(np.full(5, 2.0))
+    got = log.at(np.arange(20), recent=0)
+    assert np.isnan(got[:15]).all() and (got[15:] == 2.0).all()

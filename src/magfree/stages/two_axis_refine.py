@@ -32,6 +32,8 @@ samples the online axis estimator keeps (:mod:`magfree.tracking.online_two_axis_
 from __future__ import annotations
 
 import math
+from collections.abc import Generator
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,6 +45,7 @@ from .axes_sign import angle_deg
 from .heading_filter import HeadingParams
 
 FloatArray = NDArray[np.float64]
+T = TypeVar("T")
 
 GROUP_SECONDS = 1.0  # δ is one value per group of this length, s
 CLUSTER_GROUPS = 5  # groups per cluster of the sandwich covariance
@@ -225,6 +228,39 @@ def refine_two_axes(
         The verdict, ``c0`` to track the refined axes with (the given ``c0`` when kept) and
         the standard deviation of its angle, deg (from the fit; 0 when held, NaN when kept).
     """
+    return run_steps(
+        refine_two_axes_steps(
+            q_E1_S1, q_E2_S2, delta, rate, axis1, axis2, c0, params, max_std_deg,
+            max_change_deg, fix_angle, segments,
+        )
+    )  # fmt: skip
+
+
+def run_steps(steps: Generator[None, None, T]) -> T:
+    """The value of a generator of steps run to its end."""
+    while True:
+        try:
+            next(steps)
+        except StopIteration as stop:
+            return stop.value  # type: ignore[no-any-return]
+
+
+def refine_two_axes_steps(
+    q_E1_S1: FloatArray,
+    q_E2_S2: FloatArray,
+    delta: FloatArray,
+    rate: float,
+    axis1: FloatArray,
+    axis2: FloatArray,
+    c0: float,
+    params: HeadingParams,
+    max_std_deg: float,
+    max_change_deg: float,
+    fix_angle: bool = False,
+    segments: list[tuple[int, int]] | None = None,
+) -> Generator[None, None, tuple[AxesRefinement, float, float]]:
+    """:func:`refine_two_axes` in steps (a generator: it pauses after the whole recording's
+    fit and after each quarter's; its value is the result), for the online tracker."""
     g1, g2 = np.asarray(axis1, float), np.asarray(axis2, float)
     keep = {"axis1": g1, "axis2": g2, "given1": g1, "given2": g2, "dof": 2}
     step = max(1, round(rate / SAMPLE_RATE))
@@ -255,6 +291,7 @@ def refine_two_axes(
     info = params.info_scale * step
     q_group = params.q * GROUP_SECONDS / params.dt_block
     j1, j2, c, std, cov, held = _fit(data, g1, g2, c0, q_group, info, max_std_deg, fix_angle)
+    yield
     spread, worst = np.zeros(2), np.full(2, np.nan)
     blind = 0  # parts that cannot check a direction the whole recording identifies
     if held < 5:
@@ -263,10 +300,12 @@ def refine_two_axes(
             p1, p2, _, _, _, part_held = _fit(sub, j1, j2, c, q_group, info, max_std_deg, fix_angle)
             if part_held > held:  # confirms nothing: the motion of that part does not suffice
                 blind += 1
+                yield
                 continue
             d = np.array([angle_deg(j1, p1), angle_deg(j2, p2)])
             spread += d * d
             worst = np.fmax(worst, d)
+            yield
     seen = PARTS - blind
     scatter = quarter_scatter(spread, seen)
     std = np.hypot(std, scatter)

@@ -17,7 +17,8 @@ refinement of the two-axis joint (:func:`magfree.tracking.track_axes.refine_give
 - beside them the δ tracked at each of their samples (:class:`DeltaLog`, bounded by that store
   plus one chunk and a fold buffer);
 - each run of contiguous samples is one segment of the fit (δ's random walk does not link
-  chunks far apart in time).
+  chunks far apart in time); after a restart of the heading on the other branch the δ logged
+  before it is dropped (tracked on the wrong branch).
 
 Acceptance is the offline one unchanged (std ≤ ``Settings.axes_refine_max_std_deg`` with the
 quarters' scatter, moved ≤ ``Settings.axes_refine_max_change_deg``, moved > 2 std, each quarter
@@ -27,13 +28,15 @@ takes the refined joint (:meth:`~magfree.stages.heading_two_axis.CausalTwoAxisHe
 δ carried with its variance widened by what the axes' change can turn it, the angle between the
 axes being the refined one (the causal angle estimate ends: its sums carry the old axes); the
 joint angles keep the user's zero (``reference_quat_rel``, else the given axes' zero pose, as
-offline). The check runs in one step at its refresh instant (tens of ms on a full store).
+offline). The check runs in steps (the whole store's fit, each quarter's; up to a few tens of
+ms each on a full store), one step per sample in ``update()`` as the hinge's.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Generator
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
@@ -48,7 +51,7 @@ from ..stages.heading_two_axis import CausalTwoAxisHeading
 from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle
 from . import online_refine
-from .track_axes import refine_given_two_axes
+from .track_axes import refine_given_two_axes_steps
 
 if TYPE_CHECKING:
     from .online import HingeTracker
@@ -83,6 +86,14 @@ class DeltaLog:
         self._raw_start = 0  # tracker sample of _raw[0] (a multiple of block)
         self.index: IntArray = np.empty(0, dtype=np.int64)  # decimated samples, increasing
         self.value: FloatArray = np.empty(0)  # δ at them, rad (NaN: not tracked)
+        self.restarts = 0  # restarts of the heading on the other branch seen (check())
+
+    def forget(self) -> None:
+        """Drop the δ logged so far (a restart of the heading on the other branch: the
+        samples before it were tracked on the wrong branch, far from any δ the fit can reach
+        from there)."""
+        self.value[:] = np.nan
+        self._raw[: self._n_raw] = np.nan
 
     def add_one(self, delta: float) -> None:
         """The δ of the next tracker sample (rad, NaN when none)."""
@@ -132,14 +143,19 @@ class DeltaLog:
 
 
 class RefineTwoAxesSteps(Stepwise[Checked]):
-    """The check of the given axes of ``tr`` on the samples stored so far, in one step."""
+    """The check of the given axes of ``tr`` on the samples stored so far, in steps: the whole
+    store's fit, then each quarter's (:func:`check`)."""
 
     def __init__(self, tr: HingeTracker) -> None:
         super().__init__()
-        self.tr = tr
+        self._steps = check(tr)
 
     def start(self) -> bool:
-        return self.finish(check(self.tr))
+        try:
+            next(self._steps)
+        except StopIteration as stop:
+            return self.finish(stop.value)
+        return self.pause(self.start)
 
 
 def start(tr: HingeTracker) -> None:
@@ -163,11 +179,15 @@ def judged(checked: Checked) -> bool | None:
     return bool(ref.refined or ref.agrees or ref.contradicted)
 
 
-def check(tr: HingeTracker) -> Checked:
-    """The offline refinement of the given axes on the stored samples and their δ."""
+def check(tr: HingeTracker) -> Generator[None, None, Checked]:
+    """The offline refinement of the given axes on the stored samples and their δ, in steps
+    (a generator whose value is the result; the samples are those stored when it starts)."""
     est, log, h, given = tr._estimator, tr._deltas, tr._heading, tr.axes_refinement
     assert est is not None and log is not None and given is not None
     assert isinstance(h, CausalTwoAxisHeading)
+    if len(h.restarts) != log.restarts:  # δ on the wrong branch until then: not used
+        log.restarts = len(h.restarts)
+        log.forget()
     chunks = est.kept_chunks()
     angle = tr.axes_angle
     assert angle is not None
@@ -189,7 +209,7 @@ def check(tr: HingeTracker) -> Checked:
     segments = [(int(a), int(b)) for a, b in itertools.pairwise(bounds)]
     params = tr._heading_params
     params = replace(params, info_scale=params.info_scale * log.block)  # per stored sample
-    ref, new, checked_angle = refine_given_two_axes(
+    ref, new, checked_angle = yield from refine_given_two_axes_steps(
         q1, q2, delta, est.decimated_rate, joint, params, tr.settings, angle, segments
     )
     ref = replace(ref, online=True)

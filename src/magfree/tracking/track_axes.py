@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Generator
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,7 +22,7 @@ from ..stages.axes_refine import AxesRefinement
 from ..stages.heading import HeadingParams
 from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle, estimate_axes_angle, given_angle
-from ..stages.two_axis_refine import refine_two_axes
+from ..stages.two_axis_refine import refine_two_axes_steps, run_steps
 
 FloatArray = NDArray[np.float64]
 
@@ -67,8 +68,26 @@ def refine_given_two_axes(
     """The given 2-DoF axes refined on the track at ``delta`` (the angle between them too,
     unless the user gave it), the joint to track again with when they are used (None: keep
     ``joint``) and the angle record (the refined angle, when used)."""
+    return run_steps(
+        refine_given_two_axes_steps(q1, q2, delta, rate, joint, params, settings, angle, segments)
+    )
+
+
+def refine_given_two_axes_steps(
+    q1: FloatArray,
+    q2: FloatArray,
+    delta: FloatArray,
+    rate: float,
+    joint: TwoAxisJoint,
+    params: HeadingParams,
+    settings: Settings,
+    angle: AxesAngle,
+    segments: list[tuple[int, int]],
+) -> Generator[None, None, tuple[AxesRefinement, TwoAxisJoint | None, AxesAngle]]:
+    """:func:`refine_given_two_axes` in steps (a generator, whose value is its result:
+    :func:`magfree.stages.two_axis_refine.refine_two_axes_steps`)."""
     fixed = settings.axes_angle_deg is not None
-    refinement, c0, std = refine_two_axes(
+    refinement, c0, std = yield from refine_two_axes_steps(
         q1, q2, delta, rate, joint.axis1, joint.axis2, joint.c0, params,
         settings.axes_refine_max_std_deg, settings.axes_refine_max_change_deg, fixed, segments,
     )  # fmt: skip
