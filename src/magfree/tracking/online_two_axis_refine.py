@@ -43,7 +43,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from ..stages import axes_refine
+from ..stages import axes_refine, two_axis_refine
 from ..stages._steps import Stepwise
 from ..stages.axes_refine import AGREE_STD, AxesRefinement
 from ..stages.axes_sign import angle_deg
@@ -86,7 +86,11 @@ class DeltaLog:
         self._raw_start = 0  # tracker sample of _raw[0] (a multiple of block)
         self.index: IntArray = np.empty(0, dtype=np.int64)  # decimated samples, increasing
         self.value: FloatArray = np.empty(0)  # δ at them, rad (NaN: not tracked)
-        self.restarts = 0  # restarts of the heading on the other branch seen (check())
+        # what the checks keep between them (check()): the restarts of the heading on the
+        # other branch seen, the given axes' joint at the angle in use (built once per angle:
+        # a TwoAxisJoint costs ~2 ms)
+        self.restarts = 0
+        self.joint: tuple[float, TwoAxisJoint] | None = None  # (the c0 in use, the joint)
 
     def forget(self) -> None:
         """Drop the δ logged so far (a restart of the heading on the other branch: the
@@ -192,13 +196,19 @@ def check(tr: HingeTracker) -> Generator[None, None, Checked]:
     angle = tr.axes_angle
     assert angle is not None
     # the given axes, at the angle between them in use (as offline: the chosen angle's joint)
-    joint = TwoAxisJoint(given.given1, given.given2, tr.reference_quat_rel).with_angle(
-        math.acos(h.joint.c0)
-    )
+    if log.joint is None or log.joint[0] != h.joint.c0:
+        base = TwoAxisJoint(given.given1, given.given2, tr.reference_quat_rel)
+        log.joint = (h.joint.c0, base.with_angle(math.acos(h.joint.c0)))
+    joint = log.joint[1]
     recent = round(est.settings.chunk_duration * est.decimated_rate) + 1
-    if not chunks:
-        log.at(np.empty(0, dtype=np.int64), recent)
-        kept = axes_refine.given(given.given1, given.given2, "no samples of motion stored yet")
+    stored = sum(len(c.index) for c in chunks) / est.decimated_rate
+    if stored < two_axis_refine.MIN_GROUPS * two_axis_refine.GROUP_SECONDS:  # cheap: no fit
+        log.at(np.concatenate([c.index for c in chunks] or [np.empty(0, np.int64)]), recent)
+        why = (
+            f"about {stored:.0f} s of motion stored, {two_axis_refine.MIN_GROUPS:g} s needed to "
+            "refine the axes"
+        )
+        kept = axes_refine.given(given.given1, given.given2, why)
         return replace(kept, dof=2, online=True), None, angle
     index = np.concatenate([c.index for c in chunks])
     q1 = np.concatenate([c.data[:, 0:4] for c in chunks])
