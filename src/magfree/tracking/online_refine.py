@@ -50,23 +50,26 @@ def start(
     settled: Callable[[Any], bool | None] | None = None,
     use: Callable[[HingeTracker, AxesRefinement, Any], None] | None = None,
     dof: int = 1,
+    refresh: float | None = None,
 ) -> None:
     """Set up the checks of ``tr``'s given axes (``tr.axis1``, ``tr.axis2`` in use):
     ``tr.axes_refinement`` (none yet), ``tr._online`` (the schedule) and ``tr._estimator``.
 
     The hinge's by default; a two-axis joint's (:mod:`~magfree.tracking.online_two_axis_refine`)
     passes its check (``estimate``: its result's first item the :class:`AxesRefinement`), its
-    ``settled`` and ``use(tr, refinement, result)``, which tracks with accepted axes."""
+    ``settled`` and ``use(tr, refinement, result)``, which tracks with accepted axes, and the
+    base interval of its checks (``refresh``, s; default ``Settings.axis_refresh``)."""
     first = axes_refine.given(tr.axis1, tr.axis2, "no online estimate of the axes yet")
     tr.axes_refinement = replace(first, dof=dof)
-    longer = replace(tr.settings, axis_refresh_max=REFRESH_MAX)
+    base = tr.settings.axis_refresh if refresh is None else refresh
+    longer = replace(tr.settings, axis_refresh=base, axis_refresh_max=max(REFRESH_MAX, base))
     tr._online = OnlineAxes(
         tr.rate,
         longer,
         lambda ref, settled, provisional: take(tr, ref, use),  # only axis estimates are provisional
         estimate=estimate or (lambda: steps(tr)),
         settled=settled or (lambda ref: judged(tr, ref)),
-        unsettled_max=tr.settings.axis_refresh_max,
+        unsettled_max=max(tr.settings.axis_refresh_max, base),
     )
     tr._estimator = tr._online.estimator
 

@@ -65,6 +65,10 @@ Checked = tuple[AxesRefinement, TwoAxisJoint | None, AxesAngle]
 # at each refresh instant (a dozen an hour), the offline rule alone switched correct axes on
 # 2 of 10 simulated joints (moved 1.05° ± 0.52°, 0.23° ± 0.09°: just beyond 2 std)
 ONLINE_MARGIN_DEG = 0.5
+# the base interval of the checks, s: a quarter of the motion the fit needs (MIN_GROUPS s),
+# the first fit within that of its having enough; from there the intervals double (the
+# hinge's Settings.axis_refresh, 2 s, made four fits in the first minute: 1.6× its cost)
+REFRESH = two_axis_refine.MIN_GROUPS * two_axis_refine.GROUP_SECONDS / two_axis_refine.PARTS
 _FOLD = 4096  # tracker samples of δ buffered before they are folded into the log
 
 
@@ -165,7 +169,14 @@ class RefineTwoAxesSteps(Stepwise[Checked]):
 def start(tr: HingeTracker) -> None:
     """Set up the checks of ``tr``'s given two-axis joint axes (``tr.axis1``, ``tr.axis2``
     in use): ``tr.axes_refinement`` (none yet), the schedule, its estimator and ``tr._deltas``."""
-    online_refine.start(tr, estimate=lambda: RefineTwoAxesSteps(tr), settled=judged, use=use, dof=2)
+    online_refine.start(
+        tr,
+        estimate=lambda: RefineTwoAxesSteps(tr),
+        settled=judged,
+        use=use,
+        dof=2,
+        refresh=max(tr.settings.axis_refresh, REFRESH),
+    )
     assert tr._estimator is not None
     est = tr._estimator
     tr._deltas = DeltaLog(max(1, round(est.rate / est.decimated_rate)))
