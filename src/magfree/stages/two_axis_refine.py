@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Generator
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -183,7 +183,21 @@ def _fit(
     return j1, j2, float(c0), std, cov, held
 
 
-def refine_two_axes(
+def refine_two_axes(*args: Any, **kwargs: Any) -> tuple[AxesRefinement, float, float]:
+    """:func:`refine_two_axes_steps` run to its end (the offline refinement; its parameters)."""
+    return run_steps(refine_two_axes_steps(*args, **kwargs))
+
+
+def run_steps(steps: Generator[None, None, T]) -> T:
+    """The value of a generator of steps run to its end."""
+    while True:
+        try:
+            next(steps)
+        except StopIteration as stop:
+            return stop.value  # type: ignore[no-any-return]
+
+
+def refine_two_axes_steps(
     q_E1_S1: FloatArray,
     q_E2_S2: FloatArray,
     delta: FloatArray,
@@ -196,8 +210,11 @@ def refine_two_axes(
     max_change_deg: float,
     fix_angle: bool = False,
     segments: list[tuple[int, int]] | None = None,
-) -> tuple[AxesRefinement, float, float]:
-    """The given axes of a two-axis joint refined on a tracked recording (module docstring).
+) -> Generator[None, None, tuple[AxesRefinement, float, float]]:
+    """The given axes of a two-axis joint refined on a tracked recording (module docstring),
+    in steps: a generator that pauses after the whole recording's fit and after each
+    quarter's, whose value is the result (:func:`refine_two_axes` runs it; the online
+    tracker steps it).
 
     Parameters
     ----------
@@ -228,39 +245,6 @@ def refine_two_axes(
         The verdict, ``c0`` to track the refined axes with (the given ``c0`` when kept) and
         the standard deviation of its angle, deg (from the fit; 0 when held, NaN when kept).
     """
-    return run_steps(
-        refine_two_axes_steps(
-            q_E1_S1, q_E2_S2, delta, rate, axis1, axis2, c0, params, max_std_deg,
-            max_change_deg, fix_angle, segments,
-        )
-    )  # fmt: skip
-
-
-def run_steps(steps: Generator[None, None, T]) -> T:
-    """The value of a generator of steps run to its end."""
-    while True:
-        try:
-            next(steps)
-        except StopIteration as stop:
-            return stop.value  # type: ignore[no-any-return]
-
-
-def refine_two_axes_steps(
-    q_E1_S1: FloatArray,
-    q_E2_S2: FloatArray,
-    delta: FloatArray,
-    rate: float,
-    axis1: FloatArray,
-    axis2: FloatArray,
-    c0: float,
-    params: HeadingParams,
-    max_std_deg: float,
-    max_change_deg: float,
-    fix_angle: bool = False,
-    segments: list[tuple[int, int]] | None = None,
-) -> Generator[None, None, tuple[AxesRefinement, float, float]]:
-    """:func:`refine_two_axes` in steps (a generator: it pauses after the whole recording's
-    fit and after each quarter's; its value is the result), for the online tracker."""
     g1, g2 = np.asarray(axis1, float), np.asarray(axis2, float)
     keep = {"axis1": g1, "axis2": g2, "given1": g1, "given2": g2, "dof": 2}
     step = max(1, round(rate / SAMPLE_RATE))

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Generator
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -55,22 +56,10 @@ def refine_hinge_axes(
 
 
 def refine_given_two_axes(
-    q1: FloatArray,
-    q2: FloatArray,
-    delta: FloatArray,
-    rate: float,
-    joint: TwoAxisJoint,
-    params: HeadingParams,
-    settings: Settings,
-    angle: AxesAngle,
-    segments: list[tuple[int, int]],
+    *args: Any, **kwargs: Any
 ) -> tuple[AxesRefinement, TwoAxisJoint | None, AxesAngle]:
-    """The given 2-DoF axes refined on the track at ``delta`` (the angle between them too,
-    unless the user gave it), the joint to track again with when they are used (None: keep
-    ``joint``) and the angle record (the refined angle, when used)."""
-    return run_steps(
-        refine_given_two_axes_steps(q1, q2, delta, rate, joint, params, settings, angle, segments)
-    )
+    """:func:`refine_given_two_axes_steps` run to its end (offline; its parameters)."""
+    return run_steps(refine_given_two_axes_steps(*args, **kwargs))
 
 
 def refine_given_two_axes_steps(
@@ -84,8 +73,10 @@ def refine_given_two_axes_steps(
     angle: AxesAngle,
     segments: list[tuple[int, int]],
 ) -> Generator[None, None, tuple[AxesRefinement, TwoAxisJoint | None, AxesAngle]]:
-    """:func:`refine_given_two_axes` in steps (a generator, whose value is its result:
-    :func:`magfree.stages.two_axis_refine.refine_two_axes_steps`)."""
+    """The given 2-DoF axes refined on the track at ``delta`` (the angle between them too,
+    unless the user gave it), the joint to track again with when they are used (None: keep
+    ``joint``) and the angle record (the refined angle, when used); in steps (a generator
+    whose value is the result: :func:`magfree.stages.two_axis_refine.refine_two_axes_steps`)."""
     fixed = settings.axes_angle_deg is not None
     refinement, c0, std = yield from refine_two_axes_steps(
         q1, q2, delta, rate, joint.axis1, joint.axis2, joint.c0, params,
