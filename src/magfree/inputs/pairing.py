@@ -166,16 +166,19 @@ def _smooth(s: FloatArray, width: int) -> tuple[FloatArray, FloatArray]:
     return (x - mean) * m, m
 
 
-def estimate_lag(
+def lag_curve(
     gyr1: FloatArray,
     gyr2: FloatArray,
     axis1: FloatArray,
     axis2: FloatArray,
     rate: float,
-) -> LagEstimate | None:
-    """The lag between two gyroscopes ``(N, 3)`` (rad/s) of a hinge with unit axes ``axis1``
-    (S1), ``axis2`` (S2) at ``rate`` Hz, from ``‖ω1 × j1‖ = ‖ω2 × j2‖`` (module docstring);
-    None when the recording is too short (under 3 s) or one of the scalars does not vary.
+    max_lag: float = LAG_MAX,
+) -> tuple[FloatArray, float] | None:
+    """The mismatch ``D(τ)`` of ``‖ω1 × j1‖ = ‖ω2 × j2‖`` (module docstring) for every lag
+    ``τ = k / r``, ``k = −K … K`` (``K`` samples: ``min(max_lag s, N/3)``), and the rate ``r``
+    (Hz) of the lags: ``(D (2K + 1,), r)``, ``D[K]`` at zero lag; None when the recording is
+    too short (under 3 s) or one of the scalars does not vary. Gyroscopes ``(N, 3)``, rad/s;
+    unit axes ``(3,)``.
     """
     width = max(1, round(LAG_SMOOTH * rate))
     x, mx = _smooth(_perp_norm(gyr1, axis1), width)
@@ -184,7 +187,7 @@ def estimate_lag(
     x, mx, y, my = x[::step], mx[::step], y[::step], my[::step]
     r = rate / step
     n = len(x)
-    maxlag = int(min(LAG_MAX * r, n // 3))
+    maxlag = int(min(max_lag * r, n // 3))
     if n < 3 * r or maxlag < 1 or not (x.any() and y.any()):
         return None
     size = 1 << math.ceil(math.log2(2 * n))
@@ -200,6 +203,27 @@ def estimate_lag(
     # Σ s1² + Σ s2² over each lag's overlap
     energy = lags(np.conj(f["xx"]) * f["my"] + np.conj(f["mx"]) * f["yy"])
     d = np.where(energy > 0, (energy - 2.0 * sxy) / np.where(energy > 0, energy, 1.0), 1.0)
+    return d, r
+
+
+def estimate_lag(
+    gyr1: FloatArray,
+    gyr2: FloatArray,
+    axis1: FloatArray,
+    axis2: FloatArray,
+    rate: float,
+) -> LagEstimate | None:
+    """The lag between two gyroscopes ``(N, 3)`` (rad/s) of a hinge with unit axes ``axis1``
+    (S1), ``axis2`` (S2) at ``rate`` Hz, from ``‖ω1 × j1‖ = ‖ω2 × j2‖`` (module docstring);
+    None when the recording is too short (under 3 s) or one of the scalars does not vary.
+    """
+    curve = lag_curve(gyr1, gyr2, axis1, axis2, rate)
+    return None if curve is None else lag_of_curve(*curve)
+
+
+def lag_of_curve(d: FloatArray, r: float) -> LagEstimate:
+    """The lag at which the mismatch ``d`` of :func:`lag_curve` (lags at ``r`` Hz) is least."""
+    maxlag = len(d) // 2
     k = int(np.argmin(d))
     shift = float(k - maxlag)
     if 0 < k < len(d) - 1:  # parabola through the minimum and its neighbours: sub-sample lag

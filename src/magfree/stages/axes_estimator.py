@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -32,6 +33,7 @@ from .axes_chunks import (
 )
 from .axes_result import HingeAxes
 from .axes_solve import _Solve
+from .axes_zero_lag import ZeroLagFit, zero_lag_fit
 from .axis_settings import AxisSettings
 from .fusion import FusionSettings
 
@@ -62,6 +64,9 @@ class HingeAxisEstimator:
         Input sampling rate, Hz.
     n : int
         Input samples received so far.
+    zero_lag : ZeroLagFit or None
+        The zero-lag hinge check of the last estimate that passed the other provisional rules
+        (:meth:`is_provisional`); None before one did.
     """
 
     def __init__(
@@ -98,6 +103,8 @@ class HingeAxisEstimator:
         self._chunk_seq = 0
         self._store: list[_Chunk] = []
         self._cached: HingeAxes | None = None
+        # the zero-lag check of the last estimate that passed the other provisional rules
+        self.zero_lag: ZeroLagFit | None = None
 
     # -- input ---------------------------------------------------------------------------------
 
@@ -257,8 +264,10 @@ class HingeAxisEstimator:
         of samples, and ``previous`` (the estimate before it) was such one too, with the same
         sign pairing and both axes within ``provisional_agreement_deg`` (two estimates that
         share most of their data agree: a check against an estimate thrown off by a few
-        seconds of motion, not a proof of accuracy). Never with ``provisional_std_deg`` 0, the
-        default."""
+        seconds of motion, not a proof of accuracy), and the gyroscopes in the buffer say the
+        pair moves like one hinge with ``est``'s axes at zero lag
+        (:func:`~magfree.stages.axes_zero_lag.zero_lag_fit`; the last such check is kept in
+        :attr:`zero_lag`). Never with ``provisional_std_deg`` 0."""
         s = self.settings
 
         def usable(e: HingeAxes) -> bool:
@@ -273,7 +282,31 @@ class HingeAxisEstimator:
         flip = 1.0 if float(est.axis1 @ previous.axis1) >= 0 else -1.0
         c1 = float(est.axis1 @ previous.axis1) * flip
         c2 = float(est.axis2 @ previous.axis2) * flip  # negative: the other sign pairing
-        return min(c1, c2) >= math.cos(math.radians(s.provisional_agreement_deg))
+        if min(c1, c2) < math.cos(math.radians(s.provisional_agreement_deg)):
+            return False
+        self.zero_lag = zero_lag_fit(self.kept_chunks(), est.axis1, est.axis2, self._rate_d)
+        return self.zero_lag is not None and self.zero_lag.hinge
+
+    def refuse_out_of_sync(self, est: HingeAxes) -> HingeAxes:
+        """``est``, or, when the gyroscopes in the buffer plainly fit its hinge at another lag
+        (:attr:`~magfree.stages.axes_zero_lag.ZeroLagFit.out_of_sync`: files out of sync), the
+        estimate refused as not a hinge pair (not identifiable, certainty 0). Simulated
+        robot-like recordings out of sync by 0.5 s converged online with axes within 1° and
+        were tracked as if in sync."""
+        fit = zero_lag_fit(self.kept_chunks(), est.axis1, est.axis2, self._rate_d)
+        if fit is None or not fit.out_of_sync:
+            return est
+        return replace(
+            est,
+            identifiable=False,
+            certainty=0.0,
+            hinge_pair=False,
+            imprecise_only=False,
+            message=(
+                f"not a hinge pair at zero lag: {fit.describe()}: the two files are not "
+                "synchronised; align their times"
+            ),
+        )
 
     @property
     def converge_samples(self) -> int:

@@ -211,6 +211,8 @@ class OnlineAxes:
             self.due = None
 
     def _take(self, result: Any, n: int) -> None:
+        if self._estimate is None and self._settled(result):  # not when the files are out of sync
+            result = self.estimator.refuse_out_of_sync(result)
         converged = self._settled(result)
         provisional = False
         if self._estimate is None:  # the axis estimate: provisional axes (AxisSettings)
