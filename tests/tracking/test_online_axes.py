@@ -119,16 +119,22 @@ def test_causal_track_names_the_provisional_span():
     assert not any("not observable" in t for t in text)
 
 
-def test_provisional_axes_are_off_by_default():
+def test_provisional_axes_are_on_by_default_and_can_be_turned_off():
     rec = simulate_hinge(duration=30.0, rate=100.0, seed=2)
-    assert Settings().axes.provisional_std_deg == 0.0
-    tr = magfree.HingeTracker(rec.rate)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        out = tr.update_batch(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)
-    assert tr.axes_provisional_since is None
-    first = int(np.argmax(np.isfinite(out[:, 0])))
-    assert first >= round(tr.axes_converged_at * rec.rate)
+    assert Settings().axes.provisional_std_deg == 6.0
+    off = replace(Settings(), axes=replace(Settings().axes, provisional_std_deg=0.0))
+    first = {}
+    for name, settings in (("default", Settings()), ("off", off)):
+        tr = magfree.HingeTracker(rec.rate, settings=settings)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            out = tr.update_batch(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)
+        first[name] = int(np.argmax(np.isfinite(out[:, 0])))
+        converged = round(tr.axes_converged_at * rec.rate)
+        if name == "off":  # from the first converged estimate
+            assert first[name] >= converged
+        else:  # from provisional axes (measured 8.1 s, converged at 20.1 s)
+            assert first[name] < converged - 5 * rec.rate
 
 
 def _line_deg(u, v) -> float:

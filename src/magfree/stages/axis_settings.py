@@ -85,14 +85,14 @@ class AxisSettings:
         The online tracker tracks provisionally, before an estimate has converged, with one
         whose axis standard deviation is the only reason against it and at most this, deg, when
         the estimate before it was such one too, with the same sign pairing and both axes
-        within ``provisional_agreement_deg``; its rating then includes the heading uncertainty
-        the axes cause (``HingeAxes.heading_std_deg``). Default 0: never. Opt in only for a pair
-        known to be a hinge: with 6 (measured: 40 seeds of the simulated robot-like cases and
-        the default motion, no wrong sign pairing on a hinge, errors up to 8.3° before
-        convergence; DIODEM seg2–seg3 from 10.2 s instead of 20.2 s, at most 2.5° off),
-        simulated robot-like pairs that are *not* a hinge (the sensors of two recordings, or
-        out of sync by 3 s) fit well enough in their first 10–26 s to pass, with axes 75–85°
-        off, and would be tracked provisionally.
+        within ``provisional_agreement_deg``, and the gyroscopes fit its hinge at zero lag and
+        clearly not at any other (``axes_zero_lag.py``: pairs that are not a hinge — the
+        sensors of two recordings, files out of sync, a 3-DoF joint, both sensors on one
+        segment — fail it); its rating then includes the heading uncertainty the axes cause
+        (``HingeAxes.heading_std_deg``). Default 6: an axis error of 2σ = 12° changes a 90°
+        flexion measured about it by 90°·(1 − cos 12°) = 2.0°, the bound of a good clinical
+        joint angle; measured, the provisional axes in use were at most 8.3° off on simulated
+        hinges and 2.5° on DIODEM seg2–seg3 (output from 10.2 s instead of 20.2 s). 0: never.
     provisional_agreement_deg : float
         See ``provisional_std_deg``. Default 2.5.
     max_iterations : int
@@ -118,7 +118,7 @@ class AxisSettings:
     sign_acc_min_ratio: float = 2.0
     max_hinge_residual_deg: float = 12.0
     converged_std_deg: float = 2.5
-    provisional_std_deg: float = 0.0
+    provisional_std_deg: float = 6.0
     provisional_agreement_deg: float = 2.5
     max_iterations: int = 50
 
