@@ -48,7 +48,7 @@ from magfree.io.diodem import HINGE_PAIRS, read_diodem
 from magfree.settings import Settings
 from magfree.sim import simulate
 from magfree.sim.simulate import simulate_hinge
-from magfree.stages.axes import HingeAxes, HingeAxisEstimator
+from magfree.stages.axes import AxisSettings, HingeAxes, HingeAxisEstimator
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import accuracy  # the DIODEM helpers of benchmarks/accuracy.py
@@ -83,7 +83,8 @@ def pair_errors(est: HingeAxes, r1: np.ndarray | None, r2: np.ndarray | None):
     return ang(s * est.axis1, r1), ang(s * est.axis2, r2)
 
 
-PROVISIONAL_DEG = [0.0]  # AxisSettings.provisional_std_deg of the runs (set by --provisional)
+# AxisSettings.provisional_std_deg of the runs (set by --provisional; default the library's)
+PROVISIONAL_DEG = [AxisSettings().provisional_std_deg]
 
 
 def refreshes(g1, a1, g2, a2, rate: float, r1=None, r2=None) -> list[Refresh]:
@@ -230,23 +231,155 @@ def simulated(seeds: int, show: str | None) -> None:
     print()
 
 
+SHIFTS_S = (0.5, 1.0, 2.0, 3.0, 5.0)  # s: out of sync by these, one per seed in turn
+
+
+def not_hinge_cases(seeds: int) -> dict[str, tuple[np.ndarray, ...]]:
+    """Simulated pairs that are not a hinge, robot-like (125 Hz, 37 s) and human-like (the
+    default motion, 100 Hz, 60 s), ``seeds`` of each kind: the sensors of two recordings
+    (seeds s, s + 100), one recording out of sync by ``SHIFTS_S`` (in turn), a 3-DoF joint
+    (0.4 rad RMS of free rotation on both segments) and both sensors on segment 1."""
+    out = {}
+    for label, kw in (
+        ("robot", {"rate": 125.0, "duration": 37.0, **simulate.ROBOT_MOTION}),
+        ("human", {"rate": 100.0, "duration": 60.0}),
+    ):
+        for seed in range(seeds):
+            a = simulate_hinge(seed=seed, **kw)
+            b = simulate_hinge(seed=seed + 100, **kw)
+            ball = simulate_hinge(seed=seed, wobble_rms=0.4, **kw)
+            same = simulate_hinge(seed=seed, axis1=(0, 0, 1), lever1=(0.1, 0.1, 0.1), **kw)
+            shift = SHIFTS_S[seed % len(SHIFTS_S)]
+            k = round(shift * kw["rate"])
+            out[f"{label}|two recordings|{seed}"] = (a.gyr1, a.acc1, b.gyr2, b.acc2, kw["rate"])
+            out[f"{label}|out of sync|{seed}"] = (
+                a.gyr1[k:],
+                a.acc1[k:],
+                a.gyr2[:-k],
+                a.acc2[:-k],
+                kw["rate"],
+            )
+            out[f"{label}|3-DoF joint|{seed}"] = (
+                ball.gyr1,
+                ball.acc1,
+                ball.gyr2,
+                ball.acc2,
+                kw["rate"],
+            )
+            out[f"{label}|one segment|{seed}"] = (a.gyr1, a.acc1, same.gyr1, same.acc1, kw["rate"])
+    return out
+
+
+def openaxes_not_hinge(root: Path) -> dict[str, tuple[np.ndarray, ...]]:
+    """OpenAXES pairs that are not a hinge: circle-200 (files not recorded together), each
+    circle with the radius IMU shifted by 0.5, 2 and 5 s, and the carpus IMU of one circle with
+    the radius IMU of the next (mixed)."""
+    rate = bench_axes.OPENAXES_RATE
+    d = {n: bench_axes.load_openaxes(root / "openaxes" / n) for n in bench_axes.OPENAXES}
+    u = bench_axes.load_openaxes(root / "openaxes-unsynced" / bench_axes.UNSYNCED)
+    out = {
+        f"openaxes|unsynced|{bench_axes.UNSYNCED}": (
+            u["gyr_carpus"],
+            u["acc_carpus"],
+            u["gyr_radius"],
+            u["acc_radius"],
+            rate,
+        )
+    }
+    names = list(d)
+    for i, n in enumerate(names):
+        x = d[n]
+        for shift in (0.5, 2.0, 5.0):
+            k = round(shift * rate)
+            out[f"openaxes|shifted|{n} {shift:g} s"] = (
+                x["gyr_carpus"][k:], x["acc_carpus"][k:], x["gyr_radius"][:-k],
+                x["acc_radius"][:-k], rate,
+            )  # fmt: skip
+        y = d[names[(i + 1) % len(names)]]
+        m = min(len(x["gyr_carpus"]), len(y["gyr_radius"]))
+        out[f"openaxes|mixed|{n} + {names[(i + 1) % len(names)]}"] = (
+            x["gyr_carpus"][:m], x["acc_carpus"][:m], y["gyr_radius"][:m], y["acc_radius"][:m],
+            rate,
+        )  # fmt: skip
+    return out
+
+
+def not_hinge(seeds: int, root: Path | None) -> bool:
+    """Feed each pair that is not a hinge to ``HingeTracker`` without axes; count the pairs
+    with any output, on provisional or converged axes. True when none has output."""
+    print(
+        f"## Pairs that are not a hinge: any online output? ({seeds} seeds per simulated kind; "
+        f"provisional_std_deg {PROVISIONAL_DEG[0]:g})\n"
+    )
+    cases = not_hinge_cases(seeds)
+    if root is not None and (root / "openaxes-unsynced").is_dir():
+        cases.update(openaxes_not_hinge(root))
+    settings = Settings()
+    settings = replace(
+        settings, axes=replace(settings.axes, provisional_std_deg=PROVISIONAL_DEG[0])
+    )
+    rows: dict[tuple[str, str], list[int]] = {}
+    told: dict[tuple[str, str], int] = {}
+    for name, (g1, a1, g2, a2, rate) in cases.items():
+        family, kind, _ = name.split("|")
+        tr = HingeTracker(rate, settings=settings)
+        with warnings.catch_warnings(record=True) as said:
+            warnings.simplefilter("always")
+            out = tr.update_batch(g1, a1, g2, a2)
+        row = rows.setdefault((family, kind), [0, 0, 0, 0])
+        row[0] += 1
+        finite = np.isfinite(out[:, 0])
+        if finite.any():
+            row[1] += 1
+            first = int(np.argmax(finite)) / rate
+            conv = tr.axes_converged_at
+            row[2 if conv is None or first < conv else 3] += 1
+            print(f"  OUTPUT: {name.replace('|', ' ')} from {first:.1f} s (converged {conv})")
+        if any("not a hinge pair" in str(w.message) for w in said):
+            told[(family, kind)] = told.get((family, kind), 0) + 1
+    print(
+        f"\n{'pairs':<30}{'n':>4}{'output':>8}{'on prov.':>10}{'on conv.':>10}"
+        f"{'said not a hinge pair':>23}"
+    )
+    total = 0
+    for (family, kind), (n, with_out, prov, conv) in rows.items():
+        total += with_out
+        said = told.get((family, kind), 0)
+        print(f"{family + ' ' + kind:<30}{n:>4}{with_out:>8}{prov:>10}{conv:>10}{said:>23}")
+    print(f"\npairs with output: {total} of {len(cases)}\n")
+    return total == 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--shared", type=Path, default=SHARED, help="the shared folder (with data/)")
     ap.add_argument("--seeds", type=int, default=10, help="seeds per simulated robot-like case")
     ap.add_argument("--log", default=None, help="print every refresh of recordings matching")
     ap.add_argument(
-        "--provisional", type=float, default=0.0, help="AxisSettings.provisional_std_deg (deg)"
+        "--provisional",
+        type=float,
+        default=PROVISIONAL_DEG[0],
+        help="AxisSettings.provisional_std_deg (deg; default the library's, %(default)g)",
+    )
+    ap.add_argument(
+        "--not-hinge-seeds",
+        type=int,
+        default=20,
+        help="seeds per kind of simulated pair that is not a hinge (0: skip that section)",
     )
     args = ap.parse_args(argv)
     PROVISIONAL_DEG[0] = args.provisional
     root = args.shared / "data"
-    if (root / "diodem" / "trial1").is_dir() and (root / "openaxes").is_dir():
+    have = (root / "diodem" / "trial1").is_dir() and (root / "openaxes").is_dir()
+    if have:
         real(root, args.log)
     else:
         print(f"no recordings at {root}; real-data sections skipped\n")
     simulated(args.seeds, args.log)
-    return 0
+    ok = True
+    if args.not_hinge_seeds > 0:
+        ok = not_hinge(args.not_hinge_seeds, root if have else None)
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -88,3 +88,25 @@ def test_other_lags_start_at_the_smoothing_width():
     assert fit.mismatch_zero == pytest.approx(d[k])
     lags = np.abs(np.arange(-k, k + 1)) / r
     assert fit.mismatch_other == pytest.approx(d[lags >= 0.5].min())
+
+
+@pytest.mark.parametrize("seed", [5, 10])
+def test_files_half_a_second_out_of_sync_are_refused_offline_and_online(seed):
+    # slow robot-like motion: 0.5 s out of sync, the axes still come out within about 1° and
+    # used to converge online (at 22 / 32 s) and, seed 10, to be tracked offline
+    import warnings
+
+    import magfree
+
+    rec = _robot(seed)
+    k = round(0.5 * rec.rate)
+    g1, a1, g2, a2 = rec.gyr1[k:], rec.acc1[k:], rec.gyr2[:-k], rec.acc2[:-k]
+    with pytest.raises(ValueError, match="not a hinge pair at zero lag") as info:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            magfree.track(g1, a1, g2, a2, rec.rate)
+    assert "s apart" in str(info.value) and "\n" not in str(info.value)
+    tr = magfree.HingeTracker(rec.rate)
+    with pytest.warns(magfree.MagfreeWarning, match="not a hinge pair at zero lag"):
+        out = tr.update_batch(g1, a1, g2, a2)
+    assert np.isnan(out).all() and not tr.axes_converged

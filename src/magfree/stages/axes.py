@@ -173,6 +173,8 @@ def estimate_hinge_axes(
         )
     est.update_batch(*arrays.values(), quat1=quat1, quat2=quat2)
     result = est.estimate()
+    if np.all(np.isfinite(result.axis1)):  # files out of sync: not a hinge pair at zero lag
+        result = est.refuse_out_of_sync(result)
     if warn and not result.identifiable:
         warnings.warn(f"hinge axes not identifiable: {result.message}", HingeAxisWarning, 2)
     return result
