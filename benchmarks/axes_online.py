@@ -1,7 +1,7 @@
 """The online axis estimate at each refresh: when it converges, how far off it is then (issue 13).
 
 Usage: ``python benchmarks/axes_online.py [--shared PATH] [--seeds N] [--log NAME]
-[--provisional DEG]``
+[--provisional DEG] [--not-hinge-seeds N]``
 
 ``HingeTracker`` without axes is fed in pieces of 0.1 s; each new online estimate
 (``HingeTracker.axes``) is logged at the piece in which it is taken over (time resolution
@@ -29,7 +29,16 @@ answer online; ``benchmarks/axes.py`` checks the offline estimate of the whole r
 with the time and the deciding sign source of the first wrong one, and the count of converged
 refreshes per deciding source, right and wrong. ``--log NAME`` prints every refresh of the
 recordings whose name contains NAME (C converged, P in use provisionally). ``--provisional
-DEG`` sets ``AxisSettings.provisional_std_deg`` (default 0: off, the library's default).
+DEG`` sets ``AxisSettings.provisional_std_deg`` (default: the library's, 6; 0 turns provisional
+axes off).
+
+Last, pairs that are *not* a hinge (:func:`not_hinge`): simulated robot-like and human-like,
+``--not-hinge-seeds`` seeds each (default 20), the sensors of two recordings, one recording out
+of sync by 0.5–5 s, a 3-DoF joint and both sensors on one segment; OpenAXES circle-200 (files
+not recorded together), the circles with one IMU shifted by 0.5, 2 and 5 s, and the IMUs of two
+circles mixed. None may get any online output (provisional or converged); the table counts the
+pairs with output and those the tracker said were not a hinge pair or moved as one. Exit 1 when
+one has output.
 """
 
 from __future__ import annotations
@@ -335,17 +344,19 @@ def not_hinge(seeds: int, root: Path | None) -> bool:
             conv = tr.axes_converged_at
             row[2 if conv is None or first < conv else 3] += 1
             print(f"  OUTPUT: {name.replace('|', ' ')} from {first:.1f} s (converged {conv})")
-        if any("not a hinge pair" in str(w.message) for w in said):
+        if any(
+            ("not a hinge pair" in str(w.message) or "move as one" in str(w.message)) for w in said
+        ):
             told[(family, kind)] = told.get((family, kind), 0) + 1
     print(
         f"\n{'pairs':<30}{'n':>4}{'output':>8}{'on prov.':>10}{'on conv.':>10}"
-        f"{'said not a hinge pair':>23}"
+        f"{'said so (not a hinge / as one)':>32}"
     )
     total = 0
     for (family, kind), (n, with_out, prov, conv) in rows.items():
         total += with_out
         said = told.get((family, kind), 0)
-        print(f"{family + ' ' + kind:<30}{n:>4}{with_out:>8}{prov:>10}{conv:>10}{said:>23}")
+        print(f"{family + ' ' + kind:<30}{n:>4}{with_out:>8}{prov:>10}{conv:>10}{said:>32}")
     print(f"\npairs with output: {total} of {len(cases)}\n")
     return total == 0
 

@@ -110,3 +110,30 @@ def test_files_half_a_second_out_of_sync_are_refused_offline_and_online(seed):
     with pytest.warns(magfree.MagfreeWarning, match="not a hinge pair at zero lag"):
         out = tr.update_batch(g1, a1, g2, a2)
     assert np.isnan(out).all() and not tr.axes_converged
+
+
+def test_the_stream_says_once_that_the_sensors_move_as_one():
+    import warnings
+
+    import magfree
+    from magfree.stages.axes_zero_lag import AS_ONE_MAX, rate_mismatch
+
+    a = simulate_hinge(duration=30.0, rate=100.0, seed=0)
+    same = simulate_hinge(
+        duration=30.0, rate=100.0, seed=0, axis1=(0, 0, 1), lever1=(0.1, 0.1, 0.1)
+    )
+    tr = magfree.HingeTracker(100.0)
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        out = tr.update_batch(a.gyr1, a.acc1, same.gyr1, same.acc1)
+    as_one = [str(w.message) for w in said if "move as one" in str(w.message)]
+    assert len(as_one) == 1 and "both sensors on one segment" in as_one[0]
+    assert np.isnan(out).all()
+    assert rate_mismatch(tr._estimator.kept_chunks()) <= AS_ONE_MAX
+    # a hinge: not said
+    tr = magfree.HingeTracker(100.0)
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        tr.update_batch(a.gyr1, a.acc1, a.gyr2, a.acc2)
+    assert not any("move as one" in str(w.message) for w in said)
+    assert rate_mismatch(tr._estimator.kept_chunks()) > 4 * AS_ONE_MAX

@@ -41,6 +41,10 @@ class Verdict:
     imprecise_only: bool = False
 
 
+# the reason given when the sensors turn but the joint does not (the online tracker says it once)
+JOINT_STILL = "the joint barely moved"
+
+
 def verdict(
     *,
     rate_rms: float,
@@ -78,7 +82,7 @@ def verdict(
         reasons.append(f"the sensors barely moved (RMS angular rate {rate_rms:.3f} rad/s)")
     elif motion_deg < s.min_joint_motion_deg:
         reasons.append(
-            f"the joint barely moved (joint angle spread {motion_deg:.1f}° < "
+            f"{JOINT_STILL} (joint angle spread {motion_deg:.1f}° < "
             f"{s.min_joint_motion_deg:g}°: a frozen joint, or both sensors on one segment)"
         )
     worst = float(np.max(axis_std_deg))

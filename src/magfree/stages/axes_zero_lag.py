@@ -45,6 +45,7 @@ from .axes_chunks import _G1, _G2, _Chunk
 FloatArray = NDArray[np.float64]
 
 ZERO_LAG_MAX = 0.25  # D(0) at most this: the constraint holds at zero lag
+AS_ONE_MAX = 0.004  # the rate mismatch of rate_mismatch() below which the sensors move as one
 OTHER_LAG_S = pairing.LAG_SMOOTH  # s: lags from this on must fit at least LAG_RATIO times worse
 
 
@@ -128,3 +129,25 @@ def zero_lag_fit(
     far = np.abs(np.arange(-k, k + 1)) >= OTHER_LAG_S * r
     other = float(d[far].min()) if far.any() else np.nan
     return ZeroLagFit(float(d[k]), other, pairing.lag_of_curve(d, r), r)
+
+
+def rate_mismatch(chunks: list[_Chunk]) -> float:
+    """How far ``‖ω1‖ = ‖ω2‖`` is from holding on the estimator's ``chunks``:
+    ``Σ (‖ω1‖ − ‖ω2‖)² / Σ (‖ω1‖² + ‖ω2‖²)`` (NaN without samples or motion).
+
+    Two sensors on one rigid body turn at the same rate in any frame, so this is 0 up to
+    sensor noise and bias; a moving hinge adds ``‖ω2‖² − ‖ω1‖² = 2 θ̇ ω1·j + θ̇²``. Measured on
+    the first 6 / 12 s: both sensors on one simulated segment (robot-like and human-like, ten
+    seeds each) ≤ 0.004 / 0.0024; hinges (DIODEM, OpenAXES circles, simulated robot-like and
+    default motion) ≥ 0.017 / 0.016. At most ``AS_ONE_MAX`` (0.004), on two chunks of motion
+    and with a joint that barely moved, the online tracker says the sensors move as one:
+    measured, on all 40 simulated one-segment pairs and on 1 of 129 hinge recordings (a
+    robot-like joint that barely moved in its first 8 s).
+    """
+    if not chunks:
+        return float("nan")
+    data = np.concatenate([c.data for c in chunks])
+    x = np.linalg.norm(data[:, _G1], axis=1)
+    y = np.linalg.norm(data[:, _G2], axis=1)
+    energy = float(x @ x + y @ y)
+    return float(((x - y) ** 2).sum()) / energy if energy > 0 else float("nan")

@@ -28,6 +28,8 @@ from ..inputs import quality
 from ..settings import Settings
 from ..stages._steps import Stepwise
 from ..stages.axes import HingeAxes, HingeAxisEstimator
+from ..stages.axes_verdict import JOINT_STILL
+from ..stages.axes_zero_lag import AS_ONE_MAX, rate_mismatch
 
 # the fixed cost of one pass over the stored samples, in samples: measured 0.5 ms per pass at
 # 200 samples, 4.3 ms at a full store (12 800), i.e. about 0.3 µs per sample plus 0.5 ms
@@ -97,6 +99,7 @@ class OnlineAxes:
         self._estimate = estimate  # None: the axis estimate
         self._settled = settled or self.estimator.is_converged
         self._said_not_hinge = estimate is not None  # only the axis estimate says it
+        self._said_as_one = False  # that the two sensors move as one (said once)
         self._last: HingeAxes | None = None  # the axis estimate taken over last
         self._pending: Stepwise[Any] | None = None  # estimate in progress (update)
         self._per_sample = 1  # its steps per sample
@@ -229,3 +232,22 @@ class OnlineAxes:
                 # a first-class answer: say it once, while the output stays NaN
                 self._said_not_hinge = True
                 quality.warn(f"hinge axes (online, after {n / self.rate:.1f} s): {result.message}")
+            elif self._moving_as_one(result):
+                self._said_as_one = True
+                quality.warn(
+                    f"hinge axes (online, after {n / self.rate:.1f} s): the two sensors move as "
+                    f"one (they turn at the same rate over {result.samples_used / self.rate:.0f} "
+                    "s of motion): both sensors on one segment, or a frozen joint; no joint angle "
+                    "until the joint moves"
+                )
+
+    def _moving_as_one(self, result: HingeAxes) -> bool:
+        """Whether to say (once) that the sensors turn together and the joint does not, on at
+        least one full chunk of motion (the axis estimate only)."""
+        return bool(
+            not self._said_as_one
+            and self._estimate is None
+            and JOINT_STILL in result.message
+            and result.samples_used >= 2 * self.estimator.converge_samples
+            and rate_mismatch(self.estimator.kept_chunks()) <= AS_ONE_MAX
+        )
