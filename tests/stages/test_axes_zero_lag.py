@@ -129,11 +129,11 @@ def test_the_stream_says_once_that_the_sensors_move_as_one():
     as_one = [str(w.message) for w in said if "move as one" in str(w.message)]
     assert len(as_one) == 1 and "both sensors on one segment" in as_one[0]
     assert np.isnan(out).all()
-    assert rate_mismatch(tr._estimator.kept_chunks()) <= AS_ONE_MAX
+    assert rate_mismatch(tr._estimator.kept_chunks(), tr._estimator.decimated_rate) <= AS_ONE_MAX
     # a hinge: not said
     tr = magfree.HingeTracker(100.0)
     with warnings.catch_warnings(record=True) as said:
         warnings.simplefilter("always")
         tr.update_batch(a.gyr1, a.acc1, a.gyr2, a.acc2)
     assert not any("move as one" in str(w.message) for w in said)
-    assert rate_mismatch(tr._estimator.kept_chunks()) > 4 * AS_ONE_MAX
+    assert rate_mismatch(tr._estimator.kept_chunks(), tr._estimator.decimated_rate) > 4 * AS_ONE_MAX

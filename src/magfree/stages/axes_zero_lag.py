@@ -106,21 +106,27 @@ class ZeroLagFit:
         )
 
 
+def _latest(chunks: list[_Chunk], rate: float) -> FloatArray | None:
+    """The rows of the latest chunks, at most ``pairing.LAG_WINDOW`` s of them (a bounded
+    cost; at least one chunk), in time order; None without chunks."""
+    keep, total = [], 0
+    for c in reversed(chunks):
+        if keep and total + len(c.data) > pairing.LAG_WINDOW * rate:
+            break
+        keep.append(c.data)
+        total += len(c.data)
+    return np.concatenate(keep[::-1]) if keep else None
+
+
 def zero_lag_fit(
     chunks: list[_Chunk], axis1: FloatArray, axis2: FloatArray, rate: float
 ) -> ZeroLagFit | None:
     """The zero-lag fit of the axes ``(3,)`` (S1, S2) to the gyroscopes of the estimator's
     ``chunks`` (decimated samples at ``rate`` Hz, in time order; the latest 60 s of them,
     ``pairing.LAG_WINDOW``); None when they hold under 3 s or a scalar does not vary."""
-    keep, total = [], 0
-    for c in reversed(chunks):  # the latest pairing.LAG_WINDOW s at most: a bounded cost
-        if keep and total + len(c.data) > pairing.LAG_WINDOW * rate:
-            break
-        keep.append(c.data)
-        total += len(c.data)
-    if not keep:
+    data = _latest(chunks, rate)
+    if data is None:
         return None
-    data = np.concatenate(keep[::-1])
     curve = pairing.lag_curve(data[:, _G1], data[:, _G2], axis1, axis2, rate)
     if curve is None:
         return None
@@ -131,8 +137,9 @@ def zero_lag_fit(
     return ZeroLagFit(float(d[k]), other, pairing.lag_of_curve(d, r), r)
 
 
-def rate_mismatch(chunks: list[_Chunk]) -> float:
-    """How far ``‖ω1‖ = ‖ω2‖`` is from holding on the estimator's ``chunks``:
+def rate_mismatch(chunks: list[_Chunk], rate: float) -> float:
+    """How far ``‖ω1‖ = ‖ω2‖`` is from holding on the estimator's ``chunks`` (the latest 60 s
+    of them, decimated samples at ``rate`` Hz):
     ``Σ (‖ω1‖ − ‖ω2‖)² / Σ (‖ω1‖² + ‖ω2‖²)`` (NaN without samples or motion).
 
     Two sensors on one rigid body turn at the same rate in any frame, so this is 0 up to
@@ -144,9 +151,9 @@ def rate_mismatch(chunks: list[_Chunk]) -> float:
     measured, on all 40 simulated one-segment pairs and on 1 of 129 hinge recordings (a
     robot-like joint that barely moved in its first 8 s).
     """
-    if not chunks:
+    data = _latest(chunks, rate)
+    if data is None:
         return float("nan")
-    data = np.concatenate([c.data for c in chunks])
     x = np.linalg.norm(data[:, _G1], axis=1)
     y = np.linalg.norm(data[:, _G2], axis=1)
     energy = float(x @ x + y @ y)

@@ -244,10 +244,11 @@ class OnlineAxes:
     def _moving_as_one(self, result: HingeAxes) -> bool:
         """Whether to say (once) that the sensors turn together and the joint does not, on at
         least one full chunk of motion (the axis estimate only)."""
+        est = self.estimator
         return bool(
             not self._said_as_one
             and self._estimate is None
             and JOINT_STILL in result.message
-            and result.samples_used >= 2 * self.estimator.converge_samples
-            and rate_mismatch(self.estimator.kept_chunks()) <= AS_ONE_MAX
+            and result.samples_used >= 2 * est.converge_samples
+            and rate_mismatch(est.kept_chunks(), est.decimated_rate) <= AS_ONE_MAX
         )
