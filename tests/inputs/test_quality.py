@@ -18,8 +18,10 @@ def test_saturation_is_found_only_at_a_plausible_full_scale():
 
 
 def test_track_warns_about_saturation():
-    rec = simulate_hinge(duration=20.0, rate=100.0, seed=3)
-    g2 = np.clip(rec.gyr2 * 3.0, -4.4, 4.4)  # a ±250 °/s gyroscope
+    # a fast joint on a ±250 °/s gyroscope (the data scaled up instead would contradict the
+    # accelerometer: refused by magfree.inputs.timescale)
+    rec = simulate_hinge(duration=20.0, rate=100.0, seed=3, joint_amplitude=3.0)
+    g2 = np.clip(rec.gyr2, -4.4, 4.4)
     with pytest.warns(MagfreeWarning, match="gyr2: flat tops at ±4.4 rad/s"):
         magfree.track(rec.gyr1, rec.acc1, g2, rec.acc2, rec.rate, rec.axis1, rec.axis2)
 

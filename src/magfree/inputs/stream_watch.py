@@ -4,7 +4,8 @@ Used by :class:`magfree.HingeTracker` (its ``screen``) and ``magfree stream``: s
 full scale are dropouts as they come, and so are the repeats of a frozen run once it has lasted
 0.25 s (step 6); the units, dead sensors and two sensors holding the same data are judged once,
 on the first seconds without dropouts; on the first 30 s, the accelerometer's axes against the
-gyroscope's (step 4's frame test) and, with hinge axes given, whether the two sensors are in
+gyroscope's (step 4's frame test), the rate against the gyroscopes' turns of gravity
+(:mod:`magfree.inputs.timescale`) and, with hinge axes given, whether the two sensors are in
 sync (:mod:`magfree.inputs.pairing`).
 """
 
@@ -13,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from . import pairing
+from . import pairing, timescale
 from .frame import frame_message, gyro_frame
 from .frozen import FROZEN_S, frozen_limit
 from .plausibility import (
@@ -173,7 +174,8 @@ class StreamWatch:
         Raises
         ------
         ValueError
-            For an accelerometer turned against its gyroscope, or files out of sync.
+            For an accelerometer turned against its gyroscope, a rate the data contradict,
+            or files out of sync.
         """
         if self.later_done:
             return
@@ -186,6 +188,7 @@ class StreamWatch:
             fit = gyro_frame(x[2 * i - 2], x[2 * i - 1], self.rate)
             if fit is not None and fit.turned:
                 raise ValueError(frame_message(fit, f"gyr{i}", self.flags))
+        timescale.check_rate(*x, self.rate)  # the rate against the gyroscopes' turns of gravity
         if self.axes is not None:
             lag = pairing.estimate_lag(x[0], x[2], self.axes[0], self.axes[1], self.rate)
             if lag is not None and lag.out_of_sync(self.rate):

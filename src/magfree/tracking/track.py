@@ -24,7 +24,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..inputs import dropouts, pairing, quality, validate
+from ..inputs import dropouts, pairing, quality, timescale, validate
 from ..settings import Settings
 from ..stages import axes_refine, fusion, heading
 from ..stages import heading_two_axis as h2
@@ -127,9 +127,10 @@ def track(
         does not show, or a pair of sensors that does not move like the two sides of a hinge;
         a dead sensor: :mod:`magfree.inputs.plausibility`; both sensors holding the same
         data, or, with the axes given, files out of sync: :mod:`magfree.inputs.pairing`;
-        the accelerometer's axes turned against the gyroscope's). ``dof=2``: without axes, with
-        axes within 10° of parallel (a hinge), or when the motion leaves δ ambiguous
-        everywhere (``heading offset: heading offset ambiguous ...``).
+        the accelerometer's axes turned against the gyroscope's; a ``rate`` the gyroscopes
+        and accelerometers contradict, e.g. ×2: :mod:`magfree.inputs.timescale`). ``dof=2``:
+        without axes, with axes within 10° of parallel (a hinge), or when the motion leaves
+        δ ambiguous everywhere (``heading offset: heading offset ambiguous ...``).
 
     Warns
     -----
@@ -226,6 +227,8 @@ def track(
         pairing.check_pair(
             arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"], rate, j1, j2, dof=dof
         )
+        # the rate: the gyroscopes turn gravity as the accelerometers show (inputs.timescale)
+        timescale.check_rate(arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"], rate)
     if method == "kc" and causal:
         # the causal flow is the streaming tracker run on the whole recording
         return track_causal(arrays, rate, j1, j2, settings, ref, screened, dof)

@@ -1,0 +1,114 @@
+"""The sampling-rate check (``magfree.inputs.timescale``): false alarms and detection.
+
+Usage: ``python benchmarks/rate_check.py [--shared PATH] [--seeds N]``
+
+For every pair — DIODEM trial1 (rigid and soft-tissue IMUs, the three hinge pairs),
+the OpenAXES circles and circle-200, simulated hinges (default, soft tissue, robot-like;
+40 / 100 / 1000 Hz; short ones; with dropouts) — the data are judged at the right rate and at
+a claimed rate off by ×2, ×0.5, ×1.25, ×0.8 (the claimed rate = the true one times that
+factor; the check should find the scale ``s*`` = the factor). Prints ``s*``, the evidence
+``ρ = J(1)/J(s*)`` and the verdict of :func:`magfree.inputs.timescale.judge` per factor, and
+the cost per hour of data.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from magfree.inputs import timescale
+from magfree.io.diodem import HINGE_PAIRS
+from magfree.io.recording import RecordingSpec, load
+from magfree.sim import simulate
+from magfree.sim.simulate import simulate_hinge
+
+FACTORS = (1.0, 2.0, 0.5, 1.25, 0.8)
+
+
+def real_pairs(shared: Path):
+    root = shared / "diodem" / "trial1"
+    if root.is_dir():
+        for kind in ("rigid", "nonrigid"):
+            for a, b, _ in HINGE_PAIRS:
+                rec = load(RecordingSpec(inputs=(root / f"imu_{kind}.csv",), segments=(a, b)))
+                yield f"DIODEM {kind} {a}-{b}", rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate
+    for group in ("openaxes", "openaxes-unsynced"):
+        for d in sorted((shared / group).glob("circle-*")):
+            spec = RecordingSpec(inputs=(d / "imu_radius.csv", d / "imu_carpus.csv"), rate=125.0)
+            rec = load(spec)
+            yield f"OpenAXES {d.name}", rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate
+
+
+def _dropouts(x: np.ndarray, rate: float, seed: int) -> np.ndarray:
+    """``x`` with ten 0.5-s spans NaN."""
+    rng = np.random.default_rng(seed)
+    y = x.copy()
+    for start in rng.integers(0, len(x) - int(rate), 10):
+        y[start : start + int(0.5 * rate)] = np.nan
+    return y
+
+
+SIMS = {
+    "default 100 Hz": ({}, 100.0, 60.0),
+    "soft tissue": ({"wobble_rms": 0.03}, 100.0, 60.0),
+    "robot-like": (dict(simulate.ROBOT_MOTION), 125.0, 37.0),
+    "40 Hz": ({}, 40.0, 60.0),
+    "1000 Hz": ({}, 1000.0, 30.0),
+    "short 15 s": ({}, 100.0, 15.0),
+}
+
+
+def sim_pairs(seeds: int):
+    for name, (over, rate, duration) in SIMS.items():
+        for seed in range(seeds):
+            r = simulate_hinge(duration=duration, rate=rate, seed=seed, **over)
+            yield f"sim {name} s{seed}", r.gyr1, r.acc1, r.gyr2, r.acc2, rate
+    for seed in range(seeds):
+        r = simulate_hinge(duration=60.0, rate=100.0, seed=seed)
+        g1, a1 = _dropouts(r.gyr1, 100.0, seed), _dropouts(r.acc1, 100.0, seed)
+        yield f"sim dropouts s{seed}", g1, a1, r.gyr2, r.acc2, 100.0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--shared", type=Path, default=Path(__file__).parents[1] / "../shared/data")
+    ap.add_argument("--seeds", type=int, default=3)
+    args = ap.parse_args(argv)
+    warnings.simplefilter("ignore")
+    pairs = list(sim_pairs(args.seeds))
+    if args.shared.is_dir():
+        pairs = list(real_pairs(args.shared)) + pairs
+    else:
+        print(f"({args.shared} absent: simulated recordings only)")
+    head = " | ".join(f"×{f:g}: s* ρ verdict" for f in FACTORS)
+    print(f"| recording | {head} |")
+    print("|---" * (len(FACTORS) + 1) + "|")
+    seconds = spent = 0.0
+    for name, g1, a1, g2, a2, rate in pairs:
+        cells = []
+        for f in FACTORS:
+            t0 = time.perf_counter()
+            fit = timescale.rate_scale(g1, a1, g2, a2, rate * f)
+            spent += time.perf_counter() - t0
+            seconds += len(g1) / rate
+            if fit is None:
+                cells.append("— (not judged)")
+                continue
+            verdict = timescale.judge(fit)
+            cells.append(f"{fit.scale:.2f} {fit.evidence:.2f} {verdict}")
+        print(f"| {name} | " + " | ".join(cells) + " |")
+    print(f"\ncost: {spent / (seconds / 3600):.2f} s per hour of data (mean over the above)")
+    r = simulate_hinge(duration=300.0, rate=100.0, seed=0)
+    hour = [np.tile(x, (12, 1)) for x in (r.gyr1, r.acc1, r.gyr2, r.acc2)]
+    t0 = time.perf_counter()
+    timescale.rate_scale(*hour, 100.0)
+    print(f"one 1-h recording at 100 Hz: {time.perf_counter() - t0:.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

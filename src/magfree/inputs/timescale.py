@@ -1,0 +1,307 @@
+"""Is the sampling rate right? The gyroscope's turns of gravity against the accelerometer's.
+
+A time column at the wrong rate (it says 50 Hz, the data were sampled at 100 Hz; ``--rate``
+off by a factor; milliseconds read as seconds) integrates every gyroscope sample over the
+wrong interval, so every orientation and joint angle is wrong while the data look plausible.
+The accelerometer tells, without any time: the gravity direction it sees must turn as the
+gyroscope, integrated at the claimed rate, says.
+
+The test (one sensor, at the claimed rate ``r``, for a time scale ``s``: the gyroscope
+integrated over ``s / r`` per sample; ``s = 1`` the claim):
+
+- the gyroscope is integrated (strapdown, ``s``-scaled) into ``R_s(t)``, sensor → a frame
+  fixed but for the gyroscope's bias, and the accelerometer is turned into it,
+  ``b_s(t) = R_s(t) a(t)``. With the right ``s`` that is gravity plus the linear
+  acceleration, ``b = g + R (ω̇ × p + ω × (ω × p))`` for a sensor at ``p`` (fixed in the
+  sensor's frame) from a point about which its segment turns — the centripetal and tangential
+  acceleration, which the gyroscope gives (``ω̇`` by differences at the claimed rate, so
+  ``ω̇/s`` in true time). Without that term a pendulum's accelerometer, which sees gravity
+  along the rod whatever the swing, would say the gyroscope turns too much: the scale fit of
+  ``da/dt ≈ −s·ω × a`` measured 0.57–0.81 on simulated hinges at the right rate.
+- the cost ``J(s)`` is the least-squares residual of ``b_s`` against a constant per 8-s
+  window plus that lever term (``p`` fitted over the recording: three unknowns, linear), per
+  sample. Gravity turned by the wrong angle leaves the tilt's change in the residual, so
+  ``J`` is smallest near the true scale; turns about the vertical do not move gravity and
+  leave ``J`` flat (no evidence, nothing said).
+- both sensors share the rate: ``J`` of each is divided by its value at ``s = 1`` and the two
+  are averaged. ``J`` is evaluated on a grid of scales (``2^(k/3)``, extended while it falls
+  at an end, up to ×64) and the best scale ``s*`` refined by a parabola in ``log s``; the
+  evidence is ``ρ = J(1) / J(s*)``.
+
+Rates: ``r_true = r / s*``. The gyroscope at the claimed rate turns gravity by ``1/s*`` of
+what the accelerometer shows.
+
+Cost: the gyroscope is summed into blocks at about 50 Hz (exact to first order in the block's
+angle); recordings longer than five minutes are judged on the five 60-s pieces with the most
+tilting (``Σ |ω × a|²``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.ndimage import uniform_filter1d
+
+from .quality import warn
+
+FloatArray = NDArray[np.float64]
+
+BLOCK_RATE = 50.0  # Hz: the gyroscope is summed into blocks of about this rate
+WINDOW_S = 8.0  # s: gravity is taken as constant (in the integrated frame) over this window
+PIECE_S = 60.0  # s: recordings longer than PIECES pieces are judged on the most tilting ones
+PIECES = 5
+MIN_S = 10.0  # s: shorter recordings are not judged
+MIN_COST = 1e-8  # m²/s⁴: J(1) below this (far below any accelerometer's noise): nothing to judge
+GRID_STEP = 2.0 ** (1.0 / 3.0)  # ratio between the scales of the grid
+GRID_MAX = 64.0  # the grid extends at most to 1/64 .. 64
+
+
+def _qmul(p: FloatArray, q: FloatArray) -> FloatArray:
+    """Hamilton products ``p ⊗ q`` of quaternion arrays ``(..., 4)`` (w, x, y, z)."""
+    pw, px, py, pz = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
+    qw, qx, qy, qz = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.stack(
+        (
+            pw * qw - px * qx - py * qy - pz * qz,
+            pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx,
+            pw * qz + px * qy - py * qx + pz * qw,
+        ),
+        axis=-1,
+    )
+
+
+def _strapdown(rotvec: FloatArray) -> FloatArray:
+    """Rotation matrices ``(C, L, 3, 3)`` of the gyroscope integrated along axis 1 of the
+    per-block rotation vectors ``rotvec`` ``(C, L, 3)`` (rad; body frame): the product of the
+    blocks' quaternions by a prefix scan (``log2 L`` vectorised passes)."""
+    angle = np.sqrt(np.einsum("...i,...i->...", rotvec, rotvec))
+    half = 0.5 * angle
+    sinc = np.where(angle > 1e-12, np.sin(half) / np.where(angle > 1e-12, angle, 1.0), 0.5)
+    q = np.concatenate((np.cos(half)[..., None], rotvec * sinc[..., None]), axis=-1)
+    k = 1
+    while k < q.shape[1]:
+        q[:, k:] = _qmul(q[:, :-k], q[:, k:])
+        k *= 2
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    n = w * w + x * x + y * y + z * z
+    s = 2.0 / np.where(n > 0, n, 1.0)
+    return np.stack(
+        (
+            np.stack((1 - s * (y * y + z * z), s * (x * y - w * z), s * (x * z + w * y)), -1),
+            np.stack((s * (x * y + w * z), 1 - s * (x * x + z * z), s * (y * z - w * x)), -1),
+            np.stack((s * (x * z - w * y), s * (y * z + w * x), 1 - s * (x * x + y * y)), -1),
+        ),
+        axis=-2,
+    )
+
+
+def _skew(v: FloatArray) -> FloatArray:
+    """Cross-product matrices ``(..., 3, 3)`` of ``v`` ``(..., 3)``."""
+    z = np.zeros(v.shape[:-1])
+    x, y, w = v[..., 0], v[..., 1], v[..., 2]
+    return np.stack(
+        (np.stack((z, -w, y), -1), np.stack((w, z, -x), -1), np.stack((-y, x, z), -1)), -2
+    )
+
+
+@dataclass(frozen=True)
+class _Blocks:
+    """One sensor's data summed into blocks, in pieces ``(C, L, ...)``."""
+
+    rotvec: FloatArray  # (C, L, 3) rad at s = 1
+    acc: FloatArray  # (C, L, 3) m/s², block means
+    centripetal: FloatArray  # (C, L, 3, 3) [ω]×²
+    tangential: FloatArray  # (C, L, 3, 3) [ω̇]× at the claimed rate
+    ok: NDArray[np.bool_]  # (C, L) windows free of dropouts
+    width: int  # blocks per window
+
+
+def _blocks(gyr: FloatArray, acc: FloatArray, rate: float, pieces: list[slice]) -> _Blocks:
+    m = max(1, int(rate // BLOCK_RATE))
+    r = rate / m
+    width = max(3, round(WINDOW_S * r))
+    length = min(p.stop - p.start for p in pieces) // m
+    rv, ac, bad = [], [], []
+    for p in pieces:
+        g = gyr[p.start : p.start + length * m].reshape(length, m, 3)
+        a = acc[p.start : p.start + length * m].reshape(length, m, 3)
+        bad.append(~np.isfinite(g.sum(axis=(1, 2)) + a.sum(axis=(1, 2))))
+        rv.append(np.nan_to_num(g.mean(axis=1)))
+        ac.append(np.nan_to_num(a.mean(axis=1)))
+    w = np.stack(rv)  # (C, L, 3) rad/s
+    wdot = np.gradient(uniform_filter1d(w, 3, axis=1, mode="nearest"), axis=1) * r
+    skew = _skew(w)
+    ok = uniform_filter1d(np.stack(bad).astype(np.float64), width, axis=1, mode="nearest") == 0
+    ok[:, : width // 2] = False  # windows reaching over a piece's ends
+    ok[:, length - width // 2 :] = False
+    return _Blocks(w * (m / rate), np.stack(ac), skew @ skew, _skew(wdot), ok, width)
+
+
+def _cost(b: _Blocks, s: float) -> float:
+    """``J(s)`` (m²/s⁴ per block) of the module docstring; NaN without usable windows."""
+    if not b.ok.any():
+        return math.nan
+    rot = _strapdown(b.rotvec * s)
+    y = np.einsum("clij,clj->cli", rot, b.acc)
+    y = y - uniform_filter1d(y, b.width, axis=1, mode="nearest")
+    x = rot @ (b.centripetal + b.tangential / s)  # (C, L, 3, 3): R (ω̇/s × · + ω × (ω × ·))
+    x = x - uniform_filter1d(x, b.width, axis=1, mode="nearest")
+    y, x = y[b.ok], x[b.ok]
+    normal = np.einsum("nki,nkj->ij", x, x)
+    rhs = np.einsum("nki,nk->i", x, y)
+    try:
+        p = np.linalg.solve(normal, rhs)
+    except np.linalg.LinAlgError:
+        p = np.zeros(3)
+    e = y - np.einsum("nij,j->ni", x, p)
+    return float(np.einsum("ni,ni->", e, e)) / len(y)
+
+
+def _pieces(gyr1: FloatArray, acc1: FloatArray, gyr2: FloatArray, acc2: FloatArray,
+            rate: float) -> list[slice]:  # fmt: skip
+    """The pieces of the recording judged: all of it, or the PIECES 60-s pieces in which the
+    two sensors tilt most (``Σ |ω × a|²``)."""
+    n = len(gyr1)
+    size = round(PIECE_S * rate)
+    if n <= PIECES * size:
+        return [slice(0, n)]
+    count = n // size
+    tilt = np.zeros(count)
+    for g, a in ((gyr1, acc1), (gyr2, acc2)):
+        c = np.nan_to_num(np.cross(g[: count * size], a[: count * size]))
+        tilt += np.einsum("ni,ni->n", c, c).reshape(count, size).sum(axis=1)
+    best = np.sort(np.argsort(tilt)[-PIECES:])
+    return [slice(int(k) * size, (int(k) + 1) * size) for k in best]
+
+
+@dataclass(frozen=True)
+class RateFit:
+    """What :func:`rate_scale` found.
+
+    Attributes
+    ----------
+    scale : float
+        ``s*``: the time scale at which the gyroscopes turn gravity as the accelerometers show
+        (1: the claimed rate is right; the true rate is ``rate / scale``).
+    evidence : float
+        ``ρ = J(1) / J(s*)`` (1: no better scale than the claimed one).
+    per_sensor : tuple of two floats
+        ``J(s*) / J(1)`` of each sensor alone at the common ``s*`` (≤ 1 where it agrees).
+    """
+
+    scale: float
+    evidence: float
+    per_sensor: tuple[float, float]
+
+
+def rate_scale(
+    gyr1: FloatArray,
+    acc1: FloatArray,
+    gyr2: FloatArray,
+    acc2: FloatArray,
+    rate: float,
+) -> RateFit | None:
+    """The time scale of the two sensors' data ``(N, 3)`` (rad/s, m/s², NaN for dropouts) at
+    the claimed ``rate`` (Hz) by the module's test; None for recordings under 10 s or without
+    tilting (``J`` not defined)."""
+    if len(gyr1) < MIN_S * rate:
+        return None
+    pieces = _pieces(gyr1, acc1, gyr2, acc2, rate)
+    blocks = [_blocks(g, a, rate, pieces) for g, a in ((gyr1, acc1), (gyr2, acc2))]
+    base = [_cost(b, 1.0) for b in blocks]
+    if not all(math.isfinite(c) and c > MIN_COST for c in base):
+        return None
+    cache: dict[int, tuple[float, float]] = {0: (1.0, 1.0)}
+
+    def cost(k: int) -> float:  # mean of the two normalised costs at s = GRID_STEP**k
+        if k not in cache:
+            s = GRID_STEP**k
+            cache[k] = (_cost(blocks[0], s) / base[0], _cost(blocks[1], s) / base[1])
+        return 0.5 * (cache[k][0] + cache[k][1])
+
+    kmax = round(math.log(GRID_MAX) / math.log(GRID_STEP))
+    lo, hi = -3, 3  # 0.5 .. 2 first
+    for k in range(lo, hi + 1):
+        cost(k)
+    while True:
+        k = min(cache, key=cost)
+        if k == lo and lo > -kmax:
+            lo -= 1
+            cost(lo)
+        elif k == hi and hi < kmax:
+            hi += 1
+            cost(hi)
+        else:
+            break
+    shift = 0.0
+    if lo < k < hi:  # parabola through the minimum and its neighbours, in log s
+        c0, cm, cp = cost(k), cost(k - 1), cost(k + 1)
+        den = cm - 2.0 * c0 + cp
+        if den > 0:
+            shift = 0.5 * (cm - cp) / den
+    scale = GRID_STEP ** (k + shift)
+    best = min(cost(k), 1.0)
+    return RateFit(float(scale), 1.0 / best if best > 0 else math.inf, cache[k])
+
+
+REFUSE_EVIDENCE = 1.5  # ρ at least this, with s* outside REFUSE_BAND: refused
+REFUSE_BAND = (0.8, 1.25)
+WARN_EVIDENCE = 1.15  # ρ at least this, with s* outside WARN_BAND: warned
+WARN_BAND = (0.85, 1.18)
+SHOWS = 1.0 / WARN_EVIDENCE  # a sensor whose own J(s*)/J(1) is at most this shows the scale
+
+
+def judge(fit: RateFit) -> str:
+    """``"refuse"``, ``"warn"`` or ``"ok"`` for ``fit`` (the thresholds above)."""
+    if fit.evidence >= REFUSE_EVIDENCE and not REFUSE_BAND[0] <= fit.scale <= REFUSE_BAND[1]:
+        return "refuse"
+    if fit.evidence >= WARN_EVIDENCE and not WARN_BAND[0] <= fit.scale <= WARN_BAND[1]:
+        return "warn"
+    return "ok"
+
+
+def rate_message(fit: RateFit, rate: float, names: tuple[str, str], refused: bool) -> str:
+    """The one line on a claimed ``rate`` (Hz) that ``fit`` contradicts (``names``: the two
+    sensors; those whose own data show the scale are named)."""
+    shown = [n for n, c in zip(names, fit.per_sensor, strict=True) if c <= SHOWS]
+    who = " and ".join(shown or names)
+    # one sensor alone: its own file's rate, or its gyroscope's scale
+    other = ", or the gyroscope's scale wrong" if len(shown) == 1 else ""
+    return (
+        f"{who}: the gyroscope, integrated at the rate given ({rate:g} Hz), turns gravity by "
+        f"{1.0 / fit.scale:.2f}× what the accelerometer shows (they agree at about "
+        f"{rate / fit.scale:.3g} Hz; J(1)/J(best) = {fit.evidence:.2f}): is the time column / "
+        f"the rate right? (data sampled at another rate, a time column in other units, --rate "
+        f"wrong{other})"
+        + (
+            ": correct it (or --no-unit-check / Settings(check_units=False))"
+            if refused
+            else ": the evidence is thin, the output may be off"
+        )
+    )
+
+
+def check_rate(
+    gyr1: FloatArray,
+    acc1: FloatArray,
+    gyr2: FloatArray,
+    acc2: FloatArray,
+    rate: float,
+    names: tuple[str, str] = ("sensor 1 (gyr1, acc1)", "sensor 2 (gyr2, acc2)"),
+) -> RateFit | None:
+    """Refuse (``ValueError``) or warn (:class:`~magfree.inputs.quality.MagfreeWarning`) when
+    the two sensors' data ``(N, 3)`` (rad/s, m/s², NaN for dropouts) contradict the claimed
+    ``rate`` (Hz) by :func:`judge`; returns the fit (None when not judged)."""
+    fit = rate_scale(gyr1, acc1, gyr2, acc2, rate)
+    if fit is None:
+        return None
+    verdict = judge(fit)
+    if verdict == "refuse":
+        raise ValueError(rate_message(fit, rate, names, True))
+    if verdict == "warn":
+        warn(rate_message(fit, rate, names, False))
+    return fit
