@@ -157,6 +157,17 @@ REFUSED = [
         lambda t1, t2: t1.__setitem__((400, 0), 1e300),
         ("imu1.csv", "goes backwards at line 403"),
     ),
+    Case(  # the data sampled at 50 Hz, the time columns saying 25 Hz (issue 13's "rate ×2")
+        "time columns at half the rate",
+        _time(2.0),
+        ("imu1.csv and", "imu2.csv: the gyroscope, integrated at the rate given (25 Hz)",
+         "is the time column / the rate right?"),
+    ),  # fmt: skip
+    Case(
+        "time columns at twice the rate",
+        _time(0.5),
+        ("at the rate given (100 Hz), turns gravity by 0.5", "is the time column / the rate"),
+    ),
     Case("time in ms, no flag", _time(1000.0), ("0.05 Hz", "add --time-unit ms")),
     Case("time in ns, no flag", _time(1e9), ("add --time-unit ns",)),
     Case(

@@ -84,11 +84,11 @@ def test_the_unit_check_off_lets_it_through(rec):
 
 def test_thin_evidence_is_a_warning():
     r = simulate_hinge(duration=37.0, rate=125.0, seed=0, **dict(simulate.ROBOT_MOTION))
-    fit = timescale.rate_scale(*_data(r), r.rate * 1.2)
+    fit = timescale.rate_scale(*_data(r), r.rate * 1.25)
     assert fit is not None and 1.1 < fit.scale < 1.25
     assert timescale.judge(fit) == "warn"
     with pytest.warns(magfree.MagfreeWarning, match="the evidence is thin"):
-        timescale.check_rate(*_data(r), r.rate * 1.2)
+        timescale.check_rate(*_data(r), r.rate * 1.25)
 
 
 def test_hinge_tracker_refuses_a_rate_off_by_two_on_its_first_30_s(rec):

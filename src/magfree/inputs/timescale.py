@@ -116,8 +116,30 @@ class _Blocks:
     acc: FloatArray  # (C, L, 3) m/s², block means
     centripetal: FloatArray  # (C, L, 3, 3) [ω]×²
     tangential: FloatArray  # (C, L, 3, 3) [ω̇]× at the claimed rate
-    ok: NDArray[np.bool_]  # (C, L) windows free of dropouts
-    width: int  # blocks per window
+    ok: NDArray[np.bool_]  # (C, L) blocks judged: no dropout, at least half a window
+    lo: NDArray[np.intp]  # (C, L) first block of each block's window (within its stretch)
+    hi: NDArray[np.intp]  # (C, L) one past its last
+
+
+def _windows(bad: NDArray[np.bool_], width: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """``lo``, ``hi`` ``(C, L)``: each block's window of ``width`` blocks centred on it, cut at
+    the ends of its piece and at dropouts (``bad`` ``(C, L)``), so that no window reaches over
+    a gap in the integrated gyroscope."""
+    length = bad.shape[1]
+    idx = np.broadcast_to(np.arange(length), bad.shape)
+    start = np.maximum.accumulate(np.where(bad, idx, -1), axis=1) + 1
+    end = np.minimum.accumulate(np.where(bad, idx, length)[:, ::-1], axis=1)[:, ::-1]
+    half = width // 2
+    return np.maximum(idx - half, start), np.minimum(idx + half + 1, end)
+
+
+def _window_mean(x: FloatArray, lo: NDArray[np.intp], hi: NDArray[np.intp]) -> FloatArray:
+    """Means of ``x`` ``(C, L, ...)`` over each block's window ``[lo, hi)`` (by cumulative
+    sums along the blocks)."""
+    c = np.concatenate((np.zeros_like(x[:, :1]), np.cumsum(x, axis=1)), axis=1)
+    rows = np.arange(x.shape[0])[:, None]
+    count = (hi - lo).reshape(hi.shape + (1,) * (x.ndim - 2))
+    return (c[rows, hi] - c[rows, lo]) / np.maximum(count, 1)
 
 
 def _blocks(gyr: FloatArray, acc: FloatArray, rate: float, pieces: list[slice]) -> _Blocks:
@@ -135,10 +157,10 @@ def _blocks(gyr: FloatArray, acc: FloatArray, rate: float, pieces: list[slice]) 
     w = np.stack(rv)  # (C, L, 3) rad/s
     wdot = np.gradient(uniform_filter1d(w, 3, axis=1, mode="nearest"), axis=1) * r
     skew = _skew(w)
-    ok = uniform_filter1d(np.stack(bad).astype(np.float64), width, axis=1, mode="nearest") == 0
-    ok[:, : width // 2] = False  # windows reaching over a piece's ends
-    ok[:, length - width // 2 :] = False
-    return _Blocks(w * (m / rate), np.stack(ac), skew @ skew, _skew(wdot), ok, width)
+    dropped = np.stack(bad)
+    lo, hi = _windows(dropped, width)
+    ok = ~dropped & (hi - lo >= width // 2)
+    return _Blocks(w * (m / rate), np.stack(ac), skew @ skew, _skew(wdot), ok, lo, hi)
 
 
 def _cost(b: _Blocks, s: float) -> float:
@@ -147,9 +169,9 @@ def _cost(b: _Blocks, s: float) -> float:
         return math.nan
     rot = _strapdown(b.rotvec * s)
     y = np.einsum("clij,clj->cli", rot, b.acc)
-    y = y - uniform_filter1d(y, b.width, axis=1, mode="nearest")
+    y = y - _window_mean(y, b.lo, b.hi)
     x = rot @ (b.centripetal + b.tangential / s)  # (C, L, 3, 3): R (ω̇/s × · + ω × (ω × ·))
-    x = x - uniform_filter1d(x, b.width, axis=1, mode="nearest")
+    x = x - _window_mean(x, b.lo, b.hi)
     y, x = y[b.ok], x[b.ok]
     normal = np.einsum("nki,nkj->ij", x, x)
     rhs = np.einsum("nki,nk->i", x, y)
@@ -170,10 +192,11 @@ def _pieces(gyr1: FloatArray, acc1: FloatArray, gyr2: FloatArray, acc2: FloatArr
     if n <= PIECES * size:
         return [slice(0, n)]
     count = n // size
+    step = max(1, size // 600)  # every 0.1 s is enough to rank the pieces
     tilt = np.zeros(count)
     for g, a in ((gyr1, acc1), (gyr2, acc2)):
-        c = np.nan_to_num(np.cross(g[: count * size], a[: count * size]))
-        tilt += np.einsum("ni,ni->n", c, c).reshape(count, size).sum(axis=1)
+        c = np.nan_to_num(np.cross(g[: count * size : step], a[: count * size : step]))
+        tilt += np.einsum("ni,ni->n", c, c).reshape(count, -1).sum(axis=1)
     best = np.sort(np.argsort(tilt)[-PIECES:])
     return [slice(int(k) * size, (int(k) + 1) * size) for k in best]
 
@@ -248,8 +271,10 @@ def rate_scale(
     return RateFit(float(scale), 1.0 / best if best > 0 else math.inf, cache[k])
 
 
-REFUSE_EVIDENCE = 1.5  # ρ at least this, with s* outside REFUSE_BAND: refused
+REFUSE_EVIDENCE = 1.5  # ρ at least this, with s* outside REFUSE_BAND: refused ...
 REFUSE_BAND = (0.8, 1.25)
+FAR_EVIDENCE = 1.3  # ... and so is ρ at least this with s* outside FAR_BAND (far off)
+FAR_BAND = (0.6, 1.6)
 WARN_EVIDENCE = 1.15  # ρ at least this, with s* outside WARN_BAND: warned
 WARN_BAND = (0.85, 1.18)
 SHOWS = 1.0 / WARN_EVIDENCE  # a sensor whose own J(s*)/J(1) is at most this shows the scale
@@ -258,6 +283,8 @@ SHOWS = 1.0 / WARN_EVIDENCE  # a sensor whose own J(s*)/J(1) is at most this sho
 def judge(fit: RateFit) -> str:
     """``"refuse"``, ``"warn"`` or ``"ok"`` for ``fit`` (the thresholds above)."""
     if fit.evidence >= REFUSE_EVIDENCE and not REFUSE_BAND[0] <= fit.scale <= REFUSE_BAND[1]:
+        return "refuse"
+    if fit.evidence >= FAR_EVIDENCE and not FAR_BAND[0] <= fit.scale <= FAR_BAND[1]:
         return "refuse"
     if fit.evidence >= WARN_EVIDENCE and not WARN_BAND[0] <= fit.scale <= WARN_BAND[1]:
         return "warn"
