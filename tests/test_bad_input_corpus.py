@@ -160,9 +160,12 @@ REFUSED = [
     Case(  # the data sampled at 50 Hz, the time columns saying 25 Hz (issue 13's "rate ×2")
         "time columns at half the rate",
         _time(2.0),
-        ("imu1.csv and", "imu2.csv: the gyroscope, integrated at the rate given (25 Hz)",
-         "is the time column / the rate right?"),
-    ),  # fmt: skip
+        (
+            "imu1.csv and",
+            "imu2.csv: the gyroscope, integrated at the rate given (25 Hz)",
+            "is the time column / the rate right?",
+        ),
+    ),
     Case(
         "time columns at twice the rate",
         _time(0.5),
