@@ -1,4 +1,5 @@
-"""The sampling-rate check (``magfree.inputs.timescale``): false alarms and detection.
+"""Two input checks of issue 13: the sampling rate (``magfree.inputs.timescale``) and "not a
+hinge pair" with given axes (``magfree.inputs.hinge_match``): false alarms and detection.
 
 Usage: ``python benchmarks/rate_check.py [--shared PATH] [--seeds N]``
 
@@ -9,6 +10,12 @@ a claimed rate off by ×2, ×0.5, ×1.25, ×0.8 (the claimed rate = the true one
 factor; the check should find the scale ``s*`` = the factor). Prints ``s*``, the evidence
 ``ρ = J(1)/J(s*)`` and the verdict of :func:`magfree.inputs.timescale.judge` per factor, and
 the cost per hour of data.
+
+Then, for pairs with hinge axes given (DIODEM with the nominal axes, OpenAXES with (z, z),
+simulated hinges with their axes, soft tissue up to twice the usual wobble) and pairs that are
+not one hinge (the radius of one OpenAXES circle with the carpus of another, circle-200, two
+simulated recordings), the mismatch ``D`` of :func:`magfree.inputs.hinge_match.hinge_match`,
+the scalars' RMS and whether the pair is refused.
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from magfree.inputs import timescale
+from magfree.inputs.hinge_match import hinge_match
 from magfree.io.diodem import HINGE_PAIRS
 from magfree.io.recording import RecordingSpec, load
 from magfree.sim import simulate
@@ -73,6 +81,80 @@ def sim_pairs(seeds: int):
         yield f"sim dropouts s{seed}", g1, a1, r.gyr2, r.acc2, 100.0
 
 
+Z = np.array([0.0, 0.0, 1.0])
+
+
+def axis_pairs(shared: Path, seeds: int):
+    """``(name, gyr1, gyr2, axis1, axis2, rate, is a hinge)`` for the hinge-match table."""
+    root = shared / "diodem" / "trial1"
+    if root.is_dir():
+        for kind in ("rigid", "nonrigid"):
+            for a, b, axis in HINGE_PAIRS:
+                rec = load(RecordingSpec(inputs=(root / f"imu_{kind}.csv",), segments=(a, b)))
+                j = np.asarray(axis, dtype=np.float64)
+                yield f"DIODEM {kind} {a}-{b}", rec.gyr1, rec.gyr2, j, j, rec.rate, True
+    circles = {}
+    for group in ("openaxes", "openaxes-unsynced"):
+        for d in sorted((shared / group).glob("circle-*")):
+            spec = RecordingSpec(inputs=(d / "imu_radius.csv", d / "imu_carpus.csv"), rate=125.0)
+            circles[d.name] = load(spec)
+    for name, rec in circles.items():
+        yield f"OpenAXES {name} (z, z)", rec.gyr1, rec.gyr2, Z, Z, 125.0, name != "circle-200"
+    hinges = [n for n in circles if n != "circle-200"]
+    for a in hinges:
+        for b in hinges:
+            if a != b:
+                g1, g2 = circles[a].gyr1, circles[b].gyr2
+                n = min(len(g1), len(g2))
+                yield f"OpenAXES {a} radius + {b} carpus", g1[:n], g2[:n], Z, Z, 125.0, False
+    sims = dict(SIMS)
+    sims["soft tissue ×2"] = ({"wobble_rms": 0.06}, 100.0, 60.0)
+    for name, (over, rate, duration) in sims.items():
+        for seed in range(seeds):
+            r = simulate_hinge(duration=duration, rate=rate, seed=seed, **over)
+            yield f"sim {name} s{seed}", r.gyr1, r.gyr2, r.axis1, r.axis2, rate, True
+    for seed in range(seeds):  # a hinge with wrong axes: not "not a hinge" (other warnings)
+        r = simulate_hinge(duration=60.0, rate=100.0, seed=seed)
+        yield f"sim axis1 given for both s{seed}", r.gyr1, r.gyr2, r.axis1, r.axis1, 100.0, True
+    for seed in range(seeds):
+        for name, over, rate, duration in (
+            ("default", {}, 100.0, 60.0),
+            ("robot-like", dict(simulate.ROBOT_MOTION), 125.0, 37.0),
+        ):
+            a = simulate_hinge(duration=duration, rate=rate, seed=seed, **over)
+            b = simulate_hinge(duration=duration, rate=rate, seed=seed + 100, **over)
+            label = f"sim two {name} recordings s{seed}"
+            yield label, a.gyr1, b.gyr2, a.axis1, b.axis2, rate, False
+
+
+def hinge_table(shared: Path, seeds: int) -> None:
+    print("\n| pair (axes given) | a hinge | D | D any axes | RMS (rad/s) | refused |")
+    print("|---|---|---|---|---|---|")
+    spent = seconds = 0.0
+    for name, g1, g2, j1, j2, rate, hinge in axis_pairs(shared, seeds):
+        t0 = time.perf_counter()
+        m = hinge_match(g1, g2, j1, j2, rate)
+        spent += time.perf_counter() - t0
+        seconds += len(g1) / rate
+        if m is None:
+            print(f"| {name} | {'yes' if hinge else 'no'} | — | — | — | not judged |")
+            continue
+        rms = f"{m.rms[0]:.2f} / {m.rms[1]:.2f}"
+        refused = "**yes**" if m.not_a_hinge else "no"
+        cells = f"{m.mismatch:.2f} | {m.best:.2f} | {rms} | {refused}"
+        print(f"| {name} | {'yes' if hinge else 'no'} | {cells} |")
+    print(f"\ncost: {spent / (seconds / 3600):.2f} s per hour of data (mean over the above)")
+    r = simulate_hinge(duration=300.0, rate=100.0, seed=0)
+    g1, g2 = np.tile(r.gyr1, (12, 1)), np.tile(r.gyr2, (12, 1))
+    t0 = time.perf_counter()
+    hinge_match(g1, g2, r.axis1, r.axis2, 100.0)
+    print(f"one 1-h hinge recording at 100 Hz: {time.perf_counter() - t0:.2f} s")
+    g2 = np.tile(simulate_hinge(duration=300.0, rate=100.0, seed=1).gyr2, (12, 1))
+    t0 = time.perf_counter()
+    hinge_match(g1, g2, r.axis1, r.axis2, 100.0)
+    print(f"... two recordings (the search over any axes): {time.perf_counter() - t0:.2f} s")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--shared", type=Path, default=Path(__file__).parents[1] / "../shared/data")
@@ -107,6 +189,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     timescale.rate_scale(*hour, 100.0)
     print(f"one 1-h recording at 100 Hz: {time.perf_counter() - t0:.2f} s")
+    hinge_table(args.shared, args.seeds)
     return 0
 
 

@@ -98,7 +98,10 @@ def test_batch_dof2_writes_both_angles(two, tmp_path, capsys):
     write_pair(data / "one", rec)
     out = tmp_path / "results"
     hinge = ["batch", data, *axis_args(rec), "--out-dir", out, "--jobs", "1", "--no-progress"]
-    code, _, err = run_cli(hinge, capsys)  # a hinge run first, into the same folder
+    code, _, err = run_cli(hinge, capsys)  # as a hinge: refused, it moves like none
+    assert code == 1 and "do not move like the two sides of a hinge" in err
+    # a hinge run first, into the same folder (the input checks off to get one)
+    code, _, err = run_cli([*hinge, "--no-unit-check"], capsys)
     assert code == 0, err
     assert "joint_angle_deg" in read_result(out / "one.csv")
     args = ["batch", data, *axis_args(rec), "--dof", "2", "--out-dir", out, "--jobs", "1"]

@@ -243,23 +243,35 @@ def _warn_wraps(t: FloatArray, angle: FloatArray) -> None:
 def _track(aligned: Aligned, axis1, axis2, **kwargs) -> TrackResult:
     if not aligned.check_units:  # --no-unit-check: the library's judgement is left out too
         kwargs["settings"] = replace(kwargs.get("settings") or Settings(), check_units=False)
-    try:
-        return track(
-            aligned.gyr1,
-            aligned.acc1,
-            aligned.gyr2,
-            aligned.acc2,
-            aligned.rate,
-            axis1,
-            axis2,
-            **kwargs,
-        )
-    except ValueError as exc:
-        # the library names the sensors by their arguments; here they are files
-        text = str(exc)
+
+    def files(text: str) -> str:  # the library names the sensors by their arguments: files here
         for name, source in zip(SENSOR_NAMES, (aligned.source1, aligned.source2), strict=True):
             text = text.replace(name, source)
+        return text
+
+    caught: list[warnings.WarningMessage] = []
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            return track(
+                aligned.gyr1,
+                aligned.acc1,
+                aligned.gyr2,
+                aligned.acc2,
+                aligned.rate,
+                axis1,
+                axis2,
+                **kwargs,
+            )
+    except ValueError as exc:
+        text = files(str(exc))
         raise ValueError(f"tracking {aligned.source1} + {aligned.source2}: {text}") from None
+    finally:  # the warnings on, their sensors named by the files (e.g. the rate's)
+        for w in caught:
+            message = w.message
+            if issubclass(w.category, MagfreeWarning):
+                message = w.category(files(str(w.message)))
+            warnings.warn_explicit(message, w.category, w.filename, w.lineno)
 
 
 def title_of(spec: RecordingSpec) -> str:

@@ -40,6 +40,9 @@ causal, ``HingeTracker`` on its first seconds, and every command through them):
   function of one sensor's gyroscope and its axis alone is the same on both sides whatever
   ``α̇``, ``β̇`` and the angle between the axes; the lag is not checked there.
 
+- **Not one hinge at all** (:mod:`magfree.inputs.hinge_match`, hinge axes given): no lag fits
+  and the vectors ``ω_k × j_k``, averaged over 0.5 s before their norms, do not agree (files
+  never recorded together, sensors not on the two segments): refused.
 - **Files in the other order than the axes** (:func:`swapped_axes`): the same scalar at zero
   lag, with the axes swapped between the sensors, plainly fits (``D ≤ 0.25`` and at most half
   of the given assignment's ``D ≥ 0.3``): refused. Where both axes are the same vector in their
@@ -69,6 +72,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import uniform_filter1d
+
+from .hinge_match import hinge_match, hinge_message
 
 FloatArray = NDArray[np.float64]
 
@@ -358,7 +363,8 @@ def check_pair(
     names: tuple[str, str] = SENSOR_NAMES,
 ) -> None:
     """Refuse a pair of sensors that hold the same data, or (hinge axes given, ``dof=1``)
-    whose files are out of sync or whose given axes' signs do not pair. Arrays ``(N, 3)`` in
+    whose files are out of sync, that do not move like the two sides of the hinge at all
+    (:mod:`magfree.inputs.hinge_match`) or whose given axes' signs do not pair. Arrays ``(N, 3)`` in
     rad/s and m/s², NaN for dropouts.
 
     Raises
@@ -380,6 +386,9 @@ def check_pair(
     swapped = swapped_axes(gyr1, gyr2, axis1, axis2, rate)
     if swapped is not None:
         raise ValueError(swap_message(swapped, names))
+    match = hinge_match(gyr1, gyr2, axis1, axis2, rate)  # no lag fits: not one hinge at all?
+    if match is not None and match.not_a_hinge:
+        raise ValueError(hinge_message(match, names))
     r = sign_agreement(gyr1, acc1, gyr2, acc2, axis1, axis2, rate)
     if r <= SIGN_REFUSE:
         raise ValueError(sign_message(r))

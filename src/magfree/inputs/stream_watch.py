@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from . import pairing, timescale
 from .frame import frame_message, gyro_frame
 from .frozen import FROZEN_S, frozen_limit
+from .hinge_match import hinge_match, hinge_message
 from .plausibility import (
     FULL_SCALE,
     check_alive,
@@ -193,6 +194,9 @@ class StreamWatch:
             lag = pairing.estimate_lag(x[0], x[2], self.axes[0], self.axes[1], self.rate)
             if lag is not None and lag.out_of_sync(self.rate):
                 raise ValueError(pairing.lag_message(lag, pairing.SENSOR_NAMES))
+            match = hinge_match(x[0], x[2], self.axes[0], self.axes[1], self.rate)
+            if match is not None and match.not_a_hinge:
+                raise ValueError(hinge_message(match, pairing.SENSOR_NAMES))
             r = pairing.sign_agreement(*x, *self.axes, self.rate)
             if r <= pairing.SIGN_REFUSE:
                 raise ValueError(pairing.sign_message(r))

@@ -24,7 +24,10 @@ integrated over ``s / r`` per sample; ``s = 1`` the claim):
   ``J`` is smallest near the true scale; turns about the vertical do not move gravity and
   leave ``J`` flat (no evidence, nothing said).
 - both sensors share the rate: ``J`` of each is divided by its value at ``s = 1`` and the two
-  are averaged. ``J`` is evaluated on a grid of scales (``2^(k/3)``, extended while it falls
+  are averaged. A sensor whose gravity direction turns slower than 0.1 rad/s (RMS of
+  ``ω × a/|a|``) is left out: there only the gyroscope's bias turns gravity in the integrated
+  frame, less the smaller ``s``, so a still sensor would say ``s → 0`` (a simulated 30-s rest:
+  ``s* = 1/64``). ``J`` is evaluated on a grid of scales (``2^(k/3)``, extended while it falls
   at an end, up to ×64) and the best scale ``s*`` refined by a parabola in ``log s``; the
   evidence is ``ρ = J(1) / J(s*)``.
 
@@ -33,7 +36,16 @@ what the accelerometer shows.
 
 Cost: the gyroscope is summed into blocks at about 50 Hz (exact to first order in the block's
 angle); recordings longer than five minutes are judged on the five 60-s pieces with the most
-tilting (``Σ |ω × a|²``).
+tilting (``Σ |ω × a|²``): about 0.3 s for a 1-h recording at 100 Hz, about 0.08 s per minute
+below five minutes. Windows are cut at dropouts and at the ends of the pieces.
+
+Measured (``benchmarks/rate_check.py``): at the right rate ``ρ = 1.00`` with ``s*`` 0.93–1.01 on
+DIODEM trial1 (rigid and soft tissue), the OpenAXES circles and simulated hinges (default, soft
+tissue, robot-like; 40/100/1000 Hz; 15 s; dropouts; three seeds) — nothing said; a constant
+gyroscope bias of 0.05 rad/s moves ``s*`` to about 0.9, ``ρ`` stays 1.00. A rate off ×2 or ×0.5:
+``s*`` within 10 % of the factor, ``ρ`` 1.33–93 (×2; the 15-s recordings, 7.5 s as claimed, are
+not judged) and 1.7–93 (×0.5): refused on every one judged. ×1.25 / ×0.8: warned on about half
+/ two thirds, refused on some (``ρ`` 1.04–13).
 """
 
 from __future__ import annotations
@@ -54,6 +66,7 @@ WINDOW_S = 8.0  # s: gravity is taken as constant (in the integrated frame) over
 PIECE_S = 60.0  # s: recordings longer than PIECES pieces are judged on the most tilting ones
 PIECES = 5
 MIN_S = 10.0  # s: shorter recordings are not judged
+MIN_TILT = 0.1  # rad/s: a sensor whose gravity direction turns slower (RMS) is left out
 MIN_COST = 1e-8  # m²/s⁴: J(1) below this (far below any accelerometer's noise): nothing to judge
 GRID_STEP = 2.0 ** (1.0 / 3.0)  # ratio between the scales of the grid
 GRID_MAX = 64.0  # the grid extends at most to 1/64 .. 64
@@ -119,6 +132,7 @@ class _Blocks:
     ok: NDArray[np.bool_]  # (C, L) blocks judged: no dropout, at least half a window
     lo: NDArray[np.intp]  # (C, L) first block of each block's window (within its stretch)
     hi: NDArray[np.intp]  # (C, L) one past its last
+    tilt: float  # rad/s, RMS of the rate at which the gravity direction turns (ω × a/|a|)
 
 
 def _windows(bad: NDArray[np.bool_], width: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
@@ -160,7 +174,10 @@ def _blocks(gyr: FloatArray, acc: FloatArray, rate: float, pieces: list[slice]) 
     dropped = np.stack(bad)
     lo, hi = _windows(dropped, width)
     ok = ~dropped & (hi - lo >= width // 2)
-    return _Blocks(w * (m / rate), np.stack(ac), skew @ skew, _skew(wdot), ok, lo, hi)
+    a = np.stack(ac)[ok]
+    turn = np.cross(w[ok], a / np.maximum(np.sqrt(np.einsum("ni,ni->n", a, a)), 1e-9)[:, None])
+    tilt = float(np.sqrt(np.einsum("ni,ni->", turn, turn) / max(len(a), 1)))
+    return _Blocks(w * (m / rate), np.stack(ac), skew @ skew, _skew(wdot), ok, lo, hi, tilt)
 
 
 def _cost(b: _Blocks, s: float) -> float:
@@ -213,7 +230,8 @@ class RateFit:
     evidence : float
         ``ρ = J(1) / J(s*)`` (1: no better scale than the claimed one).
     per_sensor : tuple of two floats
-        ``J(s*) / J(1)`` of each sensor alone at the common ``s*`` (≤ 1 where it agrees).
+        ``J(s*) / J(1)`` of each sensor alone at the common ``s*`` (≤ 1 where it agrees); NaN
+        for a sensor left out (its gravity direction turning slower than 0.1 rad/s RMS).
     """
 
     scale: float
@@ -235,16 +253,22 @@ def rate_scale(
         return None
     pieces = _pieces(gyr1, acc1, gyr2, acc2, rate)
     blocks = [_blocks(g, a, rate, pieces) for g, a in ((gyr1, acc1), (gyr2, acc2))]
-    base = [_cost(b, 1.0) for b in blocks]
-    if not all(math.isfinite(c) and c > MIN_COST for c in base):
+    # a sensor that hardly tilts shows nothing but its gyroscope's bias (which turns gravity
+    # less, the smaller s: a still sensor would say s → 0): left out
+    base = [_cost(b, 1.0) if b.tilt >= MIN_TILT else math.nan for b in blocks]
+    used = [i for i in (0, 1) if math.isfinite(base[i]) and base[i] > MIN_COST]
+    if not used:
         return None
-    cache: dict[int, tuple[float, float]] = {0: (1.0, 1.0)}
+    cache: dict[int, tuple[float, float]] = {
+        0: (1.0 if 0 in used else math.nan, 1.0 if 1 in used else math.nan)
+    }
 
-    def cost(k: int) -> float:  # mean of the two normalised costs at s = GRID_STEP**k
+    def cost(k: int) -> float:  # mean of the normalised costs at s = GRID_STEP**k
         if k not in cache:
             s = GRID_STEP**k
-            cache[k] = (_cost(blocks[0], s) / base[0], _cost(blocks[1], s) / base[1])
-        return 0.5 * (cache[k][0] + cache[k][1])
+            c = [_cost(blocks[i], s) / base[i] if i in used else math.nan for i in (0, 1)]
+            cache[k] = (c[0], c[1])
+        return float(np.mean([cache[k][i] for i in used]))
 
     kmax = round(math.log(GRID_MAX) / math.log(GRID_STEP))
     lo, hi = -3, 3  # 0.5 .. 2 first

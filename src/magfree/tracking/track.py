@@ -126,7 +126,8 @@ def track(
         (``axis1/axis2: hinge axes not identifiable from the motion (...)`` for axes the motion
         does not show, or a pair of sensors that does not move like the two sides of a hinge;
         a dead sensor: :mod:`magfree.inputs.plausibility`; both sensors holding the same
-        data, or, with the axes given, files out of sync: :mod:`magfree.inputs.pairing`;
+        data, or, with the axes given, files out of sync or not one hinge at all:
+        :mod:`magfree.inputs.pairing`;
         the accelerometer's axes turned against the gyroscope's; a ``rate`` the gyroscopes
         and accelerometers contradict, e.g. ×2: :mod:`magfree.inputs.timescale`). ``dof=2``:
         without axes, with axes within 10° of parallel (a hinge), or when the motion leaves
@@ -224,11 +225,14 @@ def track(
         q0 = validate.quaternion(initial_quat_rel, "initial_quat_rel")
     screened = notes.screen(arrays, rate, settings)
     if settings.check_units:  # the same data twice, files out of sync (inputs.pairing)
-        pairing.check_pair(
-            arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"], rate, j1, j2, dof=dof
-        )
-        # the rate: the gyroscopes turn gravity as the accelerometers show (inputs.timescale)
-        timescale.check_rate(arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"], rate)
+        four = (arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"])
+        try:
+            pairing.check_pair(*four, rate, j1, j2, dof=dof)
+            # the rate: the gyroscopes turn gravity as the accelerometers show (inputs.timescale)
+            timescale.check_rate(*four, rate)
+        except ValueError as exc:  # the notes of the screening above would be lost: told too
+            also = f" (the input checks also noted: {'; '.join(screened)})" if screened else ""
+            raise ValueError(f"{exc}{also}") from None
     if method == "kc" and causal:
         # the causal flow is the streaming tracker run on the whole recording
         return track_causal(arrays, rate, j1, j2, settings, ref, screened, dof)

@@ -1,0 +1,96 @@
+"""Not a hinge pair with given axes (``magfree.inputs.hinge_match``): two recordings that were
+never one hinge refused in ``track`` (offline, causal) and ``HingeTracker``; hinges with soft
+tissue, robot-like motion, other rates and a still base never."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import magfree
+from magfree.inputs import hinge_match
+from magfree.sim import simulate
+from magfree.sim.simulate import simulate_hinge
+
+HINGES = {
+    "default": ({}, 100.0, 60.0),
+    "soft tissue": ({"wobble_rms": 0.03}, 100.0, 60.0),
+    "soft tissue ×2": ({"wobble_rms": 0.06}, 100.0, 60.0),
+    "robot-like": (dict(simulate.ROBOT_MOTION), 125.0, 37.0),
+    "40 Hz": ({}, 40.0, 60.0),
+    "1000 Hz": ({}, 1000.0, 30.0),
+}
+
+
+@pytest.mark.parametrize("name", list(HINGES))
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_hinge_is_never_refused(name, seed):
+    over, rate, duration = HINGES[name]
+    r = simulate_hinge(duration=duration, rate=rate, seed=seed, **over)
+    m = hinge_match.hinge_match(r.gyr1, r.gyr2, r.axis1, r.axis2, rate)
+    assert m is not None and not m.not_a_hinge, m
+    assert m.mismatch < 0.25
+
+
+def test_a_still_base_is_not_judged_as_not_a_hinge():
+    # segment 1 still, segment 2 turning about the axis: both scalars are noise
+    r = simulate_hinge(
+        duration=60.0, rate=100.0, seed=0,
+        tilt_amplitude=0.0, heading_amplitude=0.0, translation_amplitude=0.0,
+    )  # fmt: skip
+    m = hinge_match.hinge_match(r.gyr1, r.gyr2, r.axis1, r.axis2, r.rate)
+    assert m is None or not m.not_a_hinge
+
+
+def _two_recordings(seed: int, **over):
+    a = simulate_hinge(duration=60.0, rate=100.0, seed=seed, **over)
+    b = simulate_hinge(duration=60.0, rate=100.0, seed=seed + 100, **over)
+    return a, b
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_two_recordings_are_not_a_hinge(seed):
+    a, b = _two_recordings(seed)
+    m = hinge_match.hinge_match(a.gyr1, b.gyr2, a.axis1, b.axis2, a.rate)
+    assert m is not None and m.not_a_hinge, m
+
+
+def test_track_and_the_live_tracker_refuse_two_recordings():
+    a, b = _two_recordings(1)
+    for causal in (False, True):
+        with pytest.raises(ValueError, match="do not move like the two sides of a hinge") as info:
+            magfree.track(a.gyr1, a.acc1, b.gyr2, b.acc2, a.rate, a.axis1, b.axis2, causal=causal)
+        assert "\n" not in str(info.value)
+    tr = magfree.HingeTracker(a.rate, a.axis1, b.axis2)
+    with pytest.raises(ValueError, match="do not move like the two sides of a hinge"):
+        for k in range(0, len(a.gyr1), 100):
+            s = slice(k, k + 100)
+            tr.update_batch(a.gyr1[s], a.acc1[s], b.gyr2[s], b.acc2[s])
+
+
+def test_dropouts_are_left_out():
+    r = simulate_hinge(duration=60.0, rate=100.0, seed=0, wobble_rms=0.03)
+    g1 = r.gyr1.copy()
+    g1[1000:1300] = np.nan
+    g1[4000:4010] = np.nan
+    m = hinge_match.hinge_match(g1, r.gyr2, r.axis1, r.axis2, r.rate)
+    assert m is not None and m.mismatch < 0.25
+
+
+def test_wrong_axes_on_a_hinge_are_not_called_not_a_hinge():
+    # axis1's vector given for axis2 too: the given axes do not fit (warned about elsewhere),
+    # other axes do: a hinge
+    r = simulate_hinge(duration=60.0, rate=100.0, seed=0)
+    m = hinge_match.hinge_match(r.gyr1, r.gyr2, r.axis1, r.axis1, r.rate)
+    assert m is not None and m.mismatch > 0.9 and m.best < 0.1 and not m.not_a_hinge
+
+
+def test_a_unit_warned_about_is_no_reason_and_its_note_stays_with_the_refusal():
+    a, b = _two_recordings(1)
+    r = simulate_hinge(duration=60.0, rate=100.0, seed=1)
+    # a hinge with one gyroscope in deg/s: the scalars scaled alike, not "not a hinge"
+    m = hinge_match.hinge_match(r.gyr1, np.degrees(r.gyr2), r.axis1, r.axis2, r.rate)
+    assert m is not None and m.mismatch < 0.05
+    # two recordings, one in deg/s: refused, and the library's unit note told in the same line
+    with pytest.raises(ValueError, match=r"two sides of a hinge.*also noted: gyr2: the values"):
+        magfree.track(a.gyr1, a.acc1, np.degrees(b.gyr2), b.acc2, a.rate, a.axis1, b.axis2)
