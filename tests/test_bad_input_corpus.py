@@ -87,11 +87,20 @@ def _copy(t1, t2):
     t2[:, 1:] = t1[:, 1:]
 
 
+def _other_session(t1, t2):  # imu2.csv from another recording of the same kind
+    t2[:, 1:] = imu_table(recording(seed=9), 2)[:, 1:]
+
+
 REFUSED = [
     Case("sensor 2's x and y swapped", _swap_xy, ("imu2.csv", "left-handed frame")),
     Case("imu2 2 s late", _late(2.0), ("imu2.csv runs 2.00 s late against", "not synchronised")),
     Case("imu1 1 s late", _late(-1.0), ("imu1.csv runs 1.0", "s late against", "imu2.csv")),
     Case("the same data twice", _copy, ("imu1.csv and", "imu2.csv hold the same data")),
+    Case(
+        "imu2 from another session",
+        _other_session,
+        ("imu1.csv and", "imu2.csv do not move like the two sides of a hinge", "any other axes"),
+    ),
     Case(
         "a gyroscope of zeros",
         lambda t1, t2: t2[:, GYR].fill(0.0),
