@@ -175,6 +175,11 @@ REFUSED = [
             "is the time column / the rate right?",
         ),
     ),
+    Case(  # one file's time column at half the rate: resampled, then its sensor contradicts it
+        "imu2's time column at half the rate",
+        lambda t1, t2: t2[:, 0].__imul__(2.0),
+        ("imu2.csv: the gyroscope, integrated at the rate given", "is the time column"),
+    ),
     Case(
         "time columns at twice the rate",
         _time(0.5),

@@ -227,9 +227,10 @@ def track(
     if settings.check_units:  # the same data twice, files out of sync (inputs.pairing)
         four = (arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"])
         try:
-            pairing.check_pair(*four, rate, j1, j2, dof=dof)
-            # the rate: the gyroscopes turn gravity as the accelerometers show (inputs.timescale)
+            # the rate first: each sensor's gyroscope must turn gravity as its accelerometer
+            # shows (inputs.timescale); a file at another rate would look like no hinge below
             timescale.check_rate(*four, rate)
+            pairing.check_pair(*four, rate, j1, j2, dof=dof)
         except ValueError as exc:  # the notes of the screening above would be lost: told too
             also = f" (the input checks also noted: {'; '.join(screened)})" if screened else ""
             raise ValueError(f"{exc}{also}") from None
