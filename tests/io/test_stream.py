@@ -351,3 +351,21 @@ def test_a_sensor_that_freezes_is_a_dropout_not_dead(monkeypatch, capsys):
     limit = 13  # 0.25 s at 50 Hz
     start = 500 + limit - 1 + 5  # the run is known, then the 0.1 s bridge
     assert np.isfinite(values[1:start, 4]).all() and np.isnan(values[start:, 4]).all()
+
+
+def test_a_time_column_at_half_the_rate_stops_the_stream(monkeypatch, capsys):
+    rec = recording(duration=80.0, rate=50.0)
+    rows = _rows(rec)
+    rows[:, 0] *= 2.0  # the time column says 25 Hz, the data are 50 Hz (inputs.timescale)
+    code, values, err = stream(_text(rows), _axes(rec), monkeypatch, capsys)
+    assert code == 1 and "is the time column / the rate right" in err, err
+    assert len(values) < len(rows)
+
+
+def test_a_pair_from_two_recordings_stops_the_stream(monkeypatch, capsys):
+    rec = recording(duration=40.0, rate=50.0)
+    other = recording(duration=40.0, rate=50.0, seed=9)
+    rows = _rows(rec)
+    rows[:, 7:13] = _rows(other)[:, 7:13]  # sensor 2 from another recording
+    code, _, err = stream(_text(rows), _axes(rec), monkeypatch, capsys)
+    assert code == 1 and "do not move like the two sides of a hinge" in err, err
