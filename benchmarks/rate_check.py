@@ -67,6 +67,16 @@ SIMS = {
     "40 Hz": ({}, 40.0, 60.0),
     "1000 Hz": ({}, 1000.0, 30.0),
     "short 15 s": ({}, 100.0, 15.0),
+    "seated: base nearly still, soft tissue": (
+        {
+            "tilt_amplitude": 0.0,
+            "heading_amplitude": 0.1,
+            "translation_amplitude": 0.0,
+            "wobble_rms": 0.03,
+        },
+        100.0,
+        60.0,
+    ),
 }
 
 
@@ -113,12 +123,22 @@ def axis_pairs(shared: Path, seeds: int):
         for seed in range(seeds):
             r = simulate_hinge(duration=duration, rate=rate, seed=seed, **over)
             yield f"sim {name} s{seed}", r.gyr1, r.gyr2, r.axis1, r.axis2, rate, True
+    seated = {"heading_amplitude": 0.1, "translation_amplitude": 0.0}  # segment 1 nearly still
+    for tilt, wobble in ((0.0, 0.03), (0.3, 0.06), (0.5, 0.06)):
+        for seed in range(seeds):
+            r = simulate_hinge(
+                duration=60.0, rate=100.0, seed=seed, tilt_amplitude=tilt, wobble_rms=wobble,
+                **seated,
+            )  # fmt: skip
+            label = f"sim base nearly still (tilt {tilt}), wobble {wobble} s{seed}"
+            yield label, r.gyr1, r.gyr2, r.axis1, r.axis2, 100.0, True
     for seed in range(seeds):  # a hinge with wrong axes: not "not a hinge" (other warnings)
         r = simulate_hinge(duration=60.0, rate=100.0, seed=seed)
         yield f"sim axis1 given for both s{seed}", r.gyr1, r.gyr2, r.axis1, r.axis1, 100.0, True
     for seed in range(seeds):
         for name, over, rate, duration in (
             ("default", {}, 100.0, 60.0),
+            ("soft-tissue", {"wobble_rms": 0.03}, 100.0, 60.0),
             ("robot-like", dict(simulate.ROBOT_MOTION), 125.0, 37.0),
         ):
             a = simulate_hinge(duration=duration, rate=rate, seed=seed, **over)
@@ -128,8 +148,8 @@ def axis_pairs(shared: Path, seeds: int):
 
 
 def hinge_table(shared: Path, seeds: int) -> None:
-    print("\n| pair (axes given) | a hinge | D | D any axes | RMS (rad/s) | refused |")
-    print("|---|---|---|---|---|---|")
+    print("\n| pair (axes given) | a hinge | D | D any axes | RMS (rad/s) | steady | refused |")
+    print("|---|---|---|---|---|---|---|")
     spent = seconds = 0.0
     for name, g1, g2, j1, j2, rate, hinge in axis_pairs(shared, seeds):
         t0 = time.perf_counter()
@@ -137,11 +157,12 @@ def hinge_table(shared: Path, seeds: int) -> None:
         spent += time.perf_counter() - t0
         seconds += len(g1) / rate
         if m is None:
-            print(f"| {name} | {'yes' if hinge else 'no'} | — | — | — | not judged |")
+            print(f"| {name} | {'yes' if hinge else 'no'} | — | — | — | — | not judged |")
             continue
         rms = f"{m.rms[0]:.2f} / {m.rms[1]:.2f}"
         refused = "**yes**" if m.not_a_hinge else "no"
-        cells = f"{m.mismatch:.2f} | {m.best:.2f} | {rms} | {refused}"
+        steady = f"{m.steady[0]:.2f} / {m.steady[1]:.2f}"
+        cells = f"{m.mismatch:.2f} | {m.best:.2f} | {rms} | {steady} | {refused}"
         print(f"| {name} | {'yes' if hinge else 'no'} | {cells} |")
     print(f"\ncost: {spent / (seconds / 3600):.2f} s per hour of data (mean over the above)")
     r = simulate_hinge(duration=300.0, rate=100.0, seed=0)

@@ -94,3 +94,21 @@ def test_a_unit_warned_about_is_no_reason_and_its_note_stays_with_the_refusal():
     # two recordings, one in deg/s: refused, and the library's unit note told in the same line
     with pytest.raises(ValueError, match=r"two sides of a hinge.*also noted: gyr2: the values"):
         magfree.track(a.gyr1, a.acc1, np.degrees(b.gyr2), b.acc2, a.rate, a.axis1, b.axis2)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_nearly_still_base_with_soft_tissue_is_not_called_not_a_hinge(seed):
+    # a seated knee extension: the thigh hardly moves, soft tissue shakes both sensors; the
+    # scalars are noise (their 0.5-s means keep little of their RMS): not judged
+    r = simulate_hinge(
+        duration=60.0, rate=100.0, seed=seed, tilt_amplitude=0.3, wobble_rms=0.06,
+        heading_amplitude=0.1, translation_amplitude=0.0,
+    )  # fmt: skip
+    m = hinge_match.hinge_match(r.gyr1, r.gyr2, r.axis1, r.axis2, r.rate)
+    assert m is not None and not m.not_a_hinge, m
+
+
+def test_two_soft_tissue_recordings_are_not_a_hinge():
+    a, b = _two_recordings(0, wobble_rms=0.03)
+    m = hinge_match.hinge_match(a.gyr1, b.gyr2, a.axis1, b.axis2, a.rate)
+    assert m is not None and m.not_a_hinge, m

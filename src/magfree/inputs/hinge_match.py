@@ -34,9 +34,12 @@ radius of one circle with the carpus of another 0.78–0.86 / 0.58–0.86, two s
 recordings 0.56–1.49 / 0.26–0.89; a simulated two-axis joint tracked as a hinge 1.16 / 0.49.
 Refused: ``D ≥ 0.4`` with the given axes and ``≥ 0.3`` with any, when both sensors turn off
 their axes at all (the scalars' RMS at least 0.02 rad/s: with segment 1 still and segment 2
-turning about the axis both are noise) — all of the above but one pair of simulated robot-like
-recordings (0.26 with other axes). Held values (a row repeating the one before exactly: a
-stream's frozen run) are left out like dropouts.
+turning about the axis both are noise), and when both keep at least 0.4 of their RMS through
+the 0.5-s means (``steady``: 0.91–1.0 on the pairs above that are no hinge, 0.49–1.0 on the
+hinges; 0.10–0.23 where segment 1 hardly moves and soft tissue shakes both sensors — a seated
+knee extension — whose ``D`` reaches 0.4–1.07: noise, not evidence) — all of the above but one
+pair of simulated robot-like recordings (0.26 with other axes). Held values (a row repeating
+the one before exactly: a stream's frozen run) are left out like dropouts.
 """
 
 from __future__ import annotations
@@ -56,7 +59,8 @@ MISMATCH_REFUSE = 0.4  # D at zero lag at or above which the pair is refused
 ANY_AXES_REFUSE = 0.3  # ... and the best D over any axes at or above this
 GRID_DIRECTIONS = 64  # directions per sensor tried for "any axes" ...
 GRID_MAX_S = 300.0  # ... on at most this much of the recording (s)
-MIN_RMS = 0.02  # rad/s: both scalars must vary at least this much to judge
+MIN_RMS = 0.02  # rad/s: both scalars must vary at least this much to judge ...
+MIN_STEADY = 0.4  # ... and keep at least this share of their RMS through the 0.5-s means
 MIN_S = 10.0  # s: shorter recordings are not judged
 BLOCK_RATE = 20.0  # Hz: the gyroscope is averaged into blocks of about this rate first
 
@@ -71,6 +75,10 @@ class HingeMatch:
         ``D`` at zero lag with the given axes (module docstring).
     rms : tuple of two floats
         rad/s, the RMS of each sensor's (demeaned, smoothed) scalar ``‖ω_k × j_k‖``.
+    steady : tuple of two floats
+        The RMS of each smoothed scalar against the RMS of the raw ``‖ω_k × j_k‖`` (demeaned):
+        near 1 where the segment's motion makes it, small where wobble or noise does (then the
+        pair is not judged); computed, like ``best``, only when ``D ≥ 0.4`` (else 1).
     best : float
         The smallest ``D`` over any axes (a grid of 64 directions per sensor, and the given
         ones); computed only when the given axes leave ``D ≥ 0.4`` (else equal to
@@ -80,6 +88,7 @@ class HingeMatch:
     mismatch: float
     rms: tuple[float, float]
     best: float
+    steady: tuple[float, float] = (1.0, 1.0)
 
     @property
     def not_a_hinge(self) -> bool:
@@ -88,6 +97,7 @@ class HingeMatch:
             self.mismatch >= MISMATCH_REFUSE
             and self.best >= ANY_AXES_REFUSE
             and min(self.rms) >= MIN_RMS
+            and min(self.steady) >= MIN_STEADY
         )
 
 
@@ -168,14 +178,27 @@ def hinge_match(
     if not np.isfinite(d):
         return None
     rms = (float(np.sqrt(x[0] @ x[0] / x.shape[1])), float(np.sqrt(y[0] @ y[0] / y.shape[1])))
-    best = d
+    best, steady = d, (1.0, 1.0)
     if d >= MISMATCH_REFUSE:  # would any other axes make it a hinge? (then: wrong axes)
+        steady = (rms[0] / _raw_rms(gyr1, axis1), rms[1] / _raw_rms(gyr2, axis2))
         grid = _directions(GRID_DIRECTIONS)
         keep = np.flatnonzero(both)[: round(GRID_MAX_S * r)]  # the first 5 min suffice
         xs = _scalars(m1[keep], h1[keep], grid, r)
         ys = _scalars(m2[keep], h2[keep], grid, r)
         best = min(d, float(np.nanmin(_mismatch(xs, ys), initial=np.inf)))
-    return HingeMatch(d, rms, best)
+    return HingeMatch(d, rms, best, steady)
+
+
+def _raw_rms(gyr: FloatArray, axis: FloatArray) -> float:
+    """rad/s, the RMS of the demeaned ``‖ω × j‖`` of ``gyr`` ``(N, 3)`` sample by sample (NaN
+    rows left out); inf without samples."""
+    c = np.cross(np.asarray(gyr, dtype=np.float64), axis)
+    s = np.sqrt(np.einsum("ij,ij->i", c, c))
+    s = s[np.isfinite(s)]
+    if s.size < 2:
+        return math.inf
+    s = s - s.mean()
+    return float(np.sqrt(s @ s / s.size)) or math.inf
 
 
 def hinge_message(match: HingeMatch, names: tuple[str, str]) -> str:
