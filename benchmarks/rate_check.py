@@ -124,7 +124,7 @@ def axis_pairs(shared: Path, seeds: int):
             r = simulate_hinge(duration=duration, rate=rate, seed=seed, **over)
             yield f"sim {name} s{seed}", r.gyr1, r.gyr2, r.axis1, r.axis2, rate, True
     seated = {"heading_amplitude": 0.1, "translation_amplitude": 0.0}  # segment 1 nearly still
-    for tilt, wobble in ((0.0, 0.03), (0.3, 0.06), (0.5, 0.06)):
+    for tilt, wobble in ((0.3, 0.06), (0.5, 0.06)):  # (0.0, 0.03): "seated" above
         for seed in range(seeds):
             r = simulate_hinge(
                 duration=60.0, rate=100.0, seed=seed, tilt_amplitude=tilt, wobble_rms=wobble,

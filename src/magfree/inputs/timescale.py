@@ -36,16 +36,18 @@ what the accelerometer shows.
 
 Cost: the gyroscope is summed into blocks at about 50 Hz (exact to first order in the block's
 angle); recordings longer than five minutes are judged on the five 60-s pieces with the most
-tilting (``Σ |ω × a|²``): about 0.3 s for a 1-h recording at 100 Hz, about 0.08 s per minute
-below five minutes. Windows are cut at dropouts and at the ends of the pieces.
+tilting (``Σ |ω × a|²``): 0.2–0.7 s for a 1-h recording at 100 Hz (a loaded machine), about
+0.08 s per minute below five minutes. Windows are cut at dropouts and at the ends of the pieces.
 
 Measured (``benchmarks/rate_check.py``): at the right rate ``ρ = 1.00`` with ``s*`` 0.93–1.01 on
 DIODEM trial1 (rigid and soft tissue), the OpenAXES circles and simulated hinges (default, soft
-tissue, robot-like; 40/100/1000 Hz; 15 s; dropouts; three seeds) — nothing said; a constant
-gyroscope bias of 0.05 rad/s moves ``s*`` to about 0.9, ``ρ`` stays 1.00. A rate off ×2 or ×0.5:
-``s*`` within 10 % of the factor, ``ρ`` 1.33–93 (×2; the 15-s recordings, 7.5 s as claimed, are
-not judged) and 1.7–93 (×0.5): refused on every one judged. ×1.25 / ×0.8: warned on about half
-/ two thirds, refused on some (``ρ`` 1.04–13).
+tissue, robot-like; 40/100/1000 Hz; 15 s; dropouts; three seeds) — nothing said; a still thigh
+with a swinging shank and soft tissue: ``ρ`` 1.00–1.05, ``s*`` 0.87–0.93 (inside the bands, the
+closest to a warning); a constant gyroscope bias of 0.05 rad/s moves ``s*`` to about 0.9, ``ρ``
+stays 1.00. A rate off ×2 or ×0.5: ``s*`` within 10 % of the factor, ``ρ`` 1.33–139 (×2; the
+15-s recordings, 7.5 s as claimed, are not judged; two of three still-thigh ones missed, ``s*``
+1.3) and 1.7–332 (×0.5): refused on every other one. ×1.25 / ×0.8: warned on about half / two
+thirds, refused on some.
 """
 
 from __future__ import annotations
