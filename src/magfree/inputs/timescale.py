@@ -14,10 +14,10 @@ integrated over ``s / r`` per sample; ``s = 1`` the claim):
   ``b_s(t) = R_s(t) a(t)``. With the right ``s`` that is gravity plus the linear
   acceleration, ``b = g + R (ω̇ × p + ω × (ω × p))`` for a sensor at ``p`` (fixed in the
   sensor's frame) from a point about which its segment turns — the centripetal and tangential
-  acceleration, which the gyroscope gives (``ω̇`` by differences at the claimed rate, so
-  ``ω̇/s`` in true time). Without that term a pendulum's accelerometer, which sees gravity
-  along the rod whatever the swing, would say the gyroscope turns too much: the scale fit of
-  ``da/dt ≈ −s·ω × a`` measured 0.57–0.81 on simulated hinges at the right rate.
+  acceleration, which the gyroscope gives (``ω`` in 0.25-s means, ``ω̇`` by differences at the
+  claimed rate, so ``ω̇/s`` in true time). Without that term a pendulum's accelerometer, which
+  sees gravity along the rod whatever the swing, would say the gyroscope turns too much: the
+  scale fit of ``da/dt ≈ −s·ω × a`` measured 0.57–0.81 on simulated hinges at the right rate.
 - the cost ``J(s)`` is the least-squares residual of ``b_s`` against a constant per 8-s
   window plus that lever term (``p`` fitted over the recording: three unknowns, linear), per
   sample. Gravity turned by the wrong angle leaves the tilt's change in the residual, so
@@ -25,10 +25,11 @@ integrated over ``s / r`` per sample; ``s = 1`` the claim):
   leave ``J`` flat (no evidence, nothing said).
 - both sensors share the rate: ``J`` of each is divided by its value at ``s = 1`` and the two
   are averaged. A sensor whose gravity direction turns slower than 0.1 rad/s (RMS of
-  ``ω × a/|a|``) is left out: there only the gyroscope's bias turns gravity in the integrated
-  frame, less the smaller ``s``, so a still sensor would say ``s → 0`` (a simulated 30-s rest:
-  ``s* = 1/64``). ``J`` is evaluated on a grid of scales (``2^(k/3)``, extended while it falls
-  at an end, up to ×64) and the best scale ``s*`` refined by a parabola in ``log s``; the
+  ``ω × a/|a|``, ``ω`` in 0.5-s means: soft tissue's wobble is no tilting) is left out: there
+  only the gyroscope's bias (and wobble) turns gravity in the integrated frame, less the
+  smaller ``s``, so a still sensor would say ``s → 0`` (a simulated 30-s rest: ``s* = 1/64``).
+  ``J`` is evaluated on a grid of scales (``2^(k/3)``, extended while it falls at an end, up
+  to ×64) and the best scale ``s*`` refined by a parabola in ``log s``; the
   evidence is ``ρ = J(1) / J(s*)``.
 
 Rates: ``r_true = r / s*``. The gyroscope at the claimed rate turns gravity by ``1/s*`` of
@@ -39,15 +40,16 @@ angle); recordings longer than five minutes are judged on the five 60-s pieces w
 tilting (``Σ |ω × a|²``): 0.2–0.7 s for a 1-h recording at 100 Hz (a loaded machine), about
 0.08 s per minute below five minutes. Windows are cut at dropouts and at the ends of the pieces.
 
-Measured (``benchmarks/rate_check.py``): at the right rate ``ρ = 1.00`` with ``s*`` 0.93–1.01 on
-DIODEM trial1 (rigid and soft tissue), the OpenAXES circles and simulated hinges (default, soft
-tissue, robot-like; 40/100/1000 Hz; 15 s; dropouts; three seeds) — nothing said; a still thigh
-with a swinging shank and soft tissue: ``ρ`` 1.00–1.05, ``s*`` 0.87–0.93 (inside the bands, the
-closest to a warning); a constant gyroscope bias of 0.05 rad/s moves ``s*`` to about 0.9, ``ρ``
-stays 1.00. A rate off ×2 or ×0.5: ``s*`` within 10 % of the factor, ``ρ`` 1.33–139 (×2; the
-15-s recordings, 7.5 s as claimed, are not judged; two of three still-thigh ones missed, ``s*``
-1.3) and 1.7–332 (×0.5): refused on every other one. ×1.25 / ×0.8: warned on about half / two
-thirds, refused on some.
+Measured (``benchmarks/rate_check.py``; 33 hinge recordings: DIODEM trial1 rigid and soft
+tissue, the OpenAXES circles, simulated default, soft tissue, robot-like, 40/100/1000 Hz, 15 s,
+dropouts, a still thigh with a swinging, wobbling shank; three seeds): at the right rate
+``ρ = 1.00``, ``s*`` 0.94–1.01 — nothing said; a constant gyroscope bias of 0.05 rad/s moves
+``s*`` to about 0.9, ``ρ`` stays 1.00. Off ×0.5: ``s*`` 0.46–0.51, ``ρ`` 1.7–251, all refused;
+×2: ``s*`` 1.88–1.96, ``ρ`` 1.3–137, 29 refused, 1 warned, the 15-s ones (7.5 s as claimed) not
+judged; ×1.25: 19 warned, 14 not (``ρ`` from 1.07); ×0.8: 9 refused, 18 warned, 6 not.
+OpenAXES circle-200, whose radius file matches neither the robot nor the carpus file at any
+lag, is refused at its stated 125 Hz: its radius sensor's gyroscope and accelerometer agree at
+about 65 Hz.
 """
 
 from __future__ import annotations
@@ -65,6 +67,7 @@ FloatArray = NDArray[np.float64]
 
 BLOCK_RATE = 50.0  # Hz: the gyroscope is summed into blocks of about this rate
 WINDOW_S = 8.0  # s: gravity is taken as constant (in the integrated frame) over this window
+LEVER_SMOOTH = 0.25  # s: moving mean of ω for the lever-arm terms
 PIECE_S = 60.0  # s: recordings longer than PIECES pieces are judged on the most tilting ones
 PIECES = 5
 MIN_S = 10.0  # s: shorter recordings are not judged
@@ -134,7 +137,8 @@ class _Blocks:
     ok: NDArray[np.bool_]  # (C, L) blocks judged: no dropout, at least half a window
     lo: NDArray[np.intp]  # (C, L) first block of each block's window (within its stretch)
     hi: NDArray[np.intp]  # (C, L) one past its last
-    tilt: float  # rad/s, RMS of the rate at which the gravity direction turns (ω × a/|a|)
+    tilt: float  # rad/s, RMS of the rate at which the gravity direction turns (ω × a/|a|, ω
+    # in 0.5-s means)
 
 
 def _windows(bad: NDArray[np.bool_], width: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
@@ -171,13 +175,19 @@ def _blocks(gyr: FloatArray, acc: FloatArray, rate: float, pieces: list[slice]) 
         rv.append(np.nan_to_num(g.mean(axis=1)))
         ac.append(np.nan_to_num(a.mean(axis=1)))
     w = np.stack(rv)  # (C, L, 3) rad/s
-    wdot = np.gradient(uniform_filter1d(w, 3, axis=1, mode="nearest"), axis=1) * r
-    skew = _skew(w)
+    # the lever terms from the segment's motion: ω in 0.25-s means (the wobble of soft tissue
+    # turns the sensor about itself, its ω̇ is no lever-arm acceleration: with it a still thigh
+    # and a wobbling shank gave s* 0.77–0.95 at the right rate, 2 of 20 warned; now 0.86–0.96)
+    slow = uniform_filter1d(w, max(1, round(LEVER_SMOOTH * r)), axis=1, mode="nearest")
+    wdot = np.gradient(uniform_filter1d(slow, 3, axis=1, mode="nearest"), axis=1) * r
+    skew = _skew(slow)
     dropped = np.stack(bad)
     lo, hi = _windows(dropped, width)
     ok = ~dropped & (hi - lo >= width // 2)
     a = np.stack(ac)[ok]
-    turn = np.cross(w[ok], a / np.maximum(np.sqrt(np.einsum("ni,ni->n", a, a)), 1e-9)[:, None])
+    # the segment's tilting: 0.5-s means of ω (the wobble of soft tissue averages out)
+    mean = uniform_filter1d(w, max(1, round(0.5 * r)), axis=1, mode="nearest")[ok]
+    turn = np.cross(mean, a / np.maximum(np.sqrt(np.einsum("ni,ni->n", a, a)), 1e-9)[:, None])
     tilt = float(np.sqrt(np.einsum("ni,ni->", turn, turn) / max(len(a), 1)))
     return _Blocks(w * (m / rate), np.stack(ac), skew @ skew, _skew(wdot), ok, lo, hi, tilt)
 
