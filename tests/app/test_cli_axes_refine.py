@@ -92,3 +92,40 @@ def test_batch_summary_says_how_far_the_given_axes_were_refined(off_pair, tmp_pa
     rows = list(csv.DictReader(line for line in text.splitlines() if not line.startswith("#")))
     cell = rows[0]["axes_refined_deg"]
     assert " from " in cell or cell.startswith("kept ("), cell
+
+
+@pytest.fixture(scope="module")
+def turned_pair(tmp_path_factory):
+    """A simulated minute, and given axes 12° off its hinge (beyond the refinement's 5°)."""
+    rec = simulate_hinge(duration=60.0, rate=100.0, seed=5, magnetometer=True)
+    a, b, truth = write_pair(tmp_path_factory.mktemp("turned"), rec)
+    g1, g2 = tilted(rec.axis1, 12.0, 15), tilted(rec.axis2, 12.0, 25)
+    axes = ["--axis1", ",".join(f"{v:.9f}" for v in g1)]
+    axes += ["--axis2", ",".join(f"{v:.9f}" for v in g2)]
+    return a, b, truth, axes
+
+
+@pytest.mark.parametrize("mount", ["rigid", "soft"])
+def test_evaluate_says_what_the_declared_mount_says_of_axes_far_off(
+    turned_pair, tmp_path, capsys, mount
+):
+    # evaluate scores both mounts; its refinement lines, JSON and warnings must be the declared
+    # mount's, as track's: declared rigid (the default), axes 12° off are "check the axes" (it
+    # said "with the soft mount declared, read as sensors that sit turned" and did not warn)
+    a, b, truth, axes = turned_pair
+    js = tmp_path / "ev.json"
+    args = ["evaluate", a, b, *axes, "--truth", truth, "--json", js, "--mount", mount]
+    code, stdout, err = run_cli(args, capsys)
+    assert code == 0, err
+    notes = json.loads(js.read_text())["axes_refinement"]
+    for method in ("KC", "KC causal"):
+        line = next(s for s in stdout.splitlines() if s.startswith(f"{method}: hinge axes"))
+        note = notes[method]["axes_refine_note"]
+        if mount == "rigid":
+            assert "soft mount" not in line and "check the axes" in line, line
+            assert "soft mount" not in note and "check the axes" in note, note
+        else:
+            assert "turned on the segments" in line and "check the axes" not in line, line
+            assert "turned on the segments" in note, note
+    warned = "check the axes" in err
+    assert warned == (mount == "rigid"), err

@@ -9,6 +9,7 @@ heading-oracle floors and scores each against the truth (Table-1-style rows,
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import replace
 
@@ -18,6 +19,7 @@ from numpy.typing import NDArray
 from ..evaluation import evaluate
 from ..evaluation.middle import middle_errors
 from ..evaluation.sync import SyncedTruth
+from ..inputs.quality import MagfreeWarning
 from ..io.results import axes_refinement_metadata, settings_changed
 from ..io.timebase import Aligned
 from ..settings import Settings
@@ -75,18 +77,25 @@ def compare(
     if not finite.any():
         raise ValueError(f"{name}: the truth has no sample with a value on this time base")
     declared = (settings or Settings()).mount
-    # for the other mount too, KC is tracked as "soft": the result then has both quat_rel and
-    # the tracker's own projection (causal: per sample, with the axes in use at that sample,
-    # which a projection made afterwards with the last online axes is not)
-    kc_settings = settings if other is None else replace(settings or Settings(), mount="soft")
-    kc = _track(aligned, axis1, axis2, settings=kc_settings, dof=dof)
+    # KC tracked under the declared mount: its rows, refinement notes and warnings are those
+    # of `track --mount <declared>` (the mount decides whether far-off axes are "check the
+    # axes" or sensors turned on soft tissue)
+    kc = _track(aligned, axis1, axis2, settings=settings, dof=dof)
     add("floor", evaluate.oracle_quat_rel(kc.quat1, kc.quat2, truth))
     add("KC", _under(kc, declared))
-    kcc = _track(aligned, axis1, axis2, causal=True, settings=kc_settings, dof=dof)
+    kcc = _track(aligned, axis1, axis2, causal=True, settings=settings, dof=dof)
     add("KC causal", _under(kcc, declared))
     if other is not None:  # the other mount's relative orientation of the same tracking
         alt = "soft" if declared == "rigid" else "rigid"
-        for method, r in (("KC", kc), ("KC causal", kcc)):
+        kcc_alt = kcc
+        if alt == "soft":  # causal: the tracker projects each sample with the axes in use
+            # then, which a projection made afterwards with the last online axes is not
+            soft = replace(settings or Settings(), mount="soft")
+            with warnings.catch_warnings():  # said by the declared mount's run above
+                warnings.simplefilter("ignore", MagfreeWarning)
+                kcc_alt = _track(aligned, axis1, axis2, causal=True, settings=soft, dof=dof)
+        # offline, one set of axes throughout: the result's own projection is the soft one
+        for method, r in (("KC", kc), ("KC causal", kcc_alt)):
             add(other_method(method, declared), _under(r, alt), other)
     if refinements is not None:
         for method, result in (("KC", kc), ("KC causal", kcc)):
