@@ -95,6 +95,8 @@ def test_truth_middle_without_truth_or_for_a_hinge_is_a_one_line_error(chain, ca
     ev = ["evaluate", a, b, *axis_args(rec), "--truth", truth, "--dof", "2", "--sync", "off"]
     code, _, err = run_cli([*ev, "--truth-middle", "seg3"], capsys)  # a name, but a CSV truth
     assert_one_line_error(code, err, "--truth-middle: seg3: no such file", "DIODEM")
+    code, _, err = run_cli([*ev, "--truth-middle", a], capsys)  # a CSV, but not a truth
+    assert_one_line_error(code, err, "--truth-middle: ", "no truth column q_w", "middle segment")
 
 
 def test_evaluate_diodem_middle_segment_from_the_omc_file(capsys):
@@ -112,6 +114,32 @@ def test_evaluate_diodem_middle_segment_from_the_omc_file(capsys):
     assert_one_line_error(code, err, "--truth-middle", "no seg9_quat_w..z")
     code, _, err = run_cli([*args, "--truth-middle", "seg5"], capsys)
     assert_one_line_error(code, err, "one of the sensors' segments")
+
+
+def test_evaluate_diodem_middle_segment_from_a_csv(tmp_path, capsys):
+    # a CSV of q_S1_mid beside a DIODEM omc.csv truth (README: "its name ... or a CSV"): it was
+    # taken for a segment name ("no .../mid.csv_quat_w..z columns"); the same figures as seg4
+    from magfree import quat
+    from magfree.io.truth import read_truth_diodem_file
+
+    root = require_diodem()
+    imu, omc = root / "imu_rigid.csv", root / "omc.csv"
+    mid = read_truth_diodem_file(omc, ("seg3", "seg4"))
+    q = quat.multiply(quat.conj(mid.segments[0]), mid.segments[1])
+    path = write_table(
+        tmp_path / "mid.csv",
+        ["t", "q_w", "q_x", "q_y", "q_z"],
+        np.column_stack((mid.t, q)),
+        [6, 9, 9, 9, 9],
+    )
+    args = ["evaluate", imu, "--format", "diodem", "--segments", "seg3,seg5", "--dof", "2"]
+    args += ["--axis1", "0,1,0", "--axis2", "0,0,1", "--truth", omc]
+    tables = []
+    for middle in ("seg4", path):
+        code, stdout, err = run_cli([*args, "--truth-middle", middle], capsys)
+        assert code == 0, err
+        tables.append(stdout[stdout.index("joint model") :].splitlines()[1])
+    assert tables[0] == tables[1]
 
 
 def test_batch_scores_truth_middle_csv_beside_the_truth(chain, tmp_path, capsys):

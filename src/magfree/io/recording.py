@@ -281,18 +281,19 @@ def load_middle_truth(
 ) -> FloatArray:
     """True ``q_S1_mid`` ``(N, 4)`` of a two-axis joint's middle segment on ``aligned.t``.
 
-    ``middle``: with a DIODEM OMC ``truth`` (and ``spec.segments``), the middle segment's name
-    (``inverse(q_S1) ⊗ q_mid`` of the same file); else a CSV of ``q_w..q_z`` read as a truth of
-    ``q_S1_S2`` is (:func:`read_truth_csv_file`). Either is placed at ``offset_s`` (s, the time
-    offset found for ``truth``: both come from the same clock).
+    ``middle``: a CSV file of ``q_w..q_z`` read as a truth of ``q_S1_S2`` is
+    (:func:`read_truth_csv_file`), with any ``truth``; else, with a DIODEM OMC ``truth`` (and
+    ``spec.segments``), the middle segment's name (``inverse(q_S1) ⊗ q_mid`` of the same
+    file). Either is placed at ``offset_s`` (s, the time offset found for ``truth``: both come
+    from the same clock).
 
     Raises
     ------
     ValueError
         For a bad file, or a segment the OMC file does not have (naming those it has).
     """
-    path = Path(truth)
-    if spec.segments is not None and is_diodem_omc(path):
+    path, mpath = Path(truth), Path(middle)
+    if spec.segments is not None and is_diodem_omc(path) and not mpath.is_file():
         if middle in spec.segments:
             raise ValueError(
                 f"--truth-middle: {middle!r} is one of the sensors' segments "
@@ -303,10 +304,13 @@ def load_middle_truth(
         except ValueError as exc:
             raise ValueError(f"--truth-middle: {exc}") from None
         return mid.synced(aligned, offset_s).quat_rel
-    mpath = Path(middle)
     if not mpath.is_file():
         raise ValueError(
             f"--truth-middle: {middle}: no such file (a segment name needs a DIODEM omc.csv "
             "--truth with --segments)"
         )
-    return read_truth_csv_file(mpath, aligned).synced(aligned, offset_s).quat_rel
+    try:
+        return read_truth_csv_file(mpath, aligned).synced(aligned, offset_s).quat_rel
+    except ValueError as exc:  # its words are those of --truth's q_S1_S2
+        text = str(exc).replace("sensor 2 relative to sensor 1", "the middle segment in S1")
+        raise ValueError(f"--truth-middle: {text}") from None
