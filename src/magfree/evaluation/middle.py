@@ -6,8 +6,11 @@ segment carries no sensor gives the middle segment's orientation in S1 as
 the left-out segment, ``inverse(q_S1) ⊗ q_mid``) is scored as the relative orientation is
 (angle of ``inverse(q_truth) ⊗ q_est``, degrees, after the first 5 s), beside the joint model's
 own limit: ``R(j1, α_truth)`` with α taken from the truth of ``q_S1_S2`` itself — how far the
-real middle segment is from a rotation about the nominal first axis even with the exact angle
-(a real hinge whose axis is off nominal, soft tissue), which no estimate of α can remove.
+real middle segment is from a rotation about the first axis tracked with (``result.axis1``: the
+given one, or as refined from the motion) even with the exact angle (a real hinge whose axis is
+off it, soft tissue), which no estimate of α can remove. (``benchmarks/dof2.py``'s ``mid_floor``
+takes the nominal axis instead, as issue 15 does: DIODEM seg3–seg5 1.02° there, 1.13° here with
+the refined axis.)
 """
 
 from __future__ import annotations
