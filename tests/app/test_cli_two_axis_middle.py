@@ -170,3 +170,22 @@ def test_batch_scores_truth_middle_csv_beside_the_truth(chain, tmp_path, capsys)
     assert float(rows["one"]["middle_model_mean_deg"]) < 1e-3
     assert rows["two"]["middle_error_mean_deg"] == ""  # no middle truth: no figure
     assert rows["two"]["error_mean_deg"] != ""
+
+
+def test_a_middle_truth_in_another_convention_is_warned_about(chain, tmp_path, capsys):
+    # q_mid_S1 given for q_S1_mid: every middle figure is garbage (~2|α|), exit 0 and no word
+    # before; now a warning names the likely cause (evaluate and track alike)
+    rec, a, b, truth, middle = chain
+    q = rec.quat_middle * np.array([1.0, -1.0, -1.0, -1.0])
+    names = ["t", "q_w", "q_x", "q_y", "q_z"]
+    inverted = write_table(
+        tmp_path / "inverted.csv", names, np.column_stack((rec.t, q)), [6, 9, 9, 9, 9]
+    )
+    ev = ["evaluate", a, b, *axis_args(rec), "--truth", truth, "--dof", "2", "--sync", "off"]
+    tr = ["track", a, b, *axis_args(rec), "--truth", truth, "--dof", "2", "--sync", "off"]
+    for args in (ev, [*tr, "-o", tmp_path / "out.csv"]):
+        code, _, err = run_cli([*args, "--truth-middle", inverted], capsys)
+        assert code == 0, err
+        assert err.count("is it q_mid_S1 rather than q_S1_mid?") == 1, err
+        code, _, err = run_cli([*args, "--truth-middle", middle], capsys)
+        assert code == 0 and "the middle segment's truth is" not in err, err

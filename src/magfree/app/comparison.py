@@ -65,7 +65,7 @@ def compare(
     ``"joint model"`` (``R(axis1, α_truth)``, the model's own limit;
     :mod:`magfree.evaluation.middle`).
     """
-    from .runner import _track  # runner re-exports this module: imported when used
+    from .runner import _track, warn_middle_convention  # runner re-exports this module
 
     rows: list[evaluate.Row] = []
 
@@ -113,6 +113,7 @@ def compare(
         # the truth's own α about the offline result's first axis (refined, if it was)
         model = evaluate.summarize(errors["KC"].model, aligned.rate)
         middle_rows.append(evaluate.Row(name, "joint model", model))
+        warn_middle_convention(kc, truth, truth_middle)
     first = int(np.argmax(finite))
     part = Aligned(
         t=aligned.t[first:],

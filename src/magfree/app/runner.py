@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from ..evaluation.middle import convention_note
 from ..evaluation.sync import SyncedTruth
 from ..inputs.pairing import SENSOR_NAMES
 from ..inputs.quality import MagfreeWarning
@@ -247,6 +248,16 @@ def _warn_wraps(t: FloatArray, angle: FloatArray) -> None:
         )
 
 
+def warn_middle_convention(
+    result: TrackResult, truth: FloatArray, truth_middle: FloatArray
+) -> None:
+    """Warn when the middle segment's truth is far from the joint model
+    (:func:`magfree.evaluation.middle.convention_note`): its figures would be garbage."""
+    note = convention_note(result, truth, truth_middle)
+    if note:
+        warnings.warn(note, MagfreeWarning, stacklevel=3)
+
+
 def _track(aligned: Aligned, axis1, axis2, **kwargs) -> TrackResult:
     if not aligned.check_units:  # --no-unit-check: the library's judgement is left out too
         kwargs["settings"] = replace(kwargs.get("settings") or Settings(), check_units=False)
@@ -326,6 +337,8 @@ def run(job: Job) -> Outcome:
         result, zero = _apply_zero(job, aligned, result)
     with _noted() as late:  # in the output's metadata too
         _warn_wraps(aligned.t, result.joint_angle)
+        if truth is not None and truth_middle is not None and result.dof == 2:
+            warn_middle_convention(result, truth, truth_middle)
     notes = [*notes, *late]
     metadata = output_metadata(
         result,

@@ -20,11 +20,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import quat
 from ..stages.two_axis import TwoAxisJoint
 from ..tracking.results import TrackResult
 from . import evaluate
 
 FloatArray = NDArray[np.float64]
+
+FAR_DEG = 10.0
+"""A middle truth whose joint-model row (:attr:`MiddleErrors.model`) has a larger mean (deg) is
+warned about (:func:`convention_note`): the real middle segments measured are 1–4° from the
+model (DIODEM, rigid and soft tissue), a truth of another convention tens of degrees."""
 
 
 @dataclass(frozen=True)
@@ -67,14 +73,49 @@ def middle_errors(
     ValueError
         For a hinge's result (it has no middle frame) or truths of the wrong length.
     """
+    limit = _model_limit(result, truth_quat_rel, truth_middle)
+    return MiddleErrors(
+        estimate=evaluate.orientation_error_deg(truth_middle, result.quat_middle),
+        model=evaluate.orientation_error_deg(truth_middle, limit),
+    )
+
+
+def _model_limit(
+    result: TrackResult, truth_quat_rel: FloatArray, truth_middle: FloatArray
+) -> FloatArray:
+    """``R(axis1, α_truth)`` ``(N, 4)`` in ``result``'s joint model, the inputs checked
+    (:func:`middle_errors`)."""
     if result.dof != 2 or result.quat_middle is None:
         raise ValueError("the middle segment is a two-axis joint's (dof=2): a hinge has none")
     for name, q in (("truth", truth_quat_rel), ("middle truth", truth_middle)):
         if np.shape(q) != (result.n, 4):
             raise ValueError(f"{name}: shape {np.shape(q)}, expected ({result.n}, 4)")
     model = TwoAxisJoint(result.axis1, result.axis2, result.reference_quat_rel)
-    alpha_true = model.angles_and_residual(truth_quat_rel)[0][:, 0]
-    return MiddleErrors(
-        estimate=evaluate.orientation_error_deg(truth_middle, result.quat_middle),
-        model=evaluate.orientation_error_deg(truth_middle, model.quat_middle(alpha_true)),
+    return model.quat_middle(model.angles_and_residual(truth_quat_rel)[0][:, 0])
+
+
+def convention_note(
+    result: TrackResult, truth_quat_rel: FloatArray, truth_middle: FloatArray
+) -> str:
+    """One line when the middle segment's truth is far from the joint model (its row's mean
+    above :data:`FAR_DEG`): a truth in another convention than ``q_S1_mid`` — inverted
+    (``q_mid_S1``; said when the inverse fits far better), another frame, or S1 at another
+    zero than the result's; '' otherwise (also without samples to judge)."""
+    limit = _model_limit(result, truth_quat_rel, truth_middle)
+
+    def mean(q: FloatArray) -> float:
+        return evaluate.summarize(evaluate.orientation_error_deg(q, limit), result.rate).mean
+
+    far = mean(truth_middle)
+    if not far > FAR_DEG:
+        return ""
+    inv = mean(quat.conj(truth_middle))
+    why = (
+        f"its inverse is {inv:.1f}° from it: is it q_mid_S1 rather than q_S1_mid?"
+        if inv < far / 3
+        else "another frame, or S1 at another zero than the output's (angle1 = 0)?"
+    )
+    return (
+        f"the middle segment's truth is {far:.1f}° (mean) from the joint model R(axis1, angle1 "
+        f"of the truth), the real middle segments measured 1–4°: {why}"
     )
