@@ -276,3 +276,30 @@ def test_the_live_events_say_when_the_given_axes_are_refined(online_case):
         events.sample((a + 99) / rec.rate, False, rec.rate)
     refined = [s for s in said if "refined from the motion" in s]
     assert len(refined) == 1 and "axis1 moved" in refined[0], said
+
+
+def test_the_live_events_say_a_contradiction_after_a_turned_note():
+    # mount soft: a first check reads the axes as sensors turned on the segments (a note); a
+    # later one that finds them beyond SOFT_TURN_DEG (the sensor slipped further) is a warning
+    # and must be said too (it was silent: only the first refined/contradicted/turned was)
+    from dataclasses import replace
+
+    from magfree.app.live_events import Events
+
+    rec = simulate_hinge(duration=60.0, rate=100.0, seed=5)
+    g1, g2 = tilted(rec.axis1, 12.0, 15), tilted(rec.axis2, 12.0, 25)
+    tr = magfree.HingeTracker(rec.rate, g1, g2, magfree.Settings(mount="soft"))
+    said: list[str] = []
+    events = Events(tr, said.append)
+    for a in range(0, len(rec.t), 100):
+        sl = slice(a, a + 100)
+        tr.update_batch(rec.gyr1[sl], rec.acc1[sl], rec.gyr2[sl], rec.acc2[sl])
+        events.sample((a + 99) / rec.rate, False, rec.rate)
+    assert tr.axes_refinement.turned and len(said) >= 1
+    n = len(said)
+    worse = "the motion shows hinge axes 25° from the given ones: check the axes"
+    tr.axes_refinement = replace(tr.axes_refinement, turned=False, contradicted=True, reason=worse)
+    events.sample(60.0, False, rec.rate)
+    assert len(said) == n + 1 and "check the axes" in said[-1], said
+    events.sample(61.0, False, rec.rate)  # said once
+    assert len(said) == n + 1

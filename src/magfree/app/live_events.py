@@ -132,13 +132,15 @@ class Events:
 
     def _new_refinement(self, t: float) -> None:
         """Given axes: say when they are first refined, first contradicted, or first read as
-        sensors turned on soft tissue (``mount="soft"``)."""
+        sensors turned on soft tissue (``mount="soft"``), and a contradiction after that note
+        (a warning: the sensor sits farther off than a turn on soft tissue)."""
         old, ref = self._refinement, self.tr.axes_refinement
         self._refinement = ref
         if ref is None:
             return
         first = old is None or not (old.refined or old.contradicted or old.turned)
-        if first and (ref.refined or ref.contradicted or ref.turned):
+        worse = old is not None and old.turned and ref.contradicted
+        if (first and (ref.refined or ref.contradicted or ref.turned)) or worse:
             self.notify(f"t = {t:.2f} s: {ref.summary()}")
 
     def _end_dropout(self, t: float, rate: float) -> None:
