@@ -214,6 +214,16 @@ def _floor_of(method: str) -> str:
     return "floor causal" if method.startswith("KC causal") else "floor"
 
 
+def _middle_excess(middle_rows: Sequence[evaluate.Row]) -> list[float]:
+    """Each middle-frame row's mean minus its recording's ``joint model`` row's; NaN for that
+    row itself."""
+    model = {r.recording: r.summary.mean for r in middle_rows if r.method == "joint model"}
+    return [
+        np.nan if r.method == "joint model" else r.summary.mean - model[r.recording]
+        for r in middle_rows
+    ]
+
+
 def rows_csv(
     rows: list[evaluate.Row], middle_rows: Sequence[evaluate.Row] = (), mount: str = "rigid"
 ) -> str:
@@ -225,13 +235,9 @@ def rows_csv(
     CSV read on its own says what it measured.
     """
     lines = ["recording,method,mean_deg,max_deg,samples,excess_deg,mount"]
-    model = {r.recording: r.summary.mean for r in middle_rows if r.method == "joint model"}
     middle = [
-        (
-            evaluate.Row(r.recording, "middle " + r.method, r.summary),
-            np.nan if r.method == "joint model" else r.summary.mean - model[r.recording],
-        )
-        for r in middle_rows
+        (evaluate.Row(r.recording, "middle " + r.method, r.summary), excess)
+        for r, excess in zip(middle_rows, _middle_excess(middle_rows), strict=True)
     ]
     for r, excess in [*zip(rows, _excess(rows), strict=True), *middle]:
         name = '"' + r.recording.replace('"', "'") + '"' if "," in r.recording else r.recording
@@ -305,10 +311,9 @@ def rows_json(
             row(r, r.summary.mean - by[(r.recording, _floor_of(r.method))]) for r in other
         ]
     if middle_rows:
-        model = {r.recording: r.summary.mean for r in middle_rows if r.method == "joint model"}
         doc["middle_rows"] = [
-            row(r, np.nan if r.method == "joint model" else r.summary.mean - model[r.recording])
-            for r in middle_rows
+            row(r, excess)
+            for r, excess in zip(middle_rows, _middle_excess(middle_rows), strict=True)
         ]
     if refinements:
         doc["axes_refinement"] = {m: axes_refinement_metadata(r) for m, r in refinements.items()}
