@@ -140,6 +140,9 @@ def test_config_object_and_overrides_agree() -> None:
         {"wobble_rms": -0.1},
         {"axis_tilt_amplitude": -0.1},
         {"pivot_distance": 0.0},
+        # the pivot's direction is lever1's part off the hinge: none, all-NaN signals before
+        {"pivot_distance": 0.35, "lever1": (0.0, 0.0, 0.0)},
+        {"pivot_distance": 0.35, "lever1": (0.36, 0.8, 0.48)},  # along the default axis1
         {"quat_rel_zero": (1.0, 0.0, 0.0, 0.0)},  # does not map the default axis2 onto axis1
     ],
 )

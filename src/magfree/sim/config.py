@@ -254,6 +254,13 @@ class SimConfig:
                 raise ValueError(f"{name} must satisfy 0 < low <= high, got {(lo, hi)}")
         if self.pivot_distance is not None and not self.pivot_distance > 0:
             raise ValueError(f"pivot_distance must be > 0 m, got {self.pivot_distance!r}")
+        if self.pivot_distance is not None:  # the pivot lies along lever1's part off the hinge
+            lever, axis = np.asarray(self.lever1, dtype=np.float64), _unit(self.axis1)
+            if np.linalg.norm(lever - (lever @ axis) * axis) < 1e-3:
+                raise ValueError(
+                    "pivot_distance needs lever1 with a part perpendicular to axis1 of at least "
+                    f"1 mm (it points to the pivot), got lever1 {self.lever1!r}"
+                )
         if self.axis_tilt_amplitude is not None and not self.axis_tilt_amplitude >= 0:
             raise ValueError(f"axis_tilt_amplitude must be >= 0, got {self.axis_tilt_amplitude!r}")
         lo, hi = self.mag_dipole_distance
