@@ -36,6 +36,20 @@ def _excess(rec, r) -> float:
     return evaluate.summarize(err, rec.rate).mean - evaluate.summarize(base, rec.rate).mean
 
 
+def _live(tr, rec):
+    """``tr`` fed with ``rec`` in blocks of 100 samples, its live events after each: the
+    events and the lines they said."""
+    from magfree.app.live_events import Events
+
+    said: list[str] = []
+    events = Events(tr, said.append)
+    for a in range(0, len(rec.t), 100):
+        sl = slice(a, a + 100)
+        tr.update_batch(rec.gyr1[sl], rec.acc1[sl], rec.gyr2[sl], rec.acc2[sl])
+        events.sample((a + 99) / rec.rate, False, rec.rate)
+    return events, said
+
+
 @pytest.fixture(scope="module")
 def minute():
     return simulate_hinge(duration=60.0, rate=100.0, seed=3)
@@ -110,7 +124,6 @@ def test_a_declared_soft_mount_turns_the_warning_into_a_note():
     # foam or skin: the sensors sit turned on the segments (DIODEM foam 7–10°), a user who
     # declared it is told so in the reason, summary, batch cell and live events, not warned
     from magfree.app.batch_summary import _refined_words
-    from magfree.app.live_events import Events
 
     rec = simulate_hinge(duration=60.0, rate=100.0, seed=5)  # identified online at ~34 s
     g1, g2 = tilted(rec.axis1, 12.0, 15), tilted(rec.axis2, 12.0, 25)
@@ -131,12 +144,7 @@ def test_a_declared_soft_mount_turns_the_warning_into_a_note():
         with pytest.warns(magfree.MagfreeWarning, match="check the axes"):
             magfree.track(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, rec.rate, g1, g2, causal)
     tr = magfree.HingeTracker(rec.rate, g1, g2, soft)
-    said: list[str] = []
-    events = Events(tr, said.append)
-    for a in range(0, len(rec.t), 100):
-        sl = slice(a, a + 100)
-        tr.update_batch(rec.gyr1[sl], rec.acc1[sl], rec.gyr2[sl], rec.acc2[sl])
-        events.sample((a + 99) / rec.rate, False, rec.rate)
+    _, said = _live(tr, rec)
     turned = [s for s in said if "turned on the segments" in s]
     assert len(turned) == 1 and tr.axes_refinement.turned, said
 
@@ -284,17 +292,10 @@ def test_the_live_events_say_a_contradiction_after_a_turned_note():
     # and must be said too (it was silent: only the first refined/contradicted/turned was)
     from dataclasses import replace
 
-    from magfree.app.live_events import Events
-
     rec = simulate_hinge(duration=60.0, rate=100.0, seed=5)
     g1, g2 = tilted(rec.axis1, 12.0, 15), tilted(rec.axis2, 12.0, 25)
     tr = magfree.HingeTracker(rec.rate, g1, g2, magfree.Settings(mount="soft"))
-    said: list[str] = []
-    events = Events(tr, said.append)
-    for a in range(0, len(rec.t), 100):
-        sl = slice(a, a + 100)
-        tr.update_batch(rec.gyr1[sl], rec.acc1[sl], rec.gyr2[sl], rec.acc2[sl])
-        events.sample((a + 99) / rec.rate, False, rec.rate)
+    events, said = _live(tr, rec)
     assert tr.axes_refinement.turned and len(said) >= 1
     n = len(said)
     worse = "the motion shows hinge axes 25° from the given ones: check the axes"
