@@ -117,5 +117,5 @@ def convention_note(
     )
     return (
         f"the middle segment's truth is {far:.1f}° (mean) from the joint model R(axis1, angle1 "
-        f"of the truth), the real middle segments measured 1–4°: {why}"
+        f"of the truth; DIODEM's real middle segments: 1–4°): {why}"
     )
