@@ -147,12 +147,12 @@ def test_batch_scores_truth_middle_csv_beside_the_truth(chain, tmp_path, capsys)
 
     rec, a, b, truth, middle = chain
     data = tmp_path / "data"
-    for name in ("one", "two"):
+    for name in ("one", "two", "three"):
         folder = data / name
         folder.mkdir(parents=True)
-        for f in (a, b, truth):
+        for f in (a, b, truth) if name != "three" else (a, b):
             shutil.copy(f, folder / f.name)
-        if name == "one":  # only the first has its middle segment's truth
+        if name != "two":  # the second has no middle segment's truth, the third no truth
             shutil.copy(middle, folder / "truth_middle.csv")
     out = tmp_path / "results"
     args = ["batch", data, *axis_args(rec), "--dof", "2", "--out-dir", out, "--jobs", "1"]
@@ -164,7 +164,10 @@ def test_batch_scores_truth_middle_csv_beside_the_truth(chain, tmp_path, capsys)
         r["recording"]: r
         for r in (dict(zip(lines[0].split(","), ln.split(","), strict=True)) for ln in lines[1:])
     }
-    assert set(rows) == {"one", "two"}
+    assert set(rows) == {"one", "two", "three"}
+    # a middle truth without the truth of q_S1_S2 is said, not silently left out
+    assert "[three]" in err and "not scored without the truth of q_S1_S2" in err, err
+    assert rows["three"]["middle_error_mean_deg"] == "" and rows["three"]["status"] == "ok"
     want = middle_errors(_library(rec), rec.quat_rel, rec.quat_middle).summaries(rec.rate)
     assert float(rows["one"]["middle_error_mean_deg"]) == pytest.approx(want[0].mean, abs=2e-3)
     assert float(rows["one"]["middle_model_mean_deg"]) < 1e-3

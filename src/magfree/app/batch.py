@@ -140,9 +140,12 @@ def _pair_folder(folder: Path) -> Found | None:
     a, b = folder / "imu1.csv", folder / "imu2.csv"
     if a.is_file() and b.is_file():
         truth, middle = folder / "truth.csv", folder / "truth_middle.csv"
-        if not truth.is_file():
-            return Found(folder.resolve().name, (a, b), None)
-        return Found(folder.resolve().name, (a, b), truth, middle if middle.is_file() else None)
+        return Found(
+            folder.resolve().name,
+            (a, b),
+            truth if truth.is_file() else None,
+            middle if middle.is_file() else None,  # without a truth: warned about, not scored
+        )
     return None
 
 

@@ -318,6 +318,13 @@ def run(job: Job) -> Outcome:
     """
     with _noted() as notes:  # the readers' warnings: shown as they come, and kept
         aligned = load(job.spec)
+        if job.truth_middle is not None and job.truth is None:  # batch: truth_middle.csv alone
+            warnings.warn(
+                f"{job.truth_middle}: the middle segment's truth is not scored without the "
+                "truth of q_S1_S2 (truth.csv beside it): its clock and angle1 come from there",
+                MagfreeWarning,
+                stacklevel=2,
+            )
         synced = (
             load_synced_truth(job.truth, job.spec, aligned, job.sync)
             if job.truth is not None
