@@ -9,6 +9,7 @@ heading-oracle floors and scores each against the truth (Table-1-style rows,
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import replace
 
@@ -18,6 +19,7 @@ from numpy.typing import NDArray
 from ..evaluation import evaluate
 from ..evaluation.middle import middle_errors
 from ..evaluation.sync import SyncedTruth
+from ..inputs.quality import MagfreeWarning
 from ..io.results import axes_refinement_metadata, settings_changed
 from ..io.timebase import Aligned
 from ..settings import Settings
@@ -63,7 +65,7 @@ def compare(
     ``"joint model"`` (``R(axis1, α_truth)``, the model's own limit;
     :mod:`magfree.evaluation.middle`).
     """
-    from .runner import _track  # runner re-exports this module: imported when used
+    from .runner import _track, warn_middle_convention  # runner re-exports this module
 
     rows: list[evaluate.Row] = []
 
@@ -75,18 +77,25 @@ def compare(
     if not finite.any():
         raise ValueError(f"{name}: the truth has no sample with a value on this time base")
     declared = (settings or Settings()).mount
-    # for the other mount too, KC is tracked as "soft": the result then has both quat_rel and
-    # the tracker's own projection (causal: per sample, with the axes in use at that sample,
-    # which a projection made afterwards with the last online axes is not)
-    kc_settings = settings if other is None else replace(settings or Settings(), mount="soft")
-    kc = _track(aligned, axis1, axis2, settings=kc_settings, dof=dof)
+    # KC tracked under the declared mount: its rows, refinement notes and warnings are those
+    # of `track --mount <declared>` (the mount decides whether far-off axes are "check the
+    # axes" or sensors turned on soft tissue)
+    kc = _track(aligned, axis1, axis2, settings=settings, dof=dof)
     add("floor", evaluate.oracle_quat_rel(kc.quat1, kc.quat2, truth))
     add("KC", _under(kc, declared))
-    kcc = _track(aligned, axis1, axis2, causal=True, settings=kc_settings, dof=dof)
+    kcc = _track(aligned, axis1, axis2, causal=True, settings=settings, dof=dof)
     add("KC causal", _under(kcc, declared))
     if other is not None:  # the other mount's relative orientation of the same tracking
         alt = "soft" if declared == "rigid" else "rigid"
-        for method, r in (("KC", kc), ("KC causal", kcc)):
+        kcc_alt = kcc
+        if alt == "soft":  # causal: the tracker projects each sample with the axes in use
+            # then, which a projection made afterwards with the last online axes is not
+            soft = replace(settings or Settings(), mount="soft")
+            with warnings.catch_warnings():  # said by the declared mount's run above
+                warnings.simplefilter("ignore", MagfreeWarning)
+                kcc_alt = _track(aligned, axis1, axis2, causal=True, settings=soft, dof=dof)
+        # offline, one set of axes throughout: the result's own projection is the soft one
+        for method, r in (("KC", kc), ("KC causal", kcc_alt)):
             add(other_method(method, declared), _under(r, alt), other)
     if refinements is not None:
         for method, result in (("KC", kc), ("KC causal", kcc)):
@@ -104,6 +113,7 @@ def compare(
         # the truth's own α about the offline result's first axis (refined, if it was)
         model = evaluate.summarize(errors["KC"].model, aligned.rate)
         middle_rows.append(evaluate.Row(name, "joint model", model))
+        warn_middle_convention(kc, truth, truth_middle)
     first = int(np.argmax(finite))
     part = Aligned(
         t=aligned.t[first:],
@@ -204,6 +214,16 @@ def _floor_of(method: str) -> str:
     return "floor causal" if method.startswith("KC causal") else "floor"
 
 
+def _middle_excess(middle_rows: Sequence[evaluate.Row]) -> list[float]:
+    """Each middle-frame row's mean minus its recording's ``joint model`` row's; NaN for that
+    row itself."""
+    model = {r.recording: r.summary.mean for r in middle_rows if r.method == "joint model"}
+    return [
+        np.nan if r.method == "joint model" else r.summary.mean - model[r.recording]
+        for r in middle_rows
+    ]
+
+
 def rows_csv(
     rows: list[evaluate.Row], middle_rows: Sequence[evaluate.Row] = (), mount: str = "rigid"
 ) -> str:
@@ -215,13 +235,9 @@ def rows_csv(
     CSV read on its own says what it measured.
     """
     lines = ["recording,method,mean_deg,max_deg,samples,excess_deg,mount"]
-    model = {r.recording: r.summary.mean for r in middle_rows if r.method == "joint model"}
     middle = [
-        (
-            evaluate.Row(r.recording, "middle " + r.method, r.summary),
-            np.nan if r.method == "joint model" else r.summary.mean - model[r.recording],
-        )
-        for r in middle_rows
+        (evaluate.Row(r.recording, "middle " + r.method, r.summary), excess)
+        for r, excess in zip(middle_rows, _middle_excess(middle_rows), strict=True)
     ]
     for r, excess in [*zip(rows, _excess(rows), strict=True), *middle]:
         name = '"' + r.recording.replace('"', "'") + '"' if "," in r.recording else r.recording
@@ -295,10 +311,9 @@ def rows_json(
             row(r, r.summary.mean - by[(r.recording, _floor_of(r.method))]) for r in other
         ]
     if middle_rows:
-        model = {r.recording: r.summary.mean for r in middle_rows if r.method == "joint model"}
         doc["middle_rows"] = [
-            row(r, np.nan if r.method == "joint model" else r.summary.mean - model[r.recording])
-            for r in middle_rows
+            row(r, excess)
+            for r, excess in zip(middle_rows, _middle_excess(middle_rows), strict=True)
         ]
     if refinements:
         doc["axes_refinement"] = {m: axes_refinement_metadata(r) for m, r in refinements.items()}

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from ..evaluation.middle import convention_note
 from ..evaluation.sync import SyncedTruth
 from ..inputs.pairing import SENSOR_NAMES
 from ..inputs.quality import MagfreeWarning
@@ -247,6 +248,16 @@ def _warn_wraps(t: FloatArray, angle: FloatArray) -> None:
         )
 
 
+def warn_middle_convention(
+    result: TrackResult, truth: FloatArray, truth_middle: FloatArray
+) -> None:
+    """Warn when the middle segment's truth is far from the joint model
+    (:func:`magfree.evaluation.middle.convention_note`): its figures would be garbage."""
+    note = convention_note(result, truth, truth_middle)
+    if note:
+        warnings.warn(note, MagfreeWarning, stacklevel=3)
+
+
 def _track(aligned: Aligned, axis1, axis2, **kwargs) -> TrackResult:
     if not aligned.check_units:  # --no-unit-check: the library's judgement is left out too
         kwargs["settings"] = replace(kwargs.get("settings") or Settings(), check_units=False)
@@ -319,6 +330,13 @@ def run(job: Job) -> Outcome:
     """
     with _noted() as notes:  # the readers' warnings: shown as they come, and kept
         aligned = load(job.spec)
+        if job.truth_middle is not None and job.truth is None:  # batch: truth_middle.csv alone
+            warnings.warn(
+                f"{job.truth_middle}: the middle segment's truth is not scored without the "
+                "truth of q_S1_S2 (truth.csv beside it): its clock and angle1 come from there",
+                MagfreeWarning,
+                stacklevel=2,
+            )
         synced = (
             load_synced_truth(job.truth, job.spec, aligned, job.sync)
             if job.truth is not None
@@ -338,6 +356,8 @@ def run(job: Job) -> Outcome:
         result, zero = _apply_zero(job, aligned, result)
     with _noted() as late:  # in the output's metadata too
         _warn_wraps(aligned.t, result.joint_angle)
+        if truth is not None and truth_middle is not None and result.dof == 2:
+            warn_middle_convention(result, truth, truth_middle)
     notes = [*notes, *late]
     metadata = output_metadata(
         result,
