@@ -87,11 +87,20 @@ def _copy(t1, t2):
     t2[:, 1:] = t1[:, 1:]
 
 
+def _other_session(t1, t2):  # imu2.csv from another recording of the same kind
+    t2[:, 1:] = imu_table(recording(seed=9), 2)[:, 1:]
+
+
 REFUSED = [
     Case("sensor 2's x and y swapped", _swap_xy, ("imu2.csv", "left-handed frame")),
     Case("imu2 2 s late", _late(2.0), ("imu2.csv runs 2.00 s late against", "not synchronised")),
     Case("imu1 1 s late", _late(-1.0), ("imu1.csv runs 1.0", "s late against", "imu2.csv")),
     Case("the same data twice", _copy, ("imu1.csv and", "imu2.csv hold the same data")),
+    Case(
+        "imu2 from another session",
+        _other_session,
+        ("imu1.csv and", "imu2.csv do not move like the two sides of a hinge", "any other axes"),
+    ),
     Case(
         "a gyroscope of zeros",
         lambda t1, t2: t2[:, GYR].fill(0.0),
@@ -156,6 +165,25 @@ REFUSED = [
         "a time stamp of 1e300",
         lambda t1, t2: t1.__setitem__((400, 0), 1e300),
         ("imu1.csv", "goes backwards at line 403"),
+    ),
+    Case(  # the data sampled at 50 Hz, the time columns saying 25 Hz (issue 13's "rate ×2")
+        "time columns at half the rate",
+        _time(2.0),
+        (
+            "imu1.csv and",
+            "imu2.csv: the gyroscope, integrated at the rate given (25 Hz)",
+            "is the time column / the rate right?",
+        ),
+    ),
+    Case(  # one file's time column at half the rate: resampled, then its sensor contradicts it
+        "imu2's time column at half the rate",
+        lambda t1, t2: t2[:, 0].__imul__(2.0),
+        ("imu2.csv: the gyroscope, integrated at the rate given", "is the time column"),
+    ),
+    Case(
+        "time columns at twice the rate",
+        _time(0.5),
+        ("at the rate given (100 Hz), turns gravity by 0.5", "is the time column / the rate"),
     ),
     Case("time in ms, no flag", _time(1000.0), ("0.05 Hz", "add --time-unit ms")),
     Case("time in ns, no flag", _time(1e9), ("add --time-unit ns",)),

@@ -95,6 +95,8 @@ def test_truth_middle_without_truth_or_for_a_hinge_is_a_one_line_error(chain, ca
     ev = ["evaluate", a, b, *axis_args(rec), "--truth", truth, "--dof", "2", "--sync", "off"]
     code, _, err = run_cli([*ev, "--truth-middle", "seg3"], capsys)  # a name, but a CSV truth
     assert_one_line_error(code, err, "--truth-middle: seg3: no such file", "DIODEM")
+    code, _, err = run_cli([*ev, "--truth-middle", a], capsys)  # a CSV, but not a truth
+    assert_one_line_error(code, err, "--truth-middle: ", "no truth column q_w", "middle segment")
 
 
 def test_evaluate_diodem_middle_segment_from_the_omc_file(capsys):
@@ -114,17 +116,43 @@ def test_evaluate_diodem_middle_segment_from_the_omc_file(capsys):
     assert_one_line_error(code, err, "one of the sensors' segments")
 
 
+def test_evaluate_diodem_middle_segment_from_a_csv(tmp_path, capsys):
+    # a CSV of q_S1_mid beside a DIODEM omc.csv truth (README: "its name ... or a CSV"): it was
+    # taken for a segment name ("no .../mid.csv_quat_w..z columns"); the same figures as seg4
+    from magfree import quat
+    from magfree.io.truth import read_truth_diodem_file
+
+    root = require_diodem()
+    imu, omc = root / "imu_rigid.csv", root / "omc.csv"
+    mid = read_truth_diodem_file(omc, ("seg3", "seg4"))
+    q = quat.multiply(quat.conj(mid.segments[0]), mid.segments[1])
+    path = write_table(
+        tmp_path / "mid.csv",
+        ["t", "q_w", "q_x", "q_y", "q_z"],
+        np.column_stack((mid.t, q)),
+        [6, 9, 9, 9, 9],
+    )
+    args = ["evaluate", imu, "--format", "diodem", "--segments", "seg3,seg5", "--dof", "2"]
+    args += ["--axis1", "0,1,0", "--axis2", "0,0,1", "--truth", omc]
+    tables = []
+    for middle in ("seg4", path):
+        code, stdout, err = run_cli([*args, "--truth-middle", middle], capsys)
+        assert code == 0, err
+        tables.append(stdout[stdout.index("joint model") :].splitlines()[1])
+    assert tables[0] == tables[1]
+
+
 def test_batch_scores_truth_middle_csv_beside_the_truth(chain, tmp_path, capsys):
     import shutil
 
     rec, a, b, truth, middle = chain
     data = tmp_path / "data"
-    for name in ("one", "two"):
+    for name in ("one", "two", "three"):
         folder = data / name
         folder.mkdir(parents=True)
-        for f in (a, b, truth):
+        for f in (a, b, truth) if name != "three" else (a, b):
             shutil.copy(f, folder / f.name)
-        if name == "one":  # only the first has its middle segment's truth
+        if name != "two":  # the second has no middle segment's truth, the third no truth
             shutil.copy(middle, folder / "truth_middle.csv")
     out = tmp_path / "results"
     args = ["batch", data, *axis_args(rec), "--dof", "2", "--out-dir", out, "--jobs", "1"]
@@ -136,9 +164,31 @@ def test_batch_scores_truth_middle_csv_beside_the_truth(chain, tmp_path, capsys)
         r["recording"]: r
         for r in (dict(zip(lines[0].split(","), ln.split(","), strict=True)) for ln in lines[1:])
     }
-    assert set(rows) == {"one", "two"}
+    assert set(rows) == {"one", "two", "three"}
+    # a middle truth without the truth of q_S1_S2 is said, not silently left out
+    assert "[three]" in err and "not scored without the truth of q_S1_S2" in err, err
+    assert rows["three"]["middle_error_mean_deg"] == "" and rows["three"]["status"] == "ok"
     want = middle_errors(_library(rec), rec.quat_rel, rec.quat_middle).summaries(rec.rate)
     assert float(rows["one"]["middle_error_mean_deg"]) == pytest.approx(want[0].mean, abs=2e-3)
     assert float(rows["one"]["middle_model_mean_deg"]) < 1e-3
     assert rows["two"]["middle_error_mean_deg"] == ""  # no middle truth: no figure
     assert rows["two"]["error_mean_deg"] != ""
+
+
+def test_a_middle_truth_in_another_convention_is_warned_about(chain, tmp_path, capsys):
+    # q_mid_S1 given for q_S1_mid: every middle figure is garbage (~2|α|), exit 0 and no word
+    # before; now a warning names the likely cause (evaluate and track alike)
+    rec, a, b, truth, middle = chain
+    q = rec.quat_middle * np.array([1.0, -1.0, -1.0, -1.0])
+    names = ["t", "q_w", "q_x", "q_y", "q_z"]
+    inverted = write_table(
+        tmp_path / "inverted.csv", names, np.column_stack((rec.t, q)), [6, 9, 9, 9, 9]
+    )
+    ev = ["evaluate", a, b, *axis_args(rec), "--truth", truth, "--dof", "2", "--sync", "off"]
+    tr = ["track", a, b, *axis_args(rec), "--truth", truth, "--dof", "2", "--sync", "off"]
+    for args in (ev, [*tr, "-o", tmp_path / "out.csv"]):
+        code, _, err = run_cli([*args, "--truth-middle", inverted], capsys)
+        assert code == 0, err
+        assert err.count("is it q_mid_S1 rather than q_S1_mid?") == 1, err
+        code, _, err = run_cli([*args, "--truth-middle", middle], capsys)
+        assert code == 0 and "the middle segment's truth is" not in err, err

@@ -40,6 +40,9 @@ causal, ``HingeTracker`` on its first seconds, and every command through them):
   function of one sensor's gyroscope and its axis alone is the same on both sides whatever
   ``α̇``, ``β̇`` and the angle between the axes; the lag is not checked there.
 
+- **Not one hinge at all** (:mod:`magfree.inputs.hinge_match`, hinge axes given): no lag fits
+  and the vectors ``ω_k × j_k``, averaged over 0.5 s before their norms, do not agree (files
+  never recorded together, sensors not on the two segments): refused.
 - **Files in the other order than the axes** (:func:`swapped_axes`): the same scalar at zero
   lag, with the axes swapped between the sensors, plainly fits (``D ≤ 0.25`` and at most half
   of the given assignment's ``D ≥ 0.3``): refused. Where both axes are the same vector in their
@@ -69,6 +72,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import uniform_filter1d
+
+from .hinge_match import hinge_match, hinge_message
 
 FloatArray = NDArray[np.float64]
 
@@ -166,16 +171,19 @@ def _smooth(s: FloatArray, width: int) -> tuple[FloatArray, FloatArray]:
     return (x - mean) * m, m
 
 
-def estimate_lag(
+def lag_curve(
     gyr1: FloatArray,
     gyr2: FloatArray,
     axis1: FloatArray,
     axis2: FloatArray,
     rate: float,
-) -> LagEstimate | None:
-    """The lag between two gyroscopes ``(N, 3)`` (rad/s) of a hinge with unit axes ``axis1``
-    (S1), ``axis2`` (S2) at ``rate`` Hz, from ``‖ω1 × j1‖ = ‖ω2 × j2‖`` (module docstring);
-    None when the recording is too short (under 3 s) or one of the scalars does not vary.
+    max_lag: float = LAG_MAX,
+) -> tuple[FloatArray, float] | None:
+    """The mismatch ``D(τ)`` of ``‖ω1 × j1‖ = ‖ω2 × j2‖`` (module docstring) for every lag
+    ``τ = k / r``, ``k = −K … K`` (``K`` samples: ``min(max_lag s, N/3)``), and the rate ``r``
+    (Hz) of the lags: ``(D (2K + 1,), r)``, ``D[K]`` at zero lag; None when the recording is
+    too short (under 3 s) or one of the scalars does not vary. Gyroscopes ``(N, 3)``, rad/s;
+    unit axes ``(3,)``.
     """
     width = max(1, round(LAG_SMOOTH * rate))
     x, mx = _smooth(_perp_norm(gyr1, axis1), width)
@@ -184,7 +192,7 @@ def estimate_lag(
     x, mx, y, my = x[::step], mx[::step], y[::step], my[::step]
     r = rate / step
     n = len(x)
-    maxlag = int(min(LAG_MAX * r, n // 3))
+    maxlag = int(min(max_lag * r, n // 3))
     if n < 3 * r or maxlag < 1 or not (x.any() and y.any()):
         return None
     size = 1 << math.ceil(math.log2(2 * n))
@@ -200,6 +208,27 @@ def estimate_lag(
     # Σ s1² + Σ s2² over each lag's overlap
     energy = lags(np.conj(f["xx"]) * f["my"] + np.conj(f["mx"]) * f["yy"])
     d = np.where(energy > 0, (energy - 2.0 * sxy) / np.where(energy > 0, energy, 1.0), 1.0)
+    return d, r
+
+
+def estimate_lag(
+    gyr1: FloatArray,
+    gyr2: FloatArray,
+    axis1: FloatArray,
+    axis2: FloatArray,
+    rate: float,
+) -> LagEstimate | None:
+    """The lag between two gyroscopes ``(N, 3)`` (rad/s) of a hinge with unit axes ``axis1``
+    (S1), ``axis2`` (S2) at ``rate`` Hz, from ``‖ω1 × j1‖ = ‖ω2 × j2‖`` (module docstring);
+    None when the recording is too short (under 3 s) or one of the scalars does not vary.
+    """
+    curve = lag_curve(gyr1, gyr2, axis1, axis2, rate)
+    return None if curve is None else lag_of_curve(*curve)
+
+
+def lag_of_curve(d: FloatArray, r: float) -> LagEstimate:
+    """The lag at which the mismatch ``d`` of :func:`lag_curve` (lags at ``r`` Hz) is least."""
+    maxlag = len(d) // 2
     k = int(np.argmin(d))
     shift = float(k - maxlag)
     if 0 < k < len(d) - 1:  # parabola through the minimum and its neighbours: sub-sample lag
@@ -358,7 +387,8 @@ def check_pair(
     names: tuple[str, str] = SENSOR_NAMES,
 ) -> None:
     """Refuse a pair of sensors that hold the same data, or (hinge axes given, ``dof=1``)
-    whose files are out of sync or whose given axes' signs do not pair. Arrays ``(N, 3)`` in
+    whose files are out of sync, that do not move like the two sides of the hinge at all
+    (:mod:`magfree.inputs.hinge_match`) or whose given axes' signs do not pair. Arrays ``(N, 3)`` in
     rad/s and m/s², NaN for dropouts.
 
     Raises
@@ -380,6 +410,9 @@ def check_pair(
     swapped = swapped_axes(gyr1, gyr2, axis1, axis2, rate)
     if swapped is not None:
         raise ValueError(swap_message(swapped, names))
+    match = hinge_match(gyr1, gyr2, axis1, axis2, rate)  # no lag fits: not one hinge at all?
+    if match is not None and match.not_a_hinge:
+        raise ValueError(hinge_message(match, names))
     r = sign_agreement(gyr1, acc1, gyr2, acc2, axis1, axis2, rate)
     if r <= SIGN_REFUSE:
         raise ValueError(sign_message(r))
