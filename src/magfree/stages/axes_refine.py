@@ -45,6 +45,7 @@ from .. import quat
 from ._steps import Stepwise
 from ._threads import one_blas_thread
 from .axes_estimator import HingeAxisEstimator
+from .axes_moments import MomentProblem
 from .axes_problem import _Problem
 from .axes_sign import angle_deg
 from .axes_solve import _axis_std
@@ -282,14 +283,16 @@ class RefineSteps(Stepwise[AxesRefinement]):
                 )
             )
         self._prob = _Problem(self._chunks, self._rate_d)
-        self._fit = self._prob.refine(g1, g2, s.max_iterations)
+        # the fits from the chunks' moments: a step costs O(chunks), not a pass over the samples
+        self._mom = MomentProblem.of(self._prob)
+        self._fit = self._mom.refine(g1, g2, s.max_iterations)
         return self.call(self._fit, self._whole)
 
     def _whole(self, fit: tuple[FloatArray, FloatArray, float]) -> bool:
         self._j1, self._j2, _ = fit
         lin = self._fit.final_lin  # the fit's own at its result, if it made one there
         if lin is None:
-            lin = self._prob.linearize(self._j1, self._j2)
+            lin = self._mom.linearize(self._j1, self._j2)
         self._formal = _axis_std(lin, self._prob, self._s)[0]
         self._motion = self._prob.joint_motion_deg(lin)
         # the quarters, each refined from the whole recording's axes; not needed when the
@@ -305,7 +308,7 @@ class RefineSteps(Stepwise[AxesRefinement]):
         if not self._parts:
             return self._verdict()
         part = self._parts.pop(0)
-        sub = self._prob.subset(self._chunks, part)
+        sub = self._mom.subset(part)
         return self.call(sub.refine(self._j1, self._j2, self._s.max_iterations), self._part)
 
     def _part(self, fit: tuple[FloatArray, FloatArray, float]) -> bool:
