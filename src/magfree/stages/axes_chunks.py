@@ -19,6 +19,7 @@ IntArray = NDArray[np.int64]
 _NCOL = 20  # q1(4) q2(4) gyr1 acc1 gyr2 acc2 (3 each)
 _RAW_BUFFER = 64  # raw samples update() buffers before passing them on (rounded to blocks)
 _NAN4 = np.full(4, np.nan)
+_FEW = 10  # decimation blocks shorter than this are averaged in a loop over the block
 _Q1, _Q2 = slice(0, 4), slice(4, 8)
 _G1, _A1, _G2, _A2 = slice(8, 11), slice(11, 14), slice(14, 17), slice(17, 20)
 
@@ -35,11 +36,19 @@ class _Chunk:
     @classmethod
     def make(cls, data: FloatArray, index: IntArray, seq: int) -> _Chunk:
         data = data.copy()
-        # tilt variation: 1 − |mean vertical| in each sensor frame (0 when the tilt is constant)
-        score = 0.0
-        for q in (data[:, _Q1], data[:, _Q2]):
-            score += 1.0 - float(np.linalg.norm(_vertical(q).mean(axis=0)))
-        return cls(data, index.copy(), seq, score)
+        return cls(data, index.copy(), seq, chunk_scores(data[None])[0])
+
+
+def chunk_scores(blocks: FloatArray) -> list[float]:
+    """The tilt variation of chunks ``(K, L, 20)``: 1 − |mean vertical| in each sensor frame,
+    summed over the two (0 when the tilt is constant)."""
+    means = [_vertical(blocks[:, :, q]).mean(axis=1) for q in (_Q1, _Q2)]
+    return [
+        0.0
+        + (1.0 - float(np.linalg.norm(means[0][k])))
+        + (1.0 - float(np.linalg.norm(means[1][k])))
+        for k in range(len(blocks))
+    ]
 
 
 def _decimate(rows: FloatArray, d: int) -> FloatArray:
@@ -48,9 +57,24 @@ def _decimate(rows: FloatArray, d: int) -> FloatArray:
         return rows.copy()
     m = len(rows) // d
     blocks = rows[: m * d].reshape(m, d, _NCOL)
-    out = blocks.mean(axis=1)
-    for sl in (_Q1, _Q2):
-        out[:, sl] = quat.mean_blocks(rows[: m * d, sl], d)
+    if d >= _FEW:
+        out = blocks.mean(axis=1)
+        for sl in (_Q1, _Q2):
+            out[:, sl] = quat.mean_blocks(rows[: m * d, sl], d)
+        return out
+    # a few samples a block: the same sums and products as above, in the same order, summed
+    # over the block in a loop (numpy's reductions over a short axis cost more)
+    out = blocks[:, 0] + blocks[:, 1]
+    for i in range(2, d):
+        out += blocks[:, i]
+    out /= d
+    q = blocks[:, :, :8].reshape(m, d, 2, 4)  # q1, q2 of each sample
+    first = q[:, 0]
+    s = first.copy()
+    for i in range(1, d):  # each into the hemisphere of the block's first (quat.mean_blocks)
+        qi = q[:, i]
+        s += np.where(((qi * first).sum(axis=-1) < 0.0)[..., None], -qi, qi)
+    out[:, :8] = (s / np.sqrt((s * s).sum(axis=-1, keepdims=True))).reshape(m, 8)
     return out
 
 

@@ -29,6 +29,7 @@ from .axes_chunks import (
     _RAW_BUFFER,
     _Chunk,
     _decimate,
+    chunk_scores,
 )
 from .axes_result import HingeAxes
 from .axes_solve import _Solve
@@ -97,6 +98,7 @@ class HingeAxisEstimator:
         self._n_used = 0  # decimated samples appended to chunks
         self._chunk_seq = 0
         self._store: list[_Chunk] = []
+        self._scores: list[float] = []  # the stored chunks' scores
         self._cached: HingeAxes | None = None
 
     # -- input ---------------------------------------------------------------------------------
@@ -390,6 +392,12 @@ class HingeAxisEstimator:
         """Append valid decimated samples to the chunk being filled; store full chunks."""
         self._n_used += len(dec)
         while len(dec):
+            whole = len(dec) // self._chunk_len
+            if self._n_chunk == 0 and whole > 1:  # whole chunks at once (offline, long calls)
+                cut = whole * self._chunk_len
+                self._whole_chunks(dec[:cut], index[:cut])
+                dec, index = dec[cut:], index[cut:]
+                continue
             take = min(self._chunk_len - self._n_chunk, len(dec))
             self._chunk[self._n_chunk : self._n_chunk + take] = dec[:take]
             self._chunk_index[self._n_chunk : self._n_chunk + take] = index[:take]
@@ -397,6 +405,19 @@ class HingeAxisEstimator:
             dec, index = dec[take:], index[take:]
             if self._n_chunk == self._chunk_len:
                 self._end_chunk()
+
+    def _whole_chunks(self, dec: FloatArray, index: IntArray) -> None:
+        """Store ``len(dec) / chunk length`` whole chunks of consecutive valid samples, as
+        :meth:`_end_chunk` would one by one: their scores at once, only the chunks the store
+        keeps copied."""
+        L = self._chunk_len
+        blocks = dec.reshape(-1, L, _NCOL)
+        scores = chunk_scores(blocks)
+        for k, score in enumerate(scores):
+            if len(self._store) < self.settings.max_chunks or score > min(self._scores):
+                rows = slice(k * L, (k + 1) * L)
+                self._keep(_Chunk(blocks[k].copy(), index[rows].copy(), self._chunk_seq, score))
+            self._chunk_seq += 1
 
     def _end_chunk(self) -> None:
         """Close the chunk being filled: kept if long enough (see ``min_partial_chunk``)."""
@@ -410,10 +431,13 @@ class HingeAxisEstimator:
         """Store a completed chunk, replacing the least-excited one when the store is full."""
         if len(self._store) < self.settings.max_chunks:
             self._store.append(chunk)
+            self._scores.append(chunk.score)
             return
-        worst = min(range(len(self._store)), key=lambda i: self._store[i].score)
-        if chunk.score > self._store[worst].score:
+        least = min(self._scores)  # the first chunk of the least score is replaced
+        if chunk.score > least:
+            worst = self._scores.index(least)
             self._store[worst] = chunk
+            self._scores[worst] = chunk.score
 
     def _tail_chunk(self) -> _Chunk | None:
         """The chunk being filled as a chunk, if it holds enough samples, else None."""

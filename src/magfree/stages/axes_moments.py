@@ -120,10 +120,11 @@ class MomentProblem:
         Hud = np.concatenate((-(Gdj2 @ B1), (m["N2"] @ j2) @ B2), axis=1)  # (W, 4)
         Hdd = (m["Q2"] @ j2) @ j2 + 1e-9
         gd = -(Gdj2 @ j1)
-        H12 = -(B1.T @ G.sum(axis=0) @ B2)
-        H11 = B1.T @ m["T1"].sum(axis=0) @ B1
-        H22 = B2.T @ m["T2"].sum(axis=0) @ B2
-        Huu = np.block([[H11, H12], [H12.T, H22]])
+        Huu = np.empty((4, 4))
+        Huu[:2, :2] = B1.T @ m["T1"].sum(axis=0) @ B1
+        Huu[2:, 2:] = B2.T @ m["T2"].sum(axis=0) @ B2
+        Huu[:2, 2:] = -(B1.T @ G.sum(axis=0) @ B2)
+        Huu[2:, :2] = Huu[:2, 2:].T
         S = Huu - (Hud / Hdd[:, None]).T @ Hud
         chunk_grad = per_u - Hud * (gd / Hdd)[:, None]
         # the residual summed over each 1-s sub-block: S1 j1 − R_z(δ_c) S2 j2
