@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from magfree.sim.simulate import simulate_hinge
+from magfree.stages import axes_moments
 from magfree.stages.axes import HingeAxisEstimator
-from magfree.stages.axes_moments import MomentProblem
 from magfree.stages.axes_problem import _Problem
 
 FIELDS = ("slow_residual", "costs", "delta", "S", "grad", "chunk_grad", "delta_sens", "B1", "B2")
@@ -18,12 +18,13 @@ def problem():
     est.update_batch(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)
     chunks = est.kept_chunks()
     prob = _Problem(chunks, est.decimated_rate)
+    _, mom = axes_moments.problems(chunks, est.decimated_rate)
     rng = np.random.default_rng(1)
     axes = []
     for j in (rec.axis1, rec.axis2):  # a few degrees off the hinge: a nonzero gradient
         v = np.asarray(j, float) + 0.05 * rng.standard_normal(3)
         axes.append(v / np.linalg.norm(v))
-    return chunks, prob, MomentProblem.of(prob), axes
+    return chunks, prob, mom, axes
 
 
 def _close(a, b):
@@ -53,3 +54,16 @@ def test_refinement_reaches_the_same_axes(problem):
     b.run()
     np.testing.assert_allclose(a.result[0], b.result[0], atol=1e-9)
     np.testing.assert_allclose(a.result[1], b.result[1], atol=1e-9)
+
+
+def test_cached_parts_give_the_same_problem(problem):
+    chunks, _, mom, (j1, j2) = problem
+    cache = {}
+    axes_moments.problems(chunks[:-3], 50.0, cache)  # an earlier check: fewer chunks
+    assert len(cache) == len(chunks) - 3
+    prob, again = axes_moments.problems(chunks, 50.0, cache)
+    assert len(cache) == len(chunks)
+    a, b = mom.linearize(j1, j2), again.linearize(j1, j2)
+    for f in FIELDS:
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
+    assert prob.m == sum(len(c.data) for c in chunks)

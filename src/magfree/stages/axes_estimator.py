@@ -145,6 +145,16 @@ class HingeAxisEstimator:
         self._flush()
         self._push_raw(rows)
 
+    def update_rows(self, rows: FloatArray) -> None:
+        """Add samples of a tracker: :meth:`update_batch` with orientations, given as the rows
+        ``q1, q2, gyr1, acc1, gyr2, acc2`` ``(n, 20)`` (a row with a NaN is a dropout), without
+        its checks (the tracker checked its input; an infinite value is not caught here)."""
+        if self._with_quats(rows, rows) and len(rows):
+            self.n += len(rows)
+            self._cached = None
+            self._flush()
+            self._push_raw(rows)
+
     def update(
         self,
         gyr1: ArrayLike,

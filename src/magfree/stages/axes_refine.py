@@ -42,11 +42,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import quat
+from . import axes_moments
 from ._steps import Stepwise
 from ._threads import one_blas_thread
 from .axes_estimator import HingeAxisEstimator
-from .axes_moments import MomentProblem
-from .axes_problem import _Problem
 from .axes_sign import angle_deg
 from .axes_solve import _axis_std
 from .constraint import HingeFrames
@@ -238,10 +237,13 @@ def _parts(chunks: list) -> list[NDArray[np.intp]]:
 
 
 class RefineSteps(Stepwise[AxesRefinement]):
-    """:func:`refine_axes` in bounded steps of one pass over the chunks' samples each (the
-    online tracker advances it one step per sample, as the online axis estimate); it works on
-    the chunks kept when it is made. Parameters as :func:`refine_axes`; ``online`` marks the
-    result as the online estimate, made at ``time_s`` (s)."""
+    """:func:`refine_axes` in bounded steps (the online tracker advances it one step per
+    sample, as the online axis estimate): the first makes the problem on the chunks (one pass
+    over their samples), each later one a cost or a linearization from their moments
+    (:mod:`magfree.stages.axes_moments`); it works on the chunks kept when it is made.
+    Parameters as :func:`refine_axes`; ``online`` marks the result as the online estimate,
+    made at ``time_s`` (s); ``cache`` (a dict the caller keeps between the checks on one
+    estimator's chunks) keeps each chunk's part of the problem (``axes_moments.problems``)."""
 
     def __init__(
         self,
@@ -252,8 +254,10 @@ class RefineSteps(Stepwise[AxesRefinement]):
         max_change_deg: float,
         online: bool = False,
         time_s: float = math.nan,
+        cache: dict[tuple[int, int], axes_moments.ChunkParts] | None = None,
     ) -> None:
         super().__init__(one_blas_thread)
+        self._cache = cache
         self._g1 = np.asarray(axis1, float)
         self._g2 = np.asarray(axis2, float)
         self._chunks = estimator.kept_chunks()
@@ -282,9 +286,8 @@ class RefineSteps(Stepwise[AxesRefinement]):
                     ),
                 )
             )
-        self._prob = _Problem(self._chunks, self._rate_d)
         # the fits from the chunks' moments: a step costs O(chunks), not a pass over the samples
-        self._mom = MomentProblem.of(self._prob)
+        self._prob, self._mom = axes_moments.problems(self._chunks, self._rate_d, self._cache)
         self._fit = self._mom.refine(g1, g2, s.max_iterations)
         return self.call(self._fit, self._whole)
 

@@ -477,12 +477,9 @@ class HingeTracker:
         rest = rest1 & rest2
         finite = ~(skip1 | skip2)
         if self._estimator is not None:
-            bad = ~finite
-            self._estimator.update_batch(
-                *(np.where(bad[:, None], np.nan, x) for x in (g1, a1, g2, a2)),
-                quat1=np.where(bad[:, None], np.nan, q1),
-                quat2=np.where(bad[:, None], np.nan, q2),
-            )
+            rows = np.concatenate((q1, q2, g1, a1, g2, a2), axis=1)
+            rows[~finite] = np.nan
+            self._estimator.update_rows(rows)
         h = self._heading
         if h is None:  # axes not known yet: no output
             return online_chunks.no_output(q1, q2, rest)

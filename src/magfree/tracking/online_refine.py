@@ -29,6 +29,7 @@ from dataclasses import replace
 from typing import TYPE_CHECKING
 
 from ..stages import axes_refine
+from ..stages.axes_moments import ChunkParts
 from ..stages.axes_refine import AxesRefinement
 from . import online_notes
 from .online_axes import OnlineAxes
@@ -47,11 +48,12 @@ def start(tr: HingeTracker) -> None:
     ``tr.axes_refinement`` (none yet), ``tr._online`` (the schedule) and ``tr._estimator``."""
     tr.axes_refinement = axes_refine.given(tr.axis1, tr.axis2, "no online estimate of the axes yet")
     longer = replace(tr.settings, axis_refresh_max=REFRESH_MAX)
+    cache: dict[tuple[int, int], ChunkParts] = {}  # the chunks' parts, made once (steps)
     tr._online = OnlineAxes(
         tr.rate,
         longer,
         lambda ref, settled, provisional: take(tr, ref),  # only axis estimates are provisional
-        estimate=lambda: steps(tr),
+        estimate=lambda: steps(tr, cache),
         settled=lambda ref: judged(tr, ref),
         unsettled_max=tr.settings.axis_refresh_max,
     )
@@ -65,9 +67,12 @@ def judged(tr: HingeTracker, ref: AxesRefinement) -> bool:
     return bool(ref.motion_deg >= tr._estimator.settings.min_joint_motion_deg)
 
 
-def steps(tr: HingeTracker) -> axes_refine.RefineSteps:
+def steps(
+    tr: HingeTracker, cache: dict[tuple[int, int], ChunkParts] | None = None
+) -> axes_refine.RefineSteps:
     """The refinement of the given axes on the online estimator's chunks so far, in steps
-    (started by the online schedule at its refresh instants)."""
+    (started by the online schedule at its refresh instants); ``cache`` keeps the chunks'
+    parts of the problem from one check to the next (``RefineSteps``)."""
     assert tr._estimator is not None and tr.axes_refinement is not None
     s = tr.settings
     return axes_refine.RefineSteps(
@@ -77,6 +82,7 @@ def steps(tr: HingeTracker) -> axes_refine.RefineSteps:
         s.axes_refine_max_std_deg,
         s.axes_refine_max_change_deg,
         online=True,
+        cache=cache,
     )
 
 
