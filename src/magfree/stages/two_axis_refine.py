@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 from scipy.linalg import solveh_banded
 
 from .. import quat
+from ._threads import one_blas_thread
 from .axes_refine import AGREE_STD, PARTS, AxesRefinement, quarter_scatter
 from .axes_sign import angle_deg
 from .heading_filter import HeadingParams
@@ -50,12 +51,43 @@ ITERATIONS = 6
 MIN_GROUPS = 8 * PARTS  # at least this many groups with data (s of motion)
 
 
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``np.cross(a, b)`` along the last axis: its products and differences, without its
+    overhead (the same bits)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    np.multiply(a1, b2, out=out[..., 0])
+    out[..., 0] -= a2 * b1
+    np.multiply(a2, b0, out=out[..., 1])
+    out[..., 1] -= a0 * b2
+    np.multiply(a0, b1, out=out[..., 2])
+    out[..., 2] -= a1 * b0
+    return out
+
+
+def _groups(
+    piece: NDArray[np.int64], group: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """``np.unique`` of the rows ``(piece, group)`` with ``return_inverse``, ``return_counts``:
+    found from the runs when the rows are sorted (samples in time order), which they are."""
+    rows = np.column_stack((piece, group))
+    new = np.any(rows[1:] != rows[:-1], axis=1)
+    dp, dg = np.diff(piece), np.diff(group)
+    if len(rows) and np.all((dp > 0) | ((dp == 0) & (dg >= 0))):  # sorted rows
+        first = np.flatnonzero(np.concatenate(([True], new)))
+        inverse = np.cumsum(np.concatenate(([0], new)))
+        return rows[first], inverse, np.diff(np.append(first, len(rows)))
+    keys, inverse, counts = np.unique(rows, axis=0, return_inverse=True, return_counts=True)
+    return keys, inverse.ravel(), counts
+
+
 def _tangent(j: FloatArray) -> FloatArray:
     """``(3, 2)`` orthonormal basis of the plane normal to the unit ``j``."""
     e = np.eye(3)[int(np.argmin(np.abs(j)))]
-    u = np.cross(j, e)
+    u = _cross(j, e)
     u /= np.linalg.norm(u)
-    return np.column_stack((u, np.cross(j, u)))
+    return np.column_stack((u, _cross(j, u)))
 
 
 def _turn(j: FloatArray, e: FloatArray, step: FloatArray) -> FloatArray:
@@ -78,8 +110,7 @@ class _Data:
     ) -> None:
         self.R, self.z1, self.piece, self.delta = R, z1, piece, delta
         self.second = group
-        keys, self.group = np.unique(np.column_stack((piece, group)), axis=0, return_inverse=True)
-        self.group = self.group.ravel()
+        keys, self.group, _ = _groups(piece, group)
         self.m = len(keys)
         # the tracked δ per group: the random walk's prior is on it plus the corrections
         n = np.bincount(self.group, minlength=self.m)
@@ -112,33 +143,33 @@ def _fit(
     x = np.zeros(m)  # δ corrections per group
     cov = np.full((5, 5), np.inf)
     held = 5
+    z, R, group = data.z1, data.R, data.group
+    R_rows = R.reshape(-1, 3)
+    cluster = group // CLUSTER_GROUPS
     for _ in range(ITERATIONS):
         E1, E2 = _tangent(j1), _tangent(j2)
-        c, s = np.cos(x)[data.group], np.sin(x)[data.group]
-        v0 = data.R @ j2  # j2 in S1 at the tracked δ
-        z = data.z1
+        c, s = np.cos(x)[group], np.sin(x)[group]
+        v0 = (R_rows @ j2).reshape(-1, 3)  # j2 in S1 at the tracked δ
         # v = R(z1, x) v0 (Rodrigues), its derivative z1 × v
-        zx = np.cross(z, v0)
+        zx = _cross(z, v0)
         zv = np.sum(z * v0, axis=1)
         v = c[:, None] * v0 + s[:, None] * zx + (1 - c)[:, None] * zv[:, None] * z
         r = v @ j1 - c0
-        jd = np.cross(z, v) @ j1
-        # ∂v/∂j2 = R(z1, x) R_k E2, so ∂r/∂j2 = j1ᵀ R(z1, x) R_k E2
-        RE2 = data.R @ E2  # (K, 3, 2)
-        zxE = np.cross(z[:, :, None], RE2, axis=1)
-        zvE = np.einsum("ki,kij->kj", z, RE2)
-        vE = (
-            c[:, None, None] * RE2
-            + s[:, None, None] * zxE
-            + ((1 - c)[:, None] * zvE)[:, None, :] * z[:, :, None]
-        )
-        jt = np.column_stack((v @ E1, np.einsum("i,kij->kj", j1, vE), -np.ones(len(r))))
+        jd = _cross(z, v) @ j1
+        # ∂v/∂j2 = R(z1, x) R_k E2, so ∂r/∂j2 = j1ᵀ R(z1, x) R_k E2 = (R_kᵀ y)ᵀ E2 with
+        # y = R(z1, −x) j1 (Rodrigues again: one vector per sample, not the two of E2)
+        zj = np.broadcast_to(z @ j1, c.shape)
+        y = c[:, None] * j1 - s[:, None] * _cross(z, j1) + ((1 - c) * zj)[:, None] * z
+        w = y[:, :1] * R[:, 0] + y[:, 1:2] * R[:, 1] + y[:, 2:] * R[:, 2]  # R_kᵀ y
+        jt = np.column_stack((v @ E1, w @ E2, -np.ones(len(r))))
         if fix_c0:  # no information on c0: its direction is held
             jt[:, 4] = 0.0
         # normal equations: δ block tridiagonal (data + random walk), cross block, axes block
-        hd = np.bincount(data.group, info * jd * jd, m) + 1e-9
-        gd = np.bincount(data.group, info * jd * r, m)
-        B = np.stack([np.bincount(data.group, info * jd * jt[:, i], m) for i in range(5)], axis=1)
+        ijd = info * jd
+        cols = jt.T.copy()  # the columns, contiguous
+        hd = np.bincount(group, ijd * jd, m) + 1e-9
+        gd = np.bincount(group, ijd * r, m)
+        B = np.stack([np.bincount(group, ijd * cols[i], m) for i in range(5)], axis=1)
         H = info * jt.T @ jt
         gt = info * jt.T @ r
         dx = np.diff(data.base + x)
@@ -165,9 +196,8 @@ def _fit(
         inv = (V[:, ok] / lam[ok]) @ V[:, ok].T  # the identified subspace's inverse
         # the covariance clustered by CLUSTER_SECONDS (sandwich): residuals of soft tissue or
         # play are correlated over seconds, which the per-sample σ² does not see
-        cluster = data.group // CLUSTER_GROUPS
-        proj = jt - jd[:, None] * W[data.group]  # the axes' Jacobian with δ profiled out
-        score = np.stack([np.bincount(cluster, info * proj[:, i] * r) for i in range(5)], axis=1)
+        proj = cols - jd * W[group].T  # the axes' Jacobian with δ profiled out, by column
+        score = np.stack([np.bincount(cluster, info * proj[i] * r) for i in range(5)], axis=1)
         cov = np.maximum(scale, 1e-12) * inv
         cov = cov + inv @ (score.T @ score) @ inv
         step = -inv @ rhs
@@ -224,6 +254,28 @@ def refine_two_axes(
         The verdict, ``c0`` to track the refined axes with (the given ``c0`` when kept) and
         the standard deviation of its angle, deg (from the fit; 0 when held, NaN when kept).
     """
+    with one_blas_thread():  # small products: BLAS threads would only spin (_threads)
+        return _refine(
+            q_E1_S1, q_E2_S2, delta, rate, axis1, axis2, c0, params, max_std_deg,
+            max_change_deg, fix_angle, segments,
+        )  # fmt: skip
+
+
+def _refine(
+    q_E1_S1: FloatArray,
+    q_E2_S2: FloatArray,
+    delta: FloatArray,
+    rate: float,
+    axis1: FloatArray,
+    axis2: FloatArray,
+    c0: float,
+    params: HeadingParams,
+    max_std_deg: float,
+    max_change_deg: float,
+    fix_angle: bool,
+    segments: list[tuple[int, int]] | None,
+) -> tuple[AxesRefinement, float, float]:
+    """:func:`refine_two_axes`' work."""
     g1, g2 = np.asarray(axis1, float), np.asarray(axis2, float)
     keep = {"axis1": g1, "axis2": g2, "given1": g1, "given2": g2, "dof": 2}
     step = max(1, round(rate / SAMPLE_RATE))
@@ -241,10 +293,7 @@ def refine_two_axes(
         piece[a:b] = i
     piece = piece[idx]
     d = np.unwrap(delta[idx])
-    _, inverse, counts = np.unique(
-        np.column_stack((piece, group)), axis=0, return_inverse=True, return_counts=True
-    )
-    inverse = inverse.ravel()
+    _, inverse, counts = _groups(piece, group)
     base = (np.bincount(inverse, d) / counts)[inverse]  # δ held within a group
     q1 = q_E1_S1[idx]
     # eq. (1) at the group's δ: q_S1_S2 = inverse(q_E1_S1) ⊗ R_z(δ) ⊗ q_E2_S2
