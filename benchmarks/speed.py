@@ -11,7 +11,11 @@ Prints
 - a scaling table at 100 Hz: 1 min, 10 min, 1 h, 10 h — time and peak memory;
 - streaming: µs per sample through ``HingeTracker.update()`` and samples/s through
   ``update_batch()``;
-- the simulator: seconds for ``simulate_hinge()`` of 10 min at 100 Hz.
+- the simulator: seconds for ``simulate_hinge()`` of 10 min at 100 Hz;
+- the refinement of given axes (``Settings.axes_refine``, on by default): its cost on 1 h of
+  ``track()`` offline and causal and in ``update_batch()`` at 100 Hz, with and without it
+  alternated in one process, medians of the CPU time of 3 (5) runs, against the targets
+  (:data:`REFINE_TARGET`, :data:`BATCH_TARGET`).
 
 Every case runs in a fresh Python process, so the peak resident memory (``ru_maxrss``) is its own;
 times are the best of 3 runs (1 for qmt and for the 10 h case).
@@ -33,6 +37,8 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+REFINE_TARGET = 0.25  # the refinement adds at most this share to given-axes tracking
+BATCH_TARGET = 0.5e6  # update_batch() with the refinement, samples/s at 100 Hz, at least
 
 
 # --- inputs ------------------------------------------------------------------------------------
@@ -126,8 +132,44 @@ def run_case(what: str, source: str, minutes: float, shared: str) -> dict:
                     g1, g2, q1, q2, t, j1, None, estSettings={"constraint": "euler_1d"}
                 )
             )
+    elif what == "refine":
+        out.update(_refine_cost(g1, a1, g2, a2, rate, ax1, ax2))
     out["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return out
+
+
+def _refine_cost(g1, a1, g2, a2, rate, ax1, ax2, repeats: int = 3) -> dict:
+    """Median CPU seconds of ``track()`` offline and causal with the refinement of the given
+    axes and without (``Settings(axes_refine=False)``), the four alternated in each round."""
+    import magfree
+
+    off = magfree.Settings(axes_refine=False)
+    times: dict[str, list[float]] = {}
+    for _ in range(repeats):
+        for causal in (False, True):
+            for name, settings in (("with", None), ("without", off)):
+                t0 = time.process_time()
+                magfree.track(g1, a1, g2, a2, rate, ax1, ax2, causal=causal, settings=settings)
+                key = f"{'causal' if causal else 'offline'}_{name}"
+                times.setdefault(key, []).append(time.process_time() - t0)
+    return {k: float(np.median(v)) for k, v in times.items()}
+
+
+def _refine_stream(rec, chunk: int, repeats: int = 5) -> tuple[float, float]:
+    """Samples per CPU second through ``update_batch()`` in chunks, with the refinement and
+    without, alternated; medians of ``repeats``."""
+    import magfree
+
+    n = len(rec.t)
+    out = []
+    for settings in (None, magfree.Settings(axes_refine=False)) * repeats:
+        tr = magfree.HingeTracker(rec.rate, rec.axis1, rec.axis2, settings)
+        t0 = time.process_time()
+        for a in range(0, n, chunk):
+            b = min(n, a + chunk)
+            tr.update_batch(rec.gyr1[a:b], rec.acc1[a:b], rec.gyr2[a:b], rec.acc2[a:b])
+        out.append(n / (time.process_time() - t0))
+    return float(np.median(out[0::2])), float(np.median(out[1::2]))
 
 
 def in_subprocess(what: str, source: str, minutes: float, shared: Path) -> dict:
@@ -242,6 +284,33 @@ def main(argv: list[str] | None = None) -> int:
         f"\n## simulator\nsimulate_hinge(): 10 min at 100 Hz in {sim_s:.2f} s "
         "(vectorised; the test data of every test come from it)"
     )
+
+    print(
+        f"\n## the refinement of given axes: {hour:g} min, CPU seconds, medians of 3 "
+        f"alternated runs (target: it adds at most {100 * REFINE_TARGET:.0f} %)"
+    )
+    print(
+        f"{'input':<10}{'offline':>10}{'without':>10}{'adds':>8}{'causal':>10}{'without':>10}{'adds':>8}"
+    )
+    for source in sources[:-1]:  # not 1000 Hz (a minute per round)
+        r = in_subprocess("refine", source, hour, args.shared)
+        if "error" in r:
+            print(f"{source:<10} failed {r['error']}")
+            continue
+        line = f"{source:<10}"
+        for mode in ("offline", "causal"):
+            w, wo = r[f"{mode}_with"], r[f"{mode}_without"]
+            ok = "" if w / wo - 1 <= REFINE_TARGET else " (!)"
+            line += f"{w:>9.2f}s{wo:>9.2f}s{100 * (w / wo - 1):>6.0f}%{ok:<2}"
+        print(line)
+    for chunk in (1_000, 60_000):
+        with_r, without = _refine_stream(rec, chunk)
+        met = "met" if with_r >= BATCH_TARGET else "not met"
+        print(
+            f"update_batch() in chunks of {chunk}, CPU: {with_r / 1e6:.2f} M samples/s with "
+            f"the refinement, {without / 1e6:.2f} without (target with it "
+            f"≥ {BATCH_TARGET / 1e6:g}: {met})"
+        )
     return 0
 
 
