@@ -25,6 +25,8 @@ from ..stages.two_axis_refine import refine_two_axes
 
 FloatArray = NDArray[np.float64]
 
+FEED_ROWS = 4096  # samples fed to the axis estimator at a time (offline refinement)
+
 
 def refine_hinge_axes(
     arrays: dict[str, FloatArray],
@@ -40,9 +42,9 @@ def refine_hinge_axes(
     if not settings.axes_refine:
         return axes_refine.given(j1, j2)
     est = HingeAxisEstimator(rate, settings.axes, settings.fusion)
-    est.update_batch(
-        arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"], quat1=q1, quat2=q2
-    )
+    cols = (q1, q2, arrays["gyr1"], arrays["acc1"], arrays["gyr2"], arrays["acc2"])
+    for a in range(0, len(q1), FEED_ROWS):  # in pieces that stay in the cache; checked input
+        est.update_rows(np.concatenate([c[a : a + FEED_ROWS] for c in cols], axis=1))
     return axes_refine.refine_axes(
         est, j1, j2, settings.axes_refine_max_std_deg, settings.axes_refine_max_change_deg
     )
