@@ -52,9 +52,10 @@ def chunk_scores(blocks: FloatArray) -> list[float]:
 
 
 def _decimate(rows: FloatArray, d: int) -> FloatArray:
-    """Block means of ``(m·d, 20)`` raw rows: ``(m, 20)``; a block with a NaN gives NaN."""
+    """Block means of ``(m·d, 20)`` raw rows: ``(m, 20)``; a block with a NaN gives NaN
+    (``d = 1``: ``rows`` themselves, which the estimator only reads)."""
     if d == 1:
-        return rows.copy()
+        return rows
     m = len(rows) // d
     blocks = rows[: m * d].reshape(m, d, _NCOL)
     if d >= _FEW:

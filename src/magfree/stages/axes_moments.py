@@ -124,6 +124,7 @@ class MomentProblem:
         self._parts = parts
         mom = np.stack([p.moments for p in parts])  # (W, 7, 3, 3)
         self._A = mom[:, :3]  # M_P, M_K, M_E: the bilinear forms
+        self._A27 = self._A.reshape(-1, 9)  # their rows, for Σ_c of a combination of them
         self._AT = np.ascontiguousarray(self._A.transpose(0, 1, 3, 2))
         self._T1 = mom[:, 3]
         self._B = np.ascontiguousarray(mom[:, 4:])  # Σ R2ᵀR2, Σ R2ᵀPR2, Σ R2ᵀKR2
@@ -176,7 +177,7 @@ class MomentProblem:
         Hdd = w[:, 1] @ j2 + 1e-9
         gd = -(Gdj2 @ j1)
         coef = np.stack((cd, sd, np.ones_like(cd)), axis=1)
-        G = np.tensordot(coef, self._A, axes=2)  # Σ_c G_c
+        G = (coef.ravel() @ self._A27).reshape(3, 3)  # Σ_c G_c
         Huu = np.empty((4, 4))
         Huu[:2, :2] = B1.T @ self._T1sum @ B1
         Huu[2:, 2:] = B2.T @ self._T2sum @ B2

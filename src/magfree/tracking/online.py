@@ -478,7 +478,8 @@ class HingeTracker:
         finite = ~(skip1 | skip2)
         if self._estimator is not None:
             rows = np.concatenate((q1, q2, g1, a1, g2, a2), axis=1)
-            rows[~finite] = np.nan
+            if not finite.all():
+                rows[~finite] = np.nan
             self._estimator.update_rows(rows)
         h = self._heading
         if h is None:  # axes not known yet: no output
