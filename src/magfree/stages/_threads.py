@@ -10,11 +10,17 @@ BLAS thread during those few milliseconds too.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from contextlib import AbstractContextManager
+from typing import ParamSpec, TypeVar
 
 from threadpoolctl import ThreadpoolController
 
 _controller: ThreadpoolController | None = None
+
+P = ParamSpec("P")
+R = TypeVar("R")
 
 
 def one_blas_thread() -> AbstractContextManager[object]:
@@ -23,3 +29,14 @@ def one_blas_thread() -> AbstractContextManager[object]:
     if _controller is None:  # inspecting the loaded libraries is slow: once
         _controller = ThreadpoolController()
     return _controller.limit(limits=1, user_api="blas")
+
+
+def on_one_blas_thread(f: Callable[P, R]) -> Callable[P, R]:
+    """``f`` run inside :func:`one_blas_thread` (a decorator)."""
+
+    @functools.wraps(f)
+    def wrapped(*args: P.args, **kwargs: P.kwargs) -> R:
+        with one_blas_thread():
+            return f(*args, **kwargs)
+
+    return wrapped

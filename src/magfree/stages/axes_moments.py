@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from .. import quat
 from .axes_chunks import _Q1, _Q2, _Chunk
-from .axes_problem import _Linearization, _Problem, _Refine, _tangent_basis
+from .axes_problem import _Linearization, _Problem, _Refine, _tangent_basis, eliminated
 
 FloatArray = NDArray[np.float64]
 
@@ -183,8 +183,6 @@ class MomentProblem:
         Huu[2:, 2:] = B2.T @ self._T2sum @ B2
         Huu[:2, 2:] = -(B1.T @ G @ B2)
         Huu[2:, :2] = Huu[:2, 2:].T
-        S = Huu - (Hud / Hdd[:, None]).T @ Hud
-        chunk_grad = per_u - Hud * (gd / Hdd)[:, None]
         # the residual summed over each 1-s sub-block: S1 j1 − R_z(δ_c) S2 j2
         cs, ss = cd[self._sub_chunk], sd[self._sub_chunk]
         b = self._S2 @ j2
@@ -193,21 +191,8 @@ class MomentProblem:
         slow[:, 1] -= ss * b[:, 0] + cs * b[:, 1]
         slow[:, 2] -= b[:, 2]
         slow /= self._counts
-        return _Linearization(
-            slow_residual=float(np.sqrt(np.mean(np.sum(slow * slow, axis=1)))),
-            j1=j1,
-            j2=j2,
-            costs=costs,
-            delta=delta,
-            S=0.5 * (S + S.T),
-            grad=chunk_grad.sum(axis=0),
-            chunk_grad=chunk_grad,
-            delta_sens=-Hud / Hdd[:, None],
-            B1=B1,
-            B2=B2,
-            a=_EMPTY3,
-            b=_EMPTY3,
-        )
+        blocks = (Huu, per_u, Hud, Hdd, gd)
+        return eliminated(j1, j2, B1, B2, costs, delta, blocks, slow, (_EMPTY3, _EMPTY3))
 
     def refine(self, j1: FloatArray, j2: FloatArray, iterations: int) -> _Refine:
         """Levenberg-Marquardt on (A1) from ``(j1, j2)`` (``_Problem.refine``'s, each step a

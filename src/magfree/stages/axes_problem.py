@@ -122,27 +122,12 @@ class _Problem:
         Hud = self.chunk_sum(Jx * cy[:, None] - Jy * cx[:, None])  # (W, 4)
         Hdd = self.chunk_sum(cx * cx + cy * cy) + 1e-9  # (W,)
         gd = self.chunk_sum(cy * rx - cx * ry)  # (W,), ≈ 0 at the best δ_c
-        S = Huu - (Hud / Hdd[:, None]).T @ Hud
-        chunk_grad = self.chunk_sum(per_u) - Hud * (gd / Hdd)[:, None]
         # RMS of the residual averaged over ~1 s: the slow (systematic) part of the misfit
         r = np.stack((rx, ry, rz), axis=1)
         counts = np.diff(np.append(self.sub_starts, self.m))[:, None]
         slow = np.add.reduceat(r, self.sub_starts, axis=0) / counts
-        return _Linearization(
-            slow_residual=float(np.sqrt(np.mean(np.sum(slow * slow, axis=1)))),
-            j1=j1,
-            j2=j2,
-            costs=costs,
-            delta=delta,
-            S=0.5 * (S + S.T),
-            grad=chunk_grad.sum(axis=0),
-            chunk_grad=chunk_grad,
-            delta_sens=-Hud / Hdd[:, None],
-            B1=B1,
-            B2=B2,
-            a=a,
-            b=b,
-        )
+        blocks = (Huu, self.chunk_sum(per_u), Hud, Hdd, gd)
+        return eliminated(j1, j2, B1, B2, costs, delta, blocks, slow, (a, b))
 
     def axis_covariance(
         self, lin: _Linearization, eps: float, sandwich: bool = True
@@ -301,6 +286,41 @@ class _Refine(Stepwise[tuple[FloatArray, FloatArray, float]]):
         # the linearization at the result, when the last one was made there (else None)
         self.final_lin = lin if lin.j1 is self._j1 and lin.j2 is self._j2 else None
         return self.finish((self._j1, self._j2, self._f))
+
+
+def eliminated(
+    j1: FloatArray,
+    j2: FloatArray,
+    B1: FloatArray,
+    B2: FloatArray,
+    costs: FloatArray,
+    delta: FloatArray,
+    blocks: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
+    slow: FloatArray,
+    ab: tuple[FloatArray, FloatArray],
+) -> _Linearization:
+    """The linearization at ``j1``, ``j2`` (tangent bases ``B1``, ``B2``) with the chunks' δ_c
+    eliminated, from the normal equations' ``blocks`` ``(Huu (4, 4), chunk gradients (W, 4),
+    Hud (W, 4), Hdd (W,), gd (W,))`` and the 1-s means of the residual ``slow`` ``(B, 3)``;
+    ``ab``: ``a``, ``b`` of each sample (:meth:`_Problem.linearize`)."""
+    Huu, chunk_u, Hud, Hdd, gd = blocks
+    S = Huu - (Hud / Hdd[:, None]).T @ Hud
+    chunk_grad = chunk_u - Hud * (gd / Hdd)[:, None]
+    return _Linearization(
+        slow_residual=float(np.sqrt(np.mean(np.sum(slow * slow, axis=1)))),
+        j1=j1,
+        j2=j2,
+        costs=costs,
+        delta=delta,
+        S=0.5 * (S + S.T),
+        grad=chunk_grad.sum(axis=0),
+        chunk_grad=chunk_grad,
+        delta_sens=-Hud / Hdd[:, None],
+        B1=B1,
+        B2=B2,
+        a=ab[0],
+        b=ab[1],
+    )
 
 
 @dataclass(frozen=True)

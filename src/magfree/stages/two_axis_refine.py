@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 from scipy.linalg import solveh_banded
 
 from .. import quat
-from ._threads import one_blas_thread
+from ._threads import on_one_blas_thread
 from .axes_refine import AGREE_STD, PARTS, AxesRefinement, quarter_scatter
 from .axes_sign import angle_deg
 from .heading_filter import HeadingParams
@@ -209,6 +209,7 @@ def _fit(
     return j1, j2, float(c0), std, cov, held
 
 
+@on_one_blas_thread  # small products: BLAS threads would only spin (stages._threads)
 def refine_two_axes(
     q_E1_S1: FloatArray,
     q_E2_S2: FloatArray,
@@ -254,28 +255,6 @@ def refine_two_axes(
         The verdict, ``c0`` to track the refined axes with (the given ``c0`` when kept) and
         the standard deviation of its angle, deg (from the fit; 0 when held, NaN when kept).
     """
-    with one_blas_thread():  # small products: BLAS threads would only spin (_threads)
-        return _refine(
-            q_E1_S1, q_E2_S2, delta, rate, axis1, axis2, c0, params, max_std_deg,
-            max_change_deg, fix_angle, segments,
-        )  # fmt: skip
-
-
-def _refine(
-    q_E1_S1: FloatArray,
-    q_E2_S2: FloatArray,
-    delta: FloatArray,
-    rate: float,
-    axis1: FloatArray,
-    axis2: FloatArray,
-    c0: float,
-    params: HeadingParams,
-    max_std_deg: float,
-    max_change_deg: float,
-    fix_angle: bool,
-    segments: list[tuple[int, int]] | None,
-) -> tuple[AxesRefinement, float, float]:
-    """:func:`refine_two_axes`' work."""
     g1, g2 = np.asarray(axis1, float), np.asarray(axis2, float)
     keep = {"axis1": g1, "axis2": g2, "given1": g1, "given2": g2, "dof": 2}
     step = max(1, round(rate / SAMPLE_RATE))
