@@ -17,7 +17,7 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 _NCOL = 20  # q1(4) q2(4) gyr1 acc1 gyr2 acc2 (3 each)
-_RAW_BUFFER = 64  # raw samples update() buffers before passing them on (rounded to blocks)
+_RAW_BUFFER = 256  # raw samples update() buffers before passing them on (rounded to blocks)
 _NAN4 = np.full(4, np.nan)
 _FEW = 10  # decimation blocks shorter than this are averaged in a loop over the block
 _Q1, _Q2 = slice(0, 4), slice(4, 8)

@@ -80,7 +80,9 @@ def chunk_parts(chunks: list[_Chunk], sub: int) -> list[ChunkParts]:
     out = []
     for k, (a, b) in enumerate(zip(starts, ends, strict=True)):
         s_ = slice(cut[k] - len(subs[k]), cut[k])
-        out.append(ChunkParts(R1[a:b], R2[a:b], moments[k], sub1[s_], sub2[s_], counts[s_]))
+        # copies: a view would keep the whole batch alive in a cache that holds some of it
+        pieces = (R1[a:b], R2[a:b], moments[k], sub1[s_], sub2[s_], counts[s_])
+        out.append(ChunkParts(*(x.copy() for x in pieces)))
     return out
 
 
