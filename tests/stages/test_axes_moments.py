@@ -63,6 +63,8 @@ def test_cached_parts_give_the_same_problem(problem):
     assert len(cache) == len(chunks) - 3
     prob, again = axes_moments.problems(chunks, 50.0, cache)
     assert len(cache) == len(chunks)
+    # each part its own arrays: a view would keep a whole earlier batch alive in the cache
+    assert all(x.base is None for p in cache.values() for x in (p.R1, p.R2, p.moments))
     a, b = mom.linearize(j1, j2), again.linearize(j1, j2)
     for f in FIELDS:
         np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
