@@ -38,8 +38,9 @@ if TYPE_CHECKING:
     from .online import HingeTracker
 
 # the longest interval between two checks of given axes (their refinement), s: the intervals
-# double from Settings.axis_refresh on (measured: a refinement costs 20–60 ms on the 256 s of
-# motion the estimator keeps at most; every 60 s that made causal tracking 20 times slower)
+# double from Settings.axis_refresh on (measured when a check cost 20–60 ms on the 256 s of
+# motion the estimator keeps at most: every 60 s made causal tracking 20 times slower; from
+# the chunks' moments, stages.axes_moments, it costs about 4 ms)
 REFRESH_MAX = 1024.0
 
 
