@@ -48,10 +48,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import quat
+from . import axes_moments
 from ._steps import Stepwise
 from ._threads import one_blas_thread
 from .axes_estimator import HingeAxisEstimator
-from .axes_problem import _Problem
 from .axes_sign import angle_deg
 from .axes_solve import _axis_std
 from .constraint import HingeFrames
@@ -256,10 +256,13 @@ def _parts(chunks: list) -> list[NDArray[np.intp]]:
 
 
 class RefineSteps(Stepwise[AxesRefinement]):
-    """:func:`refine_axes` in bounded steps of one pass over the chunks' samples each (the
-    online tracker advances it one step per sample, as the online axis estimate); it works on
-    the chunks kept when it is made. Parameters as :func:`refine_axes`; ``online`` marks the
-    result as the online estimate, made at ``time_s`` (s)."""
+    """:func:`refine_axes` in bounded steps (the online tracker advances it one step per
+    sample, as the online axis estimate): the first makes the problem on the chunks (one pass
+    over their samples), each later one a cost or a linearization from their moments
+    (:mod:`magfree.stages.axes_moments`); it works on the chunks kept when it is made.
+    Parameters as :func:`refine_axes`; ``online`` marks the result as the online estimate,
+    made at ``time_s`` (s); ``cache`` (a dict the caller keeps between the checks on one
+    estimator's chunks) keeps each chunk's part of the problem (``axes_moments.problems``)."""
 
     def __init__(
         self,
@@ -271,9 +274,11 @@ class RefineSteps(Stepwise[AxesRefinement]):
         online: bool = False,
         time_s: float = math.nan,
         soft_mount: bool = False,
+        cache: dict[tuple[int, int], axes_moments.ChunkParts] | None = None,
     ) -> None:
         super().__init__(one_blas_thread)
         self._soft = soft_mount
+        self._cache = cache
         self._g1 = np.asarray(axis1, float)
         self._g2 = np.asarray(axis2, float)
         self._chunks = estimator.kept_chunks()
@@ -302,15 +307,16 @@ class RefineSteps(Stepwise[AxesRefinement]):
                     ),
                 )
             )
-        self._prob = _Problem(self._chunks, self._rate_d)
-        self._fit = self._prob.refine(g1, g2, s.max_iterations)
+        # the fits from the chunks' moments: a step costs O(chunks), not a pass over the samples
+        self._prob, self._mom = axes_moments.problems(self._chunks, self._rate_d, self._cache)
+        self._fit = self._mom.refine(g1, g2, s.max_iterations)
         return self.call(self._fit, self._whole)
 
     def _whole(self, fit: tuple[FloatArray, FloatArray, float]) -> bool:
         self._j1, self._j2, _ = fit
         lin = self._fit.final_lin  # the fit's own at its result, if it made one there
         if lin is None:
-            lin = self._prob.linearize(self._j1, self._j2)
+            lin = self._mom.linearize(self._j1, self._j2)
         self._formal = _axis_std(lin, self._prob, self._s)[0]
         self._motion = self._prob.joint_motion_deg(lin)
         # the quarters, each refined from the whole recording's axes; not needed when the
@@ -326,7 +332,7 @@ class RefineSteps(Stepwise[AxesRefinement]):
         if not self._parts:
             return self._verdict()
         part = self._parts.pop(0)
-        sub = self._prob.subset(self._chunks, part)
+        sub = self._mom.subset(part)
         return self.call(sub.refine(self._j1, self._j2, self._s.max_iterations), self._part)
 
     def _part(self, fit: tuple[FloatArray, FloatArray, float]) -> bool:

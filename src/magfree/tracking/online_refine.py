@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..stages import axes_refine
 from ..stages._steps import Stepwise
+from ..stages.axes_moments import ChunkParts
 from ..stages.axes_refine import AxesRefinement
 from . import online_notes
 from .online_axes import OnlineAxes
@@ -39,8 +40,9 @@ if TYPE_CHECKING:
     from .online import HingeTracker
 
 # the longest interval between two checks of given axes (their refinement), s: the intervals
-# double from Settings.axis_refresh on (measured: a refinement costs 20–60 ms on the 256 s of
-# motion the estimator keeps at most; every 60 s that made causal tracking 20 times slower)
+# double from Settings.axis_refresh on (measured when a check cost 20–60 ms on the 256 s of
+# motion the estimator keeps at most: every 60 s made causal tracking 20 times slower; from
+# the chunks' moments, stages.axes_moments, it costs about 4 ms)
 REFRESH_MAX = 1024.0
 
 
@@ -59,6 +61,7 @@ def start(
     passes its check (``estimate``: its result's first item the :class:`AxesRefinement`), its
     ``settled`` and ``use(tr, refinement, result)``, which tracks with accepted axes, and the
     base interval of its checks (``refresh``, s; default ``Settings.axis_refresh``)."""
+    cache: dict[tuple[int, int], ChunkParts] = {}  # the chunks' parts, made once (steps)
     first = axes_refine.given(tr.axis1, tr.axis2, "no online estimate of the axes yet")
     tr.axes_refinement = replace(first, dof=dof)
     base = tr.settings.axis_refresh if refresh is None else refresh
@@ -67,7 +70,7 @@ def start(
         tr.rate,
         longer,
         lambda ref, settled, provisional: take(tr, ref, use),  # only axis estimates are provisional
-        estimate=estimate or (lambda: steps(tr)),
+        estimate=estimate or (lambda: steps(tr, cache)),
         settled=settled or (lambda ref: judged(tr, ref)),
         unsettled_max=max(tr.settings.axis_refresh_max, base),
     )
@@ -81,9 +84,12 @@ def judged(tr: HingeTracker, ref: AxesRefinement) -> bool:
     return bool(ref.motion_deg >= tr._estimator.settings.min_joint_motion_deg)
 
 
-def steps(tr: HingeTracker) -> axes_refine.RefineSteps:
+def steps(
+    tr: HingeTracker, cache: dict[tuple[int, int], ChunkParts] | None = None
+) -> axes_refine.RefineSteps:
     """The refinement of the given axes on the online estimator's chunks so far, in steps
-    (started by the online schedule at its refresh instants)."""
+    (started by the online schedule at its refresh instants); ``cache`` keeps the chunks'
+    parts of the problem from one check to the next (``RefineSteps``)."""
     assert tr._estimator is not None and tr.axes_refinement is not None
     s = tr.settings
     return axes_refine.RefineSteps(
@@ -94,6 +100,7 @@ def steps(tr: HingeTracker) -> axes_refine.RefineSteps:
         s.axes_refine_max_change_deg,
         online=True,
         soft_mount=s.mount == "soft",
+        cache=cache,
     )
 
 

@@ -45,6 +45,7 @@ from numpy.typing import NDArray
 
 from ..stages import axes_refine, two_axis_refine
 from ..stages._steps import Stepwise
+from ..stages._threads import one_blas_thread
 from ..stages.axes_refine import AGREE_STD, AxesRefinement
 from ..stages.axes_sign import angle_deg
 from ..stages.heading_two_axis import CausalTwoAxisHeading
@@ -155,7 +156,7 @@ class RefineTwoAxesSteps(Stepwise[Checked]):
     store's fit, then each quarter's (:func:`check`)."""
 
     def __init__(self, tr: HingeTracker) -> None:
-        super().__init__()
+        super().__init__(one_blas_thread)  # small products: BLAS threads would only spin
         self._steps = check(tr)
 
     def start(self) -> bool:
