@@ -132,6 +132,11 @@ def axis_pairs(shared: Path, seeds: int):
             )  # fmt: skip
             label = f"sim base nearly still (tilt {tilt}), wobble {wobble} s{seed}"
             yield label, r.gyr1, r.gyr2, r.axis1, r.axis2, 100.0, True
+    for seed in (2, 19):  # an uncalibrated gyroscope (about 3 °/s): refused before the bias fit
+        over = dict(simulate.ROBOT_MOTION, gyr_bias_std=0.03)
+        r = simulate_hinge(duration=37.0, rate=125.0, seed=seed, **over)
+        label = f"sim robot-like, gyroscope bias 0.03 s{seed}"
+        yield label, r.gyr1, r.gyr2, r.axis1, r.axis2, 125.0, True
     for seed in range(seeds):  # a hinge with wrong axes: not "not a hinge" (other warnings)
         r = simulate_hinge(duration=60.0, rate=100.0, seed=seed)
         yield f"sim axis1 given for both s{seed}", r.gyr1, r.gyr2, r.axis1, r.axis1, 100.0, True
@@ -148,8 +153,11 @@ def axis_pairs(shared: Path, seeds: int):
 
 
 def hinge_table(shared: Path, seeds: int) -> None:
-    print("\n| pair (axes given) | a hinge | D | D any axes | RMS (rad/s) | steady | refused |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "\n| pair (axes given) | a hinge | D | D any axes | RMS (rad/s) | steady | D bias fitted "
+        "| refused |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     spent = seconds = 0.0
     for name, g1, g2, j1, j2, rate, hinge in axis_pairs(shared, seeds):
         t0 = time.perf_counter()
@@ -157,12 +165,12 @@ def hinge_table(shared: Path, seeds: int) -> None:
         spent += time.perf_counter() - t0
         seconds += len(g1) / rate
         if m is None:
-            print(f"| {name} | {'yes' if hinge else 'no'} | — | — | — | — | not judged |")
+            print(f"| {name} | {'yes' if hinge else 'no'} | — | — | — | — | — | not judged |")
             continue
         rms = f"{m.rms[0]:.2f} / {m.rms[1]:.2f}"
         refused = "**yes**" if m.not_a_hinge else "no"
         steady = f"{m.steady[0]:.2f} / {m.steady[1]:.2f}"
-        cells = f"{m.mismatch:.2f} | {m.best:.2f} | {rms} | {steady} | {refused}"
+        cells = f"{m.mismatch:.2f} | {m.best:.2f} | {rms} | {steady} | {m.debiased:.2f} | {refused}"
         print(f"| {name} | {'yes' if hinge else 'no'} | {cells} |")
     print(f"\ncost: {spent / (seconds / 3600):.2f} s per hour of data (mean over the above)")
     r = simulate_hinge(duration=300.0, rate=100.0, seed=0)

@@ -112,3 +112,38 @@ def test_two_soft_tissue_recordings_are_not_a_hinge():
     a, b = _two_recordings(0, wobble_rms=0.03)
     m = hinge_match.hinge_match(a.gyr1, b.gyr2, a.axis1, b.axis2, a.rate)
     assert m is not None and m.not_a_hinge, m
+
+
+@pytest.mark.parametrize("seed", [2, 19])
+def test_a_hinge_seen_through_biased_gyroscopes_is_not_refused(seed):
+    # robot-like slow motion, uncalibrated gyroscopes (about 3 °/s per component): the bias
+    # makes |ω × j| disagree (D 0.66-0.80, 0.42-0.54 with any axes); refused before the bias fit
+    over = dict(simulate.ROBOT_MOTION, gyr_bias_std=0.03)
+    r = simulate_hinge(duration=37.0, rate=125.0, seed=seed, **over)
+    m = hinge_match.hinge_match(r.gyr1, r.gyr2, r.axis1, r.axis2, 125.0)
+    assert m is not None and m.mismatch >= hinge_match.MISMATCH_REFUSE  # the case is the one
+    assert m.best >= hinge_match.ANY_AXES_REFUSE
+    assert not m.not_a_hinge, m
+    assert m.debiased < 0.01
+    magfree.track(  # and the whole offline path runs
+        r.gyr1, r.acc1, r.gyr2, r.acc2, r.rate, axis1=r.axis1, axis2=r.axis2
+    )
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_bias_fit_does_not_clear_two_recordings(seed):
+    for over, rate, duration in ((dict(simulate.ROBOT_MOTION), 125.0, 37.0), ({}, 100.0, 60.0)):
+        a = simulate_hinge(duration=duration, rate=rate, seed=seed, **over)
+        b = simulate_hinge(duration=duration, rate=rate, seed=seed + 100, **over)
+        m = hinge_match.hinge_match(a.gyr1, b.gyr2, a.axis1, b.axis2, rate)
+        assert m is not None
+        if m.mismatch >= hinge_match.MISMATCH_REFUSE and m.best >= hinge_match.ANY_AXES_REFUSE:
+            assert m.not_a_hinge, m  # the bias fit leaves them far from a hinge (0.23-1.26)
+
+
+def test_the_live_tracker_takes_a_hinge_seen_through_biased_gyroscopes():
+    # the same hinge live: its first 30 s said "runs 7.13 s late" before the bias fit
+    over = dict(simulate.ROBOT_MOTION, gyr_bias_std=0.03)
+    r = simulate_hinge(duration=37.0, rate=125.0, seed=2, **over)
+    t = magfree.HingeTracker(125.0, axis1=r.axis1, axis2=r.axis2)
+    t.update_batch(r.gyr1, r.acc1, r.gyr2, r.acc2)

@@ -110,3 +110,20 @@ def test_short_or_still_recordings_are_not_judged(rec):
     still_a = np.tile([0.0, 0.0, 9.81], (2000, 1))
     fit = timescale.rate_scale(still_g, still_a, still_g, still_a, 100.0)
     assert fit is None or timescale.judge(fit) == "ok"
+
+
+def test_a_refusal_on_one_sensor_says_what_the_other_one_showed(rec):
+    # one rate is given for both files: a refusal that rests on one sensor must say so (the
+    # OpenAXES circle-200 refusal rests on the radius file alone, the carpus hardly tilts)
+    g1, a1, g2, a2 = _data(rec)
+    with pytest.raises(ValueError) as err:  # sensor 2's gyroscope at twice its scale
+        timescale.check_rate(g1, a1, 2.0 * g2, a2, rec.rate, names=("a.csv", "b.csv"))
+    msg = str(err.value)
+    assert msg.startswith("b.csv (a.csv does not show it): the gyroscope"), msg
+    assert "gyroscope's scale wrong" in msg and "\n" not in msg
+    fit = timescale.RateFit(1.97, 9.36, (0.11, float("nan")))
+    msg = timescale.rate_message(fit, 125.0, ("imu_radius.csv", "imu_carpus.csv"), True)
+    assert msg.startswith("imu_radius.csv (imu_carpus.csv hardly tilts: not judged): "), msg
+    fit = timescale.RateFit(0.5, 9.0, (0.1, 0.1))  # both show it: the rate given
+    msg = timescale.rate_message(fit, 50.0, ("a.csv", "b.csv"), True)
+    assert msg.startswith("a.csv and b.csv: the gyroscope") and "scale wrong" not in msg

@@ -369,3 +369,15 @@ def test_a_pair_from_two_recordings_stops_the_stream(monkeypatch, capsys):
     rows[:, 7:13] = _rows(other)[:, 7:13]  # sensor 2 from another recording
     code, _, err = stream(_text(rows), _axes(rec), monkeypatch, capsys)
     assert code == 1 and "do not move like the two sides of a hinge" in err, err
+
+
+def test_no_unit_check_leaves_the_rate_and_pair_checks_out_of_the_stream(monkeypatch, capsys):
+    # the refusal names --no-unit-check as the way out: it must lead there in the stream too
+    rec = recording(duration=80.0, rate=50.0)
+    rows = _rows(rec)
+    rows[:, 0] *= 2.0
+    code, values, err = stream(
+        _text(rows), [*_axes(rec), "--no-unit-check"], monkeypatch, capsys
+    )
+    assert code == 0 and "is the time column" not in err, err
+    assert len(values) == len(rows)

@@ -40,6 +40,14 @@ hinges; 0.10–0.23 where segment 1 hardly moves and soft tissue shakes both sen
 knee extension — whose ``D`` reaches 0.4–1.07: noise, not evidence) — all of the above but one
 pair of simulated robot-like recordings (0.26 with other axes). Held values (a row repeating
 the one before exactly: a stream's frozen run) are left out like dropouts.
+
+A constant gyroscope bias adds ``b × j`` to each vector, which on slow motion (robot-like,
+0.05 rad/s RMS) is as large as the motion: a real hinge whose uncalibrated gyroscopes are off by
+about 3 °/s (0.03 rad/s per component) gave ``D`` 0.66–0.80 and 0.42–0.54 with any axes, and was
+refused (2 of 20 simulated robot-like seeds; 0.05 rad/s per component: also 2 of 20). So before
+a refusal each gyroscope's bias off its axis is fitted to the constraint (least squares, at most
+0.1 rad/s per component): the pair is cleared if that leaves ``D < 0.1`` (those hinges: 0.000–
+0.001; 40 pairs of two simulated recordings, robot-like and default: 0.23–1.49, none cleared).
 """
 
 from __future__ import annotations
@@ -50,6 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import uniform_filter1d
+from scipy.optimize import least_squares
 
 FloatArray = NDArray[np.float64]
 
@@ -63,6 +72,10 @@ MIN_RMS = 0.02  # rad/s: both scalars must vary at least this much to judge ...
 MIN_STEADY = 0.4  # ... and keep at least this share of their RMS through the 0.5-s means
 MIN_S = 10.0  # s: shorter recordings are not judged
 BLOCK_RATE = 20.0  # Hz: the gyroscope is averaged into blocks of about this rate first
+MAX_BIAS = 0.1  # rad/s: the constant gyroscope bias (per component off the axis) fitted before
+# a refusal (an uncalibrated MEMS gyroscope's 1-3 °/s made slow real hinges look like no hinge)
+DEBIASED_CLEAR = 0.1  # ... which clears the pair when it leaves D below this (biased simulated
+# hinges 0.000-0.001, pairs of two recordings 0.23-1.49)
 
 
 @dataclass(frozen=True)
@@ -83,12 +96,18 @@ class HingeMatch:
         The smallest ``D`` over any axes (a grid of 64 directions per sensor, and the given
         ones); computed only when the given axes leave ``D ≥ 0.4`` (else equal to
         ``mismatch``).
+    debiased : float
+        ``D`` with the given axes after a constant bias of each gyroscope (at most 0.1 rad/s
+        per component off its axis) is fitted to the constraint; computed only when the
+        others would refuse the pair (else equal to ``mismatch``); below 0.1 it clears the
+        pair (a hinge seen through uncalibrated gyroscopes).
     """
 
     mismatch: float
     rms: tuple[float, float]
     best: float
     steady: tuple[float, float] = (1.0, 1.0)
+    debiased: float = math.nan
 
     @property
     def not_a_hinge(self) -> bool:
@@ -98,6 +117,7 @@ class HingeMatch:
             and self.best >= ANY_AXES_REFUSE
             and min(self.rms) >= MIN_RMS
             and min(self.steady) >= MIN_STEADY
+            and not self.debiased < DEBIASED_CLEAR
         )
 
 
@@ -186,7 +206,59 @@ def hinge_match(
         xs = _scalars(m1[keep], h1[keep], grid, r)
         ys = _scalars(m2[keep], h2[keep], grid, r)
         best = min(d, float(np.nanmin(_mismatch(xs, ys), initial=np.inf)))
-    return HingeMatch(d, rms, best, steady)
+    found = HingeMatch(d, rms, best, steady, d)
+    if found.not_a_hinge:  # a constant gyroscope bias distorts slow motion's ‖ω × j‖
+        found = HingeMatch(d, rms, best, steady, _debiased(m1, h1, m2, h2, axis1, axis2, r))
+    return found
+
+
+def _debiased(m1: FloatArray, h1: NDArray[np.bool_], m2: FloatArray, h2: NDArray[np.bool_],
+              axis1: FloatArray, axis2: FloatArray, r: float) -> float:  # fmt: skip
+    """``D`` at zero lag of the 0.5-s means ``(M, 3)`` (held where ``h``) with each
+    gyroscope's constant bias off its axis fitted (:func:`_fit_bias`)."""
+    x = _scalars(m1, h1, np.reshape(axis1, (1, 3)), r)
+    y = _scalars(m2, h2, np.reshape(axis2, (1, 3)), r)
+    both = (x[0] != 0.0) & (y[0] != 0.0)
+    if int(both.sum()) < MIN_S * r / 2:
+        return math.nan
+    b1, b2 = _fit_bias(m1[both], m2[both], axis1, axis2)
+    x = _scalars(m1 - b1, h1, np.reshape(axis1, (1, 3)), r)[:, both]
+    y = _scalars(m2 - b2, h2, np.reshape(axis2, (1, 3)), r)[:, both]
+    return float(_mismatch(x, y)[0, 0])
+
+
+def fits_with_bias(
+    gyr1: FloatArray, gyr2: FloatArray, axis1: FloatArray, axis2: FloatArray, rate: float
+) -> bool:
+    """Whether the two gyroscopes ``(N, 3)`` (rad/s, NaN for dropouts) at ``rate`` Hz fit the
+    hinge with the unit axes at zero lag once each one's constant bias is fitted (``D < 0.1``):
+    a synchronised hinge whose uncalibrated gyroscopes make another lag look better (a
+    simulated robot-like hinge, 3 °/s per component: "runs 7.13 s late" before)."""
+    if len(gyr1) < MIN_S * rate:
+        return False
+    m1, h1, r = _smoothed(np.asarray(gyr1, dtype=np.float64), rate)
+    m2, h2, _ = _smoothed(np.asarray(gyr2, dtype=np.float64), rate)
+    return bool(_debiased(m1, h1, m2, h2, axis1, axis2, r) < DEBIASED_CLEAR)
+
+
+def _fit_bias(
+    m1: FloatArray, m2: FloatArray, axis1: FloatArray, axis2: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """The constant biases ``(3,)`` (rad/s, off each axis, each component within ±MAX_BIAS)
+    of the gyroscopes' 0.5-s means ``(M, 3)`` that fit ``‖(m1 − b1) × j1‖ = ‖(m2 − b2) × j2‖``
+    best in least squares."""
+    def basis(j: FloatArray) -> FloatArray:  # (2, 3): two unit vectors perpendicular to j
+        u = np.linalg.svd(np.reshape(j, (1, 3)))[2]
+        return u[1:]
+
+    e1, e2 = basis(axis1), basis(axis2)
+    c1, c2 = m1 @ e1.T, m2 @ e2.T  # (M, 2): the parts off the axes, whose norms are ‖m × j‖
+
+    def residual(p: FloatArray) -> FloatArray:
+        return np.hypot(*(c1 - p[:2]).T) - np.hypot(*(c2 - p[2:]).T)
+
+    p = least_squares(residual, np.zeros(4), bounds=(-MAX_BIAS, MAX_BIAS)).x
+    return p[:2] @ e1, p[2:] @ e2
 
 
 def _raw_rms(gyr: FloatArray, axis: FloatArray) -> float:

@@ -73,7 +73,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import uniform_filter1d
 
-from .hinge_match import hinge_match, hinge_message
+from .hinge_match import fits_with_bias, hinge_match, hinge_message
 
 FloatArray = NDArray[np.float64]
 
@@ -403,7 +403,8 @@ def check_pair(
         return
     lag = estimate_lag(gyr1, gyr2, axis1, axis2, rate)
     if lag is not None and lag.out_of_sync(rate):
-        raise ValueError(lag_message(lag, names))
+        if not fits_with_bias(gyr1, gyr2, axis1, axis2, rate):  # (uncalibrated gyroscopes)
+            raise ValueError(lag_message(lag, names))
     late = lag_in_windows(gyr1, gyr2, axis1, axis2, rate)
     if late is not None:
         raise ValueError(window_message(*late, names))

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from . import pairing, timescale
 from .frame import frame_message, gyro_frame
 from .frozen import FROZEN_S, frozen_limit
-from .hinge_match import hinge_match, hinge_message
+from .hinge_match import fits_with_bias, hinge_match, hinge_message
 from .plausibility import (
     FULL_SCALE,
     check_alive,
@@ -192,7 +192,11 @@ class StreamWatch:
         timescale.check_rate(*x, self.rate)  # the rate against the gyroscopes' turns of gravity
         if self.axes is not None:
             lag = pairing.estimate_lag(x[0], x[2], self.axes[0], self.axes[1], self.rate)
-            if lag is not None and lag.out_of_sync(self.rate):
+            if (
+                lag is not None
+                and lag.out_of_sync(self.rate)
+                and not fits_with_bias(x[0], x[2], self.axes[0], self.axes[1], self.rate)
+            ):  # (uncalibrated gyroscopes can make another lag look better: not refused)
                 raise ValueError(pairing.lag_message(lag, pairing.SENSOR_NAMES))
             match = hinge_match(x[0], x[2], self.axes[0], self.axes[1], self.rate)
             if match is not None and match.not_a_hinge:
