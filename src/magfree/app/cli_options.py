@@ -22,7 +22,10 @@ UNIT_RULE = (
     "converts silently. A few isolated gyroscope samples beyond 35 rad/s, and any sample beyond "
     "the full scale of any real IMU (1000 rad/s, 10000 m/s²), are no measurements: dropouts, "
     "reported by line. A dead sensor (accelerometer near 0, or gyroscope and accelerometer both "
-    "constant) is refused. --no-unit-check turns the unit judgement off."
+    "constant) is refused. Then the data are checked against the rate (the gyroscope must turn "
+    "gravity as the accelerometer shows) and the two sensors together (the same data, files out "
+    "of sync, not one hinge, the accelerometer's frame). --no-unit-check turns the unit "
+    "judgement and these checks off."
 )
 FILES_HELP = (
     "Input: two CSV files, one per sensor, with a header row and columns gyr_x,gyr_y,gyr_z, "
@@ -126,7 +129,8 @@ def add_input_options(
         "--no-unit-check",
         action="store_true",
         help="do not judge the units from the values (e.g. for a gyroscope that really turns "
-        "beyond 35 rad/s); the full-scale bound and the dead-sensor check still apply",
+        "beyond 35 rad/s), nor the rate against the data or the two sensors together (out of "
+        "sync, not one hinge, frames); the full-scale bound and the dead-sensor check still apply",
     )
     p.add_argument(
         "--no-time",

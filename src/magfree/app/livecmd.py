@@ -54,7 +54,8 @@ def add_stream_options(p: argparse.ArgumentParser, rate_type, add_axes, add_unit
     p.add_argument(
         "--no-unit-check",
         action="store_true",
-        help="do not stop when the values contradict the units",
+        help="do not stop when the values contradict the units, the rate (the time column or "
+        "--rate) or one hinge (files out of sync, not one hinge: the checks of the first 30 s)",
     )
     p.add_argument(
         "--no-time",
