@@ -215,13 +215,15 @@ def hinge_match(
 def _debiased(m1: FloatArray, h1: NDArray[np.bool_], m2: FloatArray, h2: NDArray[np.bool_],
               axis1: FloatArray, axis2: FloatArray, r: float) -> float:  # fmt: skip
     """``D`` at zero lag of the 0.5-s means ``(M, 3)`` (held where ``h``) with each
-    gyroscope's constant bias off its axis fitted (:func:`_fit_bias`)."""
+    gyroscope's constant bias off its axis fitted (:func:`_fit_bias`, on the first 5 min: 0.1 s;
+    on a whole hour 2.8 s)."""
     x = _scalars(m1, h1, np.reshape(axis1, (1, 3)), r)
     y = _scalars(m2, h2, np.reshape(axis2, (1, 3)), r)
     both = (x[0] != 0.0) & (y[0] != 0.0)
     if int(both.sum()) < MIN_S * r / 2:
         return math.nan
-    b1, b2 = _fit_bias(m1[both], m2[both], axis1, axis2)
+    keep = np.flatnonzero(both)[: round(GRID_MAX_S * r)]  # a constant: 5 min suffice
+    b1, b2 = _fit_bias(m1[keep], m2[keep], axis1, axis2)
     x = _scalars(m1 - b1, h1, np.reshape(axis1, (1, 3)), r)[:, both]
     y = _scalars(m2 - b2, h2, np.reshape(axis2, (1, 3)), r)[:, both]
     return float(_mismatch(x, y)[0, 0])
