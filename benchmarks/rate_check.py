@@ -15,7 +15,9 @@ Then, for pairs with hinge axes given (DIODEM with the nominal axes, OpenAXES wi
 simulated hinges with their axes, soft tissue up to twice the usual wobble) and pairs that are
 not one hinge (the radius of one OpenAXES circle with the carpus of another, circle-200, two
 simulated recordings), the mismatch ``D`` of :func:`magfree.inputs.hinge_match.hinge_match`,
-the scalars' RMS and whether the pair is refused.
+the scalars' RMS, ``D`` with each gyroscope's constant bias fitted (``HingeMatch.debiased``;
+simulated robot-like hinges with uncalibrated gyroscopes among the pairs) and whether the pair
+is refused.
 """
 
 from __future__ import annotations

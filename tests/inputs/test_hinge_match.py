@@ -147,3 +147,17 @@ def test_the_live_tracker_takes_a_hinge_seen_through_biased_gyroscopes():
     r = simulate_hinge(duration=37.0, rate=125.0, seed=2, **over)
     t = magfree.HingeTracker(125.0, axis1=r.axis1, axis2=r.axis2)
     t.update_batch(r.gyr1, r.acc1, r.gyr2, r.acc2)
+
+
+@pytest.mark.parametrize("shift", [0.2, 0.5])
+def test_the_bias_fit_does_not_clear_files_out_of_sync_by_a_short_lag(shift):
+    # fitted biases make a 0.2-0.5 s lag fit at zero lag too (D < 0.1): zero lag must also fit
+    # clearly better than that lag with its own biases fitted, else it stays "runs ... late"
+    from magfree.inputs import pairing
+
+    r = simulate_hinge(duration=60.0, rate=100.0, seed=0)
+    k = round(shift * r.rate)
+    g1, a1, g2, a2 = r.gyr1[k:], r.acc1[k:], r.gyr2[:-k], r.acc2[:-k]
+    with pytest.raises(ValueError, match=r"runs 0\.[2-5]\d s late"):
+        pairing.check_pair(g1, a1, g2, a2, r.rate, r.axis1, r.axis2)
+    assert not hinge_match.fits_with_bias(g1, g2, r.axis1, r.axis2, r.rate, shift)

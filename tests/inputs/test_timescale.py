@@ -119,11 +119,13 @@ def test_a_refusal_on_one_sensor_says_what_the_other_one_showed(rec):
     with pytest.raises(ValueError) as err:  # sensor 2's gyroscope at twice its scale
         timescale.check_rate(g1, a1, 2.0 * g2, a2, rec.rate, names=("a.csv", "b.csv"))
     msg = str(err.value)
-    assert msg.startswith("b.csv (a.csv does not show it): the gyroscope"), msg
+    assert msg.startswith("b.csv: the gyroscope") and "; a.csv does not show it)" in msg, msg
     assert "gyroscope's scale wrong" in msg and "\n" not in msg
     fit = timescale.RateFit(1.97, 9.36, (0.11, float("nan")))
     msg = timescale.rate_message(fit, 125.0, ("imu_radius.csv", "imu_carpus.csv"), True)
-    assert msg.startswith("imu_radius.csv (imu_carpus.csv hardly tilts: not judged): "), msg
+    assert msg.startswith("imu_radius.csv: the gyroscope"), msg
+    assert "= 9.36; imu_carpus.csv hardly tilts: not judged): is the time" in msg, msg
     fit = timescale.RateFit(0.5, 9.0, (0.1, 0.1))  # both show it: the rate given
     msg = timescale.rate_message(fit, 50.0, ("a.csv", "b.csv"), True)
     assert msg.startswith("a.csv and b.csv: the gyroscope") and "scale wrong" not in msg
+    assert "not judged" not in msg and "does not show" not in msg

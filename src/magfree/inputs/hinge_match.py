@@ -48,6 +48,10 @@ refused (2 of 20 simulated robot-like seeds; 0.05 rad/s per component: also 2 of
 a refusal each gyroscope's bias off its axis is fitted to the constraint (least squares, at most
 0.1 rad/s per component): the pair is cleared if that leaves ``D < 0.1`` (those hinges: 0.000–
 0.001; 40 pairs of two simulated recordings, robot-like and default: 0.23–1.49, none cleared).
+The lag check of :mod:`magfree.inputs.pairing` asks the same (:func:`fits_with_bias`) before it
+says "runs … late", and also that zero lag then fits at least twice as well as the lag found
+(with its own biases fitted): fitted biases make files 0.2–0.5 s out of sync fit at zero lag
+as well.
 """
 
 from __future__ import annotations
@@ -230,17 +234,35 @@ def _debiased(m1: FloatArray, h1: NDArray[np.bool_], m2: FloatArray, h2: NDArray
 
 
 def fits_with_bias(
-    gyr1: FloatArray, gyr2: FloatArray, axis1: FloatArray, axis2: FloatArray, rate: float
+    gyr1: FloatArray,
+    gyr2: FloatArray,
+    axis1: FloatArray,
+    axis2: FloatArray,
+    rate: float,
+    lag_s: float = 0.0,
 ) -> bool:
     """Whether the two gyroscopes ``(N, 3)`` (rad/s, NaN for dropouts) at ``rate`` Hz fit the
-    hinge with the unit axes at zero lag once each one's constant bias is fitted (``D < 0.1``):
-    a synchronised hinge whose uncalibrated gyroscopes make another lag look better (a
-    simulated robot-like hinge, 3 °/s per component: "runs 7.13 s late" before)."""
+    hinge with the unit axes at zero lag once each one's constant bias is fitted (``D < 0.1``)
+    and, for a lag ``lag_s`` (s) that fits better without the fit, at least twice as well there
+    as at that lag with its own biases fitted: a synchronised hinge whose uncalibrated
+    gyroscopes make another lag look better (a simulated robot-like hinge, 3 °/s per
+    component: "runs 7.13 s late" before), not files out of sync by a short lag (0.2–0.5 s:
+    the bias fit makes them fit at zero lag too, D < 0.1)."""
     if len(gyr1) < MIN_S * rate:
         return False
     m1, h1, r = _smoothed(np.asarray(gyr1, dtype=np.float64), rate)
     m2, h2, _ = _smoothed(np.asarray(gyr2, dtype=np.float64), rate)
-    return bool(_debiased(m1, h1, m2, h2, axis1, axis2, r) < DEBIASED_CLEAR)
+    zero = _debiased(m1, h1, m2, h2, axis1, axis2, r)
+    if not zero < DEBIASED_CLEAR:
+        return False
+    k = round(abs(lag_s) * r)
+    if k == 0 or k >= len(m1) // 2:
+        return True
+    at_lag = min(  # either direction (the sign convention of the lag is the caller's)
+        _debiased(m1[k:], h1[k:], m2[:-k], h2[:-k], axis1, axis2, r),
+        _debiased(m1[:-k], h1[:-k], m2[k:], h2[k:], axis1, axis2, r),
+    )
+    return bool(not zero * 2.0 > at_lag)
 
 
 def _fit_bias(

@@ -403,7 +403,7 @@ def check_pair(
         return
     lag = estimate_lag(gyr1, gyr2, axis1, axis2, rate)
     if lag is not None and lag.out_of_sync(rate):
-        if not fits_with_bias(gyr1, gyr2, axis1, axis2, rate):  # (uncalibrated gyroscopes)
+        if not fits_with_bias(gyr1, gyr2, axis1, axis2, rate, lag.lag_s):  # (uncalibrated)
             raise ValueError(lag_message(lag, names))
     late = lag_in_windows(gyr1, gyr2, axis1, axis2, rate)
     if late is not None:

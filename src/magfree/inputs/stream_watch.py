@@ -195,7 +195,7 @@ class StreamWatch:
             if (
                 lag is not None
                 and lag.out_of_sync(self.rate)
-                and not fits_with_bias(x[0], x[2], self.axes[0], self.axes[1], self.rate)
+                and not fits_with_bias(x[0], x[2], *self.axes, self.rate, lag.lag_s)
             ):  # (uncalibrated gyroscopes can make another lag look better: not refused)
                 raise ValueError(pairing.lag_message(lag, pairing.SENSOR_NAMES))
             match = hinge_match(x[0], x[2], self.axes[0], self.axes[1], self.rate)

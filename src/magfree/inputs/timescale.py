@@ -334,18 +334,17 @@ def rate_message(fit: RateFit, rate: float, names: tuple[str, str], refused: boo
     who = " and ".join(shown or names)
     # one sensor alone: its own file's rate, or its gyroscope's scale
     other = ", or the gyroscope's scale wrong" if len(shown) == 1 else ""
+    also = ""
     if len(shown) == 1:  # and what the other one says (one rate was given for both)
         rest = names[1 - names.index(shown[0])]
         c = fit.per_sensor[1 - names.index(shown[0])]
-        who += (
-            f" ({rest} hardly tilts: not judged)"
-            if not math.isfinite(c)
-            else f" ({rest} does not show it)"
-        )
+        said = "hardly tilts: not judged" if not math.isfinite(c) else "does not show it"
+        also = f"; {rest} {said}"
     return (
         f"{who}: the gyroscope, integrated at the rate given ({rate:g} Hz), turns gravity by "
         f"{1.0 / fit.scale:.2f}× what the accelerometer shows (they agree at about "
-        f"{rate / fit.scale:.3g} Hz; J(1)/J(best) = {fit.evidence:.2f}): is the time column / "
+        f"{rate / fit.scale:.3g} Hz; J(1)/J(best) = {fit.evidence:.2f}{also}): is the time "
+        "column / "
         f"the rate right? (data sampled at another rate, a time column in other units, --rate "
         f"wrong{other})"
         + (
