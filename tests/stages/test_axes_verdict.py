@@ -124,3 +124,22 @@ def test_pairs_that_are_no_hinge_stay_refused_at_the_soft_tissue_limit():
     )
     assert not est.hinge_pair and not est.identifiable
     assert est.message.count("\n") == 0 and "not a hinge pair" in est.message
+
+
+def test_a_refusal_for_the_axis_std_names_a_gyroscope_bias():
+    # the same rich motion as the default, uncalibrated gyroscopes (1.5-2 °/s): the axis std
+    # reaches 3.8°; "rest, frozen joint, too short" alone sent the user to the motion
+    import warnings
+
+    import magfree
+    from magfree.sim.simulate import simulate_hinge
+
+    r = simulate_hinge(duration=60.0, rate=100.0, seed=0, gyr_bias_std=0.01)
+    with pytest.raises(ValueError, match=r"axis std .*gyroscopes with a bias of 1 °/s or more"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            magfree.track(r.gyr1, r.acc1, r.gyr2, r.acc2, r.rate)
+    clean = simulate_hinge(duration=60.0, rate=100.0, seed=0, gyr_bias_std=0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        magfree.track(clean.gyr1, clean.acc1, clean.gyr2, clean.acc2, clean.rate)  # found

@@ -90,8 +90,8 @@ def verdict(
     if not worst <= s.max_std_deg:
         reasons.append(
             f"the motion does not excite the axes enough (axis std {worst:.1f}° > "
-            f"{s.max_std_deg:g}°: rest, frozen joint, too short, or segment 1 fixed or only "
-            "turning about the vertical)"
+            f"{s.max_std_deg:g}°: rest, frozen joint, too short, segment 1 fixed or only "
+            "turning about the vertical, or gyroscopes with a bias of 1 °/s or more)"
         )
     if heading_observability < s.min_heading_observability:
         reasons.append(
