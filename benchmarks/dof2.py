@@ -192,43 +192,52 @@ def truth_axes(q_truth: np.ndarray, j1: np.ndarray, j2: np.ndarray, parts: int =
 
 
 def _speed_inputs(imu, minutes: float):
-    """The speed inputs: DIODEM's rigid seg2/seg4 signals tiled to ``minutes`` (40 Hz) and a
-    simulated universal joint of that length at 100 Hz; each with its axes."""
+    """The speed inputs, each a hinge and a two-axis joint of the same length and rate with
+    their axes: DIODEM's rigid seg2/seg3 (the hinge about x) and seg2/seg4 (x in seg2, y in
+    seg4) tiled to ``minutes`` (40 Hz), and a simulated hinge and universal joint at 100 Hz."""
     n = int(minutes * 60 * imu.rate)
-    tiled = [
-        np.ascontiguousarray(np.resize(imu.vector(s, k), (n, 3)))
-        for s in ("seg2", "seg4")
-        for k in ("gyr", "acc")
-    ]
-    yield f"DIODEM tiled, {imu.rate:g} Hz", tiled, imu.rate, (1.0, 0, 0), (0, 1.0, 0)
-    rec = simulate_hinge(duration=60.0 * minutes, rate=100.0, seed=3, dof=2)
-    arrays = [rec.gyr1, rec.acc1, rec.gyr2, rec.acc2]
-    yield "simulated, 100 Hz", arrays, rec.rate, tuple(rec.axis1), tuple(rec.axis2)
+
+    def tiled(pair):
+        return [
+            np.ascontiguousarray(np.resize(imu.vector(s, k), (n, 3)))
+            for s in pair
+            for k in ("gyr", "acc")
+        ]
+
+    x, y = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)
+    hinge = (tiled(("seg2", "seg3")), x, x)
+    yield f"DIODEM tiled, {imu.rate:g} Hz", imu.rate, hinge, (tiled(("seg2", "seg4")), x, y)
+    sims = []
+    for dof in (1, 2):
+        rec = simulate_hinge(duration=60.0 * minutes, rate=100.0, seed=3, dof=dof)
+        sims.append(([rec.gyr1, rec.acc1, rec.gyr2, rec.acc2], tuple(rec.axis1), tuple(rec.axis2)))
+    yield "simulated, 100 Hz", 100.0, sims[0], sims[1]
 
 
 def speed(imu, minutes: float) -> list[tuple[str, dict]]:
-    """Best-of-5 seconds (the runs interleaved) of track() dof=2 (also without the angle
-    estimate) and dof=1 on the same arrays, offline and causal, and of HingeTracker.update."""
+    """Best-of-5 seconds (the runs interleaved) of track() for a hinge and a two-axis joint
+    (also without its angle estimate) of the same length and rate, offline and causal, and of
+    HingeTracker.update; each with the default settings (given axes refined)."""
     out = []
     no_angle = magfree.Settings(axes_angle_estimate=False)
-    for name, arrays, rate, j1, j2 in _speed_inputs(imu, minutes):
+    for name, rate, (h_arrays, h1, h2), (arrays, j1, j2) in _speed_inputs(imu, minutes):
         runs = {
-            (False, 1): dict(axis1=j1, axis2=j1),
-            (False, 2): dict(axis1=j1, axis2=j2, dof=2),
-            (False, "2-"): dict(axis1=j1, axis2=j2, dof=2, settings=no_angle),
-            (True, 1): dict(axis1=j1, axis2=j1, causal=True),
-            (True, 2): dict(axis1=j1, axis2=j2, dof=2, causal=True),
-            (True, "2-"): dict(axis1=j1, axis2=j2, dof=2, causal=True, settings=no_angle),
+            (False, 1): (h_arrays, dict(axis1=h1, axis2=h2)),
+            (False, 2): (arrays, dict(axis1=j1, axis2=j2, dof=2)),
+            (False, "2-"): (arrays, dict(axis1=j1, axis2=j2, dof=2, settings=no_angle)),
+            (True, 1): (h_arrays, dict(axis1=h1, axis2=h2, causal=True)),
+            (True, 2): (arrays, dict(axis1=j1, axis2=j2, dof=2, causal=True)),
+            (True, "2-"): (arrays, dict(axis1=j1, axis2=j2, dof=2, causal=True, settings=no_angle)),
         }
         best = dict.fromkeys(runs, np.inf)
         for _ in range(5):
-            for key, kw in runs.items():
+            for key, (data, kw) in runs.items():
                 t0 = CLOCK()
-                magfree.track(*arrays, rate, **kw)
+                magfree.track(*data, rate, **kw)
                 best[key] = min(best[key], CLOCK() - t0)
         k = int(60 * rate)  # per sample: one minute through HingeTracker.update()
-        rows = [tuple(a[i] for a in arrays) for i in range(k)]
-        for dof, axes in ((1, (j1, j1)), (2, (j1, j2))):
+        for dof, data, axes in ((1, h_arrays, (h1, h2)), (2, arrays, (j1, j2))):
+            rows = [tuple(a[i] for a in data) for i in range(k)]
             b = np.inf
             for _ in range(3):
                 tr = magfree.HingeTracker(rate, *axes, dof=dof)
