@@ -61,6 +61,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import uniform_filter1d
 
+from .. import quat
 from .quality import warn
 
 FloatArray = NDArray[np.float64]
@@ -77,44 +78,16 @@ GRID_STEP = 2.0 ** (1.0 / 3.0)  # ratio between the scales of the grid
 GRID_MAX = 64.0  # the grid extends at most to 1/64 .. 64
 
 
-def _qmul(p: FloatArray, q: FloatArray) -> FloatArray:
-    """Hamilton products ``p ⊗ q`` of quaternion arrays ``(..., 4)`` (w, x, y, z)."""
-    pw, px, py, pz = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
-    qw, qx, qy, qz = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.stack(
-        (
-            pw * qw - px * qx - py * qy - pz * qz,
-            pw * qx + px * qw + py * qz - pz * qy,
-            pw * qy - px * qz + py * qw + pz * qx,
-            pw * qz + px * qy - py * qx + pz * qw,
-        ),
-        axis=-1,
-    )
-
-
 def _strapdown(rotvec: FloatArray) -> FloatArray:
     """Rotation matrices ``(C, L, 3, 3)`` of the gyroscope integrated along axis 1 of the
     per-block rotation vectors ``rotvec`` ``(C, L, 3)`` (rad; body frame): the product of the
     blocks' quaternions by a prefix scan (``log2 L`` vectorised passes)."""
-    angle = np.sqrt(np.einsum("...i,...i->...", rotvec, rotvec))
-    half = 0.5 * angle
-    sinc = np.where(angle > 1e-12, np.sin(half) / np.where(angle > 1e-12, angle, 1.0), 0.5)
-    q = np.concatenate((np.cos(half)[..., None], rotvec * sinc[..., None]), axis=-1)
+    q = quat.from_rotvec(rotvec)
     k = 1
     while k < q.shape[1]:
-        q[:, k:] = _qmul(q[:, :-k], q[:, k:])
+        q[:, k:] = quat.multiply(q[:, :-k], q[:, k:])
         k *= 2
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    n = w * w + x * x + y * y + z * z
-    s = 2.0 / np.where(n > 0, n, 1.0)
-    return np.stack(
-        (
-            np.stack((1 - s * (y * y + z * z), s * (x * y - w * z), s * (x * z + w * y)), -1),
-            np.stack((s * (x * y + w * z), 1 - s * (x * x + z * z), s * (y * z - w * x)), -1),
-            np.stack((s * (x * z - w * y), s * (y * z + w * x), 1 - s * (x * x + y * y)), -1),
-        ),
-        axis=-2,
-    )
+    return quat.to_matrix(quat.normalize(q))
 
 
 def _skew(v: FloatArray) -> FloatArray:
