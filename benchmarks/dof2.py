@@ -211,12 +211,15 @@ def speed(imu, minutes: float) -> list[tuple[str, dict]]:
     estimate) and dof=1 on the same arrays, offline and causal, and of HingeTracker.update."""
     out = []
     no_angle = magfree.Settings(axes_angle_estimate=False)
+    # the hinge runs time the tracker on a two-axis joint's arrays: its input checks would
+    # refuse them as no hinge (inputs.hinge_match), so they are left out of those runs
+    hinge = magfree.Settings(check_units=False)
     for name, arrays, rate, j1, j2 in _speed_inputs(imu, minutes):
         runs = {
-            (False, 1): dict(axis1=j1, axis2=j1),
+            (False, 1): dict(axis1=j1, axis2=j1, settings=hinge),
             (False, 2): dict(axis1=j1, axis2=j2, dof=2),
             (False, "2-"): dict(axis1=j1, axis2=j2, dof=2, settings=no_angle),
-            (True, 1): dict(axis1=j1, axis2=j1, causal=True),
+            (True, 1): dict(axis1=j1, axis2=j1, causal=True, settings=hinge),
             (True, 2): dict(axis1=j1, axis2=j2, dof=2, causal=True),
             (True, "2-"): dict(axis1=j1, axis2=j2, dof=2, causal=True, settings=no_angle),
         }
@@ -231,7 +234,7 @@ def speed(imu, minutes: float) -> list[tuple[str, dict]]:
         for dof, axes in ((1, (j1, j1)), (2, (j1, j2))):
             b = np.inf
             for _ in range(3):
-                tr = magfree.HingeTracker(rate, *axes, dof=dof)
+                tr = magfree.HingeTracker(rate, *axes, hinge if dof == 1 else None, dof=dof)
                 t0 = CLOCK()
                 for row in rows:
                     tr.update(*row)
