@@ -161,3 +161,19 @@ def test_the_delta_log_forgets_what_came_before_a_restart_of_the_heading():
     log.add(np.full(5, 2.0))
     got = log.at(np.arange(20), recent=0)
     assert np.isnan(got[:15]).all() and (got[15:] == 2.0).all()
+
+
+def test_the_angles_news_before_a_switch_is_said_per_chunk_as_per_sample():
+    # seed 5: the causal angle estimate is taken over at 32 s, the refined axes at 40 s; in
+    # one update_batch call (as track(causal=True)) the switch dropped the angle's note
+    rec = simulate_hinge(duration=60.0, rate=40.0, seed=5, dof=2)
+    a1, a2 = _off(rec, 2.0)
+    one = magfree.HingeTracker(rec.rate, a1, a2, dof=2)
+    many = magfree.HingeTracker(rec.rate, a1, a2, dof=2)
+    one.warn_notes = many.warn_notes = False
+    for row in zip(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, strict=True):
+        one.update(*row)
+    many.update_batch(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)
+    assert many.axes_refinement.refined and many.axes_refinement.time_s > 32.0
+    assert any("angle between the joint axes estimated causally" in n for n in one.notes)
+    assert many.notes == one.notes

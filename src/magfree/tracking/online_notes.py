@@ -48,7 +48,7 @@ def after_sample(tr: HingeTracker) -> None:
     if tr._fit is not None:
         say(tr, tr._fit.add_one(tr.residual, tr.n))
     if tr._angle_open is not None and tr._angle_open.news:
-        _angle_news(tr)
+        angle_news(tr)
 
 
 def after_chunk(tr: HingeTracker, residual: FloatArray) -> None:
@@ -57,10 +57,10 @@ def after_chunk(tr: HingeTracker, residual: FloatArray) -> None:
     if tr._fit is not None:
         say(tr, tr._fit.add(residual, tr.n - len(residual)))
     if tr._angle_open is not None and tr._angle_open.news:
-        _angle_news(tr)
+        angle_news(tr)
 
 
-def _angle_news(tr: HingeTracker) -> None:
+def angle_news(tr: HingeTracker) -> None:
     """The angle between the axes taken over, contradicted by the motion, or estimated too far
     from the given one: said once each."""
     assert tr._angle_open is not None

@@ -51,7 +51,7 @@ from ..stages.axes_sign import angle_deg
 from ..stages.heading_two_axis import CausalTwoAxisHeading
 from ..stages.two_axis import TwoAxisJoint
 from ..stages.two_axis_angle import AxesAngle
-from . import online_refine
+from . import online_notes, online_refine
 from .track_axes import refine_given_two_axes_steps
 
 if TYPE_CHECKING:
@@ -252,6 +252,8 @@ def use(tr: HingeTracker, ref: AxesRefinement, checked: Checked) -> None:
     _, joint, angle = checked
     h = tr._heading
     assert joint is not None and isinstance(h, CausalTwoAxisHeading)
+    if tr._angle_open is not None and tr._angle_open.news:  # said before the estimate ends
+        online_notes.angle_news(tr)  # (update_batch says it only after the whole chunk)
     # δ carried; the axes' turn can turn it as much (and the angle's change)
     old = tr._two
     assert old is not None
