@@ -157,10 +157,14 @@ def test_the_delta_log_forgets_what_came_before_a_restart_of_the_heading():
     log.add(np.ones(10))
     log.at(np.arange(10), recent=0)
     log.add(np.ones(5))
-    log.forget()
+    log.forget(before=13)  # restarted at sample 13: the δ from there on are kept
     log.add(np.full(5, 2.0))
     got = log.at(np.arange(20), recent=0)
-    assert np.isnan(got[:15]).all() and (got[15:] == 2.0).all()
+    assert np.isnan(got[:13]).all() and (got[13:15] == 1.0).all() and (got[15:] == 2.0).all()
+    blocks = DeltaLog(block=4)  # a decimated sample's δ is its last tracker sample's
+    blocks.add(np.ones(16))
+    blocks.forget(before=7)
+    np.testing.assert_array_equal(blocks.at(np.arange(4), recent=0), [np.nan, 1.0, 1.0, 1.0])
 
 
 def test_the_angles_news_before_a_switch_is_said_per_chunk_as_per_sample():
@@ -177,3 +181,30 @@ def test_the_angles_news_before_a_switch_is_said_per_chunk_as_per_sample():
     assert many.axes_refinement.refined and many.axes_refinement.time_s > 32.0
     assert any("angle between the joint axes estimated causally" in n for n in one.notes)
     assert many.notes == one.notes
+
+
+def test_a_restart_drops_the_delta_before_it_only_per_sample_and_per_chunk():
+    from tests.tracking.test_online_two_axis import _wrong_angle_recording
+
+    # the heading restarts on the other branch at 10.15 s (sample 406); the check at 16 s
+    # dropped all δ logged so far, the 6 s on the right branch after the restart too
+    r, given = _wrong_angle_recording()
+    kw = dict(dof=2, reference_quat_rel=given, settings=Settings(axes_angle_estimate=False))
+    one = magfree.HingeTracker(r.rate, r.axis1, r.axis2, **kw)
+    many = magfree.HingeTracker(r.rate, r.axis1, r.axis2, **kw)
+    one.warn_notes = many.warn_notes = False
+    for k in range(len(r.t)):
+        one.update(r.gyr1[k], r.acc1[k], r.gyr2[k], r.acc2[k])
+    for a in range(0, len(r.t), 133):
+        many.update_batch(r.gyr1[a : a + 133], r.acc1[a : a + 133], r.gyr2[a : a + 133],
+                          r.acc2[a : a + 133])  # fmt: skip
+    start = round(one._heading.restarts[0].at_s * r.rate)  # no reset before it
+    assert start == round(many._heading.restarts[0].at_s * r.rate) and 400 < start < 420
+    for tr in (one, many):
+        log = tr._deltas
+        assert log.restarts == 1
+        after = log.at(np.arange(start, start + 200) // log.block, recent=10**6)
+        assert np.isfinite(after).all()  # tracked on the right branch: kept
+        assert np.isnan(log.at(np.arange(start - 1) // log.block, recent=10**6)).all()
+    np.testing.assert_array_equal(one._deltas.index, many._deltas.index)
+    np.testing.assert_allclose(one._deltas.value, many._deltas.value, atol=1e-6)  # as quat_rel

@@ -72,6 +72,9 @@ class CausalTwoAxisHeading:
         self._angle_checks = angle
         self.angle = None if angle is None else CausalAngle(joint, params, *angle)
         self.restarts: list[BranchRestart] = []  # restarts on the other branch, in order
+        # the samples fed up to the end of each restart's window (the output before it was on
+        # the abandoned branch): from the restart's windows since the last reset
+        self.restart_samples: list[int] = []
         self.restart_news = 0  # restarts not yet said by the tracker
         self.switch_sample: int | None = None  # samples fed when the angle was taken over
         self.samples = 0  # samples fed so far
@@ -86,6 +89,7 @@ class CausalTwoAxisHeading:
         """Forget δ and the partial window (after a long dropout)."""
         self.x = math.nan
         self.P = INITIAL_VARIANCE
+        self._reset_at = self.samples  # samples fed before the windows since this reset
         self.start: HeadingStart | None = None
         self._watch: BranchWatch | None = None
         self._acc = [0.0, 0j, 0j, 0j, 0.0, 0.0, 0.0]  # summed windows before the start
@@ -164,6 +168,8 @@ class CausalTwoAxisHeading:
         if restart is not None:
             self.x, self.P = w.x, w.P
             self.restarts.append(restart)
+            windows = round(restart.at_s / self.params.dt_block)
+            self.restart_samples.append(self._reset_at + windows * self.params.block)
             self.restart_news += 1
             if self.angle is not None and self.angle.active:
                 self.angle = CausalAngle(self.joint, self.params, *self._angle_checks)

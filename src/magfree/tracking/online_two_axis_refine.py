@@ -97,12 +97,13 @@ class DeltaLog:
         self.restarts = 0
         self.joint: tuple[float, TwoAxisJoint] | None = None  # (the c0 in use, the joint)
 
-    def forget(self) -> None:
-        """Drop the δ logged so far (a restart of the heading on the other branch: the
-        samples before it were tracked on the wrong branch, far from any δ the fit can reach
-        from there)."""
-        self.value[:] = np.nan
-        self._raw[: self._n_raw] = np.nan
+    def forget(self, before: int) -> None:
+        """Drop the δ of the tracker samples before ``before`` (a restart of the heading on
+        the other branch at that sample: the samples before it were tracked on the wrong
+        branch, far from any δ the fit can reach from there; those after it are kept)."""
+        b = self.block
+        self.value[self.index * b + b - 1 < before] = np.nan  # δ of a block: its last sample's
+        self._raw[: max(0, min(self._n_raw, before - self._raw_start))] = np.nan
 
     def add_one(self, delta: float) -> None:
         """The δ of the next tracker sample (rad, NaN when none)."""
@@ -203,7 +204,7 @@ def check(tr: HingeTracker) -> Generator[None, None, Checked]:
     assert isinstance(h, CausalTwoAxisHeading)
     if len(h.restarts) != log.restarts:  # δ on the wrong branch until then: not used
         log.restarts = len(h.restarts)
-        log.forget()
+        log.forget(h.restart_samples[-1])
     chunks = est.kept_chunks()
     angle = tr.axes_angle
     assert angle is not None
