@@ -31,6 +31,14 @@ def _track(rec, a1, a2, **kw):
         )
 
 
+def _pair(rate, a1, a2, **kw):
+    """Two quiet trackers of the same joint: one fed per sample, one per chunk."""
+    one = magfree.HingeTracker(rate, a1, a2, dof=2, **kw)
+    many = magfree.HingeTracker(rate, a1, a2, dof=2, **kw)
+    one.warn_notes = many.warn_notes = False
+    return one, many
+
+
 def _error(rec, q, start: int = 0) -> float:
     return float(np.nanmean(evaluate.orientation_error_deg(rec.quat_rel[start:], q[start:])))
 
@@ -72,9 +80,7 @@ def test_axes_off_are_refined_online_from_the_next_sample_and_reported():
 def test_the_switch_is_at_the_same_sample_per_sample_and_per_chunk():
     rec = simulate_hinge(duration=80.0, rate=40.0, seed=0, dof=2)
     a1, a2 = _off(rec, 2.0)
-    one = magfree.HingeTracker(rec.rate, a1, a2, dof=2)
-    many = magfree.HingeTracker(rec.rate, a1, a2, dof=2)
-    one.warn_notes = many.warn_notes = False
+    one, many = _pair(rec.rate, a1, a2)
     rows = zip(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, strict=True)
     q1 = np.array([one.update(*row) for row in rows])
     q2 = np.concatenate(
@@ -172,9 +178,7 @@ def test_the_angles_news_before_a_switch_is_said_per_chunk_as_per_sample():
     # one update_batch call (as track(causal=True)) the switch dropped the angle's note
     rec = simulate_hinge(duration=60.0, rate=40.0, seed=5, dof=2)
     a1, a2 = _off(rec, 2.0)
-    one = magfree.HingeTracker(rec.rate, a1, a2, dof=2)
-    many = magfree.HingeTracker(rec.rate, a1, a2, dof=2)
-    one.warn_notes = many.warn_notes = False
+    one, many = _pair(rec.rate, a1, a2)
     for row in zip(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2, strict=True):
         one.update(*row)
     many.update_batch(rec.gyr1, rec.acc1, rec.gyr2, rec.acc2)
@@ -189,10 +193,8 @@ def test_a_restart_drops_the_delta_before_it_only_per_sample_and_per_chunk():
     # the heading restarts on the other branch at 10.15 s (sample 406); the check at 16 s
     # dropped all δ logged so far, the 6 s on the right branch after the restart too
     r, given = _wrong_angle_recording()
-    kw = dict(dof=2, reference_quat_rel=given, settings=Settings(axes_angle_estimate=False))
-    one = magfree.HingeTracker(r.rate, r.axis1, r.axis2, **kw)
-    many = magfree.HingeTracker(r.rate, r.axis1, r.axis2, **kw)
-    one.warn_notes = many.warn_notes = False
+    no_angle = Settings(axes_angle_estimate=False)
+    one, many = _pair(r.rate, r.axis1, r.axis2, reference_quat_rel=given, settings=no_angle)
     for k in range(len(r.t)):
         one.update(r.gyr1[k], r.acc1[k], r.gyr2[k], r.acc2[k])
     for a in range(0, len(r.t), 133):
