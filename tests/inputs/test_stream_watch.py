@@ -40,3 +40,28 @@ def test_beyond_full_scale_is_warned_once(rec):
         watch.beyond_full_scale(gyr, rec.acc1[:100])
     assert np.flatnonzero(bad).tolist() == [3, 50]
     assert len(caught) == 1
+
+
+def test_the_later_checks_run_one_per_sample_and_all_in_a_chunk():
+    # a rate off by two (the data at 100 Hz, 50 Hz claimed): refused by the rate check of the
+    # first 30 s; sample by sample that check is one of a few steps after the 30 s are in (no
+    # update() does them all), in a chunk all of them run in that chunk
+    r = simulate_hinge(duration=70.0, rate=100.0, seed=7)
+    rate = 50.0
+    need = round(30.0 * rate)
+    watch = StreamWatch(rate, axes=(r.axis1, r.axis2))
+    at = None
+    with pytest.raises(ValueError, match="the rate right"):
+        for k in range(len(r.gyr1)):
+            at = k
+            watch.add(r.gyr1[k], r.acc1[k], r.gyr2[k], r.acc2[k])
+    assert need <= at <= need + 4  # the collecting sample, the frame tests, then the rate
+    assert watch.later_done  # refused once: not asked again
+    watch = StreamWatch(rate, axes=(r.axis1, r.axis2))
+    s = slice(0, need)
+    with pytest.raises(ValueError, match="the rate right"):
+        watch.add(r.gyr1[s], r.acc1[s], r.gyr2[s], r.acc2[s])
+    watch = StreamWatch(100.0, axes=(r.axis1, r.axis2))  # the right rate: all checks pass
+    for k in range(round(30.0 * 100.0) + 10):
+        watch.add(r.gyr1[k], r.acc1[k], r.gyr2[k], r.acc2[k])
+    assert watch.later_done

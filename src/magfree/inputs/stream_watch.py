@@ -11,6 +11,8 @@ sync (:mod:`magfree.inputs.pairing`).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -77,6 +79,8 @@ class StreamWatch:
         self._later: list[tuple[FloatArray, ...]] = []
         self._later_have = 0
         self._later_need = max(2, round(LATER_S * rate))
+        self._later_steps: Iterator[None] | None = None  # the later checks under way
+        self._later_samples_only = True
         # frozen runs, per sensor: the last row, the length of its run, samples seen, warned
         self._limit = frozen_limit(rate)
         self._last: list[tuple[float, ...] | None] = [None, None]
@@ -156,10 +160,15 @@ class StreamWatch:
         are in, then judge them."""
         one = np.ndim(gyr1) == 1
         if not self.later_done:
-            self._later.append((gyr1, acc1, gyr2, acc2))
-            self._later_have += 1 if one else len(gyr1)
-            if self._later_have >= self._later_need:
-                self.judge_later()
+            if self._later_steps is None:
+                self._later.append((gyr1, acc1, gyr2, acc2))
+                self._later_have += 1 if one else len(gyr1)
+                self._later_samples_only &= one
+                if self._later_have >= self._later_need:
+                    self._later_steps = self._judge_later_steps()
+            if self._later_steps is not None:
+                # a sample does one check (no update() stalls for all of them), a chunk all
+                self._step_later(all_steps=not one)
         if self.done:
             return
         self._pieces.append((gyr1, acc1, gyr2, acc2))  # stacked when judged: cheap per sample
@@ -169,8 +178,9 @@ class StreamWatch:
             self.judge(final=False)
 
     def judge_later(self) -> None:
-        """The frame test of each sensor and, with hinge axes, the lag between them, on the
-        samples collected (the first 30 s; called by :meth:`add`).
+        """The frame test of each sensor, the rate and, with hinge axes, the pair checks on
+        the samples collected (the first 30 s): all at once, or those :meth:`add` has not yet
+        done one per sample.
 
         Raises
         ------
@@ -180,16 +190,40 @@ class StreamWatch:
         """
         if self.later_done:
             return
-        self.later_done = True
-        x = _stack(self._later)
+        if self._later_steps is None:
+            self._later_steps = self._judge_later_steps()
+        self._step_later(all_steps=True)
+
+    def _step_later(self, all_steps: bool) -> None:
+        """The next check of :meth:`_judge_later_steps` (or all that are left)."""
+        assert self._later_steps is not None
+        try:
+            next(self._later_steps)
+            while all_steps:
+                next(self._later_steps)
+        except StopIteration:
+            self.later_done = True
+            self._later_steps = None
+        except ValueError:
+            self.later_done = True
+            self._later_steps = None
+            raise
+
+    def _judge_later_steps(self) -> Iterator[None]:
+        """The later checks, one per step (each a few ms; the rate check ~20 ms on 30 s):
+        pausing between them spreads their cost over the samples that follow."""
+        x = _stack(self._later, self._later_samples_only)
         self._later = []
         if len(x[0]) < self._later_need:
             return
+        yield
         for i in (1, 2):
             fit = gyro_frame(x[2 * i - 2], x[2 * i - 1], self.rate)
             if fit is not None and fit.turned:
                 raise ValueError(frame_message(fit, f"gyr{i}", self.flags))
+            yield
         timescale.check_rate(*x, self.rate)  # the rate against the gyroscopes' turns of gravity
+        yield
         if self.axes is not None:
             lag = pairing.estimate_lag(x[0], x[2], self.axes[0], self.axes[1], self.rate)
             if (
@@ -198,6 +232,7 @@ class StreamWatch:
                 and not fits_with_bias(x[0], x[2], *self.axes, self.rate, lag.lag_s)
             ):  # (uncalibrated gyroscopes can make another lag look better: not refused)
                 raise ValueError(pairing.lag_message(lag, pairing.SENSOR_NAMES))
+            yield
             match = hinge_match(x[0], x[2], self.axes[0], self.axes[1], self.rate)
             if match is not None and match.not_a_hinge:
                 raise ValueError(hinge_message(match, pairing.SENSOR_NAMES))
