@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..inputs import dropouts, validate
 from ..inputs.stream_watch import StreamWatch
 from ..settings import Settings
-from ..stages import axes_refine, fusion
+from ..stages import fusion
 from ..stages.axes import HingeAxes, HingeAxisEstimator
 from ..stages.axes_refine import AxesRefinement
 from ..stages.heading import INITIAL_VARIANCE, CausalHeading, rating_from_variance
@@ -50,7 +50,6 @@ from . import (
     online_provisional,
     online_refine,
     online_two_axis,
-    online_two_axis_refine,
 )
 from .continuity import SignContinuity
 from .fit_watch import FitWatch
@@ -218,12 +217,7 @@ class HingeTracker:
             online_provisional.start(self)
         else:
             self._use_axes(validate.unit_axis(axis1, "axis1"), validate.unit_axis(axis2, "axis2"))
-            if dof == 1:
-                self.axes_refinement = axes_refine.given(self.axis1, self.axis2)
-                if self.settings.axes_refine:  # the given axes checked online (online_refine)
-                    online_refine.start(self)
-            elif self.settings.axes_refine:  # the same for a two-axis joint's
-                online_two_axis_refine.start(self)
+            online_refine.start_given(self, dof)  # their record and online checks
             self._fit = online_notes.fit_watch(self.rate, self.settings, dof)
         self.quat_rel: FloatArray = _NAN4.copy()
         self.quat1: FloatArray = _NAN4.copy()

@@ -77,6 +77,21 @@ def start(
     tr._estimator = tr._online.estimator
 
 
+def start_given(tr: HingeTracker, dof: int) -> None:
+    """Given axes in use (``tr.axis1``, ``tr.axis2``): their record ``tr.axes_refinement``
+    (a hinge's; a two-axis joint's once checked) and, with ``Settings.axes_refine``, their
+    online checks — the hinge's (:func:`start`) or a two-axis joint's
+    (:mod:`~magfree.tracking.online_two_axis_refine`)."""
+    if dof == 1:
+        tr.axes_refinement = axes_refine.given(tr.axis1, tr.axis2)
+        if tr.settings.axes_refine:
+            start(tr)
+    elif tr.settings.axes_refine:
+        from . import online_two_axis_refine  # (it builds on this module)
+
+        online_two_axis_refine.start(tr)
+
+
 def judged(tr: HingeTracker, ref: AxesRefinement) -> bool:
     """Whether a check had the motion to judge the axes (enough chunks, the joint moved):
     only then does the interval to the next check grow past ``Settings.axis_refresh_max``."""
