@@ -286,11 +286,17 @@ def _fit_bias(
     return p[:2] @ e1, p[2:] @ e2
 
 
+def perp_norm(gyr: FloatArray, axis: FloatArray) -> FloatArray:
+    """``(N,)`` ``‖ω × j‖`` of ``gyr`` ``(N, 3)`` and the unit ``axis`` ``(3,)`` (the hinge's
+    gyroscope constraint's two sides; also :mod:`magfree.inputs.pairing`'s)."""
+    c = np.cross(np.asarray(gyr, dtype=np.float64), axis)
+    return np.sqrt(np.einsum("ij,ij->i", c, c))
+
+
 def _raw_rms(gyr: FloatArray, axis: FloatArray) -> float:
     """rad/s, the RMS of the demeaned ``‖ω × j‖`` of ``gyr`` ``(N, 3)`` sample by sample (NaN
     rows left out); inf without samples."""
-    c = np.cross(np.asarray(gyr, dtype=np.float64), axis)
-    s = np.sqrt(np.einsum("ij,ij->i", c, c))
+    s = perp_norm(gyr, axis)
     s = s[np.isfinite(s)]
     if s.size < 2:
         return math.inf

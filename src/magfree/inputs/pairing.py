@@ -73,7 +73,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import uniform_filter1d
 
-from .hinge_match import fits_with_bias, hinge_match, hinge_message
+from .hinge_match import fits_with_bias, hinge_match, hinge_message, perp_norm
 
 FloatArray = NDArray[np.float64]
 
@@ -150,12 +150,6 @@ class LagEstimate:
         return self.identified and abs(self.lag_s) > tolerance
 
 
-def _perp_norm(gyr: FloatArray, axis: FloatArray) -> FloatArray:
-    """``(N,)`` ``‖ω × j‖`` of ``gyr`` ``(N, 3)`` and the unit ``axis`` ``(3,)``."""
-    c = np.cross(gyr, axis)
-    return np.sqrt(np.einsum("ij,ij->i", c, c))
-
-
 def _smooth(s: FloatArray, width: int) -> tuple[FloatArray, FloatArray]:
     """Demeaned moving average of ``s`` ``(N,)`` over ``width`` samples, NaN-aware, and the
     weight of each sample (0 where ``s`` is NaN)."""
@@ -186,8 +180,8 @@ def lag_curve(
     unit axes ``(3,)``.
     """
     width = max(1, round(LAG_SMOOTH * rate))
-    x, mx = _smooth(_perp_norm(gyr1, axis1), width)
-    y, my = _smooth(_perp_norm(gyr2, axis2), width)
+    x, mx = _smooth(perp_norm(gyr1, axis1), width)
+    y, my = _smooth(perp_norm(gyr2, axis2), width)
     step = max(1, int(rate // LAG_RATE))  # decimate fast recordings: the average smoothed them
     x, mx, y, my = x[::step], mx[::step], y[::step], my[::step]
     r = rate / step
@@ -317,8 +311,8 @@ def zero_lag_mismatch(
     """``D(0)`` of :func:`estimate_lag`: how far ``‖ω1 × j1‖ = ‖ω2 × j2‖`` is from holding
     (0: exactly, about 1: no relation); NaN without usable samples."""
     width = max(1, round(LAG_SMOOTH * rate))
-    x = _smooth(_perp_norm(gyr1, axis1), width)[0]
-    y = _smooth(_perp_norm(gyr2, axis2), width)[0]
+    x = _smooth(perp_norm(gyr1, axis1), width)[0]
+    y = _smooth(perp_norm(gyr2, axis2), width)[0]
     energy = float(x @ x + y @ y)
     return float(((x - y) ** 2).sum()) / energy if energy > 0 else math.nan
 
